@@ -1,1 +1,143 @@
-fn main() {}
+//! `sitstand`: the command line. It parses arguments and hands over to
+//! `sitstand-core`; it holds no physics.
+//!
+//! Exit codes: 0 success; 1 the run ended without an answer (failed simulation,
+//! solver not converged); 2 bad input or an I/O error.
+
+use clap::{Parser, Subcommand};
+use sitstand_core::io::csv::Table;
+use sitstand_core::io::scenario::Scenario;
+use sitstand_core::io::{read_text, write_atomic};
+use sitstand_core::model::human::Human;
+use sitstand_core::model::presets;
+use sitstand_core::pipelines;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "sitstand", version, about = "Predict how a person rises from a chair, and design the machines that help them.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario and write summary.json, trajectory.csv and model.json.
+    Run {
+        /// Scenario file (TOML, see docs/scenario.md).
+        scenario: PathBuf,
+        /// Results folder [default: results/<scenario name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Show a model: a preset name or a scenario file.
+    Model {
+        /// Preset name (see `sitstand presets`) or scenario file.
+        spec: String,
+        /// Print JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse dynamics of a recorded motion: joint angles in, torques and reactions out.
+    Id {
+        /// Preset name or scenario file.
+        #[arg(long)]
+        model: String,
+        /// CSV with `time` and `q_<joint>` columns (rad); optional `qd_<joint>`, `qdd_<joint>`.
+        #[arg(long)]
+        motion: PathBuf,
+        /// Output CSV.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// List the preset models.
+    Presets,
+}
+
+fn load_human(spec: &str) -> Result<Human, sitstand_core::Error> {
+    let p = Path::new(spec);
+    if spec.ends_with(".toml") || p.is_file() {
+        Ok(Scenario::load(p)?.human)
+    } else {
+        presets::by_name(spec)
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
+    match cmd {
+        Command::Run { scenario, out, quiet } => {
+            let sc = Scenario::load(&scenario)?;
+            let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+            if !quiet {
+                eprintln!("sitstand: {} ({}), model {} with {} joints", sc.name, sc.method, sc.human.model.name, sc.human.model.nq);
+            }
+            let result = pipelines::run(&sc)?;
+            pipelines::write_outputs(&dir, &sc, &result)?;
+            let s = &result.summary;
+            if !quiet {
+                let obj = s.objective.map(|o| format!("{o:.6e}")).unwrap_or_else(|| "-".into());
+                eprintln!(
+                    "status {:?}, objective {obj}, {} iterations, {:.3} ms",
+                    s.status,
+                    s.iterations,
+                    s.solve_seconds * 1e3
+                );
+                if let Some(m) = &s.message {
+                    eprintln!("note: {m}");
+                }
+                eprintln!("wrote {}", dir.display());
+            }
+            Ok(if s.status.is_success() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
+        Command::Model { spec, json } => {
+            let h = load_human(&spec)?;
+            if json {
+                let mut v = h.model.to_json();
+                v["source"] = serde_json::json!(h.source);
+                v["foot"] = serde_json::json!({
+                    "ankle_height_m": h.foot.ankle_height, "heel_x_m": h.foot.heel_x, "toe_x_m": h.foot.toe_x
+                });
+                println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
+            } else {
+                print!("{}", h.model.table());
+                println!("source: {}", h.source);
+                println!(
+                    "foot: ankle {:.3} m above the floor, heel {:+.3} m, toe {:+.3} m",
+                    h.foot.ankle_height, h.foot.heel_x, h.foot.toe_x
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Id { model, motion, out } => {
+            let h = load_human(&model)?;
+            let origin = motion.display().to_string();
+            let table = Table::parse(&read_text(&motion)?, &origin)?;
+            let result = pipelines::inverse_dynamics::inverse_dynamics(&h, &table, &origin)?;
+            write_atomic(&out, result.to_csv().as_bytes())?;
+            eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Presets => {
+            for name in presets::NAMES {
+                let h = presets::by_name(name)?;
+                println!("{name:<22} {} joints, {:.2} kg  {}", h.model.nq, h.model.total_mass(), h.source);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

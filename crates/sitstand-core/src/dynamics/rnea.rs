@@ -65,6 +65,14 @@ pub fn bias_forces<'d, T: Scalar>(
     &data.tau
 }
 
+/// Gravity torques `g(q)` (RNEA at rest).
+pub fn gravity_torques<'d, T: Scalar>(model: &Model, data: &'d mut Data<T>, q: &[T]) -> &'d [T] {
+    let zero = std::mem::take(&mut data.zero_qdd);
+    rnea(model, data, q, &zero, &zero);
+    data.zero_qdd = zero;
+    &data.tau
+}
+
 /// Forward dynamics `q̈ = M⁻¹ (τ + Σ Jᵀ f − C v − g)`, by RNEA bias and CRBA with Cholesky.
 pub fn forward_dynamics<'d, T: Scalar>(
     model: &Model,

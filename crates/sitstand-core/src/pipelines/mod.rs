@@ -1,1 +1,86 @@
+//! Pipelines: one per method, thin, each turning a [`Scenario`] into a [`RunResult`].
 
+pub mod inverse_dynamics;
+pub mod simulate;
+
+use crate::error::{Error, Result};
+use crate::io::csv::Table;
+use crate::io::scenario::Scenario;
+use crate::io::write_atomic;
+use serde::Serialize;
+use std::path::Path;
+
+/// How a run ended. Solvers map their own statuses onto these.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// An optimisation met its convergence tests.
+    Converged,
+    /// A simulation reached its end time.
+    Completed,
+    /// The problem has no feasible point (or a constraint could not be met).
+    Infeasible,
+    /// The iteration limit was reached before convergence.
+    IterationLimit,
+    /// A non-finite number or a singular matrix stopped the computation.
+    NumericalFailure,
+}
+
+impl Status {
+    /// Whether the run produced an answer (and its trajectory may be written as one).
+    pub fn is_success(self) -> bool {
+        matches!(self, Status::Converged | Status::Completed)
+    }
+}
+
+/// `summary.json`: fixed keys that scripts can rely on, and a free `metrics` object.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub method: String,
+    pub status: Status,
+    pub objective: Option<f64>,
+    pub iterations: usize,
+    pub solve_seconds: f64,
+    /// Why the run did not succeed, if it did not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    pub metrics: serde_json::Map<String, serde_json::Value>,
+}
+
+/// What a pipeline returns.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub summary: Summary,
+    /// The trajectory; `None` when the run failed before producing one.
+    pub trajectory: Option<Table>,
+}
+
+/// Run a scenario with the pipeline its `method` names.
+pub fn run(scenario: &Scenario) -> Result<RunResult> {
+    match scenario.method.as_str() {
+        "simulate" => simulate::run(scenario),
+        m => Err(Error::input(scenario.path.display().to_string(), format!("unknown method `{m}`"))),
+    }
+}
+
+/// Write `model.json`, `trajectory.csv` (only for a successful run; a failed one
+/// writes `trajectory.failed.csv` so it is never mistaken for an answer) and,
+/// last, `summary.json`.
+pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let model = serde_json::to_string_pretty(&scenario.human.model.to_json()).expect("model JSON");
+    write_atomic(&dir.join("model.json"), model.as_bytes())?;
+    let ok = result.summary.status.is_success();
+    let (good, bad) = (dir.join("trajectory.csv"), dir.join("trajectory.failed.csv"));
+    for stale in [&good, &bad] {
+        if stale.exists() {
+            std::fs::remove_file(stale).map_err(|e| Error::io(stale, e))?;
+        }
+    }
+    if let Some(t) = &result.trajectory {
+        write_atomic(if ok { &good } else { &bad }, t.to_csv().as_bytes())?;
+    }
+    let summary = serde_json::to_string_pretty(&result.summary).expect("summary JSON");
+    write_atomic(&dir.join("summary.json"), summary.as_bytes())
+}

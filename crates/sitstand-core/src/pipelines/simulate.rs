@@ -1,0 +1,166 @@
+//! Forward simulation under a joint torque law: the smallest real job of `sitstand run`.
+//! RK4 at the scenario's step, the torque law evaluated at every stage.
+
+use super::{RunResult, Status, Summary};
+use crate::dynamics::{self, Data};
+use crate::error::{Error, Result};
+use crate::integrators::Rk4;
+use crate::io::csv::Table;
+use crate::io::scenario::{ControllerSpec, Scenario, SimulateSpec};
+use crate::model::Model;
+use serde_json::json;
+use std::time::Instant;
+
+/// Joint torques of the law at state `(q, v)`, into `tau`.
+pub fn torque_law(model: &Model, data: &mut Data<f64>, law: &ControllerSpec, q: &[f64], v: &[f64], tau: &mut [f64]) {
+    match law {
+        ControllerSpec::Passive => tau.iter_mut().for_each(|t| *t = 0.0),
+        ControllerSpec::GravityPd { target, kp, kd } => {
+            // g(q): RNEA at rest; the joint velocities enter only through the damping
+            let g = dynamics::gravity_torques(model, data, q);
+            for k in 0..q.len() {
+                tau[k] = g[k] + kp[k] * (target[k] - q[k]) - kd[k] * v[k];
+            }
+        }
+    }
+}
+
+pub fn run(scenario: &Scenario) -> Result<RunResult> {
+    let spec = scenario
+        .simulate
+        .as_ref()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [simulate] table"))?;
+    simulate(scenario, spec)
+}
+
+fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
+    let human = &scenario.human;
+    let model = &human.model;
+    let n = model.nq;
+    let names = model.joint_names();
+    let mut data = Data::new(model);
+    let mut rk = Rk4::new(2 * n);
+    let mut x: Vec<f64> = spec.q0.iter().copied().chain(spec.v0.clone().unwrap_or(vec![0.0; n])).collect();
+    let steps = (spec.duration / spec.dt).round() as usize;
+    let every = ((scenario.output.sample_dt / spec.dt).round() as usize).max(1);
+    let ground_y = -human.foot.ankle_height;
+
+    let mut cols = vec!["time".to_string()];
+    for p in ["q", "qd", "qdd", "tau"] {
+        cols.extend(names.iter().map(|j| format!("{p}_{j}")));
+    }
+    cols.extend(["com_x", "com_y", "com_vx", "com_vy", "grf_x", "grf_y", "zmp_x", "energy"].map(String::from));
+    let mut table = Table::new(cols);
+
+    let mut tau = vec![0.0; n];
+    let mut tau_stage = vec![0.0; n];
+    let mut effort = 0.0;
+    let mut peak_tau = vec![0.0f64; n];
+    let (mut zmp_lo, mut zmp_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut zmp_undefined = 0usize;
+    let start = Instant::now();
+    let mut failure: Option<String> = None;
+    let mut done = 0;
+    for k in 0..=steps {
+        let t = k as f64 * spec.dt;
+        // record (and accumulate metrics at) the current state
+        let (q, v) = x.split_at(n);
+        torque_law(model, &mut data, &spec.controller, q, v, &mut tau);
+        let qdd = match dynamics::forward_dynamics(model, &mut data, q, v, &tau, &[]) {
+            Ok(a) => a.to_vec(),
+            Err(e) => {
+                failure = Some(format!("t = {t:.4} s: {e}"));
+                break;
+            }
+        };
+        if qdd.iter().chain(x.iter()).any(|z| !z.is_finite()) {
+            failure = Some(format!("t = {t:.4} s: the state became non-finite"));
+            break;
+        }
+        if k < steps {
+            effort += spec.dt * tau.iter().map(|t| t * t).sum::<f64>();
+        }
+        for j in 0..n {
+            peak_tau[j] = peak_tau[j].max(tau[j].abs());
+        }
+        // ground reaction from inverse dynamics at the realised accelerations
+        dynamics::rnea(model, &mut data, q, v, &qdd);
+        let grf = dynamics::ground_reaction(model, &data);
+        let zmp = dynamics::zmp(model, &data, ground_y).ok();
+        match zmp {
+            Some(p) => {
+                zmp_lo = zmp_lo.min(p);
+                zmp_hi = zmp_hi.max(p);
+            }
+            None => zmp_undefined += 1,
+        }
+        if k % every == 0 || k == steps {
+            dynamics::update_kinematics(model, &mut data, q, v, &qdd);
+            let c = dynamics::center_of_mass(model, &data);
+            let cv = dynamics::com_velocity(model, &data);
+            let e = dynamics::mechanical_energy(model, &data);
+            let mut row = vec![t];
+            row.extend_from_slice(q);
+            row.extend_from_slice(v);
+            row.extend_from_slice(&qdd);
+            row.extend_from_slice(&tau);
+            row.extend([c[0], c[1], cv[0], cv[1], grf.fx, grf.fy, zmp.unwrap_or(f64::NAN), e]);
+            table.rows.push(row);
+        }
+        if k == steps {
+            done = k;
+            break;
+        }
+        let law = &spec.controller;
+        let res = rk.step(t, spec.dt, &mut x, |_, s, ds| {
+            let (q, v) = s.split_at(n);
+            torque_law(model, &mut data, law, q, v, &mut tau_stage);
+            let qdd = dynamics::forward_dynamics(model, &mut data, q, v, &tau_stage, &[])?;
+            ds[..n].copy_from_slice(v);
+            ds[n..].copy_from_slice(qdd);
+            Ok::<(), Error>(())
+        });
+        if let Err(e) = res {
+            failure = Some(format!("t = {t:.4} s: {e}"));
+            break;
+        }
+        done = k + 1;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let (status, message) = match failure {
+        None => (Status::Completed, None),
+        Some(m) => (Status::NumericalFailure, Some(m)),
+    };
+    let (q, _) = x.split_at(n);
+    let mut metrics = serde_json::Map::new();
+    metrics.insert("simulated_seconds".into(), json!(done as f64 * spec.dt));
+    metrics.insert("integrator".into(), json!("rk4"));
+    metrics.insert("dt".into(), json!(spec.dt));
+    metrics.insert("effort_integral_N2m2s".into(), json!(effort));
+    metrics.insert("final_q".into(), json!(q));
+    if let ControllerSpec::GravityPd { target, .. } = &spec.controller {
+        let err = q.iter().zip(target).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        metrics.insert("final_pose_error_rad".into(), json!(err));
+    }
+    let peak: serde_json::Map<_, _> = names.iter().zip(&peak_tau).map(|(j, t)| (j.to_string(), json!(t))).collect();
+    metrics.insert("peak_abs_tau_Nm".into(), json!(peak));
+    if zmp_lo.is_finite() {
+        let exc = (human.foot.heel_x - zmp_lo).max(zmp_hi - human.foot.toe_x).max(0.0);
+        metrics.insert("zmp_range_m".into(), json!([zmp_lo, zmp_hi]));
+        metrics.insert("zmp_excursion_m".into(), json!(exc));
+    }
+    metrics.insert("zmp_undefined_steps".into(), json!(zmp_undefined));
+    Ok(RunResult {
+        summary: Summary {
+            scenario: scenario.name.clone(),
+            method: "simulate".into(),
+            status,
+            objective: Some(effort),
+            iterations: done,
+            solve_seconds: seconds,
+            message,
+            metrics,
+        },
+        trajectory: Some(table),
+    })
+}
