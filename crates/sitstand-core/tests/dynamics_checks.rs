@@ -223,7 +223,7 @@ fn accelerations_match_finite_differences_of_velocities_along_a_path() {
             vec(&mut r, n, -3.0, 3.0),
         );
         // path q(t) = q0 + v0 t + a0 t²/2
-        let mut at = |t: f64, d: &mut Data<f64>| {
+        let at = |t: f64, d: &mut Data<f64>| {
             let q: Vec<f64> = (0..n)
                 .map(|k| q0[k] + v0[k] * t + 0.5 * a0[k] * t * t)
                 .collect();

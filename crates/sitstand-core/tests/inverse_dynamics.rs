@@ -7,7 +7,12 @@ use sitstand_core::pipelines::inverse_dynamics::{differentiate, inverse_dynamics
 
 fn motion(t: f64) -> ([f64; 3], [f64; 3], [f64; 3]) {
     // q = a + b sin(w t + p): exact derivatives
-    let (a, b, w, p) = ([1.6, -1.0, 0.8], [0.2, 0.5, 0.4], [2.0, 3.0, 2.5], [0.1, 0.7, -0.3]);
+    let (a, b, w, p) = (
+        [1.6, -1.0, 0.8],
+        [0.2, 0.5, 0.4],
+        [2.0, 3.0, 2.5],
+        [0.1, 0.7, -0.3],
+    );
     let mut q = [0.0; 3];
     let mut v = [0.0; 3];
     let mut acc = [0.0; 3];
@@ -47,7 +52,11 @@ fn table(with_derivatives: bool, hz: f64) -> Table {
 fn torques_of_a_known_motion() {
     let h = presets::by_name("narvaez2017").unwrap();
     let mut data = Data::new(&h.model);
-    for (with, hz, tol) in [(true, 100.0, 1e-9), (false, 200.0, 2e-3), (false, 1000.0, 1e-6)] {
+    for (with, hz, tol) in [
+        (true, 100.0, 1e-9),
+        (false, 200.0, 2e-3),
+        (false, 1000.0, 1e-6),
+    ] {
         let out = inverse_dynamics(&h, &table(with, hz), "test.csv").unwrap();
         // round trip through the CSV text as the command line does
         let out = Table::parse(&out.to_csv(), "out.csv").unwrap();
@@ -59,33 +68,51 @@ fn torques_of_a_known_motion() {
                 worst = worst.max((r[1 + k] - tau[k]).abs() / tau[k].abs().max(10.0));
             }
         }
-        assert!(worst < tol, "with derivatives {with}, {hz} Hz: worst relative error {worst:.2e}");
+        assert!(
+            worst < tol,
+            "with derivatives {with}, {hz} Hz: worst relative error {worst:.2e}"
+        );
     }
 }
 
 #[test]
 fn finite_differences_are_exact_for_quartics() {
     let h = 0.013;
-    let f: Vec<f64> = (0..12).map(|i| {
-        let t = i as f64 * h;
-        1.0 - 2.0 * t + 0.5 * t * t + 3.0 * t.powi(3) - 4.0 * t.powi(4)
-    }).collect();
+    let f: Vec<f64> = (0..12)
+        .map(|i| {
+            let t = i as f64 * h;
+            1.0 - 2.0 * t + 0.5 * t * t + 3.0 * t.powi(3) - 4.0 * t.powi(4)
+        })
+        .collect();
     let (d1, d2) = differentiate(&f, h);
     for i in 0..12 {
         let t = i as f64 * h;
-        assert!((d1[i] - (-2.0 + t + 9.0 * t * t - 16.0 * t.powi(3))).abs() < 1e-9, "d1[{i}]");
-        assert!((d2[i] - (1.0 + 18.0 * t - 48.0 * t * t)).abs() < 1e-7, "d2[{i}]");
+        assert!(
+            (d1[i] - (-2.0 + t + 9.0 * t * t - 16.0 * t.powi(3))).abs() < 1e-9,
+            "d1[{i}]"
+        );
+        assert!(
+            (d2[i] - (1.0 + 18.0 * t - 48.0 * t * t)).abs() < 1e-7,
+            "d2[{i}]"
+        );
     }
 }
 
 #[test]
 fn bad_motion_files_are_refused_with_their_place() {
     let h = presets::by_name("narvaez2017").unwrap();
-    let e = Table::parse("time,q_ankle,q_knee,q_hip\n0,1,2,3\n0.1,1,nan,3\n", "m.csv").unwrap_err().to_string();
+    let e = Table::parse("time,q_ankle,q_knee,q_hip\n0,1,2,3\n0.1,1,nan,3\n", "m.csv")
+        .unwrap_err()
+        .to_string();
     assert_eq!(e, "m.csv:3: column `q_knee`: `nan` is not a finite number");
     let t = Table::parse("time,q_ankle,q_hip\n0,1,3\n", "m.csv").unwrap();
     let e = inverse_dynamics(&h, &t, "m.csv").unwrap_err().to_string();
-    assert_eq!(e, "m.csv: missing column `q_knee` (the model's joints are ankle, knee, hip)");
-    let e = Table::parse("time,q_ankle\n0,1,2\n", "m.csv").unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "m.csv: missing column `q_knee` (the model's joints are ankle, knee, hip)"
+    );
+    let e = Table::parse("time,q_ankle\n0,1,2\n", "m.csv")
+        .unwrap_err()
+        .to_string();
     assert_eq!(e, "m.csv:2: 3 values, the header has 2 columns");
 }

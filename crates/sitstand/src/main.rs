@@ -15,7 +15,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "sitstand", version, about = "Predict how a person rises from a chair, and design the machines that help them.")]
+#[command(
+    name = "sitstand",
+    version,
+    about = "Predict how a person rises from a chair, and design the machines that help them."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -80,17 +84,27 @@ fn main() -> ExitCode {
 
 fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
     match cmd {
-        Command::Run { scenario, out, quiet } => {
+        Command::Run {
+            scenario,
+            out,
+            quiet,
+        } => {
             let sc = Scenario::load(&scenario)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
             if !quiet {
-                eprintln!("sitstand: {} ({}), model {} with {} joints", sc.name, sc.method, sc.human.model.name, sc.human.model.nq);
+                eprintln!(
+                    "sitstand: {} ({}), model {} with {} joints",
+                    sc.name, sc.method, sc.human.model.name, sc.human.model.nq
+                );
             }
             let result = pipelines::run(&sc)?;
             pipelines::write_outputs(&dir, &sc, &result)?;
             let s = &result.summary;
             if !quiet {
-                let obj = s.objective.map(|o| format!("{o:.6e}")).unwrap_or_else(|| "-".into());
+                let obj = s
+                    .objective
+                    .map(|o| format!("{o:.6e}"))
+                    .unwrap_or_else(|| "-".into());
                 eprintln!(
                     "status {:?}, objective {obj}, {} iterations, {:.3} ms",
                     s.status,
@@ -102,7 +116,11 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                 }
                 eprintln!("wrote {}", dir.display());
             }
-            Ok(if s.status.is_success() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+            Ok(if s.status.is_success() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
         }
         Command::Model { spec, json } => {
             let h = load_human(&spec)?;
@@ -135,7 +153,12 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
         Command::Presets => {
             for name in presets::NAMES {
                 let h = presets::by_name(name)?;
-                println!("{name:<22} {} joints, {:.2} kg  {}", h.model.nq, h.model.total_mass(), h.source);
+                println!(
+                    "{name:<22} {} joints, {:.2} kg  {}",
+                    h.model.nq,
+                    h.model.total_mass(),
+                    h.source
+                );
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -34,15 +34,40 @@ fn every_shipped_example_runs_and_writes_its_files() {
         }
         n += 1;
         let dir = tempfile::tempdir().unwrap();
-        let o = bin().arg("run").arg(&path).arg("--out").arg(dir.path()).arg("--quiet").output().unwrap();
+        let o = bin()
+            .arg("run")
+            .arg(&path)
+            .arg("--out")
+            .arg(dir.path())
+            .arg("--quiet")
+            .output()
+            .unwrap();
         assert!(o.status.success(), "{}: {}", path.display(), stderr(&o));
-        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
-        for key in ["scenario", "method", "status", "objective", "iterations", "solve_seconds", "metrics"] {
-            assert!(s.get(key).is_some(), "{}: summary.json lacks `{key}`", path.display());
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        for key in [
+            "scenario",
+            "method",
+            "status",
+            "objective",
+            "iterations",
+            "solve_seconds",
+            "metrics",
+        ] {
+            assert!(
+                s.get(key).is_some(),
+                "{}: summary.json lacks `{key}`",
+                path.display()
+            );
         }
         let traj = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
         let header = traj.lines().next().unwrap();
-        assert!(header.starts_with("time,q_") && header.contains("tau_") && header.contains("com_x"), "{header}");
+        assert!(
+            header.starts_with("time,q_") && header.contains("tau_") && header.contains("com_x"),
+            "{header}"
+        );
         assert!(traj.lines().count() > 10);
         assert!(dir.path().join("model.json").exists());
     }
@@ -55,7 +80,17 @@ fn runs_are_deterministic() {
     let a = tempfile::tempdir().unwrap();
     let b = tempfile::tempdir().unwrap();
     for d in [&a, &b] {
-        assert!(bin().arg("run").arg(&ex).arg("--out").arg(d.path()).arg("-q").status().unwrap().success());
+        assert!(
+            bin()
+                .arg("run")
+                .arg(&ex)
+                .arg("--out")
+                .arg(d.path())
+                .arg("-q")
+                .status()
+                .unwrap()
+                .success()
+        );
     }
     let ta = std::fs::read(a.path().join("trajectory.csv")).unwrap();
     let tb = std::fs::read(b.path().join("trajectory.csv")).unwrap();
@@ -64,16 +99,26 @@ fn runs_are_deterministic() {
 
 #[test]
 fn model_prints_json_and_a_table() {
-    let o = bin().args(["model", "narvaez2017", "--json"]).output().unwrap();
+    let o = bin()
+        .args(["model", "narvaez2017", "--json"])
+        .output()
+        .unwrap();
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["nq"], 3);
     assert_eq!(v["bodies"][1]["parent"], "shank");
     assert_eq!(v["bodies"][2]["mass_kg"], 44.57);
     assert_eq!(v["bodies"][0]["joint_type"], "revolute");
-    let o = bin().arg("model").arg(root().join("examples/pd_rise_female.toml")).output().unwrap();
+    let o = bin()
+        .arg("model")
+        .arg(root().join("examples/pd_rise_female.toml"))
+        .output()
+        .unwrap();
     let t = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success() && t.contains("foot") && t.contains("fixed") && t.contains("de leva"), "{t}");
+    assert!(
+        o.status.success() && t.contains("foot") && t.contains("fixed") && t.contains("de leva"),
+        "{t}"
+    );
 }
 
 #[test]
@@ -83,14 +128,29 @@ fn id_from_the_command_line() {
     let mut s = String::from("time,q_ankle,q_knee,q_hip\n");
     for i in 0..=100 {
         let t = i as f64 * 0.01;
-        s += &format!("{t},{},{},{}\n", 1.57 + 0.1 * t, -1.57 + 1.5 * t * t / 2.0, 1.57 - 1.0 * t);
+        s += &format!(
+            "{t},{},{},{}\n",
+            1.57 + 0.1 * t,
+            -1.57 + 1.5 * t * t / 2.0,
+            1.57 - 1.0 * t
+        );
     }
     std::fs::write(&motion, s).unwrap();
     let out = dir.path().join("tau.csv");
-    let o = bin().args(["id", "--model", "narvaez2017", "--motion"]).arg(&motion).arg("--out").arg(&out).output().unwrap();
+    let o = bin()
+        .args(["id", "--model", "narvaez2017", "--motion"])
+        .arg(&motion)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let t = std::fs::read_to_string(&out).unwrap();
-    assert!(t.starts_with("time,tau_ankle,tau_knee,tau_hip,rx_ankle,ry_ankle"), "{}", &t[..80]);
+    assert!(
+        t.starts_with("time,tau_ankle,tau_knee,tau_hip,rx_ankle,ry_ankle"),
+        "{}",
+        &t[..80]
+    );
     assert_eq!(t.lines().count(), 102);
 }
 
@@ -107,41 +167,110 @@ fn bad_input_gives_one_clear_line() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // the good scenario runs
-    let o = bin().arg("run").arg(scenario(d, GOOD)).arg("--out").arg(d.join("ok")).arg("-q").output().unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(scenario(d, GOOD))
+        .arg("--out")
+        .arg(d.join("ok"))
+        .arg("-q")
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
 
     let o = bin().args(["model", "nobody"]).output().unwrap();
     assert_clean_error(&o, "unknown preset `nobody`");
 
-    let o = bin().arg("run").arg(scenario(d, &GOOD.replace("mass = 70.0", "mass = -70.0"))).output().unwrap();
-    assert_clean_error(&o, "bad.toml:3: subject.mass: must be a positive number of kg, got -70");
+    let o = bin()
+        .arg("run")
+        .arg(scenario(d, &GOOD.replace("mass = 70.0", "mass = -70.0")))
+        .output()
+        .unwrap();
+    assert_clean_error(
+        &o,
+        "bad.toml:3: subject.mass: must be a positive number of kg, got -70",
+    );
 
-    let o = bin().arg("run").arg(scenario(d, &GOOD.replace("height = 1.75", "height = \"tall\""))).output().unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(scenario(
+            d,
+            &GOOD.replace("height = 1.75", "height = \"tall\""),
+        ))
+        .output()
+        .unwrap();
     assert_clean_error(&o, "bad.toml:4");
     assert_clean_error(&o, "invalid type");
 
-    let o = bin().arg("run").arg(scenario(d, &GOOD.replace("height = 1.75\n", ""))).output().unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(scenario(d, &GOOD.replace("height = 1.75\n", "")))
+        .output()
+        .unwrap();
     assert_clean_error(&o, "subject.height: missing");
 
-    let o = bin().arg("run").arg(scenario(d, &GOOD.replace("q0 = [1.6, -1.5, 1.4]", "q0 = [1.6, -1.5]"))).output().unwrap();
-    assert_clean_error(&o, "bad.toml:9: simulate.q0: has 2 values, the model has 3 joints");
+    let o = bin()
+        .arg("run")
+        .arg(scenario(
+            d,
+            &GOOD.replace("q0 = [1.6, -1.5, 1.4]", "q0 = [1.6, -1.5]"),
+        ))
+        .output()
+        .unwrap();
+    assert_clean_error(
+        &o,
+        "bad.toml:9: simulate.q0: has 2 values, the model has 3 joints",
+    );
 
-    let o = bin().arg("run").arg(scenario(d, &GOOD.replace("sex = \"male\"", "sex = \"male\"\nweight = 3"))).output().unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(scenario(
+            d,
+            &GOOD.replace("sex = \"male\"", "sex = \"male\"\nweight = 3"),
+        ))
+        .output()
+        .unwrap();
     assert_clean_error(&o, "unknown field `weight`");
 
-    let o = bin().arg("run").arg(scenario(d, &GOOD.replace("\"simulate\"", "\"dance\""))).output().unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(scenario(d, &GOOD.replace("\"simulate\"", "\"dance\"")))
+        .output()
+        .unwrap();
     assert_clean_error(&o, "bad.toml:1: method: unknown method `dance`");
 
-    let o = bin().arg("run").arg(d.join("missing.toml")).output().unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(d.join("missing.toml"))
+        .output()
+        .unwrap();
     assert_clean_error(&o, "missing.toml");
 
     let motion = d.join("nan.csv");
-    std::fs::write(&motion, "time,q_ankle,q_knee,q_hip\n0,1,1,1\n0.01,1,NaN,1\n").unwrap();
-    let o = bin().args(["id", "--model", "narvaez2017", "--motion"]).arg(&motion).arg("--out").arg(d.join("o.csv")).output().unwrap();
-    assert_clean_error(&o, "nan.csv:3: column `q_knee`: `NaN` is not a finite number");
+    std::fs::write(
+        &motion,
+        "time,q_ankle,q_knee,q_hip\n0,1,1,1\n0.01,1,NaN,1\n",
+    )
+    .unwrap();
+    let o = bin()
+        .args(["id", "--model", "narvaez2017", "--motion"])
+        .arg(&motion)
+        .arg("--out")
+        .arg(d.join("o.csv"))
+        .output()
+        .unwrap();
+    assert_clean_error(
+        &o,
+        "nan.csv:3: column `q_knee`: `NaN` is not a finite number",
+    );
 
     std::fs::write(&motion, "time,q_ankle,q_hip\n0,1,1\n").unwrap();
-    let o = bin().args(["id", "--model", "narvaez2017", "--motion"]).arg(&motion).arg("--out").arg(d.join("o.csv")).output().unwrap();
+    let o = bin()
+        .args(["id", "--model", "narvaez2017", "--motion"])
+        .arg(&motion)
+        .arg("--out")
+        .arg(d.join("o.csv"))
+        .output()
+        .unwrap();
     assert_clean_error(&o, "missing column `q_knee`");
     assert!(!d.join("o.csv").exists(), "no output file after an error");
 }

@@ -21,7 +21,9 @@ pub use kinematics::{
     center_of_mass, com_acceleration, com_jacobian, com_velocity, forward_kinematics,
     point_acceleration, point_jacobian, point_position, point_velocity, update_kinematics,
 };
-pub use rnea::{JointWrench, bias_forces, forward_dynamics, gravity_torques, joint_wrench, rnea, rnea_with_fext};
+pub use rnea::{
+    JointWrench, bias_forces, forward_dynamics, gravity_torques, joint_wrench, rnea, rnea_with_fext,
+};
 pub use zmp::{GroundReaction, ground_reaction, zmp};
 
 use crate::model::Model;

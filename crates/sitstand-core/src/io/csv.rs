@@ -13,7 +13,10 @@ pub struct Table {
 
 impl Table {
     pub fn new(columns: Vec<String>) -> Self {
-        Table { columns, rows: Vec::new() }
+        Table {
+            columns,
+            rows: Vec::new(),
+        }
     }
 
     pub fn column_index(&self, name: &str) -> Option<usize> {
@@ -21,16 +24,29 @@ impl Table {
     }
 
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
-        self.column_index(name).map(|i| self.rows.iter().map(|r| r[i]).collect())
+        self.column_index(name)
+            .map(|i| self.rows.iter().map(|r| r[i]).collect())
     }
 
     /// Parse CSV text; `origin` names the file in errors. Every value must be a finite number.
     pub fn parse(text: &str, origin: &str) -> Result<Table> {
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-        let (_, header) = lines.next().ok_or_else(|| Error::input(origin, "empty file: expected a header line of column names"))?;
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let (_, header) = lines.next().ok_or_else(|| {
+            Error::input(origin, "empty file: expected a header line of column names")
+        })?;
         let columns: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
-        if let Some(dup) = columns.iter().enumerate().find(|(i, c)| columns[..*i].contains(c)) {
-            return Err(Error::input(format!("{origin}:1"), format!("duplicate column `{}`", dup.1)));
+        if let Some(dup) = columns
+            .iter()
+            .enumerate()
+            .find(|(i, c)| columns[..*i].contains(c))
+        {
+            return Err(Error::input(
+                format!("{origin}:1"),
+                format!("duplicate column `{}`", dup.1),
+            ));
         }
         let mut rows = Vec::new();
         for (ln, line) in lines {
@@ -38,16 +54,26 @@ impl Table {
             if fields.len() != columns.len() {
                 return Err(Error::input(
                     format!("{origin}:{}", ln + 1),
-                    format!("{} values, the header has {} columns", fields.len(), columns.len()),
+                    format!(
+                        "{} values, the header has {} columns",
+                        fields.len(),
+                        columns.len()
+                    ),
                 ));
             }
             let mut row = Vec::with_capacity(fields.len());
             for (f, c) in fields.iter().zip(&columns) {
                 let v: f64 = f.parse().map_err(|_| {
-                    Error::input(format!("{origin}:{}", ln + 1), format!("column `{c}`: `{f}` is not a number"))
+                    Error::input(
+                        format!("{origin}:{}", ln + 1),
+                        format!("column `{c}`: `{f}` is not a number"),
+                    )
                 })?;
                 if !v.is_finite() {
-                    return Err(Error::input(format!("{origin}:{}", ln + 1), format!("column `{c}`: `{f}` is not a finite number")));
+                    return Err(Error::input(
+                        format!("{origin}:{}", ln + 1),
+                        format!("column `{c}`: `{f}` is not a finite number"),
+                    ));
                 }
                 row.push(v);
             }
@@ -56,31 +82,32 @@ impl Table {
         Ok(Table { columns, rows })
     }
 
-    /// CSV text with up to 12 significant digits.
+    /// CSV text; every number in its shortest form that reads back exactly.
     pub fn to_csv(&self) -> String {
         let mut s = self.columns.join(",");
         s.push('\n');
         for r in &self.rows {
-            let fields: Vec<String> = r.iter().map(|v| format!("{v:.12e}")).map(|f| tidy(&f)).collect();
-            s += &fields.join(",");
+            for (k, v) in r.iter().enumerate() {
+                if k > 0 {
+                    s.push(',');
+                }
+                s += &number(*v);
+            }
             s.push('\n');
         }
         s
     }
 }
 
-/// `1.500000000000e0` → `1.5`, keeping exponents only where they help.
-fn tidy(f: &str) -> String {
-    let v: f64 = f.parse().unwrap_or(0.0);
-    if v == 0.0 {
-        return "0".into();
-    }
+/// Shortest round-trip form; scientific notation for very small or large magnitudes.
+/// Undefined values (e.g. the ZMP with the feet unloaded) are written `nan`.
+fn number(v: f64) -> String {
     let a = v.abs();
-    if (1e-4..1e7).contains(&a) {
-        let s = format!("{:.*}", (11 - a.log10().floor() as i32).clamp(0, 15) as usize, v);
-        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
-        s
+    if v.is_nan() {
+        "nan".into()
+    } else if a != 0.0 && !(1e-5..1e15).contains(&a) {
+        format!("{v:e}")
     } else {
-        f.to_string()
+        format!("{v}")
     }
 }

@@ -57,7 +57,11 @@ pub enum ControllerSpec {
     /// No joint torque: the body falls.
     Passive,
     /// `τ = g(q) + Kp (q* − q) − Kd q̇`: gravity compensation plus PD to a target pose.
-    GravityPd { target: Vec<f64>, kp: Vec<f64>, kd: Vec<f64> },
+    GravityPd {
+        target: Vec<f64>,
+        kp: Vec<f64>,
+        kd: Vec<f64>,
+    },
 }
 
 /// Output settings.
@@ -75,7 +79,9 @@ fn default_sample_dt() -> f64 {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { sample_dt: default_sample_dt() }
+        OutputSpec {
+            sample_dt: default_sample_dt(),
+        }
     }
 }
 
@@ -121,7 +127,11 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
-        let field = if section.is_empty() { key.to_string() } else { format!("{section}.{key}") };
+        let field = if section.is_empty() {
+            key.to_string()
+        } else {
+            format!("{section}.{key}")
+        };
         let line = locate(self.src, section, key).or_else(|| locate(self.src, section, ""));
         let place = match line {
             Some(l) => format!("{}:{l}: {field}", self.file),
@@ -147,7 +157,9 @@ impl Scenario {
     pub fn parse(src: &str, path: &Path) -> Result<Scenario> {
         let file = path.display().to_string();
         let raw: RawScenario = toml::from_str(src).map_err(|e| {
-            let line = e.span().map(|s| src[..s.start.min(src.len())].lines().count().max(1));
+            let line = e
+                .span()
+                .map(|s| src[..s.start.min(src.len())].lines().count().max(1));
             let msg = e.message().trim().replace('\n', " ");
             match line {
                 Some(l) => Error::input(format!("{file}:{l}"), msg),
@@ -156,19 +168,35 @@ impl Scenario {
         })?;
         let cx = Ctx { file: &file, src };
         if !METHODS.contains(&raw.method.as_str()) {
-            return Err(cx.err("", "method", format!("unknown method `{}` (known: {})", raw.method, METHODS.join(", "))));
+            return Err(cx.err(
+                "",
+                "method",
+                format!(
+                    "unknown method `{}` (known: {})",
+                    raw.method,
+                    METHODS.join(", ")
+                ),
+            ));
         }
         let human = subject(&cx, &raw.subject)?;
         let nq = human.model.nq;
         if raw.method == "simulate" {
-            let s = raw.simulate.as_ref().ok_or_else(|| cx.err("", "simulate", "method `simulate` needs a [simulate] table"))?;
+            let s = raw.simulate.as_ref().ok_or_else(|| {
+                cx.err("", "simulate", "method `simulate` needs a [simulate] table")
+            })?;
             check_simulate(&cx, s, nq)?;
         }
         if !(raw.output.sample_dt.is_finite() && raw.output.sample_dt > 0.0) {
-            return Err(cx.err("output", "sample_dt", "must be a positive number of seconds"));
+            return Err(cx.err(
+                "output",
+                "sample_dt",
+                "must be a positive number of seconds",
+            ));
         }
         let name = raw.name.clone().unwrap_or_else(|| {
-            path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into())
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scenario".into())
         });
         Ok(Scenario {
             path: path.to_path_buf(),
@@ -185,26 +213,54 @@ impl Scenario {
 fn subject(cx: &Ctx, s: &RawSubject) -> Result<Human> {
     if let Some(p) = &s.preset {
         if s.mass.is_some() || s.height.is_some() || s.sex.is_some() || s.segments.is_some() {
-            return Err(cx.err("subject", "preset", "give either a preset or mass/height/sex/segments, not both"));
+            return Err(cx.err(
+                "subject",
+                "preset",
+                "give either a preset or mass/height/sex/segments, not both",
+            ));
         }
-        return presets::by_name(p).map_err(|e| cx.err("subject", "preset", e.to_string().trim_start_matches("model: ").to_string()));
+        return presets::by_name(p).map_err(|e| {
+            cx.err(
+                "subject",
+                "preset",
+                e.to_string().trim_start_matches("model: ").to_string(),
+            )
+        });
     }
-    let mass = s.mass.ok_or_else(|| cx.err("subject", "mass", "missing (or give `preset`)"))?;
-    let height = s.height.ok_or_else(|| cx.err("subject", "height", "missing (or give `preset`)"))?;
+    let mass = s
+        .mass
+        .ok_or_else(|| cx.err("subject", "mass", "missing (or give `preset`)"))?;
+    let height = s
+        .height
+        .ok_or_else(|| cx.err("subject", "height", "missing (or give `preset`)"))?;
     if !(mass.is_finite() && mass > 0.0) {
-        return Err(cx.err("subject", "mass", format!("must be a positive number of kg, got {mass}")));
+        return Err(cx.err(
+            "subject",
+            "mass",
+            format!("must be a positive number of kg, got {mass}"),
+        ));
     }
     if !(height.is_finite() && (0.5..=2.6).contains(&height)) {
-        return Err(cx.err("subject", "height", format!("must be between 0.5 and 2.6 m, got {height}")));
+        return Err(cx.err(
+            "subject",
+            "height",
+            format!("must be between 0.5 and 2.6 m, got {height}"),
+        ));
     }
-    let sex = s.sex.ok_or_else(|| cx.err("subject", "sex", "missing: `male` or `female`"))?;
+    let sex = s
+        .sex
+        .ok_or_else(|| cx.err("subject", "sex", "missing: `male` or `female`"))?;
     let set = s.segments.unwrap_or(SegmentSet::ThreeLink);
     human::build(mass, height, sex, set).map_err(|e| cx.err("subject", "mass", e.to_string()))
 }
 
 fn check_len(cx: &Ctx, section: &str, key: &str, v: &[f64], n: usize) -> Result<()> {
     if v.len() != n {
-        return Err(cx.err(section, key, format!("has {} values, the model has {n} joints", v.len())));
+        return Err(cx.err(
+            section,
+            key,
+            format!("has {} values, the model has {n} joints", v.len()),
+        ));
     }
     cx.finite(section, key, v)
 }
@@ -215,7 +271,11 @@ fn check_simulate(cx: &Ctx, s: &SimulateSpec, nq: usize) -> Result<()> {
         return Err(cx.err(sec, "duration", "must be between 0 and 600 s"));
     }
     if !(s.dt.is_finite() && s.dt > 0.0 && s.dt <= s.duration) {
-        return Err(cx.err(sec, "dt", "must be a positive step no longer than the duration"));
+        return Err(cx.err(
+            sec,
+            "dt",
+            "must be a positive step no longer than the duration",
+        ));
     }
     if s.duration / s.dt > 1e8 {
         return Err(cx.err(sec, "dt", "more than 1e8 steps: choose a larger step"));

@@ -10,7 +10,8 @@
 //! The radius used for planar (sagittal-plane) models is the table's "sagittal"
 //! column, the one conventionally used for flexion-extension. The table does not
 //! say unambiguously which axis each column belongs to; for the segments used
-//! here the sagittal and transverse radii differ by at most 4 % of the length.
+//! here the sagittal and transverse radii differ by at most 3 % of the length
+//! (11 % for the hand, whose inertia is a negligible part of the forearm link).
 
 use serde::{Deserialize, Serialize};
 

@@ -47,20 +47,34 @@ pub fn inverse_dynamics(human: &Human, motion: &Table, origin: &str) -> Result<T
     let model = &human.model;
     let names = model.joint_names();
     let n = model.nq;
-    let time = motion.column("time").ok_or_else(|| Error::input(origin, "missing column `time`"))?;
+    let time = motion
+        .column("time")
+        .ok_or_else(|| Error::input(origin, "missing column `time`"))?;
     let rows = time.len();
     let mut q = Vec::with_capacity(n);
     for j in &names {
         q.push(motion.column(&format!("q_{j}")).ok_or_else(|| {
-            Error::input(origin, format!("missing column `q_{j}` (the model's joints are {})", names.join(", ")))
+            Error::input(
+                origin,
+                format!(
+                    "missing column `q_{j}` (the model's joints are {})",
+                    names.join(", ")
+                ),
+            )
         })?);
     }
     if rows < 5 {
-        return Err(Error::input(origin, format!("{rows} rows: at least 5 samples are needed")));
+        return Err(Error::input(
+            origin,
+            format!("{rows} rows: at least 5 samples are needed"),
+        ));
     }
     for i in 1..rows {
         if !(time[i] > time[i - 1]) {
-            return Err(Error::input(format!("{origin}:{}", i + 2), "column `time` must increase strictly"));
+            return Err(Error::input(
+                format!("{origin}:{}", i + 2),
+                "column `time` must increase strictly",
+            ));
         }
     }
     let h = (time[rows - 1] - time[0]) / (rows - 1) as f64;
@@ -70,10 +84,14 @@ pub fn inverse_dynamics(human: &Human, motion: &Table, origin: &str) -> Result<T
         let given_v = motion.column(&format!("qd_{j}"));
         let given_a = motion.column(&format!("qdd_{j}"));
         if given_v.is_none() || given_a.is_none() {
-            if let Some(i) = (1..rows).find(|&i| ((time[i] - time[i - 1]) - h).abs() > 1e-6 * h.max(1e-9)) {
+            if let Some(i) =
+                (1..rows).find(|&i| ((time[i] - time[i - 1]) - h).abs() > 1e-6 * h.max(1e-9))
+            {
                 return Err(Error::input(
                     format!("{origin}:{}", i + 2),
-                    format!("time steps are not uniform: differentiating `q_{j}` needs a uniform grid (or give `qd_{j}` and `qdd_{j}`)"),
+                    format!(
+                        "time steps are not uniform: differentiating `q_{j}` needs a uniform grid (or give `qd_{j}` and `qdd_{j}`)"
+                    ),
                 ));
             }
         }

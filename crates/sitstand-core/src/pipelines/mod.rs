@@ -60,7 +60,10 @@ pub struct RunResult {
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     match scenario.method.as_str() {
         "simulate" => simulate::run(scenario),
-        m => Err(Error::input(scenario.path.display().to_string(), format!("unknown method `{m}`"))),
+        m => Err(Error::input(
+            scenario.path.display().to_string(),
+            format!("unknown method `{m}`"),
+        )),
     }
 }
 
@@ -72,7 +75,10 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
     let model = serde_json::to_string_pretty(&scenario.human.model.to_json()).expect("model JSON");
     write_atomic(&dir.join("model.json"), model.as_bytes())?;
     let ok = result.summary.status.is_success();
-    let (good, bad) = (dir.join("trajectory.csv"), dir.join("trajectory.failed.csv"));
+    let (good, bad) = (
+        dir.join("trajectory.csv"),
+        dir.join("trajectory.failed.csv"),
+    );
     for stale in [&good, &bad] {
         if stale.exists() {
             std::fs::remove_file(stale).map_err(|e| Error::io(stale, e))?;

@@ -12,7 +12,14 @@ use serde_json::json;
 use std::time::Instant;
 
 /// Joint torques of the law at state `(q, v)`, into `tau`.
-pub fn torque_law(model: &Model, data: &mut Data<f64>, law: &ControllerSpec, q: &[f64], v: &[f64], tau: &mut [f64]) {
+pub fn torque_law(
+    model: &Model,
+    data: &mut Data<f64>,
+    law: &ControllerSpec,
+    q: &[f64],
+    v: &[f64],
+    tau: &mut [f64],
+) {
     match law {
         ControllerSpec::Passive => tau.iter_mut().for_each(|t| *t = 0.0),
         ControllerSpec::GravityPd { target, kp, kd } => {
@@ -40,7 +47,12 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
     let names = model.joint_names();
     let mut data = Data::new(model);
     let mut rk = Rk4::new(2 * n);
-    let mut x: Vec<f64> = spec.q0.iter().copied().chain(spec.v0.clone().unwrap_or(vec![0.0; n])).collect();
+    let mut x: Vec<f64> = spec
+        .q0
+        .iter()
+        .copied()
+        .chain(spec.v0.clone().unwrap_or(vec![0.0; n]))
+        .collect();
     let steps = (spec.duration / spec.dt).round() as usize;
     let every = ((scenario.output.sample_dt / spec.dt).round() as usize).max(1);
     let ground_y = -human.foot.ankle_height;
@@ -49,7 +61,12 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
     for p in ["q", "qd", "qdd", "tau"] {
         cols.extend(names.iter().map(|j| format!("{p}_{j}")));
     }
-    cols.extend(["com_x", "com_y", "com_vx", "com_vy", "grf_x", "grf_y", "zmp_x", "energy"].map(String::from));
+    cols.extend(
+        [
+            "com_x", "com_y", "com_vx", "com_vy", "grf_x", "grf_y", "zmp_x", "energy",
+        ]
+        .map(String::from),
+    );
     let mut table = Table::new(cols);
 
     let mut tau = vec![0.0; n];
@@ -104,7 +121,16 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
             row.extend_from_slice(v);
             row.extend_from_slice(&qdd);
             row.extend_from_slice(&tau);
-            row.extend([c[0], c[1], cv[0], cv[1], grf.fx, grf.fy, zmp.unwrap_or(f64::NAN), e]);
+            row.extend([
+                c[0],
+                c[1],
+                cv[0],
+                cv[1],
+                grf.fx,
+                grf.fy,
+                zmp.unwrap_or(f64::NAN),
+                e,
+            ]);
             table.rows.push(row);
         }
         if k == steps {
@@ -139,13 +165,23 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
     metrics.insert("effort_integral_N2m2s".into(), json!(effort));
     metrics.insert("final_q".into(), json!(q));
     if let ControllerSpec::GravityPd { target, .. } = &spec.controller {
-        let err = q.iter().zip(target).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = q
+            .iter()
+            .zip(target)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         metrics.insert("final_pose_error_rad".into(), json!(err));
     }
-    let peak: serde_json::Map<_, _> = names.iter().zip(&peak_tau).map(|(j, t)| (j.to_string(), json!(t))).collect();
+    let peak: serde_json::Map<_, _> = names
+        .iter()
+        .zip(&peak_tau)
+        .map(|(j, t)| (j.to_string(), json!(t)))
+        .collect();
     metrics.insert("peak_abs_tau_Nm".into(), json!(peak));
     if zmp_lo.is_finite() {
-        let exc = (human.foot.heel_x - zmp_lo).max(zmp_hi - human.foot.toe_x).max(0.0);
+        let exc = (human.foot.heel_x - zmp_lo)
+            .max(zmp_hi - human.foot.toe_x)
+            .max(0.0);
         metrics.insert("zmp_range_m".into(), json!([zmp_lo, zmp_hi]));
         metrics.insert("zmp_excursion_m".into(), json!(exc));
     }
