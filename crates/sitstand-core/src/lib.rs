@@ -10,6 +10,24 @@
 //! Layers, each readable alone: [`model`] (bodies, joints, anthropometry) →
 //! [`dynamics`] (rnea, crba, forward dynamics, constraints, zmp) → [`pipelines`]
 //! (one per method) → [`io`] (scenario, CSV, JSON).
+//!
+//! ```
+//! use sitstand_core::dynamics::{self, Data};
+//! use sitstand_core::model::presets;
+//!
+//! // seed 002's three-link model at the STS 1 start pose
+//! let human = presets::by_name("narvaez2017").unwrap();
+//! let model = &human.model;
+//! let mut data = Data::new(model);
+//! let q = [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2];
+//! // torques that hold the pose: RNEA at rest
+//! let tau = dynamics::rnea(model, &mut data, &q, &[0.0; 3], &[0.0; 3]).to_vec();
+//! // the hip holds the trunk's weight on its vertical axis: no torque needed there
+//! assert!(tau[2].abs() < 1e-12);
+//! // and the centre of mass is the one the seed's Table 1 gives
+//! let com = dynamics::center_of_mass(model, &data);
+//! assert!((com[0] - 0.3120).abs() < 1e-4 && (com[1] - 0.6650).abs() < 1e-4);
+//! ```
 
 pub mod dynamics;
 pub mod error;

@@ -522,3 +522,136 @@ fn zmp_matches_the_moment_balance_of_all_segments() {
     let c = dynamics::center_of_mass(model, &data);
     assert!((dynamics::zmp(model, &data, yg).unwrap() - c[0]).abs() < 1e-12);
 }
+
+#[test]
+fn human_holding_a_device_closes_the_loop() {
+    // Two trees in one model: the five-link human hinged at the ankle and a device
+    // with a rotary base and a telescopic shaft (seed 000's device D). The hand
+    // holds the shaft's tip (point-to-point) and the forearm stays at its angle.
+    let human = presets::by_name("rakshit2017").unwrap();
+    let mut bodies = human.model.bodies.clone();
+    let dev =
+        |name: &str, joint: &str, parent, jt, placement, length: f64, mass, com: f64, inertia| {
+            Body {
+                name: name.into(),
+                joint_name: joint.into(),
+                parent,
+                joint: jt,
+                placement,
+                length,
+                mass,
+                com: [com, 0.0],
+                inertia,
+            }
+        };
+    bodies.push(dev(
+        "device_base",
+        "device_rot",
+        None,
+        JointType::Revolute,
+        Placement::at(0.55, -0.05),
+        0.85,
+        12.0,
+        0.425,
+        0.75,
+    ));
+    bodies.push(dev(
+        "device_shaft",
+        "device_lift",
+        Some(5),
+        JointType::Prismatic,
+        Placement::ORIGIN,
+        0.8,
+        6.0,
+        0.4,
+        0.33,
+    ));
+    let model = Model::new("human_device", bodies, GRAVITY).unwrap();
+    assert_eq!(model.nq, 7);
+    // a closed pose: choose the human pose, then put the shaft tip at the hand
+    let qh = [1.45, -1.3, 1.25, -1.6, 0.55];
+    let mut data = Data::new(&model);
+    let mut q: Vec<f64> = qh.iter().copied().chain([0.0, 0.0]).collect();
+    dynamics::forward_kinematics(&model, &mut data, &q);
+    let grip = [model.bodies[4].length, 0.0];
+    let hand = dynamics::point_position(&data, 4, grip);
+    let base = [0.55, -0.05];
+    let (dx, dy) = (hand[0] - base[0], hand[1] - base[1]);
+    q[5] = dy.atan2(dx);
+    q[6] = (dx * dx + dy * dy).sqrt() - 0.8;
+    dynamics::forward_kinematics(&model, &mut data, &q);
+    let forearm_angle = data.pose[4].angle;
+    let set = ConstraintSet::new(
+        &model,
+        vec![
+            Constraint::PointToPoint {
+                body_a: 4,
+                point_a: grip,
+                body_b: 6,
+                point_b: [0.8, 0.0],
+            },
+            Constraint::Angle {
+                body: 4,
+                angle: forearm_angle,
+            },
+        ],
+    )
+    .unwrap();
+    let mut cd = ConstraintData::new(&model, &set);
+    set.evaluate(&model, &data, &mut cd);
+    assert!(
+        cd.phi.iter().all(|p| p.abs() < 1e-12),
+        "closed at the start: {:?}",
+        cd.phi
+    );
+    let (x, drift, res) = simulate_passive(&model, Some(&set), &q, 1.5, 2e-4);
+    assert!(res < 1e-8, "loop residual {res:.2e}");
+    assert!(drift < 1e-6, "energy drift {drift:.2e}");
+    assert!((x[6] - q[6]).abs() > 1e-3, "the shaft moved");
+    // the multipliers are the interaction wrench: with them as external forces the
+    // open-chain RNEA of both trees reproduces the (zero) joint torques
+    let n = model.nq;
+    let v = x[n..].to_vec();
+    dynamics::constrained_forward_dynamics(
+        &model,
+        &mut data,
+        &set,
+        &mut cd,
+        &x[..n],
+        &v,
+        &vec![0.0; n],
+        &[],
+        None,
+    )
+    .unwrap();
+    let (qdd, lambda) = (cd.qdd.clone(), cd.lambda.clone());
+    let tau = dynamics::rnea_with_fext(
+        &model,
+        &mut data,
+        &x[..n],
+        &v,
+        &qdd,
+        &set.external_forces(&lambda),
+    )
+    .to_vec();
+    assert!(tau.iter().all(|t| t.abs() < 1e-8), "{tau:?}");
+    // Baumgarte stabilisation keeps the residual down as well
+    dynamics::constrained_forward_dynamics(
+        &model,
+        &mut data,
+        &set,
+        &mut cd,
+        &x[..n],
+        &v,
+        &vec![0.0; n],
+        &[],
+        Some((5.0, 5.0)),
+    )
+    .unwrap();
+    assert!(
+        cd.qdd
+            .iter()
+            .zip(&qdd)
+            .all(|(a, b)| (a - b).abs() < 1e-6 * (1.0 + b.abs()))
+    );
+}
