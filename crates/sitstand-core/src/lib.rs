@@ -35,6 +35,7 @@ pub mod integrators;
 pub mod io;
 pub mod model;
 pub mod pipelines;
+pub mod planning;
 pub mod scalar;
 pub mod spatial;
 

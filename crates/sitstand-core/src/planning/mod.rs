@@ -1,0 +1,3 @@
+//! Motion planning pieces shared by the pipelines.
+
+pub mod com_space;
