@@ -11,18 +11,19 @@ use sitstand_core::model::anthropometry::Sex;
 use sitstand_core::model::human::{self, SegmentSet};
 use sitstand_core::model::{Body, GRAVITY, JointType, Model, Placement, presets};
 
-/// A branched tree with a prismatic joint: a device with a rotary base and a
-/// telescopic link, and a second arm branching from the base link.
-fn device_tree() -> Model {
-    let b = |name: &str,
-             joint: &str,
-             parent: Option<usize>,
-             jt,
-             placement,
-             length: f64,
-             mass,
-             com,
-             inertia| Body {
+/// A body, in the order of `Body`'s fields.
+fn body(
+    name: &str,
+    joint: &str,
+    parent: Option<usize>,
+    jt: JointType,
+    placement: Placement,
+    length: f64,
+    mass: f64,
+    com: [f64; 2],
+    inertia: f64,
+) -> Body {
+    Body {
         name: name.into(),
         joint_name: joint.into(),
         parent,
@@ -32,11 +33,16 @@ fn device_tree() -> Model {
         mass,
         com,
         inertia,
-    };
+    }
+}
+
+/// A branched tree with a prismatic joint: a device with a rotary base and a
+/// telescopic link, and a second arm branching from the base link.
+fn device_tree() -> Model {
     Model::new(
         "device_tree",
         vec![
-            b(
+            body(
                 "base",
                 "rot",
                 None,
@@ -51,7 +57,7 @@ fn device_tree() -> Model {
                 [0.4, 0.02],
                 0.8,
             ),
-            b(
+            body(
                 "shaft",
                 "lift",
                 Some(0),
@@ -66,7 +72,7 @@ fn device_tree() -> Model {
                 [0.35, -0.01],
                 0.3,
             ),
-            b(
+            body(
                 "rest",
                 "rest",
                 Some(1),
@@ -77,7 +83,7 @@ fn device_tree() -> Model {
                 [0.15, 0.0],
                 0.02,
             ),
-            b(
+            body(
                 "side",
                 "side",
                 Some(0),
@@ -92,7 +98,7 @@ fn device_tree() -> Model {
                 [0.2, 0.03],
                 0.05,
             ),
-            b(
+            body(
                 "slide2",
                 "slide2",
                 Some(3),
@@ -530,21 +536,7 @@ fn human_holding_a_device_closes_the_loop() {
     // holds the shaft's tip (point-to-point) and the forearm stays at its angle.
     let human = presets::by_name("rakshit2017").unwrap();
     let mut bodies = human.model.bodies.clone();
-    let dev =
-        |name: &str, joint: &str, parent, jt, placement, length: f64, mass, com: f64, inertia| {
-            Body {
-                name: name.into(),
-                joint_name: joint.into(),
-                parent,
-                joint: jt,
-                placement,
-                length,
-                mass,
-                com: [com, 0.0],
-                inertia,
-            }
-        };
-    bodies.push(dev(
+    bodies.push(body(
         "device_base",
         "device_rot",
         None,
@@ -552,10 +544,10 @@ fn human_holding_a_device_closes_the_loop() {
         Placement::at(0.55, -0.05),
         0.85,
         12.0,
-        0.425,
+        [0.425, 0.0],
         0.75,
     ));
-    bodies.push(dev(
+    bodies.push(body(
         "device_shaft",
         "device_lift",
         Some(5),
@@ -563,7 +555,7 @@ fn human_holding_a_device_closes_the_loop() {
         Placement::ORIGIN,
         0.8,
         6.0,
-        0.4,
+        [0.4, 0.0],
         0.33,
     ));
     let model = Model::new("human_device", bodies, GRAVITY).unwrap();

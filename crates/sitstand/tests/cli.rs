@@ -160,6 +160,15 @@ fn scenario(dir: &Path, text: &str) -> PathBuf {
     p
 }
 
+/// `sitstand run` on the good scenario with `from` replaced by `to`.
+fn run_variant(dir: &Path, from: &str, to: &str) -> Output {
+    bin()
+        .arg("run")
+        .arg(scenario(dir, &GOOD.replace(from, to)))
+        .output()
+        .unwrap()
+}
+
 const GOOD: &str = "method = \"simulate\"\n[subject]\nmass = 70.0\nheight = 1.75\nsex = \"male\"\n[simulate]\nduration = 0.1\ndt = 0.001\nq0 = [1.6, -1.5, 1.4]\n[simulate.controller]\nkind = \"passive\"\n";
 
 #[test]
@@ -180,62 +189,29 @@ fn bad_input_gives_one_clear_line() {
     let o = bin().args(["model", "nobody"]).output().unwrap();
     assert_clean_error(&o, "unknown preset `nobody`");
 
-    let o = bin()
-        .arg("run")
-        .arg(scenario(d, &GOOD.replace("mass = 70.0", "mass = -70.0")))
-        .output()
-        .unwrap();
+    let o = run_variant(d, "mass = 70.0", "mass = -70.0");
     assert_clean_error(
         &o,
         "bad.toml:3: subject.mass: must be a positive number of kg, got -70",
     );
 
-    let o = bin()
-        .arg("run")
-        .arg(scenario(
-            d,
-            &GOOD.replace("height = 1.75", "height = \"tall\""),
-        ))
-        .output()
-        .unwrap();
+    let o = run_variant(d, "height = 1.75", "height = \"tall\"");
     assert_clean_error(&o, "bad.toml:4");
     assert_clean_error(&o, "invalid type");
 
-    let o = bin()
-        .arg("run")
-        .arg(scenario(d, &GOOD.replace("height = 1.75\n", "")))
-        .output()
-        .unwrap();
+    let o = run_variant(d, "height = 1.75\n", "");
     assert_clean_error(&o, "subject.height: missing");
 
-    let o = bin()
-        .arg("run")
-        .arg(scenario(
-            d,
-            &GOOD.replace("q0 = [1.6, -1.5, 1.4]", "q0 = [1.6, -1.5]"),
-        ))
-        .output()
-        .unwrap();
+    let o = run_variant(d, "q0 = [1.6, -1.5, 1.4]", "q0 = [1.6, -1.5]");
     assert_clean_error(
         &o,
         "bad.toml:9: simulate.q0: has 2 values, the model has 3 joints",
     );
 
-    let o = bin()
-        .arg("run")
-        .arg(scenario(
-            d,
-            &GOOD.replace("sex = \"male\"", "sex = \"male\"\nweight = 3"),
-        ))
-        .output()
-        .unwrap();
+    let o = run_variant(d, "sex = \"male\"", "sex = \"male\"\nweight = 3");
     assert_clean_error(&o, "unknown field `weight`");
 
-    let o = bin()
-        .arg("run")
-        .arg(scenario(d, &GOOD.replace("\"simulate\"", "\"dance\"")))
-        .output()
-        .unwrap();
+    let o = run_variant(d, "\"simulate\"", "\"dance\"");
     assert_clean_error(&o, "bad.toml:1: method: unknown method `dance`");
 
     let o = bin()
