@@ -29,6 +29,7 @@
 //! assert!((com[0] - 0.3120).abs() < 1e-4 && (com[1] - 0.6650).abs() < 1e-4);
 //! ```
 
+pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod integrators;
@@ -36,7 +37,9 @@ pub mod io;
 pub mod model;
 pub mod pipelines;
 pub mod planning;
+pub mod sampling;
 pub mod scalar;
+pub mod solvers;
 pub mod spatial;
 
 pub use error::{Error, Result};

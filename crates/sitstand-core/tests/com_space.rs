@@ -3,7 +3,9 @@
 mod common;
 use common::*;
 use sitstand_core::model::presets::{NARVAEZ_2017, NARVAEZ_2017_PRECISE};
-use sitstand_core::planning::com_space::{ComSpaceMap, JointState, rest_to_rest_cubic};
+use sitstand_core::planning::com_space::{
+    ComSpaceMap, JointState, rest_to_rest_cubic, rest_to_rest_quintic,
+};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -138,8 +140,14 @@ fn the_seed_poses_and_the_end_pose_near_the_boundary() {
 #[test]
 fn the_rest_to_rest_cubic() {
     let tf = 3.5;
-    assert_eq!(rest_to_rest_cubic(0.0, tf), (0.0, 0.0, 0.0));
-    assert_eq!(rest_to_rest_cubic(tf, tf).0, 1.0);
+    // at the ends the acceleration is the one-sided limit inside the movement: an
+    // RK4 stage at t = 0 needs +6/t_f², not the zero of the rest before it
+    assert_eq!(rest_to_rest_cubic(0.0, tf), (0.0, 0.0, 6.0 / (tf * tf)));
+    assert_eq!(rest_to_rest_cubic(-0.1, tf), (0.0, 0.0, 0.0));
+    let end = rest_to_rest_cubic(tf, tf);
+    assert!((end.0 - 1.0).abs() < 1e-15 && end.1.abs() < 1e-15);
+    assert!((end.2 + 6.0 / (tf * tf)).abs() < 1e-12);
+    assert_eq!(rest_to_rest_cubic(tf + 0.1, tf), (1.0, 0.0, 0.0));
     let (p, v, _) = rest_to_rest_cubic(tf / 2.0, tf);
     assert!((p - 0.5).abs() < 1e-15 && (v - 1.5 / tf).abs() < 1e-12);
     // derivatives against finite differences
@@ -147,6 +155,28 @@ fn the_rest_to_rest_cubic() {
         let h = 1e-6;
         let (a, b) = (rest_to_rest_cubic(t + h, tf), rest_to_rest_cubic(t - h, tf));
         let (_, v, acc) = rest_to_rest_cubic(t, tf);
+        assert!(((a.0 - b.0) / (2.0 * h) - v).abs() < 1e-8);
+        assert!(((a.1 - b.1) / (2.0 * h) - acc).abs() < 1e-7);
+    }
+}
+
+#[test]
+fn the_rest_to_rest_quintic() {
+    let tf = 2.0;
+    let (p0, v0, a0) = rest_to_rest_quintic(0.0, tf);
+    let (p1, v1, a1) = rest_to_rest_quintic(tf, tf);
+    assert!(p0 == 0.0 && v0 == 0.0 && a0 == 0.0);
+    assert!((p1 - 1.0).abs() < 1e-15 && v1.abs() < 1e-15 && a1.abs() < 1e-12);
+    // peak velocity of the minimum-jerk profile: 15/8 per t_f, at mid-time
+    let (p, v, a) = rest_to_rest_quintic(tf / 2.0, tf);
+    assert!((p - 0.5).abs() < 1e-15 && (v - 1.875 / tf).abs() < 1e-12 && a.abs() < 1e-12);
+    for t in [0.3, 1.1, 1.9] {
+        let h = 1e-6;
+        let (a, b) = (
+            rest_to_rest_quintic(t + h, tf),
+            rest_to_rest_quintic(t - h, tf),
+        );
+        let (_, v, acc) = rest_to_rest_quintic(t, tf);
         assert!(((a.0 - b.0) / (2.0 * h) - v).abs() < 1e-8);
         assert!(((a.1 - b.1) / (2.0 * h) - acc).abs() < 1e-7);
     }

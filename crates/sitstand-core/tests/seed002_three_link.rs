@@ -178,3 +178,66 @@ fn centre_of_mass_at_the_two_start_poses() {
         assert!((c[0] - x).abs() < 1e-14 && (c[1] - y).abs() < 1e-14);
     }
 }
+
+#[test]
+fn closed_form_three_link_equals_the_general_algorithms() {
+    use sitstand_core::dynamics::three_link::ThreeLink;
+    let mut r = rng(2018);
+    for p in [NARVAEZ_2017, NARVAEZ_2017_PRECISE] {
+        let model = p.model("t").unwrap();
+        let mut data = Data::new(&model);
+        let tl = ThreeLink::new(p).unwrap();
+        for _ in 0..25 {
+            let q = vec(&mut r, 3, -3.0, 3.0);
+            let qd = vec(&mut r, 3, -4.0, 4.0);
+            let u = vec(&mut r, 4, -50.0, 50.0);
+            let (q3, v3) = ([q[0], q[1], q[2]], [qd[0], qd[1], qd[2]]);
+            let t = tl.terms(&q3, &v3);
+            let m = dynamics::crba(&model, &mut data, &q).to_vec();
+            for i in 0..3 {
+                assert_close(&m[3 * i..3 * i + 3], &t.m[i], 1e-12, "M");
+            }
+            let f = dynamics::bias_forces(&model, &mut data, &q, &qd).to_vec();
+            assert_close(&f, &t.f, 1e-12, "F");
+            let a = a_tau(&model, &mut data, &q);
+            for i in 0..3 {
+                assert_close(&a[i], &t.a_tau[i], 1e-12, "A_tau");
+            }
+            // forward dynamics: M⁻¹(A_τ u − F) against the general ABA-free solver
+            let mut tau = [0.0; 3];
+            for i in 0..3 {
+                tau[i] = (0..4).map(|c| a[i][c] * u[c]).sum::<f64>();
+            }
+            let want = dynamics::forward_dynamics(&model, &mut data, &q, &qd, &tau, &[])
+                .unwrap()
+                .to_vec();
+            let got = tl
+                .forward_dynamics(&q3, &v3, &[u[0], u[1], u[2], u[3]])
+                .unwrap();
+            assert_close(&got, &want, 1e-10, "qdd");
+            // centre of mass and its velocity
+            dynamics::update_kinematics(&model, &mut data, &q, &qd, &[0.0; 3]);
+            let c = dynamics::center_of_mass(&model, &data);
+            let cv = dynamics::com_velocity(&model, &data);
+            assert_close(&tl.com(&q3), &c, 1e-14, "com");
+            assert_close(&tl.com_velocity(&q3, &v3), &cv, 1e-13, "com velocity");
+        }
+    }
+    // bad parameters are refused with the link named
+    let mut bad = NARVAEZ_2017;
+    bad.m[1] = -1.0;
+    assert!(
+        ThreeLink::new(bad)
+            .unwrap_err()
+            .to_string()
+            .contains("link 2")
+    );
+    let mut bad = NARVAEZ_2017;
+    bad.lc[2] = 0.6;
+    assert!(
+        ThreeLink::new(bad)
+            .unwrap_err()
+            .to_string()
+            .contains("not on the link")
+    );
+}

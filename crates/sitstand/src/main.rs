@@ -5,6 +5,7 @@
 //! solver not converged); 2 bad input or an I/O error.
 
 use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
 use sitstand_core::io::csv::Table;
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::io::{read_text, write_atomic};
@@ -27,7 +28,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario and write summary.json, trajectory.csv and model.json.
+    /// Run a scenario and write summary.json, trajectory.csv, model.json and timing.json
+    /// (and ensemble.csv for a Monte Carlo study).
     Run {
         /// Scenario file (TOML, see docs/scenario.md).
         scenario: PathBuf,
@@ -60,6 +62,28 @@ enum Command {
     },
     /// List the preset models.
     Presets,
+}
+
+/// A terminal progress bar for long pipelines (the Monte Carlo ensemble).
+struct Bar(ProgressBar);
+
+impl pipelines::Progress for Bar {
+    fn start(&self, total: u64, what: &str) {
+        self.0.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed})")
+                .expect("progress template")
+                .progress_chars("=> "),
+        );
+        self.0.set_length(total);
+        self.0.set_position(0);
+        self.0.set_message(what.to_string());
+    }
+    fn advance(&self) {
+        self.0.inc(1);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
 }
 
 fn load_human(spec: &str) -> Result<Human, sitstand_core::Error> {
@@ -97,7 +121,12 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                     sc.name, sc.method, sc.human.model.name, sc.human.model.nq
                 );
             }
-            let result = pipelines::run(&sc)?;
+            let bar = Bar(if quiet {
+                ProgressBar::hidden()
+            } else {
+                ProgressBar::new(0) // hidden by indicatif when stderr is not a terminal
+            });
+            let result = pipelines::run_with_progress(&sc, &bar)?;
             pipelines::write_outputs(&dir, &sc, &result)?;
             let s = &result.summary;
             if !quiet {

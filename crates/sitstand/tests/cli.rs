@@ -53,7 +53,6 @@ fn every_shipped_example_runs_and_writes_its_files() {
             "status",
             "objective",
             "iterations",
-            "solve_seconds",
             "metrics",
         ] {
             assert!(
@@ -70,6 +69,18 @@ fn every_shipped_example_runs_and_writes_its_files() {
         );
         assert!(traj.lines().count() > 10);
         assert!(dir.path().join("model.json").exists());
+        // wall-clock times live apart, so that summary.json is deterministic
+        let timing: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("timing.json")).unwrap())
+                .unwrap();
+        assert!(timing["solve_seconds"].as_f64().unwrap() > 0.0);
+        assert!(s.get("solve_seconds").is_none());
+        if s["metrics"].get("ensemble").is_some() {
+            let runs = s["metrics"]["ensemble"]["runs"].as_u64().unwrap();
+            let e = std::fs::read_to_string(dir.path().join("ensemble.csv")).unwrap();
+            assert!(e.starts_with("time,runs,q_ankle_min,q_ankle_median,q_ankle_max"));
+            assert!(runs > 0 && e.lines().count() > 10);
+        }
     }
     assert!(n >= 2, "examples found: {n}");
 }
@@ -249,4 +260,102 @@ fn bad_input_gives_one_clear_line() {
         .unwrap();
     assert_clean_error(&o, "missing column `q_knee`");
     assert!(!d.join("o.csv").exists(), "no output file after an error");
+}
+
+const ORTHOSIS: &str = "method = \"orthosis\"\n[subject]\npreset = \"narvaez2017_precise\"\n[orthosis]\ntf = 3.5\ndt = 0.001\nq0 = [1.5707963267948966, -1.5707963267948966, 1.5707963267948966]\nz_final = [-0.08726646259971647, 0.0, 0.974]\n";
+
+/// The orthosis scenario with `from` replaced by `to` (`from` empty: `to` appended).
+fn run_orthosis(dir: &Path, from: &str, to: &str) -> Output {
+    let p = dir.join("orthosis.toml");
+    let text = if from.is_empty() {
+        format!("{ORTHOSIS}{to}")
+    } else {
+        ORTHOSIS.replace(from, to)
+    };
+    std::fs::write(&p, text).unwrap();
+    bin()
+        .arg("run")
+        .arg(&p)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .arg("-q")
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn orthosis_bad_input_and_failed_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let o = run_orthosis(d, "", "");
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let o = run_orthosis(d, "narvaez2017_precise", "rakshit2017");
+    assert_clean_error(
+        &o,
+        "orthosis.toml:3: subject.preset: `rakshit2017` is not seed 002's three-link chain",
+    );
+    let o = run_orthosis(d, "dt = 0.001", "dt = 0.001\ncontrol_dt = 0.0015");
+    assert_clean_error(
+        &o,
+        "orthosis.toml:7: orthosis.control_dt: must be a whole multiple of dt",
+    );
+    let o = run_orthosis(
+        d,
+        "z_final = [-0.08726646259971647, 0.0, 0.974]",
+        "z_final = [0.0, nan, 0.9]",
+    );
+    assert_clean_error(&o, "orthosis.z_final: element 1 is not a finite number");
+    let o = run_orthosis(
+        d,
+        "",
+        "[orthosis.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [5.0, -inf, -inf, 0.0]\nupper = [1.0, inf, inf, inf]\n",
+    );
+    assert_clean_error(
+        &o,
+        "orthosis.allocation.lower: element 0: lower bound 5 exceeds upper bound 1",
+    );
+    let o = run_orthosis(
+        d,
+        "",
+        "[orthosis.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [nan, -inf, -inf, 0.0]\nupper = [inf, inf, inf, inf]\n",
+    );
+    assert_clean_error(&o, "element 0 is NaN");
+    let o = run_orthosis(d, "dt = 0.001", "dt = -0.001");
+    assert_clean_error(&o, "orthosis.dt: must be a positive step");
+
+    // a reference that ends on the straightened pose: a status, not a crash
+    let o = run_orthosis(d, "0.974]", "0.99]");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["status"], "infeasible");
+    let msg = s["message"].as_str().unwrap();
+    assert!(
+        msg.contains("reference cannot be mapped") && msg.contains("t = "),
+        "{msg}"
+    );
+    assert!(!d.join("out/trajectory.csv").exists());
+
+    // a hip motor and crutches too weak for the movement: the allocation QP fails, and says when
+    let o = run_orthosis(
+        d,
+        "",
+        "[orthosis.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [-60.0, -inf, -inf, 0.0]\nupper = [60.0, inf, inf, 50.0]\n",
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["status"], "infeasible");
+    assert!(
+        s["message"]
+            .as_str()
+            .unwrap()
+            .contains("QP is infeasible at t = "),
+        "{s}"
+    );
+    assert!(!d.join("out/trajectory.csv").exists());
+    assert!(d.join("out/trajectory.failed.csv").exists());
 }

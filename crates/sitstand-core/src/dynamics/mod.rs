@@ -11,6 +11,7 @@ mod energy;
 mod kinematics;
 pub mod linalg;
 mod rnea;
+pub mod three_link;
 mod zmp;
 
 pub use constraints::{Constraint, ConstraintData, ConstraintSet, constrained_forward_dynamics};

@@ -138,12 +138,12 @@ impl Model {
                     b.length
                 )));
             }
-            if let Some(p) = b.parent {
-                if p >= i {
-                    return Err(Error::Model(format!(
-                        "{place}: parent index {p} must refer to an earlier body"
-                    )));
-                }
+            if let Some(p) = b.parent
+                && p >= i
+            {
+                return Err(Error::Model(format!(
+                    "{place}: parent index {p} must refer to an earlier body"
+                )));
             }
             if bodies[..i].iter().any(|o| o.name == b.name) {
                 return Err(Error::Model(format!("{place}: duplicate body name")));

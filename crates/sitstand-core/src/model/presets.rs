@@ -44,6 +44,34 @@ pub const NARVAEZ_2017_UNCERTAINTY: ThreeLinkParams = ThreeLinkParams {
 };
 
 impl ThreeLinkParams {
+    /// The parameters of a three-link serial chain built like [`ThreeLinkParams::model`]
+    /// (revolute joints, links end to end, centres of mass on the link axes).
+    pub fn from_model(model: &Model) -> Result<Self> {
+        let b = &model.bodies;
+        let chain = b.len() == 3
+            && b.iter().enumerate().all(|(i, x)| {
+                x.joint == JointType::Revolute && x.parent == i.checked_sub(1) && x.com[1] == 0.0
+            })
+            && b[0].placement == Placement::ORIGIN
+            && (1..3).all(|i| {
+                b[i].placement.x == b[i - 1].length
+                    && b[i].placement.y == 0.0
+                    && b[i].placement.angle == 0.0
+            });
+        if !chain {
+            return Err(Error::Model(format!(
+                "`{}` is not seed 002's three-link chain (three revolute links end to end, centres of mass on the link axes)",
+                model.name
+            )));
+        }
+        Ok(ThreeLinkParams {
+            m: [b[0].mass, b[1].mass, b[2].mass],
+            i: [b[0].inertia, b[1].inertia, b[2].inertia],
+            l: [b[0].length, b[1].length, b[2].length],
+            lc: [b[0].com[0], b[1].com[0], b[2].com[0]],
+        })
+    }
+
     pub fn model(&self, name: &str) -> Result<Model> {
         let names = [("shank", "ankle"), ("thigh", "knee"), ("hat", "hip")];
         let links: Vec<ChainLink> = (0..3)

@@ -83,17 +83,16 @@ pub fn inverse_dynamics(human: &Human, motion: &Table, origin: &str) -> Result<T
     for (k, j) in names.iter().enumerate() {
         let given_v = motion.column(&format!("qd_{j}"));
         let given_a = motion.column(&format!("qdd_{j}"));
-        if given_v.is_none() || given_a.is_none() {
-            if let Some(i) =
+        if (given_v.is_none() || given_a.is_none())
+            && let Some(i) =
                 (1..rows).find(|&i| ((time[i] - time[i - 1]) - h).abs() > 1e-6 * h.max(1e-9))
-            {
-                return Err(Error::input(
-                    format!("{origin}:{}", i + 2),
-                    format!(
-                        "time steps are not uniform: differentiating `q_{j}` needs a uniform grid (or give `qd_{j}` and `qdd_{j}`)"
-                    ),
-                ));
-            }
+        {
+            return Err(Error::input(
+                format!("{origin}:{}", i + 2),
+                format!(
+                    "time steps are not uniform: differentiating `q_{j}` needs a uniform grid (or give `qd_{j}` and `qdd_{j}`)"
+                ),
+            ));
         }
         let (d1, d2) = differentiate(&q[k], h);
         qd.push(given_v.unwrap_or(d1));

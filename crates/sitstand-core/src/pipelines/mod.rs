@@ -1,6 +1,7 @@
 //! Pipelines: one per method, thin, each turning a [`Scenario`] into a [`RunResult`].
 
 pub mod inverse_dynamics;
+pub mod orthosis;
 pub mod simulate;
 
 use crate::error::{Error, Result};
@@ -34,6 +35,8 @@ impl Status {
 }
 
 /// `summary.json`: fixed keys that scripts can rely on, and a free `metrics` object.
+/// It holds only what the scenario determines, so the same scenario gives the same
+/// bytes; wall-clock times go to `timing.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
     pub scenario: String,
@@ -41,11 +44,16 @@ pub struct Summary {
     pub status: Status,
     pub objective: Option<f64>,
     pub iterations: usize,
+    /// Wall-clock time of the whole run (s); written to `timing.json`.
+    #[serde(skip)]
     pub solve_seconds: f64,
     /// Why the run did not succeed, if it did not.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
     pub metrics: serde_json::Map<String, serde_json::Value>,
+    /// Further wall-clock times of the run's parts (s); written to `timing.json`.
+    #[serde(skip)]
+    pub timing: serde_json::Map<String, serde_json::Value>,
 }
 
 /// What a pipeline returns.
@@ -54,12 +62,32 @@ pub struct RunResult {
     pub summary: Summary,
     /// The trajectory; `None` when the run failed before producing one.
     pub trajectory: Option<Table>,
+    /// Further tables, by file name (for example `ensemble.csv`).
+    pub extra: Vec<(String, Table)>,
 }
+
+/// Progress of a long pipeline (independent runs), for a progress bar. Must be `Sync`:
+/// runs report from rayon's threads.
+pub trait Progress: Sync {
+    fn start(&self, _total: u64, _what: &str) {}
+    fn advance(&self) {}
+    fn finish(&self) {}
+}
+
+/// Reports nothing.
+pub struct Silent;
+impl Progress for Silent {}
 
 /// Run a scenario with the pipeline its `method` names.
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
+    run_with_progress(scenario, &Silent)
+}
+
+/// [`run`], reporting progress.
+pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     match scenario.method.as_str() {
         "simulate" => simulate::run(scenario),
+        "orthosis" => orthosis::run(scenario, progress),
         m => Err(Error::input(
             scenario.path.display().to_string(),
             format!("unknown method `{m}`"),
@@ -68,25 +96,38 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
 }
 
 /// Write `model.json`, `trajectory.csv` (only for a successful run; a failed one
-/// writes `trajectory.failed.csv` so it is never mistaken for an answer) and,
-/// last, `summary.json`.
+/// writes `trajectory.failed.csv` so it is never mistaken for an answer), the extra
+/// tables, `timing.json` and, last, `summary.json`. Every file is written atomically.
 pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let model = serde_json::to_string_pretty(&scenario.human.model.to_json()).expect("model JSON");
-    write_atomic(&dir.join("model.json"), model.as_bytes())?;
-    let ok = result.summary.status.is_success();
     let (good, bad) = (
         dir.join("trajectory.csv"),
         dir.join("trajectory.failed.csv"),
     );
-    for stale in [&good, &bad] {
+    // files of an earlier run in the same folder must not pass for this run's; the
+    // summary goes first, since its presence says the folder is complete
+    let others = ["summary.json", "timing.json", "ensemble.csv"].map(|f| dir.join(f));
+    for stale in others.iter().chain([&good, &bad]) {
         if stale.exists() {
             std::fs::remove_file(stale).map_err(|e| Error::io(stale, e))?;
         }
     }
+    let model = serde_json::to_string_pretty(&scenario.human.model.to_json()).expect("model JSON");
+    write_atomic(&dir.join("model.json"), model.as_bytes())?;
+    let ok = result.summary.status.is_success();
     if let Some(t) = &result.trajectory {
         write_atomic(if ok { &good } else { &bad }, t.to_csv().as_bytes())?;
     }
+    for (name, t) in &result.extra {
+        write_atomic(&dir.join(name), t.to_csv().as_bytes())?;
+    }
+    let mut timing = result.summary.timing.clone();
+    timing.insert(
+        "solve_seconds".into(),
+        serde_json::json!(result.summary.solve_seconds),
+    );
+    let timing = serde_json::to_string_pretty(&timing).expect("timing JSON");
+    write_atomic(&dir.join("timing.json"), timing.as_bytes())?;
     let summary = serde_json::to_string_pretty(&result.summary).expect("summary JSON");
     write_atomic(&dir.join("summary.json"), summary.as_bytes())
 }

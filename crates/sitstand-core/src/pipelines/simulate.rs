@@ -196,7 +196,9 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
             solve_seconds: seconds,
             message,
             metrics,
+            timing: serde_json::Map::new(),
         },
         trajectory: Some(table),
+        extra: vec![],
     })
 }

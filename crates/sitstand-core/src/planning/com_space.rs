@@ -17,7 +17,8 @@
 
 use crate::dynamics::{self, Data};
 use crate::error::{Error, Result};
-use crate::model::{JointType, Model};
+use crate::model::Model;
+use crate::model::presets::ThreeLinkParams;
 
 /// Joint angles, rates and accelerations of the three-link chain.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,31 +42,13 @@ impl ComSpaceMap {
     /// `model` must be a serial chain of three revolute joints with centres of mass on
     /// the link axes, hinged at the world origin (seed 002's model).
     pub fn new(model: &Model) -> Result<Self> {
-        let b = &model.bodies;
-        let serial = b.len() == 3
-            && b.iter()
-                .enumerate()
-                .all(|(i, x)| x.joint == JointType::Revolute && x.parent == i.checked_sub(1))
-            && b.iter().all(|x| x.com[1] == 0.0)
-            && b[0].placement.x == 0.0
-            && b[0].placement.y == 0.0
-            && b[0].placement.angle == 0.0
-            && (1..3).all(|i| {
-                b[i].placement.x == b[i - 1].length
-                    && b[i].placement.y == 0.0
-                    && b[i].placement.angle == 0.0
-            });
-        if !serial {
-            return Err(Error::Model(format!(
-                "CoM-space planning needs seed 002's three-link chain (three revolute links in series, CoMs on the link axes); `{}` is not one",
-                model.name
-            )));
-        }
-        let (m, l, lc) = (
-            [b[0].mass, b[1].mass, b[2].mass],
-            [b[0].length, b[1].length],
-            [b[0].com[0], b[1].com[0], b[2].com[0]],
-        );
+        let p = ThreeLinkParams::from_model(model).map_err(|e| {
+            Error::Model(format!(
+                "CoM-space planning: {}",
+                e.to_string().trim_start_matches("model: ")
+            ))
+        })?;
+        let (m, l, lc) = (p.m, p.l, p.lc);
         let k0 = 1.0 / (m[0] + m[1] + m[2]);
         let k = [
             k0,
@@ -179,11 +162,13 @@ impl ComSpaceMap {
 
 /// The rest-to-rest cubic of seed 002, `Φ(t, t_f) = 3 (t/t_f)² − 2 (t/t_f)³`, with its
 /// first and second time derivatives; clamped to 0 before the start and 1 after the end.
+/// At `t = 0` and `t = t_f` the acceleration is the one-sided limit inside the
+/// movement (`±6/t_f²`), the value an integrator stage at those instants needs.
 pub fn rest_to_rest_cubic(t: f64, tf: f64) -> (f64, f64, f64) {
-    if t <= 0.0 {
+    if t < 0.0 {
         return (0.0, 0.0, 0.0);
     }
-    if t >= tf {
+    if t > tf {
         return (1.0, 0.0, 0.0);
     }
     let s = t / tf;
@@ -192,4 +177,67 @@ pub fn rest_to_rest_cubic(t: f64, tf: f64) -> (f64, f64, f64) {
         (6.0 * s - 6.0 * s * s) / tf,
         (6.0 - 12.0 * s) / (tf * tf),
     )
+}
+
+/// The minimum-jerk rest-to-rest quintic `10 s³ − 15 s⁴ + 6 s⁵`, `s = t/t_f`, with its
+/// first and second time derivatives (zero velocity and acceleration at both ends).
+pub fn rest_to_rest_quintic(t: f64, tf: f64) -> (f64, f64, f64) {
+    if t < 0.0 {
+        return (0.0, 0.0, 0.0);
+    }
+    if t > tf {
+        return (1.0, 0.0, 0.0);
+    }
+    let s = t / tf;
+    let s2 = s * s;
+    (
+        s2 * s * (10.0 - 15.0 * s + 6.0 * s2),
+        30.0 * s2 * (1.0 - 2.0 * s + s2) / tf,
+        60.0 * s * (1.0 - 3.0 * s + 2.0 * s2) / (tf * tf),
+    )
+}
+
+/// The time law `Φ(t, t_f)` of a rest-to-rest reference.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Profile {
+    /// `3 s² − 2 s³`: the report's choice (zero velocity at both ends).
+    #[default]
+    Cubic,
+    /// `10 s³ − 15 s⁴ + 6 s⁵`: zero velocity and acceleration at both ends.
+    Quintic,
+}
+
+impl Profile {
+    pub fn eval(self, t: f64, tf: f64) -> (f64, f64, f64) {
+        match self {
+            Profile::Cubic => rest_to_rest_cubic(t, tf),
+            Profile::Quintic => rest_to_rest_quintic(t, tf),
+        }
+    }
+}
+
+/// `z̄(t) = z₀ + Φ(t, t_f) (z_f − z₀)` and its derivatives (the report's eq. for z̄).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ComReference {
+    pub z0: [f64; 3],
+    pub zf: [f64; 3],
+    pub tf: f64,
+    pub profile: Profile,
+}
+
+impl ComReference {
+    pub fn at(&self, t: f64) -> ([f64; 3], [f64; 3], [f64; 3]) {
+        let (p, pd, pdd) = self.profile.eval(t, self.tf);
+        let mut z = [0.0; 3];
+        let mut zd = [0.0; 3];
+        let mut zdd = [0.0; 3];
+        for i in 0..3 {
+            let d = self.zf[i] - self.z0[i];
+            z[i] = self.z0[i] + p * d;
+            zd[i] = pd * d;
+            zdd[i] = pdd * d;
+        }
+        (z, zd, zdd)
+    }
 }

@@ -1,0 +1,5 @@
+//! Numerical solvers. They know nothing of people: matrices and functions in,
+//! solutions and a status out.
+
+pub mod qp;
+pub mod riccati;

@@ -1,0 +1,188 @@
+//! The continuous-time algebraic Riccati equation and LQR gains,
+//!
+//! ```text
+//! Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q = 0,     K = R⁻¹ Bᵀ X,
+//! ```
+//!
+//! for any stabilisable and detectable `(A, B, Q, R)`, by the matrix sign function of
+//! the Hamiltonian `[A, −B R⁻¹ Bᵀ; −Q, −Aᵀ]` (Roberts 1971; Byers' determinant
+//! scaling), then Newton-Kleinman refinement (each step a Lyapunov equation, solved
+//! through its Kronecker form, which is fine for the handful of states this is for).
+
+use crate::error::{Error, Result};
+use nalgebra::DMatrix;
+
+/// A stabilising solution of the CARE.
+#[derive(Clone, Debug)]
+pub struct CareSolution {
+    /// The symmetric solution `X`.
+    pub x: DMatrix<f64>,
+    /// The optimal gain `K = R⁻¹ Bᵀ X` (the control is `u = −K x`).
+    pub k: DMatrix<f64>,
+    /// Largest absolute entry of the Riccati residual.
+    pub residual: f64,
+    /// Sign-function iterations plus Newton refinements.
+    pub iterations: usize,
+    /// Largest real part of the closed-loop eigenvalues (negative: stable).
+    pub closed_loop_abscissa: f64,
+}
+
+/// Solve the CARE. Errors if the dimensions disagree, `R` is not positive definite,
+/// or no stabilising solution exists (the Hamiltonian has imaginary-axis eigenvalues).
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<CareSolution> {
+    let n = a.nrows();
+    let m = b.ncols();
+    if a.ncols() != n || b.nrows() != n || q.shape() != (n, n) || r.shape() != (m, m) {
+        return Err(Error::Numerical(format!(
+            "CARE: inconsistent sizes A {:?}, B {:?}, Q {:?}, R {:?}",
+            a.shape(),
+            b.shape(),
+            q.shape(),
+            r.shape()
+        )));
+    }
+    let finite = |x: &DMatrix<f64>| x.iter().all(|v| v.is_finite());
+    if !(finite(a) && finite(b) && finite(q) && finite(r)) {
+        return Err(Error::Numerical(
+            "CARE: a matrix has a non-finite entry".into(),
+        ));
+    }
+    let r_chol = r
+        .clone()
+        .cholesky()
+        .ok_or_else(|| Error::Numerical("CARE: R is not positive definite".into()))?;
+    let rinv_bt = r_chol.solve(&b.transpose());
+    let g = b * &rinv_bt;
+
+    // Hamiltonian and its sign
+    let mut z = DMatrix::zeros(2 * n, 2 * n);
+    z.view_mut((0, 0), (n, n)).copy_from(a);
+    z.view_mut((0, n), (n, n)).copy_from(&(-&g));
+    z.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    z.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let mut iterations = 0;
+    let mut converged = false;
+    for _ in 0..100 {
+        iterations += 1;
+        let lu = z.clone().lu();
+        let det = lu.determinant();
+        let zinv = lu
+            .try_inverse()
+            .ok_or_else(|| no_solution("the Hamiltonian is singular"))?;
+        let c = if det.is_finite() && det != 0.0 {
+            det.abs().powf(1.0 / (2 * n) as f64)
+        } else {
+            1.0
+        };
+        let next = (&z / c + &zinv * c) * 0.5;
+        let change = (&next - &z).abs().max();
+        let size = next.abs().max();
+        z = next;
+        if !size.is_finite() {
+            return Err(no_solution("the sign iteration diverged"));
+        }
+        if change <= 1e-13 * size {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(no_solution("the sign iteration did not converge"));
+    }
+    // [W12; W22 + I] X = −[W11 + I; W21], in the least-squares sense
+    let eye = DMatrix::<f64>::identity(n, n);
+    let mut lhs = DMatrix::zeros(2 * n, n);
+    lhs.view_mut((0, 0), (n, n))
+        .copy_from(&z.view((0, n), (n, n)));
+    lhs.view_mut((n, 0), (n, n))
+        .copy_from(&(z.view((n, n), (n, n)) + &eye));
+    let mut rhs = DMatrix::zeros(2 * n, n);
+    rhs.view_mut((0, 0), (n, n))
+        .copy_from(&(-(z.view((0, 0), (n, n)) + &eye)));
+    rhs.view_mut((n, 0), (n, n))
+        .copy_from(&(-z.view((n, 0), (n, n))));
+    let x = lhs
+        .clone()
+        .svd(true, true)
+        .solve(&rhs, 1e-12)
+        .map_err(no_solution)?;
+    let mut x = (&x + x.transpose()) * 0.5;
+
+    // Newton-Kleinman: (A − G X)ᵀ X⁺ + X⁺ (A − G X) = −(Q + X G X)
+    for _ in 0..3 {
+        let ac = a - &g * &x;
+        let rhs = -(q + &x * &g * &x);
+        let Some(xn) = lyapunov(&ac, &rhs) else { break };
+        iterations += 1;
+        let xn = (&xn + xn.transpose()) * 0.5;
+        let done = (&xn - &x).abs().max() <= 1e-15 * xn.abs().max().max(1.0);
+        x = xn;
+        if done {
+            break;
+        }
+    }
+    let residual = (a.transpose() * &x + &x * a - &x * &g * &x + q).abs().max();
+    let k = &rinv_bt * &x;
+    let closed_loop_abscissa = (a - b * &k)
+        .complex_eigenvalues()
+        .iter()
+        .map(|e| e.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !(closed_loop_abscissa < 0.0) {
+        return Err(no_solution(format!(
+            "the solution is not stabilising (closed-loop abscissa {closed_loop_abscissa:.3e})"
+        )));
+    }
+    Ok(CareSolution {
+        x,
+        k,
+        residual,
+        iterations,
+        closed_loop_abscissa,
+    })
+}
+
+/// `Aᵀ X + X A = C` through `(I ⊗ Aᵀ + Aᵀ ⊗ I) vec X = vec C`.
+fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    let at = a.transpose();
+    let eye = DMatrix::<f64>::identity(n, n);
+    let big = eye.kronecker(&at) + at.kronecker(&eye);
+    let vec_c = DMatrix::from_column_slice(n * n, 1, c.as_slice());
+    let v = big.lu().solve(&vec_c)?;
+    Some(DMatrix::from_column_slice(n, n, v.as_slice()))
+}
+
+fn no_solution(why: impl std::fmt::Display) -> Error {
+    Error::Numerical(format!("CARE: no stabilising solution: {why}"))
+}
+
+/// LQR gains for `n` decoupled double integrators `ë = v` with state `[e; ė]`,
+/// weights `Q = q I₂ₙ` and `R = r Iₙ`, through the general [`care`]: returns
+/// `(Kp, Kd)`, `n × n` each, with `v = −Kp e − Kd ė`.
+pub fn double_integrator_lqr(
+    n: usize,
+    q: f64,
+    r: f64,
+) -> Result<(DMatrix<f64>, DMatrix<f64>, CareSolution)> {
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    a.view_mut((0, n), (n, n))
+        .copy_from(&DMatrix::identity(n, n));
+    let mut b = DMatrix::zeros(2 * n, n);
+    b.view_mut((n, 0), (n, n))
+        .copy_from(&DMatrix::identity(n, n));
+    let s = care(
+        &a,
+        &b,
+        &(DMatrix::identity(2 * n, 2 * n) * q),
+        &(DMatrix::identity(n, n) * r),
+    )?;
+    let kp = s.k.view((0, 0), (n, n)).into_owned();
+    let kd = s.k.view((0, n), (n, n)).into_owned();
+    Ok((kp, kd, s))
+}
