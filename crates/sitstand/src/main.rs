@@ -5,7 +5,7 @@
 //! solver not converged); 2 bad input or an I/O error.
 
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sitstand_core::io::csv::Table;
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::io::{read_text, write_atomic};
@@ -64,25 +64,32 @@ enum Command {
     Presets,
 }
 
-/// A terminal progress bar for long pipelines (the Monte Carlo ensemble).
-struct Bar(ProgressBar);
+/// A terminal progress bar for long pipelines (the Monte Carlo ensemble); drawn
+/// only on a terminal (indicatif hides it otherwise) and never with `--quiet`.
+struct Bar {
+    bar: ProgressBar,
+    quiet: bool,
+}
 
 impl pipelines::Progress for Bar {
     fn start(&self, total: u64, what: &str) {
-        self.0.set_style(
+        self.bar.set_style(
             ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed})")
                 .expect("progress template")
                 .progress_chars("=> "),
         );
-        self.0.set_length(total);
-        self.0.set_position(0);
-        self.0.set_message(what.to_string());
+        self.bar.set_length(total);
+        self.bar.set_position(0);
+        self.bar.set_message(what.to_string());
+        if !self.quiet {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
     }
     fn advance(&self) {
-        self.0.inc(1);
+        self.bar.inc(1);
     }
     fn finish(&self) {
-        self.0.finish_and_clear();
+        self.bar.finish_and_clear();
     }
 }
 
@@ -121,11 +128,10 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                     sc.name, sc.method, sc.human.model.name, sc.human.model.nq
                 );
             }
-            let bar = Bar(if quiet {
-                ProgressBar::hidden()
-            } else {
-                ProgressBar::new(0) // hidden by indicatif when stderr is not a terminal
-            });
+            let bar = Bar {
+                bar: ProgressBar::hidden(),
+                quiet,
+            };
             let result = pipelines::run_with_progress(&sc, &bar)?;
             pipelines::write_outputs(&dir, &sc, &result)?;
             let s = &result.summary;
