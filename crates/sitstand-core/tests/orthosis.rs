@@ -113,8 +113,8 @@ fn parameter_error_leaves_the_predicted_steady_state_error() {
         hold_steps: None,
         record_every: Some(100),
         final_tolerance: 0.05,
-        heel_x: -0.05,
-        toe_x: 0.2,
+        heel_x: 0.05,
+        toe_x: -0.2,
     };
     let rec = orthosis::closed_loop(&plant, &ctrl, &plan, &cfg);
     assert_eq!(rec.outcome, Outcome::Completed);

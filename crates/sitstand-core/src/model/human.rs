@@ -37,14 +37,22 @@ impl SegmentSet {
     ];
 }
 
-/// Geometry of the foot on the floor, relative to the ankle joint centre.
+/// Geometry of the foot on the floor, relative to the ankle joint centre. The
+/// person faces −x (see docs/models.md), so the toes lie at −x and the heel at +x.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct FootGeometry {
     /// Height of the ankle above the floor (the floor is `y = −ankle_height`).
     pub ankle_height: f64,
-    /// Heel and toe tip, x relative to the ankle: the base of support.
+    /// Heel (behind the ankle, x > 0) and toe tip (in front, x < 0): the base of support.
     pub heel_x: f64,
     pub toe_x: f64,
+}
+
+impl FootGeometry {
+    /// The base of support along x, `(front, back) = (toe_x, heel_x)`, lower first.
+    pub fn support(&self) -> (f64, f64) {
+        (self.toe_x.min(self.heel_x), self.toe_x.max(self.heel_x))
+    }
 }
 
 /// A human model with its foot geometry.
@@ -174,8 +182,8 @@ pub fn build(mass: f64, height: f64, sex: Sex, set: SegmentSet) -> Result<Human>
     let h_a = a.ankle_height();
     let foot_geom = FootGeometry {
         ankle_height: h_a,
-        heel_x: -HEEL_FRACTION * foot.length,
-        toe_x: (1.0 - HEEL_FRACTION) * foot.length,
+        heel_x: HEEL_FRACTION * foot.length,
+        toe_x: -(1.0 - HEEL_FRACTION) * foot.length,
     };
     let name = format!("{:?}_{:?}_{mass}kg_{height}m", set, sex).to_lowercase();
     let chain = serial_chain(&name, Placement::ORIGIN, &links)?;
@@ -189,7 +197,7 @@ pub fn build(mass: f64, height: f64, sex: Sex, set: SegmentSet) -> Result<Human>
             length: foot.length,
             mass: 2.0 * foot.mass,
             // centre of mass 44 % (male) of heel-to-toe from the heel, half-way down to the floor
-            com: [foot_geom.heel_x + foot.com, -0.5 * h_a],
+            com: [foot_geom.heel_x - foot.com, -0.5 * h_a],
             inertia: 2.0 * foot.i_sagittal,
         };
         with_root(&name, foot_body, chain)?

@@ -123,8 +123,8 @@ pub fn by_name(name: &str) -> Result<Human> {
         let f = a.segment("foot");
         FootGeometry {
             ankle_height: a.ankle_height(),
-            heel_x: -HEEL_FRACTION * f.length,
-            toe_x: (1.0 - HEEL_FRACTION) * f.length,
+            heel_x: HEEL_FRACTION * f.length,
+            toe_x: -(1.0 - HEEL_FRACTION) * f.length,
         }
     };
     match name {
@@ -181,7 +181,7 @@ fn geravand_s1() -> Result<Human> {
     let chain = serial_chain("geravand2016_s1", Placement::ORIGIN, &links)?;
     let a = Anthropometry::new(74.0, 1.72, Sex::Male);
     let foot_len = a.segment("foot").length;
-    let heel_x = -HEEL_FRACTION * foot_len;
+    let heel_x = HEEL_FRACTION * foot_len;
     let foot = Body {
         name: "foot".into(),
         joint_name: "ground".into(),
@@ -190,7 +190,7 @@ fn geravand_s1() -> Result<Human> {
         placement: Placement::ORIGIN,
         length: foot_len,
         mass: 2.0 * foot_half_mass,
-        com: [heel_x + cog[0], -ankle_height + cog[1]],
+        com: [heel_x - cog[0], -ankle_height + cog[1]],
         inertia: 2.0 * a.segment("foot").i_sagittal,
     };
     Ok(Human {
@@ -198,7 +198,7 @@ fn geravand_s1() -> Result<Human> {
         foot: FootGeometry {
             ankle_height,
             heel_x,
-            toe_x: heel_x + foot_len,
+            toe_x: heel_x - foot_len,
         },
         source: "seed 003 (Geravand et al.), Table 1 subject S1, half-body values doubled".into(),
     })

@@ -148,9 +148,9 @@ pub struct RunMetrics {
 pub struct Failures {
     pub qp_infeasible: bool,
     pub numerical_failure: bool,
-    /// The CoM ends behind the heel.
+    /// The CoM ends behind the heel (x > heel_x: the person faces −x).
     pub sit_back: bool,
-    /// The CoM ends in front of the toes.
+    /// The CoM ends in front of the toes (x < toe_x).
     pub step: bool,
     /// θ₂ > 0 at some time.
     pub hyperextension: bool,
@@ -328,8 +328,8 @@ pub fn closed_loop(
     let failures = Failures {
         qp_infeasible: matches!(outcome, Outcome::QpInfeasible { .. }),
         numerical_failure: matches!(outcome, Outcome::NumericalFailure { .. }),
-        sit_back: outcome == Outcome::Completed && m.final_com_x < cfg.heel_x,
-        step: outcome == Outcome::Completed && m.final_com_x > cfg.toe_x,
+        sit_back: outcome == Outcome::Completed && m.final_com_x > cfg.heel_x,
+        step: outcome == Outcome::Completed && m.final_com_x < cfg.toe_x,
         hyperextension: m.max_theta2 > 0.0,
         not_near_final: outcome != Outcome::Completed || m.final_angle_error > cfg.final_tolerance,
     };

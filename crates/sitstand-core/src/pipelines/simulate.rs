@@ -179,9 +179,8 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
         .collect();
     metrics.insert("peak_abs_tau_Nm".into(), json!(peak));
     if zmp_lo.is_finite() {
-        let exc = (human.foot.heel_x - zmp_lo)
-            .max(zmp_hi - human.foot.toe_x)
-            .max(0.0);
+        let (front, back) = human.foot.support();
+        let exc = (front - zmp_lo).max(zmp_hi - back).max(0.0);
         metrics.insert("zmp_range_m".into(), json!([zmp_lo, zmp_hi]));
         metrics.insert("zmp_excursion_m".into(), json!(exc));
     }
