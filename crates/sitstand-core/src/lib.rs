@@ -37,6 +37,7 @@ pub mod io;
 pub mod model;
 pub mod pipelines;
 pub mod planning;
+pub mod problems;
 pub mod sampling;
 pub mod scalar;
 pub mod solvers;

@@ -1,5 +1,6 @@
 //! Pipelines: one per method, thin, each turning a [`Scenario`] into a [`RunResult`].
 
+pub mod ddp;
 pub mod inverse_dynamics;
 pub mod orthosis;
 pub mod simulate;
@@ -88,6 +89,7 @@ pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result
     match scenario.method.as_str() {
         "simulate" => simulate::run(scenario),
         "orthosis" => orthosis::run(scenario, progress),
+        "ddp" => ddp::run(scenario),
         m => Err(Error::input(
             scenario.path.display().to_string(),
             format!("unknown method `{m}`"),
@@ -106,7 +108,7 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
     );
     // files of an earlier run in the same folder must not pass for this run's; the
     // summary goes first, since its presence says the folder is complete
-    let others = ["summary.json", "timing.json", "ensemble.csv"].map(|f| dir.join(f));
+    let others = ["summary.json", "timing.json", "ensemble.csv", "gains.csv"].map(|f| dir.join(f));
     for stale in others.iter().chain([&good, &bad]) {
         if stale.exists() {
             std::fs::remove_file(stale).map_err(|e| Error::io(stale, e))?;

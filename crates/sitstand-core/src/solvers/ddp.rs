@@ -26,7 +26,7 @@ type D = DualSVec64<W>;
 /// (`x_0` given), controls `u_0..u_{N−1}`.
 pub trait OptimalControlProblem: Sync {
     /// Scratch space of the problem's functions, one per thread and scalar type.
-    type Scratch<T: Scalar>: Send;
+    type Scratch<T: Scalar>;
     fn scratch<T: Scalar>(&self) -> Self::Scratch<T>;
     fn state_dim(&self) -> usize;
     fn control_dim(&self) -> usize;
@@ -50,6 +50,20 @@ pub trait OptimalControlProblem: Sync {
     /// Running residuals at knot `k < N`: the cost there is `Σ wᵢ rᵢ²`.
     fn running<T: Scalar>(&self, s: &mut Self::Scratch<T>, k: usize, x: &[T], u: &[T], r: &mut [T]);
     fn running_weights(&self, k: usize, w: &mut [f64]);
+    /// `dynamics` then `running` at the same knot; a problem may override it to share
+    /// work between the two (a forward dynamics, say).
+    fn dynamics_and_running<T: Scalar>(
+        &self,
+        s: &mut Self::Scratch<T>,
+        k: usize,
+        x: &[T],
+        u: &[T],
+        next: &mut [T],
+        r: &mut [T],
+    ) {
+        self.dynamics(s, k, x, u, next);
+        self.running(s, k, x, u, r);
+    }
     fn terminal<T: Scalar>(&self, s: &mut Self::Scratch<T>, x: &[T], r: &mut [T]);
     fn terminal_weights(&self, w: &mut [f64]);
     fn constraints<T: Scalar>(&self, _s: &mut Self::Scratch<T>, _k: usize, _x: &[T], _g: &mut [T]) {
@@ -96,6 +110,9 @@ pub struct DdpSettings {
     pub penalty_max: f64,
     pub max_outer_iterations: usize,
     pub constraint_tolerance: f64,
+    /// Cost tolerance of the inner solves while the constraints are still violated
+    /// (ALTRO's looser intermediate tolerance).
+    pub intermediate_cost_tolerance: f64,
     /// Differentiate the knots in parallel (rayon).
     pub parallel: bool,
 }
@@ -117,6 +134,7 @@ impl Default for DdpSettings {
             penalty_max: 1e9,
             max_outer_iterations: 12,
             constraint_tolerance: 1e-4,
+            intermediate_cost_tolerance: 1e-4,
             parallel: true,
         }
     }
@@ -301,6 +319,34 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         (total, aug)
     }
 
+    /// Terminal cost and augmented-Lagrangian terms of a trajectory.
+    fn final_and_constraint_cost(
+        &self,
+        s: &mut P::Scratch<f64>,
+        x: &[f64],
+        al: &Lagrangian,
+    ) -> (f64, f64) {
+        let (nx, p) = (self.nx, self.problem);
+        let mut r = vec![0.0; self.nt];
+        let mut w = vec![0.0; self.nt];
+        p.terminal(s, &x[self.n * nx..], &mut r);
+        p.terminal_weights(&mut w);
+        let fin = (0..self.nt).map(|i| w[i] * r[i] * r[i]).sum::<f64>();
+        let mut aug = 0.0;
+        if self.ng > 0 {
+            let mut g = vec![0.0; self.ng];
+            for k in 1..=self.n {
+                p.constraints(s, k, &x[k * nx..(k + 1) * nx], &mut g);
+                for i in 0..self.ng {
+                    let lam = al.lambda[k * self.ng + i];
+                    let a = (g[i] + lam / al.mu).max(0.0);
+                    aug += 0.5 * al.mu * a * a - lam * lam / (2.0 * al.mu);
+                }
+            }
+        }
+        (fin, aug)
+    }
+
     /// Largest constraint violation along a trajectory.
     pub fn violation(&self, x: &[f64]) -> f64 {
         if self.ng == 0 {
@@ -364,7 +410,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             }
             let width = W.min(nz - c0);
             if !terminal {
-                p.dynamics(&mut ds.s, k, &ds.x, &ds.u, &mut ds.next);
+                p.dynamics_and_running(&mut ds.s, k, &ds.x, &ds.u, &mut ds.next, &mut ds.r[..nres]);
                 for i in 0..nx {
                     for d in 0..width {
                         let z = c0 + d;
@@ -376,7 +422,6 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                         }
                     }
                 }
-                p.running(&mut ds.s, k, &ds.x, &ds.u, &mut ds.r[..nres]);
             } else {
                 p.terminal(&mut ds.s, &ds.x, &mut ds.r[..nres]);
             }
@@ -560,6 +605,8 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         let mut x_new = x.clone();
         let mut u_new = u.clone();
         let mut fs = self.problem.scratch::<f64>();
+        let mut rbuf = vec![0.0; self.nr];
+        let mut wbuf = vec![0.0; self.nr];
 
         'outer: while outer < set.max_outer_iterations.max(1) {
             outer += 1;
@@ -754,6 +801,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                 for &alpha in &set.line_search {
                     x_new[..nx].copy_from_slice(x0);
                     let mut finite = true;
+                    let mut running = 0.0;
                     for k in 0..n {
                         for i in 0..nu {
                             let mut v = u[k * nu + i] + alpha * kff[k * nu + i];
@@ -764,13 +812,18 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                             u_new[k * nu + i] = v.clamp(lo[k * nu + i], hi[k * nu + i]);
                         }
                         let (cur, rest) = x_new.split_at_mut((k + 1) * nx);
-                        self.problem.dynamics(
+                        self.problem.dynamics_and_running(
                             &mut fs,
                             k,
                             &cur[k * nx..],
                             &u_new[k * nu..(k + 1) * nu],
                             &mut rest[..nx],
+                            &mut rbuf,
                         );
+                        self.problem.running_weights(k, &mut wbuf);
+                        running += (0..self.nr)
+                            .map(|i| wbuf[i] * rbuf[i] * rbuf[i])
+                            .sum::<f64>();
                         if rest[..nx].iter().any(|v| !v.is_finite()) {
                             finite = false;
                             break;
@@ -779,8 +832,8 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                     if !finite {
                         continue;
                     }
-                    let (c, a) = self.cost(&x_new, &u_new, &al);
-                    let new_cost = c + a;
+                    let (c, a) = self.final_and_constraint_cost(&mut fs, &x_new, &al);
+                    let new_cost = running + c + a;
                     let expected = -(alpha * dv[0] + alpha * alpha * dv[1]);
                     let actual = cost - new_cost;
                     let ratio = if expected > 0.0 {
@@ -803,7 +856,12 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                         if rho < set.regularization_min {
                             rho = 0.0;
                         }
-                        if change.abs() < set.cost_tolerance * cost.abs().max(1.0) {
+                        let tol = if ng > 0 && self.violation(&x) > set.constraint_tolerance {
+                            set.intermediate_cost_tolerance
+                        } else {
+                            set.cost_tolerance
+                        };
+                        if change.abs() < tol * cost.abs().max(1.0) {
                             inner_converged = true;
                         }
                         break;

@@ -1,0 +1,637 @@
+//! Seed 003 end to end: sit-to-stand as optimal feedback control, solved by
+//! control-limited DDP, unassisted (healthy, elderly) and robot-assisted (maximal
+//! assist at the upper trunk, moderate assist at the hands), with the handle path a
+//! mobility-assistance robot must follow.
+
+use super::{RunResult, Status, Summary};
+use crate::dynamics::{self, Data, ExternalForce};
+use crate::error::{Error, Result};
+use crate::io::csv::Table;
+use crate::io::scenario::{DdpSpec, Scenario};
+use crate::model::Model;
+use crate::problems::sts::{Assist, StsProblem, Workspace};
+use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
+use serde_json::{Map, Value, json};
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// The weights of one column of seed 003's Table 2 (W2, W3, W4 per leg joint).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table2 {
+    pub zmp: f64,
+    pub smoothness: f64,
+    pub torque_change: f64,
+    pub effort: [f64; 3],
+    pub limits: f64,
+    /// W_f1 / w and W_f2 / w, with w the body weight in newtons.
+    pub final_com_per_newton: f64,
+    pub final_velocity_per_newton: f64,
+}
+
+/// Table 2 by column name.
+pub fn table2(preset: &str) -> Option<Table2> {
+    let (zmp, smoothness, effort) = match preset {
+        "healthy" => (188.9, 18.2, [15e-3, 2e-3, 0.5e-3]),
+        "unassisted_elderly" => (57.2, 1.012, [60e-3, 6e-3, 3e-3]),
+        "assisted_elderly" => (236.6, 26.21, [63e-3, 62e-3, 67e-3]),
+        _ => return None,
+    };
+    Some(Table2 {
+        zmp,
+        smoothness,
+        torque_change: 1e-3,
+        effort,
+        limits: 1e5,
+        final_com_per_newton: 1e5,
+        final_velocity_per_newton: 1e2,
+    })
+}
+
+/// Anatomical joint ranges (rad) in sitstand's coordinates (the person faces −x):
+/// ankle = shank angle from +x, 30° dorsiflexion (shank forward, 120°) to 20°
+/// plantarflexion (70°); knee 140° flexion (−140°) to straight (0); hip 20°
+/// extension (−20°) to 120° flexion; shoulder from 180° flexion (0) to 50°
+/// extension (230°); elbow 150° flexion (−150°) to straight (0).
+/// `restricted_ankle` (maximal assist: knees and feet held) narrows the ankle to
+/// 85°-125°.
+pub fn joint_range(joint: &str, restricted_ankle: bool) -> Option<(f64, f64)> {
+    let d = PI / 180.0;
+    Some(match joint {
+        "ankle" if restricted_ankle => (85.0 * d, 125.0 * d),
+        "ankle" => (70.0 * d, 120.0 * d),
+        "knee" => (-140.0 * d, 0.0),
+        "hip" => (-20.0 * d, 120.0 * d),
+        "shoulder" => (0.0, 230.0 * d),
+        "elbow" => (-150.0 * d, 0.0),
+        _ => return None,
+    })
+}
+
+/// The problem a scenario describes, with its start state and first guess.
+pub struct Setup {
+    pub problem: StsProblem,
+    pub x0: Vec<f64>,
+    pub u0: Vec<f64>,
+    pub q0: Vec<f64>,
+    pub stand: Vec<f64>,
+    pub body_weight: f64,
+}
+
+fn trunk_body(model: &Model) -> Option<usize> {
+    ["trunk", "head_trunk", "hat"]
+        .iter()
+        .find_map(|n| model.body(n))
+}
+
+pub fn setup(scenario: &Scenario) -> Result<Setup> {
+    let spec = scenario
+        .ddp
+        .as_ref()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
+    let model = scenario.human.model.clone();
+    let foot = scenario.human.foot;
+    let n = model.nq;
+    let names: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
+    let w_body = model.total_mass() * model.gravity;
+    let mut t2 = table2(&spec.weights).expect("validated preset");
+    let o = &spec.weight;
+    if let Some(v) = o.zmp {
+        t2.zmp = v;
+    }
+    if let Some(v) = o.smoothness {
+        t2.smoothness = v;
+    }
+    if let Some(v) = o.torque_change {
+        t2.torque_change = v;
+    }
+    if let Some(v) = &o.effort {
+        t2.effort = [v[0], v[1], v[2]];
+    }
+    if let Some(v) = o.limits {
+        t2.limits = v;
+    }
+    if let Some(v) = o.final_com_per_newton {
+        t2.final_com_per_newton = v;
+    }
+    if let Some(v) = o.final_velocity_per_newton {
+        t2.final_velocity_per_newton = v;
+    }
+    // per joint: ankle, knee, hip; the arm joints take the hip's weights
+    let per_joint = |leg: [f64; 3]| -> Vec<f64> { (0..n).map(|j| leg[j.min(2)]).collect() };
+    let restricted = spec.joint_limits == "restricted_ankle";
+    let mut q_min = vec![0.0; n];
+    let mut q_max = vec![0.0; n];
+    for (j, name) in names.iter().enumerate() {
+        let (lo, hi) = joint_range(name, restricted).ok_or_else(|| {
+            Error::input(
+                scenario.path.display().to_string(),
+                format!(
+                    "ddp: no anatomical range for joint `{name}`: give ddp.q_min and ddp.q_max"
+                ),
+            )
+        })?;
+        q_min[j] = spec.q_min.as_ref().map_or(lo, |v| v[j]);
+        q_max[j] = spec.q_max.as_ref().map_or(hi, |v| v[j]);
+    }
+    let stand: Vec<f64> = spec.stand.clone().unwrap_or_else(|| {
+        (0..n)
+            .map(|j| match names[j].as_str() {
+                "ankle" => FRAC_PI_2,
+                "shoulder" => PI,
+                _ => 0.0,
+            })
+            .collect()
+    });
+    let assist = match &spec.assist {
+        None => None,
+        Some(a) => {
+            let (body, point) = if a.at == "hands" {
+                let b = model.body("forearm").expect("validated");
+                (b, [model.bodies[b].length, 0.0])
+            } else {
+                let b = trunk_body(&model).ok_or_else(|| {
+                    Error::Model(
+                        "no trunk body (`trunk`, `head_trunk` or `hat`) for the assist".into(),
+                    )
+                })?;
+                let d = a.trunk_distance.unwrap_or(0.7 * model.bodies[b].length);
+                (b, [d, 0.0])
+            };
+            let arr = |v: &Option<Vec<f64>>, dflt: f64| {
+                v.as_ref().map_or([dflt; 3], |v| [v[0], v[1], v[2]])
+            };
+            Some(Assist {
+                body,
+                point,
+                weights: [a.weights[0], a.weights[1], a.weights[2]],
+                lower: arr(&a.lower, f64::NEG_INFINITY),
+                upper: arr(&a.upper, f64::INFINITY),
+            })
+        }
+    };
+    let (tau_min, tau_max) = match &spec.torque_limits {
+        Some(t) => (t.iter().map(|v| -v).collect(), t.clone()),
+        None => (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]),
+    };
+    let hard = spec
+        .hard_limits
+        .unwrap_or(spec.torque_limits.is_some() || spec.assist.is_some());
+    let (front, back) = foot.support();
+    let zmp_window = spec
+        .zmp_window
+        .as_ref()
+        .map_or([front, back], |v| [v[0], v[1]]);
+    let mut problem = StsProblem {
+        model,
+        dt: spec.dt,
+        knots: (spec.horizon / spec.dt).round() as usize,
+        integrator: spec.integrator,
+        smoothness: spec.smoothness,
+        ground_y: -foot.ankle_height,
+        zmp_window,
+        com_target: [0.0, 0.0],
+        w_zmp: t2.zmp,
+        w_smooth: vec![t2.smoothness; n],
+        w_torque_rate: vec![t2.torque_change; n],
+        w_effort: per_joint(t2.effort),
+        w_limits: t2.limits,
+        w_final_com: t2.final_com_per_newton * w_body,
+        w_final_velocity: t2.final_velocity_per_newton * w_body,
+        q_ref: stand.clone(),
+        w_q_ref: spec.regularise_q,
+        w_q_ref_final: spec.regularise_q_final,
+        w_tau_reg: spec.regularise_tau,
+        q_min,
+        q_max,
+        v_min: vec![-spec.speed_limit; n],
+        v_max: vec![spec.speed_limit; n],
+        hard_limits: hard,
+        tau_min,
+        tau_max,
+        penalise_first_torque_change: spec.first_torque == "gravity_compensation",
+        workspace: None,
+        assist,
+        min_vertical_force: 0.05 * w_body,
+    };
+    // the hands stay where the robot's handles can go (the paper's reachable box,
+    // 0 < x < 0.5 m, 0 < y < 0.6 m in the robot frame), 1 cm inside it
+    if let (Some(h), Some(a)) = (&spec.handles, &problem.assist)
+        && h.keep_in_workspace.unwrap_or(true)
+    {
+        let m = 0.01;
+        problem.workspace = Some(Workspace {
+            body: a.body,
+            point: a.point,
+            lower: [h.origin[0] + m, h.origin[1] - ROBOT_BOX[1] + m],
+            upper: [h.origin[0] + ROBOT_BOX[0] - m, h.origin[1] - m],
+        });
+    }
+    let mut s = problem.scratch::<f64>();
+    problem.com_target = match &spec.com_target {
+        Some(c) => [c[0], c[1]],
+        None => problem.com(&mut s, &stand),
+    };
+    let x0 = problem.initial_state(&spec.q0);
+    let u0 = problem.initial_controls(&spec.q0);
+    Ok(Setup {
+        problem,
+        x0,
+        u0,
+        q0: spec.q0.clone(),
+        stand,
+        body_weight: w_body,
+    })
+}
+
+/// Inverse kinematics of the robot's 2-DOF arm (seed 003, Sec. 4.2.1): handle at
+/// `(x, y)` in the robot frame (x toward the person, y down from the stretched
+/// upright position); returns `(θ₁, θ₂)` with the elbow on the `θ₂ ≥ 0` side.
+pub fn robot_arm_ik(x: f64, y: f64, l1: f64, l2: f64) -> Option<(f64, f64)> {
+    // relative to the arm's base, horizontal and vertical-up
+    let (a, b) = (x, l1 + l2 - y);
+    let c = (a * a + b * b - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+    if !(c.abs() <= 1.0) {
+        return None;
+    }
+    let t2 = c.acos();
+    let t1 = a.atan2(b) - (l2 * t2.sin()).atan2(l1 + l2 * t2.cos());
+    Some((t1, t2))
+}
+
+/// The handle path and its checks against the robot's limits.
+#[derive(Clone, Debug, Default)]
+pub struct HandleReport {
+    /// Per knot: handle position and velocity in the robot frame, arm angles (NaN if unreachable).
+    pub rows: Vec<[f64; 6]>,
+    pub outside_box: usize,
+    pub unreachable: usize,
+    pub joint_limit: usize,
+}
+
+/// Seed 003's limits: `0 < θ₁ < 49°`, `0 < θ₂ < 91°`, `0 < x < 0.5 m`, `0 < y < 0.6 m`.
+pub const ROBOT_THETA_MAX: [f64; 2] = [49.0 * PI / 180.0, 91.0 * PI / 180.0];
+pub const ROBOT_BOX: [f64; 2] = [0.5, 0.6];
+
+pub fn handle_report(hands: &[[f64; 4]], origin: [f64; 2], l: [f64; 2]) -> HandleReport {
+    let mut r = HandleReport::default();
+    for h in hands {
+        // robot frame: x toward the person (+x world: the robot stands at −x facing +x), y down
+        let (x, y) = (h[0] - origin[0], origin[1] - h[1]);
+        let (vx, vy) = (h[2], -h[3]);
+        let ik = robot_arm_ik(x, y, l[0], l[1]);
+        if !(x > 0.0 && x < ROBOT_BOX[0] && y > 0.0 && y < ROBOT_BOX[1]) {
+            r.outside_box += 1;
+        }
+        let (t1, t2) = match ik {
+            Some(t) => t,
+            None => {
+                r.unreachable += 1;
+                (f64::NAN, f64::NAN)
+            }
+        };
+        if ik.is_some()
+            && !((0.0..=ROBOT_THETA_MAX[0]).contains(&t1)
+                && (0.0..=ROBOT_THETA_MAX[1]).contains(&t2))
+        {
+            r.joint_limit += 1;
+        }
+        r.rows.push([x, y, vx, vy, t1, t2]);
+    }
+    r
+}
+
+fn status_of(s: &DdpStatus) -> (Status, Option<String>) {
+    match s {
+        DdpStatus::Converged => (Status::Converged, None),
+        DdpStatus::IterationLimit => (
+            Status::IterationLimit,
+            Some("DDP reached its iteration limit before converging".into()),
+        ),
+        DdpStatus::ConstraintsUnmet { violation } => (
+            Status::Infeasible,
+            Some(format!(
+                "the joint limits cannot be met: largest violation {violation:.3e} after the augmented-Lagrangian loop"
+            )),
+        ),
+        DdpStatus::NumericalFailure(why) => (Status::NumericalFailure, Some(why.clone())),
+    }
+}
+
+/// Everything a run reports, from a solution.
+pub struct Report {
+    pub table: Table,
+    pub gains: Table,
+    pub metrics: Map<String, Value>,
+    pub task_achieved: bool,
+    pub final_com_error: f64,
+}
+
+pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
+    let p = &setup.problem;
+    let model = &p.model;
+    let n = p.nq();
+    let nx = p.state_dim();
+    let nu = p.control_dim();
+    let names = model.joint_names();
+    let mut cols = vec!["time".to_string()];
+    for pre in ["q", "qd", "qdd", "tau"] {
+        cols.extend(names.iter().map(|j| format!("{pre}_{j}")));
+    }
+    cols.extend(["com_x", "com_y", "zmp_x", "grf_x", "grf_y"].map(String::from));
+    let assisted = p.assist.is_some();
+    if assisted {
+        cols.extend(
+            [
+                "assist_fx",
+                "assist_fy",
+                "assist_mz",
+                "assist_point_x",
+                "assist_point_y",
+            ]
+            .map(String::from),
+        );
+    }
+    let handles = spec.handles.as_ref();
+    if handles.is_some() {
+        cols.extend(
+            [
+                "handle_x",
+                "handle_y",
+                "handle_vx",
+                "handle_vy",
+                "robot_theta1",
+                "robot_theta2",
+            ]
+            .map(String::from),
+        );
+    }
+    let mut table = Table::new(cols);
+    let mut data = Data::new(model);
+    let mut s = p.scratch::<f64>();
+    let mut zmp_lo = f64::INFINITY;
+    let mut zmp_hi = f64::NEG_INFINITY;
+    let mut peak_tau = vec![0.0f64; n];
+    let (mut peak_force, mut impulse) = (0.0f64, 0.0);
+    let mut limit_excess = 0.0f64;
+    let mut hand_path = vec![];
+    let mut rows = vec![];
+    for k in 0..=p.knots {
+        let x = sol.state(k, nx);
+        let u = sol.control(k.min(p.knots - 1), nu);
+        let (q, v) = (&x[..n], &x[n..2 * n]);
+        let f = p.assist.as_ref().map(|a| ExternalForce {
+            body: a.body,
+            point: a.point,
+            force: [u[n], u[n + 1]],
+            moment: u[n + 2],
+        });
+        let fext: Vec<ExternalForce<f64>> = f.into_iter().collect();
+        let qdd = dynamics::forward_dynamics(model, &mut data, q, v, &u[..n], &fext)
+            .map(|a| a.to_vec())
+            .unwrap_or(vec![f64::NAN; n]);
+        dynamics::rnea_with_fext(model, &mut data, q, v, &qdd, &fext);
+        let g = dynamics::ground_reaction(model, &data);
+        let zmp = dynamics::zmp(model, &data, p.ground_y).unwrap_or(f64::NAN);
+        if zmp.is_finite() {
+            zmp_lo = zmp_lo.min(zmp);
+            zmp_hi = zmp_hi.max(zmp);
+        }
+        dynamics::update_kinematics(model, &mut data, q, v, &qdd);
+        let c = dynamics::center_of_mass(model, &data);
+        for j in 0..n {
+            if k < p.knots {
+                peak_tau[j] = peak_tau[j].max(u[j].abs());
+            }
+            limit_excess = limit_excess.max(q[j] - p.q_max[j]).max(p.q_min[j] - q[j]);
+        }
+        let mut row = vec![k as f64 * p.dt];
+        row.extend_from_slice(q);
+        row.extend_from_slice(v);
+        row.extend_from_slice(&qdd);
+        row.extend_from_slice(&u[..n]);
+        row.extend_from_slice(&[c[0], c[1], zmp, g.fx, g.fy]);
+        if let Some(a) = &p.assist {
+            let fm = (u[n] * u[n] + u[n + 1] * u[n + 1]).sqrt();
+            if k < p.knots {
+                peak_force = peak_force.max(fm);
+                impulse += fm * p.dt;
+            }
+            let pt = dynamics::point_position(&data, a.body, a.point);
+            let pv = dynamics::point_velocity(&data, a.body, a.point);
+            row.extend_from_slice(&[u[n], u[n + 1], u[n + 2], pt[0], pt[1]]);
+            hand_path.push([pt[0], pt[1], pv[0], pv[1]]);
+        }
+        rows.push(row);
+    }
+    let handle = handles.map(|h| {
+        let l = h
+            .link_lengths
+            .as_ref()
+            .map_or([0.285, 0.285], |l| [l[0], l[1]]);
+        handle_report(&hand_path, [h.origin[0], h.origin[1]], l)
+    });
+    if let Some(h) = &handle {
+        for (row, hr) in rows.iter_mut().zip(&h.rows) {
+            row.extend_from_slice(hr);
+        }
+    }
+    table.rows = rows;
+
+    // the final state
+    let xn = sol.state(p.knots, nx);
+    let cn = p.com(&mut s, &xn[..n]);
+    let final_com_error =
+        ((cn[0] - p.com_target[0]).powi(2) + (cn[1] - p.com_target[1]).powi(2)).sqrt();
+    let final_speed = xn[n..2 * n].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let limit_excess_deg = limit_excess.max(0.0).to_degrees();
+    let tau_within = (0..n).all(|j| peak_tau[j] <= p.tau_max[j].max(-p.tau_min[j]) * (1.0 + 1e-12));
+    let task_achieved = sol.status == DdpStatus::Converged
+        && final_com_error < 0.01
+        && limit_excess_deg <= 1.0
+        && tau_within;
+
+    // cost terms
+    let mut terms: Map<String, Value> = Map::new();
+    let mut r = vec![0.0; p.running_dim()];
+    let mut w = vec![0.0; p.running_dim()];
+    let mut sums: Vec<(&str, f64)> = vec![];
+    let add = |sums: &mut Vec<(&str, f64)>, name: &'static str, v: f64| match sums
+        .iter_mut()
+        .find(|(n, _)| *n == name)
+    {
+        Some(e) => e.1 += v,
+        None => sums.push((name, v)),
+    };
+    for k in 0..p.knots {
+        p.running(&mut s, k, sol.state(k, nx), sol.control(k, nu), &mut r);
+        p.running_weights(k, &mut w);
+        for (name, range) in p.running_terms() {
+            if !range.is_empty() {
+                add(&mut sums, name, range.map(|i| w[i] * r[i] * r[i]).sum());
+            }
+        }
+    }
+    let mut rt = vec![0.0; p.terminal_dim()];
+    let mut wt = vec![0.0; p.terminal_dim()];
+    p.terminal(&mut s, xn, &mut rt);
+    p.terminal_weights(&mut wt);
+    for (name, range) in p.terminal_terms() {
+        let v = range.map(|i| wt[i] * rt[i] * rt[i]).sum();
+        add(&mut sums, name, v);
+    }
+    let total: f64 = sums.iter().map(|e| e.1).sum();
+    for (name, v) in &sums {
+        terms.insert(
+            name.to_string(),
+            json!({"value": v, "share": if total > 0.0 { v / total } else { 0.0 }}),
+        );
+    }
+
+    let mut m = Map::new();
+    m.insert("task_achieved".into(), json!(task_achieved));
+    m.insert("final_com_error_m".into(), json!(final_com_error));
+    m.insert("com_target_m".into(), json!(p.com_target));
+    m.insert("final_com_m".into(), json!(cn));
+    m.insert(
+        "final_joint_speeds_rad_s".into(),
+        json!(
+            names
+                .iter()
+                .zip(&xn[n..2 * n])
+                .map(|(j, v)| (j.to_string(), json!(v)))
+                .collect::<Map<_, _>>()
+        ),
+    );
+    m.insert("max_final_joint_speed_rad_s".into(), json!(final_speed));
+    m.insert("joint_limit_excess_deg".into(), json!(limit_excess_deg));
+    let peaks: Map<String, Value> = names
+        .iter()
+        .enumerate()
+        .map(|(j, name)| {
+            let lim = p.tau_max[j];
+            (
+                name.to_string(),
+                json!({"peak_abs_Nm": peak_tau[j], "limit_Nm": if lim.is_finite() { json!(lim) } else { Value::Null }}),
+            )
+        })
+        .collect();
+    m.insert("human_torques".into(), Value::Object(peaks));
+    m.insert("cost_terms".into(), Value::Object(terms));
+    let (front, back) = (p.zmp_window[0], p.zmp_window[1]);
+    m.insert("zmp_range_m".into(), json!([zmp_lo, zmp_hi]));
+    m.insert(
+        "zmp_excursion_m".into(),
+        json!((front - zmp_lo).max(zmp_hi - back).max(0.0)),
+    );
+    m.insert("zmp_window_m".into(), json!([front, back]));
+    if assisted {
+        m.insert("peak_assist_force_N".into(), json!(peak_force));
+        m.insert("assist_impulse_Ns".into(), json!(impulse));
+    }
+    if let Some(h) = &handle {
+        m.insert(
+            "handle_violations".into(),
+            json!({"outside_box_knots": h.outside_box, "unreachable_knots": h.unreachable, "robot_joint_limit_knots": h.joint_limit, "knots": h.rows.len()}),
+        );
+    }
+    m.insert("outer_iterations".into(), json!(sol.outer_iterations));
+    m.insert(
+        "constraint_violation".into(),
+        json!(sol.constraint_violation),
+    );
+    m.insert("hard_limits".into(), json!(p.hard_limits));
+    m.insert(
+        "hands_kept_in_workspace".into(),
+        json!(p.workspace.is_some()),
+    );
+    m.insert("knots".into(), json!(p.knots));
+    m.insert("cost_history".into(), json!(sol.cost_history));
+
+    let mut gcols = vec!["knot".to_string()];
+    for i in 0..nu {
+        for j in 0..nx {
+            gcols.push(format!("k_{i}_{j}"));
+        }
+    }
+    let mut gains = Table::new(gcols);
+    for k in 0..p.knots {
+        let mut row = vec![k as f64];
+        row.extend_from_slice(&sol.gains[k * nu * nx..(k + 1) * nu * nx]);
+        gains.rows.push(row);
+    }
+    Report {
+        table,
+        gains,
+        metrics: m,
+        task_achieved,
+        final_com_error,
+    }
+}
+
+pub fn run(scenario: &Scenario) -> Result<RunResult> {
+    let spec = scenario.ddp.as_ref().expect("validated");
+    let setup = setup(scenario)?;
+    let settings = DdpSettings {
+        max_iterations: spec.max_iterations,
+        // hard joint limits to 1e-3 rad (0.06°), well inside the task's 1°
+        constraint_tolerance: 1e-3,
+        ..DdpSettings::default()
+    };
+    let ddp = Ddp::new(&setup.problem, settings);
+    let sol = ddp.solve(&setup.x0, &setup.u0);
+    let (mut status, mut message) = status_of(&sol.status);
+    let mut timing = Map::new();
+    timing.insert("solve_seconds".into(), json!(sol.seconds));
+    timing.insert(
+        "seconds_per_iteration".into(),
+        json!(sol.seconds / sol.iterations.max(1) as f64),
+    );
+    if sol.x.is_empty() {
+        return Ok(RunResult {
+            summary: Summary {
+                scenario: scenario.name.clone(),
+                method: "ddp".into(),
+                status,
+                objective: None,
+                iterations: sol.iterations,
+                solve_seconds: sol.seconds,
+                message,
+                metrics: Map::new(),
+                timing,
+            },
+            trajectory: None,
+            extra: vec![],
+        });
+    }
+    let rep = report(&setup, spec, &sol);
+    if status == Status::Converged && !rep.task_achieved {
+        // every penalty is soft: a converged solver is not a person standing up
+        status = Status::Infeasible;
+        message = Some(format!(
+            "DDP converged, but the task is not achieved: final CoM error {:.4} m (limit 0.01 m), joint-limit excess {:.2} deg (limit 1 deg)",
+            rep.final_com_error,
+            rep.metrics["joint_limit_excess_deg"]
+                .as_f64()
+                .unwrap_or(f64::NAN)
+        ));
+    }
+    Ok(RunResult {
+        summary: Summary {
+            scenario: scenario.name.clone(),
+            method: "ddp".into(),
+            status,
+            objective: Some(sol.cost),
+            iterations: sol.iterations,
+            solve_seconds: sol.seconds,
+            message,
+            metrics: rep.metrics,
+            timing,
+        },
+        trajectory: Some(rep.table),
+        // the feedback gains only of an answer
+        extra: if status.is_success() {
+            vec![("gains.csv".into(), rep.gains)]
+        } else {
+            vec![]
+        },
+    })
+}

@@ -1,0 +1,4 @@
+//! Problem definitions: costs, constraints and transcriptions of the seeds' methods
+//! onto the generic solvers.
+
+pub mod sts;
