@@ -29,6 +29,7 @@
 //! assert!((com[0] - 0.3120).abs() < 1e-4 && (com[1] - 0.6650).abs() < 1e-4);
 //! ```
 
+pub mod analysis;
 pub mod control;
 pub mod dynamics;
 pub mod error;

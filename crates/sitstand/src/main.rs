@@ -60,6 +60,21 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Validation error e_v (seed 003) of simulated signals against recorded ones.
+    Compare {
+        /// Recorded CSV with a `time` column.
+        #[arg(long)]
+        recorded: PathBuf,
+        /// Simulated CSV with a `time` column covering the recording (e.g. a trajectory.csv).
+        #[arg(long)]
+        simulated: PathBuf,
+        /// Columns to compare, comma-separated [default: every shared column].
+        #[arg(long, value_delimiter = ',')]
+        columns: Option<Vec<String>>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// List the preset models.
     Presets,
 }
@@ -183,6 +198,38 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             let result = pipelines::inverse_dynamics::inverse_dynamics(&h, &table, &origin)?;
             write_atomic(&out, result.to_csv().as_bytes())?;
             eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Compare {
+            recorded,
+            simulated,
+            columns,
+            json,
+        } => {
+            let load = |p: &Path| -> Result<Table, sitstand_core::Error> {
+                let origin = p.display().to_string();
+                Table::parse(&read_text(p)?, &origin)
+            };
+            let (rec, sim) = (load(&recorded)?, load(&simulated)?);
+            let ev = sitstand_core::analysis::compare_tables(
+                &rec,
+                &recorded.display().to_string(),
+                &sim,
+                &simulated.display().to_string(),
+                columns.as_deref(),
+            )?;
+            if json {
+                let m: serde_json::Map<String, serde_json::Value> = ev
+                    .iter()
+                    .map(|(c, e)| (c.clone(), serde_json::json!(e)))
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&m).expect("JSON"));
+            } else {
+                println!("{:<24} e_v", "column");
+                for (c, e) in &ev {
+                    println!("{c:<24} {e:.4}");
+                }
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Presets => {

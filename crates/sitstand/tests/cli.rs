@@ -359,3 +359,38 @@ fn orthosis_bad_input_and_failed_runs() {
     assert!(!d.join("out/trajectory.csv").exists());
     assert!(d.join("out/trajectory.failed.csv").exists());
 }
+
+#[test]
+fn compare_prints_the_validation_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("rec.csv"), dir.path().join("sim.csv"));
+    let rows = |off: f64| {
+        let mut s = String::from("time,com_x,com_y\n");
+        for i in 0..=100 {
+            let t = i as f64 / 100.0;
+            s += &format!("{t},{},{}\n", t + off, 2.0 * t);
+        }
+        s
+    };
+    std::fs::write(&a, rows(0.0)).unwrap();
+    std::fs::write(&b, rows(0.05)).unwrap();
+    let o = bin()
+        .args(["compare", "--json", "--recorded"])
+        .arg(&a)
+        .arg("--simulated")
+        .arg(&b)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((v["com_x"].as_f64().unwrap() - 0.05).abs() < 1e-12);
+    assert!(v["com_y"].as_f64().unwrap().abs() < 1e-12);
+    let o = bin()
+        .args(["compare", "--columns", "tau_knee", "--recorded"])
+        .arg(&a)
+        .arg("--simulated")
+        .arg(&b)
+        .output()
+        .unwrap();
+    assert_clean_error(&o, "rec.csv: no column `tau_knee`");
+}

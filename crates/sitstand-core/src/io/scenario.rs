@@ -767,6 +767,15 @@ fn check_ddp(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
             check_n(cx, sec, key, v, n, "one angle per joint")?;
         }
     }
+    if let (Some(lo), Some(hi)) = (&s.q_min, &s.q_max)
+        && let Some(j) = (0..n).find(|&j| !(lo[j] < hi[j]))
+    {
+        return Err(cx.err(
+            sec,
+            "q_min",
+            format!("joint {j}: q_min {} is not below q_max {}", lo[j], hi[j]),
+        ));
+    }
     if let Some(v) = &s.zmp_window {
         check_n(cx, sec, "zmp_window", v, 2, "[p_min, p_max] in m")?;
         if !(v[0] < v[1]) {
