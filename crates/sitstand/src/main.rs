@@ -29,7 +29,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario and write summary.json, trajectory.csv, model.json and timing.json
-    /// (and ensemble.csv for a Monte Carlo study).
+    /// (and ensemble.csv for a Monte Carlo study, gains.csv for DDP).
     Run {
         /// Scenario file (TOML, see docs/scenario.md).
         scenario: PathBuf,

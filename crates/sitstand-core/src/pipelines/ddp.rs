@@ -585,6 +585,10 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         "seconds_per_iteration".into(),
         json!(sol.seconds / sol.iterations.max(1) as f64),
     );
+    timing.insert(
+        "phase_seconds".into(),
+        json!({"expansions": sol.phase_seconds[0], "backward_passes": sol.phase_seconds[1], "line_searches": sol.phase_seconds[2]}),
+    );
     if sol.x.is_empty() {
         return Ok(RunResult {
             summary: Summary {

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 /// Directions per dual pass.
-const W: usize = 4;
+const W: usize = 8;
 type D = DualSVec64<W>;
 
 /// A discrete-time optimal control problem over knots `0..N`: states `x_0..x_N`
@@ -167,6 +167,8 @@ pub struct DdpSolution {
     pub gradient: f64,
     pub regularization: f64,
     pub seconds: f64,
+    /// Time in the expansions, the backward passes and the line searches (s).
+    pub phase_seconds: [f64; 3],
 }
 
 impl DdpSolution {
@@ -566,6 +568,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             gradient: f64::NAN,
             regularization: f64::NAN,
             seconds: start.elapsed().as_secs_f64(),
+            phase_seconds: [0.0; 3],
         };
         let mut x = match self.rollout(x0, &u) {
             Ok(x) => x,
@@ -581,6 +584,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         let mut qp = BoxQp::new(nu);
         let mut history = Vec::new();
         let mut steps = Vec::new();
+        let mut phases = [0.0f64; 3];
         let mut iterations = 0;
         let mut outer = 0;
         let mut rho = set.regularization_init;
@@ -618,7 +622,10 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             let mut inner_converged = false;
             while iterations < set.max_iterations {
                 iterations += 1;
+                let t_phase = Instant::now();
                 self.differentiate_all(&x, &u, &al, &mut derivs);
+                phases[0] += t_phase.elapsed().as_secs_f64();
+                let t_phase = Instant::now();
                 if derivs.iter().any(|d| {
                     d.fx.iter()
                         .chain(&d.fu)
@@ -777,6 +784,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                         break false;
                     }
                 };
+                phases[1] += t_phase.elapsed().as_secs_f64();
                 if !backward_ok {
                     status = DdpStatus::NumericalFailure(format!(
                         "regularisation above {:.1e} without a positive-definite Q_uu (iteration {iterations})",
@@ -797,6 +805,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                     break;
                 }
                 // forward pass: backtracking on the actual cost
+                let t_phase = Instant::now();
                 let mut accepted = false;
                 for &alpha in &set.line_search {
                     x_new[..nx].copy_from_slice(x0);
@@ -867,6 +876,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                         break;
                     }
                 }
+                phases[2] += t_phase.elapsed().as_secs_f64();
                 if inner_converged {
                     break;
                 }
@@ -931,6 +941,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             gradient: gnorm,
             regularization: rho,
             seconds: start.elapsed().as_secs_f64(),
+            phase_seconds: phases,
         }
     }
 }

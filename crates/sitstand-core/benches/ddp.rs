@@ -1,0 +1,52 @@
+//! Seed 003's DDP: one expansion of a knot, and every shipped case end to end.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use sitstand_core::io::scenario::Scenario;
+use sitstand_core::pipelines::ddp::setup;
+use sitstand_core::solvers::ddp::{Ddp, DdpSettings, OptimalControlProblem};
+use std::hint::black_box;
+use std::path::Path;
+
+fn scenario(name: &str) -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(format!("{name}.toml"));
+    Scenario::load(&p).unwrap()
+}
+
+fn benches(c: &mut Criterion) {
+    let st = setup(&scenario("ddp_healthy")).unwrap();
+    let ddp = Ddp::new(&st.problem, DdpSettings::default());
+    let nu = st.problem.control_dim();
+    c.bench_function("ddp/healthy/knot_expansion", |b| {
+        b.iter(|| ddp.expansion(black_box(10), &st.x0, &st.u0[10 * nu..11 * nu]))
+    });
+    let mut g = c.benchmark_group("ddp");
+    g.sample_size(10);
+    for name in [
+        "ddp_healthy",
+        "ddp_elderly",
+        "ddp_maximal_assist_a",
+        "ddp_maximal_assist_b",
+        "ddp_moderate_assist_a",
+        "ddp_moderate_assist_b",
+    ] {
+        let st = setup(&scenario(name)).unwrap();
+        g.bench_function(format!("{name}/solve"), |b| {
+            b.iter(|| {
+                Ddp::new(
+                    &st.problem,
+                    DdpSettings {
+                        constraint_tolerance: 1e-3,
+                        ..DdpSettings::default()
+                    },
+                )
+                .solve(&st.x0, &st.u0)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(ddp_benches, benches);
+criterion_main!(ddp_benches);
