@@ -437,3 +437,167 @@ fn validation_error_against_closed_forms() {
     assert!(validation_error(&te, &ve, &ts[..10], &ts[..10]).is_err());
     assert!(validation_error(&te, &vec![1.0; te.len()], &te, &te).is_err());
 }
+
+#[test]
+fn sts_expansions_match_finite_differences() {
+    use sitstand_core::solvers::ddp::Ddp;
+    for name in ["ddp_maximal_assist_a", "ddp_moderate_assist_a"] {
+        let (src, path) = example(name);
+        let st = setup(&Scenario::parse(&src, &path).unwrap()).unwrap();
+        // the expansion carries the constraint terms at λ = 0, μ = 1; compare the plain cost
+        let mut plain = st.problem.clone();
+        plain.hard_limits = false;
+        plain.workspace = None;
+        let p = &plain;
+        let (nx, nu) = (p.state_dim(), p.control_dim());
+        let ddp = Ddp::new(p, DdpSettings::default());
+        // a state off the rest pose, moving
+        let mut x = st.x0.clone();
+        for i in 0..nx {
+            x[i] += 0.05 * ((i * 7 % 5) as f64 - 2.0);
+        }
+        let u: Vec<f64> = (0..nu)
+            .map(|i| st.u0[i] + 3.0 * ((i % 3) as f64 - 1.0))
+            .collect();
+        let e = ddp.expansion(4, &x, &u);
+        let mut s = p.scratch::<f64>();
+        let mut step = |x: &[f64], u: &[f64]| {
+            let mut n = vec![0.0; nx];
+            p.dynamics(&mut s, 4, x, u, &mut n);
+            n
+        };
+        let mut s2 = p.scratch::<f64>();
+        let mut cost = |x: &[f64], u: &[f64]| {
+            let mut r = vec![0.0; p.running_dim()];
+            let mut w = vec![0.0; p.running_dim()];
+            p.running(&mut s2, 4, x, u, &mut r);
+            p.running_weights(4, &mut w);
+            (0..r.len()).map(|i| w[i] * r[i] * r[i]).sum::<f64>()
+        };
+        let h = 1e-6;
+        for j in 0..nx + nu {
+            let (mut xp, mut xm, mut up, mut um) = (x.clone(), x.clone(), u.clone(), u.clone());
+            if j < nx {
+                xp[j] += h;
+                xm[j] -= h;
+            } else {
+                up[j - nx] += h;
+                um[j - nx] -= h;
+            }
+            let (a, b) = (step(&xp, &up), step(&xm, &um));
+            for i in 0..nx {
+                let fd = (a[i] - b[i]) / (2.0 * h);
+                let ad = if j < nx {
+                    e.fx[i * nx + j]
+                } else {
+                    e.fu[i * nu + j - nx]
+                };
+                assert!(
+                    (fd - ad).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "{name}: ∂f{i}/∂z{j}: {ad} vs {fd}"
+                );
+            }
+            let fd = (cost(&xp, &up) - cost(&xm, &um)) / (2.0 * h);
+            let ad = if j < nx { e.lx[j] } else { e.lu[j - nx] };
+            assert!(
+                (fd - ad).abs() < 1e-5 * (1.0 + fd.abs()),
+                "{name}: ∂ℓ/∂z{j}: {ad} vs {fd}"
+            );
+        }
+    }
+}
+
+#[test]
+fn integrators_have_their_order_and_every_variant_solves() {
+    use sitstand_core::problems::sts::{Integrator, SmoothnessTerm};
+    let (src, path) = example("ddp_healthy");
+    let mut st = setup(&Scenario::parse(&src, &path).unwrap()).unwrap();
+    let n = 3;
+    // one step from a moving state under fixed torques, against a fine RK4 reference
+    let mut x = st.x0.clone();
+    x[n] = 0.8;
+    x[n + 1] = -0.5;
+    let u = st.u0[..n].to_vec();
+    let one = |p: &sitstand_core::problems::sts::StsProblem, dt: f64, x: &[f64]| {
+        let mut q = p.clone();
+        q.dt = dt;
+        let mut s = q.scratch::<f64>();
+        let mut next = vec![0.0; q.state_dim()];
+        q.dynamics(&mut s, 0, x, &u, &mut next);
+        next
+    };
+    let mut fine = st.problem.clone();
+    fine.integrator = Integrator::Rk4;
+    let reference = |dt: f64| {
+        let mut y = x.clone();
+        for _ in 0..200 {
+            y = one(&fine, dt / 200.0, &y);
+        }
+        y
+    };
+    for (integ, order) in [
+        (Integrator::Euler, 2.0),
+        (Integrator::SemiImplicitEuler, 2.0),
+        (Integrator::Rk4, 5.0),
+    ] {
+        st.problem.integrator = integ;
+        let err = |dt: f64| {
+            let (a, b) = (one(&st.problem, dt, &x), reference(dt));
+            (0..2 * n).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
+        };
+        let (e1, e2) = (err(0.02), err(0.01));
+        let observed = (e1 / e2).log2();
+        assert!(
+            (observed - order).abs() < 0.35,
+            "{integ:?}: local error order {observed:.2}, want {order}"
+        );
+    }
+    // each integrator, and the true jerk, solves the healthy case
+    for (integ, smooth) in [
+        (Integrator::SemiImplicitEuler, SmoothnessTerm::Acceleration),
+        (Integrator::Rk4, SmoothnessTerm::Acceleration),
+        (Integrator::Euler, SmoothnessTerm::Jerk),
+    ] {
+        st.problem.integrator = integ;
+        st.problem.smoothness = smooth;
+        let x0 = st.problem.initial_state(&st.q0);
+        let sol = Ddp::new(
+            &st.problem,
+            DdpSettings {
+                max_iterations: 500,
+                ..DdpSettings::default()
+            },
+        )
+        .solve(&x0, &st.u0);
+        assert_eq!(
+            sol.status,
+            sitstand_core::solvers::ddp::DdpStatus::Converged,
+            "{integ:?} {smooth:?}"
+        );
+        let nx = st.problem.state_dim();
+        let last = sol.state(st.problem.knots, nx);
+        let mut s = st.problem.scratch::<f64>();
+        let c = st.problem.com(&mut s, &last[..n]);
+        let err = ((c[0] - st.problem.com_target[0]).powi(2)
+            + (c[1] - st.problem.com_target[1]).powi(2))
+        .sqrt();
+        assert!(err < 0.01, "{integ:?} {smooth:?}: CoM error {err}");
+    }
+}
+
+#[test]
+fn robot_arm_inverse_kinematics_round_trips() {
+    use sitstand_core::pipelines::ddp::robot_arm_ik;
+    let (l1, l2) = (0.285, 0.285);
+    for t1 in [0.05, 0.3, 0.8] {
+        for t2 in [0.1, 0.9, 1.5] {
+            // forward: x toward the person, y down from the stretched-up handle
+            let x = l1 * f64::sin(t1) + l2 * f64::sin(t1 + t2);
+            let y = l1 + l2 - l1 * f64::cos(t1) - l2 * f64::cos(t1 + t2);
+            let (a, b) = robot_arm_ik(x, y, l1, l2).unwrap();
+            assert!((a - t1).abs() < 1e-12 && (b - t2).abs() < 1e-12);
+        }
+    }
+    // the box corners the assumed arm was sized for: (0.5, 0) at θ = (49°, 41°) is within reach
+    assert!(robot_arm_ik(2.0, 0.0, l1, l2).is_none());
+}
