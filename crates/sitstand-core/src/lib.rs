@@ -39,6 +39,7 @@ pub mod model;
 pub mod pipelines;
 pub mod planning;
 pub mod problems;
+pub mod report;
 pub mod sampling;
 pub mod scalar;
 pub mod solvers;

@@ -60,6 +60,15 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Write report.html and plots/*.svg from results folders; several folders are overlaid.
+    Report {
+        /// Results folders written by `sitstand run`.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder [default: the folder itself for one run, results/comparison for several].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Validation error e_v (seed 003) of simulated signals against recorded ones.
     Compare {
         /// Recorded CSV with a `time` column.
@@ -84,6 +93,7 @@ enum Command {
 struct Bar {
     bar: ProgressBar,
     quiet: bool,
+    spinning: std::sync::atomic::AtomicBool,
 }
 
 impl pipelines::Progress for Bar {
@@ -105,6 +115,22 @@ impl pipelines::Progress for Bar {
     }
     fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+    fn message(&self, line: &str) {
+        if self.quiet {
+            return;
+        }
+        if !self
+            .spinning
+            .swap(true, std::sync::atomic::Ordering::Relaxed)
+        {
+            self.bar.set_style(
+                ProgressStyle::with_template("{spinner} {msg}").expect("spinner template"),
+            );
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        self.bar.set_message(line.to_string());
+        self.bar.tick();
     }
 }
 
@@ -146,6 +172,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             let bar = Bar {
                 bar: ProgressBar::hidden(),
                 quiet,
+                spinning: false.into(),
             };
             let result = pipelines::run_with_progress(&sc, &bar)?;
             pipelines::write_outputs(&dir, &sc, &result)?;
@@ -198,6 +225,23 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             let result = pipelines::inverse_dynamics::inverse_dynamics(&h, &table, &origin)?;
             write_atomic(&out, result.to_csv().as_bytes())?;
             eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Report { dirs, out } => {
+            let views = dirs
+                .iter()
+                .map(|d| sitstand_core::report::RunView::load(d))
+                .collect::<Result<Vec<_>, _>>()?;
+            let out = out.unwrap_or_else(|| {
+                if dirs.len() == 1 {
+                    dirs[0].clone()
+                } else {
+                    PathBuf::from("results/comparison")
+                }
+            });
+            std::fs::create_dir_all(&out).map_err(|e| sitstand_core::Error::io(&out, e))?;
+            pipelines::write_report(&out, &views)?;
+            eprintln!("wrote {}", out.join("report.html").display());
             Ok(ExitCode::SUCCESS)
         }
         Command::Compare {

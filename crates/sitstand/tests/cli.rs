@@ -394,3 +394,35 @@ fn compare_prints_the_validation_error() {
         .unwrap();
     assert_clean_error(&o, "rec.csv: no column `tau_knee`");
 }
+
+#[test]
+fn report_rebuilds_and_overlays_from_results_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for ex in ["pd_rise", "pd_rise_female"] {
+        let o = bin()
+            .arg("run")
+            .arg(root().join(format!("examples/{ex}.toml")))
+            .arg("--out")
+            .arg(d.join(ex))
+            .arg("-q")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(d.join(ex).join("report.html").exists() && d.join(ex).join("motion.mot").exists());
+    }
+    let o = bin()
+        .arg("report")
+        .arg(d.join("pd_rise"))
+        .arg(d.join("pd_rise_female"))
+        .arg("--out")
+        .arg(d.join("both"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(d.join("both/report.html")).unwrap();
+    assert!(html.contains("pd_rise vs pd_rise_female") && html.contains("data-runs=\"2\""));
+    assert!(d.join("both/plots/angles.svg").exists());
+    let o = bin().arg("report").arg(d.join("nothing")).output().unwrap();
+    assert_clean_error(&o, "nothing/summary.json");
+}

@@ -260,6 +260,77 @@ impl Model {
         })
     }
 
+    /// The model back from [`Model::to_json`] (what `model.json` holds); `origin`
+    /// names the file in errors.
+    pub fn from_json(v: &serde_json::Value, origin: &str) -> Result<Model> {
+        let bad = |what: &str| Error::input(origin, format!("model.json: {what}"));
+        let name = v["name"].as_str().ok_or_else(|| bad("no `name`"))?;
+        let gravity = v["gravity_mps2"]
+            .as_f64()
+            .ok_or_else(|| bad("no `gravity_mps2`"))?;
+        let list = v["bodies"]
+            .as_array()
+            .ok_or_else(|| bad("no `bodies` list"))?;
+        let names: Vec<&str> = list
+            .iter()
+            .map(|b| b["name"].as_str().unwrap_or(""))
+            .collect();
+        let mut bodies = Vec::with_capacity(list.len());
+        for (i, b) in list.iter().enumerate() {
+            let f = |k: &str| {
+                b[k].as_f64()
+                    .ok_or_else(|| bad(&format!("body {i}: `{k}` is not a number")))
+            };
+            let pair = |k: &str, n: usize| -> Result<Vec<f64>> {
+                let a = b[k]
+                    .as_array()
+                    .filter(|a| a.len() == n)
+                    .ok_or_else(|| bad(&format!("body {i}: `{k}` needs {n} numbers")))?;
+                a.iter()
+                    .map(|x| x.as_f64().ok_or_else(|| bad(&format!("body {i}: `{k}`"))))
+                    .collect()
+            };
+            let joint = match b["joint_type"].as_str() {
+                Some("revolute") => JointType::Revolute,
+                Some("prismatic") => JointType::Prismatic,
+                Some("fixed") => JointType::Fixed,
+                _ => return Err(bad(&format!("body {i}: unknown `joint_type`"))),
+            };
+            let parent = match &b["parent"] {
+                serde_json::Value::Null => None,
+                p => {
+                    let pn = p
+                        .as_str()
+                        .ok_or_else(|| bad(&format!("body {i}: `parent`")))?;
+                    Some(
+                        names
+                            .iter()
+                            .position(|n| *n == pn)
+                            .ok_or_else(|| bad(&format!("body {i}: unknown parent `{pn}`")))?,
+                    )
+                }
+            };
+            let pl = pair("placement", 3)?;
+            let com = pair("com_m", 2)?;
+            bodies.push(Body {
+                name: names[i].to_string(),
+                joint_name: b["joint"].as_str().unwrap_or("").to_string(),
+                parent,
+                joint,
+                placement: Placement {
+                    x: pl[0],
+                    y: pl[1],
+                    angle: pl[2],
+                },
+                length: f("length_m")?,
+                mass: f("mass_kg")?,
+                com: [com[0], com[1]],
+                inertia: f("inertia_com_kgm2")?,
+            });
+        }
+        Model::new(name, bodies, gravity)
+    }
+
     /// A readable table of the bodies.
     pub fn table(&self) -> String {
         let mut s = format!(

@@ -3,7 +3,7 @@
 //! assist at the upper trunk, moderate assist at the hands), with the handle path a
 //! mobility-assistance robot must follow.
 
-use super::{RunResult, Status, Summary};
+use super::{Progress, RunResult, Status, Summary};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
@@ -567,7 +567,7 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
     }
 }
 
-pub fn run(scenario: &Scenario) -> Result<RunResult> {
+pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let spec = scenario.ddp.as_ref().expect("validated");
     let setup = setup(scenario)?;
     let settings = DdpSettings {
@@ -576,8 +576,16 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         constraint_tolerance: 1e-3,
         ..DdpSettings::default()
     };
-    let ddp = Ddp::new(&setup.problem, settings);
+    let mut ddp = Ddp::new(&setup.problem, settings);
+    let report_line = |it: &crate::solvers::ddp::IterationLog| {
+        progress.message(&format!(
+            "DDP iteration {} (outer {}): cost {:.6e}, step {:.3}, regularisation {:.1e}, constraint violation {:.1e}",
+            it.iteration, it.outer, it.cost, it.step, it.regularization, it.violation
+        ))
+    };
+    ddp.observer = Some(&report_line);
     let sol = ddp.solve(&setup.x0, &setup.u0);
+    progress.finish();
     let (mut status, mut message) = status_of(&sol.status);
     let mut timing = Map::new();
     timing.insert("solve_seconds".into(), json!(sol.seconds));

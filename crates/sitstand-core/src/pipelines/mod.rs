@@ -73,6 +73,8 @@ pub trait Progress: Sync {
     fn start(&self, _total: u64, _what: &str) {}
     fn advance(&self) {}
     fn finish(&self) {}
+    /// A live status line (an optimiser's iteration), replacing the previous one.
+    fn message(&self, _line: &str) {}
 }
 
 /// Reports nothing.
@@ -89,7 +91,7 @@ pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result
     match scenario.method.as_str() {
         "simulate" => simulate::run(scenario),
         "orthosis" => orthosis::run(scenario, progress),
-        "ddp" => ddp::run(scenario),
+        "ddp" => ddp::run(scenario, progress),
         m => Err(Error::input(
             scenario.path.display().to_string(),
             format!("unknown method `{m}`"),
@@ -108,13 +110,24 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
     );
     // files of an earlier run in the same folder must not pass for this run's; the
     // summary goes first, since its presence says the folder is complete
-    let others = ["summary.json", "timing.json", "ensemble.csv", "gains.csv"].map(|f| dir.join(f));
+    let others = [
+        "summary.json",
+        "timing.json",
+        "ensemble.csv",
+        "gains.csv",
+        "report.html",
+        "motion.mot",
+        "forces.sto",
+    ]
+    .map(|f| dir.join(f));
     for stale in others.iter().chain([&good, &bad]) {
         if stale.exists() {
             std::fs::remove_file(stale).map_err(|e| Error::io(stale, e))?;
         }
     }
-    let model = serde_json::to_string_pretty(&scenario.human.model.to_json()).expect("model JSON");
+    let mut model_json = scenario.human.model.to_json();
+    model_json["foot"] = crate::report::foot_to_json(&scenario.human.foot);
+    let model = serde_json::to_string_pretty(&model_json).expect("model JSON");
     write_atomic(&dir.join("model.json"), model.as_bytes())?;
     let ok = result.summary.status.is_success();
     if let Some(t) = &result.trajectory {
@@ -128,8 +141,44 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
         "solve_seconds".into(),
         serde_json::json!(result.summary.solve_seconds),
     );
-    let timing = serde_json::to_string_pretty(&timing).expect("timing JSON");
-    write_atomic(&dir.join("timing.json"), timing.as_bytes())?;
+    let timing_text = serde_json::to_string_pretty(&timing).expect("timing JSON");
+    write_atomic(&dir.join("timing.json"), timing_text.as_bytes())?;
+    if let Some(t) = &result.trajectory {
+        let view = crate::report::RunView {
+            label: scenario.name.clone(),
+            summary: serde_json::to_value(&result.summary).expect("summary JSON"),
+            timing: Some(serde_json::Value::Object(timing)),
+            model: scenario.human.model.clone(),
+            foot: Some(scenario.human.foot),
+            table: t.clone(),
+            failed: !ok,
+            ensemble: result
+                .extra
+                .iter()
+                .find(|(n, _)| n == "ensemble.csv")
+                .map(|(_, t)| t.clone()),
+        };
+        write_report(dir, &[view])?;
+        if ok {
+            if let Some(m) = crate::report::motion_mot(t, &format!("{}.mot", scenario.name)) {
+                write_atomic(&dir.join("motion.mot"), m.as_bytes())?;
+            }
+            if let Some(f) = crate::report::forces_sto(t, &format!("{}.sto", scenario.name)) {
+                write_atomic(&dir.join("forces.sto"), f.as_bytes())?;
+            }
+        }
+    }
     let summary = serde_json::to_string_pretty(&result.summary).expect("summary JSON");
     write_atomic(&dir.join("summary.json"), summary.as_bytes())
+}
+
+/// Write `report.html` and `plots/<id>.svg` for one or several runs into `dir`.
+pub fn write_report(dir: &Path, views: &[crate::report::RunView]) -> Result<()> {
+    let html = crate::report::html(views)?;
+    let plots_dir = dir.join("plots");
+    std::fs::create_dir_all(&plots_dir).map_err(|e| Error::io(&plots_dir, e))?;
+    for p in crate::report::plots(views) {
+        write_atomic(&plots_dir.join(format!("{}.svg", p.id)), p.svg.as_bytes())?;
+    }
+    write_atomic(&dir.join("report.html"), html.as_bytes())
 }

@@ -230,10 +230,23 @@ struct Lagrangian {
     mu: f64,
 }
 
+/// What the solver reports after every accepted iteration.
+#[derive(Clone, Copy, Debug)]
+pub struct IterationLog {
+    pub iteration: usize,
+    pub outer: usize,
+    pub cost: f64,
+    pub step: f64,
+    pub regularization: f64,
+    pub violation: f64,
+}
+
 /// The solver.
 pub struct Ddp<'a, P: OptimalControlProblem> {
     pub problem: &'a P,
     pub settings: DdpSettings,
+    /// Called after every accepted iteration (a progress line, a log).
+    pub observer: Option<&'a (dyn Fn(&IterationLog) + Sync)>,
     nx: usize,
     nu: usize,
     n: usize,
@@ -258,6 +271,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         Ddp {
             problem,
             settings,
+            observer: None,
             nx: problem.state_dim(),
             nu: problem.control_dim(),
             n: problem.knots(),
@@ -865,7 +879,18 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                         if rho < set.regularization_min {
                             rho = 0.0;
                         }
-                        let tol = if ng > 0 && self.violation(&x) > set.constraint_tolerance {
+                        let viol_now = if ng > 0 { self.violation(&x) } else { 0.0 };
+                        if let Some(obs) = self.observer {
+                            obs(&IterationLog {
+                                iteration: iterations,
+                                outer,
+                                cost,
+                                step: alpha,
+                                regularization: rho,
+                                violation: viol_now,
+                            });
+                        }
+                        let tol = if ng > 0 && viol_now > set.constraint_tolerance {
                             set.intermediate_cost_tolerance
                         } else {
                             set.cost_tolerance
