@@ -179,6 +179,9 @@ pub fn write_report(dir: &Path, views: &[crate::report::RunView]) -> Result<()> 
     std::fs::create_dir_all(&plots_dir).map_err(|e| Error::io(&plots_dir, e))?;
     for p in crate::report::plots(views) {
         write_atomic(&plots_dir.join(format!("{}.svg", p.id)), p.svg.as_bytes())?;
+        if let Some(png) = p.png() {
+            write_atomic(&plots_dir.join(format!("{}.png", p.id)), &png)?;
+        }
     }
     write_atomic(&dir.join("report.html"), html.as_bytes())
 }

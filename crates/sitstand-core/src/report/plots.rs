@@ -11,8 +11,53 @@ pub struct Plot {
     pub id: String,
     pub title: String,
     pub svg: String,
+    spec: Spec,
 }
 
+impl Plot {
+    /// The figure as PNG (drawn with the bundled DejaVu Sans, no system fonts).
+    pub fn png(&self) -> Option<Vec<u8>> {
+        register_font();
+        let (w, h) = SIZE;
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            draw_on(root, &self.spec);
+        }
+        let mut out = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut out)
+            .write_image(&buf, w, h, image::ColorType::Rgb8)
+            .ok()?;
+        Some(out)
+    }
+}
+
+use image::ImageEncoder;
+
+const SIZE: (u32, u32) = (720, 380);
+
+/// DejaVu Sans (Bitstream Vera licence, assets/fonts/DejaVuSans.LICENSE), for PNG text.
+static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+#[derive(Clone, Debug)]
+struct Spec {
+    title: String,
+    x_desc: String,
+    y_desc: String,
+    series: Vec<Series>,
+    bands: Vec<Band>,
+    hlines: Vec<(f64, String)>,
+    equal_aspect: bool,
+}
+
+#[derive(Clone, Debug)]
 struct Series {
     label: String,
     points: Vec<(f64, f64)>,
@@ -20,6 +65,7 @@ struct Series {
     dashed: bool,
 }
 
+#[derive(Clone, Debug)]
 struct Band {
     lo: Vec<(f64, f64)>,
     hi: Vec<(f64, f64)>,
@@ -72,98 +118,110 @@ fn draw(
     title: &str,
     x_desc: &str,
     y_desc: &str,
-    series: &[Series],
-    bands: &[Band],
+    series: Vec<Series>,
+    bands: Vec<Band>,
     hlines: &[(f64, &str)],
     equal_aspect: bool,
-) -> String {
+) -> (String, Spec) {
+    let spec = Spec {
+        title: title.into(),
+        x_desc: x_desc.into(),
+        y_desc: y_desc.into(),
+        series,
+        bands,
+        hlines: hlines.iter().map(|(y, l)| (*y, l.to_string())).collect(),
+        equal_aspect,
+    };
+    // plotters measures text with the registered font, for SVG too
+    register_font();
     let mut svg = String::new();
-    let (w, h) = (720u32, 380u32);
     {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        let _ = root.fill(&WHITE);
-        let hl: Vec<f64> = hlines.iter().map(|l| l.0).collect();
-        let (mut xr, mut yr) = bounds(series, bands, &hl);
-        if equal_aspect {
-            // the same metres per pixel on both axes (a CoM path)
-            let (pw, ph) = (w as f64 - 90.0, h as f64 - 80.0);
-            let (dx, dy) = (xr.1 - xr.0, yr.1 - yr.0);
-            let s = (dx / pw).max(dy / ph);
-            let (cx, cy) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
-            xr = (cx - 0.5 * s * pw, cx + 0.5 * s * pw);
-            yr = (cy - 0.5 * s * ph, cy + 0.5 * s * ph);
-        }
-        let mut chart = match ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(62)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        {
-            Ok(c) => c,
-            Err(_) => return svg_error(title),
-        };
-        let _ = chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw();
-        for b in bands {
-            let c = COLORS[b.color % COLORS.len()];
-            let mut poly = b.lo.clone();
-            poly.extend(b.hi.iter().rev());
-            let _ = chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())));
-        }
-        for (y, label) in hlines {
-            let line = vec![(xr.0, *y), (xr.1, *y)];
-            if let Ok(s) = chart.draw_series(DashedLineSeries::new(
-                line,
-                6,
-                4,
-                BLACK.mix(0.6).stroke_width(1),
-            )) && !label.is_empty()
-            {
-                s.label(*label)
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.6)));
-            }
-        }
-        for s in series {
-            let c = COLORS[s.color % COLORS.len()];
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .copied()
-                .filter(|p| p.0.is_finite() && p.1.is_finite())
-                .collect();
-            let style = c.stroke_width(2);
-            let drawn = if s.dashed {
-                chart.draw_series(DashedLineSeries::new(pts, 8, 5, style))
-            } else {
-                chart.draw_series(LineSeries::new(pts, style))
-            };
-            if let Ok(d) = drawn {
-                d.label(s.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                });
-            }
-        }
-        let _ = chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.3))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw();
-        let _ = root.present();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        draw_on(root, &spec);
     }
     // inline SVG needs no namespace URL
-    svg.replace(" xmlns=\"http://www.w3.org/2000/svg\"", "")
+    (
+        svg.replace(" xmlns=\"http://www.w3.org/2000/svg\"", ""),
+        spec,
+    )
 }
 
-fn svg_error(title: &str) -> String {
-    format!(
-        "<svg width=\"720\" height=\"60\"><text x=\"10\" y=\"30\">{title}: nothing to plot</text></svg>"
-    )
+fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, spec: &Spec) {
+    let (w, h) = SIZE;
+    let (series, bands) = (&spec.series, &spec.bands);
+    let _ = root.fill(&WHITE);
+    let hl: Vec<f64> = spec.hlines.iter().map(|l| l.0).collect();
+    let (mut xr, mut yr) = bounds(series, bands, &hl);
+    if spec.equal_aspect {
+        // the same metres per pixel on both axes (a CoM path)
+        let (pw, ph) = (w as f64 - 90.0, h as f64 - 80.0);
+        let (dx, dy) = (xr.1 - xr.0, yr.1 - yr.0);
+        let s = (dx / pw).max(dy / ph);
+        let (cx, cy) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
+        xr = (cx - 0.5 * s * pw, cx + 0.5 * s * pw);
+        yr = (cy - 0.5 * s * ph, cy + 0.5 * s * ph);
+    }
+    let Ok(mut chart) = ChartBuilder::on(&root)
+        .caption(&spec.title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(62)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+    else {
+        return;
+    };
+    let _ = chart
+        .configure_mesh()
+        .x_desc(spec.x_desc.as_str())
+        .y_desc(spec.y_desc.as_str())
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw();
+    for b in bands {
+        let c = COLORS[b.color % COLORS.len()];
+        let mut poly = b.lo.clone();
+        poly.extend(b.hi.iter().rev());
+        let _ = chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())));
+    }
+    for (y, label) in &spec.hlines {
+        let line = vec![(xr.0, *y), (xr.1, *y)];
+        if let Ok(s) = chart.draw_series(DashedLineSeries::new(
+            line,
+            6,
+            4,
+            BLACK.mix(0.6).stroke_width(1),
+        )) && !label.is_empty()
+        {
+            s.label(label.clone())
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.6)));
+        }
+    }
+    for s in series {
+        let c = COLORS[s.color % COLORS.len()];
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        let style = c.stroke_width(2);
+        let drawn = if s.dashed {
+            chart.draw_series(DashedLineSeries::new(pts, 8, 5, style))
+        } else {
+            chart.draw_series(LineSeries::new(pts, style))
+        };
+        if let Ok(d) = drawn {
+            d.label(s.label.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+            });
+        }
+    }
+    let _ = chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw();
+    let _ = root.present();
 }
 
 /// Columns of a family: `prefix<joint>` or an explicit list.
@@ -275,10 +333,12 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
         }
         hlines.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
         let hl: Vec<(f64, &str)> = hlines.iter().map(|(y, s)| (*y, s.as_str())).collect();
+        let (svg, spec) = draw(title, "time (s)", unit, series, bands, &hl, false);
         out.push(Plot {
             id: id.into(),
             title: title.into(),
-            svg: draw(title, "time (s)", unit, &series, &bands, &hl, false),
+            svg,
+            spec,
         });
     }
     // CoM path in the sagittal plane
@@ -296,18 +356,20 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
                 })
             })
             .collect();
+        let (svg, spec) = draw(
+            "Centre of mass path",
+            "x (m)",
+            "y (m)",
+            series,
+            vec![],
+            &[],
+            true,
+        );
         out.push(Plot {
             id: "com_path".into(),
             title: "Centre of mass path".into(),
-            svg: draw(
-                "Centre of mass path",
-                "x (m)",
-                "y (m)",
-                &series,
-                &[],
-                &[],
-                true,
-            ),
+            svg,
+            spec,
         });
     }
     // ZMP against the base of support
@@ -337,18 +399,13 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
             hl.push((f.heel_x, "heel"));
             hl.push((f.toe_x, "toe"));
         }
+        let title = "Zero-moment point and the base of support";
+        let (svg, spec) = draw(title, "time (s)", "x (m)", series, vec![], &hl, false);
         out.push(Plot {
             id: "zmp".into(),
-            title: "Zero-moment point and the base of support".into(),
-            svg: draw(
-                "Zero-moment point and the base of support",
-                "time (s)",
-                "x (m)",
-                &series,
-                &[],
-                &hl,
-                false,
-            ),
+            title: title.into(),
+            svg,
+            spec,
         });
     }
     out
