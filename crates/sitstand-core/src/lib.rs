@@ -44,6 +44,7 @@ pub mod sampling;
 pub mod scalar;
 pub mod solvers;
 pub mod spatial;
+pub mod splines;
 
 pub use error::{Error, Result};
 pub use scalar::Scalar;
