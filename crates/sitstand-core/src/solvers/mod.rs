@@ -5,3 +5,4 @@ pub mod box_qp;
 pub mod ddp;
 pub mod qp;
 pub mod riccati;
+pub mod sqp;
