@@ -11,7 +11,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// The methods `sitstand run` knows.
-pub const METHODS: [&str; 3] = ["simulate", "orthosis", "ddp"];
+pub const METHODS: [&str; 4] = ["simulate", "orthosis", "ddp", "device"];
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -23,6 +23,7 @@ struct RawScenario {
     simulate: Option<SimulateSpec>,
     orthosis: Option<OrthosisSpec>,
     ddp: Option<DdpSpec>,
+    device: Option<DeviceSpec>,
     #[serde(default)]
     output: OutputSpec,
 }
@@ -313,6 +314,83 @@ pub struct HandleSpec {
     pub keep_in_workspace: Option<bool>,
 }
 
+/// Settings of the `device` method (seed 000): the human holding an assistive
+/// device, B-spline transcription, SQP.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DeviceSpec {
+    /// `d` (rotary base and telescopic shaft) or `vertical_lift`.
+    pub kind: String,
+    /// Device D's base (m).
+    #[serde(default = "default_device_base")]
+    pub base: Vec<f64>,
+    #[serde(default = "default_l_i")]
+    pub l_i: f64,
+    #[serde(default = "default_l_ii")]
+    pub l_ii: f64,
+    #[serde(default = "default_m_i")]
+    pub m_i: f64,
+    #[serde(default = "default_m_ii")]
+    pub m_ii: f64,
+    /// Movement time T (s).
+    #[serde(default = "default_device_duration")]
+    pub duration: f64,
+    /// Control points per angle and per wrench component (cubic).
+    #[serde(default = "default_control_points")]
+    pub control_points: usize,
+    /// Evaluation points of the objective and the path constraints.
+    #[serde(default = "default_grid_points")]
+    pub grid_points: usize,
+    /// Absolute angles θ₁…θ₄ (rad) sitting and standing; θ₅ = π (forearm horizontal).
+    pub sit: Vec<f64>,
+    pub stand: Vec<f64>,
+    /// Seat height (m): the hip stays at or above it; the sitting hip less 1 cm if absent.
+    pub seat_height: Option<f64>,
+    #[serde(default = "default_wrench_regularisation")]
+    pub wrench_regularisation: f64,
+    /// Injured knee: |F_x|, |F_y| of the knee reaction bounded (N).
+    pub knee_bound: Option<f64>,
+    /// Starts of the SQP (the plain guess and perturbed ones); the best is kept.
+    #[serde(default = "default_starts")]
+    pub starts: usize,
+    #[serde(default = "default_sqp_iterations")]
+    pub max_iterations: usize,
+}
+
+fn default_device_base() -> Vec<f64> {
+    vec![-1.2, 0.0]
+}
+fn default_l_i() -> f64 {
+    0.85
+}
+fn default_l_ii() -> f64 {
+    0.8
+}
+fn default_m_i() -> f64 {
+    12.0
+}
+fn default_m_ii() -> f64 {
+    6.0
+}
+fn default_device_duration() -> f64 {
+    4.0
+}
+fn default_control_points() -> usize {
+    8
+}
+fn default_grid_points() -> usize {
+    41
+}
+fn default_wrench_regularisation() -> f64 {
+    1e-5
+}
+fn default_starts() -> usize {
+    4
+}
+fn default_sqp_iterations() -> usize {
+    300
+}
+
 /// Output settings.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -345,6 +423,7 @@ pub struct Scenario {
     pub simulate: Option<SimulateSpec>,
     pub orthosis: Option<OrthosisSpec>,
     pub ddp: Option<DdpSpec>,
+    pub device: Option<DeviceSpec>,
     pub output: OutputSpec,
 }
 
@@ -436,6 +515,13 @@ impl Scenario {
             })?;
             check_simulate(&cx, s, nq)?;
         }
+        if raw.method == "device" {
+            let s = raw
+                .device
+                .as_ref()
+                .ok_or_else(|| cx.err("", "device", "method `device` needs a [device] table"))?;
+            check_device(&cx, s, &human)?;
+        }
         if raw.method == "ddp" {
             let s = raw
                 .ddp
@@ -482,6 +568,7 @@ impl Scenario {
             simulate: raw.simulate,
             orthosis: raw.orthosis,
             ddp: raw.ddp,
+            device: raw.device,
             output: raw.output,
         })
     }
@@ -878,6 +965,84 @@ fn check_ddp(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
                 return Err(cx.err("ddp.handles", "link_lengths", "must be positive"));
             }
         }
+    }
+    Ok(())
+}
+
+fn check_device(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
+    let sec = "device";
+    let b = &human.model.bodies;
+    let chain = b.len() == 5
+        && b.iter().enumerate().all(|(i, x)| {
+            x.joint == crate::model::JointType::Revolute && x.parent == i.checked_sub(1)
+        });
+    if !chain {
+        return Err(cx.err("subject", "preset", "the device method needs the five-link chain hinged at the ankle: `rakshit2017` or segments `five_link`"));
+    }
+    if !["d", "vertical_lift"].contains(&s.kind.as_str()) {
+        return Err(cx.err(
+            sec,
+            "kind",
+            format!("unknown device `{}` (known: d, vertical_lift)", s.kind),
+        ));
+    }
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    check_n(cx, sec, "base", &s.base, 2, "[x, y] in m")?;
+    for (k, v) in [
+        ("l_i", s.l_i),
+        ("l_ii", s.l_ii),
+        ("m_i", s.m_i),
+        ("m_ii", s.m_ii),
+        ("duration", s.duration),
+    ] {
+        if !pos(v) {
+            return Err(cx.err(sec, k, "must be > 0"));
+        }
+    }
+    if s.control_points < 7 || s.control_points > 60 {
+        return Err(cx.err(
+            sec,
+            "control_points",
+            "between 7 and 60 (six hold the end poses at rest)",
+        ));
+    }
+    if s.grid_points < 2 || s.grid_points > 2000 {
+        return Err(cx.err(sec, "grid_points", "between 2 and 2000"));
+    }
+    check_n(
+        cx,
+        sec,
+        "sit",
+        &s.sit,
+        4,
+        "absolute angles of shank, thigh, trunk, upper arm (rad)",
+    )?;
+    check_n(
+        cx,
+        sec,
+        "stand",
+        &s.stand,
+        4,
+        "absolute angles of shank, thigh, trunk, upper arm (rad)",
+    )?;
+    if let Some(h) = s.seat_height
+        && !h.is_finite()
+    {
+        return Err(cx.err(sec, "seat_height", "must be a finite height (m)"));
+    }
+    if !(s.wrench_regularisation.is_finite() && s.wrench_regularisation >= 0.0) {
+        return Err(cx.err(sec, "wrench_regularisation", "must be >= 0"));
+    }
+    if let Some(k) = s.knee_bound
+        && !pos(k)
+    {
+        return Err(cx.err(sec, "knee_bound", "must be a positive force (N)"));
+    }
+    if s.starts == 0 || s.starts > 50 {
+        return Err(cx.err(sec, "starts", "between 1 and 50"));
+    }
+    if s.max_iterations == 0 || s.max_iterations > 100_000 {
+        return Err(cx.err(sec, "max_iterations", "between 1 and 100000"));
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! Pipelines: one per method, thin, each turning a [`Scenario`] into a [`RunResult`].
 
 pub mod ddp;
+pub mod device;
 pub mod inverse_dynamics;
 pub mod orthosis;
 pub mod simulate;
@@ -92,6 +93,7 @@ pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result
         "simulate" => simulate::run(scenario),
         "orthosis" => orthosis::run(scenario, progress),
         "ddp" => ddp::run(scenario, progress),
+        "device" => device::run(scenario),
         m => Err(Error::input(
             scenario.path.display().to_string(),
             format!("unknown method `{m}`"),

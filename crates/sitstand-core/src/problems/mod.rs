@@ -1,4 +1,5 @@
 //! Problem definitions: costs, constraints and transcriptions of the seeds' methods
 //! onto the generic solvers.
 
+pub mod device_sts;
 pub mod sts;

@@ -42,6 +42,12 @@ pub trait NlpProblem {
         ce: &mut [T],
         ci: &mut [T],
     ) -> T;
+    /// A least-squares objective may say so: `f = Σ rᵢ²` with these residuals. The
+    /// solver then uses the Gauss-Newton Hessian `2 JᵀJ` instead of quasi-Newton.
+    fn n_residuals(&self) -> usize {
+        0
+    }
+    fn residuals<T: Scalar>(&self, _s: &mut Self::Scratch<T>, _x: &[T], _r: &mut [T]) {}
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -107,6 +113,7 @@ struct Point {
     ci: Vec<f64>,
     je: Vec<f64>, // n_eq × n, row-major
     ji: Vec<f64>, // n_ineq × n
+    jr: Vec<f64>, // n_residuals × n
 }
 
 pub struct Sqp<'a, P: NlpProblem> {
@@ -137,7 +144,10 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             ci: vec![0.0; mi],
             je: vec![0.0; me * n],
             ji: vec![0.0; mi * n],
+            jr: vec![0.0; p.n_residuals() * n],
         };
+        let nr = p.n_residuals();
+        let mut rd = vec![D::from_re(0.0); nr];
         let mut xd = vec![D::from_re(0.0); n];
         let mut ce = vec![D::from_re(0.0); me];
         let mut ci = vec![D::from_re(0.0); mi];
@@ -161,6 +171,14 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 }
                 for r in 0..mi {
                     pt.ji[r * n + c0 + d] = eps(&ci[r], d);
+                }
+            }
+            if nr > 0 {
+                p.residuals(s, &xd, &mut rd);
+                for d in 0..width {
+                    for r in 0..nr {
+                        pt.jr[r * n + c0 + d] = eps(&rd[r], d);
+                    }
                 }
             }
             for r in 0..me {
@@ -197,6 +215,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         let p = self.problem;
         let set = &self.settings;
         let (n, me, mi) = (p.n(), p.n_eq(), p.n_ineq());
+        let nr = p.n_residuals();
         let mut lo = vec![f64::NEG_INFINITY; n];
         let mut hi = vec![f64::INFINITY; n];
         p.bounds(&mut lo, &mut hi);
@@ -215,6 +234,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         let mut nu = 1.0f64; // merit penalty
         let mut status = SqpStatus::IterationLimit;
         let mut iterations = 0;
+        let mut reset_done = false;
         for it in 0..set.max_iterations {
             iterations = it + 1;
             if !pt.f.is_finite()
@@ -229,6 +249,21 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                     "non-finite function or derivative at iteration {iterations}"
                 ));
                 break;
+            }
+            if nr > 0 {
+                // Gauss-Newton: 2 JᵀJ, lightly damped
+                for i in 0..n {
+                    for j in 0..n {
+                        b[i * n + j] = 2.0
+                            * (0..nr)
+                                .map(|r| pt.jr[r * n + i] * pt.jr[r * n + j])
+                                .sum::<f64>();
+                    }
+                }
+                let tr = (0..n).map(|i| b[i * n + i]).fold(0.0f64, f64::max).max(1.0);
+                for i in 0..n {
+                    b[i * n + i] += 1e-9 * tr;
+                }
             }
             // elastic QP over z = [d (n), v (me), w (me), t (mi)] ≥ slacks
             let Some(qp) = self.qp(&pt, &b, &x, &lo, &hi, rho) else {
@@ -267,6 +302,16 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 status = SqpStatus::Converged;
                 break;
             }
+            // the elastic penalty must beat the objective's pull: raise it while the QP
+            // keeps the whole violation in its slacks
+            if qp.slack > set.feasibility_tolerance
+                && qp.slack_ratio > 0.99
+                && rho < 1e10
+                && dnorm > 1e-9 * (1.0 + xnorm)
+            {
+                rho *= 10.0;
+                continue;
+            }
             if qp.slack > set.feasibility_tolerance && dnorm <= 1e-9 * (1.0 + xnorm) {
                 // the linearised constraints cannot be met and no step reduces their violation
                 if rho < 1e10 {
@@ -289,19 +334,74 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             let dir = gd - nu * self.l1(&pt.ce, &pt.ci) * (1.0 - qp.slack_ratio);
             let mut alpha = 1.0;
             let mut accepted = None;
-            while alpha > 1e-10 {
+            let try_point = |xt: &[f64], sf: &mut P::Scratch<f64>, alpha: f64| {
+                let (f, ce, ci) = self.values(sf, xt);
+                let mt = merit(f, &ce, &ci);
+                (
+                    mt.is_finite() && mt <= m0 + 1e-4 * alpha * dir.min(0.0),
+                    ce,
+                    ci,
+                )
+            };
+            // the full step, then (Maratos effect) a second-order correction that
+            // re-linearises the constraints at x + d, then backtracking
+            let full: Vec<f64> = (0..n).map(|j| (x[j] + d[j]).clamp(lo[j], hi[j])).collect();
+            let (ok, ce_full, ci_full) = try_point(&full, &mut sf, 1.0);
+            if ok {
+                accepted = Some(full);
+            } else {
+                let mut shifted = Point {
+                    f: pt.f,
+                    g: pt.g.clone(),
+                    ce: pt.ce.clone(),
+                    ci: pt.ci.clone(),
+                    je: pt.je.clone(),
+                    ji: pt.ji.clone(),
+                    jr: vec![],
+                };
+                for k in 0..me {
+                    shifted.ce[k] =
+                        ce_full[k] - (0..n).map(|j| pt.je[k * n + j] * d[j]).sum::<f64>();
+                }
+                for k in 0..mi {
+                    shifted.ci[k] =
+                        ci_full[k] - (0..n).map(|j| pt.ji[k * n + j] * d[j]).sum::<f64>();
+                }
+                if let Some(soc) = self.qp(&shifted, &b, &x, &lo, &hi, rho) {
+                    let xt: Vec<f64> = (0..n)
+                        .map(|j| (x[j] + soc.d[j]).clamp(lo[j], hi[j]))
+                        .collect();
+                    if try_point(&xt, &mut sf, 1.0).0 {
+                        accepted = Some(xt);
+                    }
+                }
+                alpha = 0.5;
+            }
+            while accepted.is_none() && alpha > 1e-10 {
                 let xt: Vec<f64> = (0..n)
                     .map(|j| (x[j] + alpha * d[j]).clamp(lo[j], hi[j]))
                     .collect();
-                let (f, ce, ci) = self.values(&mut sf, &xt);
-                let mt = merit(f, &ce, &ci);
-                if mt.is_finite() && mt <= m0 + 1e-4 * alpha * dir.min(0.0) {
+                if try_point(&xt, &mut sf, alpha).0 {
                     accepted = Some(xt);
                     break;
                 }
                 alpha *= 0.5;
             }
             let Some(xn) = accepted else {
+                // a stale quasi-Newton model: start it again once before giving up
+                if !reset_done {
+                    reset_done = true;
+                    let scale = b
+                        .iter()
+                        .step_by(n + 1)
+                        .fold(0.0f64, |a, v| a.max(v.abs()))
+                        .max(1.0);
+                    b.iter_mut().for_each(|v| *v = 0.0);
+                    for i in 0..n {
+                        b[i * n + i] = scale;
+                    }
+                    continue;
+                }
                 status = if viol <= set.feasibility_tolerance
                     && kkt <= 1e3 * set.kkt_tolerance * gscale
                 {
@@ -356,6 +456,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             }
             x = xn;
             pt = new;
+            reset_done = false;
         }
         let (f, ce, ci) = self.values(&mut sf, &x);
         SqpSolution {

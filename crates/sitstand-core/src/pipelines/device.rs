@@ -1,0 +1,437 @@
+//! Seed 000 end to end: sit-to-stand holding an assistive device (device D or a
+//! vertical lift, optionally with an injured knee), by B-spline transcription and
+//! SQP; then the device's configuration from the hand path and its actuator
+//! wrenches by the general inverse dynamics of the device as a multibody model.
+
+use super::{RunResult, Status, Summary};
+use crate::dynamics::{self, Data, ExternalForce};
+use crate::error::{Error, Result};
+use crate::io::csv::Table;
+use crate::io::scenario::{DeviceSpec, Scenario};
+use crate::model::{Body, GRAVITY, JointType, Model, Placement};
+use crate::problems::device_sts::{Device, DeviceStsProblem};
+use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution, SqpStatus};
+use crate::splines::BSpline;
+use serde_json::{Map, Value, json};
+
+/// Device D as a multibody model: link I (hollow cylinder, revolute at the base,
+/// angle θ_D from +x) and link II (solid cylinder, prismatic along link I, its
+/// proximal end at x_D from the base). Both slender: I = m l²/12 about the CoM.
+pub fn device_d_model(base: [f64; 2], m_i: f64, l_i: f64, m_ii: f64, l_ii: f64) -> Result<Model> {
+    let bodies = vec![
+        Body {
+            name: "link_I".into(),
+            joint_name: "device_rotation".into(),
+            parent: None,
+            joint: JointType::Revolute,
+            placement: Placement::at(base[0], base[1]),
+            length: l_i,
+            mass: m_i,
+            com: [0.5 * l_i, 0.0],
+            inertia: m_i * l_i * l_i / 12.0,
+        },
+        Body {
+            name: "link_II".into(),
+            joint_name: "device_extension".into(),
+            parent: Some(0),
+            joint: JointType::Prismatic,
+            placement: Placement::ORIGIN,
+            length: l_ii,
+            mass: m_ii,
+            com: [0.5 * l_ii, 0.0],
+            inertia: m_ii * l_ii * l_ii / 12.0,
+        },
+    ];
+    Model::new("device_d", bodies, GRAVITY)
+}
+
+/// θ_D, x_D and their rates and accelerations from the grab bar's position,
+/// velocity and acceleration (polar coordinates about the base).
+pub fn device_d_configuration(
+    base: [f64; 2],
+    l_ii: f64,
+    p: [f64; 2],
+    v: [f64; 2],
+    a: [f64; 2],
+) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    let (dx, dy) = (p[0] - base[0], p[1] - base[1]);
+    let d2 = dx * dx + dy * dy;
+    let d = d2.sqrt();
+    let th = dy.atan2(dx);
+    let dd = (dx * v[0] + dy * v[1]) / d;
+    let thd = (dx * v[1] - dy * v[0]) / d2;
+    let ddd = (v[0] * v[0] + v[1] * v[1] + dx * a[0] + dy * a[1]) / d - dd * dd / d;
+    let thdd = (dx * a[1] - dy * a[0]) / d2 - 2.0 * dd * thd / d;
+    ([th, d - l_ii], [thd, dd], [thdd, ddd])
+}
+
+/// Eqs. 14-15 of seed 000 as printed (F_D, T_D). `w = (F_xcl, F_ycl, T_c)` is the
+/// wrench the human applies to the device: eq. 13 adds it to the human's torques,
+/// which makes it the reaction to the device's wrench on the hand.
+pub fn printed_eq14_15(
+    q: [f64; 2],
+    v: [f64; 2],
+    a: [f64; 2],
+    w: [f64; 3],
+    m_i: f64,
+    l_i: f64,
+    m_ii: f64,
+    l_ii: f64,
+) -> (f64, f64) {
+    let g = GRAVITY;
+    let (th, xd) = (q[0], q[1]);
+    let (c, s) = (th.cos(), th.sin());
+    let (r_i, r_ii) = (0.5 * l_i, 0.5 * l_ii);
+    let i_i = m_i * l_i * l_i / 12.0;
+    let f_d = m_ii * a[1] + m_ii * g - w[0] * c - w[1] * s;
+    let t_d = (i_i + m_i * r_i * r_i) * a[0]
+        + m_ii * (xd + r_ii).powi(2) * a[0]
+        + 2.0 * m_ii * (xd + r_ii) * v[1] * v[0]
+        + (m_i * r_i + m_ii * (xd + r_ii)) * g * c
+        + (xd + l_ii) * (-w[1] * s + w[0] * c)
+        + w[2];
+    (f_d, t_d)
+}
+
+fn build(
+    scenario: &Scenario,
+    spec: &DeviceSpec,
+    device: Device,
+    knee: Option<f64>,
+) -> Result<DeviceStsProblem> {
+    let model = scenario.human.model.clone();
+    let grid: Vec<f64> = (0..spec.grid_points)
+        .map(|i| spec.duration * i as f64 / (spec.grid_points - 1) as f64)
+        .collect();
+    let d = std::f64::consts::PI / 180.0;
+    let arr4 = |v: &[f64]| [v[0], v[1], v[2], v[3]];
+    let sit = arr4(&spec.sit);
+    // the seat: the sitting hip height, less a centimetre
+    let mut p = DeviceStsProblem {
+        model,
+        spline: BSpline::new(3, spec.control_points, 0.0, spec.duration)?,
+        grid,
+        sit,
+        stand: arr4(&spec.stand),
+        device,
+        seat_y: 0.0,
+        q_min: [70.0 * d, -140.0 * d, -20.0 * d, 0.0, -150.0 * d],
+        q_max: [120.0 * d, 0.0, 120.0 * d, 230.0 * d, 0.0],
+        wrench_regularisation: spec.wrench_regularisation,
+        knee_bound: knee,
+    };
+    let x0 = p.initial_guess();
+    let mut data = p.scratch::<f64>();
+    p.dynamics_at(&mut data, &x0, 0.0);
+    let hip = dynamics::point_position(&data, 1, [p.model.bodies[1].length, 0.0]);
+    p.seat_y = spec.seat_height.unwrap_or(hip[1] - 0.01);
+    Ok(p)
+}
+
+/// Solve from the plain first guess and from `starts − 1` perturbed ones; keep
+/// the lowest converged objective (a local SQP can land in a worse minimum).
+fn solve(p: &DeviceStsProblem, starts: usize, max_iterations: usize) -> (SqpSolution, Vec<f64>) {
+    let base = p.initial_guess();
+    let nang = p.wrench_offset();
+    let mut best: Option<SqpSolution> = None;
+    let mut all = vec![];
+    for k in 0..starts.max(1) {
+        let mut x0 = base.clone();
+        for (i, v) in x0.iter_mut().enumerate().take(nang) {
+            *v += 0.15 * (((i * 7 + k * 3) % 5) as f64 - 2.0) * (k as f64 / starts.max(2) as f64);
+        }
+        let s = Sqp::new(
+            p,
+            SqpSettings {
+                max_iterations,
+                ..SqpSettings::default()
+            },
+        )
+        .solve(&x0);
+        all.push(if s.status == SqpStatus::Converged {
+            s.objective
+        } else {
+            f64::NAN
+        });
+        let better = match &best {
+            None => true,
+            Some(b) => {
+                let (bc, sc) = (
+                    b.status == SqpStatus::Converged,
+                    s.status == SqpStatus::Converged,
+                );
+                (sc && !bc) || (sc == bc && s.objective < b.objective)
+            }
+        };
+        if better {
+            best = Some(s);
+        }
+    }
+    (best.expect("at least one start"), all)
+}
+
+pub fn run(scenario: &Scenario) -> Result<RunResult> {
+    let spec = scenario
+        .device
+        .as_ref()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [device] table"))?;
+    let (l_i, l_ii, m_i, m_ii) = (spec.l_i, spec.l_ii, spec.m_i, spec.m_ii);
+    let device = match spec.kind.as_str() {
+        "d" => Device::D {
+            base: [spec.base[0], spec.base[1]],
+            l_i,
+            l_ii,
+        },
+        _ => {
+            // the lift holds the sitting grip's x
+            let probe = build(
+                scenario,
+                spec,
+                Device::D {
+                    base: [0.0, 0.0],
+                    l_i,
+                    l_ii,
+                },
+                None,
+            )?;
+            let mut data = probe.scratch::<f64>();
+            let (_, _, hand, _, _) = probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0);
+            Device::VerticalLift { x: hand[0] }
+        }
+    };
+    let p = build(scenario, spec, device.clone(), spec.knee_bound)?;
+    let clock = std::time::Instant::now();
+    let (sol, starts) = solve(&p, spec.starts, spec.max_iterations);
+    let seconds = clock.elapsed().as_secs_f64();
+    let status = match &sol.status {
+        SqpStatus::Converged => Status::Converged,
+        SqpStatus::Infeasible { .. } => Status::Infeasible,
+        SqpStatus::IterationLimit => Status::IterationLimit,
+        SqpStatus::LineSearchFailure | SqpStatus::NumericalFailure(_) => Status::NumericalFailure,
+    };
+    let message = match &sol.status {
+        SqpStatus::Converged => None,
+        s => Some(format!("SQP ended {s:?}: the trajectory is not an optimum")),
+    };
+    // the trajectory on the output grid
+    let x = &sol.x;
+    let dt = scenario.output.sample_dt;
+    let rows = (spec.duration / dt).round() as usize + 1;
+    let names = p.model.joint_names();
+    let mut cols = vec!["time".to_string()];
+    for pre in ["q", "qd", "tau"] {
+        cols.extend(names.iter().map(|j| format!("{pre}_{j}")));
+    }
+    cols.extend(
+        [
+            "com_x",
+            "com_y",
+            "assist_fx",
+            "assist_fy",
+            "assist_mz",
+            "assist_point_x",
+            "assist_point_y",
+            "knee_fx",
+            "knee_fy",
+            "device_theta",
+            "device_x",
+            "device_torque",
+            "device_force",
+            "device_torque_printed",
+            "device_force_printed",
+        ]
+        .map(String::from),
+    );
+    let mut table = Table::new(cols);
+    let mut data = Data::new(&p.model);
+    let dev_model = match device {
+        Device::D { base, .. } => Some((base, device_d_model(base, m_i, l_i, m_ii, l_ii)?)),
+        Device::VerticalLift { .. } => None,
+    };
+    let mut dev_data = dev_model.as_ref().map(|(_, m)| Data::new(m));
+    let (mut peak_tau, mut peak_fd, mut peak_td) = (vec![0.0f64; 5], 0.0f64, 0.0f64);
+    let mut closure = 0.0f64;
+    let mut knee_dense = 0.0f64;
+    let mut integral = 0.0;
+    let mut max_printed_diff = [0.0f64; 2];
+    for k in 0..rows {
+        let t = (k as f64 * dt).min(spec.duration);
+        let (tau, knee, hand, q, _) = p.dynamics_at(&mut data, x, t);
+        let (_, thd, thdd, _) = p.absolute(x, t);
+        let mut v = [0.0; 5];
+        let mut acc = [0.0; 5];
+        for j in 0..5 {
+            v[j] = thd[j] - if j > 0 { thd[j - 1] } else { 0.0 };
+            acc[j] = thdd[j] - if j > 0 { thdd[j - 1] } else { 0.0 };
+        }
+        dynamics::update_kinematics(&p.model, &mut data, &q, &v, &acc);
+        let hl = [p.model.bodies[4].length, 0.0];
+        let hv = dynamics::point_velocity(&data, 4, hl);
+        let ha = dynamics::point_acceleration(&data, 4, hl);
+        let com = dynamics::center_of_mass(&p.model, &data);
+        let w = p.wrench(x, t);
+        for j in 0..5 {
+            peak_tau[j] = peak_tau[j].max(tau[j].abs());
+        }
+        integral += dt
+            * tau.iter().map(|v| v * v).sum::<f64>()
+            * if k == 0 || k == rows - 1 { 0.5 } else { 1.0 };
+        if spec.knee_bound.is_some() {
+            knee_dense = knee_dense.max(knee[0].abs()).max(knee[1].abs());
+        }
+        let mut row = vec![t];
+        row.extend_from_slice(&q);
+        row.extend_from_slice(&v);
+        row.extend_from_slice(&tau);
+        row.extend_from_slice(&[
+            com[0], com[1], w[0], w[1], w[2], hand[0], hand[1], knee[0], knee[1],
+        ]);
+        match (&dev_model, dev_data.as_mut()) {
+            (Some((base, dm)), Some(dd)) => {
+                let (cq, cv, ca) = device_d_configuration(*base, l_ii, hand, hv, ha);
+                // the human's wrench on the device: the reaction to the device's on the hand
+                let f = ExternalForce {
+                    body: 1,
+                    point: [l_ii, 0.0],
+                    force: [-w[0], -w[1]],
+                    moment: -w[2],
+                };
+                let act = dynamics::rnea_with_fext(dm, dd, &cq, &cv, &ca, &[f]).to_vec();
+                let end = dynamics::point_position(dd, 1, [l_ii, 0.0]);
+                closure =
+                    closure.max(((end[0] - hand[0]).powi(2) + (end[1] - hand[1]).powi(2)).sqrt());
+                // the paper's F_xcl, F_ycl, T_c are the human's wrench on the device (eq. 13)
+                let (pf, pt) =
+                    printed_eq14_15(cq, cv, ca, [-w[0], -w[1], -w[2]], m_i, l_i, m_ii, l_ii);
+                peak_td = peak_td.max(act[0].abs());
+                peak_fd = peak_fd.max(act[1].abs());
+                max_printed_diff[0] = max_printed_diff[0].max((pt - act[0]).abs());
+                max_printed_diff[1] = max_printed_diff[1].max((pf - act[1]).abs());
+                row.extend_from_slice(&[cq[0], cq[1], act[0], act[1], pt, pf]);
+            }
+            _ => {
+                // the lift: a vertical slide carrying the hand's vertical force
+                closure = closure.max(match device {
+                    Device::VerticalLift { x: gx } => (hand[0] - gx).abs(),
+                    _ => 0.0,
+                });
+                peak_fd = peak_fd.max(w[1].abs());
+                peak_td = peak_td.max(w[2].abs());
+                row.extend_from_slice(&[f64::NAN, hand[1], f64::NAN, w[1], f64::NAN, f64::NAN]);
+            }
+        }
+        table.rows.push(row);
+    }
+    // the objective at the six knots of an 8-point cubic, for comparison with the paper
+    let mut at_knots = 0.0;
+    for &t in &p.spline.breakpoints() {
+        let (tau, ..) = p.dynamics_at(&mut data, x, t);
+        at_knots += tau.iter().map(|v| v * v).sum::<f64>();
+    }
+    let o = p.wrench_offset();
+    let reg = p.wrench_regularisation
+        * x[o..o + 3 * p.spline.n_ctrl]
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>();
+    let mut m = Map::new();
+    m.insert("device".into(), json!(spec.kind));
+    m.insert("objective_on_grid_N2m2".into(), json!(sol.objective - reg));
+    m.insert("grid_points".into(), json!(p.grid.len()));
+    m.insert("objective_at_knots_N2m2".into(), json!(at_knots));
+    m.insert("objective_integral_N2m2s".into(), json!(integral));
+    m.insert(
+        "wrench_regularisation_share".into(),
+        json!(reg / sol.objective),
+    );
+    m.insert("kkt_residual".into(), json!(sol.kkt_residual));
+    m.insert(
+        "constraint_violation".into(),
+        json!(sol.constraint_violation),
+    );
+    m.insert("closure_residual_m".into(), json!(closure));
+    m.insert(
+        "starts_objectives".into(),
+        json!(
+            starts
+                .iter()
+                .map(|v| if v.is_finite() { json!(v) } else { Value::Null })
+                .collect::<Vec<_>>()
+        ),
+    );
+    m.insert(
+        "peak_abs_tau_Nm".into(),
+        json!(
+            names
+                .iter()
+                .zip(&peak_tau)
+                .map(|(j, v)| (j.to_string(), json!(v)))
+                .collect::<Map<_, _>>()
+        ),
+    );
+    m.insert("peak_device_force_N".into(), json!(peak_fd));
+    m.insert("peak_device_torque_Nm".into(), json!(peak_td));
+    if dev_model.is_some() {
+        m.insert(
+            "max_difference_printed_eq15_Nm".into(),
+            json!(max_printed_diff[0]),
+        );
+        m.insert(
+            "max_difference_printed_eq14_N".into(),
+            json!(max_printed_diff[1]),
+        );
+    }
+    if let Some(b) = spec.knee_bound {
+        let ko = p.knee_offset();
+        let ctrl_max = x[ko..ko + 2 * p.spline.n_ctrl]
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        m.insert(
+            "knee_bound".into(),
+            json!({"bound_N": b, "max_control_point_N": ctrl_max, "max_on_dense_grid_N": knee_dense, "dense_grid_dt_s": dt}),
+        );
+    }
+    Ok(RunResult {
+        summary: Summary {
+            scenario: scenario.name.clone(),
+            method: "device".into(),
+            status,
+            objective: Some(sol.objective),
+            iterations: sol.iterations,
+            solve_seconds: seconds,
+            message,
+            metrics: m,
+            timing: Map::new(),
+        },
+        trajectory: Some(table),
+        extra: vec![],
+    })
+}
+
+/// F_D and T_D of device D derived by hand from free-body balances of links I and
+/// II (`w` = the human's wrench on the device, at the grab bar): what eqs. 14-15
+/// should read. Radial balance of link II, moments about the base of both links.
+pub fn derived_eq14_15(
+    q: [f64; 2],
+    v: [f64; 2],
+    a: [f64; 2],
+    w: [f64; 3],
+    m_i: f64,
+    l_i: f64,
+    m_ii: f64,
+    l_ii: f64,
+) -> (f64, f64) {
+    let g = GRAVITY;
+    let (th, xd) = (q[0], q[1]);
+    let (c, s) = (th.cos(), th.sin());
+    let (r_i, r_ii) = (0.5 * l_i, 0.5 * l_ii);
+    let (i_i, i_ii) = (m_i * l_i * l_i / 12.0, m_ii * l_ii * l_ii / 12.0);
+    let rr = xd + r_ii;
+    let f_d = m_ii * (a[1] - rr * v[0] * v[0]) + m_ii * g * s - (w[0] * c + w[1] * s);
+    let t_d = (i_i + m_i * r_i * r_i + i_ii + m_ii * rr * rr) * a[0]
+        + 2.0 * m_ii * rr * v[1] * v[0]
+        + (m_i * r_i + m_ii * rr) * g * c
+        - (xd + l_ii) * (w[1] * c - w[0] * s)
+        - w[2];
+    (f_d, t_d)
+}

@@ -1,0 +1,321 @@
+//! Seed 000's sit-to-stand with an assistive device (Sec. IV), transcribed with
+//! cubic B-splines for the [`Sqp`](crate::solvers::sqp::Sqp) solver.
+//!
+//! The human is the five-link chain hinged at the ankle; the hand holds the
+//! device's grab bar and the forearm stays horizontal (θ₅ = π, absolute). The
+//! variables are the interior control points of the absolute angles θ₁…θ₄ (the
+//! end points hold the sitting and standing poses at rest: zero velocity and
+//! acceleration) and all control points of the interaction wrench (F_x, F_y, T_c)
+//! the device applies to the hand (and, for an injured knee, of the knee reaction).
+//! Human torques come from inverse dynamics with that wrench (the constrained
+//! Lagrangian's eq. 13 is RNEA with an external wrench). The objective is Σ τ² over
+//! the human joints summed on a time grid, plus a small wrench regularisation.
+//!
+//! Devices: `D` (rotary base and telescopic shaft: any hand path within its reach)
+//! and the vertical lift (the hand's horizontal position is fixed: θ₄ is solved
+//! from that guide at every point, exactly).
+
+use crate::dynamics::{self, Data, ExternalForce};
+use crate::model::Model;
+use crate::scalar::Scalar;
+use crate::solvers::sqp::NlpProblem;
+use crate::splines::BSpline;
+
+/// The device the hand holds.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Device {
+    /// Rotary base at `base` (m), telescopic shaft: the grab bar lies between
+    /// `l_II` and `l_I + l_II` from the base.
+    D { base: [f64; 2], l_i: f64, l_ii: f64 },
+    /// The grab bar moves only vertically, at `x` (m).
+    VerticalLift { x: f64 },
+}
+
+#[derive(Clone, Debug)]
+pub struct DeviceStsProblem {
+    pub model: Model,
+    pub spline: BSpline,
+    /// Times at which the dynamics, objective and path constraints are evaluated.
+    pub grid: Vec<f64>,
+    /// Absolute angles θ₁…θ₄ (rad) sitting and standing; θ₅ = π throughout.
+    pub sit: [f64; 4],
+    pub stand: [f64; 4],
+    pub device: Device,
+    /// The hip (end of the thigh) stays at or above this height (m).
+    pub seat_y: f64,
+    /// Relative joint ranges (rad) for the five coordinates.
+    pub q_min: [f64; 5],
+    pub q_max: [f64; 5],
+    /// Weight of Σ |F|² of the interaction wrench control points.
+    pub wrench_regularisation: f64,
+    /// Injured knee: bound (N) on both components of the knee reaction.
+    pub knee_bound: Option<f64>,
+}
+
+impl DeviceStsProblem {
+    fn nc(&self) -> usize {
+        self.spline.n_ctrl
+    }
+    fn free_angles(&self) -> usize {
+        match self.device {
+            Device::D { .. } => 4,
+            Device::VerticalLift { .. } => 3,
+        }
+    }
+    /// Free interior control points per angle (the first and last three hold the
+    /// end poses at rest).
+    fn free_per_angle(&self) -> usize {
+        self.nc() - 6
+    }
+    fn n_angle_vars(&self) -> usize {
+        self.free_angles() * self.free_per_angle()
+    }
+    /// Offsets of the wrench and knee-force variables.
+    pub fn wrench_offset(&self) -> usize {
+        self.n_angle_vars()
+    }
+    pub fn knee_offset(&self) -> usize {
+        self.n_angle_vars() + 3 * self.nc()
+    }
+    fn lengths(&self) -> [f64; 5] {
+        let b = &self.model.bodies;
+        [
+            b[0].length,
+            b[1].length,
+            b[2].length,
+            b[3].length,
+            b[4].length,
+        ]
+    }
+
+    /// Control points of angle `j` from the variables.
+    fn angle_ctrl<T: Scalar>(&self, x: &[T], j: usize, out: &mut [T]) {
+        let nc = self.nc();
+        let (a, b) = (T::c(self.sit[j]), T::c(self.stand[j]));
+        for i in 0..3 {
+            out[i] = a;
+            out[nc - 1 - i] = b;
+        }
+        let f = self.free_per_angle();
+        for i in 0..f {
+            out[3 + i] = x[j * f + i];
+        }
+    }
+
+    /// A first guess: interior points on the straight line between the poses, no wrench.
+    pub fn initial_guess(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.n()];
+        let f = self.free_per_angle();
+        for j in 0..self.free_angles() {
+            for i in 0..f {
+                let s = (i + 1) as f64 / (f + 1) as f64;
+                x[j * f + i] = self.sit[j] + s * (self.stand[j] - self.sit[j]);
+            }
+        }
+        x
+    }
+
+    /// θ, θ̇, θ̈ (absolute, five links) at time `t`; `None` where the lift's guide
+    /// cannot be met (the arm cannot reach).
+    pub fn absolute<T: Scalar>(&self, x: &[T], t: f64) -> ([T; 5], [T; 5], [T; 5], T) {
+        let nc = self.nc();
+        let mut c = vec![T::c(0.0); nc];
+        let mut th = [T::c(0.0); 5];
+        let mut thd = [T::c(0.0); 5];
+        let mut thdd = [T::c(0.0); 5];
+        for j in 0..self.free_angles() {
+            self.angle_ctrl(x, j, &mut c);
+            th[j] = self.spline.eval(&c, t, 0);
+            thd[j] = self.spline.eval(&c, t, 1);
+            thdd[j] = self.spline.eval(&c, t, 2);
+        }
+        th[4] = T::c(std::f64::consts::PI);
+        let mut reach = T::c(0.0);
+        if let Device::VerticalLift { x: gx } = self.device {
+            // hand_x = Σ_{j≤4} l_j cos θ_j − l₅ = X  ⇒  cos θ₄ = (X + l₅ − g)/l₄
+            let l = self.lengths();
+            let mut g = T::c(0.0);
+            let mut gd = T::c(0.0);
+            let mut gdd = T::c(0.0);
+            for j in 0..3 {
+                let (s, co) = (th[j].sin(), th[j].cos());
+                g += co * l[j];
+                gd -= s * thd[j] * l[j];
+                gdd -= (co * thd[j] * thd[j] + s * thdd[j]) * l[j];
+            }
+            let arg = (-g + gx + l[4]) / l[3];
+            reach = arg.abs() - 1.0;
+            let a = if arg.val() > 1.0 - 1e-12 {
+                T::c(1.0 - 1e-12)
+            } else if arg.val() < -1.0 + 1e-12 {
+                T::c(-1.0 + 1e-12)
+            } else {
+                arg
+            };
+            // the arm hangs below the shoulder: θ₄ in (π, 2π), sin θ₄ < 0
+            th[3] = -a.acos() + 2.0 * std::f64::consts::PI;
+            let s4 = th[3].sin();
+            thd[3] = gd / (s4 * l[3]);
+            thdd[3] = (gdd - th[3].cos() * thd[3] * thd[3] * l[3]) / (s4 * l[3]);
+        }
+        (th, thd, thdd, reach)
+    }
+
+    /// Wrench on the hand (device → human) at `t`.
+    pub fn wrench<T: Scalar>(&self, x: &[T], t: f64) -> [T; 3] {
+        let nc = self.nc();
+        let o = self.wrench_offset();
+        let mut w = [T::c(0.0); 3];
+        for k in 0..3 {
+            w[k] = self.spline.eval(&x[o + k * nc..o + (k + 1) * nc], t, 0);
+        }
+        w
+    }
+
+    /// Human torques, the knee reaction (force on the thigh from the shank) and the
+    /// hand position at `t`.
+    pub fn dynamics_at<T: Scalar>(
+        &self,
+        data: &mut Data<T>,
+        x: &[T],
+        t: f64,
+    ) -> ([T; 5], [T; 2], [T; 2], [T; 5], T) {
+        let (th, thd, thdd, reach) = self.absolute(x, t);
+        let mut q = [T::c(0.0); 5];
+        let mut v = [T::c(0.0); 5];
+        let mut a = [T::c(0.0); 5];
+        for j in 0..5 {
+            let (p, pd, pdd) = if j == 0 {
+                (T::c(0.0), T::c(0.0), T::c(0.0))
+            } else {
+                (th[j - 1], thd[j - 1], thdd[j - 1])
+            };
+            q[j] = th[j] - p;
+            v[j] = thd[j] - pd;
+            a[j] = thdd[j] - pdd;
+        }
+        let w = self.wrench(x, t);
+        let hand = 4;
+        let f = ExternalForce {
+            body: hand,
+            point: [self.model.bodies[hand].length, 0.0],
+            force: [w[0], w[1]],
+            moment: w[2],
+        };
+        let tau = dynamics::rnea_with_fext(&self.model, data, &q, &v, &a, &[f]);
+        let mut tt = [T::c(0.0); 5];
+        tt.copy_from_slice(tau);
+        let kn = dynamics::joint_wrench(&self.model, data, 1);
+        let p = dynamics::point_position(data, hand, [self.model.bodies[hand].length, 0.0]);
+        (tt, [kn.fx, kn.fy], p, q, reach)
+    }
+
+    fn per_point(&self) -> (usize, usize) {
+        // inequalities: seat, 10 joint ranges, reach (2 for D, 1 for the lift)
+        let reach = match self.device {
+            Device::D { .. } => 2,
+            Device::VerticalLift { .. } => 1,
+        };
+        (0, 1 + 10 + reach)
+    }
+}
+
+impl NlpProblem for DeviceStsProblem {
+    type Scratch<T: Scalar> = Data<T>;
+    fn scratch<T: Scalar>(&self) -> Data<T> {
+        Data::new(&self.model)
+    }
+    fn n(&self) -> usize {
+        self.n_angle_vars()
+            + 3 * self.nc()
+            + if self.knee_bound.is_some() {
+                2 * self.nc()
+            } else {
+                0
+            }
+    }
+    fn n_eq(&self) -> usize {
+        // the knee force spline meets the true reaction at the knots (collocation)
+        if self.knee_bound.is_some() {
+            2 * self.spline.breakpoints().len()
+        } else {
+            0
+        }
+    }
+    fn n_ineq(&self) -> usize {
+        self.per_point().1 * self.grid.len()
+    }
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        if let Some(b) = self.knee_bound {
+            // the convex hull: bounds on the control points bound the curve
+            let o = self.knee_offset();
+            for i in o..o + 2 * self.nc() {
+                lo[i] = -b;
+                hi[i] = b;
+            }
+        }
+    }
+    fn evaluate<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) -> T {
+        let (_, ni) = self.per_point();
+        let nc = self.nc();
+        let mut f = T::c(0.0);
+        for (k, &t) in self.grid.iter().enumerate() {
+            let (tau, knee, hand, q, reach) = self.dynamics_at(data, x, t);
+            for tj in tau {
+                f += tj * tj;
+            }
+            let mut r = k * ni;
+            // seat: the hip no lower than the seat
+            let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
+            ci[r] = -hip[1] + self.seat_y;
+            r += 1;
+            for j in 0..5 {
+                ci[r] = q[j] - self.q_max[j];
+                ci[r + 1] = -q[j] + self.q_min[j];
+                r += 2;
+            }
+            match self.device {
+                Device::D { base, l_i, l_ii } => {
+                    let (dx, dy) = (hand[0] - base[0], hand[1] - base[1]);
+                    let d = (dx * dx + dy * dy).sqrt();
+                    ci[r] = -d + l_ii;
+                    ci[r + 1] = d - (l_i + l_ii);
+                }
+                Device::VerticalLift { .. } => ci[r] = reach,
+            }
+            let _ = knee;
+        }
+        if self.knee_bound.is_some() {
+            let o = self.knee_offset();
+            for (k, t) in self.spline.breakpoints().into_iter().enumerate() {
+                let (_, knee, ..) = self.dynamics_at(data, x, t);
+                for c in 0..2 {
+                    let s = self.spline.eval(&x[o + c * nc..o + (c + 1) * nc], t, 0);
+                    ce[2 * k + c] = s - knee[c];
+                }
+            }
+        }
+        let o = self.wrench_offset();
+        let mut reg = T::c(0.0);
+        for i in o..o + 3 * nc {
+            reg += x[i] * x[i];
+        }
+        f + reg * self.wrench_regularisation
+    }
+    fn n_residuals(&self) -> usize {
+        5 * self.grid.len() + 3 * self.nc()
+    }
+    /// The objective as least squares: every τ on the grid, and √w·F of the wrench.
+    fn residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], r: &mut [T]) {
+        for (k, &t) in self.grid.iter().enumerate() {
+            let (tau, ..) = self.dynamics_at(data, x, t);
+            r[5 * k..5 * k + 5].copy_from_slice(&tau);
+        }
+        let o = self.wrench_offset();
+        let w = self.wrench_regularisation.sqrt();
+        let base = 5 * self.grid.len();
+        for i in 0..3 * self.nc() {
+            r[base + i] = x[o + i] * w;
+        }
+    }
+}

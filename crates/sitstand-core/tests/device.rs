@@ -1,0 +1,119 @@
+//! Seed 000 end to end: the three shipped cases, the device's inverse dynamics
+//! against a free-body derivation, and eqs. 14-15 as printed, term by term.
+
+mod common;
+use common::*;
+use sitstand_core::dynamics::{self, Data, ExternalForce};
+use sitstand_core::io::scenario::Scenario;
+use sitstand_core::model::GRAVITY;
+use sitstand_core::pipelines::device::{
+    derived_eq14_15, device_d_configuration, device_d_model, printed_eq14_15,
+};
+use sitstand_core::pipelines::{self, RunResult, Status};
+use std::path::Path;
+
+fn run(name: &str) -> RunResult {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(format!("{name}.toml"));
+    pipelines::run(&Scenario::load(&p).unwrap()).unwrap()
+}
+
+fn m(r: &RunResult, k: &str) -> f64 {
+    r.summary.metrics[k]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{k}"))
+}
+
+#[test]
+fn the_three_cases_converge_and_device_d_needs_less_effort() {
+    let (d, lift, knee) = (
+        run("device_d"),
+        run("vertical_lift"),
+        run("device_d_injured_knee"),
+    );
+    for (name, r) in [("device D", &d), ("lift", &lift), ("injured knee", &knee)] {
+        assert_eq!(
+            r.summary.status,
+            Status::Converged,
+            "{name}: {:?}",
+            r.summary.message
+        );
+        assert!(m(r, "closure_residual_m") < 1e-8, "{name}");
+        assert!(m(r, "constraint_violation") < 1e-6, "{name}");
+        // the wrench regularisation is a negligible part of the objective
+        assert!(m(r, "wrench_regularisation_share") < 1e-4, "{name}");
+    }
+    let (fd, fl) = (
+        m(&d, "objective_on_grid_N2m2"),
+        m(&lift, "objective_on_grid_N2m2"),
+    );
+    assert!(fd < fl, "device D {fd} vs lift {fl}");
+    // the injured knee: the bound holds on every control point, the objective is not lower
+    let kb = &knee.summary.metrics["knee_bound"];
+    assert!(kb["max_control_point_N"].as_f64().unwrap() <= 200.0 + 1e-6);
+    assert!(kb["max_on_dense_grid_N"].as_f64().unwrap() > 0.0);
+    assert!(m(&knee, "objective_on_grid_N2m2") >= fd);
+}
+
+#[test]
+fn device_inverse_dynamics_equals_the_free_body_derivation() {
+    let (m_i, l_i, m_ii, l_ii) = (12.0, 0.85, 6.0, 0.8);
+    let base = [-1.2, 0.1];
+    let model = device_d_model(base, m_i, l_i, m_ii, l_ii).unwrap();
+    let mut data = Data::new(&model);
+    let mut r = rng(41);
+    for _ in 0..50 {
+        let q = [uniform(&mut r, 0.2, 1.4), uniform(&mut r, 0.0, 0.85)];
+        let v = [uniform(&mut r, -1.0, 1.0), uniform(&mut r, -0.5, 0.5)];
+        let a = [uniform(&mut r, -2.0, 2.0), uniform(&mut r, -1.0, 1.0)];
+        let w = [
+            uniform(&mut r, -300.0, 300.0),
+            uniform(&mut r, -300.0, 300.0),
+            uniform(&mut r, -30.0, 30.0),
+        ];
+        // the human's wrench on the device acts on link II's end
+        let f = ExternalForce {
+            body: 1,
+            point: [l_ii, 0.0],
+            force: [w[0], w[1]],
+            moment: w[2],
+        };
+        let act = dynamics::rnea_with_fext(&model, &mut data, &q, &v, &a, &[f]).to_vec();
+        let (fd, td) = derived_eq14_15(q, v, a, w, m_i, l_i, m_ii, l_ii);
+        assert!(
+            (act[0] - td).abs() < 1e-9 * (1.0 + td.abs()),
+            "T_D {} vs {td}",
+            act[0]
+        );
+        assert!(
+            (act[1] - fd).abs() < 1e-9 * (1.0 + fd.abs()),
+            "F_D {} vs {fd}",
+            act[1]
+        );
+        // eqs. 14-15 as printed differ by exactly the terms the docs list
+        let (pf, pt) = printed_eq14_15(q, v, a, w, m_i, l_i, m_ii, l_ii);
+        let (c, s) = (q[0].cos(), q[0].sin());
+        let rr = q[1] + 0.5 * l_ii;
+        let f_gap = m_ii * rr * v[0] * v[0] + m_ii * GRAVITY * (1.0 - s);
+        assert!((pf - fd - f_gap).abs() < 1e-9 * (1.0 + fd.abs()), "eq. 14");
+        let t_gap = -(m_ii * l_ii * l_ii / 12.0) * a[0]
+            + (q[1] + l_ii) * ((-w[1] * s + w[0] * c) + (w[1] * c - w[0] * s))
+            + 2.0 * w[2];
+        assert!((pt - td - t_gap).abs() < 1e-9 * (1.0 + td.abs()), "eq. 15");
+    }
+    // the configuration from the hand path: back to the grab bar exactly
+    let (p, vv, aa) = ([-0.2, 0.9], [0.1, 0.3], [0.5, -0.2]);
+    let (q, qd, qdd) = device_d_configuration(base, l_ii, p, vv, aa);
+    dynamics::update_kinematics(&model, &mut data, &q, &qd, &qdd);
+    let e = dynamics::point_position(&data, 1, [l_ii, 0.0]);
+    let ev = dynamics::point_velocity(&data, 1, [l_ii, 0.0]);
+    let ea = dynamics::point_acceleration(&data, 1, [l_ii, 0.0]);
+    for k in 0..2 {
+        assert!(
+            (e[k] - p[k]).abs() < 1e-12
+                && (ev[k] - vv[k]).abs() < 1e-12
+                && (ea[k] - aa[k]).abs() < 1e-12
+        );
+    }
+}
