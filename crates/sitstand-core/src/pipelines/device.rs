@@ -128,18 +128,31 @@ fn build(
     Ok(p)
 }
 
-/// Solve from the plain first guess and from `starts − 1` perturbed ones; keep
-/// the lowest converged objective (a local SQP can land in a worse minimum).
-fn solve(p: &DeviceStsProblem, starts: usize, max_iterations: usize) -> (SqpSolution, Vec<f64>) {
+/// Solve from the plain first guess, from `starts − 1` perturbed ones and from any
+/// `extra` guesses; keep the lowest converged objective (a local SQP can land in a
+/// worse minimum).
+fn solve(
+    p: &DeviceStsProblem,
+    starts: usize,
+    max_iterations: usize,
+    extra: &[Vec<f64>],
+) -> (SqpSolution, Vec<f64>) {
     let base = p.initial_guess();
     let nang = p.wrench_offset();
     let mut best: Option<SqpSolution> = None;
     let mut all = vec![];
-    for k in 0..starts.max(1) {
-        let mut x0 = base.clone();
-        for (i, v) in x0.iter_mut().enumerate().take(nang) {
-            *v += 0.15 * (((i * 7 + k * 3) % 5) as f64 - 2.0) * (k as f64 / starts.max(2) as f64);
-        }
+    let mut guesses: Vec<Vec<f64>> = (0..starts.max(1))
+        .map(|k| {
+            let mut x0 = base.clone();
+            for (i, v) in x0.iter_mut().enumerate().take(nang) {
+                *v +=
+                    0.15 * (((i * 7 + k * 3) % 5) as f64 - 2.0) * (k as f64 / starts.max(2) as f64);
+            }
+            x0
+        })
+        .collect();
+    guesses.extend(extra.iter().cloned());
+    for x0 in guesses {
         let s = Sqp::new(
             p,
             SqpSettings {
@@ -201,7 +214,19 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     };
     let p = build(scenario, spec, device.clone(), spec.knee_bound)?;
     let clock = std::time::Instant::now();
-    let (sol, starts) = solve(&p, spec.starts, spec.max_iterations);
+    // device D also starts from the vertical lift's optimum (its hand path is one D can follow)
+    let mut extra = vec![];
+    if let Device::D { .. } = device {
+        let probe = build(scenario, spec, device.clone(), None)?;
+        let mut data = probe.scratch::<f64>();
+        let (_, _, hand, _, _) = probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0);
+        let lift = build(scenario, spec, Device::VerticalLift { x: hand[0] }, None)?;
+        let (ls, _) = solve(&lift, 1, spec.max_iterations, &[]);
+        if ls.status == SqpStatus::Converged {
+            extra.push(lift_to_d(&lift, &ls.x, &p));
+        }
+    }
+    let (sol, starts) = solve(&p, spec.starts, spec.max_iterations, &extra);
     let seconds = clock.elapsed().as_secs_f64();
     let status = match &sol.status {
         SqpStatus::Converged => Status::Converged,
@@ -434,4 +459,44 @@ pub fn derived_eq14_15(
         - (xd + l_ii) * (w[1] * c - w[0] * s)
         - w[2];
     (f_d, t_d)
+}
+
+/// Device D's variables from a vertical-lift solution: the same θ₁…θ₃ and wrench
+/// control points, and θ₄'s free control points fitted (least squares on the grid)
+/// to the lift's θ₄(t) between D's own end poses.
+fn lift_to_d(lift: &DeviceStsProblem, xl: &[f64], d: &DeviceStsProblem) -> Vec<f64> {
+    let f = d.spline.n_ctrl - 6;
+    let mut x = vec![0.0; d.n()];
+    x[..3 * f].copy_from_slice(&xl[..3 * f]);
+    let (wo_l, wo_d) = (lift.wrench_offset(), d.wrench_offset());
+    let nw = 3 * d.spline.n_ctrl;
+    x[wo_d..wo_d + nw].copy_from_slice(&xl[wo_l..wo_l + nw]);
+    // least squares for the free points of θ₄: rows of the basis on the grid
+    let nc = d.spline.n_ctrl;
+    let mut ata = vec![0.0; f * f];
+    let mut atb = vec![0.0; f];
+    for &t in &d.grid {
+        let (th, ..) = lift.absolute(xl, t);
+        let row = d.spline.row(t, 0);
+        let fixed: f64 = (0..3)
+            .map(|i| row[i] * d.sit[3] + row[nc - 1 - i] * d.stand[3])
+            .sum();
+        let r = th[3] - fixed;
+        for a in 0..f {
+            atb[a] += row[3 + a] * r;
+            for b in 0..f {
+                ata[a * f + b] += row[3 + a] * row[3 + b];
+            }
+        }
+    }
+    for a in 0..f {
+        ata[a * f + a] += 1e-9;
+    }
+    if crate::dynamics::linalg::lu_solve(&mut ata, f, &mut atb, 1e-14) {
+        x[3 * f..4 * f].copy_from_slice(&atb);
+    } else {
+        let g = d.initial_guess();
+        x[3 * f..4 * f].copy_from_slice(&g[3 * f..4 * f]);
+    }
+    x
 }
