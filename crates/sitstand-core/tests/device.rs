@@ -117,3 +117,43 @@ fn device_inverse_dynamics_equals_the_free_body_derivation() {
         );
     }
 }
+
+#[test]
+fn the_lift_guide_at_the_knots_drifts_between_them() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/vertical_lift.toml");
+    let src = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace(
+            "kind = \"vertical_lift\"",
+            "kind = \"vertical_lift\"\nlift_guide = \"knots\"",
+        )
+        .replace("starts = 4", "starts = 1");
+    let r = pipelines::run(&Scenario::parse(&src, &p).unwrap()).unwrap();
+    assert_eq!(
+        r.summary.status,
+        Status::Converged,
+        "{:?}",
+        r.summary.message
+    );
+    let drift = m(&r, "guide_drift_m");
+    assert!(drift > 1e-5 && drift < 0.05, "drift {drift} m");
+    // and it is zero at the knots
+    let t = r.trajectory.as_ref().unwrap();
+    let (tc, xc) = (
+        0,
+        t.columns
+            .iter()
+            .position(|c| c == "assist_point_x")
+            .unwrap(),
+    );
+    let x0 = t.rows[0][xc];
+    for row in &t.rows {
+        let k = row[tc] / 0.8;
+        if (k - k.round()).abs() < 1e-9 {
+            assert!((row[xc] - x0).abs() < 1e-7, "at t = {}", row[tc]);
+        }
+    }
+    // the exact guide does not drift
+    let exact = run("vertical_lift");
+    assert!(m(&exact, "guide_drift_m") < 1e-12);
+}

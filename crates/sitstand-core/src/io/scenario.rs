@@ -324,6 +324,10 @@ pub struct DeviceSpec {
     /// Device D's base (m).
     #[serde(default = "default_device_base")]
     pub base: Vec<f64>,
+    /// The lift's guide: `exact` (θ₄ solved from it at every point) or `knots`
+    /// (imposed at the interior knots only; the hand drifts between them).
+    #[serde(default = "default_lift_guide")]
+    pub lift_guide: String,
     #[serde(default = "default_l_i")]
     pub l_i: f64,
     #[serde(default = "default_l_ii")]
@@ -359,6 +363,9 @@ pub struct DeviceSpec {
 
 fn default_device_base() -> Vec<f64> {
     vec![-1.2, 0.0]
+}
+fn default_lift_guide() -> String {
+    "exact".into()
 }
 fn default_l_i() -> f64 {
     0.85
@@ -985,6 +992,9 @@ fn check_device(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
             "kind",
             format!("unknown device `{}` (known: d, vertical_lift)", s.kind),
         ));
+    }
+    if !["exact", "knots"].contains(&s.lift_guide.as_str()) {
+        return Err(cx.err(sec, "lift_guide", "must be `exact` or `knots`"));
     }
     let pos = |v: f64| v.is_finite() && v > 0.0;
     check_n(cx, sec, "base", &s.base, 2, "[x, y] in m")?;

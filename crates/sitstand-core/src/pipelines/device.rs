@@ -196,7 +196,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             l_ii,
         },
         _ => {
-            // the lift holds the sitting grip's x
+            // the lift holds the sitting grip's x (exactly, or at the knots)
             let probe = build(
                 scenario,
                 spec,
@@ -209,10 +209,27 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             )?;
             let mut data = probe.scratch::<f64>();
             let (_, _, hand, _, _) = probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0);
-            Device::VerticalLift { x: hand[0] }
+            if spec.lift_guide == "knots" {
+                Device::VerticalLiftAtKnots { x: hand[0] }
+            } else {
+                Device::VerticalLift { x: hand[0] }
+            }
         }
     };
-    let p = build(scenario, spec, device.clone(), spec.knee_bound)?;
+    let mut p = build(scenario, spec, device.clone(), spec.knee_bound)?;
+    if let Device::VerticalLiftAtKnots { x: gx } = device {
+        // the standing arm must meet the guide: θ₄ from it at the standing pose
+        let b = &p.model.bodies;
+        let g: f64 = (0..3).map(|j| b[j].length * p.stand[j].cos()).sum();
+        let arg = (gx + b[4].length - g) / b[3].length;
+        if arg.abs() > 1.0 {
+            return Err(Error::input(
+                scenario.path.display().to_string(),
+                "device: the standing arm cannot reach the lift's grab bar",
+            ));
+        }
+        p.stand[3] = 2.0 * std::f64::consts::PI - arg.acos();
+    }
     let clock = std::time::Instant::now();
     // device D also starts from the vertical lift's optimum (its hand path is one D can follow)
     let mut extra = vec![];
@@ -271,7 +288,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let mut data = Data::new(&p.model);
     let dev_model = match device {
         Device::D { base, .. } => Some((base, device_d_model(base, m_i, l_i, m_ii, l_ii)?)),
-        Device::VerticalLift { .. } => None,
+        Device::VerticalLift { .. } | Device::VerticalLiftAtKnots { .. } => None,
     };
     let mut dev_data = dev_model.as_ref().map(|(_, m)| Data::new(m));
     let (mut peak_tau, mut peak_fd, mut peak_td) = (vec![0.0f64; 5], 0.0f64, 0.0f64);
@@ -337,7 +354,9 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             _ => {
                 // the lift: a vertical slide carrying the hand's vertical force
                 closure = closure.max(match device {
-                    Device::VerticalLift { x: gx } => (hand[0] - gx).abs(),
+                    Device::VerticalLift { x: gx } | Device::VerticalLiftAtKnots { x: gx } => {
+                        (hand[0] - gx).abs()
+                    }
                     _ => 0.0,
                 });
                 peak_fd = peak_fd.max(w[1].abs());
@@ -375,6 +394,11 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         json!(sol.constraint_violation),
     );
     m.insert("closure_residual_m".into(), json!(closure));
+    if !matches!(device, Device::D { .. }) {
+        // the hand's largest horizontal departure from the guide on the output grid
+        m.insert("guide_drift_m".into(), json!(closure));
+        m.insert("lift_guide".into(), json!(spec.lift_guide));
+    }
     m.insert(
         "starts_objectives".into(),
         json!(

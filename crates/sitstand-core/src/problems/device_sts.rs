@@ -27,8 +27,13 @@ pub enum Device {
     /// Rotary base at `base` (m), telescopic shaft: the grab bar lies between
     /// `l_II` and `l_I + l_II` from the base.
     D { base: [f64; 2], l_i: f64, l_ii: f64 },
-    /// The grab bar moves only vertically, at `x` (m).
+    /// The grab bar moves only vertically, at `x` (m); θ₄ is solved from that guide
+    /// at every point (exact).
     VerticalLift { x: f64 },
+    /// The same guide imposed only at the interior knots, every angle a free spline
+    /// (what the paper's "rises almost vertically" suggests): the hand drifts between
+    /// the knots.
+    VerticalLiftAtKnots { x: f64 },
 }
 
 #[derive(Clone, Debug)]
@@ -58,7 +63,7 @@ impl DeviceStsProblem {
     }
     fn free_angles(&self) -> usize {
         match self.device {
-            Device::D { .. } => 4,
+            Device::D { .. } | Device::VerticalLiftAtKnots { .. } => 4,
             Device::VerticalLift { .. } => 3,
         }
     }
@@ -215,6 +220,7 @@ impl DeviceStsProblem {
         let reach = match self.device {
             Device::D { .. } => 2,
             Device::VerticalLift { .. } => 1,
+            Device::VerticalLiftAtKnots { .. } => 0,
         };
         (0, 1 + 10 + reach)
     }
@@ -235,12 +241,20 @@ impl NlpProblem for DeviceStsProblem {
             }
     }
     fn n_eq(&self) -> usize {
-        // the knee force spline meets the true reaction at the knots (collocation)
-        if self.knee_bound.is_some() {
-            2 * self.spline.breakpoints().len()
+        // the knee force spline meets the true reaction at the knots (collocation);
+        // the lift's guide at the interior knots
+        let knots = self.spline.breakpoints().len();
+        let knee = if self.knee_bound.is_some() {
+            2 * knots
         } else {
             0
-        }
+        };
+        let guide = if matches!(self.device, Device::VerticalLiftAtKnots { .. }) {
+            knots - 2
+        } else {
+            0
+        };
+        knee + guide
     }
     fn n_ineq(&self) -> usize {
         self.per_point().1 * self.grid.len()
@@ -282,8 +296,18 @@ impl NlpProblem for DeviceStsProblem {
                     ci[r + 1] = d - (l_i + l_ii);
                 }
                 Device::VerticalLift { .. } => ci[r] = reach,
+                Device::VerticalLiftAtKnots { .. } => {}
             }
             let _ = knee;
+        }
+        let mut e0 = 0;
+        if let Device::VerticalLiftAtKnots { x: gx } = self.device {
+            let knots = self.spline.breakpoints();
+            for &t in &knots[1..knots.len() - 1] {
+                let (_, _, hand, _, _) = self.dynamics_at(data, x, t);
+                ce[e0] = hand[0] - gx;
+                e0 += 1;
+            }
         }
         if self.knee_bound.is_some() {
             let o = self.knee_offset();
@@ -291,7 +315,7 @@ impl NlpProblem for DeviceStsProblem {
                 let (_, knee, ..) = self.dynamics_at(data, x, t);
                 for c in 0..2 {
                     let s = self.spline.eval(&x[o + c * nc..o + (c + 1) * nc], t, 0);
-                    ce[2 * k + c] = s - knee[c];
+                    ce[e0 + 2 * k + c] = s - knee[c];
                 }
             }
         }
