@@ -44,6 +44,7 @@ pub mod sampling;
 pub mod scalar;
 pub mod solvers;
 pub mod spatial;
+pub mod spatial3d;
 pub mod splines;
 
 pub use error::{Error, Result};

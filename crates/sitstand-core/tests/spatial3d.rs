@@ -1,0 +1,261 @@
+//! Three-dimensional dynamics: planar motion equals the planar core, energy is
+//! conserved in genuinely 3D motion, and dual-number derivatives match finite
+//! differences.
+
+mod common;
+use common::*;
+use num_dual::Dual64;
+use sitstand_core::dynamics::{self, Data};
+use sitstand_core::model::presets::NARVAEZ_2017;
+use sitstand_core::spatial3d::{
+    Body3, Data3, Joint3, Model3, kinetic_energy, mass_matrix, point_position, rnea,
+};
+
+const I3: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// Seed 002's three links as a spatial chain of z-axis revolutes.
+fn planar_as_3d() -> Model3 {
+    let p = NARVAEZ_2017;
+    let bodies = (0..3)
+        .map(|k: usize| Body3 {
+            name: format!("link{k}"),
+            parent: k.checked_sub(1),
+            joint: Joint3::Revolute {
+                axis: [0.0, 0.0, 1.0],
+            },
+            placement_rotation: I3,
+            placement: if k == 0 {
+                [0.0; 3]
+            } else {
+                [p.l[k - 1], 0.0, 0.0]
+            },
+            mass: p.m[k],
+            com: [p.lc[k], 0.0, 0.0],
+            // the out-of-plane inertias do not matter for planar motion
+            inertia: [[0.3, 0.0, 0.0], [0.0, 0.7, 0.0], [0.0, 0.0, p.i[k]]],
+        })
+        .collect();
+    Model3::new(bodies, [0.0, -9.81, 0.0]).unwrap()
+}
+
+#[test]
+fn planar_motion_equals_the_planar_core() {
+    let m3 = planar_as_3d();
+    let m2 = NARVAEZ_2017.model("p").unwrap();
+    let (mut d3, mut d2) = (Data3::new(&m3), Data::new(&m2));
+    let mut r = rng(51);
+    for _ in 0..30 {
+        let (q, v, a) = (
+            vec(&mut r, 3, -3.0, 3.0),
+            vec(&mut r, 3, -3.0, 3.0),
+            vec(&mut r, 3, -5.0, 5.0),
+        );
+        let t3 = rnea(&m3, &mut d3, &q, &v, &a, &[]).to_vec();
+        let t2 = dynamics::rnea(&m2, &mut d2, &q, &v, &a).to_vec();
+        assert_close(&t3, &t2, 1e-10, "tau");
+        let mm3 = mass_matrix(&m3, &mut d3, &q);
+        let mm2 = dynamics::crba(&m2, &mut d2, &q).to_vec();
+        assert_close(&mm3, &mm2, 1e-10, "M");
+    }
+}
+
+/// A 3D chain: a spherical hip (three revolutes on massless bodies), a knee about
+/// a tilted axis, a lumpy shank.
+fn leg() -> Model3 {
+    let z = [[0.0; 3]; 3];
+    let massless = |name: &str, parent: usize, axis: [f64; 3]| Body3 {
+        name: name.into(),
+        parent: Some(parent),
+        joint: Joint3::Revolute { axis },
+        placement_rotation: I3,
+        placement: [0.0; 3],
+        mass: 0.0,
+        com: [0.0; 3],
+        inertia: z,
+    };
+    let s = 1.0 / 3f64.sqrt();
+    let bodies = vec![
+        Body3 {
+            name: "hip_x".into(),
+            parent: None,
+            joint: Joint3::Revolute {
+                axis: [1.0, 0.0, 0.0],
+            },
+            placement_rotation: I3,
+            placement: [0.1, 1.0, 0.05],
+            mass: 0.0,
+            com: [0.0; 3],
+            inertia: z,
+        },
+        massless("hip_y", 0, [0.0, 1.0, 0.0]),
+        Body3 {
+            name: "thigh".into(),
+            parent: Some(1),
+            joint: Joint3::Revolute {
+                axis: [0.0, 0.0, 1.0],
+            },
+            placement_rotation: I3,
+            placement: [0.0; 3],
+            mass: 9.0,
+            com: [0.02, -0.2, 0.01],
+            inertia: [[0.15, 0.01, 0.0], [0.01, 0.04, 0.02], [0.0, 0.02, 0.16]],
+        },
+        Body3 {
+            name: "shank".into(),
+            parent: Some(2),
+            joint: Joint3::Revolute { axis: [s, s, s] },
+            placement_rotation: I3,
+            placement: [0.0, -0.45, 0.0],
+            mass: 4.0,
+            com: [0.0, -0.2, 0.03],
+            inertia: [[0.06, 0.0, 0.005], [0.0, 0.01, 0.0], [0.005, 0.0, 0.06]],
+        },
+    ];
+    Model3::new(bodies, [0.0, -9.81, 0.0]).unwrap()
+}
+
+fn potential(m: &Model3, d: &Data3<f64>) -> f64 {
+    m.bodies
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let c = point_position(d, i, b.com);
+            -b.mass * (m.gravity[0] * c[0] + m.gravity[1] * c[1] + m.gravity[2] * c[2])
+        })
+        .sum()
+}
+
+#[test]
+fn free_3d_motion_conserves_energy_and_the_mass_matrix_is_spd() {
+    let m = leg();
+    let n = m.nq;
+    assert_eq!(n, 4);
+    let mut d = Data3::new(&m);
+    let fd = |d: &mut Data3<f64>, q: &[f64], v: &[f64]| -> Vec<f64> {
+        let h = rnea(&m, d, q, v, &vec![0.0; n], &[]).to_vec();
+        let mut mm = mass_matrix(&m, d, q);
+        let mut rhs: Vec<f64> = h.iter().map(|x| -x).collect();
+        assert!(sitstand_core::dynamics::linalg::lu_solve(
+            &mut mm, n, &mut rhs, 1e-14
+        ));
+        rhs
+    };
+    let mut q = vec![0.3, -0.2, 0.5, -0.8];
+    let mut v = vec![0.5, 1.0, -0.7, 0.4];
+    let energy = |d: &mut Data3<f64>, q: &[f64], v: &[f64]| {
+        rnea(&m, d, q, v, &vec![0.0; n], &[]);
+        kinetic_energy(&m, d) + potential(&m, d)
+    };
+    let e0 = energy(&mut d, &q, &v);
+    let h = 2e-4;
+    for _ in 0..5000 {
+        let a1 = fd(&mut d, &q, &v);
+        let (q2, v2): (Vec<f64>, Vec<f64>) = (
+            (0..n).map(|i| q[i] + 0.5 * h * v[i]).collect(),
+            (0..n).map(|i| v[i] + 0.5 * h * a1[i]).collect(),
+        );
+        let a2 = fd(&mut d, &q2, &v2);
+        let (q3, v3): (Vec<f64>, Vec<f64>) = (
+            (0..n).map(|i| q[i] + 0.5 * h * v2[i]).collect(),
+            (0..n).map(|i| v[i] + 0.5 * h * a2[i]).collect(),
+        );
+        let a3 = fd(&mut d, &q3, &v3);
+        let (q4, v4): (Vec<f64>, Vec<f64>) = (
+            (0..n).map(|i| q[i] + h * v3[i]).collect(),
+            (0..n).map(|i| v[i] + h * a3[i]).collect(),
+        );
+        let a4 = fd(&mut d, &q4, &v4);
+        for i in 0..n {
+            q[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            v[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+        }
+    }
+    let e1 = energy(&mut d, &q, &v);
+    assert!(
+        (e1 - e0).abs() < 1e-7 * e0.abs().max(1.0),
+        "energy {e0} → {e1}"
+    );
+    // M symmetric positive definite at random poses; kinetic energy = ½ q̇ᵀ M q̇
+    let mut r = rng(52);
+    for _ in 0..20 {
+        let (q, v) = (vec(&mut r, n, -2.0, 2.0), vec(&mut r, n, -2.0, 2.0));
+        let mm = mass_matrix(&m, &mut d, &q);
+        for i in 0..n {
+            for j in 0..n {
+                assert!((mm[i * n + j] - mm[j * n + i]).abs() < 1e-12);
+            }
+        }
+        let mut c = mm.clone();
+        assert!(sitstand_core::dynamics::linalg::cholesky_in_place(
+            &mut c, n
+        ));
+        rnea(&m, &mut d, &q, &v, &vec![0.0; n], &[]);
+        let ke = kinetic_energy(&m, &d);
+        let quad: f64 = (0..n)
+            .map(|i| (0..n).map(|j| v[i] * mm[i * n + j] * v[j]).sum::<f64>())
+            .sum::<f64>()
+            * 0.5;
+        assert!((ke - quad).abs() < 1e-12 * (1.0 + ke));
+    }
+}
+
+#[test]
+fn dual_number_derivatives_match_finite_differences() {
+    let m = leg();
+    let n = m.nq;
+    let (mut df, mut dd) = (Data3::<f64>::new(&m), Data3::<Dual64>::new(&m));
+    let mut r = rng(53);
+    for _ in 0..10 {
+        let (q, v, a) = (
+            vec(&mut r, n, -2.0, 2.0),
+            vec(&mut r, n, -2.0, 2.0),
+            vec(&mut r, n, -2.0, 2.0),
+        );
+        for j in 0..n {
+            let qd: Vec<Dual64> = (0..n)
+                .map(|i| {
+                    if i == j {
+                        Dual64::from(q[i]).derivative()
+                    } else {
+                        Dual64::from(q[i])
+                    }
+                })
+                .collect();
+            let vd: Vec<Dual64> = v.iter().map(|x| Dual64::from(*x)).collect();
+            let ad: Vec<Dual64> = a.iter().map(|x| Dual64::from(*x)).collect();
+            let t = rnea(&m, &mut dd, &qd, &vd, &ad, &[]).to_vec();
+            let h = 1e-6;
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[j] += h;
+            qm[j] -= h;
+            let tp = rnea(&m, &mut df, &qp, &v, &a, &[]).to_vec();
+            let tm = rnea(&m, &mut df, &qm, &v, &a, &[]).to_vec();
+            for i in 0..n {
+                let fd = (tp[i] - tm[i]) / (2.0 * h);
+                assert!(
+                    (t[i].eps - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "∂τ{i}/∂q{j}: {} vs {fd}",
+                    t[i].eps
+                );
+            }
+        }
+    }
+    assert!(
+        Model3::new(
+            vec![Body3 {
+                name: "b".into(),
+                parent: None,
+                joint: Joint3::Revolute {
+                    axis: [1.0, 1.0, 0.0]
+                },
+                placement_rotation: I3,
+                placement: [0.0; 3],
+                mass: 1.0,
+                com: [0.0; 3],
+                inertia: I3
+            }],
+            [0.0, -9.81, 0.0]
+        )
+        .is_err()
+    );
+}
