@@ -4,7 +4,6 @@
 //! case is the optimum an independent direct multiple-shooting SQP (QPs by clarabel)
 //! finds for the identical discretised objective.
 
-use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT, ZeroConeT,
 };
@@ -13,6 +12,7 @@ use sitstand_core::io::scenario::Scenario;
 use sitstand_core::pipelines::ddp::{setup, table2};
 use sitstand_core::pipelines::{self, RunResult, Status};
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, OptimalControlProblem};
+use sitstand_core::solvers::sqp::csc;
 use std::path::{Path, PathBuf};
 
 const CASES: [&str; 6] = [
@@ -205,29 +205,6 @@ fn table2_presets_are_the_papers() {
         );
     }
     assert!(table2("athlete").is_none());
-}
-
-/// Sparse matrix from triplets (summing duplicates), column-compressed.
-fn csc(m: usize, n: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
-    t.sort_by_key(|&(i, j, _)| (j, i));
-    let mut colptr = vec![0; n + 1];
-    let mut rows = vec![];
-    let mut vals: Vec<f64> = vec![];
-    let mut last: Option<(usize, usize)> = None;
-    for (i, j, v) in t {
-        if last == Some((i, j)) {
-            *vals.last_mut().unwrap() += v;
-            continue;
-        }
-        rows.push(i);
-        vals.push(v);
-        colptr[j + 1] += 1;
-        last = Some((i, j));
-    }
-    for j in 0..n {
-        colptr[j + 1] += colptr[j];
-    }
-    CscMatrix::new(m, n, colptr, rows, vals)
 }
 
 /// Direct multiple shooting of the identical discretised problem (explicit Euler,

@@ -426,3 +426,63 @@ fn report_rebuilds_and_overlays_from_results_folders() {
     let o = bin().arg("report").arg(d.join("nothing")).output().unwrap();
     assert_clean_error(&o, "nothing/summary.json");
 }
+
+#[test]
+fn ddp_and_device_bad_input_gives_one_clear_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let variant = |name: &str, from: &str, to: &str| {
+        let src = std::fs::read_to_string(root().join(format!("examples/{name}.toml"))).unwrap();
+        assert!(src.contains(from), "{from}");
+        let p = d.join(format!("{name}.toml"));
+        std::fs::write(&p, src.replace(from, to)).unwrap();
+        bin()
+            .arg("run")
+            .arg(&p)
+            .arg("--out")
+            .arg(d.join("o"))
+            .arg("-q")
+            .output()
+            .unwrap()
+    };
+    let o = variant(
+        "ddp_healthy",
+        "weights = \"healthy\"",
+        "weights = \"athlete\"",
+    );
+    assert_clean_error(&o, "ddp.weights: unknown preset `athlete`");
+    let o = variant(
+        "ddp_healthy",
+        "preset = \"geravand2016_s1\"",
+        "preset = \"narvaez2017\"",
+    );
+    assert_clean_error(&o, "needs a foot welded to the floor");
+    let o = variant("ddp_healthy", "dt = 0.01", "dt = 0.007");
+    assert_clean_error(&o, "ddp.dt: must divide the horizon");
+    let o = variant(
+        "ddp_maximal_assist_a",
+        "torque_limits = [75.0, 75.0, 25.0]",
+        "torque_limits = [75.0, -75.0, 25.0]",
+    );
+    assert_clean_error(&o, "ddp.torque_limits: limits must be >= 0");
+    let o = variant(
+        "ddp_maximal_assist_a",
+        "at = \"upper_trunk\"",
+        "at = \"hands\"",
+    );
+    assert_clean_error(&o, "`hands` needs a model with arms");
+    let o = variant("device_d", "kind = \"d\"", "kind = \"crane\"");
+    assert_clean_error(&o, "device.kind: unknown device `crane`");
+    let o = variant(
+        "device_d",
+        "preset = \"rakshit2017\"",
+        "preset = \"narvaez2017\"",
+    );
+    assert_clean_error(&o, "needs the five-link chain");
+    let o = variant("device_d", "control_points = 8", "control_points = 5");
+    assert_clean_error(&o, "device.control_points: between 7 and 60");
+    assert!(
+        !d.join("o").join("summary.json").exists(),
+        "no output after bad input"
+    );
+}

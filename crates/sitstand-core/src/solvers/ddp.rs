@@ -307,32 +307,22 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
     fn cost(&self, x: &[f64], u: &[f64], al: &Lagrangian) -> (f64, f64) {
         let (nx, nu, p) = (self.nx, self.nu, self.problem);
         let mut s = p.scratch::<f64>();
-        let mut r = vec![0.0; self.nr.max(self.nt)];
-        let mut w = vec![0.0; self.nr.max(self.nt)];
-        let mut g = vec![0.0; self.ng];
-        let mut total = 0.0;
-        let mut aug = 0.0;
-        for k in 0..=self.n {
-            let xk = &x[k * nx..(k + 1) * nx];
-            if k < self.n {
-                p.running(&mut s, k, xk, &u[k * nu..(k + 1) * nu], &mut r[..self.nr]);
-                p.running_weights(k, &mut w[..self.nr]);
-                total += (0..self.nr).map(|i| w[i] * r[i] * r[i]).sum::<f64>();
-            } else {
-                p.terminal(&mut s, xk, &mut r[..self.nt]);
-                p.terminal_weights(&mut w[..self.nt]);
-                total += (0..self.nt).map(|i| w[i] * r[i] * r[i]).sum::<f64>();
-            }
-            if self.ng > 0 && k > 0 {
-                p.constraints(&mut s, k, xk, &mut g);
-                for i in 0..self.ng {
-                    let lam = al.lambda[k * self.ng + i];
-                    let a = (g[i] + lam / al.mu).max(0.0);
-                    aug += 0.5 * al.mu * a * a - lam * lam / (2.0 * al.mu);
-                }
-            }
+        let mut r = vec![0.0; self.nr];
+        let mut w = vec![0.0; self.nr];
+        let mut running = 0.0;
+        for k in 0..self.n {
+            p.running(
+                &mut s,
+                k,
+                &x[k * nx..(k + 1) * nx],
+                &u[k * nu..(k + 1) * nu],
+                &mut r,
+            );
+            p.running_weights(k, &mut w);
+            running += (0..self.nr).map(|i| w[i] * r[i] * r[i]).sum::<f64>();
         }
-        (total, aug)
+        let (fin, aug) = self.final_and_constraint_cost(&mut s, x, al);
+        (running + fin, aug)
     }
 
     /// Terminal cost and augmented-Lagrangian terms of a trajectory.
