@@ -387,3 +387,54 @@ pub fn kinetic_energy<T: Scalar>(m: &Model3, d: &Data3<T>) -> T {
     }
     e
 }
+
+/// The 6 × n Jacobian of a body (rows: ω, then the velocity of the body point
+/// `point`), world axes, row-major, after `forward_kinematics`.
+pub fn frame_jacobian<T: Scalar>(
+    m: &Model3,
+    d: &Data3<T>,
+    body: usize,
+    point: [f64; 3],
+    out: &mut [T],
+) {
+    let n = m.nq;
+    debug_assert_eq!(out.len(), 6 * n);
+    out.iter_mut().for_each(|x| *x = T::c(0.0));
+    let p = point_position(d, body, point);
+    let mut i = Some(body);
+    while let Some(b) = i {
+        if let Some(k) = m.q_index[b] {
+            let s = d.s[b];
+            // velocity of p from the joint's twist: v_O + ω × p
+            let vp = add(&s.bottom, &cross(&s.top, &p));
+            for r in 0..3 {
+                out[r * n + k] = s.top[r];
+                out[(3 + r) * n + k] = vp[r];
+            }
+        }
+        i = m.bodies[b].parent;
+    }
+}
+
+/// Forward dynamics `q̈ = M⁻¹(τ + Σ Jᵀ f_ext − h)`.
+pub fn forward_dynamics<T: Scalar>(
+    m: &Model3,
+    d: &mut Data3<T>,
+    q: &[T],
+    qd: &[T],
+    tau: &[T],
+    fext: &[Wrench3<T>],
+) -> Result<Vec<T>> {
+    let n = m.nq;
+    let zero = vec![T::c(0.0); n];
+    let h = rnea(m, d, q, qd, &zero, fext).to_vec();
+    let mut mm = mass_matrix(m, d, q);
+    let mut rhs: Vec<T> = (0..n).map(|i| tau[i] - h[i]).collect();
+    if !crate::dynamics::linalg::cholesky_in_place(&mut mm, n) {
+        return Err(Error::Singular(
+            "the 3D mass matrix is not positive definite".into(),
+        ));
+    }
+    crate::dynamics::linalg::cholesky_solve(&mm, n, &mut rhs);
+    Ok(rhs)
+}

@@ -259,3 +259,128 @@ fn dual_number_derivatives_match_finite_differences() {
         .is_err()
     );
 }
+
+#[test]
+fn frame_jacobian_and_forward_dynamics() {
+    use sitstand_core::spatial3d::{Wrench3, forward_dynamics, forward_kinematics, frame_jacobian};
+    let m = leg();
+    let n = m.nq;
+    let mut d = Data3::<f64>::new(&m);
+    let mut r = rng(54);
+    let pt = [0.01, -0.4, 0.02];
+    for _ in 0..10 {
+        let (q, v) = (vec(&mut r, n, -1.5, 1.5), vec(&mut r, n, -2.0, 2.0));
+        forward_kinematics(&m, &mut d, &q);
+        let mut j = vec![0.0; 6 * n];
+        frame_jacobian(&m, &d, 3, pt, &mut j);
+        // the linear rows are ∂p/∂q: finite differences of the point's position
+        let h = 1e-6;
+        for k in 0..n {
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[k] += h;
+            qm[k] -= h;
+            forward_kinematics(&m, &mut d, &qp);
+            let a = point_position(&d, 3, pt);
+            forward_kinematics(&m, &mut d, &qm);
+            let b = point_position(&d, 3, pt);
+            for rr in 0..3 {
+                let fd = (a[rr] - b[rr]) / (2.0 * h);
+                assert!(
+                    (j[(3 + rr) * n + k] - fd).abs() < 1e-7,
+                    "J[{}][{k}]",
+                    3 + rr
+                );
+            }
+        }
+        // the angular rows times q̇ are the body's angular velocity from RNEA
+        rnea(&m, &mut d, &q, &v, &vec![0.0; n], &[]);
+        for rr in 0..3 {
+            let w: f64 = (0..n).map(|k| j[rr * n + k] * v[k]).sum();
+            assert!((w - d.v[3].top[rr]).abs() < 1e-12);
+        }
+        // forward dynamics inverts inverse dynamics, with an external wrench
+        let tau = vec(&mut r, n, -20.0, 20.0);
+        let f = Wrench3 {
+            body: 3,
+            point: pt,
+            force: [5.0, -30.0, 2.0],
+            moment: [0.5, 0.0, -1.0],
+        };
+        let qdd = forward_dynamics(&m, &mut d, &q, &v, &tau, &[f]).unwrap();
+        let back = rnea(&m, &mut d, &q, &v, &qdd, &[f]).to_vec();
+        assert_close(&back, &tau, 1e-10, "ID(FD(τ))");
+        // and the external wrench enters as Jᵀ f
+        let t0 = rnea(&m, &mut d, &q, &v, &qdd, &[]).to_vec();
+        forward_kinematics(&m, &mut d, &q);
+        frame_jacobian(&m, &d, 3, pt, &mut j);
+        for k in 0..n {
+            let jt_f: f64 = (0..3)
+                .map(|rr| j[rr * n + k] * f.moment[rr] + j[(3 + rr) * n + k] * f.force[rr])
+                .sum();
+            assert!((t0[k] - back[k] - jt_f).abs() < 1e-9, "Jᵀf at {k}");
+        }
+    }
+}
+
+#[test]
+fn the_five_segment_chain_stands_symmetric() {
+    use sitstand_core::model::anthropometry::Sex;
+    use sitstand_core::model::human3d::five_segment;
+    use sitstand_core::spatial3d::{base_wrench, forward_kinematics};
+    let h = five_segment(74.0, 1.72, Sex::Male).unwrap();
+    let m = &h.model;
+    assert_eq!(m.nq, 11);
+    assert_eq!(h.coordinates.len(), 11);
+    // the feet are not in the chain: every other segment is (two legs, HAT with arms and head)
+    let feet = 2.0
+        * sitstand_core::model::anthropometry::Anthropometry::new(74.0, 1.72, Sex::Male)
+            .segment("foot")
+            .mass;
+    assert!(
+        (m.total_mass() + feet - 74.0).abs() < 1e-9,
+        "{}",
+        m.total_mass()
+    );
+    let mut d = Data3::<f64>::new(m);
+    let q = vec![0.0; 11];
+    forward_kinematics(m, &mut d, &q);
+    // standing at q = 0: the free left ankle is the mirror of the right one
+    let la = point_position(&d, h.left_shank, h.left_ankle);
+    let w = h.half_hip_width;
+    assert!(
+        la[0].abs() < 1e-12 && la[1].abs() < 1e-12 && (la[2] + w).abs() < 1e-12,
+        "{la:?}"
+    );
+    // the centre of mass on the midline, at 50-60 % of stature above the ankles
+    let mut c = [0.0; 3];
+    for (i, b) in m.bodies.iter().enumerate() {
+        let p = point_position(&d, i, b.com);
+        for k in 0..3 {
+            c[k] += b.mass * p[k] / m.total_mass();
+        }
+    }
+    assert!(c[2].abs() < 1e-12, "lateral CoM {}", c[2]);
+    assert!(
+        c[1] > 0.45 * 1.72 && c[1] < 0.6 * 1.72,
+        "CoM height {}",
+        c[1]
+    );
+    // held at the right ankle alone, at rest: the base carries the whole weight
+    rnea(m, &mut d, &q, &[0.0; 11], &[0.0; 11], &[]);
+    let f = base_wrench(m, &d);
+    assert!((f.bottom[1] - m.total_mass() * 9.81).abs() < 1e-9 && f.bottom[0].abs() < 1e-12);
+    // the same flexion angles on both legs keep the left ankle mirrored: the left
+    // frames are turned by π about x and the chain runs down that leg, two sign flips
+    let mut q = vec![0.0; 11];
+    q[0] = 0.3; // right ankle flexion
+    q[3] = -0.7; // right knee
+    q[4] = 0.9; // right hip
+    q[7] = 0.9; // left hip: the thighs parallel
+    q[10] = -0.7; // left knee: the shanks parallel
+    forward_kinematics(m, &mut d, &q);
+    let la = point_position(&d, h.left_shank, h.left_ankle);
+    assert!(
+        la[0].abs() < 1e-12 && la[1].abs() < 1e-12 && (la[2] + w).abs() < 1e-12,
+        "{la:?}"
+    );
+}

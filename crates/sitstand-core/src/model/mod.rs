@@ -11,6 +11,7 @@
 
 pub mod anthropometry;
 pub mod human;
+pub mod human3d;
 pub mod presets;
 
 use crate::error::{Error, Result};
