@@ -384,3 +384,100 @@ fn the_five_segment_chain_stands_symmetric() {
         "{la:?}"
     );
 }
+
+#[test]
+fn symmetric_sagittal_motion_equals_the_planar_model_with_lumped_legs() {
+    use sitstand_core::model::anthropometry::Sex;
+    use sitstand_core::model::human3d::five_segment;
+    use sitstand_core::model::{Body, JointType, Model, Placement};
+    use sitstand_core::spatial3d::{forward_kinematics, frame_jacobian};
+    let h = five_segment(74.0, 1.72, Sex::Male).unwrap();
+    let m3 = &h.model;
+    let b = &m3.bodies;
+    let (rs, rt, hat) = (2, 3, 6);
+    // the planar chain: both legs lumped (twice the mass and the flexion inertia);
+    // a 3D frame's (x, y) at upright is the planar frame's (−y, x): com [c_y, −c_x]
+    let leg = |i: usize, name: &str, joint: &str, parent: Option<usize>, at: f64| Body {
+        name: name.into(),
+        joint_name: joint.into(),
+        parent,
+        joint: JointType::Revolute,
+        placement: Placement::at(at, 0.0),
+        length: 0.0,
+        mass: 2.0 * b[i].mass,
+        com: [b[i].com[1], -b[i].com[0]],
+        inertia: 2.0 * b[i].inertia[2][2],
+    };
+    let l_shank = b[rt].placement[1];
+    let l_thigh = b[4].placement[1];
+    let bodies = vec![
+        leg(rs, "shank", "ankle", None, 0.0),
+        leg(rt, "thigh", "knee", Some(0), l_shank),
+        Body {
+            name: "hat".into(),
+            joint_name: "hip".into(),
+            parent: Some(1),
+            joint: JointType::Revolute,
+            placement: Placement::at(l_thigh, 0.0),
+            length: 0.0,
+            mass: b[hat].mass,
+            com: [b[hat].com[1], -b[hat].com[0]],
+            inertia: b[hat].inertia[2][2],
+        },
+    ];
+    let mp = Model::new("lumped", bodies, 9.81).unwrap();
+    let mut d2 = Data::new(&mp);
+    let mut d3 = Data3::<f64>::new(m3);
+    // q3 = T q_p + offset: the ankle's flexion counts from upright, both legs alike
+    let map: [(usize, usize); 5] = [(0, 0), (3, 1), (4, 2), (7, 2), (10, 1)];
+    let lift = |qp: &[f64], offset: bool| {
+        let mut q = vec![0.0; 11];
+        for (k3, kp) in map {
+            q[k3] = qp[kp];
+        }
+        if offset {
+            q[0] -= std::f64::consts::FRAC_PI_2;
+        }
+        q
+    };
+    let mut r = rng(55);
+    for _ in 0..25 {
+        let qp = vec![
+            uniform(&mut r, 1.2, 2.3),
+            uniform(&mut r, -2.0, 0.0),
+            uniform(&mut r, -0.3, 2.0),
+        ];
+        let vp = vec(&mut r, 3, -2.0, 2.0);
+        let ap = vec(&mut r, 3, -4.0, 4.0);
+        let (q3, v3, a3) = (lift(&qp, true), lift(&vp, false), lift(&ap, false));
+        // the closure holds: the left ankle stays put and does not move
+        forward_kinematics(m3, &mut d3, &q3);
+        let la = point_position(&d3, h.left_shank, h.left_ankle);
+        assert!(
+            la[0].abs() < 1e-12 && la[1].abs() < 1e-12 && (la[2] + h.half_hip_width).abs() < 1e-12
+        );
+        let mut j = vec![0.0; 66];
+        frame_jacobian(m3, &d3, h.left_shank, h.left_ankle, &mut j);
+        for row in 3..6 {
+            let vel: f64 = (0..11).map(|k| j[row * 11 + k] * v3[k]).sum();
+            assert!(vel.abs() < 1e-12, "left ankle moves at {vel} m/s");
+        }
+        // Tᵀ τ₃ = τ_planar and Tᵀ M₃ T = M_planar
+        let t3 = rnea(m3, &mut d3, &q3, &v3, &a3, &[]).to_vec();
+        let t2 = dynamics::rnea(&mp, &mut d2, &qp, &vp, &ap).to_vec();
+        let mut tp = [0.0; 3];
+        for (k3, kp) in map {
+            tp[kp] += t3[k3];
+        }
+        assert_close(&tp, &t2, 1e-10, "Tᵀτ");
+        let mm3 = mass_matrix(m3, &mut d3, &q3);
+        let mm2 = dynamics::crba(&mp, &mut d2, &qp).to_vec();
+        let mut mr = [0.0; 9];
+        for (a3i, ap_) in map {
+            for (b3, bp) in map {
+                mr[ap_ * 3 + bp] += mm3[a3i * 11 + b3];
+            }
+        }
+        assert_close(&mr, &mm2, 1e-10, "TᵀMT");
+    }
+}
