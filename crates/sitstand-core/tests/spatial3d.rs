@@ -375,7 +375,7 @@ fn the_five_segment_chain_stands_symmetric() {
     q[0] = 0.3; // right ankle flexion
     q[3] = -0.7; // right knee
     q[4] = 0.9; // right hip
-    q[7] = 0.9; // left hip: the thighs parallel
+    q[9] = 0.9; // left hip flexion: the thighs parallel
     q[10] = -0.7; // left knee: the shanks parallel
     forward_kinematics(m, &mut d, &q);
     let la = point_position(&d, h.left_shank, h.left_ankle);
@@ -429,7 +429,7 @@ fn symmetric_sagittal_motion_equals_the_planar_model_with_lumped_legs() {
     let mut d2 = Data::new(&mp);
     let mut d3 = Data3::<f64>::new(m3);
     // q3 = T q_p + offset: the ankle's flexion counts from upright, both legs alike
-    let map: [(usize, usize); 5] = [(0, 0), (3, 1), (4, 2), (7, 2), (10, 1)];
+    let map: [(usize, usize); 5] = [(0, 0), (3, 1), (4, 2), (9, 2), (10, 1)];
     let lift = |qp: &[f64], offset: bool| {
         let mut q = vec![0.0; 11];
         for (k3, kp) in map {
@@ -480,4 +480,34 @@ fn symmetric_sagittal_motion_equals_the_planar_model_with_lumped_legs() {
         }
         assert_close(&mr, &mm2, 1e-10, "TᵀMT");
     }
+}
+
+#[test]
+fn seed_001_weights_follow_eqs_4_to_11() {
+    use sitstand_core::problems::standing3d::{SUBJECTS, amputee, intact, table2};
+    let w = intact(&table2("intact").unwrap());
+    // eq. 5: d_HP = 0.5, d_KN = d_AK = 0.01 · 0.5; eq. 6: e = E · d
+    assert_eq!(w.d_tau[4], 0.5);
+    assert_eq!(w.d_tau[9], 0.5);
+    assert!((w.d_tau[3] - 0.005).abs() < 1e-15 && (w.d_tau[10] - 0.005).abs() < 1e-15);
+    assert!((w.d_tau[0] - 0.005).abs() < 1e-15 && (w.d_lambda[5] - 0.005).abs() < 1e-15);
+    assert!((w.e_tau[4] - 0.05).abs() < 1e-15 && (w.e_tau[3] - 0.005).abs() < 1e-15);
+    // eq. 4: the non-sagittal joints and the left ankle's m_x, m_y carry E₀
+    for i in [1, 2, 5, 6, 7, 8] {
+        assert_eq!((w.e_tau[i], w.d_tau[i]), (1.0, 0.0), "joint {}", i + 1);
+    }
+    assert_eq!((w.e_lambda[3], w.e_lambda[4]), (1.0, 1.0));
+    assert_eq!(&w.s[..2], &[1.0, 1.0]);
+    // eqs. 10-11 for A3: D₀ on the non-sagittal joints and the left hip, the prosthesis free
+    let a = amputee(&table2("amputee_a3").unwrap());
+    for i in [1, 2, 5, 6, 7, 8, 9] {
+        assert_eq!(a.d_tau[i], 1.0, "joint {}", i + 1);
+    }
+    assert_eq!((a.e_tau[10], a.d_tau[10]), (0.0, 0.0), "prosthetic knee");
+    assert!((a.d_tau[4] - 0.01).abs() < 1e-15 && (a.e_tau[4] - 0.004).abs() < 1e-15);
+    assert_eq!(a.d_lambda, vec![10.0, 10.0]);
+    assert!((a.e_lambda[0] - 0.15).abs() < 1e-15 && a.e_lambda[1] == 0.0);
+    assert_eq!(a.s, [0.0; 6]);
+    assert_eq!(SUBJECTS.len(), 10);
+    assert!(table2("amputee_a6").is_none());
 }

@@ -8,9 +8,10 @@
 //! farther one: the right shank and thigh point up, the left thigh and shank down
 //! (their joint frames are turned by π about x; with the chain running down the
 //! left leg the two sign flips cancel, so equal angles flex both legs alike and
-//! keep the left ankle at the right's mirror). Revolute order at each spherical joint: z
-//! (flexion), x (ab/adduction), y (axial rotation): singular when the x angle is
-//! ±90°. At q = 0 the subject stands upright with the feet under the hips; the left
+//! keep the left ankle at the right's mirror). Revolute order along the chain, as
+//! seed 001 numbers its eleven coordinates: right ankle and right hip z (flexion),
+//! x (ab/adduction), y (axial rotation); left hip y, x, z. Singular when an x angle
+//! is ±90°. At q = 0 the subject stands upright with the feet under the hips; the left
 //! ankle is the chain's free end, at (0, 0, −w).
 
 use super::anthropometry::{Anthropometry, Sex};
@@ -150,12 +151,14 @@ pub fn five_segment(mass: f64, height: f64, sex: Sex) -> Result<FiveSegment3d> {
         com: [hat_c[0], hat_c[1], hat_c[2] - w],
         inertia: hat_i,
     });
-    b.push(massless("l_hip_z", 6, z, FLIP_X, [0.0, 0.0, -2.0 * w]));
+    // the left hip, numbered as seed 001 numbers it along the chain: rotation (8),
+    // adduction (9), flexion (10)
+    b.push(massless("l_hip_y", 6, y, FLIP_X, [0.0, 0.0, -2.0 * w]));
     b.push(massless("l_hip_x", 7, x, I3, [0.0; 3]));
     b.push(Body3 {
         name: "l_thigh".into(),
         parent: Some(8),
-        joint: Joint3::Revolute { axis: y },
+        joint: Joint3::Revolute { axis: z },
         placement_rotation: I3,
         placement: [0.0; 3],
         mass: thigh.mass,

@@ -2,4 +2,5 @@
 //! onto the generic solvers.
 
 pub mod device_sts;
+pub mod standing3d;
 pub mod sts;
