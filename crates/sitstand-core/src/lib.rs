@@ -8,8 +8,11 @@
 //! the library, the scenario files and every output file.
 //!
 //! Layers, each readable alone: [`model`] (bodies, joints, anthropometry) →
-//! [`dynamics`] (rnea, crba, forward dynamics, constraints, zmp) → [`pipelines`]
-//! (one per method) → [`io`] (scenario, CSV, JSON).
+//! [`dynamics`] (rnea, crba, forward dynamics, constraints, zmp; [`spatial3d`] in
+//! 3D) → [`problems`] (the seeds' costs, constraints, transcriptions, with
+//! [`splines`]) → [`solvers`] (QP, Riccati, DDP, SQP: they know nothing of people)
+//! → [`control`] and [`pipelines`] (one per method) → [`io`] (scenario, CSV, JSON)
+//! and [`report`] (HTML, figures, OpenSim).
 //!
 //! ```
 //! use sitstand_core::dynamics::{self, Data};
