@@ -511,3 +511,70 @@ fn seed_001_weights_follow_eqs_4_to_11() {
     assert_eq!(SUBJECTS.len(), 10);
     assert!(table2("amputee_a6").is_none());
 }
+
+#[test]
+fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
+    use sitstand_core::model::anthropometry::Sex;
+    use sitstand_core::model::human3d::five_segment;
+    use sitstand_core::problems::standing3d::{
+        Standing3dProblem, default_bounds, default_poses, intact, table2,
+    };
+    use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpStatus};
+    use sitstand_core::spatial3d::forward_kinematics;
+    use sitstand_core::splines::BSpline;
+    // subject I2 of Table 1: 77 kg, 1.72 m
+    let chain = five_segment(77.0, 1.72, Sex::Male).unwrap();
+    let w = chain.half_hip_width;
+    let (q0, qf) = default_poses();
+    let (q_min, q_max) = default_bounds();
+    let t = 1.6;
+    let p = Standing3dProblem {
+        chain,
+        spline: BSpline::new(5, 8, 0.0, t).unwrap(),
+        grid: (0..=20).map(|i| t * i as f64 / 20.0).collect(),
+        q0,
+        qf,
+        weights: intact(&table2("intact").unwrap()),
+        left_ankle_world: [0.0, 0.0, -w],
+        q_min,
+        q_max,
+    };
+    let s = Sqp::new(&p, SqpSettings::default()).solve(&p.initial_guess());
+    assert_eq!(s.status, SqpStatus::Converged, "{s:?}");
+    let mut d = p.scratch::<f64>();
+    let (mut worst_sym, mut worst_between, mut worst_lat) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..=160 {
+        let tk = t * k as f64 / 160.0;
+        let ([q, ..], _) = p.state(&s.x, tk);
+        // the two legs' sagittal angles agree
+        worst_sym = worst_sym.max((q[4] - q[9]).abs()).max((q[3] - q[10]).abs());
+        forward_kinematics(&p.chain.model, &mut d, &q);
+        let la = point_position(&d, p.chain.left_shank, p.chain.left_ankle);
+        let e = ((la[0]).powi(2) + (la[1]).powi(2) + (la[2] + w).powi(2)).sqrt();
+        worst_between = worst_between.max(e);
+        // the HAT's CoM stays on the midline
+        let hat = &p.chain.model.bodies[6];
+        let c = point_position(&d, 6, hat.com);
+        worst_lat = worst_lat.max(c[2].abs());
+    }
+    assert!(worst_sym < 1e-3, "legs differ by {worst_sym} rad");
+    assert!(worst_lat < 1e-3, "HAT lateral motion {worst_lat} m");
+    assert!(
+        worst_between < 1e-6,
+        "closure between collocation points {worst_between} m"
+    );
+    assert!(
+        s.constraint_violation < 1e-8,
+        "closure at collocation points {}",
+        s.constraint_violation
+    );
+    // each leg carries about half the weight, equally
+    let (_, lr, l, _) = p.dynamics_at(&mut d, &s.x, t);
+    let weight = p.chain.model.total_mass() * 9.81;
+    assert!(
+        (l[1] - lr[1]).abs() < 2.0 && (l[1] + lr[1] - weight).abs() < 1.0,
+        "λ_L {} λ_R {} of {weight}",
+        l[1],
+        lr[1]
+    );
+}

@@ -135,3 +135,204 @@ pub fn amputee(p: &Table2Row) -> Weights3d {
         s: [0.0; 6],
     }
 }
+
+use crate::model::human3d::FiveSegment3d;
+use crate::scalar::Scalar;
+use crate::solvers::sqp::NlpProblem;
+use crate::spatial3d::{self, Data3, Wrench3};
+use crate::splines::BSpline;
+
+/// Seed 001's optimisation for an intact subject (eq. 3 with the cost above):
+/// quintic B-splines for the eleven coordinates (values and rates fixed at both
+/// ends) and for the six components of the left-ankle wrench λ_L; τ by inverse
+/// dynamics with λ_L applied at the left ankle; λ_R from the base reaction; the
+/// closure and the joint bounds on a grid. τ̇ is the difference quotient of τ
+/// between grid points.
+#[derive(Clone, Debug)]
+pub struct Standing3dProblem {
+    pub chain: FiveSegment3d,
+    pub spline: BSpline,
+    pub grid: Vec<f64>,
+    pub q0: [f64; 11],
+    pub qf: [f64; 11],
+    pub weights: Weights3d,
+    pub left_ankle_world: [f64; 3],
+    pub q_min: [f64; 11],
+    pub q_max: [f64; 11],
+}
+
+impl Standing3dProblem {
+    fn free(&self) -> usize {
+        self.spline.n_ctrl - 4
+    }
+    pub fn lambda_offset(&self) -> usize {
+        11 * self.free()
+    }
+    fn ctrl<T: Scalar>(&self, x: &[T], j: usize, out: &mut [T]) {
+        let n = self.spline.n_ctrl;
+        let f = self.free();
+        out[0] = T::c(self.q0[j]);
+        out[1] = T::c(self.q0[j]);
+        out[n - 2] = T::c(self.qf[j]);
+        out[n - 1] = T::c(self.qf[j]);
+        for i in 0..f {
+            out[2 + i] = x[j * f + i];
+        }
+    }
+    /// Straight lines between the poses, no left-ankle load.
+    pub fn initial_guess(&self) -> Vec<f64> {
+        let f = self.free();
+        let mut x = vec![0.0; self.n()];
+        for j in 0..11 {
+            for i in 0..f {
+                let s = (i + 1) as f64 / (f + 1) as f64;
+                x[j * f + i] = self.q0[j] + s * (self.qf[j] - self.q0[j]);
+            }
+        }
+        x
+    }
+    /// q, q̇, q̈ and λ_L, λ̇_L at `t`.
+    pub fn state<T: Scalar>(&self, x: &[T], t: f64) -> ([[T; 11]; 3], [[T; 6]; 2]) {
+        let n = self.spline.n_ctrl;
+        let mut c = vec![T::c(0.0); n];
+        let mut q = [[T::c(0.0); 11]; 3];
+        for j in 0..11 {
+            self.ctrl(x, j, &mut c);
+            for d in 0..3 {
+                q[d][j] = self.spline.eval(&c, t, d);
+            }
+        }
+        let o = self.lambda_offset();
+        let mut l = [[T::c(0.0); 6]; 2];
+        for k in 0..6 {
+            for d in 0..2 {
+                l[d][k] = self.spline.eval(&x[o + k * n..o + (k + 1) * n], t, d);
+            }
+        }
+        (q, l)
+    }
+    /// τ, λ_R (about the right ankle, ground axes) and the left ankle's position.
+    pub fn dynamics_at<T: Scalar>(
+        &self,
+        d: &mut Data3<T>,
+        x: &[T],
+        t: f64,
+    ) -> ([T; 11], [T; 6], [T; 6], [T; 3]) {
+        let ([q, qd, qdd], [l, _]) = self.state(x, t);
+        let m = &self.chain.model;
+        let w = Wrench3 {
+            body: self.chain.left_shank,
+            point: self.chain.left_ankle,
+            force: [l[0], l[1], l[2]],
+            moment: [l[3], l[4], l[5]],
+        };
+        let tau = spatial3d::rnea(m, d, &q, &qd, &qdd, &[w]);
+        let mut tt = [T::c(0.0); 11];
+        tt.copy_from_slice(tau);
+        let b = spatial3d::base_wrench(m, d);
+        // about the right ankle (0, 0, w): m_R = n_O − p × f
+        let pz = T::c(self.chain.half_hip_width);
+        let f = b.bottom;
+        let mr = [b.top[0] + pz * f[1], b.top[1] - pz * f[0], b.top[2]];
+        let la = spatial3d::point_position(d, self.chain.left_shank, self.chain.left_ankle);
+        (tt, [f[0], f[1], f[2], mr[0], mr[1], mr[2]], l, la)
+    }
+}
+
+impl NlpProblem for Standing3dProblem {
+    type Scratch<T: Scalar> = Data3<T>;
+    fn scratch<T: Scalar>(&self) -> Data3<T> {
+        Data3::new(&self.chain.model)
+    }
+    fn n(&self) -> usize {
+        11 * self.free() + 6 * self.spline.n_ctrl
+    }
+    fn n_eq(&self) -> usize {
+        3 * self.grid.len()
+    }
+    fn n_ineq(&self) -> usize {
+        22 * self.grid.len()
+    }
+    fn bounds(&self, _lo: &mut [f64], _hi: &mut [f64]) {}
+    fn evaluate<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], ce: &mut [T], ci: &mut [T]) -> T {
+        let mut r = vec![T::c(0.0); self.n_residuals()];
+        self.residuals(d, x, &mut r);
+        for (k, &t) in self.grid.iter().enumerate() {
+            let ([q, ..], _) = self.state(x, t);
+            let m = &self.chain.model;
+            spatial3d::forward_kinematics(m, d, &q);
+            let la = spatial3d::point_position(d, self.chain.left_shank, self.chain.left_ankle);
+            for c in 0..3 {
+                ce[3 * k + c] = la[c] - self.left_ankle_world[c];
+            }
+            for j in 0..11 {
+                ci[22 * k + 2 * j] = q[j] - self.q_max[j];
+                ci[22 * k + 2 * j + 1] = -q[j] + self.q_min[j];
+            }
+        }
+        r.iter().fold(T::c(0.0), |a, v| a + *v * *v)
+    }
+    fn n_residuals(&self) -> usize {
+        // per grid point: τ (11), λ_L (6), λ̇_L (6), λ_L − λ_R (6); τ̇ between points (11)
+        let g = self.grid.len();
+        g * 29 + (g - 1) * 11
+    }
+    fn residuals<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], r: &mut [T]) {
+        let g = self.grid.len();
+        let tt = self.spline.t1 - self.spline.t0;
+        let dt = tt / (g - 1) as f64;
+        let w = &self.weights;
+        let mut prev: Option<[T; 11]> = None;
+        let mut o = 0;
+        for &t in &self.grid {
+            let (tau, lr, l, _) = self.dynamics_at(d, x, t);
+            let (_, [_, ld]) = self.state(x, t);
+            let s = dt / tt;
+            for i in 0..11 {
+                r[o + i] = tau[i] * (w.e_tau[i] * s).sqrt();
+            }
+            o += 11;
+            for k in 0..6 {
+                r[o + k] = l[k] * (w.e_lambda[k] * s).sqrt();
+                r[o + 6 + k] = ld[k] * (tt * tt * w.d_lambda[k] * s).sqrt();
+                r[o + 12 + k] = (l[k] - lr[k]) * (w.s[k] * s).sqrt();
+            }
+            o += 18;
+            if let Some(p) = prev {
+                for i in 0..11 {
+                    r[o + i] = (tau[i] - p[i]) / dt * (tt * tt * w.d_tau[i] * s).sqrt();
+                }
+                o += 11;
+            }
+            prev = Some(tau);
+        }
+    }
+}
+
+/// A seated and a standing pose for an intact subject, both legs alike: sitting
+/// with the shank 10° forward, the knee at 100° and the hip at 90° of flexion (the
+/// thigh near horizontal, the seat at about 90 % of knee height for adult
+/// proportions); standing straight. Seed 001 used measured poses; these are the
+/// plausible ones the issue asks for.
+pub fn default_poses() -> ([f64; 11], [f64; 11]) {
+    let d = std::f64::consts::PI / 180.0;
+    let mut q0 = [0.0; 11];
+    q0[0] = 10.0 * d;
+    q0[3] = -100.0 * d;
+    q0[4] = 90.0 * d;
+    q0[9] = 90.0 * d;
+    q0[10] = -100.0 * d;
+    (q0, [0.0; 11])
+}
+
+/// Joint bounds (rad): sagittal joints ±170°, the others ±0.6 rad.
+pub fn default_bounds() -> ([f64; 11], [f64; 11]) {
+    let big = 170f64.to_radians();
+    let mut lo = [-0.6; 11];
+    let mut hi = [0.6; 11];
+    for i in [0, 3, 4, 9, 10] {
+        lo[i] = -big;
+        hi[i] = big;
+    }
+    (lo, hi)
+}
