@@ -11,7 +11,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// The methods `sitstand run` knows.
-pub const METHODS: [&str; 4] = ["simulate", "orthosis", "ddp", "device"];
+pub const METHODS: [&str; 5] = ["simulate", "orthosis", "ddp", "device", "standing3d"];
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -24,6 +24,7 @@ struct RawScenario {
     orthosis: Option<OrthosisSpec>,
     ddp: Option<DdpSpec>,
     device: Option<DeviceSpec>,
+    standing3d: Option<Standing3dSpec>,
     #[serde(default)]
     output: OutputSpec,
 }
@@ -398,6 +399,40 @@ fn default_sqp_iterations() -> usize {
     300
 }
 
+/// Settings of the `standing3d` method (seed 001, intact subjects so far): the
+/// 3D five-segment chain built from the subject's mass and height (male, as in
+/// seed 001); the `[subject]` table is not used for the model.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Standing3dSpec {
+    pub mass: f64,
+    pub height: f64,
+    #[serde(default = "default_3d_duration")]
+    pub duration: f64,
+    #[serde(default = "default_3d_ctrl")]
+    pub control_points: usize,
+    #[serde(default = "default_3d_grid")]
+    pub grid_points: usize,
+    /// Sitting and standing poses (rad, the eleven coordinates); plausible defaults if absent.
+    pub q0: Option<Vec<f64>>,
+    pub qf: Option<Vec<f64>>,
+    #[serde(default = "default_3d_iterations")]
+    pub max_iterations: usize,
+}
+
+fn default_3d_duration() -> f64 {
+    1.6
+}
+fn default_3d_ctrl() -> usize {
+    8
+}
+fn default_3d_grid() -> usize {
+    21
+}
+fn default_3d_iterations() -> usize {
+    200
+}
+
 /// Output settings.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -431,6 +466,7 @@ pub struct Scenario {
     pub orthosis: Option<OrthosisSpec>,
     pub ddp: Option<DdpSpec>,
     pub device: Option<DeviceSpec>,
+    pub standing3d: Option<Standing3dSpec>,
     pub output: OutputSpec,
 }
 
@@ -522,6 +558,16 @@ impl Scenario {
             })?;
             check_simulate(&cx, s, nq)?;
         }
+        if raw.method == "standing3d" {
+            let s = raw.standing3d.as_ref().ok_or_else(|| {
+                cx.err(
+                    "",
+                    "standing3d",
+                    "method `standing3d` needs a [standing3d] table",
+                )
+            })?;
+            check_standing3d(&cx, s)?;
+        }
         if raw.method == "device" {
             let s = raw
                 .device
@@ -576,6 +622,7 @@ impl Scenario {
             orthosis: raw.orthosis,
             ddp: raw.ddp,
             device: raw.device,
+            standing3d: raw.standing3d,
             output: raw.output,
         })
     }
@@ -1050,6 +1097,38 @@ fn check_device(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     }
     if s.starts == 0 || s.starts > 50 {
         return Err(cx.err(sec, "starts", "between 1 and 50"));
+    }
+    if s.max_iterations == 0 || s.max_iterations > 100_000 {
+        return Err(cx.err(sec, "max_iterations", "between 1 and 100000"));
+    }
+    Ok(())
+}
+
+fn check_standing3d(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
+    let sec = "standing3d";
+    if !(s.mass.is_finite() && s.mass > 0.0) {
+        return Err(cx.err(sec, "mass", "must be a positive number of kg"));
+    }
+    if !(s.height.is_finite() && (0.5..=2.6).contains(&s.height)) {
+        return Err(cx.err(sec, "height", "must be between 0.5 and 2.6 m"));
+    }
+    if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= 20.0) {
+        return Err(cx.err(sec, "duration", "must be between 0 and 20 s"));
+    }
+    if s.control_points < 7 || s.control_points > 30 {
+        return Err(cx.err(
+            sec,
+            "control_points",
+            "between 7 and 30 (four hold the end poses at rest)",
+        ));
+    }
+    if s.grid_points < 3 || s.grid_points > 400 {
+        return Err(cx.err(sec, "grid_points", "between 3 and 400"));
+    }
+    for (k, v) in [("q0", &s.q0), ("qf", &s.qf)] {
+        if let Some(v) = v {
+            check_n(cx, sec, k, v, 11, "the eleven coordinates (rad)")?;
+        }
     }
     if s.max_iterations == 0 || s.max_iterations > 100_000 {
         return Err(cx.err(sec, "max_iterations", "between 1 and 100000"));

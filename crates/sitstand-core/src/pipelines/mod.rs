@@ -5,6 +5,7 @@ pub mod device;
 pub mod inverse_dynamics;
 pub mod orthosis;
 pub mod simulate;
+pub mod standing3d;
 
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
@@ -94,6 +95,7 @@ pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result
         "orthosis" => orthosis::run(scenario, progress),
         "ddp" => ddp::run(scenario, progress),
         "device" => device::run(scenario),
+        "standing3d" => standing3d::run(scenario),
         m => Err(Error::input(
             scenario.path.display().to_string(),
             format!("unknown method `{m}`"),

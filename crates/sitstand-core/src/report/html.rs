@@ -204,6 +204,7 @@ const SCRIPT: &str = r#"
     ys.push(r.geometry.floor_y);
     if (r.geometry.foot) xs.push(r.geometry.foot[0], r.geometry.foot[1]);
   });
+  if (!xs.length) { xs = [-1, 1]; ys = [0, 2]; }
   var xmin = Math.min.apply(null, xs) - 0.35, xmax = Math.max.apply(null, xs) + 0.35;
   var ymin = Math.min.apply(null, ys) - 0.05, ymax = Math.max.apply(null, ys) + 0.15;
   var scale = Math.min(canvas.width / (xmax - xmin), canvas.height / (ymax - ymin));

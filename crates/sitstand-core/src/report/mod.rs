@@ -140,21 +140,25 @@ pub struct FigureGeometry {
 pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
     let m = &view.model;
     let names = m.joint_names();
-    let cols: Vec<usize> = names
+    let cols: Option<Vec<usize>> = names
         .iter()
         .map(|j| {
             view.table
                 .columns
                 .iter()
                 .position(|c| *c == format!("q_{j}"))
-                .ok_or_else(|| {
-                    Error::input(
-                        view.label.clone(),
-                        format!("trajectory has no column `q_{j}`"),
-                    )
-                })
         })
-        .collect::<Result<_>>()?;
+        .collect();
+    // a trajectory of another model (a 3D run): plots, but no planar stick figure
+    let Some(cols) = cols else {
+        let geometry = FigureGeometry {
+            bodies: vec![],
+            floor_y: 0.0,
+            foot: None,
+            chair: None,
+        };
+        return Ok((geometry, vec![]));
+    };
     let drawn: Vec<usize> = (0..m.bodies.len())
         .filter(|&b| m.bodies[b].joint != crate::model::JointType::Fixed || view.foot.is_none())
         .collect();

@@ -1,0 +1,193 @@
+//! Seed 001 (intact subjects so far): 3D standing-up of the five-segment chain by
+//! quintic B-splines and SQP; the HAT's path and orientation, joint angles and
+//! torques, both ankle wrenches and each leg's share of the weight.
+
+use super::{RunResult, Status, Summary};
+use crate::error::{Error, Result};
+use crate::io::csv::Table;
+use crate::io::scenario::{Scenario, Standing3dSpec};
+use crate::model::anthropometry::Sex;
+use crate::model::human3d::five_segment;
+use crate::problems::standing3d::{
+    Standing3dProblem, default_bounds, default_poses, intact, table2,
+};
+use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpStatus};
+use crate::spatial3d;
+use crate::splines::BSpline;
+use serde_json::{Map, json};
+
+pub fn run(scenario: &Scenario) -> Result<RunResult> {
+    let spec: &Standing3dSpec = scenario.standing3d.as_ref().ok_or_else(|| {
+        Error::input(scenario.path.display().to_string(), "no [standing3d] table")
+    })?;
+    let chain = five_segment(spec.mass, spec.height, Sex::Male)?;
+    let w = chain.half_hip_width;
+    let (dq0, dqf) = default_poses();
+    let arr = |v: &Option<Vec<f64>>, d: [f64; 11]| {
+        v.as_ref().map_or(d, |v| std::array::from_fn(|i| v[i]))
+    };
+    let (q0, qf) = (arr(&spec.q0, dq0), arr(&spec.qf, dqf));
+    let (lo, hi) = default_bounds();
+    let t = spec.duration;
+    let grid: Vec<f64> = (0..spec.grid_points)
+        .map(|i| t * i as f64 / (spec.grid_points - 1) as f64)
+        .collect();
+    let p = Standing3dProblem {
+        chain,
+        spline: BSpline::new(5, spec.control_points, 0.0, t)?,
+        grid,
+        q0,
+        qf,
+        weights: intact(&table2("intact").expect("preset")),
+        left_ankle_world: [0.0, 0.0, -w],
+        q_min: lo,
+        q_max: hi,
+    };
+    // the bounds must admit the end poses
+    if let Some(j) =
+        (0..11).find(|&j| q0[j] < lo[j] || q0[j] > hi[j] || qf[j] < lo[j] || qf[j] > hi[j])
+    {
+        return Ok(RunResult {
+            summary: Summary {
+                scenario: scenario.name.clone(),
+                method: "standing3d".into(),
+                status: Status::Infeasible,
+                objective: None,
+                iterations: 0,
+                solve_seconds: 0.0,
+                message: Some(format!(
+                    "the joint bounds exclude an end pose at coordinate {} ({})",
+                    j, p.chain.coordinates[j]
+                )),
+                metrics: Map::new(),
+                timing: Map::new(),
+            },
+            trajectory: None,
+            extra: vec![],
+        });
+    }
+    let s = Sqp::new(
+        &p,
+        SqpSettings {
+            max_iterations: spec.max_iterations,
+            ..SqpSettings::default()
+        },
+    )
+    .solve(&p.initial_guess());
+    let status = match &s.status {
+        SqpStatus::Converged => Status::Converged,
+        SqpStatus::Infeasible { .. } => Status::Infeasible,
+        SqpStatus::IterationLimit => Status::IterationLimit,
+        _ => Status::NumericalFailure,
+    };
+    let message =
+        (status != Status::Converged).then(|| format!("SQP ended {:?}: not an optimum", s.status));
+    let mut cols = vec!["time".to_string()];
+    for pre in ["q", "tau"] {
+        cols.extend(p.chain.coordinates.iter().map(|c| format!("{pre}_{c}")));
+    }
+    cols.extend(
+        [
+            "hat_com_x",
+            "hat_com_y",
+            "hat_com_z",
+            "hat_sagittal",
+            "hat_transverse",
+            "hat_frontal",
+            "left_fx",
+            "left_fy",
+            "left_fz",
+            "right_fx",
+            "right_fy",
+            "right_fz",
+            "left_weight_share",
+            "closure_m",
+        ]
+        .map(String::from),
+    );
+    let mut table = Table::new(cols);
+    let mut d = p.scratch::<f64>();
+    let dt = scenario.output.sample_dt;
+    let rows = (t / dt).round() as usize + 1;
+    let (mut closure, mut lateral, mut asym) = (0.0f64, 0.0f64, 0.0f64);
+    let weight = p.chain.model.total_mass() * p.chain.model.gravity[1].abs();
+    let mut hat_range = [[f64::INFINITY, f64::NEG_INFINITY]; 6];
+    for k in 0..rows {
+        let tk = (k as f64 * dt).min(t);
+        let (tau, lr, l, la) = p.dynamics_at(&mut d, &s.x, tk);
+        let ([q, ..], _) = p.state(&s.x, tk);
+        spatial3d::forward_kinematics(&p.chain.model, &mut d, &q);
+        let hat = 6;
+        // the HAT's centre of mass, and its frame's axes
+        let o = spatial3d::point_position(&d, hat, p.chain.model.bodies[hat].com);
+        let r = d.rotation[hat];
+        // the HAT's long axis (its local y) projected on the three planes: angles from vertical
+        let yh = [r[0][1], r[1][1], r[2][1]];
+        let sag = (-yh[0]).atan2(yh[1]); // forward lean, in the x-y plane
+        let fro = yh[2].atan2(yh[1]); // sideways lean, in the y-z plane
+        let xh = [r[0][0], r[1][0], r[2][0]];
+        let trans = (-xh[2]).atan2(xh[0]); // twist about the vertical, in the x-z plane
+        let e = (la[0].powi(2) + la[1].powi(2) + (la[2] + w).powi(2)).sqrt();
+        closure = closure.max(e);
+        lateral = lateral.max(o[2].abs());
+        asym = asym.max((q[4] - q[9]).abs()).max((q[3] - q[10]).abs());
+        let share = l[1] / weight;
+        let mut row = vec![tk];
+        row.extend_from_slice(&q);
+        row.extend_from_slice(&tau);
+        let vals = [o[0], o[1], o[2], sag, trans, fro];
+        for (i, v) in vals.iter().enumerate() {
+            hat_range[i][0] = hat_range[i][0].min(*v);
+            hat_range[i][1] = hat_range[i][1].max(*v);
+        }
+        row.extend_from_slice(&vals);
+        row.extend_from_slice(&[l[0], l[1], l[2], lr[0], lr[1], lr[2], share, e]);
+        table.rows.push(row);
+    }
+    let mut m = Map::new();
+    m.insert(
+        "subject".into(),
+        json!({"mass_kg": spec.mass, "height_m": spec.height}),
+    );
+    m.insert("kkt_residual".into(), json!(s.kkt_residual));
+    m.insert("constraint_violation".into(), json!(s.constraint_violation));
+    m.insert(
+        "closure_between_collocation_points_m".into(),
+        json!(closure),
+    );
+    m.insert("leg_asymmetry_rad".into(), json!(asym));
+    let names = [
+        "com_x_m",
+        "com_y_m",
+        "com_z_m",
+        "sagittal_rad",
+        "transverse_rad",
+        "frontal_rad",
+    ];
+    m.insert(
+        "hat_ranges".into(),
+        json!(
+            names
+                .iter()
+                .zip(&hat_range)
+                .map(|(n, r)| (n.to_string(), json!(r)))
+                .collect::<Map<_, _>>()
+        ),
+    );
+    m.insert("hat_lateral_motion_m".into(), json!(lateral));
+    Ok(RunResult {
+        summary: Summary {
+            scenario: scenario.name.clone(),
+            method: "standing3d".into(),
+            status,
+            objective: Some(s.objective),
+            iterations: s.iterations,
+            solve_seconds: s.seconds,
+            message,
+            metrics: m,
+            timing: Map::new(),
+        },
+        trajectory: Some(table),
+        extra: vec![],
+    })
+}
