@@ -39,5 +39,17 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(spatial_benches, benches);
+fn solve(c: &mut Criterion) {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/standing3d_intact.toml");
+    let sc = sitstand_core::io::scenario::Scenario::load(&p).unwrap();
+    let mut g = c.benchmark_group("standing3d");
+    g.sample_size(10);
+    g.bench_function("intact_solve", |b| {
+        b.iter(|| sitstand_core::pipelines::run(black_box(&sc)).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(spatial_benches, benches, solve);
 criterion_main!(spatial_benches);
