@@ -192,3 +192,21 @@ fn several_runs_overlay_in_one_report() {
         "overlaid series carry the run's name"
     );
 }
+
+#[test]
+fn a_3d_run_gets_front_side_and_top_views() {
+    let dir = tempfile::tempdir().unwrap();
+    run_into("standing3d_intact.toml", dir.path());
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(html.contains("<h2>3D views</h2>"));
+    for view in ["front (z–y)", "side (x–y)", "top (x–z)"] {
+        assert!(html.contains(view), "{view}");
+    }
+    assert_eq!(html.matches("class=\"views3d\"").count(), 3);
+    // six snapshots of five segments in each view
+    assert!(html.matches("stroke-linecap=\"round\"/>").count() >= 3 * 6 * 5);
+    // no planar stick figure: the animation section is hidden, the plots are there
+    assert!(html.contains("<section style=\"display:none\">"));
+    assert!(html.contains("id=\"plot-angles\"") && html.contains("id=\"plot-torques\""));
+    assert!(!html.contains("http://") && !html.contains("https://"));
+}

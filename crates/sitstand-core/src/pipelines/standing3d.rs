@@ -105,6 +105,15 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         ]
         .map(String::from),
     );
+    // segment endpoints of the bodies with mass, for the report's 3D views
+    let drawn: Vec<usize> = (0..p.chain.model.bodies.len())
+        .filter(|&b| p.chain.model.bodies[b].mass > 0.0)
+        .collect();
+    for k in 0..drawn.len() {
+        for e in ["x0", "y0", "z0", "x1", "y1", "z1"] {
+            cols.push(format!("seg{k}_{e}"));
+        }
+    }
     let mut table = Table::new(cols);
     let mut d = p.scratch::<f64>();
     let dt = scenario.output.sample_dt;
@@ -142,6 +151,28 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         }
         row.extend_from_slice(&vals);
         row.extend_from_slice(&[l[0], l[1], l[2], lr[0], lr[1], lr[2], share, e]);
+        for &bi in &drawn {
+            // from the body's joint to its far end along its long axis (local y)
+            let bodies = &p.chain.model.bodies;
+            let len = if bi == p.chain.left_shank {
+                p.chain.left_ankle[1]
+            } else if bi == 6 {
+                // the HAT: drawn from the right hip to twice its CoM height
+                2.0 * bodies[bi].com[1]
+            } else {
+                // a leg segment: up to the next joint on the chain
+                bodies[bi + 1].placement[1]
+            };
+            // the HAT from its mid-hip, w from its frame at the right hip
+            let z0 = if bi == 6 {
+                -p.chain.half_hip_width
+            } else {
+                0.0
+            };
+            let a = spatial3d::point_position(&d, bi, [0.0, 0.0, z0]);
+            let b = spatial3d::point_position(&d, bi, [0.0, len, z0]);
+            row.extend_from_slice(&[a[0], a[1], a[2], b[0], b[1], b[2]]);
+        }
         table.rows.push(row);
     }
     let mut m = Map::new();

@@ -283,6 +283,65 @@ const SCRIPT: &str = r#"
 })();
 "#;
 
+/// Front, side and top views of a 3D run's segments (columns `seg<k>_x0 … z1`), as
+/// snapshot strips at fixed intervals.
+fn views3d(v: &RunView) -> String {
+    let col = |n: &str| v.table.columns.iter().position(|c| c == n);
+    let mut segs = vec![];
+    while let Some(c) = col(&format!("seg{}_x0", segs.len())) {
+        segs.push(c);
+    }
+    if segs.is_empty() || v.table.rows.is_empty() {
+        return String::new();
+    }
+    let rows = &v.table.rows;
+    let t_end = rows.last().map_or(0.0, |r| r[0]);
+    let step = (t_end / 5.0).max(1e-9);
+    let picks: Vec<&Vec<f64>> = (0..6)
+        .filter_map(|i| rows.iter().find(|r| r[0] + 1e-9 >= i as f64 * step))
+        .collect();
+    let colours = ["#1f77b4", "#ff7f0e", "#2ca02c", "#ff7f0e", "#1f77b4"];
+    // (horizontal, vertical) world axes of each view: front looks along −x, side along z, top along −y
+    let views: [(&str, usize, usize, f64); 3] = [
+        ("front (z–y)", 2, 1, 1.0),
+        ("side (x–y)", 0, 1, 1.0),
+        ("top (x–z)", 0, 2, -1.0),
+    ];
+    let (w, h, px) = (150.0, 210.0, 100.0);
+    let mut out = String::new();
+    for (name, ha, va, vsign) in views {
+        let mut g = String::new();
+        for (i, r) in picks.iter().enumerate() {
+            let ox = i as f64 * w + 0.5 * w;
+            let (oy, vs) = if va == 1 {
+                (h - 15.0, 1.0)
+            } else {
+                (0.5 * h, vsign)
+            };
+            for (k, c) in segs.iter().enumerate() {
+                let (x0, y0, x1, y1) = (r[c + ha], r[c + va], r[c + 3 + ha], r[c + 3 + va]);
+                g += &format!(
+                    "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"{}\" stroke-width=\"4\" stroke-linecap=\"round\"/>",
+                    ox + x0 * px,
+                    oy - vs * y0 * px,
+                    ox + x1 * px,
+                    oy - vs * y1 * px,
+                    colours[k % colours.len()]
+                );
+            }
+            g += &format!(
+                "<text x=\"{ox:.1}\" y=\"12\" font-size=\"11\" text-anchor=\"middle\">t = {:.2} s</text>",
+                r[0]
+            );
+        }
+        out += &format!(
+            "<h3>{name}</h3><svg class=\"views3d\" width=\"{:.0}\" height=\"{h:.0}\">{g}</svg>",
+            picks.len() as f64 * w
+        );
+    }
+    format!("<h2>3D views</h2>{out}")
+}
+
 /// The report of one or several runs.
 pub fn html(views: &[RunView]) -> Result<String> {
     let mut runs = vec![];
@@ -337,6 +396,7 @@ pub fn html(views: &[RunView]) -> Result<String> {
         .iter()
         .map(|(v, geo, fr, _, _)| format!("<h3>{}</h3>{}", esc(&v.label), snapshots(geo, fr)))
         .collect();
+    let views3: String = views.iter().map(views3d).collect();
     let figs: String = plots(views)
         .iter()
         .map(|p| format!("<figure id=\"plot-{}\">{}</figure>", p.id, p.svg))
@@ -346,13 +406,20 @@ pub fn html(views: &[RunView]) -> Result<String> {
     } else {
         "failed"
     };
+    // no planar stick figure (a 3D run): no animation section
+    let animated = runs.iter().any(|r| !r.2.is_empty());
+    let hide = if animated {
+        ""
+    } else {
+        " style=\"display:none\""
+    };
     Ok(format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>sitstand report: {t}</title><style>{STYLE}</style></head>\n\
 <body data-status=\"{status_attr}\" data-runs=\"{n}\" data-frames=\"{frames}\">\n<h1>sitstand report: {t}</h1>\n{banners}\
-<div class=\"runs\">{summaries}</div>\n<h2>Animation</h2><div class=\"legend\">{legend}</div>\
+<div class=\"runs\">{summaries}</div>\n<section{hide}><h2>Animation</h2><div class=\"legend\">{legend}</div>\
 <canvas id=\"stage\" width=\"720\" height=\"520\"></canvas>\n<div class=\"controls\"><button id=\"play\">Pause</button> \
 <input type=\"range\" id=\"slider\" min=\"0\" value=\"0\"> <span id=\"time\"></span></div>\n\
-<h2>Snapshots</h2>{snaps}\n<h2>Plots</h2><div class=\"plots\">{figs}</div>\n\
+<h2>Snapshots</h2>{snaps}</section>\n{views3}\n<h2>Plots</h2><div class=\"plots\">{figs}</div>\n\
 <p>Units: SI (m, kg, s, N, N·m), angles in radians. Written by sitstand {ver}.</p>\n\
 <script id=\"report-data\" type=\"application/json\">{data}</script>\n<script>{SCRIPT}</script>\n</body></html>\n",
         t = esc(&title),
