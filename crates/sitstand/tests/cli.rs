@@ -481,9 +481,17 @@ fn ddp_and_device_bad_input_gives_one_clear_line() {
     assert_clean_error(&o, "needs the five-link chain");
     let o = variant("device_d", "control_points = 8", "control_points = 5");
     assert_clean_error(&o, "device.control_points: between 7 and 60");
-    let o = variant("standing3d_intact", "mass = 77.0\nheight = 1.72\nduration", "mass = -77.0\nheight = 1.72\nduration");
+    let o = variant(
+        "standing3d_intact",
+        "mass = 77.0\nheight = 1.72\nduration",
+        "mass = -77.0\nheight = 1.72\nduration",
+    );
     assert_clean_error(&o, "standing3d.mass: must be a positive number of kg");
-    let o = variant("standing3d_intact", "grid_points = 21", "grid_points = 21\nq0 = [0.1, 0.2]");
+    let o = variant(
+        "standing3d_intact",
+        "grid_points = 21",
+        "grid_points = 21\nq0 = [0.1, 0.2]",
+    );
     assert_clean_error(&o, "standing3d.q0: has 2 values, needs 11");
     assert!(
         !d.join("o").join("summary.json").exists(),
