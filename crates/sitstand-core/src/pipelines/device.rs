@@ -189,6 +189,14 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         .as_ref()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [device] table"))?;
     let (l_i, l_ii, m_i, m_ii) = (spec.l_i, spec.l_ii, spec.m_i, spec.m_ii);
+    // where the hand grips while seated: the sitting pose alone decides it (a
+    // device-D layout, every angle a spline, reads it off the pose)
+    let grip_x = {
+        let base = [0.0, 0.0];
+        let probe = build(scenario, spec, Device::D { base, l_i, l_ii }, None)?;
+        let mut data = probe.scratch::<f64>();
+        probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0).2[0]
+    };
     let device = match spec.kind.as_str() {
         "d" => Device::D {
             base: [spec.base[0], spec.base[1]],
@@ -197,22 +205,11 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         },
         _ => {
             // the lift holds the sitting grip's x (exactly, or at the knots)
-            let probe = build(
-                scenario,
-                spec,
-                Device::D {
-                    base: [0.0, 0.0],
-                    l_i,
-                    l_ii,
-                },
-                None,
-            )?;
-            let mut data = probe.scratch::<f64>();
-            let (_, _, hand, _, _) = probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0);
+            let x = grip_x;
             if spec.lift_guide == "knots" {
-                Device::VerticalLiftAtKnots { x: hand[0] }
+                Device::VerticalLiftAtKnots { x }
             } else {
-                Device::VerticalLift { x: hand[0] }
+                Device::VerticalLift { x }
             }
         }
     };
@@ -234,10 +231,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     // device D also starts from the vertical lift's optimum (its hand path is one D can follow)
     let mut extra = vec![];
     if let Device::D { .. } = device {
-        let probe = build(scenario, spec, device.clone(), None)?;
-        let mut data = probe.scratch::<f64>();
-        let (_, _, hand, _, _) = probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0);
-        let lift = build(scenario, spec, Device::VerticalLift { x: hand[0] }, None)?;
+        let lift = build(scenario, spec, Device::VerticalLift { x: grip_x }, None)?;
         let (ls, _) = solve(&lift, 1, spec.max_iterations, &[]);
         if ls.status == SqpStatus::Converged {
             extra.push(lift_to_d(&lift, &ls.x, &p));
