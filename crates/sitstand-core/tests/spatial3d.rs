@@ -331,6 +331,23 @@ fn the_five_segment_chain_stands_symmetric() {
     let m = &h.model;
     assert_eq!(m.nq, 11);
     assert_eq!(h.coordinates.len(), 11);
+    // each coordinate's name says its axis: flexion and knees about z, adduction x, rotation y
+    for (k, name) in h.coordinates.iter().enumerate() {
+        // every body has one revolute joint: body k moves coordinate k
+        assert_eq!(m.bodies.len(), 11);
+        let axis = match m.bodies[k].joint {
+            sitstand_core::spatial3d::Joint3::Revolute { axis } => axis,
+            _ => panic!("{name} is not revolute"),
+        };
+        let want = if name.ends_with("adduction") {
+            [1.0, 0.0, 0.0]
+        } else if name.ends_with("rotation") {
+            [0.0, 1.0, 0.0]
+        } else {
+            [0.0, 0.0, 1.0]
+        };
+        assert_eq!(axis, want, "coordinate {k} {name}");
+    }
     // the feet are not in the chain: every other segment is (two legs, HAT with arms and head)
     let feet = 2.0
         * sitstand_core::model::anthropometry::Anthropometry::new(74.0, 1.72, Sex::Male)

@@ -183,9 +183,9 @@ pub fn five_segment(mass: f64, height: f64, sex: Sex) -> Result<FiveSegment3d> {
         "r_hip_flexion",
         "r_hip_adduction",
         "r_hip_rotation",
-        "l_hip_flexion",
-        "l_hip_adduction",
         "l_hip_rotation",
+        "l_hip_adduction",
+        "l_hip_flexion",
         "l_knee",
     ]
     .map(String::from)
