@@ -416,6 +416,34 @@ pub fn frame_jacobian<T: Scalar>(
     }
 }
 
+/// The generalised force `Jᵀ f` of a force `force` (world axes) at a body point,
+/// into `out` (length `nq`), after `forward_kinematics`; also the force as a
+/// wrench about the world origin, which is what it adds to the base reaction.
+/// No allocation: the chain is walked from the body to the root.
+pub fn point_force_generalised<T: Scalar>(
+    m: &Model3,
+    d: &Data3<T>,
+    body: usize,
+    point: [f64; 3],
+    force: [T; 3],
+    out: &mut [T],
+) -> Spatial<T> {
+    out.iter_mut().for_each(|x| *x = T::c(0.0));
+    let p = point_position(d, body, point);
+    let w = Spatial {
+        top: cross(&p, &force),
+        bottom: force,
+    };
+    let mut i = Some(body);
+    while let Some(b) = i {
+        if let Some(k) = m.q_index[b] {
+            out[k] = d.s[b].pair(&w);
+        }
+        i = m.bodies[b].parent;
+    }
+    w
+}
+
 /// Forward dynamics `q̈ = M⁻¹(τ + Σ Jᵀ f_ext − h)`.
 pub fn forward_dynamics<T: Scalar>(
     m: &Model3,

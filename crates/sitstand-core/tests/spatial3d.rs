@@ -534,9 +534,9 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
     use sitstand_core::model::anthropometry::Sex;
     use sitstand_core::model::human3d::five_segment;
     use sitstand_core::problems::standing3d::{
-        Standing3dProblem, default_bounds, default_poses, intact, table2,
+        LeftAnkle, Standing3dProblem, default_bounds, default_poses, intact, table2,
     };
-    use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpStatus};
+    use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
     use sitstand_core::spatial3d::forward_kinematics;
     use sitstand_core::splines::BSpline;
     // subject I2 of Table 1: 77 kg, 1.72 m
@@ -549,15 +549,24 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
         chain,
         spline: BSpline::new(5, 8, 0.0, t).unwrap(),
         grid: (0..=20).map(|i| t * i as f64 / 20.0).collect(),
+        collocation: (0..=20).map(|i| t * i as f64 / 20.0).collect(),
         q0,
         qf,
         weights: intact(&table2("intact").unwrap()),
+        left_ankle: LeftAnkle::Intact,
         left_ankle_world: [0.0, 0.0, -w],
         q_min,
         q_max,
     };
     let s = Sqp::new(&p, SqpSettings::default()).solve(&p.initial_guess());
-    assert_eq!(s.status, SqpStatus::Converged, "{s:?}");
+    assert!(s.status.is_solution(), "{:?}", s.status);
+    // stationary to 1e-4 of the objective even when only at the acceptable level
+    assert!(
+        s.kkt_residual < 1e-4 * s.objective,
+        "KKT {} of {}",
+        s.kkt_residual,
+        s.objective
+    );
     let mut d = p.scratch::<f64>();
     let (mut worst_sym, mut worst_between, mut worst_lat) = (0.0f64, 0.0f64, 0.0f64);
     for k in 0..=160 {
@@ -586,7 +595,8 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
         s.constraint_violation
     );
     // each leg carries about half the weight, equally
-    let (_, lr, l, _) = p.dynamics_at(&mut d, &s.x, t);
+    let sm = p.dynamics_at(&mut d, &s.x, t);
+    let (lr, l) = (sm.lambda_r, sm.lambda_l);
     let weight = p.chain.model.total_mass() * 9.81;
     assert!(
         (l[1] - lr[1]).abs() < 2.0 && (l[1] + lr[1] - weight).abs() < 1.0,
@@ -594,4 +604,241 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
         l[1],
         lr[1]
     );
+}
+
+/// A seed-001 problem (8 control points, 9 grid points) for the derivative checks.
+fn small_standing_problem(amputee: bool) -> sitstand_core::problems::standing3d::Standing3dProblem {
+    use sitstand_core::model::anthropometry::Sex;
+    use sitstand_core::model::human3d::five_segment;
+    use sitstand_core::problems::standing3d::{
+        LeftAnkle, Standing3dProblem, default_bounds, default_poses, intact, table2,
+    };
+    use sitstand_core::splines::BSpline;
+    let chain = five_segment(77.0, 1.77, Sex::Male).unwrap();
+    let w = chain.half_hip_width;
+    let (q0, qf) = default_poses();
+    let (q_min, q_max) = default_bounds();
+    let (weights, left_ankle) = if amputee {
+        (
+            sitstand_core::problems::standing3d::amputee(&table2("amputee_a5").unwrap()),
+            LeftAnkle::Prosthesis {
+                start: [-300.0, 5.0],
+                end: [-290.0, -3.0],
+            },
+        )
+    } else {
+        (intact(&table2("intact").unwrap()), LeftAnkle::Intact)
+    };
+    Standing3dProblem {
+        chain,
+        spline: BSpline::new(5, 8, 0.0, 1.6).unwrap(),
+        grid: (0..=8).map(|i| 1.6 * i as f64 / 8.0).collect(),
+        collocation: (0..=8).map(|i| 1.6 * i as f64 / 8.0).collect(),
+        q0,
+        qf,
+        weights,
+        left_ankle,
+        left_ankle_world: [0.0, 0.0, -w],
+        q_min,
+        q_max,
+    }
+}
+
+#[test]
+fn the_prosthesis_carries_no_knee_torque_and_equals_plain_inverse_dynamics() {
+    use sitstand_core::solvers::sqp::NlpProblem;
+    use sitstand_core::spatial3d::{Wrench3, base_wrench, rnea};
+    let p = small_standing_problem(true);
+    let m = &p.chain.model;
+    let mut x = p.initial_guess();
+    for (i, v) in x.iter_mut().enumerate() {
+        *v += if i < p.lambda_offset() { 0.05 } else { 20.0 } * ((i as f64) * 0.37).sin();
+    }
+    let mut d = p.scratch::<f64>();
+    let w = p.chain.half_hip_width;
+    for &t in &[0.0, 0.3, 0.77, 1.6] {
+        let sm = p.dynamics_at(&mut d, &x, t);
+        // the prosthetic knee is passive and the ankle transmits no moment
+        assert!(sm.tau[10].abs() < 1e-9, "knee torque {}", sm.tau[10]);
+        assert_eq!(&sm.lambda_l[3..], &[0.0; 3]);
+        // the ankle force applied as a plain external force gives the same torques and λ_R
+        let ([q, qd, qdd], [l, _]) = p.state(&x, t);
+        let f = [sm.lambda_l[0], sm.lambda_l[1], sm.lambda_l[2]];
+        let wr = Wrench3 {
+            body: p.chain.left_shank,
+            point: p.chain.left_ankle,
+            force: f,
+            moment: [0.0; 3],
+        };
+        let tau = rnea(m, &mut d, &q, &qd, &qdd, &[wr]).to_vec();
+        for i in 0..11 {
+            assert!(
+                (tau[i] - sm.tau[i]).abs() < 1e-9,
+                "τ{} {} vs {}",
+                i + 1,
+                tau[i],
+                sm.tau[i]
+            );
+        }
+        let b = base_wrench(m, &d);
+        let mr = [
+            b.top[0] + w * b.bottom[1],
+            b.top[1] - w * b.bottom[0],
+            b.top[2],
+        ];
+        for k in 0..3 {
+            assert!((b.bottom[k] - sm.lambda_r[k]).abs() < 1e-9);
+            assert!((mr[k] - sm.lambda_r[3 + k]).abs() < 1e-9);
+        }
+        // the spline components are the force along the shank and along the knee axis
+        let r = d.rotation[p.chain.left_shank];
+        let along = (0..3).map(|i| r[i][1] * f[i]).sum::<f64>();
+        let lateral = (0..3).map(|i| r[i][2] * f[i]).sum::<f64>();
+        assert!((along - l[0]).abs() < 1e-9 && (lateral - l[1]).abs() < 1e-9);
+        // and they take the prescribed values at both ends (seed 001's eq. 9)
+        if t == 0.0 {
+            assert!((l[0] + 300.0).abs() < 1e-9 && (l[1] - 5.0).abs() < 1e-9);
+        }
+        if t == 1.6 {
+            assert!((l[0] + 290.0).abs() < 1e-9 && (l[1] + 3.0).abs() < 1e-9);
+        }
+    }
+    // exact derivatives through the knee condition, against central differences
+    let mut dd = p.scratch::<Dual64>();
+    let h = 1e-6;
+    for i in (0..p.n()).step_by(7) {
+        let xd: Vec<Dual64> = x
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                if k == i {
+                    Dual64::from(*v).derivative()
+                } else {
+                    Dual64::from(*v)
+                }
+            })
+            .collect();
+        let sd = p.dynamics_at(&mut dd, &xd, 0.77);
+        let (mut xa, mut xb) = (x.clone(), x.clone());
+        xa[i] += h;
+        xb[i] -= h;
+        let (sa, sb) = (
+            p.dynamics_at(&mut d, &xa, 0.77),
+            p.dynamics_at(&mut d, &xb, 0.77),
+        );
+        for k in 0..11 {
+            let fd = (sa.tau[k] - sb.tau[k]) / (2.0 * h);
+            assert!(
+                (sd.tau[k].eps - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                "∂τ{}/∂x{i}",
+                k + 1
+            );
+        }
+        for k in 0..3 {
+            let fd = (sa.lambda_l[k] - sb.lambda_l[k]) / (2.0 * h);
+            assert!(
+                (sd.lambda_l[k].eps - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                "∂f{k}/∂x{i}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
+    use sitstand_core::model::anthropometry::Sex;
+    use sitstand_core::model::human3d::five_segment;
+    use sitstand_core::problems::standing3d::{
+        LeftAnkle, Standing3dProblem, amputee, centre_of_mass, default_bounds, default_poses,
+        project_pose, table2,
+    };
+    use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
+    use sitstand_core::spatial3d::forward_kinematics;
+    use sitstand_core::splines::BSpline;
+    // amputee A5 of Table 1: 77 kg, 1.77 m, 40 % on the prosthesis at both ends
+    let chain = five_segment(77.0, 1.77, Sex::Male).unwrap();
+    let w = chain.half_hip_width;
+    let target = [0.0, 0.0, -w];
+    let weight = chain.model.total_mass() * 9.81;
+    let share = 0.4;
+    // the poses lean so that static balance with no frontal ankle moments holds
+    let lean = (1.0 - 2.0 * share) * w;
+    let (s0, sf) = default_poses();
+    let q0 = project_pose(&chain, &s0, target, Some(lean)).unwrap();
+    let qf = project_pose(&chain, &sf, target, Some(lean)).unwrap();
+    let mut d = sitstand_core::spatial3d::Data3::<f64>::new(&chain.model);
+    for q in [&q0, &qf] {
+        forward_kinematics(&chain.model, &mut d, q);
+        let c = centre_of_mass(&chain.model, &d);
+        let la = point_position(&d, chain.left_shank, chain.left_ankle);
+        assert!((c[2] - lean).abs() < 1e-12, "CoM {c:?}");
+        assert!(
+            (0..3).all(|k| (la[k] - target[k]).abs() < 1e-12),
+            "ankle {la:?}"
+        );
+    }
+    let (q_min, q_max) = default_bounds();
+    let t = 1.76;
+    let p = Standing3dProblem {
+        chain,
+        spline: BSpline::new(5, 18, 0.0, t).unwrap(),
+        grid: (0..=40).map(|i| t * i as f64 / 40.0).collect(),
+        collocation: (0..=40).map(|i| t * i as f64 / 40.0).collect(),
+        q0,
+        qf,
+        weights: amputee(&table2("amputee_a5").unwrap()),
+        left_ankle: LeftAnkle::Prosthesis {
+            start: [-share * weight, 0.0],
+            end: [-share * weight, 0.0],
+        },
+        left_ankle_world: target,
+        q_min,
+        q_max,
+    };
+    let s = Sqp::new(&p, SqpSettings::default()).solve(&p.initial_guess());
+    assert!(s.status.is_solution(), "{:?}", s.status);
+    assert!(
+        s.kkt_residual < 1e-2 * s.objective,
+        "KKT {} of {}",
+        s.kkt_residual,
+        s.objective
+    );
+    assert!(
+        s.constraint_violation < 1e-8,
+        "closure at the grid {}",
+        s.constraint_violation
+    );
+    let (mut between, mut min_lean, mut asym) = (0.0f64, f64::INFINITY, 0.0f64);
+    let mut d = p.scratch::<f64>();
+    for k in 0..=176 {
+        let tk = t * k as f64 / 176.0;
+        let sm = p.dynamics_at(&mut d, &s.x, tk);
+        let ([q, ..], _) = p.state(&s.x, tk);
+        forward_kinematics(&p.chain.model, &mut d, &q);
+        let la = point_position(&d, p.chain.left_shank, p.chain.left_ankle);
+        between = between.max((0..3).fold(0.0f64, |a, c| a.max((la[c] - target[c]).abs())));
+        let c = point_position(&d, 6, p.chain.model.bodies[6].com);
+        min_lean = min_lean.min(c[2]);
+        asym = asym.max((q[4] - q[9]).abs());
+        assert!(sm.tau[10].abs() < 1e-9, "prosthetic knee torque at {tk}");
+        // the intact (right) leg bears more than the prosthesis throughout
+        assert!(
+            sm.lambda_r[1] > sm.lambda_l[1],
+            "at {tk}: {} vs {}",
+            sm.lambda_r[1],
+            sm.lambda_l[1]
+        );
+        // the prescribed share at both ends
+        if k == 0 || k == 176 {
+            let sh = sm.lambda_l[1] / weight;
+            assert!((sh - share).abs() < 0.01, "share {sh} at {tk}");
+        }
+    }
+    assert!(
+        between < 1e-6,
+        "closure between the grid points {between} m"
+    );
+    // the HAT stays over the intact (right, +z) side, and the legs move differently
+    assert!(min_lean > 0.005, "HAT lateral position {min_lean}");
+    assert!(asym > 0.01, "legs' hip flexion differs by {asym} only");
 }

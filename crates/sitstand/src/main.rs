@@ -164,10 +164,16 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             let sc = Scenario::load(&scenario)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
             if !quiet {
-                eprintln!(
-                    "sitstand: {} ({}), model {} with {} joints",
-                    sc.name, sc.method, sc.human.model.name, sc.human.model.nq
-                );
+                match &sc.standing3d {
+                    Some(s) if sc.method == "standing3d" => eprintln!(
+                        "sitstand: {} ({}), 3D five-segment chain, 11 coordinates, {} kg, {} m, {} weights",
+                        sc.name, sc.method, s.mass, s.height, s.weights
+                    ),
+                    _ => eprintln!(
+                        "sitstand: {} ({}), model {} with {} joints",
+                        sc.name, sc.method, sc.human.model.name, sc.human.model.nq
+                    ),
+                }
             }
             let bar = Bar {
                 bar: ProgressBar::hidden(),

@@ -493,8 +493,78 @@ fn ddp_and_device_bad_input_gives_one_clear_line() {
         "grid_points = 21\nq0 = [0.1, 0.2]",
     );
     assert_clean_error(&o, "standing3d.q0: has 2 values, needs 11");
+    let o = variant(
+        "standing3d_amputee",
+        "weights = \"amputee_a5\"",
+        "weights = \"amputee_a9\"",
+    );
+    assert_clean_error(&o, "standing3d.weights: unknown `amputee_a9`");
+    let o = variant(
+        "standing3d_intact",
+        "grid_points = 21",
+        "grid_points = 21\nprosthesis_share = 0.3",
+    );
+    assert_clean_error(&o, "standing3d.prosthesis_share: only for amputee weights");
+    let o = variant(
+        "standing3d_amputee",
+        "prosthesis_share = 0.4",
+        "prosthesis_share = 1.4",
+    );
+    assert_clean_error(&o, "standing3d.prosthesis_share: must be between 0 and 1");
+    let o = variant(
+        "standing3d_amputee",
+        "prosthesis_share = 0.4",
+        "prosthesis_axial_force = [300.0, -10.0]",
+    );
+    assert_clean_error(
+        &o,
+        "standing3d.prosthesis_axial_force: must not be negative",
+    );
     assert!(
         !d.join("o").join("summary.json").exists(),
         "no output after bad input"
     );
+}
+
+/// The 3D method ends with a status, and writes no trajectory, when the poses or
+/// the bounds cannot be met.
+#[test]
+fn an_unreachable_3d_pose_ends_with_a_clear_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let src = std::fs::read_to_string(root().join("examples/standing3d_intact.toml")).unwrap();
+    let run = |extra: &str| {
+        let p = d.join("s.toml");
+        std::fs::write(
+            &p,
+            src.replace("grid_points = 21", &format!("grid_points = 21\n{extra}")),
+        )
+        .unwrap();
+        let o = bin()
+            .arg("run")
+            .arg(&p)
+            .arg("--out")
+            .arg(d.join("out"))
+            .arg("-q")
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("out/summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["status"], "infeasible", "{s}");
+        assert!(!d.join("out/trajectory.csv").exists());
+        s["message"].as_str().unwrap().to_string()
+    };
+    // standing with the right knee bent 60° and the left straight: the left ankle
+    // would have to be 0.13 m from where it is held
+    let msg = run("qf = [0.0, 0.0, 0.0, -1.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]");
+    assert!(
+        msg.contains("standing3d.qf") && msg.contains("not a pose of this subject"),
+        "{msg}"
+    );
+    // the whole body turned 172° about the line through both ankles: the pose
+    // closes, but the ±170° bounds of the right ankle exclude it
+    let msg = run("qf = [3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]");
+    assert!(msg.contains("joint bounds exclude an end pose"), "{msg}");
 }

@@ -418,6 +418,23 @@ pub struct Standing3dSpec {
     pub qf: Option<Vec<f64>>,
     #[serde(default = "default_3d_iterations")]
     pub max_iterations: usize,
+    /// Table 2's weights by name: `intact` (the default) or `amputee_a1` …
+    /// `amputee_a5`, which also give the left leg a passive prosthesis.
+    #[serde(default = "default_3d_weights")]
+    pub weights: String,
+    /// Amputees: the share of the weight carried at the ankles that the prosthesis
+    /// bears at both ends (0.4 if neither this nor the forces are given).
+    pub prosthesis_share: Option<f64>,
+    /// Amputees, instead of the share: the force along the prosthetic shank
+    /// (compression, N) at the start and at the end.
+    pub prosthesis_axial_force: Option<Vec<f64>>,
+    /// Amputees: the force along the prosthetic knee axis (N, positive pointing
+    /// laterally) at the start and at the end; zero if absent.
+    pub prosthesis_lateral_force: Option<Vec<f64>>,
+}
+
+fn default_3d_weights() -> String {
+    "intact".into()
 }
 
 fn default_3d_duration() -> f64 {
@@ -1132,6 +1149,62 @@ fn check_standing3d(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
     }
     if s.max_iterations == 0 || s.max_iterations > 100_000 {
         return Err(cx.err(sec, "max_iterations", "between 1 and 100000"));
+    }
+    if crate::problems::standing3d::table2(&s.weights).is_none() {
+        return Err(cx.err(
+            sec,
+            "weights",
+            format!(
+                "unknown `{}`: intact, amputee_a1, amputee_a2, amputee_a3, amputee_a4 or amputee_a5",
+                s.weights
+            ),
+        ));
+    }
+    let amputee = s.weights.starts_with("amputee");
+    for (k, given) in [
+        ("prosthesis_share", s.prosthesis_share.is_some()),
+        ("prosthesis_axial_force", s.prosthesis_axial_force.is_some()),
+        (
+            "prosthesis_lateral_force",
+            s.prosthesis_lateral_force.is_some(),
+        ),
+    ] {
+        if given && !amputee {
+            return Err(cx.err(
+                sec,
+                k,
+                "only for amputee weights (`weights = \"amputee_a…\"`)",
+            ));
+        }
+    }
+    if let Some(v) = s.prosthesis_share
+        && !(v.is_finite() && (0.0..=1.0).contains(&v))
+    {
+        return Err(cx.err(sec, "prosthesis_share", "must be between 0 and 1"));
+    }
+    if s.prosthesis_share.is_some() && s.prosthesis_axial_force.is_some() {
+        return Err(cx.err(
+            sec,
+            "prosthesis_axial_force",
+            "give prosthesis_share or prosthesis_axial_force, not both",
+        ));
+    }
+    for (k, v) in [
+        ("prosthesis_axial_force", &s.prosthesis_axial_force),
+        ("prosthesis_lateral_force", &s.prosthesis_lateral_force),
+    ] {
+        if let Some(v) = v {
+            check_n(cx, sec, k, v, 2, "[start, end] (N)")?;
+        }
+    }
+    if let Some(v) = &s.prosthesis_axial_force
+        && v.iter().any(|f| *f < 0.0)
+    {
+        return Err(cx.err(
+            sec,
+            "prosthesis_axial_force",
+            "must not be negative: the ground pushes on the foot, it cannot pull",
+        ));
     }
     Ok(())
 }

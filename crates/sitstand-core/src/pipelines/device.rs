@@ -3,14 +3,14 @@
 //! SQP; then the device's configuration from the hand path and its actuator
 //! wrenches by the general inverse dynamics of the device as a multibody model.
 
-use super::{RunResult, Status, Summary};
+use super::{RunResult, Summary};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{DeviceSpec, Scenario};
 use crate::model::{Body, GRAVITY, JointType, Model, Placement};
 use crate::problems::device_sts::{Device, DeviceStsProblem};
-use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution, SqpStatus};
+use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution};
 use crate::splines::BSpline;
 use serde_json::{Map, Value, json};
 
@@ -161,7 +161,7 @@ fn solve(
             },
         )
         .solve(&x0);
-        all.push(if s.status == SqpStatus::Converged {
+        all.push(if s.status.is_solution() {
             s.objective
         } else {
             f64::NAN
@@ -169,10 +169,7 @@ fn solve(
         let better = match &best {
             None => true,
             Some(b) => {
-                let (bc, sc) = (
-                    b.status == SqpStatus::Converged,
-                    s.status == SqpStatus::Converged,
-                );
+                let (bc, sc) = (b.status.is_solution(), s.status.is_solution());
                 (sc && !bc) || (sc == bc && s.objective < b.objective)
             }
         };
@@ -233,22 +230,13 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     if let Device::D { .. } = device {
         let lift = build(scenario, spec, Device::VerticalLift { x: grip_x }, None)?;
         let (ls, _) = solve(&lift, 1, spec.max_iterations, &[]);
-        if ls.status == SqpStatus::Converged {
+        if ls.status.is_solution() {
             extra.push(lift_to_d(&lift, &ls.x, &p));
         }
     }
     let (sol, starts) = solve(&p, spec.starts, spec.max_iterations, &extra);
     let seconds = clock.elapsed().as_secs_f64();
-    let status = match &sol.status {
-        SqpStatus::Converged => Status::Converged,
-        SqpStatus::Infeasible { .. } => Status::Infeasible,
-        SqpStatus::IterationLimit => Status::IterationLimit,
-        SqpStatus::LineSearchFailure | SqpStatus::NumericalFailure(_) => Status::NumericalFailure,
-    };
-    let message = match &sol.status {
-        SqpStatus::Converged => None,
-        s => Some(format!("SQP ended {s:?}: the trajectory is not an optimum")),
-    };
+    let (status, message) = crate::pipelines::sqp_outcome(&sol.status);
     // the trajectory on the output grid
     let x = &sol.x;
     let dt = scenario.output.sample_dt;

@@ -84,6 +84,34 @@ pub struct Silent;
 impl Progress for Silent {}
 
 /// Run a scenario with the pipeline its `method` names.
+/// The run's status and note from an SQP solve's: an acceptable-level solve is
+/// an answer, and says so.
+pub fn sqp_outcome(s: &crate::solvers::sqp::SqpStatus) -> (Status, Option<String>) {
+    use crate::solvers::sqp::SqpStatus;
+    match s {
+        SqpStatus::Converged => (Status::Converged, None),
+        SqpStatus::Acceptable { kkt_residual } => (
+            Status::Converged,
+            Some(format!(
+                "SQP converged to the acceptable level only: KKT residual {kkt_residual:.2e}, \
+                 within 1000 × the tolerance, the objective settled"
+            )),
+        ),
+        SqpStatus::Infeasible { .. } => (
+            Status::Infeasible,
+            Some(format!("SQP ended {s:?}: the trajectory is not an optimum")),
+        ),
+        SqpStatus::IterationLimit => (
+            Status::IterationLimit,
+            Some(format!("SQP ended {s:?}: the trajectory is not an optimum")),
+        ),
+        SqpStatus::LineSearchFailure | SqpStatus::NumericalFailure(_) => (
+            Status::NumericalFailure,
+            Some(format!("SQP ended {s:?}: the trajectory is not an optimum")),
+        ),
+    }
+}
+
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     run_with_progress(scenario, &Silent)
 }

@@ -9,12 +9,31 @@ use crate::io::scenario::{Scenario, Standing3dSpec};
 use crate::model::anthropometry::Sex;
 use crate::model::human3d::five_segment;
 use crate::problems::standing3d::{
-    Standing3dProblem, default_bounds, default_poses, intact, table2,
+    LeftAnkle, Standing3dProblem, amputee, default_bounds, default_poses, intact, project_pose,
+    table2,
 };
-use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpStatus};
+use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
 use crate::spatial3d;
 use crate::splines::BSpline;
 use serde_json::{Map, json};
+
+fn ended_before_solving(scenario: &Scenario, message: String) -> RunResult {
+    RunResult {
+        summary: Summary {
+            scenario: scenario.name.clone(),
+            method: "standing3d".into(),
+            status: Status::Infeasible,
+            objective: None,
+            iterations: 0,
+            solve_seconds: 0.0,
+            message: Some(message),
+            metrics: Map::new(),
+            timing: Map::new(),
+        },
+        trajectory: None,
+        extra: vec![],
+    }
+}
 
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec: &Standing3dSpec = scenario.standing3d.as_ref().ok_or_else(|| {
@@ -22,11 +41,97 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     })?;
     let chain = five_segment(spec.mass, spec.height, Sex::Male)?;
     let w = chain.half_hip_width;
-    let (dq0, dqf) = default_poses();
-    let arr = |v: &Option<Vec<f64>>, d: [f64; 11]| {
-        v.as_ref().map_or(d, |v| std::array::from_fn(|i| v[i]))
+    let target = [0.0, 0.0, -w];
+    // the weight carried at the ankles (the feet are not modelled)
+    let weight = chain.model.total_mass() * chain.model.gravity[1].abs();
+    let row = table2(&spec.weights).ok_or_else(|| {
+        Error::input(
+            scenario.path.display().to_string(),
+            format!("standing3d.weights: unknown `{}`", spec.weights),
+        )
+    })?;
+    let is_amputee = spec.weights.starts_with("amputee");
+    // the prosthesis's load at both ends: compression along the shank, lateral force
+    let axial = spec
+        .prosthesis_axial_force
+        .clone()
+        .unwrap_or_else(|| vec![spec.prosthesis_share.unwrap_or(0.4) * weight; 2]);
+    let lateral_force = spec
+        .prosthesis_lateral_force
+        .clone()
+        .unwrap_or_else(|| vec![0.0; 2]);
+    let (weights, left_ankle) = if is_amputee {
+        // the spline components run along the shank's local y, from knee to ankle:
+        // compression is negative there
+        (
+            amputee(&row),
+            LeftAnkle::Prosthesis {
+                start: [-axial[0], lateral_force[0]],
+                end: [-axial[1], lateral_force[1]],
+            },
+        )
+    } else {
+        (intact(&row), LeftAnkle::Intact)
     };
-    let (q0, qf) = (arr(&spec.q0, dq0), arr(&spec.qf, dqf));
+    // Poses: a given one is moved the least that keeps the left ankle at its place;
+    // an amputee's default poses also lean over the intact leg, the centre of mass
+    // where static balance with no frontal ankle moments puts it for the
+    // prosthesis's share of the weight.
+    let (dq0, dqf) = default_poses();
+    let mut projection = Map::new();
+    let mut poses = [[0.0; 11]; 2];
+    for (k, (field, given, default)) in [("q0", &spec.q0, dq0), ("qf", &spec.qf, dqf)]
+        .into_iter()
+        .enumerate()
+    {
+        let q: [f64; 11] = given
+            .as_ref()
+            .map_or(default, |v| std::array::from_fn(|i| v[i]));
+        let lean = (is_amputee && given.is_none()).then(|| (1.0 - 2.0 * axial[k] / weight) * w);
+        if given.is_some() {
+            let mut d = spatial3d::Data3::<f64>::new(&chain.model);
+            spatial3d::forward_kinematics(&chain.model, &mut d, &q);
+            let la = spatial3d::point_position(&d, chain.left_shank, chain.left_ankle);
+            let e = ((la[0] - target[0]).powi(2)
+                + (la[1] - target[1]).powi(2)
+                + (la[2] - target[2]).powi(2))
+            .sqrt();
+            if e > 0.05 {
+                return Ok(ended_before_solving(
+                    scenario,
+                    format!(
+                        "standing3d.{field}: this pose puts the left ankle {e:.3} m from its \
+                         place (more than 5 cm): it is not a pose of this subject with the \
+                         left ankle held"
+                    ),
+                ));
+            }
+        }
+        match project_pose(&chain, &q, target, lean) {
+            Ok(p) => {
+                let moved = (0..11).fold(0.0f64, |a, i| a.max((p[i] - q[i]).abs()));
+                projection.insert(field.into(), json!(moved));
+                poses[k] = p;
+            }
+            Err(u) => {
+                return Ok(ended_before_solving(
+                    scenario,
+                    format!(
+                        "standing3d.{field}: no pose near this one keeps the left ankle at its \
+                         place{} (still {:.3e} m off after {} Gauss-Newton steps)",
+                        if lean.is_some() {
+                            " with the centre of mass over the prescribed share"
+                        } else {
+                            ""
+                        },
+                        u.residual,
+                        u.iterations
+                    ),
+                ));
+            }
+        }
+    }
+    let [q0, qf] = poses;
     let (lo, hi) = default_bounds();
     let t = spec.duration;
     let grid: Vec<f64> = (0..spec.grid_points)
@@ -35,11 +140,13 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let p = Standing3dProblem {
         chain,
         spline: BSpline::new(5, spec.control_points, 0.0, t)?,
+        collocation: grid.clone(),
         grid,
         q0,
         qf,
-        weights: intact(&table2("intact").expect("preset")),
-        left_ankle_world: [0.0, 0.0, -w],
+        weights,
+        left_ankle,
+        left_ankle_world: target,
         q_min: lo,
         q_max: hi,
     };
@@ -47,24 +154,13 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     if let Some(j) =
         (0..11).find(|&j| q0[j] < lo[j] || q0[j] > hi[j] || qf[j] < lo[j] || qf[j] > hi[j])
     {
-        return Ok(RunResult {
-            summary: Summary {
-                scenario: scenario.name.clone(),
-                method: "standing3d".into(),
-                status: Status::Infeasible,
-                objective: None,
-                iterations: 0,
-                solve_seconds: 0.0,
-                message: Some(format!(
-                    "the joint bounds exclude an end pose at coordinate {} ({})",
-                    j, p.chain.coordinates[j]
-                )),
-                metrics: Map::new(),
-                timing: Map::new(),
-            },
-            trajectory: None,
-            extra: vec![],
-        });
+        return Ok(ended_before_solving(
+            scenario,
+            format!(
+                "the joint bounds exclude an end pose at coordinate {} ({})",
+                j, p.chain.coordinates[j]
+            ),
+        ));
     }
     let s = Sqp::new(
         &p,
@@ -74,14 +170,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         },
     )
     .solve(&p.initial_guess());
-    let status = match &s.status {
-        SqpStatus::Converged => Status::Converged,
-        SqpStatus::Infeasible { .. } => Status::Infeasible,
-        SqpStatus::IterationLimit => Status::IterationLimit,
-        _ => Status::NumericalFailure,
-    };
-    let message =
-        (status != Status::Converged).then(|| format!("SQP ended {:?}: not an optimum", s.status));
+    let (status, message) = crate::pipelines::sqp_outcome(&s.status);
     let mut cols = vec!["time".to_string()];
     for pre in ["q", "tau"] {
         cols.extend(p.chain.coordinates.iter().map(|c| format!("{pre}_{c}")));
@@ -119,11 +208,11 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let dt = scenario.output.sample_dt;
     let rows = (t / dt).round() as usize + 1;
     let (mut closure, mut lateral, mut asym) = (0.0f64, 0.0f64, 0.0f64);
-    let weight = p.chain.model.total_mass() * p.chain.model.gravity[1].abs();
     let mut hat_range = [[f64::INFINITY, f64::NEG_INFINITY]; 6];
     for k in 0..rows {
         let tk = (k as f64 * dt).min(t);
-        let (tau, lr, l, la) = p.dynamics_at(&mut d, &s.x, tk);
+        let sm = p.dynamics_at(&mut d, &s.x, tk);
+        let (tau, lr, l, la) = (sm.tau, sm.lambda_r, sm.lambda_l, sm.left_ankle);
         let ([q, ..], _) = p.state(&s.x, tk);
         spatial3d::forward_kinematics(&p.chain.model, &mut d, &q);
         let hat = 6;
@@ -206,6 +295,21 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         ),
     );
     m.insert("hat_lateral_motion_m".into(), json!(lateral));
+    m.insert("weights".into(), json!(spec.weights));
+    m.insert("pose_projection_rad".into(), json!(projection));
+    let share_col = table.columns.iter().position(|c| c == "left_weight_share");
+    let share = |r: Option<&Vec<f64>>| r.zip(share_col).map(|(r, c)| r[c]);
+    if is_amputee {
+        m.insert(
+            "prosthesis".into(),
+            json!({
+                "axial_force_n": axial,
+                "lateral_force_n": lateral_force,
+                "weight_share_start": share(table.rows.first()),
+                "weight_share_end": share(table.rows.last()),
+            }),
+        );
+    }
     Ok(RunResult {
         summary: Summary {
             scenario: scenario.name.clone(),

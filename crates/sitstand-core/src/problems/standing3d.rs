@@ -139,23 +139,65 @@ pub fn amputee(p: &Table2Row) -> Weights3d {
 use crate::model::human3d::FiveSegment3d;
 use crate::scalar::Scalar;
 use crate::solvers::sqp::NlpProblem;
-use crate::spatial3d::{self, Data3, Wrench3};
+use crate::spatial3d::{self, Data3, Model3, Wrench3};
 use crate::splines::BSpline;
 
-/// Seed 001's optimisation for an intact subject (eq. 3 with the cost above):
-/// quintic B-splines for the eleven coordinates (values and rates fixed at both
-/// ends) and for the six components of the left-ankle wrench λ_L; τ by inverse
+/// What acts at the left ankle, the chain's free end.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LeftAnkle {
+    /// Intact (eq. 3): the six components of λ_L in ground axes are splines.
+    Intact,
+    /// A passive prosthesis (eqs. 8-9): no moment at the ankle and no knee torque.
+    /// Two force components are splines fixed at both ends: along the shank (its
+    /// local y, from knee to ankle: seed 001's x₁₁) and along the knee axis (local
+    /// z, pointing laterally: z₁₁). The third, across the shank in the sagittal
+    /// plane (local x: y₁₁), is found by inverse dynamics as the one that makes the
+    /// prosthetic knee torque zero. `start` and `end` are `[along, lateral]` (N).
+    Prosthesis { start: [f64; 2], end: [f64; 2] },
+}
+
+impl LeftAnkle {
+    /// How many λ_L components are splines.
+    pub fn n_components(&self) -> usize {
+        match self {
+            LeftAnkle::Intact => 6,
+            LeftAnkle::Prosthesis { .. } => 2,
+        }
+    }
+}
+
+/// One instant of a solution.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample3<T> {
+    /// Joint torques (N m).
+    pub tau: [T; 11],
+    /// The ground's wrench on the right and the left ankle: force, then moment
+    /// about the ankle, ground axes.
+    pub lambda_r: [T; 6],
+    pub lambda_l: [T; 6],
+    /// Where the left ankle is.
+    pub left_ankle: [T; 3],
+}
+
+/// Seed 001's optimisation (eq. 3 with the cost above): quintic B-splines for the
+/// eleven coordinates (values and rates fixed at both ends) and for the spline
+/// components of the left-ankle wrench λ_L (see [`LeftAnkle`]); τ by inverse
 /// dynamics with λ_L applied at the left ankle; λ_R from the base reaction; the
 /// closure and the joint bounds on a grid. τ̇ is the difference quotient of τ
-/// between grid points.
+/// between grid points. `weights` must match `left_ankle`: [`intact`] has six λ
+/// weights, [`amputee`] two.
 #[derive(Clone, Debug)]
 pub struct Standing3dProblem {
     pub chain: FiveSegment3d,
     pub spline: BSpline,
+    /// Where the cost is sampled (equal weights, τ̇ between neighbours).
     pub grid: Vec<f64>,
+    /// Where the closure c(q) = 0 is imposed (the pipeline uses the grid).
+    pub collocation: Vec<f64>,
     pub q0: [f64; 11],
     pub qf: [f64; 11],
     pub weights: Weights3d,
+    pub left_ankle: LeftAnkle,
     pub left_ankle_world: [f64; 3],
     pub q_min: [f64; 11],
     pub q_max: [f64; 11],
@@ -168,6 +210,23 @@ impl Standing3dProblem {
     pub fn lambda_offset(&self) -> usize {
         11 * self.free()
     }
+    /// Σ of the free control points' basis functions at `t` (1 inside, 0 at the
+    /// ends, where the poses fix q).
+    pub fn free_share(&self, t: f64) -> f64 {
+        let n = self.spline.n_ctrl;
+        let mut c = vec![0.0; n];
+        for v in &mut c[2..n - 2] {
+            *v = 1.0;
+        }
+        self.spline.eval(&c, t, 0)
+    }
+    /// Free control points of each λ_L spline.
+    fn lambda_free(&self) -> usize {
+        match self.left_ankle {
+            LeftAnkle::Intact => self.spline.n_ctrl,
+            LeftAnkle::Prosthesis { .. } => self.spline.n_ctrl - 2,
+        }
+    }
     fn ctrl<T: Scalar>(&self, x: &[T], j: usize, out: &mut [T]) {
         let n = self.spline.n_ctrl;
         let f = self.free();
@@ -179,7 +238,22 @@ impl Standing3dProblem {
             out[2 + i] = x[j * f + i];
         }
     }
-    /// Straight lines between the poses, no left-ankle load.
+    fn lambda_ctrl<T: Scalar>(&self, x: &[T], k: usize, out: &mut [T]) {
+        let n = self.spline.n_ctrl;
+        let lf = self.lambda_free();
+        let o = self.lambda_offset() + k * lf;
+        match &self.left_ankle {
+            LeftAnkle::Intact => out[..n].copy_from_slice(&x[o..o + n]),
+            LeftAnkle::Prosthesis { start, end } => {
+                // clamped splines take their end control points' values
+                out[0] = T::c(start[k]);
+                out[n - 1] = T::c(end[k]);
+                out[1..n - 1].copy_from_slice(&x[o..o + lf]);
+            }
+        }
+    }
+    /// Straight lines between the poses; λ_L zero (intact) or straight between
+    /// its fixed ends (prosthesis).
     pub fn initial_guess(&self) -> Vec<f64> {
         let f = self.free();
         let mut x = vec![0.0; self.n()];
@@ -189,53 +263,118 @@ impl Standing3dProblem {
                 x[j * f + i] = self.q0[j] + s * (self.qf[j] - self.q0[j]);
             }
         }
-        x
-    }
-    /// q, q̇, q̈ and λ_L, λ̇_L at `t`.
-    pub fn state<T: Scalar>(&self, x: &[T], t: f64) -> ([[T; 11]; 3], [[T; 6]; 2]) {
-        let n = self.spline.n_ctrl;
-        let mut c = vec![T::c(0.0); n];
-        let mut q = [[T::c(0.0); 11]; 3];
-        for j in 0..11 {
-            self.ctrl(x, j, &mut c);
-            for d in 0..3 {
-                q[d][j] = self.spline.eval(&c, t, d);
+        if let LeftAnkle::Prosthesis { start, end } = &self.left_ankle {
+            let lf = self.lambda_free();
+            for k in 0..2 {
+                for i in 0..lf {
+                    let s = (i + 1) as f64 / (lf + 1) as f64;
+                    x[self.lambda_offset() + k * lf + i] = start[k] + s * (end[k] - start[k]);
+                }
             }
         }
-        let o = self.lambda_offset();
+        x
+    }
+    /// q, q̇, q̈ and the spline components of λ_L with their rates at `t` (the
+    /// prosthesis uses the first two of six).
+    pub fn state<T: Scalar>(&self, x: &[T], t: f64) -> ([[T; 11]; 3], [[T; 6]; 2]) {
+        let n = self.spline.n_ctrl;
+        let mut buf = [T::c(0.0); 32];
+        let mut heap = Vec::new();
+        let c = if n <= buf.len() {
+            &mut buf[..n]
+        } else {
+            heap.resize(n, T::c(0.0));
+            &mut heap[..]
+        };
+        // the basis once for all thirteen curves
+        let (i0, ders) = self.spline.basis(t, 2);
+        let at = |c: &[T], d: usize| {
+            ders[d]
+                .iter()
+                .enumerate()
+                .fold(T::c(0.0), |a, (k, w)| a + c[i0 + k] * *w)
+        };
+        let mut q = [[T::c(0.0); 11]; 3];
+        for j in 0..11 {
+            self.ctrl(x, j, c);
+            for d in 0..3 {
+                q[d][j] = at(c, d);
+            }
+        }
         let mut l = [[T::c(0.0); 6]; 2];
-        for k in 0..6 {
+        for k in 0..self.left_ankle.n_components() {
+            self.lambda_ctrl(x, k, c);
             for d in 0..2 {
-                l[d][k] = self.spline.eval(&x[o + k * n..o + (k + 1) * n], t, d);
+                l[d][k] = at(c, d);
             }
         }
         (q, l)
     }
-    /// τ, λ_R (about the right ankle, ground axes) and the left ankle's position.
-    pub fn dynamics_at<T: Scalar>(
-        &self,
-        d: &mut Data3<T>,
-        x: &[T],
-        t: f64,
-    ) -> ([T; 11], [T; 6], [T; 6], [T; 3]) {
+    /// τ, both ankle wrenches and the left ankle's position at `t`.
+    pub fn dynamics_at<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], t: f64) -> Sample3<T> {
         let ([q, qd, qdd], [l, _]) = self.state(x, t);
         let m = &self.chain.model;
-        let w = Wrench3 {
-            body: self.chain.left_shank,
-            point: self.chain.left_ankle,
-            force: [l[0], l[1], l[2]],
-            moment: [l[3], l[4], l[5]],
+        let (body, point) = (self.chain.left_shank, self.chain.left_ankle);
+        let mut tau = [T::c(0.0); 11];
+        let (force, moment, base) = match self.left_ankle {
+            LeftAnkle::Intact => {
+                let w = Wrench3 {
+                    body,
+                    point,
+                    force: [l[0], l[1], l[2]],
+                    moment: [l[3], l[4], l[5]],
+                };
+                tau.copy_from_slice(spatial3d::rnea(m, d, &q, &qd, &qdd, &[w]));
+                (
+                    [l[0], l[1], l[2]],
+                    [l[3], l[4], l[5]],
+                    spatial3d::base_wrench(m, d),
+                )
+            }
+            LeftAnkle::Prosthesis { .. } => {
+                // one RNEA without the ankle force, then its two parts as Jᵀf: the
+                // known one and a unit force across the shank, scaled so that the
+                // prosthetic knee (the last joint) carries no torque
+                tau.copy_from_slice(spatial3d::rnea(m, d, &q, &qd, &qdd, &[]));
+                let mut base = spatial3d::base_wrench(m, d);
+                let r = d.rotation[body];
+                let col = |c: usize| [r[0][c], r[1][c], r[2][c]];
+                let (ex, ey, ez) = (col(0), col(1), col(2));
+                let known: [T; 3] = std::array::from_fn(|i| ey[i] * l[0] + ez[i] * l[1]);
+                let mut gk = [T::c(0.0); 11];
+                let mut ge = [T::c(0.0); 11];
+                let wk = spatial3d::point_force_generalised(m, d, body, point, known, &mut gk);
+                let we = spatial3d::point_force_generalised(m, d, body, point, ex, &mut ge);
+                let knee = 10;
+                let across = (tau[knee] - gk[knee]) / ge[knee];
+                for i in 0..11 {
+                    tau[i] = tau[i] - gk[i] - ge[i] * across;
+                }
+                for i in 0..3 {
+                    base.top[i] = base.top[i] - wk.top[i] - we.top[i] * across;
+                    base.bottom[i] = base.bottom[i] - wk.bottom[i] - we.bottom[i] * across;
+                }
+                let f: [T; 3] = std::array::from_fn(|i| known[i] + ex[i] * across);
+                (f, [T::c(0.0); 3], base)
+            }
         };
-        let tau = spatial3d::rnea(m, d, &q, &qd, &qdd, &[w]);
-        let mut tt = [T::c(0.0); 11];
-        tt.copy_from_slice(tau);
-        let b = spatial3d::base_wrench(m, d);
         // about the right ankle (0, 0, w): m_R = n_O − p × f
         let pz = T::c(self.chain.half_hip_width);
-        let f = b.bottom;
-        let mr = [b.top[0] + pz * f[1], b.top[1] - pz * f[0], b.top[2]];
-        let la = spatial3d::point_position(d, self.chain.left_shank, self.chain.left_ankle);
-        (tt, [f[0], f[1], f[2], mr[0], mr[1], mr[2]], l, la)
+        let f = base.bottom;
+        let mr = [
+            base.top[0] + pz * f[1],
+            base.top[1] - pz * f[0],
+            base.top[2],
+        ];
+        let la = spatial3d::point_position(d, body, point);
+        Sample3 {
+            tau,
+            lambda_r: [f[0], f[1], f[2], mr[0], mr[1], mr[2]],
+            lambda_l: [
+                force[0], force[1], force[2], moment[0], moment[1], moment[2],
+            ],
+            left_ankle: la,
+        }
     }
 }
 
@@ -245,68 +384,179 @@ impl NlpProblem for Standing3dProblem {
         Data3::new(&self.chain.model)
     }
     fn n(&self) -> usize {
-        11 * self.free() + 6 * self.spline.n_ctrl
+        11 * self.free() + self.left_ankle.n_components() * self.lambda_free()
     }
     fn n_eq(&self) -> usize {
-        3 * self.grid.len()
+        3 * self.collocation.len()
     }
     fn n_ineq(&self) -> usize {
-        22 * self.grid.len()
+        0
     }
-    fn bounds(&self, _lo: &mut [f64], _hi: &mut [f64]) {}
+    /// The joint bounds on the control points: a B-spline lies in the convex hull
+    /// of its control points, so q(t) keeps them at every t, not only on the grid.
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        let f = self.free();
+        for j in 0..11 {
+            for i in 0..f {
+                lo[j * f + i] = self.q_min[j];
+                hi[j * f + i] = self.q_max[j];
+            }
+        }
+    }
     fn evaluate<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], ce: &mut [T], ci: &mut [T]) -> T {
         let mut r = vec![T::c(0.0); self.n_residuals()];
         self.residuals(d, x, &mut r);
-        for (k, &t) in self.grid.iter().enumerate() {
+        self.constraints(d, x, ce, ci);
+        r.iter().fold(T::c(0.0), |a, v| a + *v * *v)
+    }
+    fn constraints<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], ce: &mut [T], _ci: &mut [T]) {
+        for (k, &t) in self.collocation.iter().enumerate() {
             let ([q, ..], _) = self.state(x, t);
             let m = &self.chain.model;
             spatial3d::forward_kinematics(m, d, &q);
             let la = spatial3d::point_position(d, self.chain.left_shank, self.chain.left_ankle);
+            // scaled by the free control points' share of q(t) there: near the
+            // fixed ends the closure moves little with them, and unscaled rows would
+            // take huge multipliers (and a merit function that refuses every step)
+            let wk = self.free_share(t);
+            let sc = if wk > 1e-6 { 1.0 / wk } else { 1.0 };
             for c in 0..3 {
-                ce[3 * k + c] = la[c] - self.left_ankle_world[c];
-            }
-            for j in 0..11 {
-                ci[22 * k + 2 * j] = q[j] - self.q_max[j];
-                ci[22 * k + 2 * j + 1] = -q[j] + self.q_min[j];
+                ce[3 * k + c] = (la[c] - self.left_ankle_world[c]) * sc;
             }
         }
-        r.iter().fold(T::c(0.0), |a, v| a + *v * *v)
     }
     fn n_residuals(&self) -> usize {
-        // per grid point: τ (11), λ_L (6), λ̇_L (6), λ_L − λ_R (6); τ̇ between points (11)
+        // per grid point: τ (11), λ_L and λ̇_L, and λ_L − λ_R (intact, 6); τ̇ between points (11)
         let g = self.grid.len();
-        g * 29 + (g - 1) * 11
+        let nl = self.left_ankle.n_components();
+        let c3 = if nl == 6 { 6 } else { 0 };
+        g * (11 + 2 * nl + c3) + (g - 1) * 11
     }
     fn residuals<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], r: &mut [T]) {
         let g = self.grid.len();
         let tt = self.spline.t1 - self.spline.t0;
         let dt = tt / (g - 1) as f64;
         let w = &self.weights;
+        let nl = self.left_ankle.n_components();
+        debug_assert_eq!(w.e_lambda.len(), nl, "weights do not match the left ankle");
         let mut prev: Option<[T; 11]> = None;
         let mut o = 0;
         for &t in &self.grid {
-            let (tau, lr, l, _) = self.dynamics_at(d, x, t);
-            let (_, [_, ld]) = self.state(x, t);
+            let sm = self.dynamics_at(d, x, t);
+            let (_, [l, ld]) = self.state(x, t);
             let s = dt / tt;
             for i in 0..11 {
-                r[o + i] = tau[i] * (w.e_tau[i] * s).sqrt();
+                r[o + i] = sm.tau[i] * (w.e_tau[i] * s).sqrt();
             }
             o += 11;
-            for k in 0..6 {
+            for k in 0..nl {
                 r[o + k] = l[k] * (w.e_lambda[k] * s).sqrt();
-                r[o + 6 + k] = ld[k] * (tt * tt * w.d_lambda[k] * s).sqrt();
-                r[o + 12 + k] = (l[k] - lr[k]) * (w.s[k] * s).sqrt();
+                r[o + nl + k] = ld[k] * (tt * tt * w.d_lambda[k] * s).sqrt();
             }
-            o += 18;
+            o += 2 * nl;
+            if nl == 6 {
+                for k in 0..6 {
+                    r[o + k] = (sm.lambda_l[k] - sm.lambda_r[k]) * (w.s[k] * s).sqrt();
+                }
+                o += 6;
+            }
             if let Some(p) = prev {
                 for i in 0..11 {
-                    r[o + i] = (tau[i] - p[i]) / dt * (tt * tt * w.d_tau[i] * s).sqrt();
+                    r[o + i] = (sm.tau[i] - p[i]) / dt * (tt * tt * w.d_tau[i] * s).sqrt();
                 }
                 o += 11;
             }
-            prev = Some(tau);
+            prev = Some(sm.tau);
         }
     }
+}
+
+/// Whole-body centre of mass (world), after `forward_kinematics`.
+pub fn centre_of_mass(m: &Model3, d: &Data3<f64>) -> [f64; 3] {
+    let mut c = [0.0; 3];
+    for (i, b) in m.bodies.iter().enumerate() {
+        let p = spatial3d::point_position(d, i, b.com);
+        for k in 0..3 {
+            c[k] += b.mass * p[k] / m.total_mass();
+        }
+    }
+    c
+}
+
+/// Why a pose could not be made to keep the left ankle at its place.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unreachable {
+    /// What was still wrong at the end: the largest constraint error (m).
+    pub residual: f64,
+    pub iterations: usize,
+}
+
+/// The pose nearest `q` (Gauss-Newton with minimum-norm steps in the coordinate
+/// changes, so the nearest one to first order) with the left ankle at `target` and,
+/// if `com_lateral` is given, the whole-body centre of mass at that lateral
+/// position `z`. Ends when the constraints hold to 1e-12 m; fails if they have not
+/// after 50 steps, or if a step is singular.
+pub fn project_pose(
+    chain: &FiveSegment3d,
+    q: &[f64; 11],
+    target: [f64; 3],
+    com_lateral: Option<f64>,
+) -> std::result::Result<[f64; 11], Unreachable> {
+    use nalgebra::{DMatrix, DVector};
+    let m = &chain.model;
+    let mut d = Data3::<f64>::new(m);
+    let rows = 3 + com_lateral.is_some() as usize;
+    let mut g = |q: &[f64; 11]| -> Vec<f64> {
+        spatial3d::forward_kinematics(m, &mut d, q);
+        let la = spatial3d::point_position(&d, chain.left_shank, chain.left_ankle);
+        let mut v = vec![la[0] - target[0], la[1] - target[1], la[2] - target[2]];
+        if let Some(z) = com_lateral {
+            v.push(centre_of_mass(m, &d)[2] - z);
+        }
+        v
+    };
+    let mut q = *q;
+    let worst = |r: &[f64]| r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    for it in 0..50 {
+        let r = g(&q);
+        let e = worst(&r);
+        if !e.is_finite() {
+            break;
+        }
+        if e < 1e-12 {
+            return Ok(q);
+        }
+        let h = 1e-7;
+        let mut j = DMatrix::zeros(rows, 11);
+        for c in 0..11 {
+            let (mut a, mut b) = (q, q);
+            a[c] += h;
+            b[c] -= h;
+            let (ga, gb) = (g(&a), g(&b));
+            for k in 0..rows {
+                j[(k, c)] = (ga[k] - gb[k]) / (2.0 * h);
+            }
+        }
+        let jjt = &j * j.transpose();
+        let Some(y) = jjt.lu().solve(&DVector::from_vec(r)) else {
+            return Err(Unreachable {
+                residual: e,
+                iterations: it,
+            });
+        };
+        let dq = j.transpose() * y;
+        for c in 0..11 {
+            q[c] -= dq[c];
+        }
+    }
+    let e = worst(&g(&q));
+    if e < 1e-12 {
+        return Ok(q);
+    }
+    Err(Unreachable {
+        residual: e,
+        iterations: 50,
+    })
 }
 
 /// A seated and a standing pose for an intact subject, both legs alike: sitting

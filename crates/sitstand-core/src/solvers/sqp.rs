@@ -48,6 +48,17 @@ pub trait NlpProblem {
         0
     }
     fn residuals<T: Scalar>(&self, _s: &mut Self::Scratch<T>, _x: &[T], _r: &mut [T]) {}
+    /// `c_E(x)`, `c_I(x)` alone; a least-squares problem may give it to spare the
+    /// solver an objective it gets from the residuals. Defaults to `evaluate`.
+    fn constraints<T: Scalar>(
+        &self,
+        s: &mut Self::Scratch<T>,
+        x: &[T],
+        ce: &mut [T],
+        ci: &mut [T],
+    ) {
+        self.evaluate(s, x, ce, ci);
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -59,10 +70,23 @@ pub enum SqpStatus {
     Infeasible {
         violation: f64,
     },
+    /// Feasible and stationary to 1000 × the KKT tolerance with the objective
+    /// settled to 1e-6, fifteen iterations in a row, but no closer: an answer,
+    /// less exact.
+    Acceptable {
+        kkt_residual: f64,
+    },
     IterationLimit,
     /// No step along the search direction decreases the merit function.
     LineSearchFailure,
     NumericalFailure(String),
+}
+
+impl SqpStatus {
+    /// Converged, to tolerance or to the acceptable level.
+    pub fn is_solution(&self) -> bool {
+        matches!(self, SqpStatus::Converged | SqpStatus::Acceptable { .. })
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -126,15 +150,17 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         Sqp { problem, settings }
     }
 
-    fn values(&self, s: &mut P::Scratch<f64>, x: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
+    /// `f` times `scale`, and the constraints.
+    fn values(&self, s: &mut P::Scratch<f64>, x: &[f64], scale: f64) -> (f64, Vec<f64>, Vec<f64>) {
         let p = self.problem;
         let mut ce = vec![0.0; p.n_eq()];
         let mut ci = vec![0.0; p.n_ineq()];
         let f = p.evaluate(s, x, &mut ce, &mut ci);
-        (f, ce, ci)
+        (f * scale, ce, ci)
     }
 
-    fn point(&self, s: &mut P::Scratch<D>, x: &[f64]) -> Point {
+    /// Values and derivatives, the objective (and its residuals) scaled by `scale`.
+    fn point(&self, s: &mut P::Scratch<D>, x: &[f64], scale: f64) -> Point {
         let p = self.problem;
         let (n, me, mi) = (p.n(), p.n_eq(), p.n_ineq());
         let mut pt = Point {
@@ -161,8 +187,21 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                     D::from_re(x[i])
                 };
             }
-            let f = p.evaluate(s, &xd, &mut ce, &mut ci);
             let width = W.min(n.saturating_sub(c0));
+            // least squares: f = Σ r², ∇f = 2 Jᵀr from the residuals, the
+            // constraints on their own
+            let f = if nr > 0 {
+                p.residuals(s, &xd, &mut rd);
+                p.constraints(s, &xd, &mut ce, &mut ci);
+                for d in 0..width {
+                    for r in 0..nr {
+                        pt.jr[r * n + c0 + d] = eps(&rd[r], d);
+                    }
+                }
+                rd.iter().fold(D::from_re(0.0), |a, v| a + *v * *v)
+            } else {
+                p.evaluate(s, &xd, &mut ce, &mut ci)
+            };
             pt.f = f.re;
             for d in 0..width {
                 pt.g[c0 + d] = eps(&f, d);
@@ -173,14 +212,6 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                     pt.ji[r * n + c0 + d] = eps(&ci[r], d);
                 }
             }
-            if nr > 0 {
-                p.residuals(s, &xd, &mut rd);
-                for d in 0..width {
-                    for r in 0..nr {
-                        pt.jr[r * n + c0 + d] = eps(&rd[r], d);
-                    }
-                }
-            }
             for r in 0..me {
                 pt.ce[r] = ce[r].re;
             }
@@ -189,6 +220,10 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             }
             c0 += W;
         }
+        pt.f *= scale;
+        pt.g.iter_mut().for_each(|v| *v *= scale);
+        let rs = scale.sqrt();
+        pt.jr.iter_mut().for_each(|v| *v *= rs);
         pt
     }
 
@@ -222,7 +257,19 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         let mut x: Vec<f64> = (0..n).map(|i| x0[i].clamp(lo[i], hi[i])).collect();
         let mut sd = p.scratch::<D>();
         let mut sf = p.scratch::<f64>();
-        let mut pt = self.point(&mut sd, &x);
+        // The objective is scaled so that its gradient at the start is at most 100
+        // (as IPOPT does): the elastic penalty and the tolerances then mean the same
+        // whatever the objective's units. Results are reported unscaled.
+        let mut pt = self.point(&mut sd, &x, 1.0);
+        let g0 = pt.g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let scale = if g0.is_finite() && g0 > 100.0 {
+            100.0 / g0
+        } else {
+            1.0
+        };
+        if scale != 1.0 {
+            pt = self.point(&mut sd, &x, scale);
+        }
         let mut b = vec![0.0; n * n];
         for i in 0..n {
             b[i * n + i] = 1.0;
@@ -235,6 +282,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         let mut status = SqpStatus::IterationLimit;
         let mut iterations = 0;
         let mut reset_done = false;
+        let mut history: Vec<f64> = vec![];
         for it in 0..set.max_iterations {
             iterations = it + 1;
             if !pt.f.is_finite()
@@ -252,12 +300,11 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             }
             if nr > 0 {
                 // Gauss-Newton: 2 JᵀJ, lightly damped
+                let jr = nalgebra::DMatrix::from_row_slice(nr, n, &pt.jr);
+                let jtj = jr.transpose() * &jr;
                 for i in 0..n {
                     for j in 0..n {
-                        b[i * n + j] = 2.0
-                            * (0..nr)
-                                .map(|r| pt.jr[r * n + i] * pt.jr[r * n + j])
-                                .sum::<f64>();
+                        b[i * n + j] = 2.0 * jtj[(i, j)];
                     }
                 }
                 let tr = (0..n).map(|i| b[i * n + i]).fold(0.0f64, f64::max).max(1.0);
@@ -302,10 +349,34 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 status = SqpStatus::Converged;
                 break;
             }
+            // acceptable (as IPOPT's "solved to acceptable level"): fifteen iterations
+            // in a row feasible, KKT within 1000 × the tolerance and the objective
+            // still to 1e-6, while the ℓ₁ merit admits only short steps
+            if viol <= set.feasibility_tolerance && kkt <= 1e3 * set.kkt_tolerance * gscale {
+                history.push(pt.f);
+            } else {
+                history.clear();
+            }
+            if history.len() >= 15
+                && history[history.len() - 15..]
+                    .iter()
+                    .all(|f| (f - pt.f).abs() <= 1e-6 * pt.f.abs().max(1e-12))
+            {
+                status = SqpStatus::Acceptable {
+                    kkt_residual: kkt / scale,
+                };
+                break;
+            }
             // the elastic penalty must beat the objective's pull: raise it while the QP
             // keeps the whole violation in its slacks
+            // (or while a multiplier sits at the penalty: then ρ is no exact penalty)
+            let lcap = qp
+                .lam_e
+                .iter()
+                .chain(&qp.lam_i)
+                .fold(0.0f64, |a, v| a.max(v.abs()));
             if qp.slack > set.feasibility_tolerance
-                && qp.slack_ratio > 0.99
+                && (qp.slack_ratio > 0.99 || lcap > 0.99 * rho)
                 && rho < 1e10
                 && dnorm > 1e-9 * (1.0 + xnorm)
             {
@@ -326,7 +397,9 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 .iter()
                 .chain(&lam_i)
                 .fold(0.0f64, |a, v| a.max(v.abs()));
-            nu = nu.max(1.1 * lmax).max(1e-8);
+            // Powell's rule: the penalty follows the multipliers down, halfway each
+            // iteration, so that early (elastic) multipliers do not freeze it high
+            nu = (1.1 * lmax).max(0.5 * (nu + 1.1 * lmax)).max(1e-8);
             let merit = |f: f64, ce: &[f64], ci: &[f64]| f + nu * self.l1(ce, ci);
             let m0 = merit(pt.f, &pt.ce, &pt.ci);
             let gd: f64 = (0..n).map(|j| pt.g[j] * d[j]).sum();
@@ -335,7 +408,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             let mut alpha = 1.0;
             let mut accepted = None;
             let try_point = |xt: &[f64], sf: &mut P::Scratch<f64>, alpha: f64| {
-                let (f, ce, ci) = self.values(sf, xt);
+                let (f, ce, ci) = self.values(sf, xt, scale);
                 let mt = merit(f, &ce, &ci);
                 (
                     mt.is_finite() && mt <= m0 + 1e-4 * alpha * dir.min(0.0),
@@ -412,7 +485,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 };
                 break;
             };
-            let new = self.point(&mut sd, &xn);
+            let new = self.point(&mut sd, &xn, scale);
             // damped BFGS on the Lagrangian gradient
             let s_: Vec<f64> = (0..n).map(|j| xn[j] - x[j]).collect();
             let grad_l = |q: &Point| {
@@ -458,14 +531,18 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             pt = new;
             reset_done = false;
         }
-        let (f, ce, ci) = self.values(&mut sf, &x);
+        let (f, ce, ci) = self.values(&mut sf, &x, 1.0);
+        lam_e
+            .iter_mut()
+            .chain(lam_i.iter_mut())
+            .for_each(|v| *v /= scale);
         SqpSolution {
             status,
             constraint_violation: self.violation(&ce, &ci, &x, &lo, &hi),
             objective: f,
             x,
             iterations,
-            kkt_residual: kkt,
+            kkt_residual: kkt / scale,
             multipliers_eq: lam_e,
             multipliers_ineq: lam_i,
             seconds: start.elapsed().as_secs_f64(),
