@@ -40,13 +40,19 @@ fn benches(c: &mut Criterion) {
 }
 
 fn solve(c: &mut Criterion) {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples/standing3d_intact.toml");
-    let sc = sitstand_core::io::scenario::Scenario::load(&p).unwrap();
+    let load = |name: &str| {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("../../examples/{name}.toml"));
+        sitstand_core::io::scenario::Scenario::load(&p).unwrap()
+    };
+    let (intact, amputee) = (load("standing3d_intact"), load("standing3d_amputee"));
     let mut g = c.benchmark_group("standing3d");
     g.sample_size(10);
     g.bench_function("intact_solve", |b| {
-        b.iter(|| sitstand_core::pipelines::run(black_box(&sc)).unwrap())
+        b.iter(|| sitstand_core::pipelines::run(black_box(&intact)).unwrap())
+    });
+    g.bench_function("amputee_solve", |b| {
+        b.iter(|| sitstand_core::pipelines::run(black_box(&amputee)).unwrap())
     });
     g.finish();
 }

@@ -558,7 +558,14 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
         q_min,
         q_max,
     };
-    let s = Sqp::new(&p, SqpSettings::default()).solve(&p.initial_guess());
+    let s = Sqp::new(
+        &p,
+        SqpSettings {
+            scale_objective: true,
+            ..SqpSettings::default()
+        },
+    )
+    .solve(&p.initial_guess());
     assert!(s.status.is_solution(), "{:?}", s.status);
     // stationary to 1e-4 of the objective even when only at the acceptable level
     assert!(
@@ -795,7 +802,14 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
         q_min,
         q_max,
     };
-    let s = Sqp::new(&p, SqpSettings::default()).solve(&p.initial_guess());
+    let s = Sqp::new(
+        &p,
+        SqpSettings {
+            scale_objective: true,
+            ..SqpSettings::default()
+        },
+    )
+    .solve(&p.initial_guess());
     assert!(s.status.is_solution(), "{:?}", s.status);
     assert!(
         s.kkt_residual < 1e-2 * s.objective,

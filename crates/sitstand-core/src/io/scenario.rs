@@ -399,7 +399,7 @@ fn default_sqp_iterations() -> usize {
     300
 }
 
-/// Settings of the `standing3d` method (seed 001, intact subjects so far): the
+/// Settings of the `standing3d` method (seed 001, intact subjects and amputees): the
 /// 3D five-segment chain built from the subject's mass and height (male, as in
 /// seed 001); the `[subject]` table is not used for the model.
 #[derive(Clone, Debug, Deserialize, PartialEq)]

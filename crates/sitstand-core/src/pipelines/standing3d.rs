@@ -1,6 +1,7 @@
-//! Seed 001 (intact subjects so far): 3D standing-up of the five-segment chain by
-//! quintic B-splines and SQP; the HAT's path and orientation, joint angles and
-//! torques, both ankle wrenches and each leg's share of the weight.
+//! Seed 001, intact subjects and trans-femoral amputees: 3D standing-up of the
+//! five-segment chain by quintic B-splines and SQP; the HAT's path and
+//! orientation, joint angles and torques, both ankle wrenches and each leg's share
+//! of the weight.
 
 use super::{RunResult, Status, Summary};
 use crate::error::{Error, Result};
@@ -166,6 +167,9 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         &p,
         SqpSettings {
             max_iterations: spec.max_iterations,
+            // the cost runs to 1e4 in N²m²: unscaled, the elastic penalty and the
+            // tolerances would mean little against it
+            scale_objective: true,
             ..SqpSettings::default()
         },
     )

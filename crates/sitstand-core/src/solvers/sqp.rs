@@ -70,9 +70,9 @@ pub enum SqpStatus {
     Infeasible {
         violation: f64,
     },
-    /// Feasible and stationary to 1000 × the KKT tolerance with the objective
-    /// settled to 1e-6, fifteen iterations in a row, but no closer: an answer,
-    /// less exact.
+    /// Feasible and stationary to 1000 × the KKT tolerance, but no closer: the
+    /// objective settled to 1e-6 over fifteen iterations, or no step decreases the
+    /// merit function any more. An answer, less exact.
     Acceptable {
         kkt_residual: f64,
     },
@@ -100,6 +100,8 @@ pub struct SqpSettings {
     pub step_tolerance: f64,
     /// Penalty on the elastic slacks (ℓ₁), raised when needed.
     pub elastic_penalty: f64,
+    /// Scale the objective so that its gradient at the start is at most 100.
+    pub scale_objective: bool,
 }
 
 impl Default for SqpSettings {
@@ -110,6 +112,7 @@ impl Default for SqpSettings {
             feasibility_tolerance: 1e-8,
             step_tolerance: 1e-10,
             elastic_penalty: 1e4,
+            scale_objective: false,
         }
     }
 }
@@ -257,12 +260,13 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         let mut x: Vec<f64> = (0..n).map(|i| x0[i].clamp(lo[i], hi[i])).collect();
         let mut sd = p.scratch::<D>();
         let mut sf = p.scratch::<f64>();
-        // The objective is scaled so that its gradient at the start is at most 100
-        // (as IPOPT does): the elastic penalty and the tolerances then mean the same
-        // whatever the objective's units. Results are reported unscaled.
+        // With `scale_objective`, the objective is scaled so that its gradient at the
+        // start is at most 100 (as IPOPT does): the elastic penalty and the
+        // tolerances then mean the same whatever the objective's units. Results are
+        // reported unscaled.
         let mut pt = self.point(&mut sd, &x, 1.0);
         let g0 = pt.g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let scale = if g0.is_finite() && g0 > 100.0 {
+        let scale = if set.scale_objective && g0.is_finite() && g0 > 100.0 {
             100.0 / g0
         } else {
             1.0
@@ -479,7 +483,9 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                     && kkt <= 1e3 * set.kkt_tolerance * gscale
                 {
                     // stalled at a point that is KKT to a looser tolerance
-                    SqpStatus::Converged
+                    SqpStatus::Acceptable {
+                        kkt_residual: kkt / scale,
+                    }
                 } else {
                     SqpStatus::LineSearchFailure
                 };
