@@ -193,7 +193,14 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             "right_fx",
             "right_fy",
             "right_fz",
+            "left_mx",
+            "left_my",
+            "left_mz",
+            "right_mx",
+            "right_my",
+            "right_mz",
             "left_weight_share",
+            "right_weight_share",
             "closure_m",
         ]
         .map(String::from),
@@ -243,7 +250,9 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             hat_range[i][1] = hat_range[i][1].max(*v);
         }
         row.extend_from_slice(&vals);
-        row.extend_from_slice(&[l[0], l[1], l[2], lr[0], lr[1], lr[2], share, e]);
+        row.extend_from_slice(&[l[0], l[1], l[2], lr[0], lr[1], lr[2]]);
+        row.extend_from_slice(&[l[3], l[4], l[5], lr[3], lr[4], lr[5]]);
+        row.extend_from_slice(&[share, lr[1] / weight, e]);
         for &bi in &drawn {
             // from the body's joint to its far end along its long axis (local y)
             let bodies = &p.chain.model.bodies;
