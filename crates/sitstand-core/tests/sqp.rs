@@ -155,3 +155,58 @@ fn an_infeasible_problem_is_reported() {
     );
     assert!(s.constraint_violation > 0.5);
 }
+
+/// HS71 with its objective in other units (× 10⁵).
+struct Hs71Scaled;
+impl NlpProblem for Hs71Scaled {
+    type Scratch<T: Scalar> = ();
+    fn scratch<T: Scalar>(&self) {}
+    fn n(&self) -> usize {
+        4
+    }
+    fn n_eq(&self) -> usize {
+        1
+    }
+    fn n_ineq(&self) -> usize {
+        1
+    }
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        Hs71.bounds(lo, hi)
+    }
+    fn evaluate<T: Scalar>(&self, s: &mut (), x: &[T], ce: &mut [T], ci: &mut [T]) -> T {
+        Hs71.evaluate(s, x, ce, ci) * 1e5
+    }
+}
+
+#[test]
+fn objective_scaling_reports_the_unscaled_optimum_and_multipliers() {
+    let x0 = [1.0, 5.0, 5.0, 1.0];
+    let plain = Sqp::new(&Hs71, SqpSettings::default()).solve(&x0);
+    let s = Sqp::new(
+        &Hs71Scaled,
+        SqpSettings {
+            scale_objective: true,
+            ..SqpSettings::default()
+        },
+    )
+    .solve(&x0);
+    assert!(s.status.is_solution(), "{:?}", s.status);
+    // the same point; the objective and the multipliers in the problem's units
+    for i in 0..4 {
+        assert!((s.x[i] - plain.x[i]).abs() < 1e-5, "{:?}", s.x);
+    }
+    assert!(
+        (s.objective / 1e5 - 17.0140173).abs() < 1e-6,
+        "{}",
+        s.objective
+    );
+    let (le, li) = (s.multipliers_eq[0] / 1e5, s.multipliers_ineq[0] / 1e5);
+    assert!(
+        (le - plain.multipliers_eq[0]).abs() < 1e-4 * (1.0 + le.abs())
+            && (li - plain.multipliers_ineq[0]).abs() < 1e-4 * (1.0 + li.abs()),
+        "{le} {li} against {:?} {:?}",
+        plain.multipliers_eq,
+        plain.multipliers_ineq
+    );
+    assert!(s.kkt_residual < 1e-4 * 1e5);
+}

@@ -183,9 +183,10 @@ pub struct Sample3<T> {
 /// eleven coordinates (values and rates fixed at both ends) and for the spline
 /// components of the left-ankle wrench λ_L (see [`LeftAnkle`]); τ by inverse
 /// dynamics with λ_L applied at the left ankle; λ_R from the base reaction; the
-/// closure and the joint bounds on a grid. τ̇ is the difference quotient of τ
-/// between grid points. `weights` must match `left_ankle`: [`intact`] has six λ
-/// weights, [`amputee`] two.
+/// closure at collocation points, the joint bounds on the control points. τ̇ is
+/// the difference quotient of τ between grid points. `weights` should match
+/// `left_ankle` ([`intact`] has six λ weights, [`amputee`] two); a missing
+/// weight counts as zero.
 #[derive(Clone, Debug)]
 pub struct Standing3dProblem {
     pub chain: FiveSegment3d,
@@ -312,7 +313,12 @@ impl Standing3dProblem {
     }
     /// τ, both ankle wrenches and the left ankle's position at `t`.
     pub fn dynamics_at<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], t: f64) -> Sample3<T> {
-        let ([q, qd, qdd], [l, _]) = self.state(x, t);
+        let (q, l) = self.state(x, t);
+        self.dynamics_of(d, &q, &l[0])
+    }
+    /// The same from a state given by [`Self::state`].
+    fn dynamics_of<T: Scalar>(&self, d: &mut Data3<T>, q: &[[T; 11]; 3], l: &[T; 6]) -> Sample3<T> {
+        let [q, qd, qdd] = q;
         let m = &self.chain.model;
         let (body, point) = (self.chain.left_shank, self.chain.left_ankle);
         let mut tau = [T::c(0.0); 11];
@@ -324,7 +330,7 @@ impl Standing3dProblem {
                     force: [l[0], l[1], l[2]],
                     moment: [l[3], l[4], l[5]],
                 };
-                tau.copy_from_slice(spatial3d::rnea(m, d, &q, &qd, &qdd, &[w]));
+                tau.copy_from_slice(spatial3d::rnea(m, d, q, qd, qdd, &[w]));
                 (
                     [l[0], l[1], l[2]],
                     [l[3], l[4], l[5]],
@@ -335,7 +341,7 @@ impl Standing3dProblem {
                 // one RNEA without the ankle force, then its two parts as Jᵀf: the
                 // known one and a unit force across the shank, scaled so that the
                 // prosthetic knee (the last joint) carries no torque
-                tau.copy_from_slice(spatial3d::rnea(m, d, &q, &qd, &qdd, &[]));
+                tau.copy_from_slice(spatial3d::rnea(m, d, q, qd, qdd, &[]));
                 let mut base = spatial3d::base_wrench(m, d);
                 let r = d.rotation[body];
                 let col = |c: usize| [r[0][c], r[1][c], r[2][c]];
@@ -438,20 +444,23 @@ impl NlpProblem for Standing3dProblem {
         let dt = tt / (g - 1) as f64;
         let w = &self.weights;
         let nl = self.left_ankle.n_components();
-        debug_assert_eq!(w.e_lambda.len(), nl, "weights do not match the left ankle");
         let mut prev: Option<[T; 11]> = None;
         let mut o = 0;
         for &t in &self.grid {
-            let sm = self.dynamics_at(d, x, t);
-            let (_, [l, ld]) = self.state(x, t);
+            let (qs, [l, ld]) = self.state(x, t);
+            let sm = self.dynamics_of(d, &qs, &l);
             let s = dt / tt;
             for i in 0..11 {
                 r[o + i] = sm.tau[i] * (w.e_tau[i] * s).sqrt();
             }
             o += 11;
             for k in 0..nl {
-                r[o + k] = l[k] * (w.e_lambda[k] * s).sqrt();
-                r[o + nl + k] = ld[k] * (tt * tt * w.d_lambda[k] * s).sqrt();
+                let (e, dl) = (
+                    w.e_lambda.get(k).copied().unwrap_or(0.0),
+                    w.d_lambda.get(k).copied().unwrap_or(0.0),
+                );
+                r[o + k] = l[k] * (e * s).sqrt();
+                r[o + nl + k] = ld[k] * (tt * tt * dl * s).sqrt();
             }
             o += 2 * nl;
             if nl == 6 {

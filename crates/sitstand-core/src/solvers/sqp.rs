@@ -317,7 +317,25 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 }
             }
             // elastic QP over z = [d (n), v (me), w (me), t (mi)] ≥ slacks
-            let Some(qp) = self.qp(&pt, &b, &x, &lo, &hi, rho) else {
+            // an ill-conditioned QP the interior point cannot finish is tried again
+            // with the Hessian damped (Levenberg-Marquardt), 1e-6 then 1e-4 and 1e-2
+            // of its largest diagonal: a shorter step, not a wrong one
+            let mut qp = self.qp(&pt, &b, &x, &lo, &hi, rho);
+            let big = (0..n)
+                .map(|i| b[i * n + i])
+                .fold(0.0f64, f64::max)
+                .max(1e-12);
+            for damping in [1e-6, 1e-4, 1e-2] {
+                if qp.is_some() {
+                    break;
+                }
+                let mut damped = b.clone();
+                for i in 0..n {
+                    damped[i * n + i] += damping * big;
+                }
+                qp = self.qp(&pt, &damped, &x, &lo, &hi, rho);
+            }
+            let Some(qp) = qp else {
                 status = SqpStatus::NumericalFailure("the QP subproblem failed".into());
                 break;
             };
@@ -401,9 +419,9 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 .iter()
                 .chain(&lam_i)
                 .fold(0.0f64, |a, v| a.max(v.abs()));
-            // Powell's rule: the penalty follows the multipliers down, halfway each
-            // iteration, so that early (elastic) multipliers do not freeze it high
-            nu = (1.1 * lmax).max(0.5 * (nu + 1.1 * lmax)).max(1e-8);
+            // (Powell's rule, letting ν follow the multipliers down, was tried: it
+            // took the 3D amputee 145 iterations instead of 93)
+            nu = nu.max(1.1 * lmax).max(1e-8);
             let merit = |f: f64, ce: &[f64], ci: &[f64]| f + nu * self.l1(ce, ci);
             let m0 = merit(pt.f, &pt.ce, &pt.ci);
             let gd: f64 = (0..n).map(|j| pt.g[j] * d[j]).sum();
