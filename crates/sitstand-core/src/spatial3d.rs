@@ -416,6 +416,45 @@ pub fn frame_jacobian<T: Scalar>(
     }
 }
 
+/// The acceleration of a body point (world axes) when q̈ = 0 and without gravity:
+/// the `J̇q̇` of the point, so that its whole acceleration is `J q̈ + J̇q̇`. Runs
+/// forward kinematics and a velocity pass; leaves `d.v` and `d.a` set.
+pub fn point_bias_acceleration<T: Scalar>(
+    m: &Model3,
+    d: &mut Data3<T>,
+    body: usize,
+    point: [f64; 3],
+    q: &[T],
+    qd: &[T],
+) -> [T; 3] {
+    forward_kinematics(m, d, q);
+    for i in 0..m.bodies.len() {
+        let (vp, ap) = match m.bodies[i].parent {
+            Some(p) => (d.v[p], d.a[p]),
+            None => (Spatial::zero(), Spatial::zero()),
+        };
+        let (v, a) = match m.q_index[i] {
+            Some(k) => {
+                let sv = d.s[i].scale(qd[k]);
+                let v = vp.add(&sv);
+                (v, ap.add(&v.cross_motion(&sv)))
+            }
+            None => (vp, ap),
+        };
+        d.v[i] = v;
+        d.a[i] = a;
+    }
+    // classical acceleration of a body-fixed point from the spatial one:
+    // p̈ = a_O + ω × v_O + ω̇ × p + ω × (ω × p)
+    let p = point_position(d, body, point);
+    let (v, a) = (d.v[body], d.a[body]);
+    let w = v.top;
+    add(
+        &add(&a.bottom, &cross(&w, &v.bottom)),
+        &add(&cross(&a.top, &p), &cross(&w, &cross(&w, &p))),
+    )
+}
+
 /// The generalised force `Jᵀ f` of a force `force` (world axes) at a body point,
 /// into `out` (length `nq`), after `forward_kinematics`; also the force as a
 /// wrench about the world origin, which is what it adds to the base reaction.

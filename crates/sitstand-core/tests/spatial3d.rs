@@ -554,6 +554,7 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
         qf,
         weights: intact(&table2("intact").unwrap()),
         left_ankle: LeftAnkle::Intact,
+        closure: sitstand_core::problems::standing3d::Closure::Collocation,
         left_ankle_world: [0.0, 0.0, -w],
         q_min,
         q_max,
@@ -645,6 +646,7 @@ fn small_standing_problem(amputee: bool) -> sitstand_core::problems::standing3d:
         qf,
         weights,
         left_ankle,
+        closure: sitstand_core::problems::standing3d::Closure::Collocation,
         left_ankle_world: [0.0, 0.0, -w],
         q_min,
         q_max,
@@ -788,9 +790,9 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
     let t = 1.76;
     let p = Standing3dProblem {
         chain,
-        spline: BSpline::new(5, 18, 0.0, t).unwrap(),
-        grid: (0..=40).map(|i| t * i as f64 / 40.0).collect(),
-        collocation: (0..=40).map(|i| t * i as f64 / 40.0).collect(),
+        spline: BSpline::new(5, 10, 0.0, t).unwrap(),
+        grid: (0..=30).map(|i| t * i as f64 / 30.0).collect(),
+        collocation: vec![],
         q0,
         qf,
         weights: amputee(&table2("amputee_a5").unwrap()),
@@ -798,6 +800,7 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
             start: [-share * weight, 0.0],
             end: [-share * weight, 0.0],
         },
+        closure: sitstand_core::problems::standing3d::Closure::Exact,
         left_ankle_world: target,
         q_min,
         q_max,
@@ -810,10 +813,12 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
         },
     )
     .solve(&p.initial_guess());
-    assert!(s.status.is_solution(), "{:?}", s.status);
+    // the exact closure leaves a plain bounded least-squares problem: converged to
+    // tolerance, not just to the acceptable level
+    assert_eq!(s.status, sitstand_core::solvers::sqp::SqpStatus::Converged);
     assert!(
         s.constraint_violation < 1e-8,
-        "closure at the grid {}",
+        "bounds {}",
         s.constraint_violation
     );
     let (mut between, mut min_lean, mut asym) = (0.0f64, f64::INFINITY, 0.0f64);
@@ -843,10 +848,86 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
         }
     }
     assert!(
-        between < 1e-6,
+        between < 1e-12,
         "closure between the grid points {between} m"
     );
     // the HAT stays over the intact (right, +z) side, and the legs move differently
     assert!(min_lean > 0.005, "HAT lateral position {min_lean}");
     assert!(asym > 0.01, "legs' hip flexion differs by {asym} only");
+}
+
+#[test]
+fn the_exact_closure_gives_consistent_rates_and_accelerations() {
+    use sitstand_core::problems::standing3d::Closure;
+    use sitstand_core::solvers::sqp::NlpProblem;
+    use sitstand_core::spatial3d::forward_kinematics;
+    for amputee in [false, true] {
+        let mut p = small_standing_problem(amputee);
+        p.closure = Closure::Exact;
+        assert_eq!(p.n_eq(), 0);
+        let mut x = p.initial_guess();
+        for (i, v) in x.iter_mut().enumerate().take(p.lambda_offset()) {
+            *v += 0.05 * ((i as f64) * 0.61).sin();
+        }
+        let mut d = p.scratch::<f64>();
+        let target = p.left_ankle_world;
+        let h = 1e-5;
+        for &t in &[0.2, 0.8, 1.3] {
+            let ([q, qd, qdd], _) = p.state(&x, t);
+            // the left ankle is where it is held
+            forward_kinematics(&p.chain.model, &mut d, &q);
+            let la = point_position(&d, p.chain.left_shank, p.chain.left_ankle);
+            assert!((0..3).all(|c| (la[c] - target[c]).abs() < 1e-12), "{la:?}");
+            // the dependent coordinates' rates and accelerations are the time
+            // derivatives of their values (J q̇ = 0 and J q̈ + J̇q̇ = 0 solved right)
+            let ([qa, qda, _], _) = p.state(&x, t + h);
+            let ([qb, qdb, _], _) = p.state(&x, t - h);
+            for j in 0..11 {
+                let v = (qa[j] - qb[j]) / (2.0 * h);
+                let a = (qda[j] - qdb[j]) / (2.0 * h);
+                assert!(
+                    (v - qd[j]).abs() < 1e-6 * (1.0 + v.abs()),
+                    "q̇{j} {v} vs {}",
+                    qd[j]
+                );
+                assert!(
+                    (a - qdd[j]).abs() < 1e-4 * (1.0 + a.abs()),
+                    "q̈{j} {a} vs {}",
+                    qdd[j]
+                );
+            }
+        }
+        // dual-number derivatives through the Newton solve, against differences
+        let mut dd = p.scratch::<Dual64>();
+        let mut r = vec![Dual64::from(0.0); p.n_residuals()];
+        let mut rf = vec![0.0; p.n_residuals()];
+        let mut rb = vec![0.0; p.n_residuals()];
+        for i in (0..p.n()).step_by(5) {
+            let xd: Vec<Dual64> = x
+                .iter()
+                .enumerate()
+                .map(|(k, v)| {
+                    if k == i {
+                        Dual64::from(*v).derivative()
+                    } else {
+                        Dual64::from(*v)
+                    }
+                })
+                .collect();
+            p.residuals(&mut dd, &xd, &mut r);
+            let (mut xa, mut xb) = (x.clone(), x.clone());
+            xa[i] += 1e-6;
+            xb[i] -= 1e-6;
+            p.residuals(&mut d, &xa, &mut rf);
+            p.residuals(&mut d, &xb, &mut rb);
+            for k in 0..r.len() {
+                let fd = (rf[k] - rb[k]) / 2e-6;
+                assert!(
+                    (r[k].eps - fd).abs() < 1e-4 * (1.0 + fd.abs()),
+                    "∂r{k}/∂x{i}: {} vs {fd}",
+                    r[k].eps
+                );
+            }
+        }
+    }
 }

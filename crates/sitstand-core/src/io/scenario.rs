@@ -413,6 +413,12 @@ pub struct Standing3dSpec {
     pub control_points: usize,
     #[serde(default = "default_3d_grid")]
     pub grid_points: usize,
+    /// Points where the closure c(q) = 0 is imposed; `grid_points` if absent.
+    pub collocation_points: Option<usize>,
+    /// `collocation` (seed 001's, the default) or `exact` (three coordinates
+    /// solved from the closure at every instant).
+    #[serde(default = "default_3d_closure")]
+    pub closure: String,
     /// Sitting and standing poses (rad, the eleven coordinates); plausible defaults if absent.
     pub q0: Option<Vec<f64>>,
     pub qf: Option<Vec<f64>>,
@@ -433,6 +439,9 @@ pub struct Standing3dSpec {
     pub prosthesis_lateral_force: Option<Vec<f64>>,
 }
 
+fn default_3d_closure() -> String {
+    "collocation".into()
+}
 fn default_3d_weights() -> String {
     "intact".into()
 }
@@ -1141,6 +1150,18 @@ fn check_standing3d(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
     }
     if s.grid_points < 3 || s.grid_points > 400 {
         return Err(cx.err(sec, "grid_points", "between 3 and 400"));
+    }
+    if let Some(c) = s.collocation_points
+        && !(3..=400).contains(&c)
+    {
+        return Err(cx.err(sec, "collocation_points", "between 3 and 400"));
+    }
+    if !matches!(s.closure.as_str(), "collocation" | "exact") {
+        return Err(cx.err(
+            sec,
+            "closure",
+            format!("unknown `{}`: collocation or exact", s.closure),
+        ));
     }
     for (k, v) in [("q0", &s.q0), ("qf", &s.qf)] {
         if let Some(v) = v {

@@ -10,8 +10,8 @@ use crate::io::scenario::{Scenario, Standing3dSpec};
 use crate::model::anthropometry::Sex;
 use crate::model::human3d::five_segment;
 use crate::problems::standing3d::{
-    LeftAnkle, Standing3dProblem, amputee, default_bounds, default_poses, intact, project_pose,
-    table2,
+    Closure, LeftAnkle, Standing3dProblem, amputee, default_bounds, default_poses, intact,
+    project_pose, table2,
 };
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
 use crate::spatial3d;
@@ -141,12 +141,20 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let p = Standing3dProblem {
         chain,
         spline: BSpline::new(5, spec.control_points, 0.0, t)?,
-        collocation: grid.clone(),
+        collocation: {
+            let c = spec.collocation_points.unwrap_or(spec.grid_points);
+            (0..c).map(|i| t * i as f64 / (c - 1) as f64).collect()
+        },
         grid,
         q0,
         qf,
         weights,
         left_ankle,
+        closure: if spec.closure == "exact" {
+            Closure::Exact
+        } else {
+            Closure::Collocation
+        },
         left_ankle_world: target,
         q_min: lo,
         q_max: hi,

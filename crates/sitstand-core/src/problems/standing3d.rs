@@ -166,6 +166,45 @@ impl LeftAnkle {
     }
 }
 
+/// How the left ankle is held at its place.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Closure {
+    /// c(q) = 0 at the collocation points (seed 001's transcription): all eleven
+    /// coordinates are splines.
+    Collocation,
+    /// At every instant: the three coordinates of [`DEPENDENT`] follow from the
+    /// other eight by Newton's method on c(q) = 0, their rates from J q̇ = 0 and
+    /// their accelerations from J q̈ + J̇q̇ = 0; only their bounds remain, on the grid.
+    Exact,
+}
+
+/// The coordinates [`Closure::Exact`] solves for: right ankle adduction (it moves
+/// the left ankle up and down), left hip adduction (sideways) and left hip flexion
+/// (fore and aft). Their 3 × 3 Jacobian stays regular from sitting to standing,
+/// straight knees included, where the left leg alone could not move its ankle
+/// along itself.
+pub const DEPENDENT: [usize; 3] = [1, 8, 9];
+
+/// `A x = b` for 3 × 3, by Cramer's rule; `None` when nearly singular.
+fn solve3<T: Scalar>(a: &[[T; 3]; 3], b: &[T; 3]) -> Option<[T; 3]> {
+    let det3 = |m: &[[T; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det3(a);
+    if !(d.val().abs() > 1e-12) {
+        return None;
+    }
+    Some(std::array::from_fn(|c| {
+        let mut m = *a;
+        for r in 0..3 {
+            m[r][c] = b[r];
+        }
+        det3(&m) / d
+    }))
+}
+
 /// One instant of a solution.
 #[derive(Clone, Copy, Debug)]
 pub struct Sample3<T> {
@@ -199,6 +238,7 @@ pub struct Standing3dProblem {
     pub qf: [f64; 11],
     pub weights: Weights3d,
     pub left_ankle: LeftAnkle,
+    pub closure: Closure,
     pub left_ankle_world: [f64; 3],
     pub q_min: [f64; 11],
     pub q_max: [f64; 11],
@@ -209,7 +249,13 @@ impl Standing3dProblem {
         self.spline.n_ctrl - 4
     }
     pub fn lambda_offset(&self) -> usize {
-        11 * self.free()
+        self.splined().len() * self.free()
+    }
+    /// The coordinates that are splines.
+    pub fn splined(&self) -> Vec<usize> {
+        (0..11)
+            .filter(|j| self.closure == Closure::Collocation || !DEPENDENT.contains(j))
+            .collect()
     }
     /// Σ of the free control points' basis functions at `t` (1 inside, 0 at the
     /// ends, where the poses fix q).
@@ -228,7 +274,8 @@ impl Standing3dProblem {
             LeftAnkle::Prosthesis { .. } => self.spline.n_ctrl - 2,
         }
     }
-    fn ctrl<T: Scalar>(&self, x: &[T], j: usize, out: &mut [T]) {
+    /// Control points of coordinate `j`, the `k`-th spline.
+    fn ctrl<T: Scalar>(&self, x: &[T], k: usize, j: usize, out: &mut [T]) {
         let n = self.spline.n_ctrl;
         let f = self.free();
         out[0] = T::c(self.q0[j]);
@@ -236,7 +283,7 @@ impl Standing3dProblem {
         out[n - 2] = T::c(self.qf[j]);
         out[n - 1] = T::c(self.qf[j]);
         for i in 0..f {
-            out[2 + i] = x[j * f + i];
+            out[2 + i] = x[k * f + i];
         }
     }
     fn lambda_ctrl<T: Scalar>(&self, x: &[T], k: usize, out: &mut [T]) {
@@ -258,10 +305,10 @@ impl Standing3dProblem {
     pub fn initial_guess(&self) -> Vec<f64> {
         let f = self.free();
         let mut x = vec![0.0; self.n()];
-        for j in 0..11 {
+        for (k, j) in self.splined().into_iter().enumerate() {
             for i in 0..f {
                 let s = (i + 1) as f64 / (f + 1) as f64;
-                x[j * f + i] = self.q0[j] + s * (self.qf[j] - self.q0[j]);
+                x[k * f + i] = self.q0[j] + s * (self.qf[j] - self.q0[j]);
             }
         }
         if let LeftAnkle::Prosthesis { start, end } = &self.left_ankle {
@@ -296,11 +343,14 @@ impl Standing3dProblem {
                 .fold(T::c(0.0), |a, (k, w)| a + c[i0 + k] * *w)
         };
         let mut q = [[T::c(0.0); 11]; 3];
-        for j in 0..11 {
-            self.ctrl(x, j, c);
+        for (k, j) in self.splined().into_iter().enumerate() {
+            self.ctrl(x, k, j, c);
             for d in 0..3 {
                 q[d][j] = at(c, d);
             }
+        }
+        if self.closure == Closure::Exact && !self.solve_dependent(&mut q, t) {
+            q = [[T::c(f64::NAN); 11]; 3];
         }
         let mut l = [[T::c(0.0); 6]; 2];
         for k in 0..self.left_ankle.n_components() {
@@ -310,6 +360,94 @@ impl Standing3dProblem {
             }
         }
         (q, l)
+    }
+    /// [`Closure::Exact`]: fill in the dependent coordinates, rates and
+    /// accelerations. Newton's method in f64 from the straight line between the
+    /// poses, then one Newton step in `T`, which carries the exact derivatives of
+    /// the root (implicit function theorem). `false` if Newton does not converge
+    /// or the Jacobian is singular.
+    fn solve_dependent<T: Scalar>(&self, q: &mut [[T; 11]; 3], t: f64) -> bool {
+        let m = &self.chain.model;
+        let (body, point) = (self.chain.left_shank, self.chain.left_ankle);
+        let target = self.left_ankle_world;
+        let s = (t - self.spline.t0) / (self.spline.t1 - self.spline.t0);
+        let mut qv: [f64; 11] = std::array::from_fn(|j| q[0][j].val());
+        for &j in &DEPENDENT {
+            qv[j] = self.q0[j] + s * (self.qf[j] - self.q0[j]);
+        }
+        let mut df = Data3::<f64>::new(m);
+        let mut jac = [0.0; 66];
+        let mut converged = false;
+        for _ in 0..30 {
+            spatial3d::forward_kinematics(m, &mut df, &qv);
+            let la = spatial3d::point_position(&df, body, point);
+            let r: [f64; 3] = std::array::from_fn(|c| la[c] - target[c]);
+            if r.iter().all(|v| v.abs() < 1e-13) {
+                converged = true;
+                break;
+            }
+            spatial3d::frame_jacobian(m, &df, body, point, &mut jac);
+            let a: [[f64; 3]; 3] =
+                std::array::from_fn(|c| std::array::from_fn(|k| jac[(3 + c) * 11 + DEPENDENT[k]]));
+            let Some(step) = solve3(&a, &r) else {
+                return false;
+            };
+            for k in 0..3 {
+                qv[DEPENDENT[k]] -= step[k];
+            }
+        }
+        if !converged {
+            return false;
+        }
+        // one Newton step in T from the f64 root
+        for &j in &DEPENDENT {
+            q[0][j] = T::c(qv[j]);
+        }
+        let mut d = Data3::<T>::new(m);
+        let mut jt = [T::c(0.0); 66];
+        let dep_jac = |jt: &[T; 66]| -> [[T; 3]; 3] {
+            std::array::from_fn(|c| std::array::from_fn(|k| jt[(3 + c) * 11 + DEPENDENT[k]]))
+        };
+        spatial3d::forward_kinematics(m, &mut d, &q[0]);
+        let la = spatial3d::point_position(&d, body, point);
+        spatial3d::frame_jacobian(m, &d, body, point, &mut jt);
+        let r: [T; 3] = std::array::from_fn(|c| la[c] - T::c(target[c]));
+        let Some(step) = solve3(&dep_jac(&jt), &r) else {
+            return false;
+        };
+        for k in 0..3 {
+            q[0][DEPENDENT[k]] -= step[k];
+        }
+        // rates and accelerations at the root: J q̇ = 0, J q̈ + J̇q̇ = 0
+        spatial3d::forward_kinematics(m, &mut d, &q[0]);
+        spatial3d::frame_jacobian(m, &d, body, point, &mut jt);
+        let a = dep_jac(&jt);
+        for &j in &DEPENDENT {
+            q[1][j] = T::c(0.0);
+            q[2][j] = T::c(0.0);
+        }
+        let lin = |jt: &[T; 66], v: &[T; 11]| -> [T; 3] {
+            std::array::from_fn(|c| {
+                (0..11).fold(T::c(0.0), |acc, j| acc + jt[(3 + c) * 11 + j] * v[j])
+            })
+        };
+        let v = lin(&jt, &q[1]);
+        let Some(vd) = solve3(&a, &v) else {
+            return false;
+        };
+        for k in 0..3 {
+            q[1][DEPENDENT[k]] = -vd[k];
+        }
+        let bias = spatial3d::point_bias_acceleration(m, &mut d, body, point, &q[0], &q[1]);
+        let acc = lin(&jt, &q[2]);
+        let rhs: [T; 3] = std::array::from_fn(|c| acc[c] + bias[c]);
+        let Some(ad) = solve3(&a, &rhs) else {
+            return false;
+        };
+        for k in 0..3 {
+            q[2][DEPENDENT[k]] = -ad[k];
+        }
+        true
     }
     /// τ, both ankle wrenches and the left ankle's position at `t`.
     pub fn dynamics_at<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], t: f64) -> Sample3<T> {
@@ -390,22 +528,29 @@ impl NlpProblem for Standing3dProblem {
         Data3::new(&self.chain.model)
     }
     fn n(&self) -> usize {
-        11 * self.free() + self.left_ankle.n_components() * self.lambda_free()
+        self.lambda_offset() + self.left_ankle.n_components() * self.lambda_free()
     }
     fn n_eq(&self) -> usize {
-        3 * self.collocation.len()
+        match self.closure {
+            Closure::Collocation => 3 * self.collocation.len(),
+            Closure::Exact => 0,
+        }
     }
     fn n_ineq(&self) -> usize {
-        0
+        match self.closure {
+            Closure::Collocation => 0,
+            // the dependent coordinates' bounds, on the grid
+            Closure::Exact => 6 * self.grid.len(),
+        }
     }
     /// The joint bounds on the control points: a B-spline lies in the convex hull
     /// of its control points, so q(t) keeps them at every t, not only on the grid.
     fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
         let f = self.free();
-        for j in 0..11 {
+        for (k, j) in self.splined().into_iter().enumerate() {
             for i in 0..f {
-                lo[j * f + i] = self.q_min[j];
-                hi[j * f + i] = self.q_max[j];
+                lo[k * f + i] = self.q_min[j];
+                hi[k * f + i] = self.q_max[j];
             }
         }
     }
@@ -415,7 +560,17 @@ impl NlpProblem for Standing3dProblem {
         self.constraints(d, x, ce, ci);
         r.iter().fold(T::c(0.0), |a, v| a + *v * *v)
     }
-    fn constraints<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], ce: &mut [T], _ci: &mut [T]) {
+    fn constraints<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
+        if self.closure == Closure::Exact {
+            for (k, &t) in self.grid.iter().enumerate() {
+                let ([q, ..], _) = self.state(x, t);
+                for (i, &j) in DEPENDENT.iter().enumerate() {
+                    ci[6 * k + 2 * i] = q[j] - self.q_max[j];
+                    ci[6 * k + 2 * i + 1] = -q[j] + self.q_min[j];
+                }
+            }
+            return;
+        }
         for (k, &t) in self.collocation.iter().enumerate() {
             let ([q, ..], _) = self.state(x, t);
             let m = &self.chain.model;
