@@ -520,6 +520,12 @@ fn ddp_and_device_bad_input_gives_one_clear_line() {
         &o,
         "standing3d.prosthesis_axial_force: must not be negative",
     );
+    let o = variant(
+        "standing3d_amputee",
+        "closure = \"exact\"",
+        "closure = \"approximate\"",
+    );
+    assert_clean_error(&o, "standing3d.closure: unknown `approximate`");
     assert!(
         !d.join("o").join("summary.json").exists(),
         "no output after bad input"
