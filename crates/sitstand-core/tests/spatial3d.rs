@@ -614,6 +614,20 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
     );
 }
 
+/// `x` as dual numbers, differentiating along coordinate `i`.
+fn seeded(x: &[f64], i: usize) -> Vec<Dual64> {
+    x.iter()
+        .enumerate()
+        .map(|(k, v)| {
+            if k == i {
+                Dual64::from(*v).derivative()
+            } else {
+                Dual64::from(*v)
+            }
+        })
+        .collect()
+}
+
 /// A seed-001 problem (8 control points, 9 grid points) for the derivative checks.
 fn small_standing_problem(amputee: bool) -> sitstand_core::problems::standing3d::Standing3dProblem {
     use sitstand_core::model::anthropometry::Sex;
@@ -716,17 +730,7 @@ fn the_prosthesis_carries_no_knee_torque_and_equals_plain_inverse_dynamics() {
     let mut dd = p.scratch::<Dual64>();
     let h = 1e-6;
     for i in (0..p.n()).step_by(7) {
-        let xd: Vec<Dual64> = x
-            .iter()
-            .enumerate()
-            .map(|(k, v)| {
-                if k == i {
-                    Dual64::from(*v).derivative()
-                } else {
-                    Dual64::from(*v)
-                }
-            })
-            .collect();
+        let xd = seeded(&x, i);
         let sd = p.dynamics_at(&mut dd, &xd, 0.77);
         let (mut xa, mut xb) = (x.clone(), x.clone());
         xa[i] += h;
@@ -903,18 +907,7 @@ fn the_exact_closure_gives_consistent_rates_and_accelerations() {
         let mut rf = vec![0.0; p.n_residuals()];
         let mut rb = vec![0.0; p.n_residuals()];
         for i in (0..p.n()).step_by(5) {
-            let xd: Vec<Dual64> = x
-                .iter()
-                .enumerate()
-                .map(|(k, v)| {
-                    if k == i {
-                        Dual64::from(*v).derivative()
-                    } else {
-                        Dual64::from(*v)
-                    }
-                })
-                .collect();
-            p.residuals(&mut dd, &xd, &mut r);
+            p.residuals(&mut dd, &seeded(&x, i), &mut r);
             let (mut xa, mut xb) = (x.clone(), x.clone());
             xa[i] += 1e-6;
             xb[i] -= 1e-6;
