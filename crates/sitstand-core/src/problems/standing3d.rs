@@ -363,9 +363,10 @@ impl Standing3dProblem {
     }
     /// [`Closure::Exact`]: fill in the dependent coordinates, rates and
     /// accelerations. Newton's method in f64 from the straight line between the
-    /// poses, then one Newton step in `T`, which carries the exact derivatives of
-    /// the root (implicit function theorem). `false` if Newton does not converge
-    /// or the Jacobian is singular.
+    /// poses (steps capped at 0.25 rad), then one Newton step in `T`, which carries
+    /// the exact derivatives of the root (implicit function theorem). `false` if
+    /// Newton does not converge, ends more than a radian from the straight line
+    /// (another branch), or meets a singular Jacobian.
     fn solve_dependent<T: Scalar>(&self, q: &mut [[T; 11]; 3], t: f64) -> bool {
         let m = &self.chain.model;
         let (body, point) = (self.chain.left_shank, self.chain.left_ankle);
@@ -378,7 +379,7 @@ impl Standing3dProblem {
         let mut df = Data3::<f64>::new(m);
         let mut jac = [0.0; 66];
         let mut converged = false;
-        for _ in 0..30 {
+        for _ in 0..60 {
             spatial3d::forward_kinematics(m, &mut df, &qv);
             let la = spatial3d::point_position(&df, body, point);
             let r: [f64; 3] = std::array::from_fn(|c| la[c] - target[c]);
@@ -392,11 +393,20 @@ impl Standing3dProblem {
             let Some(step) = solve3(&a, &r) else {
                 return false;
             };
+            // damped: at most 0.25 rad a step, so that Newton stays on the branch
+            // it starts on instead of leaping to a far root
+            let big = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let scale = if big > 0.25 { 0.25 / big } else { 1.0 };
             for k in 0..3 {
-                qv[DEPENDENT[k]] -= step[k];
+                qv[DEPENDENT[k]] -= scale * step[k];
             }
         }
-        if !converged {
+        // a root more than a radian from the straight line is another branch
+        if !converged
+            || DEPENDENT
+                .iter()
+                .any(|&j| (qv[j] - (self.q0[j] + s * (self.qf[j] - self.q0[j]))).abs() > 1.0)
+        {
             return false;
         }
         // one Newton step in T from the f64 root
