@@ -344,17 +344,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             lam_i.copy_from_slice(&qp.lam_i);
             // KKT residual of the NLP at x with the QP's multipliers (bounds: their own)
             kkt = {
-                let mut r = pt.g.clone();
-                for k in 0..me {
-                    for j in 0..n {
-                        r[j] += pt.je[k * n + j] * lam_e[k];
-                    }
-                }
-                for k in 0..mi {
-                    for j in 0..n {
-                        r[j] += pt.ji[k * n + j] * lam_i[k];
-                    }
-                }
+                let mut r = lagrangian_gradient(&pt, &lam_e, &lam_i);
                 for j in 0..n {
                     r[j] += qp.lam_bound[j];
                 }
@@ -512,21 +502,10 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             let new = self.point(&mut sd, &xn, scale);
             // damped BFGS on the Lagrangian gradient
             let s_: Vec<f64> = (0..n).map(|j| xn[j] - x[j]).collect();
-            let grad_l = |q: &Point| {
-                let mut r = q.g.clone();
-                for k in 0..me {
-                    for j in 0..n {
-                        r[j] += q.je[k * n + j] * lam_e[k];
-                    }
-                }
-                for k in 0..mi {
-                    for j in 0..n {
-                        r[j] += q.ji[k * n + j] * lam_i[k];
-                    }
-                }
-                r
-            };
-            let (g1, g0) = (grad_l(&new), grad_l(&pt));
+            let (g1, g0) = (
+                lagrangian_gradient(&new, &lam_e, &lam_i),
+                lagrangian_gradient(&pt, &lam_e, &lam_i),
+            );
             let y: Vec<f64> = (0..n).map(|j| g1[j] - g0[j]).collect();
             let bs: Vec<f64> = (0..n)
                 .map(|i| (0..n).map(|j| b[i * n + j] * s_[j]).sum())
@@ -698,6 +677,23 @@ struct QpStep {
     lam_bound: Vec<f64>,
     slack: f64,
     slack_ratio: f64,
+}
+
+/// `∇f + J_Eᵀλ_E + J_Iᵀλ_I` at a point.
+fn lagrangian_gradient(q: &Point, lam_e: &[f64], lam_i: &[f64]) -> Vec<f64> {
+    let n = q.g.len();
+    let mut r = q.g.clone();
+    for (k, l) in lam_e.iter().enumerate() {
+        for j in 0..n {
+            r[j] += q.je[k * n + j] * l;
+        }
+    }
+    for (k, l) in lam_i.iter().enumerate() {
+        for j in 0..n {
+            r[j] += q.ji[k * n + j] * l;
+        }
+    }
+    r
 }
 
 /// Column-compressed matrix from triplets (duplicates summed).
