@@ -232,7 +232,8 @@ pub struct Standing3dProblem {
     pub spline: BSpline,
     /// Where the cost is sampled (equal weights, τ̇ between neighbours).
     pub grid: Vec<f64>,
-    /// Where the closure c(q) = 0 is imposed (the pipeline uses the grid).
+    /// Where the closure c(q) = 0 is imposed with [`Closure::Collocation`] (the
+    /// scenario's `collocation_points`, the grid by default); unused when exact.
     pub collocation: Vec<f64>,
     pub q0: [f64; 11],
     pub qf: [f64; 11],
