@@ -924,3 +924,56 @@ fn the_exact_closure_gives_consistent_rates_and_accelerations() {
         }
     }
 }
+
+/// Every amputee of Tables 1-2 (mass, height, the durations and prosthesis shares
+/// the paper gives, 40 % and 1.76 s otherwise), through the pipeline with the
+/// shipped example's settings.
+#[test]
+fn every_table_2_amputee_stands_up() {
+    use sitstand_core::io::scenario::Scenario;
+    use sitstand_core::pipelines::{Status, run};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let path = root.join("examples/standing3d_amputee.toml");
+    let src = std::fs::read_to_string(&path).unwrap();
+    for (name, mass, height, duration, share) in [
+        ("a1", 90.0, 1.72, 2.64, 0.4),
+        ("a2", 85.0, 1.79, 1.76, 0.4),
+        ("a3", 80.0, 1.84, 1.76, 0.25),
+        ("a4", 94.0, 1.70, 1.12, 0.52),
+        ("a5", 77.0, 1.77, 1.76, 0.4),
+    ] {
+        let table = src.split("[standing3d]").nth(1).unwrap();
+        let edited = table
+            .replace("mass = 77.0", &format!("mass = {mass}"))
+            .replace("height = 1.77", &format!("height = {height}"))
+            .replace("amputee_a5", &format!("amputee_{name}"))
+            .replace("duration = 1.76", &format!("duration = {duration}"))
+            .replace(
+                "prosthesis_share = 0.4",
+                &format!("prosthesis_share = {share}"),
+            );
+        let text = format!(
+            "{}[standing3d]{edited}",
+            src.split("[standing3d]").next().unwrap()
+        );
+        let sc = Scenario::parse(&text, &path).unwrap();
+        let r = run(&sc).unwrap();
+        assert_eq!(
+            r.summary.status,
+            Status::Converged,
+            "{name}: {:?}",
+            r.summary.message
+        );
+        let m = &r.summary.metrics;
+        let closure = m["closure_between_collocation_points_m"].as_f64().unwrap();
+        assert!(closure < 1e-12, "{name}: closure {closure}");
+        let p = &m["prosthesis"];
+        for end in ["weight_share_start", "weight_share_end"] {
+            let s = p[end].as_f64().unwrap();
+            assert!(
+                (s - share).abs() < 0.01,
+                "{name}: {end} {s} against {share}"
+            );
+        }
+    }
+}
