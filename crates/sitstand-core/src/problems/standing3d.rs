@@ -185,6 +185,12 @@ pub enum Closure {
 /// along itself.
 pub const DEPENDENT: [usize; 3] = [1, 8, 9];
 
+/// The left ankle's position rows of a 6 × 11 frame Jacobian, in the columns of
+/// [`DEPENDENT`].
+fn dependent_block<T: Scalar>(jac: &[T; 66]) -> [[T; 3]; 3] {
+    std::array::from_fn(|c| std::array::from_fn(|k| jac[(3 + c) * 11 + DEPENDENT[k]]))
+}
+
 /// `A x = b` for 3 × 3, by Cramer's rule; `None` when nearly singular.
 fn solve3<T: Scalar>(a: &[[T; 3]; 3], b: &[T; 3]) -> Option<[T; 3]> {
     let det3 = |m: &[[T; 3]; 3]| {
@@ -262,11 +268,13 @@ impl Standing3dProblem {
     /// ends, where the poses fix q).
     pub fn free_share(&self, t: f64) -> f64 {
         let n = self.spline.n_ctrl;
-        let mut c = vec![0.0; n];
-        for v in &mut c[2..n - 2] {
-            *v = 1.0;
-        }
-        self.spline.eval(&c, t, 0)
+        let (i0, ders) = self.spline.basis(t, 0);
+        ders[0]
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| (2..n - 2).contains(&(i0 + k)))
+            .map(|(_, b)| b)
+            .sum()
     }
     /// Free control points of each λ_L spline.
     fn lambda_free(&self) -> usize {
@@ -389,8 +397,7 @@ impl Standing3dProblem {
                 break;
             }
             spatial3d::frame_jacobian(m, &df, body, point, &mut jac);
-            let a: [[f64; 3]; 3] =
-                std::array::from_fn(|c| std::array::from_fn(|k| jac[(3 + c) * 11 + DEPENDENT[k]]));
+            let a = dependent_block(&jac);
             let Some(step) = solve3(&a, &r) else {
                 return false;
             };
@@ -416,14 +423,11 @@ impl Standing3dProblem {
         }
         let mut d = Data3::<T>::new(m);
         let mut jt = [T::c(0.0); 66];
-        let dep_jac = |jt: &[T; 66]| -> [[T; 3]; 3] {
-            std::array::from_fn(|c| std::array::from_fn(|k| jt[(3 + c) * 11 + DEPENDENT[k]]))
-        };
         spatial3d::forward_kinematics(m, &mut d, &q[0]);
         let la = spatial3d::point_position(&d, body, point);
         spatial3d::frame_jacobian(m, &d, body, point, &mut jt);
         let r: [T; 3] = std::array::from_fn(|c| la[c] - T::c(target[c]));
-        let Some(step) = solve3(&dep_jac(&jt), &r) else {
+        let Some(step) = solve3(&dependent_block(&jt), &r) else {
             return false;
         };
         for k in 0..3 {
@@ -432,7 +436,7 @@ impl Standing3dProblem {
         // rates and accelerations at the root: J q̇ = 0, J q̈ + J̇q̇ = 0
         spatial3d::forward_kinematics(m, &mut d, &q[0]);
         spatial3d::frame_jacobian(m, &d, body, point, &mut jt);
-        let a = dep_jac(&jt);
+        let a = dependent_block(&jt);
         for &j in &DEPENDENT {
             q[1][j] = T::c(0.0);
             q[2][j] = T::c(0.0);
