@@ -425,6 +425,7 @@ fn sts_expansions_match_finite_differences() {
         let mut plain = st.problem.clone();
         plain.hard_limits = false;
         plain.workspace = None;
+        plain.build_cost().unwrap();
         let p = &plain;
         let (nx, nu) = (p.state_dim(), p.control_dim());
         let ddp = Ddp::new(p, DdpSettings::default());
@@ -537,6 +538,7 @@ fn integrators_have_their_order_and_every_variant_solves() {
     ] {
         st.problem.integrator = integ;
         st.problem.smoothness = smooth;
+        st.problem.build_cost().unwrap();
         let x0 = st.problem.initial_state(&st.q0);
         let sol = Ddp::new(
             &st.problem,

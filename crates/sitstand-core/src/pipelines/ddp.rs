@@ -211,6 +211,9 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         workspace: None,
         assist,
         min_vertical_force: 0.05 * w_body,
+        extra_terms: vec![],
+        replace_default_cost: false,
+        cost: Default::default(),
     };
     // the hands stay where the robot's handles can go (the paper's reachable box,
     // 0 < x < 0.5 m, 0 < y < 0.6 m in the robot frame), 1 cm inside it
@@ -230,6 +233,9 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         Some(c) => [c[0], c[1]],
         None => problem.com(&mut s, &stand),
     };
+    problem
+        .build_cost()
+        .map_err(|e| Error::input(scenario.path.display().to_string(), format!("cost: {e}")))?;
     let x0 = problem.initial_state(&spec.q0);
     let u0 = problem.initial_controls(&spec.q0);
     Ok(Setup {
@@ -453,18 +459,18 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
     let mut terms: Map<String, Value> = Map::new();
     let mut r = vec![0.0; p.running_dim()];
     let mut w = vec![0.0; p.running_dim()];
-    let mut sums: Vec<(&str, f64)> = vec![];
-    let add = |sums: &mut Vec<(&str, f64)>, name: &'static str, v: f64| match sums
+    let mut sums: Vec<(String, f64)> = vec![];
+    let add = |sums: &mut Vec<(String, f64)>, name: &str, v: f64| match sums
         .iter_mut()
-        .find(|(n, _)| *n == name)
+        .find(|(n, _)| n == name)
     {
         Some(e) => e.1 += v,
-        None => sums.push((name, v)),
+        None => sums.push((name.to_string(), v)),
     };
     for k in 0..p.knots {
         p.running(&mut s, k, sol.state(k, nx), sol.control(k, nu), &mut r);
         p.running_weights(k, &mut w);
-        for (name, range) in p.running_terms() {
+        for (name, range) in p.cost.running.ranges() {
             if !range.is_empty() {
                 add(&mut sums, name, range.map(|i| w[i] * r[i] * r[i]).sum());
             }
@@ -474,7 +480,7 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
     let mut wt = vec![0.0; p.terminal_dim()];
     p.terminal(&mut s, xn, &mut rt);
     p.terminal_weights(&mut wt);
-    for (name, range) in p.terminal_terms() {
+    for (name, range) in p.cost.terminal.ranges() {
         let v = range.map(|i| wt[i] * rt[i] * rt[i]).sum();
         add(&mut sums, name, v);
     }

@@ -17,6 +17,11 @@
 
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::model::Model;
+use crate::ocp::terms::{
+    Acceleration, AssistWrench, Com, Effort, Jerk, JointAngles, JointSpeeds, Point, TorqueChange,
+    Zmp,
+};
+use crate::ocp::{Activation, ConstraintManager, CostSum, CostTerm, Knot, Needs, Stage, Term};
 use crate::scalar::Scalar;
 use crate::solvers::ddp::OptimalControlProblem;
 
@@ -108,6 +113,22 @@ pub struct StsProblem {
     /// Smallest vertical ground force (N) used in the ZMP quotient: when the floor
     /// barely carries the body (a lift), the ZMP is taken with this force instead.
     pub min_vertical_force: f64,
+    /// Terms a user adds to (or, with `replace_default_cost`, puts in place of)
+    /// the seed's cost, running or terminal.
+    pub extra_terms: Vec<(Stage, CostTerm)>,
+    pub replace_default_cost: bool,
+    /// The cost and constraints the settings above describe, composed by
+    /// [`StsProblem::build_cost`]: call it again after changing a setting.
+    pub cost: StsCost,
+}
+
+/// Seed 003's cost as composed terms: running (times Δt), terminal, and the
+/// hard constraints on the states.
+#[derive(Clone, Debug, Default)]
+pub struct StsCost {
+    pub running: CostSum,
+    pub terminal: CostSum,
+    pub constraints: ConstraintManager,
 }
 
 /// Per-thread scratch.
@@ -270,80 +291,183 @@ impl StsProblem {
         dynamics::center_of_mass(&self.model, &s.data)
     }
 
-    /// Index ranges of the running residuals, for reporting each term's share.
-    pub fn running_terms(&self) -> Vec<(&'static str, std::ops::Range<usize>)> {
-        let n = self.nq();
-        let mut o = 0;
-        let mut t = vec![];
-        for (name, len) in [
-            ("zmp", 2),
-            ("smoothness", n),
-            ("torque_change", n),
-            ("effort", n),
-            ("joint_limits", 4 * n),
-            ("assist", self.nf()),
-            ("regularisation", n + n),
-        ] {
-            t.push((name, o..o + len));
-            o += len;
+    /// What a running knot of this problem provides to its terms.
+    pub fn running_provides(&self) -> Needs {
+        Needs {
+            acceleration: true,
+            torque: true,
+            torque_memory: true,
+            acceleration_memory: self.jerk(),
+            assist: self.assist.is_some(),
         }
-        t
     }
 
-    /// Index ranges of the terminal residuals.
-    pub fn terminal_terms(&self) -> Vec<(&'static str, std::ops::Range<usize>)> {
+    /// Composes [`StsProblem::cost`] from the settings: seed 003's eq. 6 (unless
+    /// `replace_default_cost`), then the user's terms. The terms are stacked in a
+    /// fixed order, so the residual vector, and with it every sum the solver
+    /// forms, is the same on every run.
+    pub fn build_cost(&mut self) -> Result<(), String> {
+        let mut cost = StsCost::default();
+        if !self.replace_default_cost {
+            self.default_running(&mut cost.running)?;
+            self.default_terminal(&mut cost.terminal)?;
+        }
+        for (stage, term) in &self.extra_terms {
+            match stage {
+                Stage::Running => cost.running.add(term.clone())?,
+                Stage::Terminal => cost.terminal.add(term.clone())?,
+            }
+        }
+        cost.running
+            .check_needs(self.running_provides(), "running")?;
+        cost.terminal.check_needs(Needs::STATE, "terminal")?;
+        self.constraints(&mut cost.constraints)?;
+        self.cost = cost;
+        Ok(())
+    }
+
+    fn limit_terms(&self) -> [(&'static str, Term, Activation); 2] {
         let n = self.nq();
-        vec![
-            ("final_com", 0..2),
-            ("final_velocity", 2..2 + n),
-            ("joint_limits", 2 + n..2 + 5 * n),
-            ("regularisation", 2 + 5 * n..2 + 6 * n),
+        [
+            (
+                "joint_limits",
+                Term::JointAngles(JointAngles {
+                    reference: vec![0.0; n],
+                }),
+                Activation::Box {
+                    lower: self.q_min.clone(),
+                    upper: self.q_max.clone(),
+                },
+            ),
+            (
+                "speed_limits",
+                Term::JointSpeeds(JointSpeeds { nq: n }),
+                Activation::Box {
+                    lower: self.v_min.clone(),
+                    upper: self.v_max.clone(),
+                },
+            ),
         ]
     }
 
-    /// The running residuals once `s.qdd` holds q̈ at this knot.
-    fn running_at_qdd<T: Scalar>(&self, s: &mut StsScratch<T>, x: &[T], u: &[T], r: &mut [T]) {
+    fn default_running(&self, c: &mut CostSum) -> Result<(), String> {
         let n = self.nq();
-        let (q, v) = (&x[..n], &x[n..2 * n]);
-        let p = self.zmp_of(s, q, v, u);
-        let hinge = |e: T| if e.val() > 0.0 { e } else { T::c(0.0) };
-        r[0] = hinge(p - self.zmp_window[1]);
-        r[1] = hinge(-p + self.zmp_window[0]);
-        let mut o = 2;
-        for j in 0..n {
-            r[o + j] = if self.jerk() {
-                (s.qdd[j] - x[3 * n + j]) / self.dt
-            } else {
-                s.qdd[j]
-            };
+        let zmp = Term::Zmp(Zmp {
+            ground_y: self.ground_y,
+            min_vertical_force: self.min_vertical_force,
+        });
+        let window = Activation::Box {
+            lower: vec![self.zmp_window[0]],
+            upper: vec![self.zmp_window[1]],
+        };
+        c.add(CostTerm::new("zmp", zmp, self.w_zmp).with_activation(window))?;
+        let smooth = if self.jerk() {
+            Term::Jerk(Jerk { nq: n })
+        } else {
+            Term::Acceleration(Acceleration { nq: n })
+        };
+        let first = usize::from(self.jerk());
+        c.add(
+            CostTerm::new("smoothness", smooth, 1.0)
+                .with_element_weights(self.w_smooth.clone())
+                .from_knot(first),
+        )?;
+        let first = usize::from(!self.penalise_first_torque_change);
+        c.add(
+            CostTerm::new(
+                "torque_change",
+                Term::TorqueChange(TorqueChange { nq: n }),
+                1.0,
+            )
+            .with_element_weights(self.w_torque_rate.clone())
+            .from_knot(first),
+        )?;
+        c.add(
+            CostTerm::new("effort", Term::Effort(Effort { nq: n }), 1.0)
+                .with_element_weights(self.w_effort.clone()),
+        )?;
+        for (name, term, bound) in self.limit_terms() {
+            c.add(CostTerm::new(name, term, self.w_limits).with_activation(bound))?;
         }
-        o += n;
-        for j in 0..n {
-            r[o + j] = (u[j] - x[2 * n + j]) / self.dt;
+        if let Some(a) = &self.assist {
+            c.add(
+                CostTerm::new("assist", Term::AssistWrench(AssistWrench), 1.0)
+                    .with_element_weights(a.weights.to_vec()),
+            )?;
         }
-        o += n;
-        r[o..o + n].copy_from_slice(&u[..n]);
-        o += n;
-        self.limit_residuals(q, v, &mut r[o..o + 4 * n]);
-        o += 4 * n;
-        let nf = self.nf();
-        r[o..o + nf].copy_from_slice(&u[n..n + nf]);
-        o += self.nf();
-        for j in 0..n {
-            r[o + j] = q[j] - self.q_ref[j];
-            r[o + n + j] = u[j];
-        }
+        let posture = Term::JointAngles(JointAngles {
+            reference: self.q_ref.clone(),
+        });
+        c.add(CostTerm::new("posture", posture, self.w_q_ref))?;
+        let reg = Term::Effort(Effort { nq: n });
+        c.add(CostTerm::new("torque_regularisation", reg, self.w_tau_reg))
     }
 
-    fn limit_residuals<T: Scalar>(&self, q: &[T], v: &[T], r: &mut [T]) {
+    fn default_terminal(&self, c: &mut CostSum) -> Result<(), String> {
         let n = self.nq();
-        let hinge = |e: T| if e.val() > 0.0 { e } else { T::c(0.0) };
-        for j in 0..n {
-            r[j] = hinge(q[j] - self.q_max[j]);
-            r[n + j] = hinge(-q[j] + self.q_min[j]);
-            r[2 * n + j] = hinge(v[j] - self.v_max[j]);
-            r[3 * n + j] = hinge(-v[j] + self.v_min[j]);
+        let com = Term::Com(Com {
+            target: self.com_target,
+        });
+        c.add(CostTerm::new("final_com", com, self.w_final_com))?;
+        let rest = Term::JointSpeeds(JointSpeeds { nq: n });
+        c.add(CostTerm::new("final_velocity", rest, self.w_final_velocity))?;
+        for (name, term, bound) in self.limit_terms() {
+            c.add(CostTerm::new(name, term, self.w_limits).with_activation(bound))?;
         }
+        let posture = Term::JointAngles(JointAngles {
+            reference: self.q_ref.clone(),
+        });
+        c.add(CostTerm::new("posture", posture, self.w_q_ref_final))
+    }
+
+    fn constraints(&self, c: &mut ConstraintManager) -> Result<(), String> {
+        if self.hard_limits {
+            for (name, term, bound) in self.limit_terms() {
+                c.add(name, term, bound)?;
+            }
+        }
+        if let Some(w) = &self.workspace {
+            // one box per axis, x then y, so that each coordinate's two bounds
+            // are neighbours in g
+            for (axis, name) in ["workspace_x", "workspace_y"].into_iter().enumerate() {
+                let p = Term::Point(Point {
+                    body: w.body,
+                    point: w.point,
+                    target: [0.0, 0.0],
+                    axis: Some(axis),
+                });
+                let bound = Activation::Box {
+                    lower: vec![w.lower[axis]],
+                    upper: vec![w.upper[axis]],
+                };
+                c.add(name, p, bound)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The running residuals once `s.qdd` holds q̈ at this knot.
+    fn running_at_qdd<T: Scalar>(
+        &self,
+        s: &mut StsScratch<T>,
+        k: usize,
+        x: &[T],
+        u: &[T],
+        r: &mut [T],
+    ) {
+        let n = self.nq();
+        let mut knot = Knot::new(&self.model, &mut s.data, &x[..n], &x[n..2 * n]);
+        knot.k = k;
+        knot.time = k as f64 * self.dt;
+        knot.dt = self.dt;
+        knot.qdd = &s.qdd;
+        knot.tau = &u[..n];
+        knot.tau_prev = &x[2 * n..3 * n];
+        if self.jerk() {
+            knot.qdd_prev = &x[3 * n..4 * n];
+        }
+        knot.assist = self.fext(u);
+        self.cost.running.residuals(&mut knot, r);
     }
 }
 
@@ -372,15 +496,13 @@ impl OptimalControlProblem for StsProblem {
         self.knots
     }
     fn running_dim(&self) -> usize {
-        let n = self.nq();
-        2 + 3 * n + 4 * n + self.nf() + 2 * n
+        self.cost.running.dim()
     }
     fn terminal_dim(&self) -> usize {
-        2 + 6 * self.nq()
+        self.cost.terminal.dim()
     }
     fn constraint_dim(&self) -> usize {
-        let limits = if self.hard_limits { 4 * self.nq() } else { 0 };
-        limits + if self.workspace.is_some() { 4 } else { 0 }
+        self.cost.constraints.dim()
     }
 
     fn dynamics<T: Scalar>(
@@ -445,10 +567,10 @@ impl OptimalControlProblem for StsProblem {
         }
     }
 
-    fn running<T: Scalar>(&self, s: &mut StsScratch<T>, _k: usize, x: &[T], u: &[T], r: &mut [T]) {
+    fn running<T: Scalar>(&self, s: &mut StsScratch<T>, k: usize, x: &[T], u: &[T], r: &mut [T]) {
         let n = self.nq();
         self.accel(s, &x[..n], &x[n..2 * n], u);
-        self.running_at_qdd(s, x, u, r);
+        self.running_at_qdd(s, k, x, u, r);
     }
 
     fn dynamics_and_running<T: Scalar>(
@@ -462,93 +584,33 @@ impl OptimalControlProblem for StsProblem {
     ) {
         // the dynamics leave q̈ at the knot in s.qdd: one forward dynamics for both
         self.dynamics(s, k, x, u, next);
-        self.running_at_qdd(s, x, u, r);
+        self.running_at_qdd(s, k, x, u, r);
     }
 
     fn running_weights(&self, k: usize, w: &mut [f64]) {
-        let n = self.nq();
-        let dt = self.dt;
-        w[0] = self.w_zmp * dt;
-        w[1] = self.w_zmp * dt;
-        let mut o = 2;
-        for j in 0..n {
-            // the true jerk needs q̈ of the previous knot: none at the first
-            w[o + j] = if self.jerk() && k == 0 {
-                0.0
-            } else {
-                self.w_smooth[j] * dt
-            };
-            w[o + n + j] = if k == 0 && !self.penalise_first_torque_change {
-                0.0
-            } else {
-                self.w_torque_rate[j] * dt
-            };
-            w[o + 2 * n + j] = self.w_effort[j] * dt;
-        }
-        o += 3 * n;
-        for i in 0..4 * n {
-            w[o + i] = self.w_limits * dt;
-        }
-        o += 4 * n;
-        if let Some(a) = &self.assist {
-            for j in 0..3 {
-                w[o + j] = a.weights[j] * dt;
-            }
-            o += 3;
-        }
-        for j in 0..n {
-            w[o + j] = self.w_q_ref * dt;
-            w[o + n + j] = self.w_tau_reg * dt;
-        }
+        self.cost.running.weights(k, self.dt, w);
     }
 
     fn terminal<T: Scalar>(&self, s: &mut StsScratch<T>, x: &[T], r: &mut [T]) {
         let n = self.nq();
-        let (q, v) = (&x[..n], &x[n..2 * n]);
-        let c = self.com(s, q);
-        r[0] = c[0] - self.com_target[0];
-        r[1] = c[1] - self.com_target[1];
-        r[2..2 + n].copy_from_slice(v);
-        self.limit_residuals(q, v, &mut r[2 + n..2 + 5 * n]);
-        for j in 0..n {
-            r[2 + 5 * n + j] = q[j] - self.q_ref[j];
-        }
+        let mut knot = Knot::new(&self.model, &mut s.data, &x[..n], &x[n..2 * n]);
+        knot.k = self.knots;
+        knot.time = self.knots as f64 * self.dt;
+        knot.dt = self.dt;
+        self.cost.terminal.residuals(&mut knot, r);
     }
 
     fn terminal_weights(&self, w: &mut [f64]) {
-        let n = self.nq();
-        w[0] = self.w_final_com;
-        w[1] = self.w_final_com;
-        for j in 0..n {
-            w[2 + j] = self.w_final_velocity;
-            w[2 + 5 * n + j] = self.w_q_ref_final;
-        }
-        for i in 0..4 * n {
-            w[2 + n + i] = self.w_limits;
-        }
+        self.cost.terminal.weights(self.knots, 1.0, w);
     }
 
-    fn constraints<T: Scalar>(&self, s: &mut StsScratch<T>, _k: usize, x: &[T], g: &mut [T]) {
+    fn constraints<T: Scalar>(&self, s: &mut StsScratch<T>, k: usize, x: &[T], g: &mut [T]) {
         let n = self.nq();
-        let mut o = 0;
-        if self.hard_limits {
-            for j in 0..n {
-                let (q, v) = (x[j], x[n + j]);
-                g[j] = q - self.q_max[j];
-                g[n + j] = -q + self.q_min[j];
-                g[2 * n + j] = v - self.v_max[j];
-                g[3 * n + j] = -v + self.v_min[j];
-            }
-            o = 4 * n;
-        }
-        if let Some(w) = &self.workspace {
-            dynamics::forward_kinematics(&self.model, &mut s.data, &x[..n]);
-            let p = dynamics::point_position(&s.data, w.body, w.point);
-            g[o] = p[0] - w.upper[0];
-            g[o + 1] = -p[0] + w.lower[0];
-            g[o + 2] = p[1] - w.upper[1];
-            g[o + 3] = -p[1] + w.lower[1];
-        }
+        let mut knot = Knot::new(&self.model, &mut s.data, &x[..n], &x[n..2 * n]);
+        knot.k = k;
+        knot.time = k as f64 * self.dt;
+        knot.dt = self.dt;
+        self.cost.constraints.values(&mut knot, g);
     }
 
     fn control_bounds(&self, _k: usize, lower: &mut [f64], upper: &mut [f64]) {

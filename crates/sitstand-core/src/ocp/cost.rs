@@ -1,0 +1,312 @@
+//! A cost as a sum of named terms, each `weight · Σᵢ wᵢ a(r)ᵢ²` (Crocoddyl's
+//! `CostModelSum` of residual × activation), switched on and off and reweighted by
+//! name; and the matching set of inequality constraints built from the same
+//! residuals.
+
+use super::activation::Activation;
+use super::knot::Knot;
+use super::residual::{Needs, Residual};
+use super::terms::{Args, Term};
+use crate::model::Model;
+use crate::scalar::Scalar;
+use std::ops::Range;
+
+/// Where a term is evaluated in a shooting problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// At every knot `0..N`, times Δt (a quadrature of the integral).
+    Running,
+    /// At the final state only.
+    Terminal,
+}
+
+/// One named term of a cost.
+#[derive(Clone, Debug)]
+pub struct CostTerm {
+    pub name: String,
+    pub residual: Term,
+    pub activation: Activation,
+    /// Weight of the whole term.
+    pub weight: f64,
+    /// Per-element weights of the residual (before activation; a box's two
+    /// hinges share them).
+    pub element_weights: Vec<f64>,
+    /// Knots before this one carry no weight (a jerk needs a previous knot).
+    pub from_knot: usize,
+    pub active: bool,
+}
+
+impl CostTerm {
+    /// A quadratic term with unit element weights.
+    pub fn new(name: impl Into<String>, residual: Term, weight: f64) -> Self {
+        let n = residual.dim();
+        CostTerm {
+            name: name.into(),
+            residual,
+            activation: Activation::Quadratic,
+            weight,
+            element_weights: vec![1.0; n],
+            from_knot: 0,
+            active: true,
+        }
+    }
+    pub fn with_activation(mut self, a: Activation) -> Self {
+        self.activation = a;
+        self
+    }
+    pub fn with_element_weights(mut self, w: Vec<f64>) -> Self {
+        self.element_weights = w;
+        self
+    }
+    pub fn from_knot(mut self, k: usize) -> Self {
+        self.from_knot = k;
+        self
+    }
+    /// Length of the activated residual.
+    pub fn dim(&self) -> usize {
+        self.activation.dim(self.residual.dim())
+    }
+    /// The term's consistency: activation and weights fit the residual, weights
+    /// finite and not negative.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.residual.dim();
+        self.activation.check(n)?;
+        if self.element_weights.len() != n {
+            return Err(format!(
+                "weights: {} values, the residual has {n}",
+                self.element_weights.len()
+            ));
+        }
+        let bad = |w: f64| !(w >= 0.0 && w.is_finite());
+        if bad(self.weight) {
+            return Err(format!("weight: {} must be finite and ≥ 0", self.weight));
+        }
+        if let Some(i) = self.element_weights.iter().position(|&w| bad(w)) {
+            return Err(format!("weights[{i}]: must be finite and ≥ 0"));
+        }
+        Ok(())
+    }
+}
+
+/// An ordered sum of named terms. The residual vector stacks the active terms'
+/// activated residuals in the order they were added.
+#[derive(Clone, Debug, Default)]
+pub struct CostSum {
+    terms: Vec<CostTerm>,
+}
+
+impl CostSum {
+    pub fn new() -> Self {
+        CostSum::default()
+    }
+
+    /// Adds a term; its name must be new in this sum.
+    pub fn add(&mut self, term: CostTerm) -> Result<(), String> {
+        term.check().map_err(|e| format!("{}: {e}", term.name))?;
+        if self.terms.iter().any(|t| t.name == term.name) {
+            return Err(format!(
+                "a term named `{}` is already in the cost",
+                term.name
+            ));
+        }
+        self.terms.push(term);
+        Ok(())
+    }
+
+    pub fn terms(&self) -> &[CostTerm] {
+        &self.terms
+    }
+    pub fn get(&self, name: &str) -> Option<&CostTerm> {
+        self.terms.iter().find(|t| t.name == name)
+    }
+    pub fn get_mut(&mut self, name: &str) -> Option<&mut CostTerm> {
+        self.terms.iter_mut().find(|t| t.name == name)
+    }
+    /// Switches a term on or off; false if there is none by that name.
+    pub fn set_active(&mut self, name: &str, active: bool) -> bool {
+        self.get_mut(name).map(|t| t.active = active).is_some()
+    }
+    pub fn set_weight(&mut self, name: &str, weight: f64) -> bool {
+        self.get_mut(name).map(|t| t.weight = weight).is_some()
+    }
+    /// Removes every term.
+    pub fn clear(&mut self) {
+        self.terms.clear();
+    }
+
+    fn active(&self) -> impl Iterator<Item = &CostTerm> {
+        self.terms.iter().filter(|t| t.active)
+    }
+
+    pub fn dim(&self) -> usize {
+        self.active().map(|t| t.dim()).sum()
+    }
+
+    pub fn needs(&self) -> Needs {
+        self.active()
+            .fold(Needs::STATE, |n, t| n.union(t.residual.needs()))
+    }
+
+    /// The first active term needing what `available` lacks.
+    pub fn check_needs(&self, available: Needs, stage: &str) -> Result<(), String> {
+        for t in self.active() {
+            if let Some(what) = t.residual.needs().missing(available) {
+                return Err(format!(
+                    "cost term `{}` ({}) needs {what}, which the {stage} stage does not have",
+                    t.name,
+                    t.residual.kind()
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The stacked activated residuals at `knot`.
+    pub fn residuals<T: Scalar>(&self, knot: &mut Knot<T>, r: &mut [T]) {
+        let mut o = 0;
+        for t in self.active() {
+            let n = t.residual.dim();
+            let m = t.activation.dim(n);
+            t.residual.eval(knot, &mut r[o..o + m]);
+            t.activation.apply(n, &mut r[o..o + m]);
+            o += m;
+        }
+    }
+
+    /// The weight of every residual at knot `k`, each times `scale` (Δt for a
+    /// running cost, 1 for a terminal one).
+    pub fn weights(&self, k: usize, scale: f64, w: &mut [f64]) {
+        let mut o = 0;
+        for t in self.active() {
+            let n = t.residual.dim();
+            let m = t.activation.dim(n);
+            for i in 0..m {
+                w[o + i] = if k < t.from_knot {
+                    0.0
+                } else {
+                    t.weight * t.element_weights[i % n] * scale
+                };
+            }
+            o += m;
+        }
+    }
+
+    /// Each active term's index range in the residual vector.
+    pub fn ranges(&self) -> Vec<(&str, Range<usize>)> {
+        let mut o = 0;
+        self.active()
+            .map(|t| {
+                let m = t.dim();
+                o += m;
+                (t.name.as_str(), o - m..o)
+            })
+            .collect()
+    }
+}
+
+/// Inequality constraints `g(x) ≤ 0` from the same residuals: a bound above is
+/// `r − upper ≤ 0`, below `lower − r ≤ 0`, a box both (Crocoddyl's
+/// `ConstraintModelManager`). A shooting problem imposes them on the states.
+#[derive(Clone, Debug, Default)]
+pub struct ConstraintManager {
+    entries: Vec<(String, Term, Activation)>,
+}
+
+impl ConstraintManager {
+    pub fn new() -> Self {
+        ConstraintManager::default()
+    }
+    /// Adds a constraint; the activation must be a bound (not quadratic).
+    pub fn add(
+        &mut self,
+        name: impl Into<String>,
+        residual: Term,
+        bound: Activation,
+    ) -> Result<(), String> {
+        let name = name.into();
+        if bound == Activation::Quadratic {
+            return Err(format!(
+                "constraint `{name}`: needs lower and/or upper bounds"
+            ));
+        }
+        bound
+            .check(residual.dim())
+            .map_err(|e| format!("constraint `{name}`: {e}"))?;
+        self.entries.push((name, residual, bound));
+        Ok(())
+    }
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().map(|e| e.0.as_str())
+    }
+    pub fn dim(&self) -> usize {
+        self.entries.iter().map(|e| e.2.dim(e.1.dim())).sum()
+    }
+    pub fn needs(&self) -> Needs {
+        self.entries
+            .iter()
+            .fold(Needs::STATE, |n, e| n.union(e.1.needs()))
+    }
+    /// `g` at `knot`, stacked.
+    pub fn values<T: Scalar>(&self, knot: &mut Knot<T>, g: &mut [T]) {
+        let mut o = 0;
+        for (_, residual, bound) in &self.entries {
+            let n = residual.dim();
+            let m = bound.dim(n);
+            residual.eval(knot, &mut g[o..o + m]);
+            bound.apply_as_constraint(n, &mut g[o..o + m]);
+            o += m;
+        }
+    }
+}
+
+/// A term as a scenario lists it: `[[cost]]` with `term`, optional `name`,
+/// `weight`, `weights`, `lower`, `upper`, `stage` and `from_knot`, and the term's
+/// own keys. Errors name the key.
+pub fn parse_cost_term(table: &toml::Table, model: &Model) -> Result<(Stage, CostTerm), String> {
+    let mut args = Args::new(table.clone());
+    let kind = args
+        .string("term")?
+        .ok_or("term: missing (the term's name in the library)")?;
+    let name = args.string("name")?.unwrap_or_else(|| kind.clone());
+    let weight = args.f64("weight")?.unwrap_or(1.0);
+    let weights = args.vec("weights")?;
+    let lower = args.vec("lower")?;
+    let upper = args.vec("upper")?;
+    let stage = match args.string("stage")?.as_deref() {
+        None | Some("running") => Stage::Running,
+        Some("terminal") => Stage::Terminal,
+        Some(other) => {
+            return Err(format!(
+                "stage: `{other}`, expected \"running\" or \"terminal\""
+            ));
+        }
+    };
+    let from_knot = match args.f64("from_knot")? {
+        None => usize::from(kind == "jerk"),
+        Some(k) if k >= 0.0 && k.fract() == 0.0 => k as usize,
+        Some(k) => return Err(format!("from_knot: {k} is not a knot index")),
+    };
+    let residual = Term::from_args(&kind, &mut args, model)?;
+    args.finish()?;
+    let n = residual.dim();
+    let activation = match (lower, upper) {
+        (None, None) => Activation::Quadratic,
+        (Some(l), None) => Activation::HingeBelow(l),
+        (None, Some(u)) => Activation::HingeAbove(u),
+        (Some(lower), Some(upper)) => Activation::Box { lower, upper },
+    };
+    let term = CostTerm {
+        name,
+        residual,
+        activation,
+        weight,
+        element_weights: weights.unwrap_or(vec![1.0; n]),
+        from_knot,
+        active: true,
+    };
+    term.check()?;
+    Ok((stage, term))
+}
