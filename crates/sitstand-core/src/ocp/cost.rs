@@ -173,6 +173,28 @@ impl CostSum {
         }
     }
 
+    /// The residuals in least-squares form, `√wᵢ a(r)ᵢ` with the weights of
+    /// [`CostSum::weights`], so that the sum of their squares is the cost (what a
+    /// Gauss-Newton SQP takes).
+    pub fn weighted_residuals<T: Scalar>(&self, knot: &mut Knot<T>, scale: f64, r: &mut [T]) {
+        let k = knot.k;
+        self.residuals(knot, r);
+        let mut o = 0;
+        for t in self.active() {
+            let n = t.residual.dim();
+            let m = t.activation.dim(n);
+            for i in 0..m {
+                let w = if k < t.from_knot {
+                    0.0
+                } else {
+                    t.weight * t.element_weights[i % n] * scale
+                };
+                r[o + i] *= w.sqrt();
+            }
+            o += m;
+        }
+    }
+
     /// The weight of every residual at knot `k`, each times `scale` (Δt for a
     /// running cost, 1 for a terminal one).
     pub fn weights(&self, k: usize, scale: f64, w: &mut [f64]) {

@@ -119,6 +119,7 @@ fn build(
         q_max: [120.0 * d, 0.0, 120.0 * d, 230.0 * d, 0.0],
         wrench_regularisation: spec.wrench_regularisation,
         knee_bound: knee,
+        cost: DeviceStsProblem::default_cost(scenario.human.model.nq)?,
     };
     let x0 = p.initial_guess();
     let mut data = p.scratch::<f64>();

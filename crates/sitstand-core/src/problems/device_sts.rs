@@ -17,6 +17,8 @@
 
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::model::Model;
+use crate::ocp::terms::Effort;
+use crate::ocp::{CostSum, CostTerm, Knot, Term};
 use crate::scalar::Scalar;
 use crate::solvers::sqp::NlpProblem;
 use crate::splines::BSpline;
@@ -55,9 +57,110 @@ pub struct DeviceStsProblem {
     pub wrench_regularisation: f64,
     /// Injured knee: bound (N) on both components of the knee reaction.
     pub knee_bound: Option<f64>,
+    /// The running cost, evaluated at every grid point with the torques of the
+    /// inverse dynamics (unit quadrature weights, as the paper sums): by default
+    /// seed 000's Σ τ², the same `effort` term seed 003's DDP uses.
+    pub cost: CostSum,
 }
 
 impl DeviceStsProblem {
+    /// Seed 000's objective: Σ τ² over the human joints.
+    pub fn default_cost(nq: usize) -> Result<CostSum, crate::Error> {
+        let mut c = CostSum::new();
+        c.add(CostTerm::new("effort", Term::Effort(Effort { nq }), 1.0))
+            .map_err(crate::Error::Model)?;
+        Ok(c)
+    }
+
+    /// The cost's residuals at grid point `k`, each times √weight, into `r`
+    /// (`cost.dim()` values); leaves the inverse dynamics of that point in `data`.
+    fn cost_residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], k: usize, r: &mut [T]) {
+        let t = self.grid[k];
+        let (tau, _, _, q, _) = self.dynamics_at(data, x, t);
+        let (v, a) = self.relative_rates(x, t);
+        let w = self.wrench(x, t);
+        let hand = 4;
+        let mut knot = Knot::new(&self.model, data, &q, &v).with_computed(true, true);
+        knot.k = k;
+        knot.time = t;
+        knot.qdd = &a;
+        knot.tau = &tau;
+        knot.assist = Some(ExternalForce {
+            body: hand,
+            point: [self.model.bodies[hand].length, 0.0],
+            force: [w[0], w[1]],
+            moment: w[2],
+        });
+        self.cost.weighted_residuals(&mut knot, 1.0, r);
+    }
+
+    /// Seat, joint ranges and the device's reach on the grid; the lift's guide
+    /// and the knee collocation at the knots.
+    fn path_constraints<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
+        let (_, ni) = self.per_point();
+        let nc = self.nc();
+        for (k, &t) in self.grid.iter().enumerate() {
+            let (_, knee, hand, q, reach) = self.dynamics_at(data, x, t);
+            let mut r = k * ni;
+            // seat: the hip no lower than the seat
+            let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
+            ci[r] = -hip[1] + self.seat_y;
+            r += 1;
+            for j in 0..5 {
+                ci[r] = q[j] - self.q_max[j];
+                ci[r + 1] = -q[j] + self.q_min[j];
+                r += 2;
+            }
+            match self.device {
+                Device::D { base, l_i, l_ii } => {
+                    let (dx, dy) = (hand[0] - base[0], hand[1] - base[1]);
+                    let d = (dx * dx + dy * dy).sqrt();
+                    ci[r] = -d + l_ii;
+                    ci[r + 1] = d - (l_i + l_ii);
+                }
+                Device::VerticalLift { .. } => ci[r] = reach,
+                Device::VerticalLiftAtKnots { .. } => {}
+            }
+            let _ = knee;
+        }
+        let mut e0 = 0;
+        if let Device::VerticalLiftAtKnots { x: gx } = self.device {
+            let knots = self.spline.breakpoints();
+            for &t in &knots[1..knots.len() - 1] {
+                let (_, _, hand, _, _) = self.dynamics_at(data, x, t);
+                ce[e0] = hand[0] - gx;
+                e0 += 1;
+            }
+        }
+        if self.knee_bound.is_some() {
+            let o = self.knee_offset();
+            for (k, t) in self.spline.breakpoints().into_iter().enumerate() {
+                let (_, knee, ..) = self.dynamics_at(data, x, t);
+                for c in 0..2 {
+                    let s = self.spline.eval(&x[o + c * nc..o + (c + 1) * nc], t, 0);
+                    ce[e0 + 2 * k + c] = s - knee[c];
+                }
+            }
+        }
+    }
+
+    /// Relative joint rates and accelerations at `t` (what `dynamics_at` feeds RNEA).
+    fn relative_rates<T: Scalar>(&self, x: &[T], t: f64) -> ([T; 5], [T; 5]) {
+        let (_, thd, thdd, _) = self.absolute(x, t);
+        let mut v = [T::c(0.0); 5];
+        let mut a = [T::c(0.0); 5];
+        for j in 0..5 {
+            let (pd, pdd) = if j == 0 {
+                (T::c(0.0), T::c(0.0))
+            } else {
+                (thd[j - 1], thdd[j - 1])
+            };
+            v[j] = thd[j] - pd;
+            a[j] = thdd[j] - pdd;
+        }
+        (v, a)
+    }
+
     fn nc(&self) -> usize {
         self.spline.n_ctrl
     }
@@ -270,74 +373,38 @@ impl NlpProblem for DeviceStsProblem {
         }
     }
     fn evaluate<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) -> T {
-        let (_, ni) = self.per_point();
-        let nc = self.nc();
         let mut f = T::c(0.0);
-        for (k, &t) in self.grid.iter().enumerate() {
-            let (tau, knee, hand, q, reach) = self.dynamics_at(data, x, t);
-            for tj in tau {
-                f += tj * tj;
-            }
-            let mut r = k * ni;
-            // seat: the hip no lower than the seat
-            let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
-            ci[r] = -hip[1] + self.seat_y;
-            r += 1;
-            for j in 0..5 {
-                ci[r] = q[j] - self.q_max[j];
-                ci[r + 1] = -q[j] + self.q_min[j];
-                r += 2;
-            }
-            match self.device {
-                Device::D { base, l_i, l_ii } => {
-                    let (dx, dy) = (hand[0] - base[0], hand[1] - base[1]);
-                    let d = (dx * dx + dy * dy).sqrt();
-                    ci[r] = -d + l_ii;
-                    ci[r + 1] = d - (l_i + l_ii);
-                }
-                Device::VerticalLift { .. } => ci[r] = reach,
-                Device::VerticalLiftAtKnots { .. } => {}
-            }
-            let _ = knee;
-        }
-        let mut e0 = 0;
-        if let Device::VerticalLiftAtKnots { x: gx } = self.device {
-            let knots = self.spline.breakpoints();
-            for &t in &knots[1..knots.len() - 1] {
-                let (_, _, hand, _, _) = self.dynamics_at(data, x, t);
-                ce[e0] = hand[0] - gx;
-                e0 += 1;
+        let mut rc = vec![T::c(0.0); self.cost.dim()];
+        for k in 0..self.grid.len() {
+            self.cost_residuals(data, x, k, &mut rc);
+            for &r in &rc {
+                f += r * r;
             }
         }
-        if self.knee_bound.is_some() {
-            let o = self.knee_offset();
-            for (k, t) in self.spline.breakpoints().into_iter().enumerate() {
-                let (_, knee, ..) = self.dynamics_at(data, x, t);
-                for c in 0..2 {
-                    let s = self.spline.eval(&x[o + c * nc..o + (c + 1) * nc], t, 0);
-                    ce[e0 + 2 * k + c] = s - knee[c];
-                }
-            }
-        }
+        self.path_constraints(data, x, ce, ci);
         let o = self.wrench_offset();
         let mut reg = T::c(0.0);
-        for i in o..o + 3 * nc {
+        for i in o..o + 3 * self.nc() {
             reg += x[i] * x[i];
         }
         f + reg * self.wrench_regularisation
     }
-    fn n_residuals(&self) -> usize {
-        5 * self.grid.len() + 3 * self.nc()
+    fn constraints<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
+        self.path_constraints(data, x, ce, ci);
     }
-    /// The objective as least squares: every τ on the grid, and √w·F of the wrench.
+    fn n_residuals(&self) -> usize {
+        self.cost.dim() * self.grid.len() + 3 * self.nc()
+    }
+    /// The objective as least squares: the cost's residuals on the grid (by
+    /// default every τ), and √w·F of the wrench.
     fn residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], r: &mut [T]) {
-        for (k, &t) in self.grid.iter().enumerate() {
-            let (tau, ..) = self.dynamics_at(data, x, t);
-            r[5 * k..5 * k + 5].copy_from_slice(&tau);
+        let nr = self.cost.dim();
+        for k in 0..self.grid.len() {
+            self.cost_residuals(data, x, k, &mut r[nr * k..nr * (k + 1)]);
         }
         let o = self.wrench_offset();
         let w = self.wrench_regularisation.sqrt();
-        let base = 5 * self.grid.len();
+        let base = nr * self.grid.len();
         for i in 0..3 * self.nc() {
             r[base + i] = x[o + i] * w;
         }
