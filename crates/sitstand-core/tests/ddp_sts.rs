@@ -63,7 +63,7 @@ fn every_case_converges_and_the_person_stands_up() {
         assert!(m(&r, "max_final_joint_speed_rad_s") < 0.05, "{name}");
         assert!(m(&r, "joint_limit_excess_deg") <= 1.0, "{name}");
         let t = r.trajectory.as_ref().unwrap();
-        let spec = Scenario::parse(&src, &path).unwrap().ddp.unwrap();
+        let spec = Scenario::parse(&src, &path).unwrap().ddp().unwrap().clone();
         // box limits hold exactly at every knot
         if let Some(lim) = &spec.torque_limits {
             for (j, joint) in ["ankle", "knee", "hip"].iter().enumerate() {

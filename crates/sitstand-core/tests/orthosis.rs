@@ -104,7 +104,7 @@ fn parameter_error_leaves_the_predicted_steady_state_error() {
     p.i = [1.2, 0.45, 2.6];
     p.lc = [0.27, 0.195, 0.27];
     let sc = nominal_only("orthosis_sts1.toml", "duration = 18.5");
-    let spec = sc.orthosis.as_ref().unwrap();
+    let spec = sc.orthosis().unwrap();
     let plan = orthosis::plan(&nominal, spec).unwrap();
     let model = ThreeLink::new(nominal).unwrap();
     let ctrl = TrackingController::new(model, TrackingSettings::default()).unwrap();

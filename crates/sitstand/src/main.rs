@@ -7,7 +7,7 @@
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sitstand_core::io::csv::Table;
-use sitstand_core::io::scenario::Scenario;
+use sitstand_core::io::scenario::{Method, Scenario};
 use sitstand_core::io::{read_text, write_atomic};
 use sitstand_core::model::human::Human;
 use sitstand_core::model::presets;
@@ -164,14 +164,17 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             let sc = Scenario::load(&scenario)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
             if !quiet {
-                match &sc.standing3d {
-                    Some(s) if sc.method == "standing3d" => eprintln!(
-                        "sitstand: {} ({}), 3D five-segment chain, 11 coordinates, {} kg, {} m, {} weights",
-                        sc.name, sc.method, s.mass, s.height, s.weights
+                match &sc.method {
+                    Method::Standing3d(s) => eprintln!(
+                        "sitstand: {} (standing3d), 3D five-segment chain, 11 coordinates, {} kg, {} m, {} weights",
+                        sc.name, s.mass, s.height, s.weights
                     ),
-                    _ => eprintln!(
+                    m => eprintln!(
                         "sitstand: {} ({}), model {} with {} joints",
-                        sc.name, sc.method, sc.human.model.name, sc.human.model.nq
+                        sc.name,
+                        m.name(),
+                        sc.human.model.name,
+                        sc.human.model.nq
                     ),
                 }
             }

@@ -7,7 +7,7 @@ use super::{Progress, RunResult, Status, Summary};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
-use crate::io::scenario::{DdpSpec, Scenario};
+use crate::io::scenario::{AssistPoint, DdpSpec, FirstTorque, JointLimits, Scenario, WeightPreset};
 use crate::model::Model;
 use crate::problems::sts::{Assist, StsProblem, Workspace};
 use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
@@ -29,13 +29,17 @@ pub struct Table2 {
 
 /// Table 2 by column name.
 pub fn table2(preset: &str) -> Option<Table2> {
+    WeightPreset::from_name(preset).map(table2_column)
+}
+
+/// Table 2's column of a preset.
+pub fn table2_column(preset: WeightPreset) -> Table2 {
     let (zmp, smoothness, effort) = match preset {
-        "healthy" => (188.9, 18.2, [15e-3, 2e-3, 0.5e-3]),
-        "unassisted_elderly" => (57.2, 1.012, [60e-3, 6e-3, 3e-3]),
-        "assisted_elderly" => (236.6, 26.21, [63e-3, 62e-3, 67e-3]),
-        _ => return None,
+        WeightPreset::Healthy => (188.9, 18.2, [15e-3, 2e-3, 0.5e-3]),
+        WeightPreset::UnassistedElderly => (57.2, 1.012, [60e-3, 6e-3, 3e-3]),
+        WeightPreset::AssistedElderly => (236.6, 26.21, [63e-3, 62e-3, 67e-3]),
     };
-    Some(Table2 {
+    Table2 {
         zmp,
         smoothness,
         torque_change: 1e-3,
@@ -43,7 +47,7 @@ pub fn table2(preset: &str) -> Option<Table2> {
         limits: 1e5,
         final_com_per_newton: 1e5,
         final_velocity_per_newton: 1e2,
-    })
+    }
 }
 
 /// Anatomical joint ranges (rad) in sitstand's coordinates (the person faces −x):
@@ -84,15 +88,14 @@ fn trunk_body(model: &Model) -> Option<usize> {
 
 pub fn setup(scenario: &Scenario) -> Result<Setup> {
     let spec = scenario
-        .ddp
-        .as_ref()
+        .ddp()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
     let model = scenario.human.model.clone();
     let foot = scenario.human.foot;
     let n = model.nq;
     let names: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
     let w_body = model.total_mass() * model.gravity;
-    let mut t2 = table2(&spec.weights).expect("validated preset");
+    let mut t2 = table2_column(spec.weights);
     let o = &spec.weight;
     if let Some(v) = o.zmp {
         t2.zmp = v;
@@ -117,7 +120,7 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
     }
     // per joint: ankle, knee, hip; the arm joints take the hip's weights
     let per_joint = |leg: [f64; 3]| -> Vec<f64> { (0..n).map(|j| leg[j.min(2)]).collect() };
-    let restricted = spec.joint_limits == "restricted_ankle";
+    let restricted = spec.joint_limits == JointLimits::RestrictedAnkle;
     let mut q_min = vec![0.0; n];
     let mut q_max = vec![0.0; n];
     for (j, name) in names.iter().enumerate() {
@@ -144,8 +147,10 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
     let assist = match &spec.assist {
         None => None,
         Some(a) => {
-            let (body, point) = if a.at == "hands" {
-                let b = model.body("forearm").expect("validated");
+            let (body, point) = if a.at == AssistPoint::Hands {
+                let b = model.body("forearm").ok_or_else(|| {
+                    Error::Model("no `forearm` body for the assist at the hands".into())
+                })?;
                 (b, [model.bodies[b].length, 0.0])
             } else {
                 let b = trunk_body(&model).ok_or_else(|| {
@@ -207,7 +212,7 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         hard_limits: hard,
         tau_min,
         tau_max,
-        penalise_first_torque_change: spec.first_torque == "gravity_compensation",
+        penalise_first_torque_change: spec.first_torque == FirstTorque::GravityCompensation,
         workspace: None,
         assist,
         min_vertical_force: 0.05 * w_body,
@@ -568,7 +573,9 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
 }
 
 pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
-    let spec = scenario.ddp.as_ref().expect("validated");
+    let spec = scenario
+        .ddp()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
     let setup = setup(scenario)?;
     let settings = DdpSettings {
         max_iterations: spec.max_iterations,

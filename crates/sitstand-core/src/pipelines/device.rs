@@ -7,7 +7,7 @@ use super::{RunResult, Summary};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
-use crate::io::scenario::{DeviceSpec, Scenario};
+use crate::io::scenario::{DeviceKind, DeviceSpec, LiftGuide, Scenario};
 use crate::model::{Body, GRAVITY, JointType, Model, Placement};
 use crate::problems::device_sts::{Device, DeviceStsProblem};
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution};
@@ -182,8 +182,7 @@ fn solve(
 
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
-        .device
-        .as_ref()
+        .device()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [device] table"))?;
     let (l_i, l_ii, m_i, m_ii) = (spec.l_i, spec.l_ii, spec.m_i, spec.m_ii);
     // where the hand grips while seated: the sitting pose alone decides it (a
@@ -194,19 +193,18 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         let mut data = probe.scratch::<f64>();
         probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0).2[0]
     };
-    let device = match spec.kind.as_str() {
-        "d" => Device::D {
+    let device = match spec.kind {
+        DeviceKind::D => Device::D {
             base: [spec.base[0], spec.base[1]],
             l_i,
             l_ii,
         },
-        _ => {
+        DeviceKind::VerticalLift => {
             // the lift holds the sitting grip's x (exactly, or at the knots)
             let x = grip_x;
-            if spec.lift_guide == "knots" {
-                Device::VerticalLiftAtKnots { x }
-            } else {
-                Device::VerticalLift { x }
+            match spec.lift_guide {
+                LiftGuide::Knots => Device::VerticalLiftAtKnots { x },
+                LiftGuide::Exact => Device::VerticalLift { x },
             }
         }
     };

@@ -9,7 +9,7 @@ pub mod standing3d;
 
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
-use crate::io::scenario::Scenario;
+use crate::io::scenario::{Method, Scenario};
 use crate::io::write_atomic;
 use serde::Serialize;
 use std::path::Path;
@@ -118,16 +118,12 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
 
 /// [`run`], reporting progress.
 pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
-    match scenario.method.as_str() {
-        "simulate" => simulate::run(scenario),
-        "orthosis" => orthosis::run(scenario, progress),
-        "ddp" => ddp::run(scenario, progress),
-        "device" => device::run(scenario),
-        "standing3d" => standing3d::run(scenario),
-        m => Err(Error::input(
-            scenario.path.display().to_string(),
-            format!("unknown method `{m}`"),
-        )),
+    match scenario.method {
+        Method::Simulate(_) => simulate::run(scenario),
+        Method::Orthosis(_) => orthosis::run(scenario, progress),
+        Method::Ddp(_) => ddp::run(scenario, progress),
+        Method::Device(_) => device::run(scenario),
+        Method::Standing3d(_) => standing3d::run(scenario),
     }
 }
 

@@ -441,8 +441,7 @@ pub fn ensemble_table(records: &[RunRecord], dt_sample: f64) -> Table {
 
 pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let spec = scenario
-        .orthosis
-        .as_ref()
+        .orthosis()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [orthosis] table"))?;
     let start = Instant::now();
     let nominal = ThreeLinkParams::from_model(&scenario.human.model)?;

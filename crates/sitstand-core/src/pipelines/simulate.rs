@@ -34,8 +34,7 @@ pub fn torque_law(
 
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
-        .simulate
-        .as_ref()
+        .simulate()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [simulate] table"))?;
     simulate(scenario, spec)
 }

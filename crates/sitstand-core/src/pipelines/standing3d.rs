@@ -6,7 +6,7 @@
 use super::{RunResult, Status, Summary};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
-use crate::io::scenario::{Scenario, Standing3dSpec};
+use crate::io::scenario::{ClosureKind, Scenario, Standing3dSpec};
 use crate::model::anthropometry::Sex;
 use crate::model::human3d::five_segment;
 use crate::problems::standing3d::{
@@ -37,7 +37,7 @@ fn ended_before_solving(scenario: &Scenario, message: String) -> RunResult {
 }
 
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
-    let spec: &Standing3dSpec = scenario.standing3d.as_ref().ok_or_else(|| {
+    let spec: &Standing3dSpec = scenario.standing3d().ok_or_else(|| {
         Error::input(scenario.path.display().to_string(), "no [standing3d] table")
     })?;
     let chain = five_segment(spec.mass, spec.height, Sex::Male)?;
@@ -45,13 +45,13 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let target = [0.0, 0.0, -w];
     // the weight carried at the ankles (the feet are not modelled)
     let weight = chain.model.total_mass() * chain.model.gravity[1].abs();
-    let row = table2(&spec.weights).ok_or_else(|| {
+    let row = table2(spec.weights.name()).ok_or_else(|| {
         Error::input(
             scenario.path.display().to_string(),
-            format!("standing3d.weights: unknown `{}`", spec.weights),
+            format!("standing3d.weights: no Table 2 row `{}`", spec.weights),
         )
     })?;
-    let is_amputee = spec.weights.starts_with("amputee");
+    let is_amputee = spec.weights.is_amputee();
     // the prosthesis's load at both ends: compression along the shank, lateral force
     let axial = spec
         .prosthesis_axial_force
@@ -150,10 +150,9 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         qf,
         weights,
         left_ankle,
-        closure: if spec.closure == "exact" {
-            Closure::Exact
-        } else {
-            Closure::Collocation
+        closure: match spec.closure {
+            ClosureKind::Exact => Closure::Exact,
+            ClosureKind::Collocation => Closure::Collocation,
         },
         left_ankle_world: target,
         q_min: lo,

@@ -1,0 +1,354 @@
+//! `[ddp]`: seed 003's sit-to-stand as optimal feedback control, solved by
+//! control-limited DDP.
+
+use super::{Ctx, check_n};
+use crate::error::Result;
+use crate::model::human::Human;
+use serde::Deserialize;
+
+choice! {
+    /// Weight preset of seed 003, Table 2 (a column).
+    pub enum WeightPreset ("preset") {
+        Healthy = "healthy",
+        UnassistedElderly = "unassisted_elderly",
+        AssistedElderly = "assisted_elderly",
+    }
+}
+
+choice! {
+    /// Whether the torque change at the first knot is penalised.
+    pub enum FirstTorque ("rule") {
+        /// Not penalised.
+        Free = "free",
+        /// Penalised against gravity compensation at the start pose.
+        GravityCompensation = "gravity_compensation",
+    }
+}
+
+choice! {
+    /// The joint ranges.
+    pub enum JointLimits ("limits") {
+        /// The anatomical ranges of every joint.
+        Anatomical = "anatomical",
+        /// Maximal assist: knees and feet held, the ankle narrowed to 85°-125°.
+        RestrictedAnkle = "restricted_ankle",
+    }
+}
+
+choice! {
+    /// Where the assistive wrench acts.
+    pub enum AssistPoint ("point") {
+        /// Under the shoulders (maximal assist).
+        UpperTrunk = "upper_trunk",
+        /// At the hands (moderate assist); needs a model with arms.
+        Hands = "hands",
+    }
+}
+
+/// Settings of the `ddp` method (seed 003): sit-to-stand as optimal feedback
+/// control, solved by control-limited DDP.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DdpSpec {
+    /// Movement time T (s).
+    #[serde(default = "default_horizon")]
+    pub horizon: f64,
+    /// Knot spacing Δt (s).
+    #[serde(default = "default_ddp_dt")]
+    pub dt: f64,
+    #[serde(default = "default_integrator")]
+    pub integrator: crate::problems::sts::Integrator,
+    /// Start pose (rad), one angle per joint; at rest.
+    pub q0: Vec<f64>,
+    /// The standing pose whose CoM is the target; upright (shank vertical, the rest
+    /// straight) if absent.
+    pub stand: Option<Vec<f64>>,
+    /// The CoM target (m), instead of `stand`.
+    pub com_target: Option<Vec<f64>>,
+    /// Weight preset of Table 2: `healthy`, `unassisted_elderly`, `assisted_elderly`.
+    #[serde(default = "default_weight_preset")]
+    pub weights: WeightPreset,
+    /// Overrides of single weights.
+    #[serde(default)]
+    pub weight: WeightOverrides,
+    #[serde(default = "default_smoothness")]
+    pub smoothness: crate::problems::sts::SmoothnessTerm,
+    /// Penalise the torque change at the first knot against gravity compensation
+    /// (`gravity_compensation`) or not (`free`).
+    #[serde(default = "default_first_torque")]
+    pub first_torque: FirstTorque,
+    /// ZMP window `[p_min, p_max]` (m); the base of support if absent.
+    pub zmp_window: Option<Vec<f64>>,
+    /// `anatomical` or `restricted_ankle` (maximal assist), or explicit limits below.
+    #[serde(default = "default_limits")]
+    pub joint_limits: JointLimits,
+    pub q_min: Option<Vec<f64>>,
+    pub q_max: Option<Vec<f64>>,
+    /// Symmetric joint-speed limit (rad/s).
+    #[serde(default = "default_speed_limit")]
+    pub speed_limit: f64,
+    /// Joint limits also as hard constraints (augmented Lagrangian). Default: on when
+    /// torque limits or assistance are given.
+    pub hard_limits: Option<bool>,
+    /// `|τ_j| ≤ torque_limits[j]` (N·m), per lumped joint (both legs together).
+    pub torque_limits: Option<Vec<f64>>,
+    /// Quadratic regularisation toward `stand`: running and terminal weights on `q`,
+    /// and a running weight on `τ`.
+    #[serde(default)]
+    pub regularise_q: f64,
+    #[serde(default)]
+    pub regularise_q_final: f64,
+    #[serde(default)]
+    pub regularise_tau: f64,
+    #[serde(default = "default_ddp_iterations")]
+    pub max_iterations: usize,
+    pub assist: Option<AssistSpec>,
+    pub handles: Option<HandleSpec>,
+    /// The user-listed `[[cost]]` terms replace the default cost of Table 2 instead
+    /// of adding to it.
+    #[serde(default)]
+    pub replace_default_cost: bool,
+}
+
+fn default_horizon() -> f64 {
+    1.5
+}
+fn default_ddp_dt() -> f64 {
+    0.01
+}
+fn default_integrator() -> crate::problems::sts::Integrator {
+    crate::problems::sts::Integrator::Euler
+}
+fn default_weight_preset() -> WeightPreset {
+    WeightPreset::Healthy
+}
+fn default_smoothness() -> crate::problems::sts::SmoothnessTerm {
+    crate::problems::sts::SmoothnessTerm::Acceleration
+}
+fn default_first_torque() -> FirstTorque {
+    FirstTorque::Free
+}
+fn default_limits() -> JointLimits {
+    JointLimits::Anatomical
+}
+fn default_speed_limit() -> f64 {
+    6.0
+}
+fn default_ddp_iterations() -> usize {
+    500
+}
+
+/// Single-weight overrides of the Table 2 preset.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WeightOverrides {
+    pub zmp: Option<f64>,
+    pub smoothness: Option<f64>,
+    pub torque_change: Option<f64>,
+    /// W4 for ankle, knee, hip (arm joints take the hip's).
+    pub effort: Option<Vec<f64>>,
+    pub limits: Option<f64>,
+    /// W_f1 / w and W_f2 / w, w the body weight (N).
+    pub final_com_per_newton: Option<f64>,
+    pub final_velocity_per_newton: Option<f64>,
+}
+
+/// The assistive wrench `(F_x, F_y, M_z)`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AssistSpec {
+    /// `upper_trunk` (maximal assist: under the shoulders) or `hands` (moderate assist).
+    pub at: AssistPoint,
+    /// Distance along the trunk from the hip (m), for `upper_trunk`; 0.7 of the trunk if absent.
+    pub trunk_distance: Option<f64>,
+    /// W6 (default diag(8, 8, 8)).
+    #[serde(default = "default_w6")]
+    pub weights: Vec<f64>,
+    /// Bounds on `(F_x, F_y, M_z)` (N, N, N·m); unbounded if absent.
+    pub lower: Option<Vec<f64>>,
+    pub upper: Option<Vec<f64>>,
+}
+
+fn default_w6() -> Vec<f64> {
+    vec![8.0, 8.0, 8.0]
+}
+
+/// The mobility-assistance robot's handle (seed 003, Sec. 4.2.1).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HandleSpec {
+    /// World position (m) of the handle with the robot arm stretched upright.
+    pub origin: Vec<f64>,
+    /// Link lengths of the robot's 2-DOF arm (m); 0.285 m each if absent.
+    pub link_lengths: Option<Vec<f64>>,
+    /// Keep the hands inside the robot's reachable handle box (a hard constraint); default true.
+    pub keep_in_workspace: Option<bool>,
+}
+
+pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
+    let sec = "ddp";
+    let n = human.model.nq;
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    if !human
+        .model
+        .bodies
+        .first()
+        .is_some_and(|b| b.joint == crate::model::JointType::Fixed)
+    {
+        return Err(cx.err(
+            "subject",
+            "preset",
+            "the ddp method needs a foot welded to the floor: `geravand2016_s1`, or segments `three_link_foot` or `six_body`",
+        ));
+    }
+    if !(pos(s.horizon) && s.horizon <= 60.0) {
+        return Err(cx.err(sec, "horizon", "must be between 0 and 60 s"));
+    }
+    if !(pos(s.dt) && s.dt <= s.horizon) {
+        return Err(cx.err(
+            sec,
+            "dt",
+            "must be a positive step no longer than the horizon",
+        ));
+    }
+    let knots = s.horizon / s.dt;
+    if (knots - knots.round()).abs() > 1e-6 * knots || knots.round() > 20000.0 {
+        return Err(cx.err(
+            sec,
+            "dt",
+            format!(
+                "must divide the horizon {} s into at most 20000 whole knots",
+                s.horizon
+            ),
+        ));
+    }
+    check_n(cx, sec, "q0", &s.q0, n, "one angle per joint")?;
+    if let Some(v) = &s.stand {
+        check_n(cx, sec, "stand", v, n, "one angle per joint")?;
+    }
+    if let Some(v) = &s.com_target {
+        check_n(cx, sec, "com_target", v, 2, "[x, y] in m")?;
+    }
+    for (key, v) in [("q_min", &s.q_min), ("q_max", &s.q_max)] {
+        if let Some(v) = v {
+            check_n(cx, sec, key, v, n, "one angle per joint")?;
+        }
+    }
+    if let (Some(lo), Some(hi)) = (&s.q_min, &s.q_max)
+        && let Some(j) = (0..n).find(|&j| !(lo[j] < hi[j]))
+    {
+        return Err(cx.err(
+            sec,
+            "q_min",
+            format!("joint {j}: q_min {} is not below q_max {}", lo[j], hi[j]),
+        ));
+    }
+    if let Some(v) = &s.zmp_window {
+        check_n(cx, sec, "zmp_window", v, 2, "[p_min, p_max] in m")?;
+        if !(v[0] < v[1]) {
+            return Err(cx.err(sec, "zmp_window", "p_min must be below p_max"));
+        }
+    }
+    if !pos(s.speed_limit) {
+        return Err(cx.err(sec, "speed_limit", "must be a positive speed (rad/s)"));
+    }
+    if let Some(t) = &s.torque_limits {
+        check_n(cx, sec, "torque_limits", t, n, "one limit per joint (N m)")?;
+        if t.iter().any(|v| !(*v >= 0.0)) {
+            return Err(cx.err(sec, "torque_limits", "limits must be >= 0 N m"));
+        }
+    }
+    for (key, v) in [
+        ("regularise_q", s.regularise_q),
+        ("regularise_q_final", s.regularise_q_final),
+        ("regularise_tau", s.regularise_tau),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(cx.err(sec, key, "must be >= 0"));
+        }
+    }
+    if s.max_iterations == 0 || s.max_iterations > 100_000 {
+        return Err(cx.err(sec, "max_iterations", "must be between 1 and 100000"));
+    }
+    check_weights(cx, &s.weight)?;
+    if let Some(a) = &s.assist {
+        check_assist(cx, a, human)?;
+    }
+    if let Some(h) = &s.handles {
+        check_handles(cx, h, s.assist.as_ref())?;
+    }
+    Ok(())
+}
+
+fn check_weights(cx: &Ctx, w: &WeightOverrides) -> Result<()> {
+    for (key, v) in [
+        ("zmp", w.zmp),
+        ("smoothness", w.smoothness),
+        ("torque_change", w.torque_change),
+        ("limits", w.limits),
+        ("final_com_per_newton", w.final_com_per_newton),
+        ("final_velocity_per_newton", w.final_velocity_per_newton),
+    ] {
+        if let Some(v) = v
+            && !(v.is_finite() && v >= 0.0)
+        {
+            return Err(cx.err("ddp.weight", key, "weights must be >= 0"));
+        }
+    }
+    if let Some(e) = &w.effort {
+        check_n(cx, "ddp.weight", "effort", e, 3, "W4 for ankle, knee, hip")?;
+    }
+    Ok(())
+}
+
+fn check_assist(cx: &Ctx, a: &AssistSpec, human: &Human) -> Result<()> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    let asec = "ddp.assist";
+    if a.at == AssistPoint::Hands && human.model.body("forearm").is_none() {
+        return Err(cx.err(
+            asec,
+            "at",
+            "`hands` needs a model with arms (segments `six_body`)",
+        ));
+    }
+    if let Some(d) = a.trunk_distance
+        && !pos(d)
+    {
+        return Err(cx.err(asec, "trunk_distance", "must be a positive distance (m)"));
+    }
+    check_n(cx, asec, "weights", &a.weights, 3, "W6 for Fx, Fy, Mz")?;
+    if a.weights.iter().any(|v| *v < 0.0) {
+        return Err(cx.err(asec, "weights", "must be >= 0"));
+    }
+    for (key, v) in [("lower", &a.lower), ("upper", &a.upper)] {
+        if let Some(v) = v
+            && (v.len() != 3 || v.iter().any(|x| x.is_nan()))
+        {
+            return Err(cx.err(
+                asec,
+                key,
+                "needs three numbers (inf allowed) for Fx, Fy, Mz",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn check_handles(cx: &Ctx, h: &HandleSpec, assist: Option<&AssistSpec>) -> Result<()> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    if assist.map(|a| a.at) != Some(AssistPoint::Hands) {
+        return Err(cx.err(
+            "ddp.handles",
+            "origin",
+            "robot handles need `[ddp.assist] at = \"hands\"`",
+        ));
+    }
+    check_n(cx, "ddp.handles", "origin", &h.origin, 2, "[x, y] in m")?;
+    if let Some(l) = &h.link_lengths {
+        check_n(cx, "ddp.handles", "link_lengths", l, 2, "two lengths (m)")?;
+        if l.iter().any(|v| !pos(*v)) {
+            return Err(cx.err("ddp.handles", "link_lengths", "must be positive"));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,182 @@
+//! `[device]`: seed 000's human holding an assistive device, B-spline
+//! transcription, SQP.
+
+use super::{Ctx, check_n};
+use crate::error::Result;
+use crate::model::human::Human;
+use serde::Deserialize;
+
+choice! {
+    /// The assistive device.
+    pub enum DeviceKind ("device") {
+        /// Device D: a rotary base and a telescopic shaft.
+        D = "d",
+        /// A handle on a vertical guide.
+        VerticalLift = "vertical_lift",
+    }
+}
+
+choice! {
+    /// How the vertical lift's guide holds the hand.
+    pub enum LiftGuide ("guide") {
+        /// θ₄ solved from the guide at every point.
+        Exact = "exact",
+        /// The guide imposed at the interior knots only; the hand drifts between them.
+        Knots = "knots",
+    }
+}
+
+/// Settings of the `device` method (seed 000): the human holding an assistive
+/// device, B-spline transcription, SQP.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DeviceSpec {
+    /// `d` (rotary base and telescopic shaft) or `vertical_lift`.
+    pub kind: DeviceKind,
+    /// Device D's base (m).
+    #[serde(default = "default_device_base")]
+    pub base: Vec<f64>,
+    /// The lift's guide: `exact` (θ₄ solved from it at every point) or `knots`
+    /// (imposed at the interior knots only; the hand drifts between them).
+    #[serde(default = "default_lift_guide")]
+    pub lift_guide: LiftGuide,
+    #[serde(default = "default_l_i")]
+    pub l_i: f64,
+    #[serde(default = "default_l_ii")]
+    pub l_ii: f64,
+    #[serde(default = "default_m_i")]
+    pub m_i: f64,
+    #[serde(default = "default_m_ii")]
+    pub m_ii: f64,
+    /// Movement time T (s).
+    #[serde(default = "default_device_duration")]
+    pub duration: f64,
+    /// Control points per angle and per wrench component (cubic).
+    #[serde(default = "default_control_points")]
+    pub control_points: usize,
+    /// Evaluation points of the objective and the path constraints.
+    #[serde(default = "default_grid_points")]
+    pub grid_points: usize,
+    /// Absolute angles θ₁…θ₄ (rad) sitting and standing; θ₅ = π (forearm horizontal).
+    pub sit: Vec<f64>,
+    pub stand: Vec<f64>,
+    /// Seat height (m): the hip stays at or above it; the sitting hip less 1 cm if absent.
+    pub seat_height: Option<f64>,
+    #[serde(default = "default_wrench_regularisation")]
+    pub wrench_regularisation: f64,
+    /// Injured knee: |F_x|, |F_y| of the knee reaction bounded (N).
+    pub knee_bound: Option<f64>,
+    /// Starts of the SQP (the plain guess and perturbed ones); the best is kept.
+    #[serde(default = "default_starts")]
+    pub starts: usize,
+    #[serde(default = "default_sqp_iterations")]
+    pub max_iterations: usize,
+}
+
+fn default_device_base() -> Vec<f64> {
+    vec![-1.2, 0.0]
+}
+fn default_lift_guide() -> LiftGuide {
+    LiftGuide::Exact
+}
+fn default_l_i() -> f64 {
+    0.85
+}
+fn default_l_ii() -> f64 {
+    0.8
+}
+fn default_m_i() -> f64 {
+    12.0
+}
+fn default_m_ii() -> f64 {
+    6.0
+}
+fn default_device_duration() -> f64 {
+    4.0
+}
+fn default_control_points() -> usize {
+    8
+}
+fn default_grid_points() -> usize {
+    41
+}
+fn default_wrench_regularisation() -> f64 {
+    1e-5
+}
+fn default_starts() -> usize {
+    4
+}
+fn default_sqp_iterations() -> usize {
+    300
+}
+
+pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
+    let sec = "device";
+    let b = &human.model.bodies;
+    let chain = b.len() == 5
+        && b.iter().enumerate().all(|(i, x)| {
+            x.joint == crate::model::JointType::Revolute && x.parent == i.checked_sub(1)
+        });
+    if !chain {
+        return Err(cx.err("subject", "preset", "the device method needs the five-link chain hinged at the ankle: `rakshit2017` or segments `five_link`"));
+    }
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    check_n(cx, sec, "base", &s.base, 2, "[x, y] in m")?;
+    for (k, v) in [
+        ("l_i", s.l_i),
+        ("l_ii", s.l_ii),
+        ("m_i", s.m_i),
+        ("m_ii", s.m_ii),
+        ("duration", s.duration),
+    ] {
+        if !pos(v) {
+            return Err(cx.err(sec, k, "must be > 0"));
+        }
+    }
+    if s.control_points < 7 || s.control_points > 60 {
+        return Err(cx.err(
+            sec,
+            "control_points",
+            "between 7 and 60 (six hold the end poses at rest)",
+        ));
+    }
+    if s.grid_points < 2 || s.grid_points > 2000 {
+        return Err(cx.err(sec, "grid_points", "between 2 and 2000"));
+    }
+    check_n(
+        cx,
+        sec,
+        "sit",
+        &s.sit,
+        4,
+        "absolute angles of shank, thigh, trunk, upper arm (rad)",
+    )?;
+    check_n(
+        cx,
+        sec,
+        "stand",
+        &s.stand,
+        4,
+        "absolute angles of shank, thigh, trunk, upper arm (rad)",
+    )?;
+    if let Some(h) = s.seat_height
+        && !h.is_finite()
+    {
+        return Err(cx.err(sec, "seat_height", "must be a finite height (m)"));
+    }
+    if !(s.wrench_regularisation.is_finite() && s.wrench_regularisation >= 0.0) {
+        return Err(cx.err(sec, "wrench_regularisation", "must be >= 0"));
+    }
+    if let Some(k) = s.knee_bound
+        && !pos(k)
+    {
+        return Err(cx.err(sec, "knee_bound", "must be a positive force (N)"));
+    }
+    if s.starts == 0 || s.starts > 50 {
+        return Err(cx.err(sec, "starts", "between 1 and 50"));
+    }
+    if s.max_iterations == 0 || s.max_iterations > 100_000 {
+        return Err(cx.err(sec, "max_iterations", "between 1 and 100000"));
+    }
+    Ok(())
+}

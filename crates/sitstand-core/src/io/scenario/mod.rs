@@ -1,0 +1,438 @@
+//! The scenario format: one TOML file describes the subject, the model, the method
+//! and its settings, and the outputs. See `docs/scenario.md` for every field.
+//!
+//! Errors name the file, the line and the field: `examples/x.toml:7: subject.mass: must be > 0 kg`.
+//!
+//! Every choice among names (the method, weight presets, integrators, closure kinds,
+//! device kinds…) is an enum, read once here: an unknown name is an error at load,
+//! and the pipelines match on the enums.
+
+/// A choice among fixed names, read from a TOML string and written back as it.
+/// `$noun` names the choice in the error for an unknown name:
+/// `unknown preset `athlete` (known: healthy, …)`.
+macro_rules! choice {
+    (
+        $(#[$meta:meta])*
+        pub enum $name:ident ($noun:literal) {
+            $( $(#[$vmeta:meta])* $variant:ident = $text:literal, )+
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum $name {
+            $( $(#[$vmeta])* $variant, )+
+        }
+
+        impl $name {
+            /// Every name, in the order of the documentation.
+            pub const NAMES: &'static [&'static str] = &[$($text),+];
+
+            /// The name as written in a scenario file.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $( Self::$variant => $text, )+
+                }
+            }
+
+            /// The choice a name stands for.
+            pub fn from_name(s: &str) -> Option<Self> {
+                match s {
+                    $( $text => Some(Self::$variant), )+
+                    _ => None,
+                }
+            }
+        }
+
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl serde::Serialize for $name {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+                s.serialize_str(self.name())
+            }
+        }
+
+        impl<'de> serde::Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+                let s = String::deserialize(d)?;
+                Self::from_name(&s).ok_or_else(|| {
+                    serde::de::Error::custom(format!(
+                        "unknown {} `{s}` (known: {})",
+                        $noun,
+                        Self::NAMES.join(", ")
+                    ))
+                })
+            }
+        }
+    };
+}
+
+mod ddp;
+mod device;
+mod orthosis;
+mod output;
+mod simulate;
+mod standing3d;
+mod subject;
+
+pub use ddp::{
+    AssistPoint, AssistSpec, DdpSpec, FirstTorque, HandleSpec, JointLimits, WeightOverrides,
+    WeightPreset,
+};
+pub use device::{DeviceKind, DeviceSpec, LiftGuide};
+pub use orthosis::{AllocationSpec, HalfWidths, LcCenter, LqrSpec, MonteCarloSpec, OrthosisSpec};
+pub use output::OutputSpec;
+pub use simulate::{ControllerSpec, SimulateSpec};
+pub use standing3d::{ClosureKind, Standing3dSpec, Standing3dWeights};
+
+use crate::error::{Error, Result};
+use crate::model::human::Human;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+choice! {
+    /// The methods `sitstand run` knows, by name (the `method` key).
+    pub enum MethodName ("method") {
+        Simulate = "simulate",
+        Orthosis = "orthosis",
+        Ddp = "ddp",
+        Device = "device",
+        Standing3d = "standing3d",
+    }
+}
+
+/// The methods `sitstand run` knows.
+pub const METHODS: [&str; 5] = ["simulate", "orthosis", "ddp", "device", "standing3d"];
+
+/// Weight presets of seed 003, Table 2.
+pub const DDP_WEIGHT_PRESETS: [&str; 3] = ["healthy", "unassisted_elderly", "assisted_elderly"];
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    name: Option<String>,
+    description: Option<String>,
+    method: MethodName,
+    subject: subject::RawSubject,
+    simulate: Option<SimulateSpec>,
+    orthosis: Option<OrthosisSpec>,
+    ddp: Option<DdpSpec>,
+    device: Option<DeviceSpec>,
+    standing3d: Option<Standing3dSpec>,
+    #[serde(default)]
+    output: OutputSpec,
+    #[serde(default)]
+    cost: Vec<toml::Spanned<toml::Table>>,
+}
+
+/// The method of a scenario with its settings: the `method` key and its table.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Method {
+    Simulate(SimulateSpec),
+    Orthosis(OrthosisSpec),
+    Ddp(DdpSpec),
+    Device(DeviceSpec),
+    Standing3d(Standing3dSpec),
+}
+
+impl Method {
+    /// The method's name, as in `method = "…"` and `summary.json`.
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
+    }
+
+    pub fn kind(&self) -> MethodName {
+        match self {
+            Method::Simulate(_) => MethodName::Simulate,
+            Method::Orthosis(_) => MethodName::Orthosis,
+            Method::Ddp(_) => MethodName::Ddp,
+            Method::Device(_) => MethodName::Device,
+            Method::Standing3d(_) => MethodName::Standing3d,
+        }
+    }
+}
+
+/// One `[[cost]]` table as written: the terms are read by the cost-term library,
+/// which reports its errors as `file:line: cost[i].field: …` with this line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CostEntry {
+    pub table: toml::Table,
+    /// Line (1-based) of the entry's `[[cost]]` header (or of the inline table).
+    pub line: usize,
+}
+
+/// A parsed and validated scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    pub path: PathBuf,
+    pub name: String,
+    pub description: Option<String>,
+    pub method: Method,
+    pub human: Human,
+    pub output: OutputSpec,
+    /// User-listed cost terms (`[[cost]]`, `ddp` only), not yet interpreted.
+    pub cost: Vec<CostEntry>,
+}
+
+impl Scenario {
+    pub fn simulate(&self) -> Option<&SimulateSpec> {
+        match &self.method {
+            Method::Simulate(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    pub fn orthosis(&self) -> Option<&OrthosisSpec> {
+        match &self.method {
+            Method::Orthosis(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    pub fn ddp(&self) -> Option<&DdpSpec> {
+        match &self.method {
+            Method::Ddp(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    pub fn device(&self) -> Option<&DeviceSpec> {
+        match &self.method {
+            Method::Device(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    pub fn standing3d(&self) -> Option<&Standing3dSpec> {
+        match &self.method {
+            Method::Standing3d(s) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// Line (1-based) of `key = ...` inside `[section]` ("" for the top level).
+pub fn locate(src: &str, section: &str, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    for (i, line) in src.lines().enumerate() {
+        let t = line.trim();
+        if let Some(h) = t.strip_prefix('[') {
+            current = h.trim_end_matches(']').trim().to_string();
+            if current == section && key.is_empty() {
+                return Some(i + 1);
+            }
+            continue;
+        }
+        if current == section
+            && let Some(rest) = t.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// Line (1-based) of byte `offset` in `src`.
+fn line_at(src: &str, offset: usize) -> usize {
+    src.as_bytes()[..offset.min(src.len())]
+        .iter()
+        .filter(|b| **b == b'\n')
+        .count()
+        + 1
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+    src: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
+        let field = if section.is_empty() {
+            key.to_string()
+        } else {
+            format!("{section}.{key}")
+        };
+        let line = locate(self.src, section, key).or_else(|| locate(self.src, section, ""));
+        let place = match line {
+            Some(l) => format!("{}:{l}: {field}", self.file),
+            None => format!("{}: {field}", self.file),
+        };
+        Error::input(place, msg)
+    }
+
+    fn finite(&self, section: &str, key: &str, v: &[f64]) -> Result<()> {
+        match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(self.err(section, key, format!("element {i} is not a finite number"))),
+            None => Ok(()),
+        }
+    }
+
+    /// A TOML or serde error as `file:line: field: message`.
+    fn toml_err(&self, e: &toml::de::Error) -> Error {
+        let line = e.span().map(|s| line_at(self.src, s.start));
+        let msg = e.message().trim().replace('\n', " ");
+        // toml keeps the path of the failing key private, but writes it as the last
+        // line `in `a.b`` when it has no input to quote
+        let mut bare = e.clone();
+        bare.set_input(None);
+        let text = bare.to_string();
+        let field = text
+            .trim_end()
+            .lines()
+            .last()
+            .and_then(|l| l.strip_prefix("in `"))
+            .and_then(|l| l.strip_suffix('`'))
+            .filter(|_| text.trim_end().lines().count() > 1);
+        let place = match (line, field) {
+            (Some(l), Some(f)) => format!("{}:{l}: {f}", self.file),
+            (Some(l), None) => format!("{}:{l}", self.file),
+            (None, Some(f)) => format!("{}: {f}", self.file),
+            (None, None) => self.file.to_string(),
+        };
+        Error::input(place, msg)
+    }
+}
+
+fn check_n(cx: &Ctx, section: &str, key: &str, v: &[f64], n: usize, what: &str) -> Result<()> {
+    if v.len() != n {
+        return Err(cx.err(
+            section,
+            key,
+            format!("has {} values, needs {n} ({what})", v.len()),
+        ));
+    }
+    cx.finite(section, key, v)
+}
+
+impl Scenario {
+    pub fn load(path: &Path) -> Result<Scenario> {
+        let src = crate::io::read_text(path)?;
+        Self::parse(&src, path)
+    }
+
+    pub fn parse(src: &str, path: &Path) -> Result<Scenario> {
+        let file = path.display().to_string();
+        let cx = Ctx { file: &file, src };
+        let raw: RawScenario = toml::from_str(src).map_err(|e| cx.toml_err(&e))?;
+        let human = subject::build(&cx, &raw.subject)?;
+        let method = method(&cx, &raw, &human)?;
+        output::check(&cx, &raw.output)?;
+        let cost = cost_entries(&cx, &raw.cost, &method)?;
+        let name = raw.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scenario".into())
+        });
+        Ok(Scenario {
+            path: path.to_path_buf(),
+            name,
+            description: raw.description,
+            method,
+            human,
+            output: raw.output,
+            cost,
+        })
+    }
+}
+
+/// The method's table, checked against the subject's model.
+fn method(cx: &Ctx, raw: &RawScenario, human: &Human) -> Result<Method> {
+    fn needs<T: Clone>(cx: &Ctx, table: &Option<T>, name: &str, article: &str) -> Result<T> {
+        table.clone().ok_or_else(|| {
+            cx.err(
+                "",
+                name,
+                format!("method `{name}` needs {article} [{name}] table"),
+            )
+        })
+    }
+    Ok(match raw.method {
+        MethodName::Simulate => {
+            let s = needs(cx, &raw.simulate, "simulate", "a")?;
+            simulate::check(cx, &s, human.model.nq)?;
+            Method::Simulate(s)
+        }
+        MethodName::Orthosis => {
+            let s = needs(cx, &raw.orthosis, "orthosis", "an")?;
+            orthosis::check(cx, &s, human)?;
+            Method::Orthosis(s)
+        }
+        MethodName::Ddp => {
+            let s = needs(cx, &raw.ddp, "ddp", "a")?;
+            ddp::check(cx, &s, human)?;
+            Method::Ddp(s)
+        }
+        MethodName::Device => {
+            let s = needs(cx, &raw.device, "device", "a")?;
+            device::check(cx, &s, human)?;
+            Method::Device(s)
+        }
+        MethodName::Standing3d => {
+            let s = needs(cx, &raw.standing3d, "standing3d", "a")?;
+            standing3d::check(cx, &s)?;
+            Method::Standing3d(s)
+        }
+    })
+}
+
+/// The `[[cost]]` entries with their lines; only the `ddp` method takes them.
+fn cost_entries(
+    cx: &Ctx,
+    raw: &[toml::Spanned<toml::Table>],
+    method: &Method,
+) -> Result<Vec<CostEntry>> {
+    let entries: Vec<CostEntry> = raw
+        .iter()
+        .map(|t| CostEntry {
+            table: t.get_ref().clone(),
+            line: line_at(cx.src, t.span().start),
+        })
+        .collect();
+    if let Some(first) = entries.first()
+        && !matches!(method, Method::Ddp(_))
+    {
+        return Err(Error::input(
+            format!("{}:{}: cost", cx.file, first.line),
+            format!(
+                "[[cost]] terms are for the ddp method only (this scenario's method is `{}`)",
+                method.name()
+            ),
+        ));
+    }
+    Ok(entries)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_names_are_the_choice_names() {
+        assert_eq!(MethodName::NAMES, METHODS);
+        assert_eq!(WeightPreset::NAMES, DDP_WEIGHT_PRESETS);
+    }
+
+    #[test]
+    fn cost_entries_keep_their_lines() {
+        let src = "method = \"ddp\"\n[subject]\npreset = \"geravand2016_s1\"\n[ddp]\nq0 = [1.6, -1.6, 1.5]\nreplace_default_cost = true\n\n[[cost]]\nterm = \"effort\"\nweight = 2.0\n\n# the second\n[[cost]]\nterm = \"zmp\"\n";
+        let sc = Scenario::parse(src, Path::new("c.toml")).unwrap();
+        assert_eq!(sc.cost.len(), 2);
+        assert_eq!(sc.cost[0].line, 8);
+        assert_eq!(sc.cost[1].line, 13);
+        assert_eq!(sc.cost[1].table["term"].as_str(), Some("zmp"));
+        assert!(sc.ddp().unwrap().replace_default_cost);
+        let sim = "method = \"simulate\"\n[subject]\nmass = 70.0\nheight = 1.75\nsex = \"male\"\n[simulate]\nduration = 0.1\ndt = 0.001\nq0 = [1.6, -1.5, 1.4]\n[simulate.controller]\nkind = \"passive\"\n[[cost]]\nterm = \"effort\"\n";
+        let e = Scenario::parse(sim, Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("s.toml:12: cost") && e.contains("ddp method only"),
+            "{e}"
+        );
+    }
+}

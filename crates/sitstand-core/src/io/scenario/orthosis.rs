@@ -1,0 +1,245 @@
+//! `[orthosis]`: seed 002's powered orthosis, a reference planned in centre-of-mass
+//! space tracked by feedback linearisation.
+
+use super::{Ctx, check_n};
+use crate::error::Result;
+use crate::model::human::Human;
+use crate::model::presets::ThreeLinkParams;
+use serde::Deserialize;
+
+/// Settings of the `orthosis` method (seed 002): a rest-to-rest reference planned in
+/// centre-of-mass space, tracked by feedback linearisation with LQR gains and
+/// QP control allocation, on a plant that may differ from the controller's model.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OrthosisSpec {
+    /// Movement time t_f of the reference (s).
+    pub tf: f64,
+    /// Simulated time (s), at least t_f; after t_f the reference rests at its end. Default t_f.
+    pub duration: Option<f64>,
+    /// Integrator step (s): RK4.
+    pub dt: f64,
+    /// Start pose θ(0) = [θ₁, θ₂, θ₃] (rad); z(0) follows by forward kinematics.
+    pub q0: Vec<f64>,
+    /// End point z(t_f) = [θ₂, x_CoM, y_CoM] (rad, m, m).
+    pub z_final: Vec<f64>,
+    /// Time law of the reference: `cubic` (the report's) or `quintic`.
+    #[serde(default)]
+    pub profile: crate::planning::com_space::Profile,
+    /// Controller sample period (s), a multiple of `dt`, input held in between
+    /// (zero-order hold). Absent: the controller runs at every integrator stage.
+    pub control_dt: Option<f64>,
+    /// A run "ends near the final pose" when every |θ_i(end) − θ̄_i(t_f)| is below this (rad).
+    #[serde(default = "default_final_tolerance")]
+    pub final_tolerance: f64,
+    #[serde(default)]
+    pub lqr: LqrSpec,
+    #[serde(default)]
+    pub allocation: AllocationSpec,
+    /// Monte Carlo over the model parameters; absent: the nominal run only.
+    pub monte_carlo: Option<MonteCarloSpec>,
+}
+
+fn default_final_tolerance() -> f64 {
+    0.05
+}
+
+/// LQR weights `Q = q I₆`, `R = r I₃` on the error double integrator.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LqrSpec {
+    pub q: f64,
+    pub r: f64,
+}
+
+impl Default for LqrSpec {
+    fn default() -> Self {
+        LqrSpec { q: 1.0, r: 0.01 }
+    }
+}
+
+/// `min ½‖W ξ‖²` subject to `A_τ ξ = b`, `lb ≤ ξ ≤ ub`, for `ξ = [τ₁, τ₂, F_x, F_y]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AllocationSpec {
+    /// Diagonal of W.
+    pub weights: Vec<f64>,
+    /// Lower bounds; `-inf` for none.
+    pub lower: Vec<f64>,
+    /// Upper bounds; `inf` for none.
+    pub upper: Vec<f64>,
+}
+
+impl Default for AllocationSpec {
+    fn default() -> Self {
+        AllocationSpec {
+            weights: vec![1.0, 1.0, 10.0, 1.0],
+            lower: vec![f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0],
+            upper: vec![f64::INFINITY; 4],
+        }
+    }
+}
+
+/// Where the sampled centre-of-mass distances l_ci are centred.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LcCenter {
+    /// `l_ci = l_i/2 ± δ` with the run's sampled `l_i` (Table 1's "l_i/2 ± 0.01").
+    #[default]
+    SampledHalfLength,
+    /// `l_ci = nominal l_ci ± δ`, independent of the sampled length.
+    Nominal,
+}
+
+/// Latin hypercube Monte Carlo over the 12 parameters (m_i, I_i, l_i, l_ci).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MonteCarloSpec {
+    #[serde(default = "default_runs")]
+    pub runs: usize,
+    pub seed: u64,
+    #[serde(default)]
+    pub lc_center: LcCenter,
+    /// Half-widths of the uniform ranges; Table 1's ± values if absent.
+    pub half_widths: Option<HalfWidths>,
+}
+
+fn default_runs() -> usize {
+    200
+}
+
+/// ± half-widths per link: masses (kg), inertias (kg m²), lengths (m), CoM distances (m).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HalfWidths {
+    pub m: Vec<f64>,
+    pub i: Vec<f64>,
+    pub l: Vec<f64>,
+    pub lc: Vec<f64>,
+}
+
+/// The orthosis's settings, and a subject that is seed 002's three-link chain.
+pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
+    if let Err(e) = ThreeLinkParams::from_model(&human.model) {
+        let msg = e.to_string();
+        return Err(cx.err(
+            "subject",
+            "preset",
+            msg.trim_start_matches("model: ").to_string(),
+        ));
+    }
+    let sec = "orthosis";
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    if !(pos(s.tf) && s.tf <= 600.0) {
+        return Err(cx.err(sec, "tf", "must be between 0 and 600 s"));
+    }
+    let duration = s.duration.unwrap_or(s.tf);
+    if !(duration.is_finite() && duration >= s.tf && duration <= 600.0) {
+        return Err(cx.err(
+            sec,
+            "duration",
+            format!("must be at least tf = {} s (and at most 600 s)", s.tf),
+        ));
+    }
+    if !(pos(s.dt) && s.dt <= s.tf) {
+        return Err(cx.err(sec, "dt", "must be a positive step no longer than tf"));
+    }
+    if duration / s.dt > 1e8 {
+        return Err(cx.err(sec, "dt", "more than 1e8 steps: choose a larger step"));
+    }
+    let whole = |x: f64| (x - x.round()).abs() <= 1e-9 * x.abs().max(1.0);
+    if !whole(duration / s.dt) {
+        return Err(cx.err(
+            sec,
+            "dt",
+            format!("must divide the duration {duration} s into whole steps"),
+        ));
+    }
+    if let Some(c) = s.control_dt
+        && !(pos(c) && c >= s.dt && whole(c / s.dt))
+    {
+        return Err(cx.err(
+            sec,
+            "control_dt",
+            format!("must be a whole multiple of dt = {} s", s.dt),
+        ));
+    }
+    check_n(cx, sec, "q0", &s.q0, 3, "the three joint angles")?;
+    check_n(cx, sec, "z_final", &s.z_final, 3, "[theta2, x_com, y_com]")?;
+    if !pos(s.final_tolerance) {
+        return Err(cx.err(sec, "final_tolerance", "must be a positive angle (rad)"));
+    }
+    check_lqr_and_allocation(cx, s)?;
+    if let Some(mc) = &s.monte_carlo {
+        check_monte_carlo(cx, mc)?;
+    }
+    Ok(())
+}
+
+fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    let l = "orthosis.lqr";
+    if !pos(s.lqr.q) {
+        return Err(cx.err(l, "q", "must be > 0"));
+    }
+    if !pos(s.lqr.r) {
+        return Err(cx.err(l, "r", "must be > 0"));
+    }
+    let a = "orthosis.allocation";
+    let al = &s.allocation;
+    check_n(
+        cx,
+        a,
+        "weights",
+        &al.weights,
+        4,
+        "weights of [tau1, tau2, fx, fy]",
+    )?;
+    if al.weights.iter().any(|w| !(*w > 0.0)) {
+        return Err(cx.err(a, "weights", "must all be > 0"));
+    }
+    for (key, v) in [("lower", &al.lower), ("upper", &al.upper)] {
+        if v.len() != 4 {
+            return Err(cx.err(
+                a,
+                key,
+                format!("has {} values, needs 4 (for [tau1, tau2, fx, fy])", v.len()),
+            ));
+        }
+        if let Some(i) = v.iter().position(|x| x.is_nan()) {
+            return Err(cx.err(
+                a,
+                key,
+                format!("element {i} is NaN (use inf or -inf for no bound)"),
+            ));
+        }
+    }
+    if let Some(i) = (0..4).find(|&i| !(al.lower[i] <= al.upper[i])) {
+        return Err(cx.err(
+            a,
+            "lower",
+            format!(
+                "element {i}: lower bound {} exceeds upper bound {}",
+                al.lower[i], al.upper[i]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_monte_carlo(cx: &Ctx, mc: &MonteCarloSpec) -> Result<()> {
+    let m = "orthosis.monte_carlo";
+    if mc.runs > 100_000 {
+        return Err(cx.err(m, "runs", "at most 100000 runs"));
+    }
+    if let Some(h) = &mc.half_widths {
+        let h_sec = "orthosis.monte_carlo.half_widths";
+        for (key, v) in [("m", &h.m), ("i", &h.i), ("l", &h.l), ("lc", &h.lc)] {
+            check_n(cx, h_sec, key, v, 3, "one half-width per link")?;
+            if v.iter().any(|x| *x < 0.0) {
+                return Err(cx.err(h_sec, key, "half-widths must be >= 0"));
+            }
+        }
+    }
+    Ok(())
+}

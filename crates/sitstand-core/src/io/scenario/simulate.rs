@@ -1,0 +1,76 @@
+//! `[simulate]`: forward dynamics under a torque law.
+
+use super::Ctx;
+use crate::error::Result;
+use serde::Deserialize;
+
+/// Settings of the `simulate` method: forward dynamics under a torque law.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateSpec {
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Integrator step (s); RK4.
+    pub dt: f64,
+    /// Initial joint angles (rad).
+    pub q0: Vec<f64>,
+    /// Initial joint velocities (rad/s); zero if absent.
+    pub v0: Option<Vec<f64>>,
+    pub controller: ControllerSpec,
+}
+
+/// A joint torque law.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ControllerSpec {
+    /// No joint torque: the body falls.
+    Passive,
+    /// `τ = g(q) + Kp (q* − q) − Kd q̇`: gravity compensation plus PD to a target pose.
+    GravityPd {
+        target: Vec<f64>,
+        kp: Vec<f64>,
+        kd: Vec<f64>,
+    },
+}
+
+fn check_len(cx: &Ctx, section: &str, key: &str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(cx.err(
+            section,
+            key,
+            format!("has {} values, the model has {n} joints", v.len()),
+        ));
+    }
+    cx.finite(section, key, v)
+}
+
+pub(super) fn check(cx: &Ctx, s: &SimulateSpec, nq: usize) -> Result<()> {
+    let sec = "simulate";
+    if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= 600.0) {
+        return Err(cx.err(sec, "duration", "must be between 0 and 600 s"));
+    }
+    if !(s.dt.is_finite() && s.dt > 0.0 && s.dt <= s.duration) {
+        return Err(cx.err(
+            sec,
+            "dt",
+            "must be a positive step no longer than the duration",
+        ));
+    }
+    if s.duration / s.dt > 1e8 {
+        return Err(cx.err(sec, "dt", "more than 1e8 steps: choose a larger step"));
+    }
+    check_len(cx, sec, "q0", &s.q0, nq)?;
+    if let Some(v0) = &s.v0 {
+        check_len(cx, sec, "v0", v0, nq)?;
+    }
+    if let ControllerSpec::GravityPd { target, kp, kd } = &s.controller {
+        let c = "simulate.controller";
+        check_len(cx, c, "target", target, nq)?;
+        check_len(cx, c, "kp", kp, nq)?;
+        check_len(cx, c, "kd", kd, nq)?;
+        if kp.iter().chain(kd).any(|g| *g < 0.0) {
+            return Err(cx.err(c, "kp", "gains must be >= 0"));
+        }
+    }
+    Ok(())
+}

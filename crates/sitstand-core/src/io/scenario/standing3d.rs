@@ -1,0 +1,199 @@
+//! `[standing3d]`: seed 001's 3D standing-up of intact subjects and trans-femoral
+//! amputees.
+
+use super::{Ctx, check_n};
+use crate::error::Result;
+use serde::Deserialize;
+
+choice! {
+    /// How the closed chain (both feet on the ground) is held.
+    pub enum ClosureKind ("closure") {
+        /// Seed 001's transcription: c(q) = 0 at the collocation points.
+        Collocation = "collocation",
+        /// Three coordinates solved from the closure at every instant.
+        Exact = "exact",
+    }
+}
+
+choice! {
+    /// Table 2's weights by name.
+    pub enum Standing3dWeights ("preset") {
+        Intact = "intact",
+        AmputeeA1 = "amputee_a1",
+        AmputeeA2 = "amputee_a2",
+        AmputeeA3 = "amputee_a3",
+        AmputeeA4 = "amputee_a4",
+        AmputeeA5 = "amputee_a5",
+    }
+}
+
+impl Standing3dWeights {
+    /// An amputee's weights: the left leg carries a passive prosthesis.
+    pub fn is_amputee(self) -> bool {
+        self != Standing3dWeights::Intact
+    }
+}
+
+/// Settings of the `standing3d` method (seed 001, intact subjects and amputees): the
+/// 3D five-segment chain built from the subject's mass and height (male, as in
+/// seed 001); the `[subject]` table is not used for the model.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Standing3dSpec {
+    pub mass: f64,
+    pub height: f64,
+    #[serde(default = "default_3d_duration")]
+    pub duration: f64,
+    #[serde(default = "default_3d_ctrl")]
+    pub control_points: usize,
+    #[serde(default = "default_3d_grid")]
+    pub grid_points: usize,
+    /// Points where the closure c(q) = 0 is imposed; `grid_points` if absent.
+    pub collocation_points: Option<usize>,
+    /// `collocation` (seed 001's, the default) or `exact` (three coordinates
+    /// solved from the closure at every instant).
+    #[serde(default = "default_3d_closure")]
+    pub closure: ClosureKind,
+    /// Sitting and standing poses (rad, the eleven coordinates); plausible defaults if absent.
+    pub q0: Option<Vec<f64>>,
+    pub qf: Option<Vec<f64>>,
+    #[serde(default = "default_3d_iterations")]
+    pub max_iterations: usize,
+    /// Table 2's weights by name: `intact` (the default) or `amputee_a1` …
+    /// `amputee_a5`, which also give the left leg a passive prosthesis.
+    #[serde(default = "default_3d_weights")]
+    pub weights: Standing3dWeights,
+    /// Amputees: the share of the weight carried at the ankles that the prosthesis
+    /// bears at both ends (0.4 if neither this nor the forces are given).
+    pub prosthesis_share: Option<f64>,
+    /// Amputees, instead of the share: the force along the prosthetic shank
+    /// (compression, N) at the start and at the end.
+    pub prosthesis_axial_force: Option<Vec<f64>>,
+    /// Amputees: the force along the prosthetic knee axis (N, positive pointing
+    /// laterally) at the start and at the end; zero if absent.
+    pub prosthesis_lateral_force: Option<Vec<f64>>,
+}
+
+fn default_3d_closure() -> ClosureKind {
+    ClosureKind::Collocation
+}
+fn default_3d_weights() -> Standing3dWeights {
+    Standing3dWeights::Intact
+}
+
+fn default_3d_duration() -> f64 {
+    1.6
+}
+fn default_3d_ctrl() -> usize {
+    8
+}
+fn default_3d_grid() -> usize {
+    21
+}
+fn default_3d_iterations() -> usize {
+    200
+}
+
+pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
+    let sec = "standing3d";
+    if !(s.mass.is_finite() && s.mass > 0.0) {
+        return Err(cx.err(sec, "mass", "must be a positive number of kg"));
+    }
+    if !(s.height.is_finite() && (0.5..=2.6).contains(&s.height)) {
+        return Err(cx.err(sec, "height", "must be between 0.5 and 2.6 m"));
+    }
+    if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= 20.0) {
+        return Err(cx.err(sec, "duration", "must be between 0 and 20 s"));
+    }
+    if s.control_points < 7 || s.control_points > 30 {
+        return Err(cx.err(
+            sec,
+            "control_points",
+            "between 7 and 30 (four hold the end poses at rest)",
+        ));
+    }
+    if s.grid_points < 3 || s.grid_points > 400 {
+        return Err(cx.err(sec, "grid_points", "between 3 and 400"));
+    }
+    if let Some(c) = s.collocation_points
+        && !(3..=400).contains(&c)
+    {
+        return Err(cx.err(sec, "collocation_points", "between 3 and 400"));
+    }
+    for (k, v) in [("q0", &s.q0), ("qf", &s.qf)] {
+        if let Some(v) = v {
+            check_n(cx, sec, k, v, 11, "the eleven coordinates (rad)")?;
+        }
+    }
+    if s.max_iterations == 0 || s.max_iterations > 100_000 {
+        return Err(cx.err(sec, "max_iterations", "between 1 and 100000"));
+    }
+    check_prosthesis(cx, s)
+}
+
+/// The prosthesis's loads: amputees only, a share or forces, not both.
+fn check_prosthesis(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
+    let sec = "standing3d";
+    let amputee = s.weights.is_amputee();
+    for (k, given) in [
+        ("prosthesis_share", s.prosthesis_share.is_some()),
+        ("prosthesis_axial_force", s.prosthesis_axial_force.is_some()),
+        (
+            "prosthesis_lateral_force",
+            s.prosthesis_lateral_force.is_some(),
+        ),
+    ] {
+        if given && !amputee {
+            return Err(cx.err(
+                sec,
+                k,
+                "only for amputee weights (`weights = \"amputee_a…\"`)",
+            ));
+        }
+    }
+    if let Some(v) = s.prosthesis_share
+        && !(v.is_finite() && (0.0..=1.0).contains(&v))
+    {
+        return Err(cx.err(sec, "prosthesis_share", "must be between 0 and 1"));
+    }
+    if s.prosthesis_share.is_some() && s.prosthesis_axial_force.is_some() {
+        return Err(cx.err(
+            sec,
+            "prosthesis_axial_force",
+            "give prosthesis_share or prosthesis_axial_force, not both",
+        ));
+    }
+    for (k, v) in [
+        ("prosthesis_axial_force", &s.prosthesis_axial_force),
+        ("prosthesis_lateral_force", &s.prosthesis_lateral_force),
+    ] {
+        if let Some(v) = v {
+            check_n(cx, sec, k, v, 2, "[start, end] (N)")?;
+        }
+    }
+    if let Some(v) = &s.prosthesis_axial_force
+        && v.iter().any(|f| *f < 0.0)
+    {
+        return Err(cx.err(
+            sec,
+            "prosthesis_axial_force",
+            "must not be negative: the ground pushes on the foot, it cannot pull",
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_weight_name_has_a_table2_row() {
+        for name in Standing3dWeights::NAMES {
+            assert!(
+                crate::problems::standing3d::table2(name).is_some(),
+                "{name}"
+            );
+        }
+    }
+}

@@ -1,0 +1,63 @@
+//! `[subject]`: who rises, a named preset or a body built from mass, height and sex.
+
+use super::Ctx;
+use crate::error::Result;
+use crate::model::anthropometry::Sex;
+use crate::model::human::{self, Human, SegmentSet};
+use crate::model::presets;
+use serde::Deserialize;
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSubject {
+    preset: Option<String>,
+    mass: Option<f64>,
+    height: Option<f64>,
+    sex: Option<Sex>,
+    segments: Option<SegmentSet>,
+}
+
+/// The human model the `[subject]` table describes.
+pub(super) fn build(cx: &Ctx, s: &RawSubject) -> Result<Human> {
+    if let Some(p) = &s.preset {
+        if s.mass.is_some() || s.height.is_some() || s.sex.is_some() || s.segments.is_some() {
+            return Err(cx.err(
+                "subject",
+                "preset",
+                "give either a preset or mass/height/sex/segments, not both",
+            ));
+        }
+        return presets::by_name(p).map_err(|e| {
+            cx.err(
+                "subject",
+                "preset",
+                e.to_string().trim_start_matches("model: ").to_string(),
+            )
+        });
+    }
+    let mass = s
+        .mass
+        .ok_or_else(|| cx.err("subject", "mass", "missing (or give `preset`)"))?;
+    let height = s
+        .height
+        .ok_or_else(|| cx.err("subject", "height", "missing (or give `preset`)"))?;
+    if !(mass.is_finite() && mass > 0.0) {
+        return Err(cx.err(
+            "subject",
+            "mass",
+            format!("must be a positive number of kg, got {mass}"),
+        ));
+    }
+    if !(height.is_finite() && (0.5..=2.6).contains(&height)) {
+        return Err(cx.err(
+            "subject",
+            "height",
+            format!("must be between 0.5 and 2.6 m, got {height}"),
+        ));
+    }
+    let sex = s
+        .sex
+        .ok_or_else(|| cx.err("subject", "sex", "missing: `male` or `female`"))?;
+    let set = s.segments.unwrap_or(SegmentSet::ThreeLink);
+    human::build(mass, height, sex, set).map_err(|e| cx.err("subject", "mass", e.to_string()))
+}
