@@ -498,7 +498,7 @@ fn ddp_and_device_bad_input_gives_one_clear_line() {
         "weights = \"amputee_a5\"",
         "weights = \"amputee_a9\"",
     );
-    assert_clean_error(&o, "standing3d.weights: unknown `amputee_a9`");
+    assert_clean_error(&o, "standing3d.weights: unknown preset `amputee_a9`");
     let o = variant(
         "standing3d_intact",
         "grid_points = 21",
@@ -525,7 +525,84 @@ fn ddp_and_device_bad_input_gives_one_clear_line() {
         "closure = \"exact\"",
         "closure = \"approximate\"",
     );
-    assert_clean_error(&o, "standing3d.closure: unknown `approximate`");
+    assert_clean_error(
+        &o,
+        "standing3d.closure: unknown closure `approximate` (known: collocation, exact)",
+    );
+    assert!(
+        !d.join("o").join("summary.json").exists(),
+        "no output after bad input"
+    );
+}
+
+/// Every choice among names is read once at load: an unknown one names the file,
+/// the line, the field and the known names; `[[cost]]` is for the ddp method only.
+#[test]
+fn unknown_choices_name_file_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let variant = |name: &str, from: &str, to: &str| {
+        let src = std::fs::read_to_string(root().join(format!("examples/{name}.toml"))).unwrap();
+        assert!(src.contains(from), "{from}");
+        let p = d.join(format!("{name}.toml"));
+        std::fs::write(&p, src.replace(from, to)).unwrap();
+        bin()
+            .arg("run")
+            .arg(&p)
+            .arg("--out")
+            .arg(d.join("o"))
+            .arg("-q")
+            .output()
+            .unwrap()
+    };
+    let o = variant(
+        "ddp_healthy",
+        "first_torque = \"free\"",
+        "first_torque = \"sometimes\"",
+    );
+    assert_clean_error(
+        &o,
+        "ddp_healthy.toml:20: ddp.first_torque: unknown rule `sometimes` (known: free, gravity_compensation)",
+    );
+    let o = variant(
+        "ddp_healthy",
+        "joint_limits = \"anatomical\"",
+        "joint_limits = \"loose\"",
+    );
+    assert_clean_error(
+        &o,
+        "ddp_healthy.toml:21: ddp.joint_limits: unknown limits `loose`",
+    );
+    // the enums that were serde's own gain the field too
+    let o = variant(
+        "ddp_healthy",
+        "integrator = \"euler\"",
+        "integrator = \"leapfrog\"",
+    );
+    assert_clean_error(
+        &o,
+        "ddp_healthy.toml:14: ddp.integrator: unknown variant `leapfrog`",
+    );
+    let o = variant("ddp_moderate_assist_a", "at = \"hands\"", "at = \"feet\"");
+    assert_clean_error(
+        &o,
+        "ddp_moderate_assist_a.toml:30: ddp.assist.at: unknown point `feet` (known: upper_trunk, hands)",
+    );
+    let o = variant(
+        "vertical_lift",
+        "kind = \"vertical_lift\"",
+        "kind = \"vertical_lift\"\nlift_guide = \"rails\"",
+    );
+    assert_clean_error(
+        &o,
+        "vertical_lift.toml:15: device.lift_guide: unknown guide `rails` (known: exact, knots)",
+    );
+    let o = variant(
+        "vertical_lift",
+        "[device]",
+        "[[cost]]\nterm = \"effort\"\n\n[device]",
+    );
+    assert_clean_error(&o, "cost: [[cost]] terms are for the ddp method only");
     assert!(
         !d.join("o").join("summary.json").exists(),
         "no output after bad input"
