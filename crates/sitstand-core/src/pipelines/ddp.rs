@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{AssistPoint, DdpSpec, FirstTorque, JointLimits, Scenario, WeightPreset};
 use crate::model::Model;
+use crate::ocp::{CostTerm, Stage, parse_cost_term};
 use crate::problems::sts::{Assist, StsProblem, Workspace};
 use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
 use serde_json::{Map, Value, json};
@@ -84,6 +85,21 @@ fn trunk_body(model: &Model) -> Option<usize> {
     ["trunk", "head_trunk", "hat"]
         .iter()
         .find_map(|n| model.body(n))
+}
+
+/// The scenario's `[[cost]]` terms, built from the library on its model; errors
+/// say `file:line: cost[i]: key: what`.
+fn user_terms(scenario: &Scenario) -> Result<Vec<(Stage, CostTerm)>> {
+    let file = scenario.path.display();
+    scenario
+        .cost
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            parse_cost_term(&e.table, &scenario.human.model)
+                .map_err(|msg| Error::input(format!("{file}:{}: cost[{i}]", e.line), msg))
+        })
+        .collect()
 }
 
 pub fn setup(scenario: &Scenario) -> Result<Setup> {
@@ -216,8 +232,8 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         workspace: None,
         assist,
         min_vertical_force: 0.05 * w_body,
-        extra_terms: vec![],
-        replace_default_cost: false,
+        extra_terms: user_terms(scenario)?,
+        replace_default_cost: spec.replace_default_cost,
         cost: Default::default(),
     };
     // the hands stay where the robot's handles can go (the paper's reachable box,
