@@ -36,8 +36,8 @@ use image::ImageEncoder;
 
 const SIZE: (u32, u32) = (720, 380);
 
-/// DejaVu Sans (Bitstream Vera licence, assets/fonts/DejaVuSans.LICENSE), for PNG text.
-static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
+/// DejaVu Sans (Bitstream Vera licence, `assets/fonts/DejaVuSans.LICENSE` in this crate), for PNG text.
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
