@@ -1,7 +1,32 @@
-//! Minimal CSV for numeric tables: one header line of column names, then rows of
-//! numbers separated by commas. Lines starting with `#` are comments.
+//! CSV for numeric tables: one header line of column names, then rows of numbers
+//! separated by commas. Lines starting with `#` are comments. Parsing goes through
+//! the `csv` crate (quoted fields, a byte-order mark); OpenSim storage files
+//! (`.mot`, `.sto`) are read by [`read_motion`].
 
 use crate::error::{Error, Result};
+use std::path::Path;
+
+/// Read a motion or a trajectory: an OpenSim storage file (`.mot`, `.sto`, or any
+/// file with an `endheader` line; angles per its `inDegrees`, OpenSim coordinate
+/// names turned into sitstand's `q_<joint>`, see [`crate::report::read_storage`])
+/// or a CSV file.
+pub fn read_motion(path: &Path) -> Result<Table> {
+    let text = super::read_text(path)?;
+    let origin = path.display().to_string();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let storage = matches!(ext.as_deref(), Some("mot" | "sto"))
+        || text
+            .lines()
+            .take(50)
+            .any(|l| l.trim().eq_ignore_ascii_case("endheader"));
+    if storage {
+        crate::report::read_storage(&text, &origin)
+    } else {
+        Table::parse(&text, &origin)
+    }
+}
 
 /// A numeric table read from or written to CSV.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,49 +54,87 @@ impl Table {
     }
 
     /// Parse CSV text; `origin` names the file in errors. Every value must be a finite number.
+    ///
+    /// Read with the `csv` crate: a UTF-8 byte-order mark is skipped, fields may be
+    /// quoted (`"time"`), spaces around fields are trimmed, and blank lines and lines
+    /// starting with `#` are skipped. Errors give the line and the column.
     pub fn parse(text: &str, origin: &str) -> Result<Table> {
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-        let (_, header) = lines.next().ok_or_else(|| {
-            Error::input(origin, "empty file: expected a header line of column names")
-        })?;
-        let columns: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
-        if let Some(dup) = columns
-            .iter()
-            .enumerate()
-            .find(|(i, c)| columns[..*i].contains(c))
-        {
-            return Err(Error::input(
-                format!("{origin}:1"),
-                format!("duplicate column `{}`", dup.1),
-            ));
-        }
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut reader = ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(::csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(text.as_bytes());
+        let mut header: Option<Vec<String>> = None;
         let mut rows = Vec::new();
-        for (ln, line) in lines {
-            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            if fields.len() != columns.len() {
+        let mut record = ::csv::StringRecord::new();
+        loop {
+            let more = reader.read_record(&mut record).map_err(|e| {
+                let line = e.position().map(|p| p.line()).unwrap_or(0);
+                let what = match e.kind() {
+                    ::csv::ErrorKind::Utf8 { .. } => "invalid UTF-8".to_string(),
+                    _ => e.to_string(),
+                };
+                Error::input(format!("{origin}:{line}"), what)
+            })?;
+            if !more {
+                break;
+            }
+            let line = record.position().map(|p| p.line()).unwrap_or(0);
+            // a line of spaces only (or only commas) is as blank as an empty one
+            if record.iter().all(str::is_empty) {
+                continue;
+            }
+            // comment lines indented by spaces
+            if record.get(0).is_some_and(|f| f.starts_with('#')) && header.is_none() {
+                continue;
+            }
+            let Some(columns) = &header else {
+                let columns: Vec<String> = record.iter().map(str::to_string).collect();
+                if let Some((k, dup)) = columns
+                    .iter()
+                    .enumerate()
+                    .find(|(i, c)| columns[..*i].contains(c))
+                {
+                    return Err(Error::input(
+                        format!("{origin}:{line}"),
+                        format!("duplicate column `{dup}` (column {})", k + 1),
+                    ));
+                }
+                if let Some(k) = columns.iter().position(String::is_empty) {
+                    return Err(Error::input(
+                        format!("{origin}:{line}"),
+                        format!("column {} has no name", k + 1),
+                    ));
+                }
+                header = Some(columns);
+                continue;
+            };
+            if record.get(0).is_some_and(|f| f.starts_with('#')) {
+                continue;
+            }
+            if record.len() != columns.len() {
                 return Err(Error::input(
-                    format!("{origin}:{}", ln + 1),
+                    format!("{origin}:{line}"),
                     format!(
                         "{} values, the header has {} columns",
-                        fields.len(),
+                        record.len(),
                         columns.len()
                     ),
                 ));
             }
-            let mut row = Vec::with_capacity(fields.len());
-            for (f, c) in fields.iter().zip(&columns) {
+            let mut row = Vec::with_capacity(record.len());
+            for (f, c) in record.iter().zip(columns) {
                 let v: f64 = f.parse().map_err(|_| {
                     Error::input(
-                        format!("{origin}:{}", ln + 1),
+                        format!("{origin}:{line}"),
                         format!("column `{c}`: `{f}` is not a number"),
                     )
                 })?;
                 if !v.is_finite() {
                     return Err(Error::input(
-                        format!("{origin}:{}", ln + 1),
+                        format!("{origin}:{line}"),
                         format!("column `{c}`: `{f}` is not a finite number"),
                     ));
                 }
@@ -79,6 +142,9 @@ impl Table {
             }
             rows.push(row);
         }
+        let columns = header.ok_or_else(|| {
+            Error::input(origin, "empty file: expected a header line of column names")
+        })?;
         Ok(Table { columns, rows })
     }
 
