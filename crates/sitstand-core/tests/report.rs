@@ -149,9 +149,20 @@ fn opensim_files_read_back() {
     assert_eq!(get("inDegrees"), "yes");
     assert_eq!(get("nRows").parse::<usize>().unwrap(), rows.len());
     assert_eq!(get("nColumns").parse::<usize>().unwrap(), labels.len());
-    assert_eq!(labels, ["time", "ankle", "knee", "hip"]);
+    // OpenSim's coordinates: the ankle 0 with the shank upright, the others as sitstand's
+    assert_eq!(
+        labels,
+        ["time", "ankle_angle_r", "knee_angle_r", "hip_flexion_r"]
+    );
     assert_eq!(rows.len(), traj.rows.len());
-    for (j, joint) in ["ankle", "knee", "hip"].iter().enumerate() {
+    for (j, (joint, offset)) in [
+        ("ankle", -std::f64::consts::FRAC_PI_2),
+        ("knee", 0.0),
+        ("hip", 0.0),
+    ]
+    .iter()
+    .enumerate()
+    {
         let c = traj
             .columns
             .iter()
@@ -159,13 +170,33 @@ fn opensim_files_read_back() {
             .unwrap();
         for (r, t) in rows.iter().zip(&traj.rows) {
             assert!((r[0] - t[0]).abs() < 1e-9);
-            assert!((r[j + 1].to_radians() - t[c]).abs() < 1e-9 * (1.0 + t[c].abs()));
+            assert!((r[j + 1].to_radians() - (t[c] + offset)).abs() < 1e-9 * (1.0 + t[c].abs()));
         }
+    }
+    // read back through the storage reader: sitstand's names and radians again
+    let back = sitstand_core::io::csv::read_motion(&dir.path().join("motion.mot")).unwrap();
+    assert_eq!(back.columns, ["time", "q_ankle", "q_knee", "q_hip"]);
+    for (b, t) in back.rows.iter().zip(&traj.rows) {
+        for (k, joint) in ["ankle", "knee", "hip"].iter().enumerate() {
+            let c = traj.column_index(&format!("q_{joint}")).unwrap();
+            assert!((b[k + 1] - t[c]).abs() < 1e-9, "{joint}");
+        }
+    }
+    let osim = std::fs::read_to_string(dir.path().join("model.osim")).unwrap();
+    for name in [
+        "ankle_angle_r",
+        "knee_angle_r",
+        "hip_flexion_r",
+        "<Body name=\"tibia\">",
+    ] {
+        assert!(osim.contains(name), "model.osim lacks {name}");
     }
     let (header, labels, rows) =
         read_storage(&std::fs::read_to_string(dir.path().join("forces.sto")).unwrap());
     assert!(header.iter().any(|(k, v)| k == "inDegrees" && v == "no"));
-    assert!(labels.contains(&"tau_hip".to_string()) && labels.contains(&"f_y".to_string()));
+    assert!(
+        labels.contains(&"hip_flexion_r_moment".to_string()) && labels.contains(&"f_y".to_string())
+    );
     assert_eq!(rows.len(), traj.rows.len());
 }
 

@@ -6,9 +6,9 @@
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sitstand_core::io::csv::Table;
+use sitstand_core::io::csv::read_motion;
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::io::{read_text, write_atomic};
+use sitstand_core::io::write_atomic;
 use sitstand_core::model::human::Human;
 use sitstand_core::model::presets;
 use sitstand_core::pipelines;
@@ -28,7 +28,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario and write summary.json, trajectory.csv, model.json and timing.json
+    /// Run a scenario and write summary.json, trajectory.csv, model.json, model.osim and timing.json
     /// (and ensemble.csv for a Monte Carlo study, gains.csv for DDP).
     Run {
         /// Scenario file (TOML, see docs/scenario.md).
@@ -53,7 +53,9 @@ enum Command {
         /// Preset name or scenario file.
         #[arg(long)]
         model: String,
-        /// CSV with `time` and `q_<joint>` columns (rad); optional `qd_<joint>`, `qdd_<joint>`.
+        /// CSV with `time` and `q_<joint>` columns (rad), optional `qd_<joint>`, `qdd_<joint>`;
+        /// or an OpenSim `.mot`/`.sto` with `time` and the OpenSim coordinates
+        /// (`knee_angle_r`, degrees or radians per `inDegrees`, docs/models.md).
         #[arg(long)]
         motion: PathBuf,
         /// Output CSV.
@@ -71,10 +73,10 @@ enum Command {
     },
     /// Validation error e_v (seed 003) of simulated signals against recorded ones.
     Compare {
-        /// Recorded CSV with a `time` column.
+        /// Recorded CSV (or OpenSim .mot/.sto) with a `time` column.
         #[arg(long)]
         recorded: PathBuf,
-        /// Simulated CSV with a `time` column covering the recording (e.g. a trajectory.csv).
+        /// Simulated CSV (or .mot/.sto) with a `time` column covering the recording (e.g. a trajectory.csv).
         #[arg(long)]
         simulated: PathBuf,
         /// Columns to compare, comma-separated [default: every shared column].
@@ -227,7 +229,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
         Command::Id { model, motion, out } => {
             let h = load_human(&model)?;
             let origin = motion.display().to_string();
-            let table = Table::parse(&read_text(&motion)?, &origin)?;
+            let table = read_motion(&motion)?;
             let result = pipelines::inverse_dynamics::inverse_dynamics(&h, &table, &origin)?;
             write_atomic(&out, result.to_csv().as_bytes())?;
             eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
@@ -256,11 +258,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             columns,
             json,
         } => {
-            let load = |p: &Path| -> Result<Table, sitstand_core::Error> {
-                let origin = p.display().to_string();
-                Table::parse(&read_text(p)?, &origin)
-            };
-            let (rec, sim) = (load(&recorded)?, load(&simulated)?);
+            let (rec, sim) = (read_motion(&recorded)?, read_motion(&simulated)?);
             let ev = sitstand_core::analysis::compare_tables(
                 &rec,
                 &recorded.display().to_string(),

@@ -131,9 +131,9 @@ pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result
     }
 }
 
-/// Write `model.json`, `trajectory.csv` (only for a successful run; a failed one
-/// writes `trajectory.failed.csv` so it is never mistaken for an answer), the extra
-/// tables, `timing.json` and, last, `summary.json`. Every file is written atomically.
+/// Write `model.json`, `model.osim` (planar models), `trajectory.csv` (only for a
+/// successful run; a failed one writes `trajectory.failed.csv` so it is never
+/// mistaken for an answer), the extra tables, `timing.json` and, last, `summary.json`. Every file is written atomically.
 pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let (good, bad) = (
@@ -150,6 +150,7 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
         "report.html",
         "motion.mot",
         "forces.sto",
+        "model.osim",
     ]
     .map(|f| dir.join(f));
     for stale in others.iter().chain([&good, &bad]) {
@@ -161,6 +162,9 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
     model_json["foot"] = crate::report::foot_to_json(&scenario.human.foot);
     let model = serde_json::to_string_pretty(&model_json).expect("model JSON");
     write_atomic(&dir.join("model.json"), model.as_bytes())?;
+    if scenario.method != "standing3d" {
+        write_atomic(&dir.join("model.osim"), model_osim(scenario).as_bytes())?;
+    }
     let ok = result.summary.status.is_success();
     if let Some(t) = &result.trajectory {
         write_atomic(if ok { &good } else { &bad }, t.to_csv().as_bytes())?;
@@ -202,6 +206,21 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
     }
     let summary = serde_json::to_string_pretty(&result.summary).expect("summary JSON");
     write_atomic(&dir.join("summary.json"), summary.as_bytes())
+}
+
+/// `model.osim` of a planar scenario's human (docs/models.md), with the chair of a
+/// device scenario that gives its seat height.
+pub fn model_osim(scenario: &Scenario) -> String {
+    let chair = scenario
+        .device
+        .as_ref()
+        .and_then(|d| d.seat_height)
+        .map(|height| crate::report::Chair {
+            // the seat under the thigh, behind the knee
+            x: 0.3,
+            height: height + scenario.human.foot.ankle_height,
+        });
+    crate::report::model_osim(&scenario.human, chair)
 }
 
 /// Write `report.html` and `plots/<id>.svg` for one or several runs into `dir`.

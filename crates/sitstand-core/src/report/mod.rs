@@ -1,6 +1,6 @@
 //! Results people can look at: a self-contained `report.html` (animated stick
 //! figure, snapshots, plots, summary), the same plots as SVG files, and OpenSim
-//! motion and force files.
+//! model, motion and force files.
 //!
 //! A report is built from [`RunView`]s, each one run's summary, model, trajectory
 //! and (for Monte Carlo) ensemble, either in memory after a run or read back from a
@@ -8,10 +8,14 @@
 
 mod html;
 mod opensim;
+mod osim;
 mod plots;
 
 pub use html::html;
-pub use opensim::{forces_sto, motion_mot};
+pub use opensim::{
+    COORDINATES, forces_sto, motion_mot, osim_coordinate, read_storage, sitstand_joint,
+};
+pub use osim::{Chair, model_osim};
 pub use plots::{Plot, plots};
 
 use crate::dynamics::{self, Data};
