@@ -574,3 +574,81 @@ fn an_unreachable_3d_pose_ends_with_a_clear_status() {
     let msg = run("qf = [3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]");
     assert!(msg.contains("joint bounds exclude an end pose"), "{msg}");
 }
+
+/// `sitstand id` on a run's own `motion.mot` (OpenSim names, degrees) gives the
+/// torques of `sitstand id` on its `trajectory.csv`; a CSV with a byte-order mark and
+/// quoted names reads as a plain one; a `.mot` with a bad number names its line.
+#[test]
+fn id_reads_opensim_motion_files_and_awkward_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ex = root().join("examples/pd_rise.toml");
+    let o = bin()
+        .arg("run")
+        .arg(&ex)
+        .arg("--out")
+        .arg(d.join("run"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.join("run/model.osim").exists());
+    let id = |motion: &Path, out: &str| {
+        let o = bin()
+            .args(["id", "--model", "narvaez2017", "--motion"])
+            .arg(motion)
+            .arg("--out")
+            .arg(d.join(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = std::fs::read_to_string(d.join(out)).unwrap();
+        sitstand_core::io::csv::Table::parse(&text, out).unwrap()
+    };
+    // the angles alone, as the .mot has them (the trajectory's qd_ columns would be used as given)
+    let traj = sitstand_core::io::csv::read_motion(&d.join("run/trajectory.csv")).unwrap();
+    let keep: Vec<usize> = (0..traj.columns.len())
+        .filter(|&k| k == 0 || traj.columns[k].starts_with("q_"))
+        .collect();
+    let angles = sitstand_core::io::csv::Table {
+        columns: keep.iter().map(|&k| traj.columns[k].clone()).collect(),
+        rows: traj
+            .rows
+            .iter()
+            .map(|r| keep.iter().map(|&k| r[k]).collect())
+            .collect(),
+    };
+    std::fs::write(d.join("angles.csv"), angles.to_csv()).unwrap();
+    let from_mot = id(&d.join("run/motion.mot"), "mot.csv");
+    let from_csv = id(&d.join("angles.csv"), "csv.csv");
+    assert_eq!(from_mot.columns, from_csv.columns);
+    for (a, b) in from_mot.rows.iter().zip(&from_csv.rows) {
+        for (x, y) in a.iter().zip(b) {
+            // the .mot holds 11 significant digits of degrees, differentiated twice
+            assert!((x - y).abs() < 1e-4 * (1.0 + y.abs()), "{x} vs {y}");
+        }
+    }
+    // a byte-order mark and quoted column names
+    let plain = std::fs::read_to_string(d.join("angles.csv")).unwrap();
+    let (header, rest) = plain.split_once('\n').unwrap();
+    let quoted: Vec<String> = header.split(',').map(|c| format!("\"{c}\"")).collect();
+    let awkward = d.join("awkward.csv");
+    std::fs::write(&awkward, format!("\u{feff}{}\n{rest}", quoted.join(","))).unwrap();
+    assert_eq!(id(&awkward, "awkward_out.csv"), from_csv);
+    // a bad number in a .mot: its line
+    let mot = std::fs::read_to_string(d.join("run/motion.mot")).unwrap();
+    let lines: Vec<&str> = mot.lines().collect();
+    let at = lines.iter().position(|l| *l == "endheader").unwrap() + 3;
+    let mut bad = lines.clone();
+    let broken = lines[at].replacen('\t', "\tx", 1);
+    bad[at] = &broken;
+    std::fs::write(d.join("bad.mot"), bad.join("\n")).unwrap();
+    let o = bin()
+        .args(["id", "--model", "narvaez2017", "--motion"])
+        .arg(d.join("bad.mot"))
+        .arg("--out")
+        .arg(d.join("o.csv"))
+        .output()
+        .unwrap();
+    assert_clean_error(&o, &format!("bad.mot:{}: column `ankle_angle_r`", at + 1));
+}
