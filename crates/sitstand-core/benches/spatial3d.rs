@@ -1,10 +1,11 @@
-//! 3D RNEA and mass matrix of seed 001's 11-DOF five-segment chain, f64 and dual.
+//! 3D RNEA, CRBA mass matrix and forward dynamics of seed 001's 11-DOF
+//! five-segment chain, f64 and dual.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use num_dual::Dual64;
+use sitstand_core::dynamics::spatial3d::{Data3, crba, forward_dynamics, mass_matrix, rnea};
 use sitstand_core::model::anthropometry::Sex;
 use sitstand_core::model::human3d::five_segment;
-use sitstand_core::spatial3d::{Data3, mass_matrix, rnea};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
@@ -15,10 +16,19 @@ fn benches(c: &mut Criterion) {
     let a: Vec<f64> = (0..11).map(|k| 0.2 * k as f64 - 1.0).collect();
     let mut d = Data3::<f64>::new(m);
     c.bench_function("spatial3d/rnea_11dof_f64", |b| {
-        b.iter(|| rnea(m, &mut d, black_box(&q), &v, &a, &[]).to_vec())
+        b.iter(|| rnea(m, &mut d, black_box(&q), &v, &a).to_vec())
     });
     c.bench_function("spatial3d/mass_matrix_11dof_f64", |b| {
-        b.iter(|| mass_matrix(m, &mut d, black_box(&q)))
+        b.iter(|| mass_matrix(m, &mut d, black_box(&q))[0])
+    });
+    // the composite-rigid-body algorithm itself (mass_matrix is its alias), and
+    // forward dynamics through it
+    c.bench_function("spatial3d/crba_11dof_f64", |b| {
+        b.iter(|| crba(m, &mut d, black_box(&q))[0])
+    });
+    let tau: Vec<f64> = (0..11).map(|k| 5.0 - k as f64).collect();
+    c.bench_function("spatial3d/forward_dynamics_11dof_f64", |b| {
+        b.iter(|| forward_dynamics(m, &mut d, black_box(&q), &v, &tau, &[]).unwrap()[0])
     });
     let mut dd = Data3::<Dual64>::new(m);
     let qd: Vec<Dual64> = q
@@ -35,7 +45,10 @@ fn benches(c: &mut Criterion) {
     let vd: Vec<Dual64> = v.iter().map(|x| Dual64::from(*x)).collect();
     let ad: Vec<Dual64> = a.iter().map(|x| Dual64::from(*x)).collect();
     c.bench_function("spatial3d/rnea_11dof_dual", |b| {
-        b.iter(|| rnea(m, &mut dd, black_box(&qd), &vd, &ad, &[]).to_vec())
+        b.iter(|| rnea(m, &mut dd, black_box(&qd), &vd, &ad).to_vec())
+    });
+    c.bench_function("spatial3d/crba_11dof_dual", |b| {
+        b.iter(|| crba(m, &mut dd, black_box(&qd))[0])
     });
 }
 

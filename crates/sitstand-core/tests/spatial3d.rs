@@ -5,11 +5,11 @@
 mod common;
 use common::*;
 use num_dual::Dual64;
-use sitstand_core::dynamics::{self, Data};
-use sitstand_core::model::presets::NARVAEZ_2017;
-use sitstand_core::spatial3d::{
+use sitstand_core::dynamics::spatial3d::{
     Body3, Data3, Joint3, Model3, kinetic_energy, mass_matrix, point_position, rnea,
 };
+use sitstand_core::dynamics::{self, Data};
+use sitstand_core::model::presets::NARVAEZ_2017;
 
 const I3: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -50,10 +50,10 @@ fn planar_motion_equals_the_planar_core() {
             vec(&mut r, 3, -3.0, 3.0),
             vec(&mut r, 3, -5.0, 5.0),
         );
-        let t3 = rnea(&m3, &mut d3, &q, &v, &a, &[]).to_vec();
+        let t3 = rnea(&m3, &mut d3, &q, &v, &a).to_vec();
         let t2 = dynamics::rnea(&m2, &mut d2, &q, &v, &a).to_vec();
         assert_close(&t3, &t2, 1e-10, "tau");
-        let mm3 = mass_matrix(&m3, &mut d3, &q);
+        let mm3 = mass_matrix(&m3, &mut d3, &q).to_vec();
         let mm2 = dynamics::crba(&m2, &mut d2, &q).to_vec();
         assert_close(&mm3, &mm2, 1e-10, "M");
     }
@@ -132,8 +132,8 @@ fn free_3d_motion_conserves_energy_and_the_mass_matrix_is_spd() {
     assert_eq!(n, 4);
     let mut d = Data3::new(&m);
     let fd = |d: &mut Data3<f64>, q: &[f64], v: &[f64]| -> Vec<f64> {
-        let h = rnea(&m, d, q, v, &vec![0.0; n], &[]).to_vec();
-        let mut mm = mass_matrix(&m, d, q);
+        let h = rnea(&m, d, q, v, &vec![0.0; n]).to_vec();
+        let mut mm = mass_matrix(&m, d, q).to_vec();
         let mut rhs: Vec<f64> = h.iter().map(|x| -x).collect();
         assert!(sitstand_core::dynamics::linalg::lu_solve(
             &mut mm, n, &mut rhs, 1e-14
@@ -143,7 +143,7 @@ fn free_3d_motion_conserves_energy_and_the_mass_matrix_is_spd() {
     let mut q = vec![0.3, -0.2, 0.5, -0.8];
     let mut v = vec![0.5, 1.0, -0.7, 0.4];
     let energy = |d: &mut Data3<f64>, q: &[f64], v: &[f64]| {
-        rnea(&m, d, q, v, &vec![0.0; n], &[]);
+        rnea(&m, d, q, v, &vec![0.0; n]);
         kinetic_energy(&m, d) + potential(&m, d)
     };
     let e0 = energy(&mut d, &q, &v);
@@ -179,7 +179,7 @@ fn free_3d_motion_conserves_energy_and_the_mass_matrix_is_spd() {
     let mut r = rng(52);
     for _ in 0..20 {
         let (q, v) = (vec(&mut r, n, -2.0, 2.0), vec(&mut r, n, -2.0, 2.0));
-        let mm = mass_matrix(&m, &mut d, &q);
+        let mm = mass_matrix(&m, &mut d, &q).to_vec();
         for i in 0..n {
             for j in 0..n {
                 assert!((mm[i * n + j] - mm[j * n + i]).abs() < 1e-12);
@@ -189,7 +189,7 @@ fn free_3d_motion_conserves_energy_and_the_mass_matrix_is_spd() {
         assert!(sitstand_core::dynamics::linalg::cholesky_in_place(
             &mut c, n
         ));
-        rnea(&m, &mut d, &q, &v, &vec![0.0; n], &[]);
+        rnea(&m, &mut d, &q, &v, &vec![0.0; n]);
         let ke = kinetic_energy(&m, &d);
         let quad: f64 = (0..n)
             .map(|i| (0..n).map(|j| v[i] * mm[i * n + j] * v[j]).sum::<f64>())
@@ -223,13 +223,13 @@ fn dual_number_derivatives_match_finite_differences() {
                 .collect();
             let vd: Vec<Dual64> = v.iter().map(|x| Dual64::from(*x)).collect();
             let ad: Vec<Dual64> = a.iter().map(|x| Dual64::from(*x)).collect();
-            let t = rnea(&m, &mut dd, &qd, &vd, &ad, &[]).to_vec();
+            let t = rnea(&m, &mut dd, &qd, &vd, &ad).to_vec();
             let h = 1e-6;
             let (mut qp, mut qm) = (q.clone(), q.clone());
             qp[j] += h;
             qm[j] -= h;
-            let tp = rnea(&m, &mut df, &qp, &v, &a, &[]).to_vec();
-            let tm = rnea(&m, &mut df, &qm, &v, &a, &[]).to_vec();
+            let tp = rnea(&m, &mut df, &qp, &v, &a).to_vec();
+            let tm = rnea(&m, &mut df, &qm, &v, &a).to_vec();
             for i in 0..n {
                 let fd = (tp[i] - tm[i]) / (2.0 * h);
                 assert!(
@@ -262,7 +262,9 @@ fn dual_number_derivatives_match_finite_differences() {
 
 #[test]
 fn frame_jacobian_and_forward_dynamics() {
-    use sitstand_core::spatial3d::{Wrench3, forward_dynamics, forward_kinematics, frame_jacobian};
+    use sitstand_core::dynamics::spatial3d::{
+        Wrench3, forward_dynamics, forward_kinematics, frame_jacobian, rnea_with_fext,
+    };
     let m = leg();
     let n = m.nq;
     let mut d = Data3::<f64>::new(&m);
@@ -293,7 +295,7 @@ fn frame_jacobian_and_forward_dynamics() {
             }
         }
         // the angular rows times q̇ are the body's angular velocity from RNEA
-        rnea(&m, &mut d, &q, &v, &vec![0.0; n], &[]);
+        rnea(&m, &mut d, &q, &v, &vec![0.0; n]);
         for rr in 0..3 {
             let w: f64 = (0..n).map(|k| j[rr * n + k] * v[k]).sum();
             assert!((w - d.v[3].top[rr]).abs() < 1e-12);
@@ -306,11 +308,13 @@ fn frame_jacobian_and_forward_dynamics() {
             force: [5.0, -30.0, 2.0],
             moment: [0.5, 0.0, -1.0],
         };
-        let qdd = forward_dynamics(&m, &mut d, &q, &v, &tau, &[f]).unwrap();
-        let back = rnea(&m, &mut d, &q, &v, &qdd, &[f]).to_vec();
+        let qdd = forward_dynamics(&m, &mut d, &q, &v, &tau, &[f])
+            .unwrap()
+            .to_vec();
+        let back = rnea_with_fext(&m, &mut d, &q, &v, &qdd, &[f]).to_vec();
         assert_close(&back, &tau, 1e-10, "ID(FD(τ))");
         // and the external wrench enters as Jᵀ f
-        let t0 = rnea(&m, &mut d, &q, &v, &qdd, &[]).to_vec();
+        let t0 = rnea(&m, &mut d, &q, &v, &qdd).to_vec();
         forward_kinematics(&m, &mut d, &q);
         frame_jacobian(&m, &d, 3, pt, &mut j);
         for k in 0..n {
@@ -322,11 +326,148 @@ fn frame_jacobian_and_forward_dynamics() {
     }
 }
 
-#[test]
-fn the_five_segment_chain_stands_symmetric() {
+/// The mass matrix as it was computed before the CRBA: unit accelerations through
+/// RNEA on a copy of the model without gravity, at rest (`nq` inverse dynamics).
+fn mass_matrix_by_rnea(m: &Model3, q: &[f64]) -> Vec<f64> {
+    let n = m.nq;
+    let mut m0 = m.clone();
+    m0.gravity = [0.0; 3];
+    let mut d = Data3::new(&m0);
+    let mut out = vec![0.0; n * n];
+    for j in 0..n {
+        let mut e = vec![0.0; n];
+        e[j] = 1.0;
+        let col = rnea(&m0, &mut d, q, &vec![0.0; n], &e);
+        for i in 0..n {
+            out[i * n + j] = col[i];
+        }
+    }
+    out
+}
+
+/// The three test chains: z-axis revolutes, the 3D leg, seed 001's 11-DOF human.
+fn crba_models() -> Vec<(&'static str, Model3)> {
     use sitstand_core::model::anthropometry::Sex;
     use sitstand_core::model::human3d::five_segment;
-    use sitstand_core::spatial3d::{base_wrench, forward_kinematics};
+    let human = five_segment(74.0, 1.72, Sex::Male).unwrap().model;
+    vec![
+        ("planar", planar_as_3d()),
+        ("leg", leg()),
+        ("five_segment", human),
+    ]
+}
+
+#[test]
+fn crba_equals_unit_accelerations_through_rnea_and_is_spd() {
+    use sitstand_core::dynamics::spatial3d::{bias_forces, crba, gravity_torques};
+    let mut worst = 0.0f64;
+    for (name, m) in crba_models() {
+        let n = m.nq;
+        let mut d = Data3::new(&m);
+        let mut r = rng(61);
+        for _ in 0..25 {
+            // within ±1.2 rad the Euler sequences stay clear of their singularity
+            let (q, v, a) = (
+                vec(&mut r, n, -1.2, 1.2),
+                vec(&mut r, n, -2.0, 2.0),
+                vec(&mut r, n, -5.0, 5.0),
+            );
+            let mm = crba(&m, &mut d, &q).to_vec();
+            let old = mass_matrix_by_rnea(&m, &q);
+            for (x, y) in mm.iter().zip(&old) {
+                worst = worst.max(rel_err(*x, *y));
+            }
+            assert_close(&mm, &old, 1e-12, name);
+            // symmetric by construction, positive definite
+            for i in 0..n {
+                for j in 0..n {
+                    assert_eq!(mm[i * n + j], mm[j * n + i], "{name}: M[{i}][{j}]");
+                }
+            }
+            let eig = nalgebra::DMatrix::from_row_slice(n, n, &mm).symmetric_eigen();
+            assert!(
+                eig.eigenvalues.min() > 0.0,
+                "{name}: M not positive definite"
+            );
+            // M a + C v + g is inverse dynamics; g is RNEA at rest
+            let h = bias_forces(&m, &mut d, &q, &v).to_vec();
+            let tau = rnea(&m, &mut d, &q, &v, &a).to_vec();
+            let ma: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| mm[i * n + j] * a[j]).sum::<f64>() + h[i])
+                .collect();
+            assert_close(&ma, &tau, 1e-10, "M a + h = RNEA");
+            let g = gravity_torques(&m, &mut d, &q).to_vec();
+            let g_rnea = rnea(&m, &mut d, &q, &vec![0.0; n], &vec![0.0; n]).to_vec();
+            assert_close(&g, &g_rnea, 0.0, "g");
+        }
+    }
+    eprintln!("CRBA vs unit accelerations through RNEA: worst rel err {worst:.1e}");
+}
+
+#[test]
+fn crba_is_the_dual_derivative_of_rnea_and_differentiates_by_dual_numbers() {
+    use sitstand_core::dynamics::spatial3d::crba;
+    let lift = |x: &[f64], seed: Option<usize>| -> Vec<Dual64> {
+        x.iter()
+            .enumerate()
+            .map(|(i, &v)| match seed {
+                Some(k) if k == i => Dual64::from(v).derivative(),
+                _ => Dual64::from(v),
+            })
+            .collect()
+    };
+    for (name, m) in crba_models() {
+        let n = m.nq;
+        let (mut df, mut dd) = (Data3::<f64>::new(&m), Data3::<Dual64>::new(&m));
+        let mut r = rng(62);
+        for _ in 0..5 {
+            let (q, v, a) = (
+                vec(&mut r, n, -1.2, 1.2),
+                vec(&mut r, n, -2.0, 2.0),
+                vec(&mut r, n, -5.0, 5.0),
+            );
+            let mm = crba(&m, &mut df, &q).to_vec();
+            let (qd, vd) = (lift(&q, None), lift(&v, None));
+            for j in 0..n {
+                // column j of M is ∂τ/∂a_j: one RNEA with a_j seeded
+                let t = rnea(&m, &mut dd, &qd, &vd, &lift(&a, Some(j))).to_vec();
+                for i in 0..n {
+                    let mij = mm[i * n + j];
+                    assert!(
+                        (t[i].eps - mij).abs() < 1e-12 * (1.0 + mij.abs()),
+                        "{name}: ∂τ{i}/∂a{j} = {} vs M = {mij}",
+                        t[i].eps
+                    );
+                }
+                // ∂M/∂q_j by the CRBA in dual numbers against central differences
+                let dm: Vec<f64> = crba(&m, &mut dd, &lift(&q, Some(j)))
+                    .iter()
+                    .map(|x| x.eps)
+                    .collect();
+                let hq = 1e-6;
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[j] += hq;
+                qm[j] -= hq;
+                let mp = crba(&m, &mut df, &qp).to_vec();
+                let mn = crba(&m, &mut df, &qm).to_vec();
+                for k in 0..n * n {
+                    let fd = (mp[k] - mn[k]) / (2.0 * hq);
+                    assert!(
+                        (dm[k] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                        "{name}: ∂M[{k}]/∂q{j}: {} vs {fd}",
+                        dm[k]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_five_segment_chain_stands_symmetric() {
+    use sitstand_core::dynamics::spatial3d::{base_wrench, forward_kinematics};
+    use sitstand_core::model::anthropometry::Sex;
+    use sitstand_core::model::human3d::five_segment;
     let h = five_segment(74.0, 1.72, Sex::Male).unwrap();
     let m = &h.model;
     assert_eq!(m.nq, 11);
@@ -336,7 +477,7 @@ fn the_five_segment_chain_stands_symmetric() {
         // every body has one revolute joint: body k moves coordinate k
         assert_eq!(m.bodies.len(), 11);
         let axis = match m.bodies[k].joint {
-            sitstand_core::spatial3d::Joint3::Revolute { axis } => axis,
+            sitstand_core::dynamics::spatial3d::Joint3::Revolute { axis } => axis,
             _ => panic!("{name} is not revolute"),
         };
         let want = if name.ends_with("adduction") {
@@ -383,7 +524,7 @@ fn the_five_segment_chain_stands_symmetric() {
         c[1]
     );
     // held at the right ankle alone, at rest: the base carries the whole weight
-    rnea(m, &mut d, &q, &[0.0; 11], &[0.0; 11], &[]);
+    rnea(m, &mut d, &q, &[0.0; 11], &[0.0; 11]);
     let f = base_wrench(m, &d);
     assert!((f.bottom[1] - m.total_mass() * 9.81).abs() < 1e-9 && f.bottom[0].abs() < 1e-12);
     // the same flexion angles on both legs keep the left ankle mirrored: the left
@@ -404,10 +545,10 @@ fn the_five_segment_chain_stands_symmetric() {
 
 #[test]
 fn symmetric_sagittal_motion_equals_the_planar_model_with_lumped_legs() {
+    use sitstand_core::dynamics::spatial3d::{forward_kinematics, frame_jacobian};
     use sitstand_core::model::anthropometry::Sex;
     use sitstand_core::model::human3d::five_segment;
     use sitstand_core::model::{Body, JointType, Model, Placement};
-    use sitstand_core::spatial3d::{forward_kinematics, frame_jacobian};
     let h = five_segment(74.0, 1.72, Sex::Male).unwrap();
     let m3 = &h.model;
     let b = &m3.bodies;
@@ -480,14 +621,14 @@ fn symmetric_sagittal_motion_equals_the_planar_model_with_lumped_legs() {
             assert!(vel.abs() < 1e-12, "left ankle moves at {vel} m/s");
         }
         // Tᵀ τ₃ = τ_planar and Tᵀ M₃ T = M_planar
-        let t3 = rnea(m3, &mut d3, &q3, &v3, &a3, &[]).to_vec();
+        let t3 = rnea(m3, &mut d3, &q3, &v3, &a3).to_vec();
         let t2 = dynamics::rnea(&mp, &mut d2, &qp, &vp, &ap).to_vec();
         let mut tp = [0.0; 3];
         for (k3, kp) in map {
             tp[kp] += t3[k3];
         }
         assert_close(&tp, &t2, 1e-10, "Tᵀτ");
-        let mm3 = mass_matrix(m3, &mut d3, &q3);
+        let mm3 = mass_matrix(m3, &mut d3, &q3).to_vec();
         let mm2 = dynamics::crba(&mp, &mut d2, &qp).to_vec();
         let mut mr = [0.0; 9];
         for (a3i, ap_) in map {
@@ -531,13 +672,13 @@ fn seed_001_weights_follow_eqs_4_to_11() {
 
 #[test]
 fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
+    use sitstand_core::dynamics::spatial3d::forward_kinematics;
     use sitstand_core::model::anthropometry::Sex;
     use sitstand_core::model::human3d::five_segment;
     use sitstand_core::problems::standing3d::{
         LeftAnkle, Standing3dProblem, default_bounds, default_poses, intact, table2,
     };
     use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
-    use sitstand_core::spatial3d::forward_kinematics;
     use sitstand_core::splines::BSpline;
     // subject I2 of Table 1: 77 kg, 1.72 m
     let chain = five_segment(77.0, 1.72, Sex::Male).unwrap();
@@ -669,8 +810,8 @@ fn small_standing_problem(amputee: bool) -> sitstand_core::problems::standing3d:
 
 #[test]
 fn the_prosthesis_carries_no_knee_torque_and_equals_plain_inverse_dynamics() {
+    use sitstand_core::dynamics::spatial3d::{Wrench3, base_wrench, rnea_with_fext};
     use sitstand_core::solvers::sqp::NlpProblem;
-    use sitstand_core::spatial3d::{Wrench3, base_wrench, rnea};
     let p = small_standing_problem(true);
     let m = &p.chain.model;
     let mut x = p.initial_guess();
@@ -693,7 +834,7 @@ fn the_prosthesis_carries_no_knee_torque_and_equals_plain_inverse_dynamics() {
             force: f,
             moment: [0.0; 3],
         };
-        let tau = rnea(m, &mut d, &q, &qd, &qdd, &[wr]).to_vec();
+        let tau = rnea_with_fext(m, &mut d, &q, &qd, &qdd, &[wr]).to_vec();
         for i in 0..11 {
             assert!(
                 (tau[i] - sm.tau[i]).abs() < 1e-9,
@@ -759,6 +900,7 @@ fn the_prosthesis_carries_no_knee_torque_and_equals_plain_inverse_dynamics() {
 
 #[test]
 fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
+    use sitstand_core::dynamics::spatial3d::forward_kinematics;
     use sitstand_core::model::anthropometry::Sex;
     use sitstand_core::model::human3d::five_segment;
     use sitstand_core::problems::standing3d::{
@@ -766,7 +908,6 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
         project_pose, table2,
     };
     use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
-    use sitstand_core::spatial3d::forward_kinematics;
     use sitstand_core::splines::BSpline;
     // amputee A5 of Table 1: 77 kg, 1.77 m, 40 % on the prosthesis at both ends
     let chain = five_segment(77.0, 1.77, Sex::Male).unwrap();
@@ -779,7 +920,7 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
     let (s0, sf) = default_poses();
     let q0 = project_pose(&chain, &s0, target, Some(lean)).unwrap();
     let qf = project_pose(&chain, &sf, target, Some(lean)).unwrap();
-    let mut d = sitstand_core::spatial3d::Data3::<f64>::new(&chain.model);
+    let mut d = sitstand_core::dynamics::spatial3d::Data3::<f64>::new(&chain.model);
     for q in [&q0, &qf] {
         forward_kinematics(&chain.model, &mut d, q);
         let c = centre_of_mass(&chain.model, &d);
@@ -862,9 +1003,9 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
 
 #[test]
 fn the_exact_closure_gives_consistent_rates_and_accelerations() {
+    use sitstand_core::dynamics::spatial3d::forward_kinematics;
     use sitstand_core::problems::standing3d::Closure;
     use sitstand_core::solvers::sqp::NlpProblem;
-    use sitstand_core::spatial3d::forward_kinematics;
     for amputee in [false, true] {
         let mut p = small_standing_problem(amputee);
         p.closure = Closure::Exact;

@@ -11,6 +11,7 @@ mod energy;
 mod kinematics;
 pub mod linalg;
 mod rnea;
+pub mod spatial3d;
 pub mod three_link;
 mod zmp;
 

@@ -15,8 +15,8 @@
 //! ankle is the chain's free end, at (0, 0, −w).
 
 use super::anthropometry::{Anthropometry, Sex};
+use crate::dynamics::spatial3d::{Body3, Joint3, Model3};
 use crate::error::Result;
-use crate::spatial3d::{Body3, Joint3, Model3};
 
 /// The five-segment chain and the points that matter.
 #[derive(Clone, Debug)]

@@ -4,6 +4,7 @@
 //! of the weight.
 
 use super::{RunResult, Status, Summary};
+use crate::dynamics::spatial3d;
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{Scenario, Standing3dSpec};
@@ -14,7 +15,6 @@ use crate::problems::standing3d::{
     project_pose, table2,
 };
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
-use crate::spatial3d;
 use crate::splines::BSpline;
 use serde_json::{Map, json};
 

@@ -136,10 +136,10 @@ pub fn amputee(p: &Table2Row) -> Weights3d {
     }
 }
 
+use crate::dynamics::spatial3d::{self, Data3, Model3, Wrench3};
 use crate::model::human3d::FiveSegment3d;
 use crate::scalar::Scalar;
 use crate::solvers::sqp::NlpProblem;
-use crate::spatial3d::{self, Data3, Model3, Wrench3};
 use crate::splines::BSpline;
 
 /// What acts at the left ankle, the chain's free end.
@@ -483,7 +483,7 @@ impl Standing3dProblem {
                     force: [l[0], l[1], l[2]],
                     moment: [l[3], l[4], l[5]],
                 };
-                tau.copy_from_slice(spatial3d::rnea(m, d, q, qd, qdd, &[w]));
+                tau.copy_from_slice(spatial3d::rnea_with_fext(m, d, q, qd, qdd, &[w]));
                 (
                     [l[0], l[1], l[2]],
                     [l[3], l[4], l[5]],
@@ -494,7 +494,7 @@ impl Standing3dProblem {
                 // one RNEA without the ankle force, then its two parts as Jᵀf: the
                 // known one and a unit force across the shank, scaled so that the
                 // prosthetic knee (the last joint) carries no torque
-                tau.copy_from_slice(spatial3d::rnea(m, d, q, qd, qdd, &[]));
+                tau.copy_from_slice(spatial3d::rnea(m, d, q, qd, qdd));
                 let mut base = spatial3d::base_wrench(m, d);
                 let r = d.rotation[body];
                 let col = |c: usize| [r[0][c], r[1][c], r[2][c]];

@@ -1,0 +1,168 @@
+//! Rigid-body dynamics in three dimensions (seed 001), beside the planar core and
+//! on its design: a [`Model3`] describes bodies and joints, a [`Data3`] created once
+//! from it holds every scratch array, and the algorithms are free functions generic
+//! over the scalar, with the planar core's names and arguments (`model, data, q, v,
+//! a`, `tau`): [`rnea`], [`crba`], [`forward_dynamics`].
+//!
+//! Spatial vectors are written in world axes about the world origin (the
+//! fixed-frame form of Featherstone's algebra, Featherstone 2008, §2): a twist is
+//! `(ω, v_O)`, the angular velocity (rad/s) and the velocity of the body point at
+//! the origin (m/s); a wrench is `(n_O, f)` (N m, N). Joints are revolute about an
+//! axis fixed in the parent's frame, or fixed; a spherical joint is three revolutes
+//! on massless bodies, as seed 001 parameterises it (its singularity is that of the
+//! chosen Euler sequence: the first and third axes aligned).
+
+mod algebra;
+mod crba;
+mod kinematics;
+mod rnea;
+
+pub use algebra::{Inertia3, Spatial, axis_angle};
+pub use crba::{crba, mass_matrix};
+pub use kinematics::{
+    forward_kinematics, frame_jacobian, kinetic_energy, point_bias_acceleration,
+    point_force_generalised, point_position,
+};
+pub use rnea::{base_wrench, bias_forces, forward_dynamics, gravity_torques, rnea, rnea_with_fext};
+
+use crate::error::{Error, Result};
+use crate::scalar::Scalar;
+use algebra::{M3, V3, dot};
+
+/// How a body hangs on its parent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Joint3 {
+    /// Rotation about a unit axis of the joint frame.
+    Revolute {
+        axis: [f64; 3],
+    },
+    Fixed,
+}
+
+/// A body of a spatial tree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body3 {
+    pub name: String,
+    pub parent: Option<usize>,
+    pub joint: Joint3,
+    /// Joint frame in the parent's frame: rotation and origin.
+    pub placement_rotation: [[f64; 3]; 3],
+    pub placement: [f64; 3],
+    pub mass: f64,
+    /// Centre of mass in the body frame.
+    pub com: [f64; 3],
+    /// Inertia about the centre of mass, body axes.
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// A spatial tree, bodies ordered parents first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model3 {
+    pub bodies: Vec<Body3>,
+    pub gravity: [f64; 3],
+    pub nq: usize,
+    q_index: Vec<Option<usize>>,
+}
+
+impl Model3 {
+    pub fn new(bodies: Vec<Body3>, gravity: [f64; 3]) -> Result<Self> {
+        let mut q_index = vec![];
+        let mut nq = 0;
+        for (i, b) in bodies.iter().enumerate() {
+            if b.parent.is_some_and(|p| p >= i) {
+                return Err(Error::Model(format!(
+                    "body {i} `{}`: its parent must come before it",
+                    b.name
+                )));
+            }
+            if !(b.mass >= 0.0 && b.mass.is_finite()) {
+                return Err(Error::Model(format!(
+                    "body `{}`: mass must be >= 0",
+                    b.name
+                )));
+            }
+            match b.joint {
+                Joint3::Revolute { axis } => {
+                    let n = dot(&axis, &axis).sqrt();
+                    if (n - 1.0).abs() > 1e-9 {
+                        return Err(Error::Model(format!(
+                            "body `{}`: joint axis must be a unit vector",
+                            b.name
+                        )));
+                    }
+                    q_index.push(Some(nq));
+                    nq += 1;
+                }
+                Joint3::Fixed => q_index.push(None),
+            }
+        }
+        Ok(Model3 {
+            bodies,
+            gravity,
+            nq,
+            q_index,
+        })
+    }
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.mass).sum()
+    }
+}
+
+/// Scratch space for the algorithms, sized once from a [`Model3`]: the hot paths
+/// (`rnea`, `crba`, `forward_dynamics`) write into it and never allocate.
+#[derive(Clone, Debug)]
+pub struct Data3<T> {
+    /// World rotation and origin (m) of every body frame.
+    pub rotation: Vec<M3<T>>,
+    pub origin: Vec<V3<T>>,
+    /// World motion subspace of every joint (zero for fixed joints).
+    pub s: Vec<Spatial<T>>,
+    /// Body twists and spatial accelerations (gravity as an upward acceleration of
+    /// the base after `rnea`).
+    pub v: Vec<Spatial<T>>,
+    pub a: Vec<Spatial<T>>,
+    /// Spatial force each body receives from its parent through its joint.
+    pub f: Vec<Spatial<T>>,
+    /// Composite inertias (CRBA).
+    pub ic: Vec<Inertia3<T>>,
+    /// Joint forces from the last `rnea` (N m).
+    pub tau: Vec<T>,
+    /// Joint-space mass matrix, row-major `nq × nq`, from the last `crba`.
+    pub m: Vec<T>,
+    /// Joint accelerations from the last forward dynamics (rad/s²).
+    pub qdd: Vec<T>,
+    /// Cholesky factor scratch.
+    pub chol: Vec<T>,
+    pub(crate) zero_qdd: Vec<T>,
+}
+
+impl<T: Scalar> Data3<T> {
+    pub fn new(model: &Model3) -> Self {
+        let nb = model.bodies.len();
+        let n = model.nq;
+        Data3 {
+            rotation: vec![[[T::c(0.0); 3]; 3]; nb],
+            origin: vec![[T::c(0.0); 3]; nb],
+            s: vec![Spatial::zero(); nb],
+            v: vec![Spatial::zero(); nb],
+            a: vec![Spatial::zero(); nb],
+            f: vec![Spatial::zero(); nb],
+            ic: vec![Inertia3::zero(); nb],
+            tau: vec![T::c(0.0); n],
+            m: vec![T::c(0.0); n * n],
+            qdd: vec![T::c(0.0); n],
+            chol: vec![T::c(0.0); n * n],
+            zero_qdd: vec![T::c(0.0); n],
+        }
+    }
+}
+
+/// An external wrench on a body: force (N, world axes) at a point of the body
+/// frame (m), and a moment (N m, world axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wrench3<T> {
+    pub body: usize,
+    pub point: [f64; 3],
+    pub force: [T; 3],
+    pub moment: [T; 3],
+}
