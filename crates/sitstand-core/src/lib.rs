@@ -39,6 +39,7 @@ pub mod error;
 pub mod integrators;
 pub mod io;
 pub mod model;
+pub mod papers;
 pub mod pipelines;
 pub mod planning;
 pub mod problems;

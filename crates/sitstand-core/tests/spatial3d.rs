@@ -10,6 +10,7 @@ use sitstand_core::dynamics::spatial3d::{
 };
 use sitstand_core::dynamics::{self, Data};
 use sitstand_core::model::presets::NARVAEZ_2017;
+use sitstand_core::papers::kuzelicki2005::{SUBJECTS, table2};
 
 const I3: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -642,7 +643,7 @@ fn symmetric_sagittal_motion_equals_the_planar_model_with_lumped_legs() {
 
 #[test]
 fn seed_001_weights_follow_eqs_4_to_11() {
-    use sitstand_core::problems::standing3d::{SUBJECTS, amputee, intact, table2};
+    use sitstand_core::problems::standing3d::{amputee, intact};
     let w = intact(&table2("intact").unwrap());
     // eq. 5: d_HP = 0.5, d_KN = d_AK = 0.01 · 0.5; eq. 6: e = E · d
     assert_eq!(w.d_tau[4], 0.5);
@@ -676,7 +677,7 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
     use sitstand_core::model::anthropometry::Sex;
     use sitstand_core::model::human3d::five_segment;
     use sitstand_core::problems::standing3d::{
-        LeftAnkle, Standing3dProblem, default_bounds, default_poses, intact, table2,
+        LeftAnkle, Standing3dProblem, default_bounds, default_poses, intact,
     };
     use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
     use sitstand_core::splines::BSpline;
@@ -774,7 +775,7 @@ fn small_standing_problem(amputee: bool) -> sitstand_core::problems::standing3d:
     use sitstand_core::model::anthropometry::Sex;
     use sitstand_core::model::human3d::five_segment;
     use sitstand_core::problems::standing3d::{
-        LeftAnkle, Standing3dProblem, default_bounds, default_poses, intact, table2,
+        LeftAnkle, Standing3dProblem, default_bounds, default_poses, intact,
     };
     use sitstand_core::splines::BSpline;
     let chain = five_segment(77.0, 1.77, Sex::Male).unwrap();
@@ -905,7 +906,7 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
     use sitstand_core::model::human3d::five_segment;
     use sitstand_core::problems::standing3d::{
         LeftAnkle, Standing3dProblem, amputee, centre_of_mass, default_bounds, default_poses,
-        project_pose, table2,
+        project_pose,
     };
     use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
     use sitstand_core::splines::BSpline;

@@ -10,9 +10,10 @@ use crate::io::csv::Table;
 use crate::io::scenario::{Scenario, Standing3dSpec};
 use crate::model::anthropometry::Sex;
 use crate::model::human3d::five_segment;
+use crate::papers::kuzelicki2005::table2;
 use crate::problems::standing3d::{
     Closure, LeftAnkle, Standing3dProblem, amputee, default_bounds, default_poses, intact,
-    project_pose, table2,
+    project_pose,
 };
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
 use crate::splines::BSpline;

@@ -1,4 +1,5 @@
-//! Seed 001's cost functional weights (eqs. 4-11, Table 2) and subjects (Table 1).
+//! Seed 001's cost functional weights (eqs. 4-11, from Table 2 in
+//! [`crate::papers::kuzelicki2005`]) and its optimisation.
 //!
 //! Coordinates are numbered as the paper numbers them (1-based there, 0-based here):
 //! τ₁ right ankle flexion, τ₂, τ₃ its other axes, τ₄ right knee, τ₅ right hip
@@ -7,56 +8,9 @@
 //! The cost is C = (1/T)∫(C₁ + T²C₂ + C₃) dt with C₁ = τᵀE_ττ + λ_LᵀE_λλ_L,
 //! C₂ = τ̇ᵀD_ττ̇ + λ̇_LᵀD_λλ̇_L, C₃ = (λ_L − λ_R)ᵀS(λ_L − λ_R).
 
-/// Table 2's parameters of one subject group or amputee.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Table2Row {
-    pub d_hp: f64,
-    pub d_kn: f64,
-    pub d_ak: f64,
-    pub e_hp: f64,
-    pub e_kn: f64,
-    pub e_ak: f64,
-    /// Amputees only.
-    pub d_gnd: f64,
-    pub e_gnd: f64,
-}
-
-/// Table 2 by name: `intact`, `amputee_a1` … `amputee_a5`.
-pub fn table2(name: &str) -> Option<Table2Row> {
-    let r = |d_hp, d_kn, d_ak, e_hp, e_kn, e_ak, d_gnd, e_gnd| Table2Row {
-        d_hp,
-        d_kn,
-        d_ak,
-        e_hp,
-        e_kn,
-        e_ak,
-        d_gnd,
-        e_gnd,
-    };
-    Some(match name {
-        "intact" => r(0.5, 0.01, 0.01, 0.1, 1.0, 1.0, 0.0, 0.0),
-        "amputee_a1" => r(0.01, 10.0, 1.0, 0.05, 0.1, 0.1, 10.0, 0.007),
-        "amputee_a2" => r(0.01, 10.0, 1.0, 0.05, 0.05, 0.05, 10.0, 0.011),
-        "amputee_a3" => r(0.01, 1.0, 1.0, 0.4, 0.4, 0.1, 10.0, 0.015),
-        "amputee_a4" => r(0.1, 1.0, 1.0, 0.4, 0.2, 0.2, 10.0, 0.01),
-        "amputee_a5" => r(0.01, 1.0, 1.0, 0.3, 0.3, 0.3, 10.0, 0.007),
-        _ => return None,
-    })
-}
-
-/// Table 1: subjects (mass kg, height m); all male.
-pub const SUBJECTS: [(&str, f64, f64); 10] = [
-    ("I1", 67.0, 1.92),
-    ("I2", 77.0, 1.72),
-    ("I3", 65.0, 1.74),
-    ("I4", 77.0, 1.82),
-    ("I5", 74.0, 1.73),
-    ("A1", 90.0, 1.72),
-    ("A2", 85.0, 1.79),
-    ("A3", 80.0, 1.84),
-    ("A4", 94.0, 1.70),
-    ("A5", 77.0, 1.77),
-];
+// Tables 1 and 2 are data, in `papers`; re-exported here for the code (scenario
+// validation, tests) that reads them through the problem.
+pub use crate::papers::kuzelicki2005::{SUBJECTS, Table2Row, table2};
 
 /// The diagonal weight matrices.
 #[derive(Clone, Debug, PartialEq)]
