@@ -40,6 +40,7 @@ pub mod integrators;
 pub mod io;
 pub mod model;
 pub mod ocp;
+pub mod papers;
 pub mod pipelines;
 pub mod planning;
 pub mod problems;

@@ -158,7 +158,7 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
     model_json["foot"] = crate::report::foot_to_json(&scenario.human.foot);
     let model = serde_json::to_string_pretty(&model_json).expect("model JSON");
     write_atomic(&dir.join("model.json"), model.as_bytes())?;
-    if scenario.method != "standing3d" {
+    if !matches!(scenario.method, crate::io::scenario::Method::Standing3d(_)) {
         write_atomic(&dir.join("model.osim"), model_osim(scenario).as_bytes())?;
     }
     let ok = result.summary.status.is_success();
@@ -208,8 +208,7 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
 /// device scenario that gives its seat height.
 pub fn model_osim(scenario: &Scenario) -> String {
     let chair = scenario
-        .device
-        .as_ref()
+        .device()
         .and_then(|d| d.seat_height)
         .map(|height| crate::report::Chair {
             // the seat under the thigh, behind the knee

@@ -4,17 +4,18 @@
 //! of the weight.
 
 use super::{RunResult, Status, Summary};
+use crate::dynamics::spatial3d;
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{ClosureKind, Scenario, Standing3dSpec};
 use crate::model::anthropometry::Sex;
 use crate::model::human3d::five_segment;
+use crate::papers::kuzelicki2005::table2;
 use crate::problems::standing3d::{
     Closure, LeftAnkle, Standing3dProblem, amputee, default_bounds, default_poses, intact,
-    project_pose, table2,
+    project_pose,
 };
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
-use crate::spatial3d;
 use crate::splines::BSpline;
 use serde_json::{Map, json};
 
