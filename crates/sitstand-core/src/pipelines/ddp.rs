@@ -312,7 +312,9 @@ fn status_of(s: &DdpStatus) -> (Status, Option<String>) {
                 "the joint limits cannot be met: largest violation {violation:.3e} after the augmented-Lagrangian loop"
             )),
         ),
-        DdpStatus::NumericalFailure(why) => (Status::NumericalFailure, Some(why.clone())),
+        DdpStatus::NumericalFailure(why) | DdpStatus::InvalidInput(why) => {
+            (Status::NumericalFailure, Some(why.clone()))
+        }
     }
 }
 

@@ -12,15 +12,11 @@
 //! `Q_uu` follows Tassa's adaptive schedule; the forward pass is a backtracking line
 //! search on the actual cost.
 
+use super::autodiff::{self, D};
 use super::box_qp::BoxQp;
 use crate::scalar::Scalar;
-use num_dual::DualSVec64;
 use rayon::prelude::*;
 use std::time::Instant;
-
-/// Directions per dual pass.
-const W: usize = 8;
-type D = DualSVec64<W>;
 
 /// A discrete-time optimal control problem over knots `0..N`: states `x_0..x_N`
 /// (`x_0` given), controls `u_0..u_{N−1}`.
@@ -85,6 +81,9 @@ pub enum DdpStatus {
     ConstraintsUnmet { violation: f64 },
     /// A non-finite value, or regularisation beyond its cap (no descent direction).
     NumericalFailure(String),
+    /// The inputs cannot start a solve (wrong lengths, a non-finite initial state):
+    /// what is wrong. Nothing was solved.
+    InvalidInput(String),
 }
 
 /// Settings, with Tassa's defaults where he gives them.
@@ -213,14 +212,13 @@ impl KnotDerivs {
 /// Per-thread scratch of the derivative pass.
 struct DerivScratch<P: OptimalControlProblem> {
     s: P::Scratch<D>,
-    x: Vec<D>,
-    u: Vec<D>,
-    next: Vec<D>,
-    r: Vec<D>,
-    g: Vec<D>,
-    /// Residual Jacobian, rows of `nz`.
-    jr: Vec<f64>,
-    rv: Vec<f64>,
+    /// The knot's inputs `z = [x, u]`, as values and as seeded duals.
+    z: Vec<f64>,
+    zd: Vec<D>,
+    /// Outputs `[x_{k+1}, r, g]` as duals, their values and their Jacobian (rows of `nz`).
+    out: Vec<D>,
+    val: Vec<f64>,
+    jac: Vec<f64>,
     w: Vec<f64>,
 }
 
@@ -228,6 +226,97 @@ struct DerivScratch<P: OptimalControlProblem> {
 struct Lagrangian {
     lambda: Vec<f64>,
     mu: f64,
+}
+
+/// Working memory of the backward pass, allocated once per solve: the value
+/// function `V_x`, `V_xx` carried from knot to knot, the `Q` expansion of the
+/// current knot (Tassa et al. 2014, eq. 5) and the box-QP workspace.
+struct BackwardScratch {
+    vx: Vec<f64>,
+    vxx: Vec<f64>,
+    qx: Vec<f64>,
+    qu: Vec<f64>,
+    qxx: Vec<f64>,
+    quu: Vec<f64>,
+    quu_reg: Vec<f64>,
+    qux: Vec<f64>,
+    /// `V_xx f_x` and `V_xx f_u`.
+    vfx: Vec<f64>,
+    vfu: Vec<f64>,
+    du: Vec<f64>,
+    /// `Q_uu k`.
+    quu_k: Vec<f64>,
+    /// Bounds of the feedforward step, `lower − ū` and `upper − ū`.
+    lo_k: Vec<f64>,
+    hi_k: Vec<f64>,
+    qp: BoxQp,
+}
+
+impl BackwardScratch {
+    fn new(nx: usize, nu: usize) -> Self {
+        BackwardScratch {
+            vx: vec![0.0; nx],
+            vxx: vec![0.0; nx * nx],
+            qx: vec![0.0; nx],
+            qu: vec![0.0; nu],
+            qxx: vec![0.0; nx * nx],
+            quu: vec![0.0; nu * nu],
+            quu_reg: vec![0.0; nu * nu],
+            qux: vec![0.0; nu * nx],
+            vfx: vec![0.0; nx * nx],
+            vfu: vec![0.0; nx * nu],
+            du: vec![0.0; nu],
+            quu_k: vec![0.0; nu],
+            lo_k: vec![0.0; nu],
+            hi_k: vec![0.0; nu],
+            qp: BoxQp::new(nu),
+        }
+    }
+}
+
+/// The iterate of a solve and everything that carries over between iterations.
+struct SolveState<P: OptimalControlProblem> {
+    x: Vec<f64>,
+    u: Vec<f64>,
+    /// The line search's trial trajectory, swapped in when accepted.
+    x_new: Vec<f64>,
+    u_new: Vec<f64>,
+    /// Control bounds, `N × nu`.
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    al: Lagrangian,
+    derivs: Vec<KnotDerivs>,
+    kff: Vec<f64>,
+    gains: Vec<f64>,
+    /// Expected cost change `α dv[0] + α² dv[1]` of the last backward pass.
+    dv: [f64; 2],
+    /// Cost of the iterate, with the AL terms.
+    cost: f64,
+    /// Regularisation `ρ` of `Q_uu` and its multiplicative step `Δ` (Tassa's schedule).
+    rho: f64,
+    drho: f64,
+    gnorm: f64,
+    iterations: usize,
+    outer: usize,
+    history: Vec<f64>,
+    steps: Vec<f64>,
+    phases: [f64; 3],
+    bw: BackwardScratch,
+    fs: P::Scratch<f64>,
+    rbuf: Vec<f64>,
+    wbuf: Vec<f64>,
+}
+
+/// How one DDP iteration ended.
+enum Step {
+    /// Go on iterating.
+    Continue,
+    /// The inner problem (multipliers fixed) converged.
+    Converged,
+    /// Stop with this status, the iterate kept (regularisation beyond its cap).
+    Stop(DdpStatus),
+    /// Abort on non-finite values: the solution carries no cost.
+    Abort(String),
 }
 
 /// What the solver reports after every accepted iteration.
@@ -253,17 +342,6 @@ pub struct Ddp<'a, P: OptimalControlProblem> {
     nr: usize,
     nt: usize,
     ng: usize,
-}
-
-fn seeded(v: f64, dir: Option<usize>) -> D {
-    match dir {
-        Some(d) => D::from_re(v).derivative(d),
-        None => D::from_re(v),
-    }
-}
-
-fn eps(v: &D, d: usize) -> f64 {
-    v.eps.unwrap_generic(nalgebra::Const::<W>, nalgebra::U1)[d]
 }
 
 impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
@@ -371,17 +449,15 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
 
     fn new_deriv_scratch(&self) -> DerivScratch<P> {
         let nz = self.nx + self.nu;
-        let nres = self.nr.max(self.nt);
+        let rows = self.nx + self.nr.max(self.nt) + self.ng;
         DerivScratch {
             s: self.problem.scratch::<D>(),
-            x: vec![D::from_re(0.0); self.nx],
-            u: vec![D::from_re(0.0); self.nu],
-            next: vec![D::from_re(0.0); self.nx],
-            r: vec![D::from_re(0.0); nres],
-            g: vec![D::from_re(0.0); self.ng],
-            jr: vec![0.0; (nres + self.ng) * nz],
-            rv: vec![0.0; nres + self.ng],
-            w: vec![0.0; nres + self.ng],
+            z: vec![0.0; nz],
+            zd: vec![D::from_re(0.0); nz],
+            out: vec![D::from_re(0.0); rows],
+            val: vec![0.0; rows],
+            jac: vec![0.0; rows * nz],
+            w: vec![0.0; rows],
         }
     }
 
@@ -403,67 +479,57 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         let nres = if terminal { self.nt } else { self.nr };
         let nc = if k > 0 { self.ng } else { 0 };
         let rows = nres + nc;
-        let mut c0 = 0;
-        while c0 < nz {
-            for i in 0..nx {
-                let d = (i >= c0 && i < c0 + W).then(|| i - c0);
-                ds.x[i] = seeded(x[i], d);
-            }
-            for j in 0..nuk {
-                let z = nx + j;
-                let d = (z >= c0 && z < c0 + W).then(|| z - c0);
-                ds.u[j] = seeded(u[j], d);
-            }
-            let width = W.min(nz - c0);
-            if !terminal {
-                p.dynamics_and_running(&mut ds.s, k, &ds.x, &ds.u, &mut ds.next, &mut ds.r[..nres]);
-                for i in 0..nx {
-                    for d in 0..width {
-                        let z = c0 + d;
-                        let v = eps(&ds.next[i], d);
-                        if z < nx {
-                            out.fx[i * nx + z] = v;
-                        } else {
-                            out.fu[i * nu + z - nx] = v;
-                        }
-                    }
-                }
+        // outputs: the next state (none at the terminal knot), residuals, constraints
+        let nd = if terminal { 0 } else { nx };
+        let m = nd + rows;
+        let DerivScratch {
+            s,
+            z,
+            zd,
+            out: od,
+            val,
+            jac,
+            w,
+        } = ds;
+        z[..nx].copy_from_slice(x);
+        z[nx..nz].copy_from_slice(&u[..nuk]);
+        let (val, jac) = (&mut val[..m], &mut jac[..m * nz]);
+        autodiff::jacobian(&z[..nz], &mut zd[..nz], &mut od[..m], val, jac, |zd, o| {
+            let (xd, ud) = zd.split_at(nx);
+            let (next, rest) = o.split_at_mut(nd);
+            let (r, g) = rest.split_at_mut(nres);
+            if terminal {
+                p.terminal(s, xd, r);
             } else {
-                p.terminal(&mut ds.s, &ds.x, &mut ds.r[..nres]);
-            }
-            for i in 0..nres {
-                ds.rv[i] = ds.r[i].re;
-                for d in 0..width {
-                    ds.jr[i * nz + c0 + d] = eps(&ds.r[i], d);
-                }
+                p.dynamics_and_running(s, k, xd, ud, next, r);
             }
             if nc > 0 {
-                p.constraints(&mut ds.s, k, &ds.x, &mut ds.g);
-                for i in 0..nc {
-                    // AL residual max(0, g + λ/μ), weight μ/2
-                    let lam = al.lambda[k * self.ng + i];
-                    let a = ds.g[i].re + lam / al.mu;
-                    let row = nres + i;
-                    ds.rv[row] = a.max(0.0);
-                    for d in 0..width {
-                        let z = c0 + d;
-                        ds.jr[row * nz + z] = if a > 0.0 && z < nx {
-                            eps(&ds.g[i], d)
-                        } else {
-                            0.0
-                        };
-                    }
-                }
+                p.constraints(s, k, xd, g);
             }
-            c0 += W;
-        }
-        if terminal {
-            p.terminal_weights(&mut ds.w[..nres]);
-        } else {
-            p.running_weights(k, &mut ds.w[..nres]);
+        });
+        for i in 0..nd {
+            out.fx[i * nx..(i + 1) * nx].copy_from_slice(&jac[i * nz..i * nz + nx]);
+            out.fu[i * nu..(i + 1) * nu].copy_from_slice(&jac[i * nz + nx..(i + 1) * nz]);
         }
         for i in 0..nc {
-            ds.w[nres + i] = 0.5 * al.mu;
+            // AL residual max(0, g + λ/μ), weight μ/2; the state enters only while active
+            let lam = al.lambda[k * self.ng + i];
+            let row = nd + nres + i;
+            let a = val[row] + lam / al.mu;
+            val[row] = a.max(0.0);
+            for z in 0..nz {
+                if !(a > 0.0 && z < nx) {
+                    jac[row * nz + z] = 0.0;
+                }
+            }
+        }
+        if terminal {
+            p.terminal_weights(&mut w[..nres]);
+        } else {
+            p.running_weights(k, &mut w[..nres]);
+        }
+        for i in 0..nc {
+            w[nres + i] = 0.5 * al.mu;
         }
         // Gauss-Newton: ℓ_z = 2 Jᵀ W r, ℓ_zz = 2 Jᵀ W J
         out.lx.iter_mut().for_each(|v| *v = 0.0);
@@ -472,12 +538,12 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         out.luu.iter_mut().for_each(|v| *v = 0.0);
         out.lux.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..rows {
-            let wr = 2.0 * ds.w[i];
+            let wr = 2.0 * w[i];
             if wr == 0.0 {
                 continue;
             }
-            let row = &ds.jr[i * nz..(i + 1) * nz];
-            let r = ds.rv[i];
+            let row = &jac[(nd + i) * nz..(nd + i + 1) * nz];
+            let r = val[nd + i];
             for a in 0..nz {
                 let ja = row[a];
                 if ja == 0.0 {
@@ -538,9 +604,68 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         out
     }
 
-    /// Solve from `x0` with the initial controls `u_init` (`N × nu`).
-    pub fn solve(&self, x0: &[f64], u_init: &[f64]) -> DdpSolution {
-        let start = Instant::now();
+    /// Why `(x0, u_init)` cannot start a solve, if it cannot.
+    fn check_input(&self, x0: &[f64], u_init: &[f64]) -> Option<String> {
+        if x0.len() != self.nx {
+            return Some(format!(
+                "x0 has {} entries, the state dimension is {}",
+                x0.len(),
+                self.nx
+            ));
+        }
+        if u_init.len() != self.n * self.nu {
+            return Some(format!(
+                "u_init has {} entries, knots × control dimension is {} × {} = {}",
+                u_init.len(),
+                self.n,
+                self.nu,
+                self.n * self.nu
+            ));
+        }
+        if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+            return Some(format!("x0[{i}] = {} is not finite", x0[i]));
+        }
+        if let Some(i) = u_init.iter().position(|v| v.is_nan()) {
+            return Some(format!("u_init[{i}] is NaN"));
+        }
+        None
+    }
+
+    /// A solve that ended before it had a cost.
+    fn failed(
+        &self,
+        status: DdpStatus,
+        x: Vec<f64>,
+        u: Vec<f64>,
+        it: usize,
+        start: Instant,
+    ) -> DdpSolution {
+        let (nx, nu, n) = (self.nx, self.nu, self.n);
+        DdpSolution {
+            status,
+            x,
+            u,
+            feedforward: vec![0.0; n * nu],
+            gains: vec![0.0; n * nu * nx],
+            cost: f64::NAN,
+            iterations: it,
+            outer_iterations: 0,
+            cost_history: vec![],
+            step_history: vec![],
+            constraint_violation: f64::NAN,
+            gradient: f64::NAN,
+            regularization: f64::NAN,
+            seconds: start.elapsed().as_secs_f64(),
+            phase_seconds: [0.0; 3],
+        }
+    }
+
+    /// Clamps the initial controls into their bounds and rolls them out.
+    fn initial_state(
+        &self,
+        x0: &[f64],
+        u_init: &[f64],
+    ) -> Result<SolveState<P>, (Vec<f64>, String)> {
         let (nx, nu, n, ng) = (self.nx, self.nu, self.n, self.ng);
         let set = &self.settings;
         let mut u = u_init.to_vec();
@@ -557,406 +682,577 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         for i in 0..n * nu {
             u[i] = u[i].clamp(lo[i], hi[i]);
         }
-        let fail = |x: Vec<f64>, u: Vec<f64>, why: String, it: usize| DdpSolution {
-            status: DdpStatus::NumericalFailure(why),
+        let x = match self.rollout(x0, &u) {
+            Ok(x) => x,
+            Err(e) => return Err((u, format!("initial rollout: {e}"))),
+        };
+        Ok(SolveState {
+            x_new: x.clone(),
+            u_new: u.clone(),
             x,
             u,
-            feedforward: vec![0.0; n * nu],
+            lo,
+            hi,
+            al: Lagrangian {
+                lambda: vec![0.0; (n + 1) * ng],
+                mu: set.penalty_init,
+            },
+            derivs: (0..=n).map(|_| KnotDerivs::new(nx, nu)).collect(),
+            kff: vec![0.0; n * nu],
             gains: vec![0.0; n * nu * nx],
+            dv: [0.0; 2],
             cost: f64::NAN,
-            iterations: it,
-            outer_iterations: 0,
-            cost_history: vec![],
-            step_history: vec![],
-            constraint_violation: f64::NAN,
-            gradient: f64::NAN,
-            regularization: f64::NAN,
-            seconds: start.elapsed().as_secs_f64(),
-            phase_seconds: [0.0; 3],
-        };
-        let mut x = match self.rollout(x0, &u) {
-            Ok(x) => x,
-            Err(e) => return fail(vec![], u, format!("initial rollout: {e}"), 0),
-        };
-        let mut al = Lagrangian {
-            lambda: vec![0.0; (n + 1) * ng],
-            mu: set.penalty_init,
-        };
-        let mut derivs: Vec<KnotDerivs> = (0..=n).map(|_| KnotDerivs::new(nx, nu)).collect();
-        let mut kff = vec![0.0; n * nu];
-        let mut gains = vec![0.0; n * nu * nx];
-        let mut qp = BoxQp::new(nu);
-        let mut history = Vec::new();
-        let mut steps = Vec::new();
-        let mut phases = [0.0f64; 3];
-        let mut iterations = 0;
-        let mut outer = 0;
-        let mut rho = set.regularization_init;
-        let mut drho = 1.0;
-        let mut gnorm = f64::INFINITY;
-        let mut status = DdpStatus::IterationLimit;
-        // scratch of the backward pass
-        let mut vx = vec![0.0; nx];
-        let mut vxx = vec![0.0; nx * nx];
-        let mut qx = vec![0.0; nx];
-        let mut qu = vec![0.0; nu];
-        let mut qxx = vec![0.0; nx * nx];
-        let mut quu = vec![0.0; nu * nu];
-        let mut quu_reg = vec![0.0; nu * nu];
-        let mut qux = vec![0.0; nu * nx];
-        let mut vfx = vec![0.0; nx * nx];
-        let mut vfu = vec![0.0; nx * nu];
-        let mut du = vec![0.0; nu];
-        let mut quu_k = vec![0.0; nu];
-        let mut lo_k = vec![0.0; nu];
-        let mut hi_k = vec![0.0; nu];
-        let mut x_new = x.clone();
-        let mut u_new = u.clone();
-        let mut fs = self.problem.scratch::<f64>();
-        let mut rbuf = vec![0.0; self.nr];
-        let mut wbuf = vec![0.0; self.nr];
+            rho: set.regularization_init,
+            drho: 1.0,
+            gnorm: f64::INFINITY,
+            iterations: 0,
+            outer: 0,
+            history: Vec::new(),
+            steps: Vec::new(),
+            phases: [0.0; 3],
+            bw: BackwardScratch::new(nx, nu),
+            fs: self.problem.scratch::<f64>(),
+            rbuf: vec![0.0; self.nr],
+            wbuf: vec![0.0; self.nr],
+        })
+    }
 
-        'outer: while outer < set.max_outer_iterations.max(1) {
-            outer += 1;
-            let (c, a) = self.cost(&x, &u, &al);
-            let mut cost = c + a;
-            if !cost.is_finite() {
-                return fail(x, u, "the initial cost is not finite".into(), iterations);
+    /// Solve from `x0` with the initial controls `u_init` (`N × nu`).
+    ///
+    /// The outer loop is the augmented Lagrangian (multipliers and penalty of the
+    /// state constraints); the inner one is iLQR at fixed multipliers, one
+    /// [`Self::iteration`] at a time. Inputs of the wrong size, or a non-finite `x0`,
+    /// give [`DdpStatus::InvalidInput`] without a solve.
+    pub fn solve(&self, x0: &[f64], u_init: &[f64]) -> DdpSolution {
+        let start = Instant::now();
+        if let Some(why) = self.check_input(x0, u_init) {
+            let u = u_init.to_vec();
+            return self.failed(DdpStatus::InvalidInput(why), vec![], u, 0, start);
+        }
+        let mut st = match self.initial_state(x0, u_init) {
+            Ok(st) => st,
+            Err((u, why)) => {
+                return self.failed(DdpStatus::NumericalFailure(why), vec![], u, 0, start);
+            }
+        };
+        let set = &self.settings;
+        let mut status = DdpStatus::IterationLimit;
+        'outer: while st.outer < set.max_outer_iterations.max(1) {
+            st.outer += 1;
+            let (c, a) = self.cost(&st.x, &st.u, &st.al);
+            st.cost = c + a;
+            if !st.cost.is_finite() {
+                let why = DdpStatus::NumericalFailure("the initial cost is not finite".into());
+                return self.failed(why, st.x, st.u, st.iterations, start);
             }
             let mut inner_converged = false;
-            while iterations < set.max_iterations {
-                iterations += 1;
-                let t_phase = Instant::now();
-                self.differentiate_all(&x, &u, &al, &mut derivs);
-                phases[0] += t_phase.elapsed().as_secs_f64();
-                let t_phase = Instant::now();
-                if derivs.iter().any(|d| {
-                    d.fx.iter()
-                        .chain(&d.fu)
-                        .chain(&d.lx)
-                        .chain(&d.lxx)
-                        .any(|v| !v.is_finite())
-                }) {
-                    return fail(
-                        x,
-                        u,
-                        format!("non-finite derivatives at iteration {iterations}"),
-                        iterations,
-                    );
-                }
-                // backward pass, raising the regularisation until every Q_uu is positive definite
-                let mut dv: [f64; 2];
-                let backward_ok = loop {
-                    let t = &derivs[n];
-                    vx.copy_from_slice(&t.lx);
-                    vxx.copy_from_slice(&t.lxx);
-                    dv = [0.0; 2];
-                    let mut ok = true;
-                    for k in (0..n).rev() {
-                        let d = &derivs[k];
-                        // Q terms
-                        for i in 0..nx {
-                            let mut s = d.lx[i];
-                            for j in 0..nx {
-                                s += d.fx[j * nx + i] * vx[j];
-                            }
-                            qx[i] = s;
-                        }
-                        for i in 0..nu {
-                            let mut s = d.lu[i];
-                            for j in 0..nx {
-                                s += d.fu[j * nu + i] * vx[j];
-                            }
-                            qu[i] = s;
-                        }
-                        // V fx, V fu
-                        for i in 0..nx {
-                            for j in 0..nx {
-                                let mut s = 0.0;
-                                for m in 0..nx {
-                                    s += vxx[i * nx + m] * d.fx[m * nx + j];
-                                }
-                                vfx[i * nx + j] = s;
-                            }
-                            for j in 0..nu {
-                                let mut s = 0.0;
-                                for m in 0..nx {
-                                    s += vxx[i * nx + m] * d.fu[m * nu + j];
-                                }
-                                vfu[i * nu + j] = s;
-                            }
-                        }
-                        for i in 0..nx {
-                            for j in i..nx {
-                                let mut s = d.lxx[i * nx + j];
-                                for m in 0..nx {
-                                    s += d.fx[m * nx + i] * vfx[m * nx + j];
-                                }
-                                qxx[i * nx + j] = s;
-                                qxx[j * nx + i] = s;
-                            }
-                        }
-                        for i in 0..nu {
-                            for j in i..nu {
-                                let mut s = d.luu[i * nu + j];
-                                for m in 0..nx {
-                                    s += d.fu[m * nu + i] * vfu[m * nu + j];
-                                }
-                                quu[i * nu + j] = s;
-                                quu[j * nu + i] = s;
-                            }
-                            for j in 0..nx {
-                                let mut s = d.lux[i * nx + j];
-                                for m in 0..nx {
-                                    s += d.fu[m * nu + i] * vfx[m * nx + j];
-                                }
-                                qux[i * nx + j] = s;
-                            }
-                        }
-                        quu_reg.copy_from_slice(&quu);
-                        for i in 0..nu {
-                            quu_reg[i * nu + i] += rho;
-                        }
-                        // feedforward by the box QP, warm-started
-                        for i in 0..nu {
-                            let uk = u[k * nu + i];
-                            lo_k[i] = lo[k * nu + i] - uk;
-                            hi_k[i] = hi[k * nu + i] - uk;
-                        }
-                        let kk = &mut kff[k * nu..(k + 1) * nu];
-                        let st = qp.solve(&quu_reg, &qu, &lo_k, &hi_k, kk);
-                        if !st.is_solution() && st != super::box_qp::BoxQpStatus::IterationLimit {
-                            ok = false;
-                            break;
-                        }
-                        // feedback on the free set: K_f = −Q_uu,ff⁻¹ Q_ux,f; clamped rows zero
-                        let gk = &mut gains[k * nu * nx..(k + 1) * nu * nx];
-                        gk.iter_mut().for_each(|v| *v = 0.0);
-                        let m = qp.n_free;
-                        if m > 0 {
-                            for j in 0..nx {
-                                for a in 0..m {
-                                    du[a] = -qux[qp.free_index[a] * nx + j];
-                                }
-                                crate::dynamics::linalg::cholesky_solve(
-                                    &qp.chol[..m * m],
-                                    m,
-                                    &mut du[..m],
-                                );
-                                for a in 0..m {
-                                    gk[qp.free_index[a] * nx + j] = du[a];
-                                }
-                            }
-                        }
-                        // expected improvement and the value function
-                        let kk = &kff[k * nu..(k + 1) * nu];
-                        for i in 0..nu {
-                            quu_k[i] = (0..nu).map(|j| quu[i * nu + j] * kk[j]).sum();
-                        }
-                        dv[0] += (0..nu).map(|i| kk[i] * qu[i]).sum::<f64>();
-                        dv[1] += 0.5 * (0..nu).map(|i| kk[i] * quu_k[i]).sum::<f64>();
-                        for i in 0..nx {
-                            let mut s = qx[i];
-                            for a in 0..nu {
-                                s += gk[a * nx + i] * (quu_k[a] + qu[a]) + qux[a * nx + i] * kk[a];
-                            }
-                            vx[i] = s;
-                        }
-                        for i in 0..nx {
-                            for j in i..nx {
-                                let mut s = qxx[i * nx + j];
-                                for a in 0..nu {
-                                    let mut kq = 0.0; // (Kᵀ Q_uu K)_ij
-                                    for b in 0..nu {
-                                        kq += quu[a * nu + b] * gk[b * nx + j];
-                                    }
-                                    s += gk[a * nx + i] * kq
-                                        + gk[a * nx + i] * qux[a * nx + j]
-                                        + qux[a * nx + i] * gk[a * nx + j];
-                                }
-                                vxx[i * nx + j] = s;
-                                vxx[j * nx + i] = s;
-                            }
-                        }
-                    }
-                    if ok {
-                        break true;
-                    }
-                    drho = (drho * set.regularization_factor).max(set.regularization_factor);
-                    rho = (rho * drho).max(set.regularization_min);
-                    if rho > set.regularization_max {
-                        break false;
-                    }
-                };
-                phases[1] += t_phase.elapsed().as_secs_f64();
-                if !backward_ok {
-                    status = DdpStatus::NumericalFailure(format!(
-                        "regularisation above {:.1e} without a positive-definite Q_uu (iteration {iterations})",
-                        set.regularization_max
-                    ));
-                    break 'outer;
-                }
-                gnorm = (0..n)
-                    .map(|k| {
-                        (0..nu)
-                            .map(|i| kff[k * nu + i].abs() / (u[k * nu + i].abs() + 1.0))
-                            .fold(0.0, f64::max)
-                    })
-                    .sum::<f64>()
-                    / n.max(1) as f64;
-                if gnorm < set.gradient_tolerance && rho < 1e-5 {
-                    inner_converged = true;
-                    break;
-                }
-                // forward pass: backtracking on the actual cost
-                let t_phase = Instant::now();
-                let mut accepted = false;
-                for &alpha in &set.line_search {
-                    x_new[..nx].copy_from_slice(x0);
-                    let mut finite = true;
-                    let mut running = 0.0;
-                    for k in 0..n {
-                        for i in 0..nu {
-                            let mut v = u[k * nu + i] + alpha * kff[k * nu + i];
-                            for j in 0..nx {
-                                v += gains[(k * nu + i) * nx + j]
-                                    * (x_new[k * nx + j] - x[k * nx + j]);
-                            }
-                            u_new[k * nu + i] = v.clamp(lo[k * nu + i], hi[k * nu + i]);
-                        }
-                        let (cur, rest) = x_new.split_at_mut((k + 1) * nx);
-                        self.problem.dynamics_and_running(
-                            &mut fs,
-                            k,
-                            &cur[k * nx..],
-                            &u_new[k * nu..(k + 1) * nu],
-                            &mut rest[..nx],
-                            &mut rbuf,
-                        );
-                        self.problem.running_weights(k, &mut wbuf);
-                        running += (0..self.nr)
-                            .map(|i| wbuf[i] * rbuf[i] * rbuf[i])
-                            .sum::<f64>();
-                        if rest[..nx].iter().any(|v| !v.is_finite()) {
-                            finite = false;
-                            break;
-                        }
-                    }
-                    if !finite {
-                        continue;
-                    }
-                    let (c, a) = self.final_and_constraint_cost(&mut fs, &x_new, &al);
-                    let new_cost = running + c + a;
-                    let expected = -(alpha * dv[0] + alpha * alpha * dv[1]);
-                    let actual = cost - new_cost;
-                    let ratio = if expected > 0.0 {
-                        actual / expected
-                    } else {
-                        actual.signum()
-                    };
-                    if new_cost.is_finite() && ratio > set.armijo {
-                        std::mem::swap(&mut x, &mut x_new);
-                        std::mem::swap(&mut u, &mut u_new);
-                        let change = actual;
-                        cost = new_cost;
-                        history.push(cost);
-                        steps.push(alpha);
-                        accepted = true;
-                        // decrease the regularisation
-                        drho =
-                            (drho / set.regularization_factor).min(1.0 / set.regularization_factor);
-                        rho *= drho;
-                        if rho < set.regularization_min {
-                            rho = 0.0;
-                        }
-                        let viol_now = if ng > 0 { self.violation(&x) } else { 0.0 };
-                        if let Some(obs) = self.observer {
-                            obs(&IterationLog {
-                                iteration: iterations,
-                                outer,
-                                cost,
-                                step: alpha,
-                                regularization: rho,
-                                violation: viol_now,
-                            });
-                        }
-                        let tol = if ng > 0 && viol_now > set.constraint_tolerance {
-                            set.intermediate_cost_tolerance
-                        } else {
-                            set.cost_tolerance
-                        };
-                        if change.abs() < tol * cost.abs().max(1.0) {
-                            inner_converged = true;
-                        }
+            while st.iterations < set.max_iterations {
+                match self.iteration(&mut st, x0) {
+                    Step::Continue => {}
+                    Step::Converged => {
+                        inner_converged = true;
                         break;
                     }
-                }
-                phases[2] += t_phase.elapsed().as_secs_f64();
-                if inner_converged {
-                    break;
-                }
-                if !accepted {
-                    drho = (drho * set.regularization_factor).max(set.regularization_factor);
-                    rho = (rho * drho).max(set.regularization_min);
-                    if rho > set.regularization_max {
-                        status = DdpStatus::NumericalFailure(format!(
-                            "no step decreases the cost (regularisation above {:.1e}, iteration {iterations})",
-                            set.regularization_max
-                        ));
+                    Step::Stop(s) => {
+                        status = s;
                         break 'outer;
+                    }
+                    Step::Abort(why) => {
+                        let why = DdpStatus::NumericalFailure(why);
+                        return self.failed(why, st.x, st.u, st.iterations, start);
                     }
                 }
             }
-            let viol = self.violation(&x);
-            if !inner_converged {
-                status = DdpStatus::IterationLimit;
+            if let Some(s) = self.outer_update(&mut st, inner_converged) {
+                status = s;
                 break;
             }
-            if ng == 0 || viol <= set.constraint_tolerance {
-                status = DdpStatus::Converged;
-                break;
-            }
-            if outer >= set.max_outer_iterations || al.mu >= set.penalty_max {
-                status = DdpStatus::ConstraintsUnmet { violation: viol };
-                break;
-            }
-            // multiplier and penalty updates
-            let mut g = vec![0.0; ng];
-            for k in 1..=n {
-                self.problem
-                    .constraints(&mut fs, k, &x[k * nx..(k + 1) * nx], &mut g);
-                for i in 0..ng {
-                    let l = &mut al.lambda[k * ng + i];
-                    *l = (*l + al.mu * g[i]).max(0.0);
-                }
-            }
-            al.mu = (al.mu * set.penalty_factor).min(set.penalty_max);
-            // the new penalty changes the landscape: restart the regularisation
-            rho = set.regularization_init;
-            drho = 1.0;
         }
-        let plain = Lagrangian {
-            lambda: vec![0.0; (n + 1) * ng],
-            mu: 1.0,
-        };
-        let (cost, _) = self.cost(&x, &u, &plain);
-        let constraint_violation = self.violation(&x);
-        DdpSolution {
-            status,
+        self.finish(st, status, start)
+    }
+
+    /// One iLQR iteration: expand every knot, run the backward pass (raising the
+    /// regularisation until it succeeds), test the gradient, and search along the
+    /// new feedback policy.
+    fn iteration(&self, st: &mut SolveState<P>, x0: &[f64]) -> Step {
+        let set = &self.settings;
+        st.iterations += 1;
+        let iterations = st.iterations;
+        let t_phase = Instant::now();
+        self.differentiate_all(&st.x, &st.u, &st.al, &mut st.derivs);
+        st.phases[0] += t_phase.elapsed().as_secs_f64();
+        let t_phase = Instant::now();
+        if st.derivs.iter().any(|d| {
+            d.fx.iter()
+                .chain(&d.fu)
+                .chain(&d.lx)
+                .chain(&d.lxx)
+                .any(|v| !v.is_finite())
+        }) {
+            return Step::Abort(format!("non-finite derivatives at iteration {iterations}"));
+        }
+        let backward_ok = self.backward_pass(st);
+        st.phases[1] += t_phase.elapsed().as_secs_f64();
+        if !backward_ok {
+            return Step::Stop(DdpStatus::NumericalFailure(format!(
+                "regularisation above {:.1e} without a positive-definite Q_uu (iteration {iterations})",
+                set.regularization_max
+            )));
+        }
+        st.gnorm = self.gradient_measure(&st.kff, &st.u);
+        if st.gnorm < set.gradient_tolerance && st.rho < 1e-5 {
+            return Step::Converged;
+        }
+        let t_phase = Instant::now();
+        let searched = self.line_search(st, x0);
+        st.phases[2] += t_phase.elapsed().as_secs_f64();
+        match searched {
+            Some(true) => Step::Converged,
+            Some(false) => Step::Continue,
+            None if !self.increase_regularization(&mut st.rho, &mut st.drho) => {
+                Step::Stop(DdpStatus::NumericalFailure(format!(
+                    "no step decreases the cost (regularisation above {:.1e}, iteration {iterations})",
+                    set.regularization_max
+                )))
+            }
+            None => Step::Continue,
+        }
+    }
+
+    /// Tassa's increase: `Δ ← max(Δ β, β)`, `ρ ← max(ρ Δ, ρ_min)`; false above `ρ_max`.
+    fn increase_regularization(&self, rho: &mut f64, drho: &mut f64) -> bool {
+        let set = &self.settings;
+        *drho = (*drho * set.regularization_factor).max(set.regularization_factor);
+        *rho = (*rho * *drho).max(set.regularization_min);
+        *rho <= set.regularization_max
+    }
+
+    /// Tassa's decrease: `Δ ← min(Δ / β, 1 / β)`, `ρ ← ρ Δ`, zero below `ρ_min`.
+    fn decrease_regularization(&self, rho: &mut f64, drho: &mut f64) {
+        let set = &self.settings;
+        *drho = (*drho / set.regularization_factor).min(1.0 / set.regularization_factor);
+        *rho *= *drho;
+        if *rho < set.regularization_min {
+            *rho = 0.0;
+        }
+    }
+
+    /// The mean over knots of max_i |kᵢ| / (|uᵢ| + 1): a scale-free measure of the
+    /// feedforward step, small at a stationary point.
+    fn gradient_measure(&self, kff: &[f64], u: &[f64]) -> f64 {
+        let (nu, n) = (self.nu, self.n);
+        (0..n)
+            .map(|k| {
+                (0..nu)
+                    .map(|i| kff[k * nu + i].abs() / (u[k * nu + i].abs() + 1.0))
+                    .fold(0.0, f64::max)
+            })
+            .sum::<f64>()
+            / n.max(1) as f64
+    }
+
+    /// The backward pass, raising the regularisation until every `Q_uu + ρI` is
+    /// positive definite on its free set (Tassa et al. 2014, Sec. II-F). Leaves the
+    /// gains, feedforward terms and expected improvement in `st`; false when `ρ`
+    /// passed its cap.
+    fn backward_pass(&self, st: &mut SolveState<P>) -> bool {
+        loop {
+            let sweep = self.backward_sweep(
+                &st.derivs,
+                &st.u,
+                &st.lo,
+                &st.hi,
+                st.rho,
+                &mut st.kff,
+                &mut st.gains,
+                &mut st.bw,
+            );
+            if let Some(dv) = sweep {
+                st.dv = dv;
+                return true;
+            }
+            if !self.increase_regularization(&mut st.rho, &mut st.drho) {
+                return false;
+            }
+        }
+    }
+
+    /// One backward sweep at regularisation `rho`, from the terminal knot down:
+    /// the expected improvement `[Σ kᵀQ_u, ½ Σ kᵀQ_uu k]`, or none when a box QP
+    /// failed (`Q_uu + ρI` not positive definite).
+    #[allow(clippy::too_many_arguments)]
+    fn backward_sweep(
+        &self,
+        derivs: &[KnotDerivs],
+        u: &[f64],
+        lo: &[f64],
+        hi: &[f64],
+        rho: f64,
+        kff: &mut [f64],
+        gains: &mut [f64],
+        bw: &mut BackwardScratch,
+    ) -> Option<[f64; 2]> {
+        let (nx, nu) = (self.nx, self.nu);
+        let t = &derivs[self.n];
+        bw.vx.copy_from_slice(&t.lx);
+        bw.vxx.copy_from_slice(&t.lxx);
+        let mut dv = [0.0; 2];
+        for k in (0..self.n).rev() {
+            q_expansion(nx, nu, &derivs[k], bw);
+            let (ku, kg) = (k * nu..(k + 1) * nu, k * nu * nx..(k + 1) * nu * nx);
+            if !knot_policy(
+                nx,
+                nu,
+                rho,
+                &u[ku.clone()],
+                &lo[ku.clone()],
+                &hi[ku.clone()],
+                &mut kff[ku.clone()],
+                &mut gains[kg.clone()],
+                bw,
+            ) {
+                return None;
+            }
+            value_update(nx, nu, &kff[ku], &gains[kg], bw, &mut dv);
+        }
+        Some(dv)
+    }
+
+    /// The rollout of the policy `u = ū + α k + K (x − x̄)`, controls clamped into
+    /// their bounds, into `st.x_new`, `st.u_new`: its cost with the AL terms, or none
+    /// when the state became non-finite.
+    fn forward_pass(&self, st: &mut SolveState<P>, x0: &[f64], alpha: f64) -> Option<f64> {
+        let (nx, nu) = (self.nx, self.nu);
+        let SolveState {
             x,
             u,
-            feedforward: kff,
+            x_new,
+            u_new,
+            lo,
+            hi,
+            kff,
             gains,
+            fs,
+            rbuf,
+            wbuf,
+            ..
+        } = st;
+        x_new[..nx].copy_from_slice(x0);
+        let mut running = 0.0;
+        for k in 0..self.n {
+            for i in 0..nu {
+                let mut v = u[k * nu + i] + alpha * kff[k * nu + i];
+                for j in 0..nx {
+                    v += gains[(k * nu + i) * nx + j] * (x_new[k * nx + j] - x[k * nx + j]);
+                }
+                u_new[k * nu + i] = v.clamp(lo[k * nu + i], hi[k * nu + i]);
+            }
+            let (cur, rest) = x_new.split_at_mut((k + 1) * nx);
+            self.problem.dynamics_and_running(
+                fs,
+                k,
+                &cur[k * nx..],
+                &u_new[k * nu..(k + 1) * nu],
+                &mut rest[..nx],
+                rbuf,
+            );
+            self.problem.running_weights(k, wbuf);
+            running += (0..self.nr)
+                .map(|i| wbuf[i] * rbuf[i] * rbuf[i])
+                .sum::<f64>();
+            if rest[..nx].iter().any(|v| !v.is_finite()) {
+                return None;
+            }
+        }
+        let (c, a) = self.final_and_constraint_cost(fs, x_new, &st.al);
+        Some(running + c + a)
+    }
+
+    /// Backtracking on the actual cost (Tassa et al. 2014, Sec. II-D): the first
+    /// step length whose actual reduction is above `armijo` × the expected one is
+    /// accepted, and the regularisation decreased. None when no step was accepted;
+    /// otherwise whether the cost change met its tolerance.
+    fn line_search(&self, st: &mut SolveState<P>, x0: &[f64]) -> Option<bool> {
+        let set = &self.settings;
+        for &alpha in &set.line_search {
+            let Some(new_cost) = self.forward_pass(st, x0, alpha) else {
+                continue;
+            };
+            let expected = -(alpha * st.dv[0] + alpha * alpha * st.dv[1]);
+            let actual = st.cost - new_cost;
+            let ratio = if expected > 0.0 {
+                actual / expected
+            } else {
+                actual.signum()
+            };
+            if new_cost.is_finite() && ratio > set.armijo {
+                std::mem::swap(&mut st.x, &mut st.x_new);
+                std::mem::swap(&mut st.u, &mut st.u_new);
+                let change = actual;
+                st.cost = new_cost;
+                st.history.push(st.cost);
+                st.steps.push(alpha);
+                self.decrease_regularization(&mut st.rho, &mut st.drho);
+                let viol_now = if self.ng > 0 {
+                    self.violation(&st.x)
+                } else {
+                    0.0
+                };
+                if let Some(obs) = self.observer {
+                    obs(&IterationLog {
+                        iteration: st.iterations,
+                        outer: st.outer,
+                        cost: st.cost,
+                        step: alpha,
+                        regularization: st.rho,
+                        violation: viol_now,
+                    });
+                }
+                // ALTRO's looser tolerance while the constraints are still violated
+                let tol = if self.ng > 0 && viol_now > set.constraint_tolerance {
+                    set.intermediate_cost_tolerance
+                } else {
+                    set.cost_tolerance
+                };
+                return Some(change.abs() < tol * st.cost.abs().max(1.0));
+            }
+        }
+        None
+    }
+
+    /// After an inner solve: the final status, or none after the multiplier and
+    /// penalty update of the augmented Lagrangian (Bertsekas 1982; as ALTRO):
+    /// `λ ← max(0, λ + μ g)`, `μ ← min(φ μ, μ_max)`.
+    fn outer_update(&self, st: &mut SolveState<P>, inner_converged: bool) -> Option<DdpStatus> {
+        let (nx, n, ng) = (self.nx, self.n, self.ng);
+        let set = &self.settings;
+        let viol = self.violation(&st.x);
+        if !inner_converged {
+            return Some(DdpStatus::IterationLimit);
+        }
+        if ng == 0 || viol <= set.constraint_tolerance {
+            return Some(DdpStatus::Converged);
+        }
+        if st.outer >= set.max_outer_iterations || st.al.mu >= set.penalty_max {
+            return Some(DdpStatus::ConstraintsUnmet { violation: viol });
+        }
+        let mut g = vec![0.0; ng];
+        for k in 1..=n {
+            self.problem
+                .constraints(&mut st.fs, k, &st.x[k * nx..(k + 1) * nx], &mut g);
+            for i in 0..ng {
+                let l = &mut st.al.lambda[k * ng + i];
+                *l = (*l + st.al.mu * g[i]).max(0.0);
+            }
+        }
+        st.al.mu = (st.al.mu * set.penalty_factor).min(set.penalty_max);
+        // the new penalty changes the landscape: restart the regularisation
+        st.rho = set.regularization_init;
+        st.drho = 1.0;
+        None
+    }
+
+    /// The solution from the last iterate, its cost without the AL terms.
+    fn finish(&self, st: SolveState<P>, status: DdpStatus, start: Instant) -> DdpSolution {
+        let plain = Lagrangian {
+            lambda: vec![0.0; (self.n + 1) * self.ng],
+            mu: 1.0,
+        };
+        let (cost, _) = self.cost(&st.x, &st.u, &plain);
+        let constraint_violation = self.violation(&st.x);
+        DdpSolution {
+            status,
+            x: st.x,
+            u: st.u,
+            feedforward: st.kff,
+            gains: st.gains,
             cost,
-            iterations,
-            outer_iterations: outer,
-            cost_history: history,
-            step_history: steps,
+            iterations: st.iterations,
+            outer_iterations: st.outer,
+            cost_history: st.history,
+            step_history: st.steps,
             constraint_violation,
-            gradient: gnorm,
-            regularization: rho,
+            gradient: st.gnorm,
+            regularization: st.rho,
             seconds: start.elapsed().as_secs_f64(),
-            phase_seconds: phases,
+            phase_seconds: st.phases,
+        }
+    }
+}
+
+/// The `Q` expansion at a knot from its derivatives and the value function of the
+/// next one (Tassa et al. 2014, eq. 5, first-order dynamics):
+/// `Q_x = ℓ_x + f_xᵀV_x`, `Q_u = ℓ_u + f_uᵀV_x`, `Q_xx = ℓ_xx + f_xᵀV_xx f_x`,
+/// `Q_uu = ℓ_uu + f_uᵀV_xx f_u`, `Q_ux = ℓ_ux + f_uᵀV_xx f_x`.
+fn q_expansion(nx: usize, nu: usize, d: &KnotDerivs, bw: &mut BackwardScratch) {
+    let BackwardScratch {
+        vx,
+        vxx,
+        qx,
+        qu,
+        qxx,
+        quu,
+        qux,
+        vfx,
+        vfu,
+        ..
+    } = bw;
+    for i in 0..nx {
+        let mut s = d.lx[i];
+        for j in 0..nx {
+            s += d.fx[j * nx + i] * vx[j];
+        }
+        qx[i] = s;
+    }
+    for i in 0..nu {
+        let mut s = d.lu[i];
+        for j in 0..nx {
+            s += d.fu[j * nu + i] * vx[j];
+        }
+        qu[i] = s;
+    }
+    // V fx, V fu
+    for i in 0..nx {
+        for j in 0..nx {
+            let mut s = 0.0;
+            for m in 0..nx {
+                s += vxx[i * nx + m] * d.fx[m * nx + j];
+            }
+            vfx[i * nx + j] = s;
+        }
+        for j in 0..nu {
+            let mut s = 0.0;
+            for m in 0..nx {
+                s += vxx[i * nx + m] * d.fu[m * nu + j];
+            }
+            vfu[i * nu + j] = s;
+        }
+    }
+    for i in 0..nx {
+        for j in i..nx {
+            let mut s = d.lxx[i * nx + j];
+            for m in 0..nx {
+                s += d.fx[m * nx + i] * vfx[m * nx + j];
+            }
+            qxx[i * nx + j] = s;
+            qxx[j * nx + i] = s;
+        }
+    }
+    for i in 0..nu {
+        for j in i..nu {
+            let mut s = d.luu[i * nu + j];
+            for m in 0..nx {
+                s += d.fu[m * nu + i] * vfu[m * nu + j];
+            }
+            quu[i * nu + j] = s;
+            quu[j * nu + i] = s;
+        }
+        for j in 0..nx {
+            let mut s = d.lux[i * nx + j];
+            for m in 0..nx {
+                s += d.fu[m * nu + i] * vfx[m * nx + j];
+            }
+            qux[i * nx + j] = s;
+        }
+    }
+}
+
+/// The policy at a knot (Tassa et al. 2014, Sec. III): the feedforward `kk` by
+/// the box QP `min ½ δuᵀ(Q_uu + ρI)δu + Q_uᵀδu` within the bounds less `u`
+/// (warm-started from `kk`), and the feedback `gk = −Q_uu,ff⁻¹ Q_ux,f` on the
+/// free set, zero on the clamped rows. False when the box QP failed.
+#[allow(clippy::too_many_arguments)]
+fn knot_policy(
+    nx: usize,
+    nu: usize,
+    rho: f64,
+    u: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    kk: &mut [f64],
+    gk: &mut [f64],
+    bw: &mut BackwardScratch,
+) -> bool {
+    bw.quu_reg.copy_from_slice(&bw.quu);
+    for i in 0..nu {
+        bw.quu_reg[i * nu + i] += rho;
+    }
+    for i in 0..nu {
+        let uk = u[i];
+        bw.lo_k[i] = lo[i] - uk;
+        bw.hi_k[i] = hi[i] - uk;
+    }
+    let qp = &mut bw.qp;
+    let st = qp.solve(&bw.quu_reg, &bw.qu, &bw.lo_k, &bw.hi_k, kk);
+    if !st.is_solution() && st != super::box_qp::BoxQpStatus::IterationLimit {
+        return false;
+    }
+    gk.iter_mut().for_each(|v| *v = 0.0);
+    let m = qp.n_free;
+    if m > 0 {
+        let du = &mut bw.du;
+        for j in 0..nx {
+            for a in 0..m {
+                du[a] = -bw.qux[qp.free_index[a] * nx + j];
+            }
+            crate::dynamics::linalg::cholesky_solve(&qp.chol[..m * m], m, &mut du[..m]);
+            for a in 0..m {
+                gk[qp.free_index[a] * nx + j] = du[a];
+            }
+        }
+    }
+    true
+}
+
+/// The expected improvement of the knot's policy, added to `dv`, and the value
+/// function at the knot into `bw.vx`, `bw.vxx` (Tassa et al. 2014, eq. 11):
+/// `V_x = Q_x + Kᵀ Q_uu k + Kᵀ Q_u + Q_uxᵀ k`,
+/// `V_xx = Q_xx + Kᵀ Q_uu K + Kᵀ Q_ux + Q_uxᵀ K`.
+fn value_update(
+    nx: usize,
+    nu: usize,
+    kk: &[f64],
+    gk: &[f64],
+    bw: &mut BackwardScratch,
+    dv: &mut [f64; 2],
+) {
+    let BackwardScratch {
+        vx,
+        vxx,
+        qx,
+        qu,
+        qxx,
+        quu,
+        qux,
+        quu_k,
+        ..
+    } = bw;
+    for i in 0..nu {
+        quu_k[i] = (0..nu).map(|j| quu[i * nu + j] * kk[j]).sum();
+    }
+    dv[0] += (0..nu).map(|i| kk[i] * qu[i]).sum::<f64>();
+    dv[1] += 0.5 * (0..nu).map(|i| kk[i] * quu_k[i]).sum::<f64>();
+    for i in 0..nx {
+        let mut s = qx[i];
+        for a in 0..nu {
+            s += gk[a * nx + i] * (quu_k[a] + qu[a]) + qux[a * nx + i] * kk[a];
+        }
+        vx[i] = s;
+    }
+    for i in 0..nx {
+        for j in i..nx {
+            let mut s = qxx[i * nx + j];
+            for a in 0..nu {
+                let mut kq = 0.0; // (Kᵀ Q_uu K)_ij
+                for b in 0..nu {
+                    kq += quu[a * nu + b] * gk[b * nx + j];
+                }
+                s += gk[a * nx + i] * kq
+                    + gk[a * nx + i] * qux[a * nx + j]
+                    + qux[a * nx + i] * gk[a * nx + j];
+            }
+            vxx[i * nx + j] = s;
+            vxx[j * nx + i] = s;
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Numerical solvers. They know nothing of people: matrices and functions in,
 //! solutions and a status out.
 
+pub mod autodiff;
 pub mod box_qp;
 pub mod ddp;
 pub mod qp;
