@@ -105,7 +105,9 @@ pub fn sqp_outcome(s: &crate::solvers::sqp::SqpStatus) -> (Status, Option<String
             Status::IterationLimit,
             Some(format!("SQP ended {s:?}: the trajectory is not an optimum")),
         ),
-        SqpStatus::LineSearchFailure | SqpStatus::NumericalFailure(_) => (
+        SqpStatus::LineSearchFailure
+        | SqpStatus::NumericalFailure(_)
+        | SqpStatus::InvalidInput(_) => (
             Status::NumericalFailure,
             Some(format!("SQP ended {s:?}: the trajectory is not an optimum")),
         ),

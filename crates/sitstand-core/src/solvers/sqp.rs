@@ -13,17 +13,14 @@
 //! The solver knows nothing of people: the problem evaluates `f`, `c_E`, `c_I` for
 //! any scalar, and the solver differentiates them exactly with vector dual numbers.
 
+use super::autodiff::{self, D};
 use crate::scalar::Scalar;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus as QpStatus,
     SupportedConeT, ZeroConeT,
 };
-use num_dual::DualSVec64;
 use std::time::Instant;
-
-const W: usize = 8;
-type D = DualSVec64<W>;
 
 /// A nonlinear program.
 pub trait NlpProblem {
@@ -80,6 +77,9 @@ pub enum SqpStatus {
     /// No step along the search direction decreases the merit function.
     LineSearchFailure,
     NumericalFailure(String),
+    /// The input cannot start a solve (`x0` of the wrong length or not finite):
+    /// what is wrong. Nothing was solved.
+    InvalidInput(String),
 }
 
 impl SqpStatus {
@@ -143,6 +143,32 @@ struct Point {
     jr: Vec<f64>, // n_residuals × n
 }
 
+/// The iterate of a solve and what carries over between iterations.
+struct SqpState<P: NlpProblem> {
+    x: Vec<f64>,
+    /// Values and derivatives at `x`.
+    pt: Point,
+    /// The Hessian model of the Lagrangian, `n × n` row-major.
+    b: Vec<f64>,
+    lam_e: Vec<f64>,
+    lam_i: Vec<f64>,
+    kkt: f64,
+    /// Elastic penalty `ρ` of the subproblem, merit penalty `ν` of the line search.
+    rho: f64,
+    nu: f64,
+    /// Whether the quasi-Newton model was reset since the last accepted step.
+    reset_done: bool,
+    /// Objectives of the latest run of feasible, nearly stationary iterates.
+    history: Vec<f64>,
+    iterations: usize,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// The objective's scale factor (`scale_objective`).
+    scale: f64,
+    sd: P::Scratch<D>,
+    sf: P::Scratch<f64>,
+}
+
 pub struct Sqp<'a, P: NlpProblem> {
     pub problem: &'a P,
     pub settings: SqpSettings,
@@ -165,64 +191,37 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
     /// Values and derivatives, the objective (and its residuals) scaled by `scale`.
     fn point(&self, s: &mut P::Scratch<D>, x: &[f64], scale: f64) -> Point {
         let p = self.problem;
-        let (n, me, mi) = (p.n(), p.n_eq(), p.n_ineq());
-        let mut pt = Point {
-            f: 0.0,
-            g: vec![0.0; n],
-            ce: vec![0.0; me],
-            ci: vec![0.0; mi],
-            je: vec![0.0; me * n],
-            ji: vec![0.0; mi * n],
-            jr: vec![0.0; p.n_residuals() * n],
-        };
-        let nr = p.n_residuals();
-        let mut rd = vec![D::from_re(0.0); nr];
+        let (n, me, mi, nr) = (p.n(), p.n_eq(), p.n_ineq(), p.n_residuals());
+        // outputs [f, c_E, c_I, r]: their Jacobian rows are ∇f, J_E, J_I, J_r
+        let m = 1 + me + mi + nr;
         let mut xd = vec![D::from_re(0.0); n];
-        let mut ce = vec![D::from_re(0.0); me];
-        let mut ci = vec![D::from_re(0.0); mi];
-        let eps = |v: &D, d: usize| v.eps.unwrap_generic(nalgebra::Const::<W>, nalgebra::U1)[d];
-        let mut c0 = 0;
-        while c0 < n.max(1) {
-            for i in 0..n {
-                xd[i] = if i >= c0 && i < c0 + W {
-                    D::from_re(x[i]).derivative(i - c0)
-                } else {
-                    D::from_re(x[i])
-                };
-            }
-            let width = W.min(n.saturating_sub(c0));
+        let mut out = vec![D::from_re(0.0); m];
+        let mut val = vec![0.0; m];
+        let mut jac = vec![0.0; m * n];
+        autodiff::jacobian(x, &mut xd, &mut out, &mut val, &mut jac, |xd, o| {
+            let (f, rest) = o.split_at_mut(1);
+            let (ce, rest) = rest.split_at_mut(me);
+            let (ci, rd) = rest.split_at_mut(mi);
             // least squares: f = Σ r², ∇f = 2 Jᵀr from the residuals, the
             // constraints on their own
-            let f = if nr > 0 {
-                p.residuals(s, &xd, &mut rd);
-                p.constraints(s, &xd, &mut ce, &mut ci);
-                for d in 0..width {
-                    for r in 0..nr {
-                        pt.jr[r * n + c0 + d] = eps(&rd[r], d);
-                    }
-                }
+            f[0] = if nr > 0 {
+                p.residuals(s, xd, rd);
+                p.constraints(s, xd, ce, ci);
                 rd.iter().fold(D::from_re(0.0), |a, v| a + *v * *v)
             } else {
-                p.evaluate(s, &xd, &mut ce, &mut ci)
+                p.evaluate(s, xd, ce, ci)
             };
-            pt.f = f.re;
-            for d in 0..width {
-                pt.g[c0 + d] = eps(&f, d);
-                for r in 0..me {
-                    pt.je[r * n + c0 + d] = eps(&ce[r], d);
-                }
-                for r in 0..mi {
-                    pt.ji[r * n + c0 + d] = eps(&ci[r], d);
-                }
-            }
-            for r in 0..me {
-                pt.ce[r] = ce[r].re;
-            }
-            for r in 0..mi {
-                pt.ci[r] = ci[r].re;
-            }
-            c0 += W;
-        }
+        });
+        let (je0, ji0, jr0) = (n, n + me * n, n + (me + mi) * n);
+        let mut pt = Point {
+            f: val[0],
+            g: jac[..n].to_vec(),
+            ce: val[1..1 + me].to_vec(),
+            ci: val[1 + me..1 + me + mi].to_vec(),
+            je: jac[je0..ji0].to_vec(),
+            ji: jac[ji0..jr0].to_vec(),
+            jr: jac[jr0..].to_vec(),
+        };
         pt.f *= scale;
         pt.g.iter_mut().for_each(|v| *v *= scale);
         let rs = scale.sqrt();
@@ -248,18 +247,29 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         ce.iter().map(|c| c.abs()).sum::<f64>() + ci.iter().map(|c| c.max(0.0)).sum::<f64>()
     }
 
-    pub fn solve(&self, x0: &[f64]) -> SqpSolution {
-        let start = Instant::now();
+    /// Why `x0` cannot start a solve, if it cannot.
+    fn check_input(&self, x0: &[f64]) -> Option<String> {
+        let n = self.problem.n();
+        if x0.len() != n {
+            return Some(format!(
+                "x0 has {} entries, the problem has {n} variables",
+                x0.len()
+            ));
+        }
+        let i = x0.iter().position(|v| !v.is_finite())?;
+        Some(format!("x0[{i}] = {} is not finite", x0[i]))
+    }
+
+    /// The start: `x0` clamped into the bounds, the objective's scale, `B = I`.
+    fn initial_state(&self, x0: &[f64]) -> SqpState<P> {
         let p = self.problem;
         let set = &self.settings;
         let (n, me, mi) = (p.n(), p.n_eq(), p.n_ineq());
-        let nr = p.n_residuals();
         let mut lo = vec![f64::NEG_INFINITY; n];
         let mut hi = vec![f64::INFINITY; n];
         p.bounds(&mut lo, &mut hi);
-        let mut x: Vec<f64> = (0..n).map(|i| x0[i].clamp(lo[i], hi[i])).collect();
+        let x: Vec<f64> = (0..n).map(|i| x0[i].clamp(lo[i], hi[i])).collect();
         let mut sd = p.scratch::<D>();
-        let mut sf = p.scratch::<f64>();
         // With `scale_objective`, the objective is scaled so that its gradient at the
         // start is at most 100 (as IPOPT does): the elastic penalty and the
         // tolerances then mean the same whatever the objective's units. Results are
@@ -278,278 +288,320 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         for i in 0..n {
             b[i * n + i] = 1.0;
         }
-        let mut lam_e = vec![0.0; me];
-        let mut lam_i = vec![0.0; mi];
-        let mut kkt = f64::INFINITY;
-        let mut rho = set.elastic_penalty;
-        let mut nu = 1.0f64; // merit penalty
-        let mut status = SqpStatus::IterationLimit;
-        let mut iterations = 0;
-        let mut reset_done = false;
-        let mut history: Vec<f64> = vec![];
-        for it in 0..set.max_iterations {
-            iterations = it + 1;
-            if !pt.f.is_finite()
-                || pt
-                    .g
-                    .iter()
-                    .chain(&pt.ce)
-                    .chain(&pt.ci)
-                    .any(|v| !v.is_finite())
-            {
-                status = SqpStatus::NumericalFailure(format!(
-                    "non-finite function or derivative at iteration {iterations}"
-                ));
-                break;
-            }
-            if nr > 0 {
-                // Gauss-Newton: 2 JᵀJ, lightly damped
-                let jr = nalgebra::DMatrix::from_row_slice(nr, n, &pt.jr);
-                let jtj = jr.transpose() * &jr;
-                for i in 0..n {
-                    for j in 0..n {
-                        b[i * n + j] = 2.0 * jtj[(i, j)];
-                    }
-                }
-                let tr = (0..n).map(|i| b[i * n + i]).fold(0.0f64, f64::max).max(1.0);
-                for i in 0..n {
-                    b[i * n + i] += 1e-9 * tr;
-                }
-            }
-            // elastic QP over z = [d (n), v (me), w (me), t (mi)] ≥ slacks
-            // an ill-conditioned QP the interior point cannot finish is tried again
-            // with the Hessian damped (Levenberg-Marquardt), 1e-6 then 1e-4 and 1e-2
-            // of its largest diagonal: a shorter step, not a wrong one
-            let mut qp = self.qp(&pt, &b, &x, &lo, &hi, rho);
-            let big = (0..n)
-                .map(|i| b[i * n + i])
-                .fold(0.0f64, f64::max)
-                .max(1e-12);
-            for damping in [1e-6, 1e-4, 1e-2] {
-                if qp.is_some() {
-                    break;
-                }
-                let mut damped = b.clone();
-                for i in 0..n {
-                    damped[i * n + i] += damping * big;
-                }
-                qp = self.qp(&pt, &damped, &x, &lo, &hi, rho);
-            }
-            let Some(qp) = qp else {
-                status = SqpStatus::NumericalFailure("the QP subproblem failed".into());
-                break;
-            };
-            let d = &qp.d;
-            lam_e.copy_from_slice(&qp.lam_e);
-            lam_i.copy_from_slice(&qp.lam_i);
-            // KKT residual of the NLP at x with the QP's multipliers (bounds: their own)
-            kkt = {
-                let mut r = lagrangian_gradient(&pt, &lam_e, &lam_i);
-                for j in 0..n {
-                    r[j] += qp.lam_bound[j];
-                }
-                r.iter().fold(0.0f64, |a, v| a.max(v.abs()))
-            };
-            let viol = self.violation(&pt.ce, &pt.ci, &x, &lo, &hi);
-            let gscale = 1.0 + pt.g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let dnorm = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let xnorm = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            if viol <= set.feasibility_tolerance
-                && (kkt <= set.kkt_tolerance * gscale
-                    || dnorm <= set.step_tolerance * (1.0 + xnorm))
-            {
-                status = SqpStatus::Converged;
-                break;
-            }
-            // acceptable (as IPOPT's "solved to acceptable level"): fifteen iterations
-            // in a row feasible, KKT within 1000 × the tolerance and the objective
-            // still to 1e-6, while the ℓ₁ merit admits only short steps
-            if viol <= set.feasibility_tolerance && kkt <= 1e3 * set.kkt_tolerance * gscale {
-                history.push(pt.f);
-            } else {
-                history.clear();
-            }
-            if history.len() >= 15
-                && history[history.len() - 15..]
-                    .iter()
-                    .all(|f| (f - pt.f).abs() <= 1e-6 * pt.f.abs().max(1e-12))
-            {
-                status = SqpStatus::Acceptable {
-                    kkt_residual: kkt / scale,
-                };
-                break;
-            }
-            // the elastic penalty must beat the objective's pull: raise it while the QP
-            // keeps the whole violation in its slacks
-            // (or while a multiplier sits at the penalty: then ρ is no exact penalty)
-            let lcap = qp
-                .lam_e
-                .iter()
-                .chain(&qp.lam_i)
-                .fold(0.0f64, |a, v| a.max(v.abs()));
-            if qp.slack > set.feasibility_tolerance
-                && (qp.slack_ratio > 0.99 || lcap > 0.99 * rho)
-                && rho < 1e10
-                && dnorm > 1e-9 * (1.0 + xnorm)
-            {
-                rho *= 10.0;
-                continue;
-            }
-            if qp.slack > set.feasibility_tolerance && dnorm <= 1e-9 * (1.0 + xnorm) {
-                // the linearised constraints cannot be met and no step reduces their violation
-                if rho < 1e10 {
-                    rho *= 10.0;
-                    continue;
-                }
-                status = SqpStatus::Infeasible { violation: viol };
-                break;
-            }
-            // merit penalty above the multipliers
-            let lmax = lam_e
-                .iter()
-                .chain(&lam_i)
-                .fold(0.0f64, |a, v| a.max(v.abs()));
-            // (Powell's rule, letting ν follow the multipliers down, was tried: it
-            // took the 3D amputee 145 iterations instead of 93)
-            nu = nu.max(1.1 * lmax).max(1e-8);
-            let merit = |f: f64, ce: &[f64], ci: &[f64]| f + nu * self.l1(ce, ci);
-            let m0 = merit(pt.f, &pt.ce, &pt.ci);
-            let gd: f64 = (0..n).map(|j| pt.g[j] * d[j]).sum();
-            // directional derivative of the ℓ₁ merit along a step that fixes the linearisation
-            let dir = gd - nu * self.l1(&pt.ce, &pt.ci) * (1.0 - qp.slack_ratio);
-            let mut alpha = 1.0;
-            let mut accepted = None;
-            let try_point = |xt: &[f64], sf: &mut P::Scratch<f64>, alpha: f64| {
-                let (f, ce, ci) = self.values(sf, xt, scale);
-                let mt = merit(f, &ce, &ci);
-                (
-                    mt.is_finite() && mt <= m0 + 1e-4 * alpha * dir.min(0.0),
-                    ce,
-                    ci,
-                )
-            };
-            // the full step, then (Maratos effect) a second-order correction that
-            // re-linearises the constraints at x + d, then backtracking
-            let full: Vec<f64> = (0..n).map(|j| (x[j] + d[j]).clamp(lo[j], hi[j])).collect();
-            let (ok, ce_full, ci_full) = try_point(&full, &mut sf, 1.0);
-            if ok {
-                accepted = Some(full);
-            } else {
-                let mut shifted = Point {
-                    f: pt.f,
-                    g: pt.g.clone(),
-                    ce: pt.ce.clone(),
-                    ci: pt.ci.clone(),
-                    je: pt.je.clone(),
-                    ji: pt.ji.clone(),
-                    jr: vec![],
-                };
-                for k in 0..me {
-                    shifted.ce[k] =
-                        ce_full[k] - (0..n).map(|j| pt.je[k * n + j] * d[j]).sum::<f64>();
-                }
-                for k in 0..mi {
-                    shifted.ci[k] =
-                        ci_full[k] - (0..n).map(|j| pt.ji[k * n + j] * d[j]).sum::<f64>();
-                }
-                if let Some(soc) = self.qp(&shifted, &b, &x, &lo, &hi, rho) {
-                    let xt: Vec<f64> = (0..n)
-                        .map(|j| (x[j] + soc.d[j]).clamp(lo[j], hi[j]))
-                        .collect();
-                    if try_point(&xt, &mut sf, 1.0).0 {
-                        accepted = Some(xt);
-                    }
-                }
-                alpha = 0.5;
-            }
-            while accepted.is_none() && alpha > 1e-10 {
-                let xt: Vec<f64> = (0..n)
-                    .map(|j| (x[j] + alpha * d[j]).clamp(lo[j], hi[j]))
-                    .collect();
-                if try_point(&xt, &mut sf, alpha).0 {
-                    accepted = Some(xt);
-                    break;
-                }
-                alpha *= 0.5;
-            }
-            let Some(xn) = accepted else {
-                // a stale quasi-Newton model: start it again once before giving up
-                if !reset_done {
-                    reset_done = true;
-                    let scale = b
-                        .iter()
-                        .step_by(n + 1)
-                        .fold(0.0f64, |a, v| a.max(v.abs()))
-                        .max(1.0);
-                    b.iter_mut().for_each(|v| *v = 0.0);
-                    for i in 0..n {
-                        b[i * n + i] = scale;
-                    }
-                    continue;
-                }
-                status = if viol <= set.feasibility_tolerance
-                    && kkt <= 1e3 * set.kkt_tolerance * gscale
-                {
-                    // stalled at a point that is KKT to a looser tolerance
-                    SqpStatus::Acceptable {
-                        kkt_residual: kkt / scale,
-                    }
-                } else {
-                    SqpStatus::LineSearchFailure
-                };
-                break;
-            };
-            let new = self.point(&mut sd, &xn, scale);
-            // damped BFGS on the Lagrangian gradient
-            let s_: Vec<f64> = (0..n).map(|j| xn[j] - x[j]).collect();
-            let (g1, g0) = (
-                lagrangian_gradient(&new, &lam_e, &lam_i),
-                lagrangian_gradient(&pt, &lam_e, &lam_i),
-            );
-            let y: Vec<f64> = (0..n).map(|j| g1[j] - g0[j]).collect();
-            let bs: Vec<f64> = (0..n)
-                .map(|i| (0..n).map(|j| b[i * n + j] * s_[j]).sum())
-                .collect();
-            let sbs: f64 = (0..n).map(|j| s_[j] * bs[j]).sum();
-            let sy: f64 = (0..n).map(|j| s_[j] * y[j]).sum();
-            if sbs > 1e-16 {
-                let theta = if sy >= 0.2 * sbs {
-                    1.0
-                } else {
-                    0.8 * sbs / (sbs - sy)
-                };
-                let r: Vec<f64> = (0..n)
-                    .map(|j| theta * y[j] + (1.0 - theta) * bs[j])
-                    .collect();
-                let sr: f64 = (0..n).map(|j| s_[j] * r[j]).sum();
-                if sr > 1e-16 {
-                    for i in 0..n {
-                        for j in 0..n {
-                            b[i * n + j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
-                        }
-                    }
-                }
-            }
-            x = xn;
-            pt = new;
-            reset_done = false;
+        SqpState {
+            x,
+            pt,
+            b,
+            lam_e: vec![0.0; me],
+            lam_i: vec![0.0; mi],
+            kkt: f64::INFINITY,
+            rho: set.elastic_penalty,
+            nu: 1.0,
+            reset_done: false,
+            history: vec![],
+            iterations: 0,
+            lo,
+            hi,
+            scale,
+            sd,
+            sf: p.scratch::<f64>(),
         }
-        let (f, ce, ci) = self.values(&mut sf, &x, 1.0);
-        lam_e
+    }
+
+    /// Solve from `x0` (clamped into the bounds). An `x0` of the wrong length or
+    /// with a non-finite entry gives [`SqpStatus::InvalidInput`] without a solve.
+    pub fn solve(&self, x0: &[f64]) -> SqpSolution {
+        let start = Instant::now();
+        if let Some(why) = self.check_input(x0) {
+            let p = self.problem;
+            return SqpSolution {
+                status: SqpStatus::InvalidInput(why),
+                x: x0.to_vec(),
+                objective: f64::NAN,
+                iterations: 0,
+                constraint_violation: f64::NAN,
+                kkt_residual: f64::NAN,
+                multipliers_eq: vec![0.0; p.n_eq()],
+                multipliers_ineq: vec![0.0; p.n_ineq()],
+                seconds: start.elapsed().as_secs_f64(),
+            };
+        }
+        let mut st = self.initial_state(x0);
+        let mut status = SqpStatus::IterationLimit;
+        for it in 0..self.settings.max_iterations {
+            st.iterations = it + 1;
+            if let Some(s) = self.iteration(&mut st) {
+                status = s;
+                break;
+            }
+        }
+        let (f, ce, ci) = self.values(&mut st.sf, &st.x, 1.0);
+        let scale = st.scale;
+        st.lam_e
             .iter_mut()
-            .chain(lam_i.iter_mut())
+            .chain(st.lam_i.iter_mut())
             .for_each(|v| *v /= scale);
         SqpSolution {
             status,
-            constraint_violation: self.violation(&ce, &ci, &x, &lo, &hi),
+            constraint_violation: self.violation(&ce, &ci, &st.x, &st.lo, &st.hi),
             objective: f,
-            x,
-            iterations,
-            kkt_residual: kkt / scale,
-            multipliers_eq: lam_e,
-            multipliers_ineq: lam_i,
+            x: st.x,
+            iterations: st.iterations,
+            kkt_residual: st.kkt / scale,
+            multipliers_eq: st.lam_e,
+            multipliers_ineq: st.lam_i,
             seconds: start.elapsed().as_secs_f64(),
         }
+    }
+
+    /// One SQP iteration: the Hessian model, the elastic QP subproblem, the
+    /// convergence tests, the elastic and merit penalties, the line search and the
+    /// quasi-Newton update (Nocedal & Wright 2006, Alg. 18.3). A status ends the solve.
+    fn iteration(&self, st: &mut SqpState<P>) -> Option<SqpStatus> {
+        let set = &self.settings;
+        let n = st.x.len();
+        let iterations = st.iterations;
+        let pt = &st.pt;
+        if !pt.f.is_finite()
+            || pt
+                .g
+                .iter()
+                .chain(&pt.ce)
+                .chain(&pt.ci)
+                .any(|v| !v.is_finite())
+        {
+            return Some(SqpStatus::NumericalFailure(format!(
+                "non-finite function or derivative at iteration {iterations}"
+            )));
+        }
+        let nr = self.problem.n_residuals();
+        if nr > 0 {
+            gauss_newton_hessian(&st.pt, nr, n, &mut st.b);
+        }
+        let Some(qp) = self.subproblem(&st.pt, &st.b, &st.x, &st.lo, &st.hi, st.rho) else {
+            return Some(SqpStatus::NumericalFailure(
+                "the QP subproblem failed".into(),
+            ));
+        };
+        st.lam_e.copy_from_slice(&qp.lam_e);
+        st.lam_i.copy_from_slice(&qp.lam_i);
+        // KKT residual of the NLP at x with the QP's multipliers (bounds: their own)
+        st.kkt = {
+            let mut r = lagrangian_gradient(&st.pt, &st.lam_e, &st.lam_i);
+            for j in 0..n {
+                r[j] += qp.lam_bound[j];
+            }
+            r.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+        };
+        let viol = self.violation(&st.pt.ce, &st.pt.ci, &st.x, &st.lo, &st.hi);
+        let gscale = 1.0 + st.pt.g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let dnorm = qp.d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let xnorm = st.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if let Some(s) = self.convergence_test(st, viol, gscale, dnorm, xnorm) {
+            return Some(s);
+        }
+        // the elastic penalty must beat the objective's pull: raise it while the QP
+        // keeps the whole violation in its slacks
+        // (or while a multiplier sits at the penalty: then ρ is no exact penalty)
+        let lcap = qp
+            .lam_e
+            .iter()
+            .chain(&qp.lam_i)
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        if qp.slack > set.feasibility_tolerance
+            && (qp.slack_ratio > 0.99 || lcap > 0.99 * st.rho)
+            && st.rho < 1e10
+            && dnorm > 1e-9 * (1.0 + xnorm)
+        {
+            st.rho *= 10.0;
+            return None;
+        }
+        if qp.slack > set.feasibility_tolerance && dnorm <= 1e-9 * (1.0 + xnorm) {
+            // the linearised constraints cannot be met and no step reduces their violation
+            if st.rho < 1e10 {
+                st.rho *= 10.0;
+                return None;
+            }
+            return Some(SqpStatus::Infeasible { violation: viol });
+        }
+        let Some(xn) = self.line_search(st, &qp) else {
+            // a stale quasi-Newton model: start it again once before giving up
+            if !st.reset_done {
+                st.reset_done = true;
+                reset_hessian(&mut st.b, n);
+                return None;
+            }
+            return Some(
+                if viol <= set.feasibility_tolerance && st.kkt <= 1e3 * set.kkt_tolerance * gscale {
+                    // stalled at a point that is KKT to a looser tolerance
+                    SqpStatus::Acceptable {
+                        kkt_residual: st.kkt / st.scale,
+                    }
+                } else {
+                    SqpStatus::LineSearchFailure
+                },
+            );
+        };
+        let new = self.point(&mut st.sd, &xn, st.scale);
+        bfgs_update(&mut st.b, &st.x, &xn, &new, &st.pt, &st.lam_e, &st.lam_i);
+        st.x = xn;
+        st.pt = new;
+        st.reset_done = false;
+        None
+    }
+
+    /// The convergence tests on the KKT conditions (Nocedal & Wright 2006, eq. 12.34)
+    /// or a vanishing step, and the acceptable level.
+    fn convergence_test(
+        &self,
+        st: &mut SqpState<P>,
+        viol: f64,
+        gscale: f64,
+        dnorm: f64,
+        xnorm: f64,
+    ) -> Option<SqpStatus> {
+        let set = &self.settings;
+        let kkt = st.kkt;
+        if viol <= set.feasibility_tolerance
+            && (kkt <= set.kkt_tolerance * gscale || dnorm <= set.step_tolerance * (1.0 + xnorm))
+        {
+            return Some(SqpStatus::Converged);
+        }
+        // acceptable (as IPOPT's "solved to acceptable level"): fifteen iterations
+        // in a row feasible, KKT within 1000 × the tolerance and the objective
+        // still to 1e-6, while the ℓ₁ merit admits only short steps
+        let history = &mut st.history;
+        if viol <= set.feasibility_tolerance && kkt <= 1e3 * set.kkt_tolerance * gscale {
+            history.push(st.pt.f);
+        } else {
+            history.clear();
+        }
+        if history.len() >= 15
+            && history[history.len() - 15..]
+                .iter()
+                .all(|f| (f - st.pt.f).abs() <= 1e-6 * st.pt.f.abs().max(1e-12))
+        {
+            return Some(SqpStatus::Acceptable {
+                kkt_residual: kkt / st.scale,
+            });
+        }
+        None
+    }
+
+    /// The elastic QP at `pt`. An ill-conditioned QP the interior point cannot
+    /// finish is tried again with the Hessian damped (Levenberg-Marquardt), 1e-6
+    /// then 1e-4 and 1e-2 of its largest diagonal: a shorter step, not a wrong one.
+    fn subproblem(
+        &self,
+        pt: &Point,
+        b: &[f64],
+        x: &[f64],
+        lo: &[f64],
+        hi: &[f64],
+        rho: f64,
+    ) -> Option<QpStep> {
+        let n = x.len();
+        // elastic QP over z = [d (n), v (me), w (me), t (mi)] ≥ slacks
+        let mut qp = self.qp(pt, b, x, lo, hi, rho);
+        let big = (0..n)
+            .map(|i| b[i * n + i])
+            .fold(0.0f64, f64::max)
+            .max(1e-12);
+        for damping in [1e-6, 1e-4, 1e-2] {
+            if qp.is_some() {
+                break;
+            }
+            let mut damped = b.to_vec();
+            for i in 0..n {
+                damped[i * n + i] += damping * big;
+            }
+            qp = self.qp(pt, &damped, x, lo, hi, rho);
+        }
+        qp
+    }
+
+    /// The ℓ₁ merit line search (Nocedal & Wright 2006, Sec. 18.3): the full step,
+    /// then (Maratos effect) a second-order correction that re-linearises the
+    /// constraints at `x + d` (ibid. Sec. 18.3, eq. 18.51), then backtracking by
+    /// halves. Raises the merit penalty `ν` above the multipliers first. The
+    /// accepted point, or none.
+    fn line_search(&self, st: &mut SqpState<P>, qp: &QpStep) -> Option<Vec<f64>> {
+        let (n, me, mi) = (st.x.len(), st.pt.ce.len(), st.pt.ci.len());
+        let d = &qp.d;
+        // merit penalty above the multipliers
+        let lmax = st
+            .lam_e
+            .iter()
+            .chain(&st.lam_i)
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        // (Powell's rule, letting ν follow the multipliers down, was tried: it
+        // took the 3D amputee 145 iterations instead of 93)
+        st.nu = st.nu.max(1.1 * lmax).max(1e-8);
+        let (nu, scale) = (st.nu, st.scale);
+        let SqpState {
+            x,
+            pt,
+            b,
+            lo,
+            hi,
+            sf,
+            ..
+        } = st;
+        let (x, pt, lo, hi) = (&*x, &*pt, &*lo, &*hi);
+        let merit = |f: f64, ce: &[f64], ci: &[f64]| f + nu * self.l1(ce, ci);
+        let m0 = merit(pt.f, &pt.ce, &pt.ci);
+        let gd: f64 = (0..n).map(|j| pt.g[j] * d[j]).sum();
+        // directional derivative of the ℓ₁ merit along a step that fixes the linearisation
+        let dir = gd - nu * self.l1(&pt.ce, &pt.ci) * (1.0 - qp.slack_ratio);
+        let mut alpha = 1.0;
+        let try_point = |xt: &[f64], sf: &mut P::Scratch<f64>, alpha: f64| {
+            let (f, ce, ci) = self.values(sf, xt, scale);
+            let mt = merit(f, &ce, &ci);
+            (
+                mt.is_finite() && mt <= m0 + 1e-4 * alpha * dir.min(0.0),
+                ce,
+                ci,
+            )
+        };
+        let full: Vec<f64> = (0..n).map(|j| (x[j] + d[j]).clamp(lo[j], hi[j])).collect();
+        let (ok, ce_full, ci_full) = try_point(&full, sf, 1.0);
+        if ok {
+            return Some(full);
+        }
+        let mut shifted = Point {
+            f: pt.f,
+            g: pt.g.clone(),
+            ce: pt.ce.clone(),
+            ci: pt.ci.clone(),
+            je: pt.je.clone(),
+            ji: pt.ji.clone(),
+            jr: vec![],
+        };
+        for k in 0..me {
+            shifted.ce[k] = ce_full[k] - (0..n).map(|j| pt.je[k * n + j] * d[j]).sum::<f64>();
+        }
+        for k in 0..mi {
+            shifted.ci[k] = ci_full[k] - (0..n).map(|j| pt.ji[k * n + j] * d[j]).sum::<f64>();
+        }
+        if let Some(soc) = self.qp(&shifted, b, x, lo, hi, st.rho) {
+            let xt: Vec<f64> = (0..n)
+                .map(|j| (x[j] + soc.d[j]).clamp(lo[j], hi[j]))
+                .collect();
+            if try_point(&xt, sf, 1.0).0 {
+                return Some(xt);
+            }
+        }
+        alpha *= 0.5;
+        while alpha > 1e-10 {
+            let xt: Vec<f64> = (0..n)
+                .map(|j| (x[j] + alpha * d[j]).clamp(lo[j], hi[j]))
+                .collect();
+            if try_point(&xt, sf, alpha).0 {
+                return Some(xt);
+            }
+            alpha *= 0.5;
+        }
+        None
     }
 
     /// The elastic QP: min ½dᵀBd + gᵀd + ρ Σ(v + w + t) s.t. c_E + J_E d = v − w,
@@ -677,6 +729,81 @@ struct QpStep {
     lam_bound: Vec<f64>,
     slack: f64,
     slack_ratio: f64,
+}
+
+/// The Gauss-Newton Hessian `2 JᵀJ` of a least-squares objective into `b`, lightly
+/// damped (1e-9 of its largest diagonal) so that the QP stays strictly convex.
+fn gauss_newton_hessian(pt: &Point, nr: usize, n: usize, b: &mut [f64]) {
+    let jr = nalgebra::DMatrix::from_row_slice(nr, n, &pt.jr);
+    let jtj = jr.transpose() * &jr;
+    for i in 0..n {
+        for j in 0..n {
+            b[i * n + j] = 2.0 * jtj[(i, j)];
+        }
+    }
+    let tr = (0..n).map(|i| b[i * n + i]).fold(0.0f64, f64::max).max(1.0);
+    for i in 0..n {
+        b[i * n + i] += 1e-9 * tr;
+    }
+}
+
+/// A quasi-Newton model gone stale, started again: its largest diagonal (at
+/// least 1) times the identity.
+fn reset_hessian(b: &mut [f64], n: usize) {
+    let scale = b
+        .iter()
+        .step_by(n + 1)
+        .fold(0.0f64, |a, v| a.max(v.abs()))
+        .max(1.0);
+    b.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..n {
+        b[i * n + i] = scale;
+    }
+}
+
+/// Powell's damped BFGS update (Powell 1978; Nocedal & Wright 2006, Proc. 18.2) of
+/// `b` for the step `x → xn` and the change of the Lagrangian gradient at the
+/// multipliers of the step: `y` is blended with `B s` so that `sᵀr ≥ 0.2 sᵀBs`
+/// and `B` stays positive definite.
+fn bfgs_update(
+    b: &mut [f64],
+    x: &[f64],
+    xn: &[f64],
+    new: &Point,
+    old: &Point,
+    lam_e: &[f64],
+    lam_i: &[f64],
+) {
+    let n = x.len();
+    let s_: Vec<f64> = (0..n).map(|j| xn[j] - x[j]).collect();
+    let (g1, g0) = (
+        lagrangian_gradient(new, lam_e, lam_i),
+        lagrangian_gradient(old, lam_e, lam_i),
+    );
+    let y: Vec<f64> = (0..n).map(|j| g1[j] - g0[j]).collect();
+    let bs: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| b[i * n + j] * s_[j]).sum())
+        .collect();
+    let sbs: f64 = (0..n).map(|j| s_[j] * bs[j]).sum();
+    let sy: f64 = (0..n).map(|j| s_[j] * y[j]).sum();
+    if sbs > 1e-16 {
+        let theta = if sy >= 0.2 * sbs {
+            1.0
+        } else {
+            0.8 * sbs / (sbs - sy)
+        };
+        let r: Vec<f64> = (0..n)
+            .map(|j| theta * y[j] + (1.0 - theta) * bs[j])
+            .collect();
+        let sr: f64 = (0..n).map(|j| s_[j] * r[j]).sum();
+        if sr > 1e-16 {
+            for i in 0..n {
+                for j in 0..n {
+                    b[i * n + j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
+                }
+            }
+        }
+    }
 }
 
 /// `∇f + J_Eᵀλ_E + J_Iᵀλ_I` at a point.
