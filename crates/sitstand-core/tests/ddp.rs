@@ -533,3 +533,34 @@ fn expansions_match_finite_differences() {
         "monotone cost"
     );
 }
+
+#[test]
+fn inputs_of_the_wrong_size_are_reported_not_solved() {
+    let p = lq(1, f64::INFINITY, None);
+    let ddp = Ddp::new(&p, DdpSettings::default());
+    let u = vec![0.0; p.n * 2];
+    let invalid = |x0: &[f64], u: &[f64], what: &str| {
+        let sol = ddp.solve(x0, u);
+        match &sol.status {
+            DdpStatus::InvalidInput(why) => assert!(why.contains(what), "{why}"),
+            s => panic!("{s:?}"),
+        }
+        assert_eq!(sol.iterations, 0);
+        assert!(sol.cost.is_nan());
+    };
+    invalid(&X0[..3], &u, "x0 has 3 entries, the state dimension is 4");
+    invalid(&[1.0, 0.0, -0.5, 0.3, 0.0], &u, "x0 has 5 entries");
+    invalid(&X0, &u[1..], "u_init has 119 entries");
+    invalid(&X0, &vec![0.0; p.n * 2 + 2], "u_init has 122 entries");
+    invalid(&[1.0, f64::NAN, -0.5, 0.3], &u, "x0[1] = NaN is not finite");
+    invalid(
+        &[1.0, 0.0, f64::INFINITY, 0.3],
+        &u,
+        "x0[2] = inf is not finite",
+    );
+    let mut un = u.clone();
+    un[7] = f64::NAN;
+    invalid(&X0, &un, "u_init[7] is NaN");
+    // and the right sizes still solve
+    assert_eq!(ddp.solve(&X0, &u).status, DdpStatus::Converged);
+}

@@ -402,3 +402,62 @@ fn care_on_unstable_and_coupled_systems() {
         .is_err()
     );
 }
+
+/// A pendulum `q̈ = −(g/l) sin q − c q̇` (SI units) for the integrator tests.
+fn pendulum<T: sitstand_core::Scalar>(q: &[T], v: &[T], a: &mut [T]) -> Result<(), ()> {
+    a[0] = -(q[0].sin() * 9.81) - v[0] * 0.1;
+    Ok(())
+}
+
+#[test]
+fn second_order_rk4_is_the_first_order_one_and_is_generic() {
+    use sitstand_core::integrators::{Rk4, Rk4Stages, rk4_second_order};
+    let h = 0.01;
+    // in f64: bit-identical to the first-order step on x = [q, v]
+    let mut x: [f64; 2] = [1.2, -0.3];
+    let mut rk = Rk4::new(2);
+    let mut stages = Rk4Stages::new(1);
+    let (mut q, mut v): ([f64; 1], [f64; 1]) = ([1.2], [-0.3]);
+    for _ in 0..200 {
+        rk.step(0.0, h, &mut x, |_, s, ds| {
+            ds[0] = s[1];
+            pendulum(&s[..1], &s[1..], &mut ds[1..])
+        })
+        .unwrap();
+        let (mut qn, mut vn) = ([0.0], [0.0]);
+        rk4_second_order(h, &q, &v, &mut stages, pendulum, &mut qn, &mut vn).unwrap();
+        (q, v) = (qn, vn);
+        assert_eq!(
+            (x[0].to_bits(), x[1].to_bits()),
+            (q[0].to_bits(), v[0].to_bits())
+        );
+    }
+    // the acceleration at the start of the last step is kept
+    let mut a0 = [0.0];
+    let (mut qn, mut vn) = ([0.0], [0.0]);
+    rk4_second_order(h, &q, &v, &mut stages, pendulum, &mut qn, &mut vn).unwrap();
+    pendulum(&q, &v, &mut a0).unwrap();
+    assert_eq!(stages.acceleration(0), &a0);
+    // in dual numbers: the value unchanged, the derivative that of finite differences
+    use num_dual::Dual64;
+    let step = |q0: Dual64| {
+        let mut st = Rk4Stages::new(1);
+        let (mut qn, mut vn) = ([Dual64::from(0.0)], [Dual64::from(0.0)]);
+        rk4_second_order(
+            h,
+            &[q0],
+            &[Dual64::from(-0.3)],
+            &mut st,
+            pendulum,
+            &mut qn,
+            &mut vn,
+        )
+        .unwrap();
+        vn[0]
+    };
+    let d = step(Dual64::from(1.2).derivative());
+    let f = |q0: f64| step(Dual64::from(q0)).re;
+    let fd = (f(1.2 + 1e-6) - f(1.2 - 1e-6)) / 2e-6;
+    assert_eq!(d.re.to_bits(), f(1.2).to_bits());
+    assert!((d.eps - fd).abs() < 1e-7, "{} vs {fd}", d.eps);
+}

@@ -210,3 +210,30 @@ fn objective_scaling_reports_the_unscaled_optimum_and_multipliers() {
     );
     assert!(s.kkt_residual < 1e-4 * 1e5);
 }
+
+#[test]
+fn an_invalid_start_is_reported_not_solved() {
+    let sqp = Sqp::new(&Hs71, SqpSettings::default());
+    for (x0, what) in [
+        (
+            vec![1.0, 5.0, 5.0],
+            "x0 has 3 entries, the problem has 4 variables",
+        ),
+        (vec![1.0, 5.0, 5.0, 1.0, 0.0], "x0 has 5 entries"),
+        (vec![1.0, f64::NAN, 5.0, 1.0], "x0[1] = NaN is not finite"),
+        (
+            vec![1.0, 5.0, 5.0, f64::NEG_INFINITY],
+            "x0[3] = -inf is not finite",
+        ),
+    ] {
+        let s = sqp.solve(&x0);
+        match &s.status {
+            SqpStatus::InvalidInput(why) => assert!(why.contains(what), "{why}"),
+            st => panic!("{st:?}"),
+        }
+        assert!(!s.status.is_solution());
+        assert_eq!(s.iterations, 0);
+        assert!(s.objective.is_nan());
+        assert_eq!((s.multipliers_eq.len(), s.multipliers_ineq.len()), (1, 1));
+    }
+}
