@@ -38,6 +38,18 @@ pub enum Device {
     VerticalLiftAtKnots { x: f64 },
 }
 
+/// The human at one time of the transcription.
+struct PointState<T> {
+    tau: [T; 5],
+    knee: [T; 2],
+    hand: [T; 2],
+    q: [T; 5],
+    v: [T; 5],
+    a: [T; 5],
+    reach: T,
+    wrench: [T; 3],
+}
+
 #[derive(Clone, Debug)]
 pub struct DeviceStsProblem {
     pub model: Model,
@@ -76,89 +88,20 @@ impl DeviceStsProblem {
     /// (`cost.dim()` values); leaves the inverse dynamics of that point in `data`.
     fn cost_residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], k: usize, r: &mut [T]) {
         let t = self.grid[k];
-        let (tau, _, _, q, _) = self.dynamics_at(data, x, t);
-        let (v, a) = self.relative_rates(x, t);
-        let w = self.wrench(x, t);
+        let st = self.point_state(data, x, t);
         let hand = 4;
-        let mut knot = Knot::new(&self.model, data, &q, &v).with_computed(true, true);
+        let mut knot = Knot::new(&self.model, data, &st.q, &st.v).with_computed(true, true);
         knot.k = k;
         knot.time = t;
-        knot.qdd = &a;
-        knot.tau = &tau;
+        knot.qdd = &st.a;
+        knot.tau = &st.tau;
         knot.assist = Some(ExternalForce {
             body: hand,
             point: [self.model.bodies[hand].length, 0.0],
-            force: [w[0], w[1]],
-            moment: w[2],
+            force: [st.wrench[0], st.wrench[1]],
+            moment: st.wrench[2],
         });
         self.cost.weighted_residuals(&mut knot, 1.0, r);
-    }
-
-    /// Seat, joint ranges and the device's reach on the grid; the lift's guide
-    /// and the knee collocation at the knots.
-    fn path_constraints<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
-        let (_, ni) = self.per_point();
-        let nc = self.nc();
-        for (k, &t) in self.grid.iter().enumerate() {
-            let (_, knee, hand, q, reach) = self.dynamics_at(data, x, t);
-            let mut r = k * ni;
-            // seat: the hip no lower than the seat
-            let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
-            ci[r] = -hip[1] + self.seat_y;
-            r += 1;
-            for j in 0..5 {
-                ci[r] = q[j] - self.q_max[j];
-                ci[r + 1] = -q[j] + self.q_min[j];
-                r += 2;
-            }
-            match self.device {
-                Device::D { base, l_i, l_ii } => {
-                    let (dx, dy) = (hand[0] - base[0], hand[1] - base[1]);
-                    let d = (dx * dx + dy * dy).sqrt();
-                    ci[r] = -d + l_ii;
-                    ci[r + 1] = d - (l_i + l_ii);
-                }
-                Device::VerticalLift { .. } => ci[r] = reach,
-                Device::VerticalLiftAtKnots { .. } => {}
-            }
-            let _ = knee;
-        }
-        let mut e0 = 0;
-        if let Device::VerticalLiftAtKnots { x: gx } = self.device {
-            let knots = self.spline.breakpoints();
-            for &t in &knots[1..knots.len() - 1] {
-                let (_, _, hand, _, _) = self.dynamics_at(data, x, t);
-                ce[e0] = hand[0] - gx;
-                e0 += 1;
-            }
-        }
-        if self.knee_bound.is_some() {
-            let o = self.knee_offset();
-            for (k, t) in self.spline.breakpoints().into_iter().enumerate() {
-                let (_, knee, ..) = self.dynamics_at(data, x, t);
-                for c in 0..2 {
-                    let s = self.spline.eval(&x[o + c * nc..o + (c + 1) * nc], t, 0);
-                    ce[e0 + 2 * k + c] = s - knee[c];
-                }
-            }
-        }
-    }
-
-    /// Relative joint rates and accelerations at `t` (what `dynamics_at` feeds RNEA).
-    fn relative_rates<T: Scalar>(&self, x: &[T], t: f64) -> ([T; 5], [T; 5]) {
-        let (_, thd, thdd, _) = self.absolute(x, t);
-        let mut v = [T::c(0.0); 5];
-        let mut a = [T::c(0.0); 5];
-        for j in 0..5 {
-            let (pd, pdd) = if j == 0 {
-                (T::c(0.0), T::c(0.0))
-            } else {
-                (thd[j - 1], thdd[j - 1])
-            };
-            v[j] = thd[j] - pd;
-            a[j] = thdd[j] - pdd;
-        }
-        (v, a)
     }
 
     fn nc(&self) -> usize {
@@ -280,6 +223,56 @@ impl DeviceStsProblem {
         w
     }
 
+    /// Seat, joint ranges and the device's reach on the grid; the lift's guide
+    /// and the knee collocation at the knots.
+    fn path_constraints<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
+        let (_, ni) = self.per_point();
+        let nc = self.nc();
+        for (k, &t) in self.grid.iter().enumerate() {
+            let (_, knee, hand, q, reach) = self.dynamics_at(data, x, t);
+            let mut r = k * ni;
+            // seat: the hip no lower than the seat
+            let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
+            ci[r] = -hip[1] + self.seat_y;
+            r += 1;
+            for j in 0..5 {
+                ci[r] = q[j] - self.q_max[j];
+                ci[r + 1] = -q[j] + self.q_min[j];
+                r += 2;
+            }
+            match self.device {
+                Device::D { base, l_i, l_ii } => {
+                    let (dx, dy) = (hand[0] - base[0], hand[1] - base[1]);
+                    let d = (dx * dx + dy * dy).sqrt();
+                    ci[r] = -d + l_ii;
+                    ci[r + 1] = d - (l_i + l_ii);
+                }
+                Device::VerticalLift { .. } => ci[r] = reach,
+                Device::VerticalLiftAtKnots { .. } => {}
+            }
+            let _ = knee;
+        }
+        let mut e0 = 0;
+        if let Device::VerticalLiftAtKnots { x: gx } = self.device {
+            let knots = self.spline.breakpoints();
+            for &t in &knots[1..knots.len() - 1] {
+                let (_, _, hand, _, _) = self.dynamics_at(data, x, t);
+                ce[e0] = hand[0] - gx;
+                e0 += 1;
+            }
+        }
+        if self.knee_bound.is_some() {
+            let o = self.knee_offset();
+            for (k, t) in self.spline.breakpoints().into_iter().enumerate() {
+                let (_, knee, ..) = self.dynamics_at(data, x, t);
+                for c in 0..2 {
+                    let s = self.spline.eval(&x[o + c * nc..o + (c + 1) * nc], t, 0);
+                    ce[e0 + 2 * k + c] = s - knee[c];
+                }
+            }
+        }
+    }
+
     /// Human torques, the knee reaction (force on the thigh from the shank) and the
     /// hand position at `t`.
     pub fn dynamics_at<T: Scalar>(
@@ -288,6 +281,13 @@ impl DeviceStsProblem {
         x: &[T],
         t: f64,
     ) -> ([T; 5], [T; 2], [T; 2], [T; 5], T) {
+        let s = self.point_state(data, x, t);
+        (s.tau, s.knee, s.hand, s.q, s.reach)
+    }
+
+    /// Everything at `t`: relative coordinates, rates, accelerations, torques,
+    /// the knee reaction, the hand and the guide residual.
+    fn point_state<T: Scalar>(&self, data: &mut Data<T>, x: &[T], t: f64) -> PointState<T> {
         let (th, thd, thdd, reach) = self.absolute(x, t);
         let mut q = [T::c(0.0); 5];
         let mut v = [T::c(0.0); 5];
@@ -315,7 +315,16 @@ impl DeviceStsProblem {
         tt.copy_from_slice(tau);
         let kn = dynamics::joint_wrench(&self.model, data, 1);
         let p = dynamics::point_position(data, hand, [self.model.bodies[hand].length, 0.0]);
-        (tt, [kn.fx, kn.fy], p, q, reach)
+        PointState {
+            tau: tt,
+            knee: [kn.fx, kn.fy],
+            hand: p,
+            q,
+            v,
+            a,
+            reach,
+            wrench: w,
+        }
     }
 
     fn per_point(&self) -> (usize, usize) {
