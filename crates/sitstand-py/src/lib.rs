@@ -320,7 +320,7 @@ impl PyRunResult {
     }
     #[getter]
     fn method(&self) -> String {
-        self.scenario.method.clone()
+        self.scenario.method.name().to_string()
     }
     /// The trajectory as a dict of column name → numpy array (empty if the run
     /// failed before producing one); the columns of ``trajectory.csv``.
@@ -365,7 +365,7 @@ impl PyRunResult {
         format!(
             "RunResult(name={:?}, method={:?}, status={:?}, objective={obj}, iterations={})",
             self.scenario.name,
-            self.scenario.method,
+            self.scenario.method.name(),
             self.status(),
             self.result.summary.iterations
         )
