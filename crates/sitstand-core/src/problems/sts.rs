@@ -16,6 +16,7 @@
 //! constraints for the augmented-Lagrangian loop.
 
 use crate::dynamics::{self, Data, ExternalForce};
+use crate::integrators::{Rk4Stages, rk4_second_order};
 use crate::model::Model;
 use crate::ocp::terms::{
     Acceleration, AssistWrench, Com, Effort, Jerk, JointAngles, JointSpeeds, Point, TorqueChange,
@@ -134,12 +135,9 @@ pub struct StsCost {
 /// Per-thread scratch.
 pub struct StsScratch<T> {
     data: Data<T>,
-    q: Vec<T>,
-    v: Vec<T>,
     qdd: Vec<T>,
-    /// RK4 stage accelerations and velocities.
-    ka: [Vec<T>; 4],
-    kv: [Vec<T>; 4],
+    /// RK4 stages (the shared integrator's, allocated once).
+    rk4: Rk4Stages<T>,
 }
 
 impl StsProblem {
@@ -254,15 +252,21 @@ impl StsProblem {
 
     /// `q̈` at `(q, v)` under control `u`, into `s.qdd`.
     fn accel<T: Scalar>(&self, s: &mut StsScratch<T>, q: &[T], v: &[T], u: &[T]) {
+        self.accel_into(&mut s.data, q, v, u, &mut s.qdd);
+    }
+
+    /// `q̈` into `out`; NaN where the mass matrix is singular, so that the
+    /// solver's line search rejects the step instead of the problem panicking.
+    fn accel_into<T: Scalar>(&self, data: &mut Data<T>, q: &[T], v: &[T], u: &[T], out: &mut [T]) {
         let n = self.nq();
         let f = self.fext(u);
         let fext: &[ExternalForce<T>] = match &f {
             Some(f) => std::slice::from_ref(f),
             None => &[],
         };
-        match dynamics::forward_dynamics(&self.model, &mut s.data, q, v, &u[..n], fext) {
-            Ok(a) => s.qdd.copy_from_slice(a),
-            Err(_) => s.qdd.iter_mut().for_each(|a| *a = T::c(f64::NAN)),
+        match dynamics::forward_dynamics(&self.model, data, q, v, &u[..n], fext) {
+            Ok(a) => out.copy_from_slice(a),
+            Err(_) => out.iter_mut().for_each(|a| *a = T::c(f64::NAN)),
         }
     }
 
@@ -479,11 +483,8 @@ impl OptimalControlProblem for StsProblem {
         let z = || vec![T::c(0.0); n];
         StsScratch {
             data: Data::new(&self.model),
-            q: z(),
-            v: z(),
             qdd: z(),
-            ka: [z(), z(), z(), z()],
-            kv: [z(), z(), z(), z()],
+            rk4: Rk4Stages::new(n),
         }
     }
     fn state_dim(&self) -> usize {
@@ -516,48 +517,35 @@ impl OptimalControlProblem for StsProblem {
         let n = self.nq();
         let h = self.dt;
         let (q, v) = (&x[..n], &x[n..2 * n]);
-        self.accel(s, q, v, u);
         match self.integrator {
             Integrator::Euler => {
+                self.accel(s, q, v, u);
                 for j in 0..n {
                     next[j] = q[j] + v[j] * h;
                     next[n + j] = v[j] + s.qdd[j] * h;
                 }
             }
             Integrator::SemiImplicitEuler => {
+                self.accel(s, q, v, u);
                 for j in 0..n {
                     next[n + j] = v[j] + s.qdd[j] * h;
                     next[j] = q[j] + next[n + j] * h;
                 }
             }
             Integrator::Rk4 => {
-                // stages with the control held; s.q, s.v hold the stage point
-                s.ka[0].copy_from_slice(&s.qdd);
-                s.kv[0].copy_from_slice(v);
-                for stage in 1..4 {
-                    let c = if stage == 3 { h } else { 0.5 * h };
-                    for j in 0..n {
-                        s.q[j] = q[j] + s.kv[stage - 1][j] * c;
-                        s.v[j] = v[j] + s.ka[stage - 1][j] * c;
-                    }
-                    let (qs, vs) = (std::mem::take(&mut s.q), std::mem::take(&mut s.v));
-                    self.accel(s, &qs, &vs, u);
-                    s.ka[stage].copy_from_slice(&s.qdd);
-                    s.kv[stage].copy_from_slice(&vs);
-                    (s.q, s.v) = (qs, vs);
-                }
-                for j in 0..n {
-                    let kv = &s.kv;
-                    let ka = &s.ka;
-                    next[j] =
-                        q[j] + (kv[0][j] + kv[1][j] * 2.0 + kv[2][j] * 2.0 + kv[3][j]) * (h / 6.0);
-                    next[n + j] =
-                        v[j] + (ka[0][j] + ka[1][j] * 2.0 + ka[2][j] * 2.0 + ka[3][j]) * (h / 6.0);
-                }
-                // the acceleration at the knot itself, for the jerk memory
-                let a0 = std::mem::take(&mut s.ka[0]);
-                s.qdd.copy_from_slice(&a0);
-                s.ka[0] = a0;
+                // the control held over the step; the stages live in the scratch
+                let mut stages = std::mem::take(&mut s.rk4);
+                let data = &mut s.data;
+                let (qn, vn) = next[..2 * n].split_at_mut(n);
+                let step = |qs: &[T], vs: &[T], a: &mut [T]| {
+                    self.accel_into(data, qs, vs, u, a);
+                    Ok::<(), ()>(())
+                };
+                let _ = rk4_second_order(h, q, v, &mut stages, step, qn, vn);
+                // the acceleration at the knot itself, for the running cost and
+                // the jerk memory
+                s.qdd.copy_from_slice(stages.acceleration(0));
+                s.rk4 = stages;
             }
         }
         // memory: the torque applied now, and the acceleration at the knot
