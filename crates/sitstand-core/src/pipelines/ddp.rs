@@ -15,18 +15,8 @@ use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalContr
 use serde_json::{Map, Value, json};
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// The weights of one column of seed 003's Table 2 (W2, W3, W4 per leg joint).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Table2 {
-    pub zmp: f64,
-    pub smoothness: f64,
-    pub torque_change: f64,
-    pub effort: [f64; 3],
-    pub limits: f64,
-    /// W_f1 / w and W_f2 / w, with w the body weight in newtons.
-    pub final_com_per_newton: f64,
-    pub final_velocity_per_newton: f64,
-}
+pub use crate::papers::geravand2016::Table2;
+use crate::papers::geravand2016::{self, Column};
 
 /// Table 2 by column name.
 pub fn table2(preset: &str) -> Option<Table2> {
@@ -35,20 +25,11 @@ pub fn table2(preset: &str) -> Option<Table2> {
 
 /// Table 2's column of a preset.
 pub fn table2_column(preset: WeightPreset) -> Table2 {
-    let (zmp, smoothness, effort) = match preset {
-        WeightPreset::Healthy => (188.9, 18.2, [15e-3, 2e-3, 0.5e-3]),
-        WeightPreset::UnassistedElderly => (57.2, 1.012, [60e-3, 6e-3, 3e-3]),
-        WeightPreset::AssistedElderly => (236.6, 26.21, [63e-3, 62e-3, 67e-3]),
-    };
-    Table2 {
-        zmp,
-        smoothness,
-        torque_change: 1e-3,
-        effort,
-        limits: 1e5,
-        final_com_per_newton: 1e5,
-        final_velocity_per_newton: 1e2,
-    }
+    geravand2016::table2(match preset {
+        WeightPreset::Healthy => Column::Healthy,
+        WeightPreset::UnassistedElderly => Column::UnassistedElderly,
+        WeightPreset::AssistedElderly => Column::AssistedElderly,
+    })
 }
 
 /// Anatomical joint ranges (rad) in sitstand's coordinates (the person faces −x):
