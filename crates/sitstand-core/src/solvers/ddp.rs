@@ -228,6 +228,22 @@ struct Lagrangian {
     mu: f64,
 }
 
+/// The nominal controls `ū` and their box bounds, over the horizon or at one
+/// knot: what the backward pass clamps the feedforward step against.
+struct ControlBox<'a> {
+    u: &'a [f64],
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+/// The policy the backward pass writes, over the horizon or at one knot: the
+/// feedforward steps `k` (`nu` per knot) and the feedback gains `K` (`nu × nx`
+/// per knot, row-major).
+struct Policy<'a> {
+    kff: &'a mut [f64],
+    gains: &'a mut [f64],
+}
+
 /// Working memory of the backward pass, allocated once per solve: the value
 /// function `V_x`, `V_xx` carried from knot to knot, the `Q` expansion of the
 /// current knot (Tassa et al. 2014, eq. 5) and the box-QP workspace.
@@ -859,12 +875,16 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         loop {
             let sweep = self.backward_sweep(
                 &st.derivs,
-                &st.u,
-                &st.lo,
-                &st.hi,
+                ControlBox {
+                    u: &st.u,
+                    lo: &st.lo,
+                    hi: &st.hi,
+                },
                 st.rho,
-                &mut st.kff,
-                &mut st.gains,
+                Policy {
+                    kff: &mut st.kff,
+                    gains: &mut st.gains,
+                },
                 &mut st.bw,
             );
             if let Some(dv) = sweep {
@@ -880,19 +900,17 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
     /// One backward sweep at regularisation `rho`, from the terminal knot down:
     /// the expected improvement `[Σ kᵀQ_u, ½ Σ kᵀQ_uu k]`, or none when a box QP
     /// failed (`Q_uu + ρI` not positive definite).
-    #[allow(clippy::too_many_arguments)]
     fn backward_sweep(
         &self,
         derivs: &[KnotDerivs],
-        u: &[f64],
-        lo: &[f64],
-        hi: &[f64],
+        controls: ControlBox<'_>,
         rho: f64,
-        kff: &mut [f64],
-        gains: &mut [f64],
+        policy: Policy<'_>,
         bw: &mut BackwardScratch,
     ) -> Option<[f64; 2]> {
         let (nx, nu) = (self.nx, self.nu);
+        let ControlBox { u, lo, hi } = controls;
+        let Policy { kff, gains } = policy;
         let t = &derivs[self.n];
         bw.vx.copy_from_slice(&t.lx);
         bw.vxx.copy_from_slice(&t.lxx);
@@ -900,17 +918,16 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         for k in (0..self.n).rev() {
             q_expansion(nx, nu, &derivs[k], bw);
             let (ku, kg) = (k * nu..(k + 1) * nu, k * nu * nx..(k + 1) * nu * nx);
-            if !knot_policy(
-                nx,
-                nu,
-                rho,
-                &u[ku.clone()],
-                &lo[ku.clone()],
-                &hi[ku.clone()],
-                &mut kff[ku.clone()],
-                &mut gains[kg.clone()],
-                bw,
-            ) {
+            let controls = ControlBox {
+                u: &u[ku.clone()],
+                lo: &lo[ku.clone()],
+                hi: &hi[ku.clone()],
+            };
+            let policy = Policy {
+                kff: &mut kff[ku.clone()],
+                gains: &mut gains[kg.clone()],
+            };
+            if !knot_policy(nx, nu, rho, controls, policy, bw) {
                 return None;
             }
             value_update(nx, nu, &kff[ku], &gains[kg], bw, &mut dv);
@@ -1161,18 +1178,16 @@ fn q_expansion(nx: usize, nu: usize, d: &KnotDerivs, bw: &mut BackwardScratch) {
 /// the box QP `min ½ δuᵀ(Q_uu + ρI)δu + Q_uᵀδu` within the bounds less `u`
 /// (warm-started from `kk`), and the feedback `gk = −Q_uu,ff⁻¹ Q_ux,f` on the
 /// free set, zero on the clamped rows. False when the box QP failed.
-#[allow(clippy::too_many_arguments)]
 fn knot_policy(
     nx: usize,
     nu: usize,
     rho: f64,
-    u: &[f64],
-    lo: &[f64],
-    hi: &[f64],
-    kk: &mut [f64],
-    gk: &mut [f64],
+    controls: ControlBox<'_>,
+    policy: Policy<'_>,
     bw: &mut BackwardScratch,
 ) -> bool {
+    let ControlBox { u, lo, hi } = controls;
+    let Policy { kff: kk, gains: gk } = policy;
     bw.quu_reg.copy_from_slice(&bw.quu);
     for i in 0..nu {
         bw.quu_reg[i * nu + i] += rho;
