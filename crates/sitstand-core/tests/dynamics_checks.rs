@@ -355,10 +355,12 @@ fn simulate_passive(
                         &mut data,
                         set,
                         cd,
-                        &s[..n],
-                        &s[n..],
-                        &tau,
-                        &[],
+                        dynamics::DynamicsInputs {
+                            q: &s[..n],
+                            v: &s[n..],
+                            tau: &tau,
+                            fext: &[],
+                        },
                         None,
                     )?;
                     ds[n..].copy_from_slice(&cd.qdd);
@@ -449,10 +451,12 @@ fn constraint_forces_are_the_reactions_of_a_pinned_point() {
         &mut data,
         &set,
         &mut cd,
-        &q,
-        &v,
-        &tau,
-        &[],
+        dynamics::DynamicsInputs {
+            q: &q,
+            v: &v,
+            tau: &tau,
+            fext: &[],
+        },
         None,
     )
     .unwrap();
@@ -609,10 +613,12 @@ fn human_holding_a_device_closes_the_loop() {
         &mut data,
         &set,
         &mut cd,
-        &x[..n],
-        &v,
-        &vec![0.0; n],
-        &[],
+        dynamics::DynamicsInputs {
+            q: &x[..n],
+            v: &v,
+            tau: &vec![0.0; n],
+            fext: &[],
+        },
         None,
     )
     .unwrap();
@@ -633,10 +639,12 @@ fn human_holding_a_device_closes_the_loop() {
         &mut data,
         &set,
         &mut cd,
-        &x[..n],
-        &v,
-        &vec![0.0; n],
-        &[],
+        dynamics::DynamicsInputs {
+            q: &x[..n],
+            v: &v,
+            tau: &vec![0.0; n],
+            fext: &[],
+        },
         Some((5.0, 5.0)),
     )
     .unwrap();

@@ -214,22 +214,29 @@ impl ConstraintSet {
     }
 }
 
+/// The state and the applied loads a forward-dynamics evaluation starts from:
+/// configuration `q`, velocity `v`, joint torques `τ` and external forces `fₑ`.
+#[derive(Clone, Copy, Debug)]
+pub struct DynamicsInputs<'a, T> {
+    pub q: &'a [T],
+    pub v: &'a [T],
+    pub tau: &'a [T],
+    pub fext: &'a [ExternalForce<T>],
+}
+
 /// Constrained forward dynamics: solves
 /// `[M Jᵀ; J 0] [q̈; −λ] = [τ − C v − g + Σ Jₑᵀ fₑ; −J̇ q̇ − 2α J q̇ − β² φ]`
 /// (with Baumgarte stabilisation `(α, β)` when given; `None` for the exact index-3 system).
 /// Writes `q̈` to `cd.qdd` and the multipliers to `cd.lambda`.
-#[allow(clippy::too_many_arguments)]
 pub fn constrained_forward_dynamics<T: Scalar>(
     model: &Model,
     data: &mut Data<T>,
     set: &ConstraintSet,
     cd: &mut ConstraintData<T>,
-    q: &[T],
-    v: &[T],
-    tau: &[T],
-    fext: &[ExternalForce<T>],
+    inputs: DynamicsInputs<'_, T>,
     baumgarte: Option<(f64, f64)>,
 ) -> Result<()> {
+    let DynamicsInputs { q, v, tau, fext } = inputs;
     let (n, nc) = (model.nq, set.nc);
     let zero = std::mem::take(&mut data.zero_qdd);
     rnea::rnea_with_fext(model, data, q, v, &zero, fext);

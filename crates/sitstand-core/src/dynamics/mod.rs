@@ -15,7 +15,9 @@ pub mod spatial3d;
 pub mod three_link;
 mod zmp;
 
-pub use constraints::{Constraint, ConstraintData, ConstraintSet, constrained_forward_dynamics};
+pub use constraints::{
+    Constraint, ConstraintData, ConstraintSet, DynamicsInputs, constrained_forward_dynamics,
+};
 pub use crba::{crba, mass_matrix};
 pub use derivatives::{DynamicsDerivatives, fd_jacobian};
 pub use energy::{kinetic_energy, mechanical_energy, potential_energy};
