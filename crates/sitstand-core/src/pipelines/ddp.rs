@@ -10,7 +10,7 @@ use crate::io::csv::Table;
 use crate::io::scenario::{AssistPoint, DdpSpec, FirstTorque, JointLimits, Scenario, WeightPreset};
 use crate::model::Model;
 use crate::ocp::{CostTerm, Stage, parse_cost_term};
-use crate::problems::sts::{Assist, StsProblem, Workspace};
+use crate::problems::sts::{Assist, StsProblem, StsScratch, Workspace};
 use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
 use serde_json::{Map, Value, json};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -102,15 +102,9 @@ fn user_terms(scenario: &Scenario) -> Result<Vec<(Stage, CostTerm)>> {
         .collect()
 }
 
-pub fn setup(scenario: &Scenario) -> Result<Setup> {
-    let spec = scenario
-        .ddp()
-        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
-    let model = scenario.human.model.clone();
-    let foot = scenario.human.foot;
-    let n = model.nq;
-    let names: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
-    let w_body = model.total_mass() * model.gravity;
+/// Table 2's column of the preset with the scenario's `[ddp.weight]` overrides:
+/// a preset is the paper's, and each weight can still be tuned alone.
+fn weights(spec: &DdpSpec) -> Table2 {
     let mut t2 = table2_column(spec.weights);
     let o = &spec.weight;
     if let Some(v) = o.zmp {
@@ -134,8 +128,18 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
     if let Some(v) = o.final_velocity_per_newton {
         t2.final_velocity_per_newton = v;
     }
-    // per joint: ankle, knee, hip; the arm joints take the hip's weights
-    let per_joint = |leg: [f64; 3]| -> Vec<f64> { (0..n).map(|j| leg[j.min(2)]).collect() };
+    t2
+}
+
+/// The joint ranges, `(q_min, q_max)`: the scenario's when given, else each joint's
+/// anatomical range (the ankle's restricted one if asked), so that a model with a
+/// joint of unknown range is refused rather than left unbounded.
+fn joint_ranges(
+    scenario: &Scenario,
+    spec: &DdpSpec,
+    names: &[String],
+    n: usize,
+) -> Result<(Vec<f64>, Vec<f64>)> {
     let restricted = spec.joint_limits == JointLimits::RestrictedAnkle;
     let mut q_min = vec![0.0; n];
     let mut q_max = vec![0.0; n];
@@ -151,16 +155,14 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         q_min[j] = spec.q_min.as_ref().map_or(lo, |v| v[j]);
         q_max[j] = spec.q_max.as_ref().map_or(hi, |v| v[j]);
     }
-    let stand: Vec<f64> = spec.stand.clone().unwrap_or_else(|| {
-        (0..n)
-            .map(|j| match names[j].as_str() {
-                "ankle" => FRAC_PI_2,
-                "shoulder" => PI,
-                _ => 0.0,
-            })
-            .collect()
-    });
-    let assist = match &spec.assist {
+    Ok((q_min, q_max))
+}
+
+/// The assisting force's point of application (the forearm's tip for the hands,
+/// a point up the trunk otherwise), its weights and bounds; none when the
+/// scenario has no `[ddp.assist]`.
+fn assist(spec: &DdpSpec, model: &Model) -> Result<Option<Assist>> {
+    Ok(match &spec.assist {
         None => None,
         Some(a) => {
             let (body, point) = if a.at == AssistPoint::Hands {
@@ -169,7 +171,7 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
                 })?;
                 (b, [model.bodies[b].length, 0.0])
             } else {
-                let b = trunk_body(&model).ok_or_else(|| {
+                let b = trunk_body(model).ok_or_else(|| {
                     Error::Model(
                         "no trunk body (`trunk`, `head_trunk` or `hat`) for the assist".into(),
                     )
@@ -188,7 +190,32 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
                 upper: arr(&a.upper, f64::INFINITY),
             })
         }
-    };
+    })
+}
+
+pub fn setup(scenario: &Scenario) -> Result<Setup> {
+    let spec = scenario
+        .ddp()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
+    let model = scenario.human.model.clone();
+    let foot = scenario.human.foot;
+    let n = model.nq;
+    let names: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
+    let w_body = model.total_mass() * model.gravity;
+    let t2 = weights(spec);
+    // per joint: ankle, knee, hip; the arm joints take the hip's weights
+    let per_joint = |leg: [f64; 3]| -> Vec<f64> { (0..n).map(|j| leg[j.min(2)]).collect() };
+    let (q_min, q_max) = joint_ranges(scenario, spec, &names, n)?;
+    let stand: Vec<f64> = spec.stand.clone().unwrap_or_else(|| {
+        (0..n)
+            .map(|j| match names[j].as_str() {
+                "ankle" => FRAC_PI_2,
+                "shoulder" => PI,
+                _ => 0.0,
+            })
+            .collect()
+    });
+    let assist = assist(spec, &model)?;
     let (tau_min, tau_max) = match &spec.torque_limits {
         Some(t) => (t.iter().map(|v| -v).collect(), t.clone()),
         None => (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]),
@@ -354,20 +381,17 @@ pub struct Report {
     pub final_com_error: f64,
 }
 
-pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
-    let p = &setup.problem;
-    let model = &p.model;
-    let n = p.nq();
-    let nx = p.state_dim();
-    let nu = p.control_dim();
-    let names = model.joint_names();
+/// The trajectory table's columns: time, then per joint `q`, `qd`, `qdd`, `tau`,
+/// the centre of mass, ZMP and ground reaction; the assisting force and its point
+/// when assisted; the robot's handle and arm angles when the scenario has handles.
+fn trajectory_columns(p: &StsProblem, handles: bool) -> Vec<String> {
+    let names = p.model.joint_names();
     let mut cols = vec!["time".to_string()];
     for pre in ["q", "qd", "qdd", "tau"] {
         cols.extend(names.iter().map(|j| format!("{pre}_{j}")));
     }
     cols.extend(["com_x", "com_y", "zmp_x", "grf_x", "grf_y"].map(String::from));
-    let assisted = p.assist.is_some();
-    if assisted {
+    if p.assist.is_some() {
         cols.extend(
             [
                 "assist_fx",
@@ -379,8 +403,7 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
             .map(String::from),
         );
     }
-    let handles = spec.handles.as_ref();
-    if handles.is_some() {
+    if handles {
         cols.extend(
             [
                 "handle_x",
@@ -393,9 +416,40 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
             .map(String::from),
         );
     }
-    let mut table = Table::new(cols);
+    cols
+}
+
+/// The solution replayed knot by knot: one table row per knot (without the
+/// handle columns, which need the whole hand path), and the extremes the metrics
+/// report, gathered on the way so the dynamics are evaluated once per knot.
+struct Replay {
+    rows: Vec<Vec<f64>>,
+    /// The hands' position and velocity per knot, when assisted.
+    hand_path: Vec<[f64; 4]>,
+    extremes: Extremes,
+}
+
+/// What the metrics take from the replayed trajectory.
+struct Extremes {
+    zmp_lo: f64,
+    zmp_hi: f64,
+    /// Per joint, the largest |τ| over the controlled knots.
+    peak_tau: Vec<f64>,
+    peak_force: f64,
+    impulse: f64,
+    /// The largest excursion past a joint range (negative when within).
+    limit_excess: f64,
+}
+
+/// Replays the solution: forward dynamics for `q̈`, inverse dynamics for the
+/// ground reaction and ZMP, kinematics for the centre of mass and the assisted
+/// point, at every knot (the last knot repeats the last control).
+fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
+    let model = &p.model;
+    let n = p.nq();
+    let nx = p.state_dim();
+    let nu = p.control_dim();
     let mut data = Data::new(model);
-    let mut s = p.scratch::<f64>();
     let mut zmp_lo = f64::INFINITY;
     let mut zmp_hi = f64::NEG_INFINITY;
     let mut peak_tau = vec![0.0f64; n];
@@ -451,34 +505,70 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
         }
         rows.push(row);
     }
-    let handle = handles.map(|h| {
-        let l = h
-            .link_lengths
-            .as_ref()
-            .map_or([0.285, 0.285], |l| [l[0], l[1]]);
-        handle_report(&hand_path, [h.origin[0], h.origin[1]], l)
-    });
-    if let Some(h) = &handle {
-        for (row, hr) in rows.iter_mut().zip(&h.rows) {
-            row.extend_from_slice(hr);
-        }
+    Replay {
+        rows,
+        hand_path,
+        extremes: Extremes {
+            zmp_lo,
+            zmp_hi,
+            peak_tau,
+            peak_force,
+            impulse,
+            limit_excess,
+        },
     }
-    table.rows = rows;
+}
 
-    // the final state
-    let xn = sol.state(p.knots, nx);
-    let cn = p.com(&mut s, &xn[..n]);
+/// Where the motion ended, and whether it did the task: converged, the centre of
+/// mass within 1 cm of its target, no joint more than 1° past its range and no
+/// torque past its limit.
+struct FinalState {
+    /// The centre of mass at the last knot.
+    com: [f64; 2],
+    com_error: f64,
+    speed: f64,
+    limit_excess_deg: f64,
+    task_achieved: bool,
+}
+
+fn final_state(
+    p: &StsProblem,
+    sol: &DdpSolution,
+    s: &mut StsScratch<f64>,
+    ex: &Extremes,
+) -> FinalState {
+    let n = p.nq();
+    let xn = sol.state(p.knots, p.state_dim());
+    let cn = p.com(s, &xn[..n]);
     let final_com_error =
         ((cn[0] - p.com_target[0]).powi(2) + (cn[1] - p.com_target[1]).powi(2)).sqrt();
     let final_speed = xn[n..2 * n].iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let limit_excess_deg = limit_excess.max(0.0).to_degrees();
+    let limit_excess_deg = ex.limit_excess.max(0.0).to_degrees();
+    let peak_tau = &ex.peak_tau;
     let tau_within = (0..n).all(|j| peak_tau[j] <= p.tau_max[j].max(-p.tau_min[j]) * (1.0 + 1e-12));
     let task_achieved = sol.status == DdpStatus::Converged
         && final_com_error < 0.01
         && limit_excess_deg <= 1.0
         && tau_within;
+    FinalState {
+        com: cn,
+        com_error: final_com_error,
+        speed: final_speed,
+        limit_excess_deg,
+        task_achieved,
+    }
+}
 
-    // cost terms
+/// Each cost term's weighted sum of squares over the horizon and its share of the
+/// total, terms of the same name (running and terminal) added: which term the
+/// optimum trades against which.
+fn cost_term_shares(
+    p: &StsProblem,
+    sol: &DdpSolution,
+    s: &mut StsScratch<f64>,
+) -> Map<String, Value> {
+    let (nx, nu) = (p.state_dim(), p.control_dim());
+    let xn = sol.state(p.knots, nx);
     let mut terms: Map<String, Value> = Map::new();
     let mut r = vec![0.0; p.running_dim()];
     let mut w = vec![0.0; p.running_dim()];
@@ -491,7 +581,7 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
         None => sums.push((name.to_string(), v)),
     };
     for k in 0..p.knots {
-        p.running(&mut s, k, sol.state(k, nx), sol.control(k, nu), &mut r);
+        p.running(s, k, sol.state(k, nx), sol.control(k, nu), &mut r);
         p.running_weights(k, &mut w);
         for (name, range) in p.cost.running.ranges() {
             if !range.is_empty() {
@@ -501,7 +591,7 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
     }
     let mut rt = vec![0.0; p.terminal_dim()];
     let mut wt = vec![0.0; p.terminal_dim()];
-    p.terminal(&mut s, xn, &mut rt);
+    p.terminal(s, xn, &mut rt);
     p.terminal_weights(&mut wt);
     for (name, range) in p.cost.terminal.ranges() {
         let v = range.map(|i| wt[i] * rt[i] * rt[i]).sum();
@@ -514,12 +604,29 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
             json!({"value": v, "share": if total > 0.0 { v / total } else { 0.0 }}),
         );
     }
+    terms
+}
 
+/// The summary's metrics: the task, the final state, joint torques against their
+/// limits, cost-term shares, the ZMP's range against its window, the assist's peak
+/// and impulse, the handle's violations, and the solver's outer loop.
+fn metrics(
+    p: &StsProblem,
+    sol: &DdpSolution,
+    ex: &Extremes,
+    fin: &FinalState,
+    terms: Map<String, Value>,
+    handle: Option<&HandleReport>,
+) -> Map<String, Value> {
+    let n = p.nq();
+    let names = p.model.joint_names();
+    let xn = sol.state(p.knots, p.state_dim());
+    let (zmp_lo, zmp_hi) = (ex.zmp_lo, ex.zmp_hi);
     let mut m = Map::new();
-    m.insert("task_achieved".into(), json!(task_achieved));
-    m.insert("final_com_error_m".into(), json!(final_com_error));
+    m.insert("task_achieved".into(), json!(fin.task_achieved));
+    m.insert("final_com_error_m".into(), json!(fin.com_error));
     m.insert("com_target_m".into(), json!(p.com_target));
-    m.insert("final_com_m".into(), json!(cn));
+    m.insert("final_com_m".into(), json!(fin.com));
     m.insert(
         "final_joint_speeds_rad_s".into(),
         json!(
@@ -530,8 +637,8 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
                 .collect::<Map<_, _>>()
         ),
     );
-    m.insert("max_final_joint_speed_rad_s".into(), json!(final_speed));
-    m.insert("joint_limit_excess_deg".into(), json!(limit_excess_deg));
+    m.insert("max_final_joint_speed_rad_s".into(), json!(fin.speed));
+    m.insert("joint_limit_excess_deg".into(), json!(fin.limit_excess_deg));
     let peaks: Map<String, Value> = names
         .iter()
         .enumerate()
@@ -539,7 +646,7 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
             let lim = p.tau_max[j];
             (
                 name.to_string(),
-                json!({"peak_abs_Nm": peak_tau[j], "limit_Nm": if lim.is_finite() { json!(lim) } else { Value::Null }}),
+                json!({"peak_abs_Nm": ex.peak_tau[j], "limit_Nm": if lim.is_finite() { json!(lim) } else { Value::Null }}),
             )
         })
         .collect();
@@ -552,11 +659,11 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
         json!((front - zmp_lo).max(zmp_hi - back).max(0.0)),
     );
     m.insert("zmp_window_m".into(), json!([front, back]));
-    if assisted {
-        m.insert("peak_assist_force_N".into(), json!(peak_force));
-        m.insert("assist_impulse_Ns".into(), json!(impulse));
+    if p.assist.is_some() {
+        m.insert("peak_assist_force_N".into(), json!(ex.peak_force));
+        m.insert("assist_impulse_Ns".into(), json!(ex.impulse));
     }
-    if let Some(h) = &handle {
+    if let Some(h) = handle {
         m.insert(
             "handle_violations".into(),
             json!({"outside_box_knots": h.outside_box, "unreachable_knots": h.unreachable, "robot_joint_limit_knots": h.joint_limit, "knots": h.rows.len()}),
@@ -574,7 +681,13 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
     );
     m.insert("knots".into(), json!(p.knots));
     m.insert("cost_history".into(), json!(sol.cost_history));
+    m
+}
 
+/// The feedback gains, one row per knot, `k_i_j` the gain of control `i` on
+/// state `j`: the policy a controller tracking the motion would apply.
+fn gains_table(p: &StsProblem, sol: &DdpSolution) -> Table {
+    let (nx, nu) = (p.state_dim(), p.control_dim());
     let mut gcols = vec!["knot".to_string()];
     for i in 0..nu {
         for j in 0..nx {
@@ -587,12 +700,43 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
         row.extend_from_slice(&sol.gains[k * nu * nx..(k + 1) * nu * nx]);
         gains.rows.push(row);
     }
+    gains
+}
+
+/// Everything a run reports from a solution, in phases: the trajectory replayed
+/// (with the robot's handle path when the scenario has handles), the final state,
+/// the cost-term shares, the metrics and the gains.
+pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
+    let p = &setup.problem;
+    let handles = spec.handles.as_ref();
+    let mut table = Table::new(trajectory_columns(p, handles.is_some()));
+    let mut s = p.scratch::<f64>();
+    let Replay {
+        mut rows,
+        hand_path,
+        extremes,
+    } = replay(p, sol);
+    let handle = handles.map(|h| {
+        let l = h
+            .link_lengths
+            .as_ref()
+            .map_or([0.285, 0.285], |l| [l[0], l[1]]);
+        handle_report(&hand_path, [h.origin[0], h.origin[1]], l)
+    });
+    if let Some(h) = &handle {
+        for (row, hr) in rows.iter_mut().zip(&h.rows) {
+            row.extend_from_slice(hr);
+        }
+    }
+    table.rows = rows;
+    let fin = final_state(p, sol, &mut s, &extremes);
+    let terms = cost_term_shares(p, sol, &mut s);
     Report {
         table,
-        gains,
-        metrics: m,
-        task_achieved,
-        final_com_error,
+        gains: gains_table(p, sol),
+        metrics: metrics(p, sol, &extremes, &fin, terms, handle.as_ref()),
+        task_achieved: fin.task_achieved,
+        final_com_error: fin.com_error,
     }
 }
 
