@@ -55,25 +55,10 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
     let steps = (spec.duration / spec.dt).round() as usize;
     let every = ((scenario.output.sample_dt / spec.dt).round() as usize).max(1);
     let ground_y = -human.foot.ankle_height;
-
-    let mut cols = vec!["time".to_string()];
-    for p in ["q", "qd", "qdd", "tau"] {
-        cols.extend(names.iter().map(|j| format!("{p}_{j}")));
-    }
-    cols.extend(
-        [
-            "com_x", "com_y", "com_vx", "com_vy", "grf_x", "grf_y", "zmp_x", "energy",
-        ]
-        .map(String::from),
-    );
-    let mut table = Table::new(cols);
-
+    let mut table = Table::new(trajectory_columns(&names));
     let mut tau = vec![0.0; n];
     let mut tau_stage = vec![0.0; n];
-    let mut effort = 0.0;
-    let mut peak_tau = vec![0.0f64; n];
-    let (mut zmp_lo, mut zmp_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut zmp_undefined = 0usize;
+    let mut tally = Tally::new(n);
     let start = Instant::now();
     let mut failure: Option<String> = None;
     let mut done = 0;
@@ -94,10 +79,10 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
             break;
         }
         if k < steps {
-            effort += spec.dt * tau.iter().map(|t| t * t).sum::<f64>();
+            tally.effort += spec.dt * tau.iter().map(|t| t * t).sum::<f64>();
         }
         for j in 0..n {
-            peak_tau[j] = peak_tau[j].max(tau[j].abs());
+            tally.peak_tau[j] = tally.peak_tau[j].max(tau[j].abs());
         }
         // ground reaction from inverse dynamics at the realised accelerations
         dynamics::rnea(model, &mut data, q, v, &qdd);
@@ -105,10 +90,10 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
         let zmp = dynamics::zmp(model, &data, ground_y).ok();
         match zmp {
             Some(p) => {
-                zmp_lo = zmp_lo.min(p);
-                zmp_hi = zmp_hi.max(p);
+                tally.zmp_lo = tally.zmp_lo.min(p);
+                tally.zmp_hi = tally.zmp_hi.max(p);
             }
-            None => zmp_undefined += 1,
+            None => tally.zmp_undefined += 1,
         }
         if k % every == 0 || k == steps {
             dynamics::update_kinematics(model, &mut data, q, v, &qdd);
@@ -157,11 +142,79 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
         Some(m) => (Status::NumericalFailure, Some(m)),
     };
     let (q, _) = x.split_at(n);
+    let metrics = metrics(spec, scenario, q, done, &tally);
+    Ok(RunResult {
+        summary: Summary {
+            scenario: scenario.name.clone(),
+            method: "simulate".into(),
+            status,
+            objective: Some(tally.effort),
+            iterations: done,
+            solve_seconds: seconds,
+            message,
+            metrics,
+            timing: serde_json::Map::new(),
+        },
+        trajectory: Some(table),
+        extra: vec![],
+    })
+}
+
+/// The trajectory table's columns: time, per joint `q`, `qd`, `qdd`, `tau`, then
+/// the centre of mass, ground reaction, ZMP and mechanical energy.
+fn trajectory_columns(names: &[&str]) -> Vec<String> {
+    let mut cols = vec!["time".to_string()];
+    for p in ["q", "qd", "qdd", "tau"] {
+        cols.extend(names.iter().map(|j| format!("{p}_{j}")));
+    }
+    cols.extend(
+        [
+            "com_x", "com_y", "com_vx", "com_vy", "grf_x", "grf_y", "zmp_x", "energy",
+        ]
+        .map(String::from),
+    );
+    cols
+}
+
+/// What the metrics accumulate over every step (not only the recorded ones).
+struct Tally {
+    /// `∫ Σ τ² dt` by the left rectangle rule: the run's objective.
+    effort: f64,
+    peak_tau: Vec<f64>,
+    zmp_lo: f64,
+    zmp_hi: f64,
+    /// Steps at which the ZMP is undefined.
+    zmp_undefined: usize,
+}
+
+impl Tally {
+    fn new(n: usize) -> Self {
+        Tally {
+            effort: 0.0,
+            peak_tau: vec![0.0f64; n],
+            zmp_lo: f64::INFINITY,
+            zmp_hi: f64::NEG_INFINITY,
+            zmp_undefined: 0,
+        }
+    }
+}
+
+/// The summary's metrics: how far the simulation got, the effort, the final pose
+/// (and its error against a PD law's target), the peak torques and the ZMP's
+/// excursion past the foot.
+fn metrics(
+    spec: &SimulateSpec,
+    scenario: &Scenario,
+    q: &[f64],
+    done: usize,
+    tally: &Tally,
+) -> serde_json::Map<String, serde_json::Value> {
+    let names = scenario.human.model.joint_names();
     let mut metrics = serde_json::Map::new();
     metrics.insert("simulated_seconds".into(), json!(done as f64 * spec.dt));
     metrics.insert("integrator".into(), json!("rk4"));
     metrics.insert("dt".into(), json!(spec.dt));
-    metrics.insert("effort_integral_N2m2s".into(), json!(effort));
+    metrics.insert("effort_integral_N2m2s".into(), json!(tally.effort));
     metrics.insert("final_q".into(), json!(q));
     if let ControllerSpec::GravityPd { target, .. } = &spec.controller {
         let err = q
@@ -173,30 +226,17 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
     }
     let peak: serde_json::Map<_, _> = names
         .iter()
-        .zip(&peak_tau)
+        .zip(&tally.peak_tau)
         .map(|(j, t)| (j.to_string(), json!(t)))
         .collect();
     metrics.insert("peak_abs_tau_Nm".into(), json!(peak));
+    let (zmp_lo, zmp_hi) = (tally.zmp_lo, tally.zmp_hi);
     if zmp_lo.is_finite() {
-        let (front, back) = human.foot.support();
+        let (front, back) = scenario.human.foot.support();
         let exc = (front - zmp_lo).max(zmp_hi - back).max(0.0);
         metrics.insert("zmp_range_m".into(), json!([zmp_lo, zmp_hi]));
         metrics.insert("zmp_excursion_m".into(), json!(exc));
     }
-    metrics.insert("zmp_undefined_steps".into(), json!(zmp_undefined));
-    Ok(RunResult {
-        summary: Summary {
-            scenario: scenario.name.clone(),
-            method: "simulate".into(),
-            status,
-            objective: Some(effort),
-            iterations: done,
-            solve_seconds: seconds,
-            message,
-            metrics,
-            timing: serde_json::Map::new(),
-        },
-        trajectory: Some(table),
-        extra: vec![],
-    })
+    metrics.insert("zmp_undefined_steps".into(), json!(tally.zmp_undefined));
+    metrics
 }
