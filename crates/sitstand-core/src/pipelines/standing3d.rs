@@ -9,15 +9,15 @@ use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{ClosureKind, Scenario, Standing3dSpec};
 use crate::model::anthropometry::Sex;
-use crate::model::human3d::five_segment;
+use crate::model::human3d::{FiveSegment3d, five_segment};
 use crate::papers::kuzelicki2005::table2;
 use crate::problems::standing3d::{
-    Closure, LeftAnkle, Standing3dProblem, amputee, default_bounds, default_poses, intact,
-    project_pose,
+    Closure, LeftAnkle, Standing3dProblem, Weights3d, amputee, default_bounds, default_poses,
+    intact, project_pose,
 };
-use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
+use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution};
 use crate::splines::BSpline;
-use serde_json::{Map, json};
+use serde_json::{Map, Value, json};
 
 fn ended_before_solving(scenario: &Scenario, message: String) -> RunResult {
     RunResult {
@@ -37,48 +37,43 @@ fn ended_before_solving(scenario: &Scenario, message: String) -> RunResult {
     }
 }
 
-pub fn run(scenario: &Scenario) -> Result<RunResult> {
-    let spec: &Standing3dSpec = scenario.standing3d().ok_or_else(|| {
-        Error::input(scenario.path.display().to_string(), "no [standing3d] table")
-    })?;
-    let chain = five_segment(spec.mass, spec.height, Sex::Male)?;
-    let w = chain.half_hip_width;
-    let target = [0.0, 0.0, -w];
-    // the weight carried at the ankles (the feet are not modelled)
-    let weight = chain.model.total_mass() * chain.model.gravity[1].abs();
-    let row = table2(spec.weights.name()).ok_or_else(|| {
-        Error::input(
-            scenario.path.display().to_string(),
-            format!("standing3d.weights: no Table 2 row `{}`", spec.weights),
-        )
-    })?;
-    let is_amputee = spec.weights.is_amputee();
-    // the prosthesis's load at both ends: compression along the shank, lateral force
+/// The prosthesis's load at the start and the end of the rise: compression along
+/// the shank (by default `prosthesis_share` of the weight, 0.4) and a lateral
+/// force (none by default). Unused for an intact subject.
+struct ProsthesisLoad {
+    axial: Vec<f64>,
+    lateral: Vec<f64>,
+}
+
+fn prosthesis_load(spec: &Standing3dSpec, weight: f64) -> ProsthesisLoad {
     let axial = spec
         .prosthesis_axial_force
         .clone()
         .unwrap_or_else(|| vec![spec.prosthesis_share.unwrap_or(0.4) * weight; 2]);
-    let lateral_force = spec
+    let lateral = spec
         .prosthesis_lateral_force
         .clone()
         .unwrap_or_else(|| vec![0.0; 2]);
-    let (weights, left_ankle) = if is_amputee {
-        // the spline components run along the shank's local y, from knee to ankle:
-        // compression is negative there
-        (
-            amputee(&row),
-            LeftAnkle::Prosthesis {
-                start: [-axial[0], lateral_force[0]],
-                end: [-axial[1], lateral_force[1]],
-            },
-        )
-    } else {
-        (intact(&row), LeftAnkle::Intact)
-    };
-    // Poses: a given one is moved the least that keeps the left ankle at its place;
-    // an amputee's default poses also lean over the intact leg, the centre of mass
-    // where static balance with no frontal ankle moments puts it for the
-    // prosthesis's share of the weight.
+    ProsthesisLoad { axial, lateral }
+}
+
+/// The start and end poses, and how far each was moved (rad) by field name. A
+/// given pose is moved the least that keeps the left ankle at its place; an
+/// amputee's default poses also lean over the intact leg, the centre of mass
+/// where static balance with no frontal ankle moments puts it for the
+/// prosthesis's share of the weight. The error is the message a run ends with
+/// before solving: a pose that is not this subject's, or one no projection
+/// reaches.
+fn end_poses(
+    spec: &Standing3dSpec,
+    chain: &FiveSegment3d,
+    load: &ProsthesisLoad,
+    weight: f64,
+) -> std::result::Result<([[f64; 11]; 2], Map<String, Value>), String> {
+    let w = chain.half_hip_width;
+    let target = [0.0, 0.0, -w];
+    let is_amputee = spec.weights.is_amputee();
+    let axial = &load.axial;
     let (dq0, dqf) = default_poses();
     let mut projection = Map::new();
     let mut poses = [[0.0; 11]; 2];
@@ -99,47 +94,54 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
                 + (la[2] - target[2]).powi(2))
             .sqrt();
             if e > 0.05 {
-                return Ok(ended_before_solving(
-                    scenario,
-                    format!(
-                        "standing3d.{field}: this pose puts the left ankle {e:.3} m from its \
-                         place (more than 5 cm): it is not a pose of this subject with the \
-                         left ankle held"
-                    ),
+                return Err(format!(
+                    "standing3d.{field}: this pose puts the left ankle {e:.3} m from its \
+                     place (more than 5 cm): it is not a pose of this subject with the \
+                     left ankle held"
                 ));
             }
         }
-        match project_pose(&chain, &q, target, lean) {
+        match project_pose(chain, &q, target, lean) {
             Ok(p) => {
                 let moved = (0..11).fold(0.0f64, |a, i| a.max((p[i] - q[i]).abs()));
                 projection.insert(field.into(), json!(moved));
                 poses[k] = p;
             }
             Err(u) => {
-                return Ok(ended_before_solving(
-                    scenario,
-                    format!(
-                        "standing3d.{field}: no pose near this one keeps the left ankle at its \
-                         place{} (still {:.3e} m off after {} Gauss-Newton steps)",
-                        if lean.is_some() {
-                            " with the centre of mass over the prescribed share"
-                        } else {
-                            ""
-                        },
-                        u.residual,
-                        u.iterations
-                    ),
+                return Err(format!(
+                    "standing3d.{field}: no pose near this one keeps the left ankle at its \
+                     place{} (still {:.3e} m off after {} Gauss-Newton steps)",
+                    if lean.is_some() {
+                        " with the centre of mass over the prescribed share"
+                    } else {
+                        ""
+                    },
+                    u.residual,
+                    u.iterations
                 ));
             }
         }
     }
-    let [q0, qf] = poses;
+    Ok((poses, projection))
+}
+
+/// The SQP problem: the spline over the scenario's duration, its cost and
+/// collocation grids, the end poses, Table 2's weights and the left ankle's load,
+/// within the default joint bounds.
+fn problem(
+    spec: &Standing3dSpec,
+    chain: FiveSegment3d,
+    [q0, qf]: [[f64; 11]; 2],
+    weights: Weights3d,
+    left_ankle: LeftAnkle,
+) -> Result<Standing3dProblem> {
+    let target = [0.0, 0.0, -chain.half_hip_width];
     let (lo, hi) = default_bounds();
     let t = spec.duration;
     let grid: Vec<f64> = (0..spec.grid_points)
         .map(|i| t * i as f64 / (spec.grid_points - 1) as f64)
         .collect();
-    let p = Standing3dProblem {
+    Ok(Standing3dProblem {
         chain,
         spline: BSpline::new(5, spec.control_points, 0.0, t)?,
         collocation: {
@@ -158,31 +160,14 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         left_ankle_world: target,
         q_min: lo,
         q_max: hi,
-    };
-    // the bounds must admit the end poses
-    if let Some(j) =
-        (0..11).find(|&j| q0[j] < lo[j] || q0[j] > hi[j] || qf[j] < lo[j] || qf[j] > hi[j])
-    {
-        return Ok(ended_before_solving(
-            scenario,
-            format!(
-                "the joint bounds exclude an end pose at coordinate {} ({})",
-                j, p.chain.coordinates[j]
-            ),
-        ));
-    }
-    let s = Sqp::new(
-        &p,
-        SqpSettings {
-            max_iterations: spec.max_iterations,
-            // the cost runs to 1e4 in N²m²: unscaled, the elastic penalty and the
-            // tolerances would mean little against it
-            scale_objective: true,
-            ..SqpSettings::default()
-        },
-    )
-    .solve(&p.initial_guess());
-    let (status, message) = crate::pipelines::sqp_outcome(&s.status);
+    })
+}
+
+/// The trajectory table's columns: time, `q` and `tau` per coordinate, the HAT's
+/// path and orientation, both ankle wrenches, each leg's share of the weight and
+/// the closure error, then the endpoints of every segment with mass (the report's
+/// 3D views), whose bodies come second.
+fn trajectory_columns(p: &Standing3dProblem) -> (Vec<String>, Vec<usize>) {
     let mut cols = vec!["time".to_string()];
     for pre in ["q", "tau"] {
         cols.extend(p.chain.coordinates.iter().map(|c| format!("{pre}_{c}")));
@@ -222,17 +207,33 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             cols.push(format!("seg{k}_{e}"));
         }
     }
+    (cols, drawn)
+}
+
+/// What the metrics take from the sampled trajectory: the largest closure error
+/// between collocation points, lateral HAT motion and leg asymmetry, and the
+/// range of each of the HAT's six path and orientation columns.
+struct Extremes {
+    closure: f64,
+    lateral: f64,
+    asym: f64,
+    hat_range: [[f64; 2]; 6],
+}
+
+/// The solution sampled every `dt` over `[0, t]` into the trajectory table.
+fn sample(p: &Standing3dProblem, x: &[f64], t: f64, dt: f64, weight: f64) -> (Table, Extremes) {
+    let w = p.chain.half_hip_width;
+    let (cols, drawn) = trajectory_columns(p);
     let mut table = Table::new(cols);
     let mut d = p.scratch::<f64>();
-    let dt = scenario.output.sample_dt;
     let rows = (t / dt).round() as usize + 1;
     let (mut closure, mut lateral, mut asym) = (0.0f64, 0.0f64, 0.0f64);
     let mut hat_range = [[f64::INFINITY, f64::NEG_INFINITY]; 6];
     for k in 0..rows {
         let tk = (k as f64 * dt).min(t);
-        let sm = p.dynamics_at(&mut d, &s.x, tk);
+        let sm = p.dynamics_at(&mut d, x, tk);
         let (tau, lr, l, la) = (sm.tau, sm.lambda_r, sm.lambda_l, sm.left_ankle);
-        let ([q, ..], _) = p.state(&s.x, tk);
+        let ([q, ..], _) = p.state(x, tk);
         spatial3d::forward_kinematics(&p.chain.model, &mut d, &q);
         let hat = 6;
         // the HAT's centre of mass, and its frame's axes
@@ -261,30 +262,61 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         row.extend_from_slice(&[l[0], l[1], l[2], lr[0], lr[1], lr[2]]);
         row.extend_from_slice(&[l[3], l[4], l[5], lr[3], lr[4], lr[5]]);
         row.extend_from_slice(&[share, lr[1] / weight, e]);
-        for &bi in &drawn {
-            // from the body's joint to its far end along its long axis (local y)
-            let bodies = &p.chain.model.bodies;
-            let len = if bi == p.chain.left_shank {
-                p.chain.left_ankle[1]
-            } else if bi == 6 {
-                // the HAT: drawn from the right hip to twice its CoM height
-                2.0 * bodies[bi].com[1]
-            } else {
-                // a leg segment: up to the next joint on the chain
-                bodies[bi + 1].placement[1]
-            };
-            // the HAT from its mid-hip, w from its frame at the right hip
-            let z0 = if bi == 6 {
-                -p.chain.half_hip_width
-            } else {
-                0.0
-            };
-            let a = spatial3d::point_position(&d, bi, [0.0, 0.0, z0]);
-            let b = spatial3d::point_position(&d, bi, [0.0, len, z0]);
-            row.extend_from_slice(&[a[0], a[1], a[2], b[0], b[1], b[2]]);
-        }
+        segment_endpoints(p, &d, &drawn, &mut row);
         table.rows.push(row);
     }
+    let extremes = Extremes {
+        closure,
+        lateral,
+        asym,
+        hat_range,
+    };
+    (table, extremes)
+}
+
+/// Appends both endpoints of each drawn segment, in the world, at the pose whose
+/// kinematics `d` holds.
+fn segment_endpoints(
+    p: &Standing3dProblem,
+    d: &spatial3d::Data3<f64>,
+    drawn: &[usize],
+    row: &mut Vec<f64>,
+) {
+    for &bi in drawn {
+        // from the body's joint to its far end along its long axis (local y)
+        let bodies = &p.chain.model.bodies;
+        let len = if bi == p.chain.left_shank {
+            p.chain.left_ankle[1]
+        } else if bi == 6 {
+            // the HAT: drawn from the right hip to twice its CoM height
+            2.0 * bodies[bi].com[1]
+        } else {
+            // a leg segment: up to the next joint on the chain
+            bodies[bi + 1].placement[1]
+        };
+        // the HAT from its mid-hip, w from its frame at the right hip
+        let z0 = if bi == 6 {
+            -p.chain.half_hip_width
+        } else {
+            0.0
+        };
+        let a = spatial3d::point_position(d, bi, [0.0, 0.0, z0]);
+        let b = spatial3d::point_position(d, bi, [0.0, len, z0]);
+        row.extend_from_slice(&[a[0], a[1], a[2], b[0], b[1], b[2]]);
+    }
+}
+
+/// The summary's metrics: the subject, the solver's residuals, the extremes of
+/// the sampled motion, the pose projections and, for an amputee, the prosthesis's
+/// load and the left leg's share of the weight at both ends.
+fn metrics(
+    spec: &Standing3dSpec,
+    s: &SqpSolution,
+    ex: &Extremes,
+    projection: Map<String, Value>,
+    table: &Table,
+    load: &ProsthesisLoad,
+) -> Map<String, Value> {
     let mut m = Map::new();
     m.insert(
         "subject".into(),
@@ -294,9 +326,9 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     m.insert("constraint_violation".into(), json!(s.constraint_violation));
     m.insert(
         "closure_between_collocation_points_m".into(),
-        json!(closure),
+        json!(ex.closure),
     );
-    m.insert("leg_asymmetry_rad".into(), json!(asym));
+    m.insert("leg_asymmetry_rad".into(), json!(ex.asym));
     let names = [
         "com_x_m",
         "com_y_m",
@@ -310,27 +342,94 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         json!(
             names
                 .iter()
-                .zip(&hat_range)
+                .zip(&ex.hat_range)
                 .map(|(n, r)| (n.to_string(), json!(r)))
                 .collect::<Map<_, _>>()
         ),
     );
-    m.insert("hat_lateral_motion_m".into(), json!(lateral));
+    m.insert("hat_lateral_motion_m".into(), json!(ex.lateral));
     m.insert("weights".into(), json!(spec.weights));
     m.insert("pose_projection_rad".into(), json!(projection));
     let share_col = table.columns.iter().position(|c| c == "left_weight_share");
     let share = |r: Option<&Vec<f64>>| r.zip(share_col).map(|(r, c)| r[c]);
-    if is_amputee {
+    if spec.weights.is_amputee() {
         m.insert(
             "prosthesis".into(),
             json!({
-                "axial_force_n": axial,
-                "lateral_force_n": lateral_force,
+                "axial_force_n": load.axial,
+                "lateral_force_n": load.lateral,
                 "weight_share_start": share(table.rows.first()),
                 "weight_share_end": share(table.rows.last()),
             }),
         );
     }
+    m
+}
+
+/// Seed 001's run, in phases: the subject and its weights, the end poses, the
+/// problem, the SQP solve, the sampled trajectory and the metrics. A scenario
+/// whose poses or bounds cannot be met ends before solving, as infeasible.
+pub fn run(scenario: &Scenario) -> Result<RunResult> {
+    let spec: &Standing3dSpec = scenario.standing3d().ok_or_else(|| {
+        Error::input(scenario.path.display().to_string(), "no [standing3d] table")
+    })?;
+    let chain = five_segment(spec.mass, spec.height, Sex::Male)?;
+    // the weight carried at the ankles (the feet are not modelled)
+    let weight = chain.model.total_mass() * chain.model.gravity[1].abs();
+    let row = table2(spec.weights.name()).ok_or_else(|| {
+        Error::input(
+            scenario.path.display().to_string(),
+            format!("standing3d.weights: no Table 2 row `{}`", spec.weights),
+        )
+    })?;
+    let load = prosthesis_load(spec, weight);
+    let (weights, left_ankle) = if spec.weights.is_amputee() {
+        // the spline components run along the shank's local y, from knee to ankle:
+        // compression is negative there
+        let (axial, lateral_force) = (&load.axial, &load.lateral);
+        (
+            amputee(&row),
+            LeftAnkle::Prosthesis {
+                start: [-axial[0], lateral_force[0]],
+                end: [-axial[1], lateral_force[1]],
+            },
+        )
+    } else {
+        (intact(&row), LeftAnkle::Intact)
+    };
+    let (poses, projection) = match end_poses(spec, &chain, &load, weight) {
+        Ok(found) => found,
+        Err(message) => return Ok(ended_before_solving(scenario, message)),
+    };
+    let [q0, qf] = poses;
+    let p = problem(spec, chain, poses, weights, left_ankle)?;
+    let (lo, hi) = (&p.q_min, &p.q_max);
+    // the bounds must admit the end poses
+    if let Some(j) =
+        (0..11).find(|&j| q0[j] < lo[j] || q0[j] > hi[j] || qf[j] < lo[j] || qf[j] > hi[j])
+    {
+        return Ok(ended_before_solving(
+            scenario,
+            format!(
+                "the joint bounds exclude an end pose at coordinate {} ({})",
+                j, p.chain.coordinates[j]
+            ),
+        ));
+    }
+    let s = Sqp::new(
+        &p,
+        SqpSettings {
+            max_iterations: spec.max_iterations,
+            // the cost runs to 1e4 in N²m²: unscaled, the elastic penalty and the
+            // tolerances would mean little against it
+            scale_objective: true,
+            ..SqpSettings::default()
+        },
+    )
+    .solve(&p.initial_guess());
+    let (status, message) = crate::pipelines::sqp_outcome(&s.status);
+    let (table, extremes) = sample(&p, &s.x, spec.duration, scenario.output.sample_dt, weight);
+    let m = metrics(spec, &s, &extremes, projection, &table, &load);
     Ok(RunResult {
         summary: Summary {
             scenario: scenario.name.clone(),
