@@ -164,7 +164,7 @@ impl<const N: usize> DenseQp<N> {
             a.len(),
             b.len()
         );
-        let mut ws = Workspace::<N> {
+        let ws = Workspace::<N> {
             normals: [[0.0; N]; N],
             kinds: [ActiveConstraint::Equality(0); N],
             u: [0.0; N],
@@ -172,71 +172,115 @@ impl<const N: usize> DenseQp<N> {
         };
         let mut x = self.backward(&self.forward(c));
         x.iter_mut().for_each(|v| *v = -*v);
-        let scale = |v: f64| self.tolerance * (1.0 + v.abs());
-        let mut iterations = 0;
-        let mut status = QpStatus::Optimal;
+        let mut it = Iterate {
+            x,
+            ws,
+            iterations: 0,
+            status: QpStatus::Optimal,
+        };
+        let pending = if self.equalities_at_once(a, b, &mut it) {
+            a.len()..a.len()
+        } else {
+            0..a.len()
+        };
+        self.equalities_one_by_one(a, b, pending, &mut it);
+        self.bounds(lb, ub, &mut it);
+        self.solution(c, a, b, lb, ub, it)
+    }
 
-        // the equalities first, all at once when their rows are independent:
-        // x = −H⁻¹c + H⁻¹Aᵀλ with (A H⁻¹ Aᵀ) λ = b + A H⁻¹ c
+    /// The tolerance on a constraint whose right-hand side is `v`.
+    fn scale(&self, v: f64) -> f64 {
+        self.tolerance * (1.0 + v.abs())
+    }
+
+    /// The equalities first, all at once when their rows are independent:
+    /// `x = −H⁻¹c + H⁻¹Aᵀλ` with `(A H⁻¹ Aᵀ) λ = b + A H⁻¹ c`, every row active.
+    /// False (and `it` untouched) when there are none or they are not independent
+    /// enough for the Cholesky factor of `A H⁻¹ Aᵀ`.
+    fn equalities_at_once(&self, a: &[[f64; N]], b: &[f64], it: &mut Iterate<N>) -> bool {
         let m = a.len();
-        let mut pending = 0..m;
-        if m > 0 {
-            let mut s = [[0.0; N]; N];
-            let mut la = [[0.0; N]; N];
-            for i in 0..m {
-                la[i] = self.forward(&a[i]);
-            }
-            let mut lam = [0.0; N];
-            for i in 0..m {
-                for j in 0..=i {
-                    s[i][j] = dot(&la[i], &la[j]);
-                }
-                lam[i] = b[i] - dot(&a[i], &x);
-            }
-            if cholesky(&mut s, m) && (0..m).all(|i| s[i][i] > 1e-7 * norm(&la[i])) {
-                cholesky_solve(&s, m, &mut lam);
-                let mut w = [0.0; N];
-                for i in 0..m {
-                    for k in 0..N {
-                        w[k] += la[i][k] * lam[i];
-                    }
-                    ws.push(la[i], ActiveConstraint::Equality(i), lam[i]);
-                }
-                let dx = self.backward(&w);
-                for k in 0..N {
-                    x[k] += dx[k];
-                }
-                iterations += m;
-                pending = m..m;
-            }
+        if m == 0 {
+            return false;
         }
-        // otherwise one by one: full steps, multipliers of either sign, dependent rows skipped
-        'eq: for i in pending {
+        let mut s = [[0.0; N]; N];
+        let mut la = [[0.0; N]; N];
+        for i in 0..m {
+            la[i] = self.forward(&a[i]);
+        }
+        let mut lam = [0.0; N];
+        for i in 0..m {
+            for j in 0..=i {
+                s[i][j] = dot(&la[i], &la[j]);
+            }
+            lam[i] = b[i] - dot(&a[i], &it.x);
+        }
+        if !(cholesky(&mut s, m) && (0..m).all(|i| s[i][i] > 1e-7 * norm(&la[i]))) {
+            return false;
+        }
+        cholesky_solve(&s, m, &mut lam);
+        let mut w = [0.0; N];
+        for i in 0..m {
+            for k in 0..N {
+                w[k] += la[i][k] * lam[i];
+            }
+            it.ws.push(la[i], ActiveConstraint::Equality(i), lam[i]);
+        }
+        let dx = self.backward(&w);
+        for k in 0..N {
+            it.x[k] += dx[k];
+        }
+        it.iterations += m;
+        true
+    }
+
+    /// The equality rows `pending` one by one: full steps, multipliers of either
+    /// sign, rows that depend on the active ones skipped when consistent with
+    /// them (infeasible otherwise).
+    fn equalities_one_by_one(
+        &self,
+        a: &[[f64; N]],
+        b: &[f64],
+        pending: std::ops::Range<usize>,
+        it: &mut Iterate<N>,
+    ) {
+        for i in pending {
             let row = &a[i];
-            let s = dot(row, &x) - b[i];
-            let (z, r, dependent) = self.directions(&ws, row);
+            let s = dot(row, &it.x) - b[i];
+            let (z, r, dependent) = self.directions(&it.ws, row);
             let zn = dot(&z, row);
-            iterations += 1;
+            it.iterations += 1;
             if dependent {
                 // the row depends on those already active
-                if s.abs() <= scale(b[i]) * (1.0 + norm(row)) {
-                    continue 'eq;
+                if s.abs() <= self.scale(b[i]) * (1.0 + norm(row)) {
+                    continue;
                 }
-                status = QpStatus::Infeasible;
-                break 'eq;
+                it.status = QpStatus::Infeasible;
+                return;
             }
             let t = -s / zn;
             for k in 0..N {
-                x[k] += t * z[k];
+                it.x[k] += t * z[k];
             }
-            for k in 0..ws.len {
-                ws.u[k] -= t * r[k];
+            for k in 0..it.ws.len {
+                it.ws.u[k] -= t * r[k];
             }
-            ws.push(self.forward(row), ActiveConstraint::Equality(i), t);
+            it.ws
+                .push(self.forward(row), ActiveConstraint::Equality(i), t);
         }
+    }
 
-        // then the bounds
-        while status == QpStatus::Optimal {
+    /// Then the bounds: the most violated one not in the active set is added, by
+    /// dual steps that drop bounds whose multipliers would turn negative and a
+    /// primal step once it can be met, until none is violated (or the iteration
+    /// cap, or a bound no step can meet).
+    fn bounds(&self, lb: &[f64; N], ub: &[f64; N], it: &mut Iterate<N>) {
+        let Iterate {
+            x,
+            ws,
+            iterations,
+            status,
+        } = it;
+        while *status == QpStatus::Optimal {
             // the most violated bound not in the active set
             let mut worst: Option<(ActiveConstraint, f64)> = None;
             for j in 0..N {
@@ -244,25 +288,26 @@ impl<const N: usize> DenseQp<N> {
                     (ActiveConstraint::Lower(j), x[j] - lb[j], lb[j]),
                     (ActiveConstraint::Upper(j), ub[j] - x[j], ub[j]),
                 ] {
-                    if s < -scale(bound) && !ws.contains(kind) && worst.is_none_or(|w| s < w.1) {
+                    if s < -self.scale(bound) && !ws.contains(kind) && worst.is_none_or(|w| s < w.1)
+                    {
                         worst = Some((kind, s));
                     }
                 }
             }
             let Some((p, mut sp)) = worst else { break };
-            if iterations >= self.max_iterations {
-                status = QpStatus::IterationLimit;
+            if *iterations >= self.max_iterations {
+                *status = QpStatus::IterationLimit;
                 break;
             }
             let np = bound_normal::<N>(p);
             let mut up = 0.0;
             loop {
-                iterations += 1;
-                if iterations > self.max_iterations {
-                    status = QpStatus::IterationLimit;
+                *iterations += 1;
+                if *iterations > self.max_iterations {
+                    *status = QpStatus::IterationLimit;
                     break;
                 }
-                let (z, r, dependent) = self.directions(&ws, &np);
+                let (z, r, dependent) = self.directions(ws, &np);
                 // t1: largest dual step keeping active bound multipliers ≥ 0
                 let mut t1 = f64::INFINITY;
                 let mut drop = None;
@@ -279,7 +324,7 @@ impl<const N: usize> DenseQp<N> {
                 let t2 = if dependent { f64::INFINITY } else { -sp / zn };
                 let t = t1.min(t2);
                 if t == f64::INFINITY {
-                    status = QpStatus::Infeasible;
+                    *status = QpStatus::Infeasible;
                     break;
                 }
                 for k in 0..ws.len {
@@ -302,8 +347,26 @@ impl<const N: usize> DenseQp<N> {
                 ws.remove(drop.expect("t1 finite"));
             }
         }
+    }
 
-        // active bounds hold exactly (rounding would otherwise leave 1e-16 violations)
+    /// The solution from the final iterate: active bounds set exactly (rounding
+    /// would otherwise leave 1e-16 violations), the objective, the largest
+    /// constraint residual, and the multipliers by constraint.
+    fn solution(
+        &self,
+        c: &[f64; N],
+        a: &[[f64; N]],
+        b: &[f64],
+        lb: &[f64; N],
+        ub: &[f64; N],
+        it: Iterate<N>,
+    ) -> QpSolution<N> {
+        let Iterate {
+            mut x,
+            ws,
+            iterations,
+            status,
+        } = it;
         if status == QpStatus::Optimal {
             for k in 0..ws.len {
                 match ws.kinds[k] {
@@ -384,6 +447,15 @@ impl<const N: usize> DenseQp<N> {
         }
         (self.backward(&e), r, dependent)
     }
+}
+
+/// The dual active-set method's iterate: the primal point, the active set with
+/// its multipliers, the steps taken and how the solve stands.
+struct Iterate<const N: usize> {
+    x: [f64; N],
+    ws: Workspace<N>,
+    iterations: usize,
+    status: QpStatus,
 }
 
 struct Workspace<const N: usize> {
