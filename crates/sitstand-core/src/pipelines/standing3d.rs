@@ -57,6 +57,13 @@ fn prosthesis_load(spec: &Standing3dSpec, weight: f64) -> ProsthesisLoad {
     ProsthesisLoad { axial, lateral }
 }
 
+/// The start and end poses, `[q0, qf]`, and how far each was moved from the one
+/// given or the default (rad, by field name).
+struct EndPoses {
+    poses: [[f64; 11]; 2],
+    projection: Map<String, Value>,
+}
+
 /// The start and end poses, and how far each was moved (rad) by field name. A
 /// given pose is moved the least that keeps the left ankle at its place; an
 /// amputee's default poses also lean over the intact leg, the centre of mass
@@ -69,7 +76,7 @@ fn end_poses(
     chain: &FiveSegment3d,
     load: &ProsthesisLoad,
     weight: f64,
-) -> std::result::Result<([[f64; 11]; 2], Map<String, Value>), String> {
+) -> std::result::Result<EndPoses, String> {
     let w = chain.half_hip_width;
     let target = [0.0, 0.0, -w];
     let is_amputee = spec.weights.is_amputee();
@@ -122,7 +129,7 @@ fn end_poses(
             }
         }
     }
-    Ok((poses, projection))
+    Ok(EndPoses { poses, projection })
 }
 
 /// The SQP problem: the spline over the scenario's duration, its cost and
@@ -397,7 +404,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     } else {
         (intact(&row), LeftAnkle::Intact)
     };
-    let (poses, projection) = match end_poses(spec, &chain, &load, weight) {
+    let EndPoses { poses, projection } = match end_poses(spec, &chain, &load, weight) {
         Ok(found) => found,
         Err(message) => return Ok(ended_before_solving(scenario, message)),
     };
