@@ -34,6 +34,7 @@
 
 pub mod analysis;
 pub mod control;
+pub mod devices;
 pub mod dynamics;
 pub mod error;
 pub mod integrators;

@@ -3,12 +3,11 @@
 
 mod common;
 use common::*;
+use sitstand_core::devices::DeviceD;
+use sitstand_core::devices::device_d::{device_d_configuration, device_d_model};
 use sitstand_core::dynamics::{self, Data, ExternalForce};
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::model::GRAVITY;
-use sitstand_core::pipelines::device::{
-    derived_eq14_15, device_d_configuration, device_d_model, printed_eq14_15,
-};
 use sitstand_core::pipelines::{self, RunResult, Status};
 use std::path::Path;
 
@@ -61,6 +60,7 @@ fn device_inverse_dynamics_equals_the_free_body_derivation() {
     let (m_i, l_i, m_ii, l_ii) = (12.0, 0.85, 6.0, 0.8);
     let base = [-1.2, 0.1];
     let model = device_d_model(base, m_i, l_i, m_ii, l_ii).unwrap();
+    let dev = DeviceD::new(base, m_i, l_i, m_ii, l_ii).unwrap();
     let mut data = Data::new(&model);
     let mut r = rng(41);
     for _ in 0..50 {
@@ -80,7 +80,7 @@ fn device_inverse_dynamics_equals_the_free_body_derivation() {
             moment: w[2],
         };
         let act = dynamics::rnea_with_fext(&model, &mut data, &q, &v, &a, &[f]).to_vec();
-        let (fd, td) = derived_eq14_15(q, v, a, w, m_i, l_i, m_ii, l_ii);
+        let (fd, td) = dev.derived_eq14_15(q, v, a, w);
         assert!(
             (act[0] - td).abs() < 1e-9 * (1.0 + td.abs()),
             "T_D {} vs {td}",
@@ -92,7 +92,7 @@ fn device_inverse_dynamics_equals_the_free_body_derivation() {
             act[1]
         );
         // eqs. 14-15 as printed differ by exactly the terms the docs list
-        let (pf, pt) = printed_eq14_15(q, v, a, w, m_i, l_i, m_ii, l_ii);
+        let (pf, pt) = dev.printed_eq14_15(q, v, a, w);
         let (c, s) = (q[0].cos(), q[0].sin());
         let rr = q[1] + 0.5 * l_ii;
         let f_gap = m_ii * rr * v[0] * v[0] + m_ii * GRAVITY * (1.0 - s);

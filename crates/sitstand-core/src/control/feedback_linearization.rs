@@ -3,6 +3,7 @@
 //! control allocation of the underdetermined `A_τ u = b` by a bounded weighted
 //! least-squares QP (eq. 14 and the program after it).
 
+use crate::devices::Orthosis;
 use crate::dynamics::three_link::{ThreeLink, Trig};
 use crate::error::{Error, Result};
 use crate::planning::com_space::JointState;
@@ -23,14 +24,16 @@ pub struct TrackingSettings {
 }
 
 impl Default for TrackingSettings {
-    /// `Q = I₆`, `R = I₃/100`, `W = diag(1, 1, 10, 1)`, `F_y ≥ 0`, the rest free.
+    /// `Q = I₆`, `R = I₃/100`, and the orthosis's allocation: `W = diag(1, 1, 10, 1)`,
+    /// `F_y ≥ 0`, the rest free.
     fn default() -> Self {
+        let o = Orthosis::default();
         TrackingSettings {
             lqr_q: 1.0,
             lqr_r: 0.01,
-            weights: [1.0, 1.0, 10.0, 1.0],
-            lower: [f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0],
-            upper: [f64::INFINITY; 4],
+            weights: o.weights,
+            lower: o.lower,
+            upper: o.upper,
         }
     }
 }

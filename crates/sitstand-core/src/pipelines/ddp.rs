@@ -7,6 +7,10 @@ use super::{Progress, RunResult, Status, Summary};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
+// seed 003's handle robot lives in `devices`; its names stay reachable from here
+pub use crate::devices::handle_robot::{
+    HandleReport, ROBOT_BOX, ROBOT_THETA_MAX, handle_report, robot_arm_ik,
+};
 use crate::io::scenario::{AssistPoint, DdpSpec, FirstTorque, JointLimits, Scenario, WeightPreset};
 use crate::model::Model;
 use crate::ocp::{CostTerm, Stage, parse_cost_term};
@@ -267,63 +271,6 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         stand,
         body_weight: w_body,
     })
-}
-
-/// Inverse kinematics of the robot's 2-DOF arm (seed 003, Sec. 4.2.1): handle at
-/// `(x, y)` in the robot frame (x toward the person, y down from the stretched
-/// upright position); returns `(θ₁, θ₂)` with the elbow on the `θ₂ ≥ 0` side.
-pub fn robot_arm_ik(x: f64, y: f64, l1: f64, l2: f64) -> Option<(f64, f64)> {
-    // relative to the arm's base, horizontal and vertical-up
-    let (a, b) = (x, l1 + l2 - y);
-    let c = (a * a + b * b - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-    if !(c.abs() <= 1.0) {
-        return None;
-    }
-    let t2 = c.acos();
-    let t1 = a.atan2(b) - (l2 * t2.sin()).atan2(l1 + l2 * t2.cos());
-    Some((t1, t2))
-}
-
-/// The handle path and its checks against the robot's limits.
-#[derive(Clone, Debug, Default)]
-pub struct HandleReport {
-    /// Per knot: handle position and velocity in the robot frame, arm angles (NaN if unreachable).
-    pub rows: Vec<[f64; 6]>,
-    pub outside_box: usize,
-    pub unreachable: usize,
-    pub joint_limit: usize,
-}
-
-/// Seed 003's limits: `0 < θ₁ < 49°`, `0 < θ₂ < 91°`, `0 < x < 0.5 m`, `0 < y < 0.6 m`.
-pub const ROBOT_THETA_MAX: [f64; 2] = [49.0 * PI / 180.0, 91.0 * PI / 180.0];
-pub const ROBOT_BOX: [f64; 2] = [0.5, 0.6];
-
-pub fn handle_report(hands: &[[f64; 4]], origin: [f64; 2], l: [f64; 2]) -> HandleReport {
-    let mut r = HandleReport::default();
-    for h in hands {
-        // robot frame: x toward the person (+x world: the robot stands at −x facing +x), y down
-        let (x, y) = (h[0] - origin[0], origin[1] - h[1]);
-        let (vx, vy) = (h[2], -h[3]);
-        let ik = robot_arm_ik(x, y, l[0], l[1]);
-        if !(x > 0.0 && x < ROBOT_BOX[0] && y > 0.0 && y < ROBOT_BOX[1]) {
-            r.outside_box += 1;
-        }
-        let (t1, t2) = match ik {
-            Some(t) => t,
-            None => {
-                r.unreachable += 1;
-                (f64::NAN, f64::NAN)
-            }
-        };
-        if ik.is_some()
-            && !((0.0..=ROBOT_THETA_MAX[0]).contains(&t1)
-                && (0.0..=ROBOT_THETA_MAX[1]).contains(&t2))
-        {
-            r.joint_limit += 1;
-        }
-        r.rows.push([x, y, vx, vy, t1, t2]);
-    }
-    r
 }
 
 fn status_of(s: &DdpStatus) -> (Status, Option<String>) {

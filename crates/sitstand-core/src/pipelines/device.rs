@@ -1,102 +1,24 @@
 //! Seed 000 end to end: sit-to-stand holding an assistive device (device D or a
 //! vertical lift, optionally with an injured knee), by B-spline transcription and
-//! SQP; then the device's configuration from the hand path and its actuator
-//! wrenches by the general inverse dynamics of the device as a multibody model.
+//! SQP; then the device's actuator wrenches from the hand path and the interaction
+//! wrench, by the device's own inverse dynamics (`crate::devices`).
 
 use super::{RunResult, Summary};
-use crate::dynamics::{self, Data, ExternalForce};
+use crate::devices::{self, AnyDevice, Device, DeviceD, PointMotion, VerticalLift};
+use crate::dynamics::{self, Data};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
-use crate::io::scenario::{DeviceKind, DeviceSpec, LiftGuide, Scenario};
-use crate::model::{Body, GRAVITY, JointType, Model, Placement};
-use crate::problems::device_sts::{Device, DeviceStsProblem};
+use crate::io::scenario::{DeviceSpec, LiftGuide, Scenario};
+use crate::model::JointType;
+use crate::problems::device_sts::DeviceStsProblem;
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution};
 use crate::splines::BSpline;
 use serde_json::{Map, Value, json};
 
-/// Device D as a multibody model: link I (hollow cylinder, revolute at the base,
-/// angle θ_D from +x) and link II (solid cylinder, prismatic along link I, its
-/// proximal end at x_D from the base). Both slender: I = m l²/12 about the CoM.
-pub fn device_d_model(base: [f64; 2], m_i: f64, l_i: f64, m_ii: f64, l_ii: f64) -> Result<Model> {
-    let bodies = vec![
-        Body {
-            name: "link_I".into(),
-            joint_name: "device_rotation".into(),
-            parent: None,
-            joint: JointType::Revolute,
-            placement: Placement::at(base[0], base[1]),
-            length: l_i,
-            mass: m_i,
-            com: [0.5 * l_i, 0.0],
-            inertia: m_i * l_i * l_i / 12.0,
-        },
-        Body {
-            name: "link_II".into(),
-            joint_name: "device_extension".into(),
-            parent: Some(0),
-            joint: JointType::Prismatic,
-            placement: Placement::ORIGIN,
-            length: l_ii,
-            mass: m_ii,
-            com: [0.5 * l_ii, 0.0],
-            inertia: m_ii * l_ii * l_ii / 12.0,
-        },
-    ];
-    Model::new("device_d", bodies, GRAVITY)
-}
-
-/// θ_D, x_D and their rates and accelerations from the grab bar's position,
-/// velocity and acceleration (polar coordinates about the base).
-pub fn device_d_configuration(
-    base: [f64; 2],
-    l_ii: f64,
-    p: [f64; 2],
-    v: [f64; 2],
-    a: [f64; 2],
-) -> ([f64; 2], [f64; 2], [f64; 2]) {
-    let (dx, dy) = (p[0] - base[0], p[1] - base[1]);
-    let d2 = dx * dx + dy * dy;
-    let d = d2.sqrt();
-    let th = dy.atan2(dx);
-    let dd = (dx * v[0] + dy * v[1]) / d;
-    let thd = (dx * v[1] - dy * v[0]) / d2;
-    let ddd = (v[0] * v[0] + v[1] * v[1] + dx * a[0] + dy * a[1]) / d - dd * dd / d;
-    let thdd = (dx * a[1] - dy * a[0]) / d2 - 2.0 * dd * thd / d;
-    ([th, d - l_ii], [thd, dd], [thdd, ddd])
-}
-
-/// Eqs. 14-15 of seed 000 as printed (F_D, T_D). `w = (F_xcl, F_ycl, T_c)` is the
-/// wrench the human applies to the device: eq. 13 adds it to the human's torques,
-/// which makes it the reaction to the device's wrench on the hand.
-pub fn printed_eq14_15(
-    q: [f64; 2],
-    v: [f64; 2],
-    a: [f64; 2],
-    w: [f64; 3],
-    m_i: f64,
-    l_i: f64,
-    m_ii: f64,
-    l_ii: f64,
-) -> (f64, f64) {
-    let g = GRAVITY;
-    let (th, xd) = (q[0], q[1]);
-    let (c, s) = (th.cos(), th.sin());
-    let (r_i, r_ii) = (0.5 * l_i, 0.5 * l_ii);
-    let i_i = m_i * l_i * l_i / 12.0;
-    let f_d = m_ii * a[1] + m_ii * g - w[0] * c - w[1] * s;
-    let t_d = (i_i + m_i * r_i * r_i) * a[0]
-        + m_ii * (xd + r_ii).powi(2) * a[0]
-        + 2.0 * m_ii * (xd + r_ii) * v[1] * v[0]
-        + (m_i * r_i + m_ii * (xd + r_ii)) * g * c
-        + (xd + l_ii) * (-w[1] * s + w[0] * c)
-        + w[2];
-    (f_d, t_d)
-}
-
 fn build(
     scenario: &Scenario,
     spec: &DeviceSpec,
-    device: Device,
+    device: AnyDevice,
     knee: Option<f64>,
 ) -> Result<DeviceStsProblem> {
     let model = scenario.human.model.clone();
@@ -185,49 +107,30 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
         .device()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [device] table"))?;
-    let (l_i, l_ii, m_i, m_ii) = (spec.l_i, spec.l_ii, spec.m_i, spec.m_ii);
     // where the hand grips while seated: the sitting pose alone decides it (a
     // device-D layout, every angle a spline, reads it off the pose)
-    let grip_x = {
-        let base = [0.0, 0.0];
-        let probe = build(scenario, spec, Device::D { base, l_i, l_ii }, None)?;
+    let grip = {
+        let probe_d = DeviceD::new([0.0, 0.0], spec.m_i, spec.l_i, spec.m_ii, spec.l_ii)?;
+        let probe = build(scenario, spec, probe_d.into(), None)?;
         let mut data = probe.scratch::<f64>();
-        probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0).2[0]
+        probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0).2
     };
-    let device = match spec.kind {
-        DeviceKind::D => Device::D {
-            base: [spec.base[0], spec.base[1]],
-            l_i,
-            l_ii,
-        },
-        DeviceKind::VerticalLift => {
-            // the lift holds the sitting grip's x (exactly, or at the knots)
-            let x = grip_x;
-            match spec.lift_guide {
-                LiftGuide::Knots => Device::VerticalLiftAtKnots { x },
-                LiftGuide::Exact => Device::VerticalLift { x },
-            }
-        }
-    };
+    // the lift holds the sitting grip's x (exactly, or at the knots)
+    let device = devices::from_spec(spec, grip)?;
     let mut p = build(scenario, spec, device.clone(), spec.knee_bound)?;
-    if let Device::VerticalLiftAtKnots { x: gx } = device {
-        // the standing arm must meet the guide: θ₄ from it at the standing pose
-        let b = &p.model.bodies;
-        let g: f64 = (0..3).map(|j| b[j].length * p.stand[j].cos()).sum();
-        let arg = (gx + b[4].length - g) / b[3].length;
-        if arg.abs() > 1.0 {
-            return Err(Error::input(
-                scenario.path.display().to_string(),
-                "device: the standing arm cannot reach the lift's grab bar",
-            ));
-        }
-        p.stand[3] = 2.0 * std::f64::consts::PI - arg.acos();
-    }
+    // the end pose must meet the closure (the lift at the knots: θ₄ from its guide)
+    device
+        .end_pose(&p.model, &mut p.stand)
+        .map_err(|e| Error::input(scenario.path.display().to_string(), format!("device: {e}")))?;
     let clock = std::time::Instant::now();
     // device D also starts from the vertical lift's optimum (its hand path is one D can follow)
     let mut extra = vec![];
-    if let Device::D { .. } = device {
-        let lift = build(scenario, spec, Device::VerticalLift { x: grip_x }, None)?;
+    if device.starts_from_lift() {
+        let exact = VerticalLift {
+            x: grip[0],
+            guide: LiftGuide::Exact,
+        };
+        let lift = build(scenario, spec, exact.into(), None)?;
         let (ls, _) = solve(&lift, 1, spec.max_iterations, &[]);
         if ls.status.is_solution() {
             extra.push(lift_to_d(&lift, &ls.x, &p));
@@ -267,16 +170,11 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     );
     let mut table = Table::new(cols);
     let mut data = Data::new(&p.model);
-    let dev_model = match device {
-        Device::D { base, .. } => Some((base, device_d_model(base, m_i, l_i, m_ii, l_ii)?)),
-        Device::VerticalLift { .. } | Device::VerticalLiftAtKnots { .. } => None,
-    };
-    let mut dev_data = dev_model.as_ref().map(|(_, m)| Data::new(m));
     let (mut peak_tau, mut peak_fd, mut peak_td) = (vec![0.0f64; 5], 0.0f64, 0.0f64);
     let mut closure = 0.0f64;
     let mut knee_dense = 0.0f64;
     let mut integral = 0.0;
-    let mut max_printed_diff = [0.0f64; 2];
+    let mut max_printed_diff: Option<[f64; 2]> = None;
     for k in 0..rows {
         let t = (k as f64 * dt).min(spec.duration);
         let (tau, knee, hand, q, _) = p.dynamics_at(&mut data, x, t);
@@ -309,42 +207,27 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         row.extend_from_slice(&[
             com[0], com[1], w[0], w[1], w[2], hand[0], hand[1], knee[0], knee[1],
         ]);
-        match (&dev_model, dev_data.as_mut()) {
-            (Some((base, dm)), Some(dd)) => {
-                let (cq, cv, ca) = device_d_configuration(*base, l_ii, hand, hv, ha);
-                // the human's wrench on the device: the reaction to the device's on the hand
-                let f = ExternalForce {
-                    body: 1,
-                    point: [l_ii, 0.0],
-                    force: [-w[0], -w[1]],
-                    moment: -w[2],
-                };
-                let act = dynamics::rnea_with_fext(dm, dd, &cq, &cv, &ca, &[f]).to_vec();
-                let end = dynamics::point_position(dd, 1, [l_ii, 0.0]);
-                closure =
-                    closure.max(((end[0] - hand[0]).powi(2) + (end[1] - hand[1]).powi(2)).sqrt());
-                // the paper's F_xcl, F_ycl, T_c are the human's wrench on the device (eq. 13)
-                let (pf, pt) =
-                    printed_eq14_15(cq, cv, ca, [-w[0], -w[1], -w[2]], m_i, l_i, m_ii, l_ii);
-                peak_td = peak_td.max(act[0].abs());
-                peak_fd = peak_fd.max(act[1].abs());
-                max_printed_diff[0] = max_printed_diff[0].max((pt - act[0]).abs());
-                max_printed_diff[1] = max_printed_diff[1].max((pf - act[1]).abs());
-                row.extend_from_slice(&[cq[0], cq[1], act[0], act[1], pt, pf]);
-            }
-            _ => {
-                // the lift: a vertical slide carrying the hand's vertical force
-                closure = closure.max(match device {
-                    Device::VerticalLift { x: gx } | Device::VerticalLiftAtKnots { x: gx } => {
-                        (hand[0] - gx).abs()
-                    }
-                    _ => 0.0,
-                });
-                peak_fd = peak_fd.max(w[1].abs());
-                peak_td = peak_td.max(w[2].abs());
-                row.extend_from_slice(&[f64::NAN, hand[1], f64::NAN, w[1], f64::NAN, f64::NAN]);
-            }
+        // the device's actuators by its inverse dynamics along the hand's path
+        let path = PointMotion {
+            p: hand,
+            v: hv,
+            a: ha,
+        };
+        let act = device.actuator_wrenches(&path, w);
+        let (rot, lin) = (
+            act.first(JointType::Revolute),
+            act.first(JointType::Prismatic),
+        );
+        closure = closure.max(act.closure);
+        peak_td = peak_td.max(act.moment.abs());
+        peak_fd = peak_fd.max(lin[1].abs());
+        let printed = act.printed.unwrap_or([f64::NAN; 2]);
+        if let Some([pt, pf]) = act.printed {
+            let d = max_printed_diff.get_or_insert([0.0; 2]);
+            d[0] = d[0].max((pt - rot[1]).abs());
+            d[1] = d[1].max((pf - lin[1]).abs());
         }
+        row.extend_from_slice(&[rot[0], lin[0], rot[1], lin[1], printed[0], printed[1]]);
         table.rows.push(row);
     }
     // the objective at the six knots of an 8-point cubic, for comparison with the paper
@@ -375,11 +258,8 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         json!(sol.constraint_violation),
     );
     m.insert("closure_residual_m".into(), json!(closure));
-    if !matches!(device, Device::D { .. }) {
-        // the hand's largest horizontal departure from the guide on the output grid
-        m.insert("guide_drift_m".into(), json!(closure));
-        m.insert("lift_guide".into(), json!(spec.lift_guide));
-    }
+    // the device's own entries (the lift: the hand's largest departure from its guide)
+    device.summary(closure, &mut m);
     m.insert(
         "starts_objectives".into(),
         json!(
@@ -401,15 +281,9 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     );
     m.insert("peak_device_force_N".into(), json!(peak_fd));
     m.insert("peak_device_torque_Nm".into(), json!(peak_td));
-    if dev_model.is_some() {
-        m.insert(
-            "max_difference_printed_eq15_Nm".into(),
-            json!(max_printed_diff[0]),
-        );
-        m.insert(
-            "max_difference_printed_eq14_N".into(),
-            json!(max_printed_diff[1]),
-        );
+    if let Some(d) = max_printed_diff {
+        m.insert("max_difference_printed_eq15_Nm".into(), json!(d[0]));
+        m.insert("max_difference_printed_eq14_N".into(), json!(d[1]));
     }
     if let Some(b) = spec.knee_bound {
         let ko = p.knee_offset();
@@ -436,34 +310,6 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         trajectory: Some(table),
         extra: vec![],
     })
-}
-
-/// F_D and T_D of device D derived by hand from free-body balances of links I and
-/// II (`w` = the human's wrench on the device, at the grab bar): what eqs. 14-15
-/// should read. Radial balance of link II, moments about the base of both links.
-pub fn derived_eq14_15(
-    q: [f64; 2],
-    v: [f64; 2],
-    a: [f64; 2],
-    w: [f64; 3],
-    m_i: f64,
-    l_i: f64,
-    m_ii: f64,
-    l_ii: f64,
-) -> (f64, f64) {
-    let g = GRAVITY;
-    let (th, xd) = (q[0], q[1]);
-    let (c, s) = (th.cos(), th.sin());
-    let (r_i, r_ii) = (0.5 * l_i, 0.5 * l_ii);
-    let (i_i, i_ii) = (m_i * l_i * l_i / 12.0, m_ii * l_ii * l_ii / 12.0);
-    let rr = xd + r_ii;
-    let f_d = m_ii * (a[1] - rr * v[0] * v[0]) + m_ii * g * s - (w[0] * c + w[1] * s);
-    let t_d = (i_i + m_i * r_i * r_i + i_ii + m_ii * rr * rr) * a[0]
-        + 2.0 * m_ii * rr * v[1] * v[0]
-        + (m_i * r_i + m_ii * rr) * g * c
-        - (xd + l_ii) * (w[1] * c - w[0] * s)
-        - w[2];
-    (f_d, t_d)
 }
 
 /// Device D's variables from a vertical-lift solution: the same θ₁…θ₃ and wrench

@@ -11,10 +11,12 @@
 //! Lagrangian's eq. 13 is RNEA with an external wrench). The objective is Σ τ² over
 //! the human joints summed on a time grid, plus a small wrench regularisation.
 //!
-//! Devices: `D` (rotary base and telescopic shaft: any hand path within its reach)
-//! and the vertical lift (the hand's horizontal position is fixed: θ₄ is solved
-//! from that guide at every point, exactly).
+//! The device is any [`Device`] (`crate::devices`): it says where it holds the
+//! person, which angles its closure solves (the vertical lift's θ₄), and the
+//! constraints it puts on the attachment point (device D's reach, the lift's
+//! guide); the problem knows no device by name.
 
+use crate::devices::{AnyDevice, Device};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::model::Model;
 use crate::ocp::terms::Effort;
@@ -22,21 +24,6 @@ use crate::ocp::{CostSum, CostTerm, Knot, Term};
 use crate::scalar::Scalar;
 use crate::solvers::sqp::NlpProblem;
 use crate::splines::BSpline;
-
-/// The device the hand holds.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Device {
-    /// Rotary base at `base` (m), telescopic shaft: the grab bar lies between
-    /// `l_II` and `l_I + l_II` from the base.
-    D { base: [f64; 2], l_i: f64, l_ii: f64 },
-    /// The grab bar moves only vertically, at `x` (m); θ₄ is solved from that guide
-    /// at every point (exact).
-    VerticalLift { x: f64 },
-    /// The same guide imposed only at the interior knots, every angle a free spline
-    /// (what the paper's "rises almost vertically" suggests): the hand drifts between
-    /// the knots.
-    VerticalLiftAtKnots { x: f64 },
-}
 
 /// The human at one time of the transcription.
 struct PointState<T> {
@@ -59,7 +46,8 @@ pub struct DeviceStsProblem {
     /// Absolute angles θ₁…θ₄ (rad) sitting and standing; θ₅ = π throughout.
     pub sit: [f64; 4],
     pub stand: [f64; 4],
-    pub device: Device,
+    /// The device the hand holds.
+    pub device: AnyDevice,
     /// The hip (end of the thigh) stays at or above this height (m).
     pub seat_y: f64,
     /// Relative joint ranges (rad) for the five coordinates.
@@ -89,15 +77,15 @@ impl DeviceStsProblem {
     fn cost_residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], k: usize, r: &mut [T]) {
         let t = self.grid[k];
         let st = self.point_state(data, x, t);
-        let hand = 4;
+        let at = self.device.attachment(&self.model);
         let mut knot = Knot::new(&self.model, data, &st.q, &st.v).with_computed(true, true);
         knot.k = k;
         knot.time = t;
         knot.qdd = &st.a;
         knot.tau = &st.tau;
         knot.assist = Some(ExternalForce {
-            body: hand,
-            point: [self.model.bodies[hand].length, 0.0],
+            body: at.body,
+            point: at.point,
             force: [st.wrench[0], st.wrench[1]],
             moment: st.wrench[2],
         });
@@ -107,11 +95,9 @@ impl DeviceStsProblem {
     fn nc(&self) -> usize {
         self.spline.n_ctrl
     }
+    /// θ₁…θ₄ less those the device's closure solves.
     fn free_angles(&self) -> usize {
-        match self.device {
-            Device::D { .. } | Device::VerticalLiftAtKnots { .. } => 4,
-            Device::VerticalLift { .. } => 3,
-        }
+        4 - self.device.dependent_angles()
     }
     /// Free interior control points per angle (the first and last three hold the
     /// end poses at rest).
@@ -128,17 +114,6 @@ impl DeviceStsProblem {
     pub fn knee_offset(&self) -> usize {
         self.n_angle_vars() + 3 * self.nc()
     }
-    fn lengths(&self) -> [f64; 5] {
-        let b = &self.model.bodies;
-        [
-            b[0].length,
-            b[1].length,
-            b[2].length,
-            b[3].length,
-            b[4].length,
-        ]
-    }
-
     /// Control points of angle `j` from the variables.
     fn angle_ctrl<T: Scalar>(&self, x: &[T], j: usize, out: &mut [T]) {
         let nc = self.nc();
@@ -166,8 +141,8 @@ impl DeviceStsProblem {
         x
     }
 
-    /// θ, θ̇, θ̈ (absolute, five links) at time `t`; `None` where the lift's guide
-    /// cannot be met (the arm cannot reach).
+    /// θ, θ̇, θ̈ (absolute, five links) at time `t`, and the device's closure
+    /// residual (`> 0` where the lift's guide cannot be met: the arm cannot reach).
     pub fn absolute<T: Scalar>(&self, x: &[T], t: f64) -> ([T; 5], [T; 5], [T; 5], T) {
         let nc = self.nc();
         let mut c = vec![T::c(0.0); nc];
@@ -181,34 +156,8 @@ impl DeviceStsProblem {
             thdd[j] = self.spline.eval(&c, t, 2);
         }
         th[4] = T::c(std::f64::consts::PI);
-        let mut reach = T::c(0.0);
-        if let Device::VerticalLift { x: gx } = self.device {
-            // hand_x = Σ_{j≤4} l_j cos θ_j − l₅ = X  ⇒  cos θ₄ = (X + l₅ − g)/l₄
-            let l = self.lengths();
-            let mut g = T::c(0.0);
-            let mut gd = T::c(0.0);
-            let mut gdd = T::c(0.0);
-            for j in 0..3 {
-                let (s, co) = (th[j].sin(), th[j].cos());
-                g += co * l[j];
-                gd -= s * thd[j] * l[j];
-                gdd -= (co * thd[j] * thd[j] + s * thdd[j]) * l[j];
-            }
-            let arg = (-g + gx + l[4]) / l[3];
-            reach = arg.abs() - 1.0;
-            let a = if arg.val() > 1.0 - 1e-12 {
-                T::c(1.0 - 1e-12)
-            } else if arg.val() < -1.0 + 1e-12 {
-                T::c(-1.0 + 1e-12)
-            } else {
-                arg
-            };
-            // the arm hangs below the shoulder: θ₄ in (π, 2π), sin θ₄ < 0
-            th[3] = -a.acos() + 2.0 * std::f64::consts::PI;
-            let s4 = th[3].sin();
-            thd[3] = gd / (s4 * l[3]);
-            thdd[3] = (gdd - th[3].cos() * thd[3] * thd[3] * l[3]) / (s4 * l[3]);
-        }
+        // the angles the device's closure fixes (the lift's θ₄), and its reach
+        let reach = self.device.close(&self.model, &mut th, &mut thd, &mut thdd);
         (th, thd, thdd, reach)
     }
 
@@ -229,7 +178,7 @@ impl DeviceStsProblem {
         let (_, ni) = self.per_point();
         let nc = self.nc();
         for (k, &t) in self.grid.iter().enumerate() {
-            let (_, knee, hand, q, reach) = self.dynamics_at(data, x, t);
+            let (_, _, hand, q, reach) = self.dynamics_at(data, x, t);
             let mut r = k * ni;
             // seat: the hip no lower than the seat
             let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
@@ -240,25 +189,17 @@ impl DeviceStsProblem {
                 ci[r + 1] = -q[j] + self.q_min[j];
                 r += 2;
             }
-            match self.device {
-                Device::D { base, l_i, l_ii } => {
-                    let (dx, dy) = (hand[0] - base[0], hand[1] - base[1]);
-                    let d = (dx * dx + dy * dy).sqrt();
-                    ci[r] = -d + l_ii;
-                    ci[r + 1] = d - (l_i + l_ii);
-                }
-                Device::VerticalLift { .. } => ci[r] = reach,
-                Device::VerticalLiftAtKnots { .. } => {}
-            }
-            let _ = knee;
+            let np = self.device.n_path();
+            self.device.path(hand, reach, &mut ci[r..r + np]);
         }
         let mut e0 = 0;
-        if let Device::VerticalLiftAtKnots { x: gx } = self.device {
+        let nk = self.device.n_knot();
+        if nk > 0 {
             let knots = self.spline.breakpoints();
             for &t in &knots[1..knots.len() - 1] {
                 let (_, _, hand, _, _) = self.dynamics_at(data, x, t);
-                ce[e0] = hand[0] - gx;
-                e0 += 1;
+                self.device.knot(hand, &mut ce[e0..e0 + nk]);
+                e0 += nk;
             }
         }
         if self.knee_bound.is_some() {
@@ -303,10 +244,10 @@ impl DeviceStsProblem {
             a[j] = thdd[j] - pdd;
         }
         let w = self.wrench(x, t);
-        let hand = 4;
+        let at = self.device.attachment(&self.model);
         let f = ExternalForce {
-            body: hand,
-            point: [self.model.bodies[hand].length, 0.0],
+            body: at.body,
+            point: at.point,
             force: [w[0], w[1]],
             moment: w[2],
         };
@@ -314,7 +255,7 @@ impl DeviceStsProblem {
         let mut tt = [T::c(0.0); 5];
         tt.copy_from_slice(tau);
         let kn = dynamics::joint_wrench(&self.model, data, 1);
-        let p = dynamics::point_position(data, hand, [self.model.bodies[hand].length, 0.0]);
+        let p = dynamics::point_position(data, at.body, at.point);
         PointState {
             tau: tt,
             knee: [kn.fx, kn.fy],
@@ -328,13 +269,8 @@ impl DeviceStsProblem {
     }
 
     fn per_point(&self) -> (usize, usize) {
-        // inequalities: seat, 10 joint ranges, reach (2 for D, 1 for the lift)
-        let reach = match self.device {
-            Device::D { .. } => 2,
-            Device::VerticalLift { .. } => 1,
-            Device::VerticalLiftAtKnots { .. } => 0,
-        };
-        (0, 1 + 10 + reach)
+        // inequalities: seat, 10 joint ranges, the device's (D's reach, the lift's)
+        (0, 1 + 10 + self.device.n_path())
     }
 }
 
@@ -354,18 +290,14 @@ impl NlpProblem for DeviceStsProblem {
     }
     fn n_eq(&self) -> usize {
         // the knee force spline meets the true reaction at the knots (collocation);
-        // the lift's guide at the interior knots
+        // the device's at the interior knots (the lift's guide)
         let knots = self.spline.breakpoints().len();
         let knee = if self.knee_bound.is_some() {
             2 * knots
         } else {
             0
         };
-        let guide = if matches!(self.device, Device::VerticalLiftAtKnots { .. }) {
-            knots - 2
-        } else {
-            0
-        };
+        let guide = self.device.n_knot() * (knots - 2);
         knee + guide
     }
     fn n_ineq(&self) -> usize {

@@ -1,0 +1,277 @@
+//! Assistive devices as parts: each one file with its bodies and joints (its own
+//! multibody [`Model`], if it has dynamics), how it attaches to the person and the
+//! closure that imposes, the path constraints it puts on the attachment point, and
+//! its actuator forces by inverse dynamics given the attachment's path and the
+//! interaction wrench.
+//!
+//! The problems and pipelines see a device only through the [`Device`] trait.
+//! Its constraint methods are generic over the scalar (the SQP differentiates them
+//! with dual numbers), which a trait object cannot be: the devices are therefore
+//! the variants of one enum, [`AnyDevice`], written by the `devices!` list below
+//! (one line per device, as `ocp/terms`' `library!` does for the cost terms), which
+//! dispatches every method to the device's own file.
+//!
+//! | device | seed | file |
+//! |---|---|---|
+//! | device D: rotary base, telescopic shaft | 000 (Rakshit & Akella) | `device_d.rs` |
+//! | vertical lift: a grab bar on a vertical guide | 000 | `vertical_lift.rs` |
+//! | handle robot: 2-DOF arm whose handles the hands hold | 003 (Geravand et al.) | `handle_robot.rs` |
+//! | orthosis: hip torque, with a crutch force at the shoulder | 002 (Narváez-Aroche et al.) | `orthosis.rs` |
+
+pub mod device_d;
+pub mod handle_robot;
+pub mod orthosis;
+pub mod vertical_lift;
+
+pub use device_d::DeviceD;
+pub use handle_robot::HandleRobot;
+pub use orthosis::Orthosis;
+pub use vertical_lift::VerticalLift;
+
+use crate::error::Result;
+use crate::io::scenario::{DeviceKind, DeviceSpec};
+use crate::model::{JointType, Model};
+use crate::scalar::Scalar;
+use serde_json::{Map, Value};
+
+/// Which wrench components the attachment transmits between device and person.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Closure {
+    /// A rigid grip (force and moment, `(F_x, F_y, T_c)`): seed 000's grab bar,
+    /// the forearm held horizontal; seed 003's handles.
+    Weld,
+    /// A pin: force only, no moment (seed 002's crutch at the shoulder).
+    Pin,
+}
+
+/// Where the device holds the person.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attachment {
+    /// The human body it holds (index in the human model).
+    pub body: usize,
+    /// The point on that body, in the body's frame (m).
+    pub point: [f64; 2],
+    pub closure: Closure,
+}
+
+impl Attachment {
+    /// The distal end of the human chain's last body: the hand of seed 000's
+    /// five-link chain.
+    pub fn hand(human: &Model) -> Attachment {
+        let body = human.bodies.len() - 1;
+        Attachment {
+            body,
+            point: [human.bodies[body].length, 0.0],
+            closure: Closure::Weld,
+        }
+    }
+}
+
+/// The attachment point's motion in the world frame (m, m/s, m/s²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointMotion {
+    pub p: [f64; 2],
+    pub v: [f64; 2],
+    pub a: [f64; 2],
+}
+
+/// One actuated joint of the device at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuatedJoint {
+    pub name: &'static str,
+    pub joint: JointType,
+    /// Coordinate (rad or m).
+    pub q: f64,
+    /// Actuator torque (N·m) or force (N).
+    pub force: f64,
+}
+
+/// The device's actuation at one instant.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Actuation {
+    pub joints: Vec<ActuatedJoint>,
+    /// The moment about z the device bears (N·m): its rotary actuator's torque or,
+    /// where it has none, the grip's moment its structure carries.
+    pub moment: f64,
+    /// Distance from the device's end effector (or its guide) to the attachment
+    /// point (m): zero when the closure holds.
+    pub closure: f64,
+    /// The same torque and force from the device's paper as printed, where it
+    /// prints them (device D: eqs. 15 and 14), for comparison.
+    pub printed: Option<[f64; 2]>,
+}
+
+impl Actuation {
+    /// The first joint of a type: (coordinate, force), NaN if there is none.
+    pub fn first(&self, joint: JointType) -> [f64; 2] {
+        self.joints
+            .iter()
+            .find(|j| j.joint == joint)
+            .map_or([f64::NAN; 2], |j| [j.q, j.force])
+    }
+}
+
+/// An assistive device. Constraint values are `≤ 0` when met (inequalities) or
+/// `= 0` (equalities), in metres, on the attachment point `p` in the world frame.
+pub trait Device {
+    /// The device's scenario name.
+    fn name(&self) -> &'static str;
+    /// Its bodies and joints, if it has dynamics of its own.
+    fn model(&self) -> Option<&Model> {
+        None
+    }
+    /// Where it holds the person.
+    fn attachment(&self, human: &Model) -> Attachment {
+        Attachment::hand(human)
+    }
+    /// Inequalities it imposes on the attachment point at every grid point.
+    fn n_path(&self) -> usize {
+        0
+    }
+    /// Writes them into `out` (`n_path` values). `closure` is the residual of
+    /// [`Device::close`] at that point (the guide's reach, for the lift).
+    fn path<T: Scalar>(&self, p: [T; 2], closure: T, out: &mut [T]) {
+        let _ = (p, closure, out);
+    }
+    /// Equalities on the attachment point at the spline's interior knots.
+    fn n_knot(&self) -> usize {
+        0
+    }
+    fn knot<T: Scalar>(&self, p: [T; 2], out: &mut [T]) {
+        let _ = (p, out);
+    }
+    /// How many of the human's last independent absolute angles the closure fixes
+    /// (solved by [`Device::close`] instead of being variables).
+    fn dependent_angles(&self) -> usize {
+        0
+    }
+    /// Solves the dependent absolute angles of the human chain (`th`, rates `thd`,
+    /// accelerations `thdd`) from the closure, in place; returns the closure's
+    /// reach residual (`≤ 0` where the chain can meet it).
+    fn close<T: Scalar>(
+        &self,
+        human: &Model,
+        th: &mut [T; 5],
+        thd: &mut [T; 5],
+        thdd: &mut [T; 5],
+    ) -> T {
+        let _ = (human, th, thd, thdd);
+        T::c(0.0)
+    }
+    /// Adjusts an end pose (absolute angles θ₁…θ₄) so that the closure holds
+    /// there; an error where it cannot.
+    fn end_pose(&self, human: &Model, pose: &mut [f64; 4]) -> std::result::Result<(), String> {
+        let _ = (human, pose);
+        Ok(())
+    }
+    /// Device-specific entries of the run's summary; `closure` is the largest
+    /// closure residual on the output grid (m).
+    fn summary(&self, closure: f64, metrics: &mut Map<String, Value>) {
+        let _ = (closure, metrics);
+    }
+    /// Whether a vertical lift's optimum is also a start for this device (its reach
+    /// contains the lift's hand path and it has one free angle more).
+    fn starts_from_lift(&self) -> bool {
+        false
+    }
+    /// The actuator forces by inverse dynamics: the device follows `path` (the
+    /// attachment point's motion) while applying `wrench` = (F_x, F_y, T_c), the
+    /// device's wrench on the person at that point (N, N·m).
+    fn actuator_wrenches(&self, path: &PointMotion, wrench: [f64; 3]) -> Actuation;
+}
+
+macro_rules! devices {
+    ($($variant:ident($ty:ty) = $name:literal, $doc:literal;)*) => {
+        /// Any device (static dispatch: the constraints stay generic over the
+        /// scalar, which a trait object could not be).
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum AnyDevice {
+            $(#[doc = $doc] $variant($ty),)*
+        }
+
+        /// Names of every device, with a line of what each is.
+        pub const DEVICES: &[(&str, &str)] = &[$(($name, $doc),)*];
+
+        $(impl From<$ty> for AnyDevice {
+            fn from(d: $ty) -> Self {
+                AnyDevice::$variant(d)
+            }
+        })*
+
+        impl Device for AnyDevice {
+            fn name(&self) -> &'static str {
+                match self { $(AnyDevice::$variant(d) => d.name(),)* }
+            }
+            fn model(&self) -> Option<&Model> {
+                match self { $(AnyDevice::$variant(d) => d.model(),)* }
+            }
+            fn attachment(&self, human: &Model) -> Attachment {
+                match self { $(AnyDevice::$variant(d) => d.attachment(human),)* }
+            }
+            fn n_path(&self) -> usize {
+                match self { $(AnyDevice::$variant(d) => d.n_path(),)* }
+            }
+            fn path<T: Scalar>(&self, p: [T; 2], closure: T, out: &mut [T]) {
+                match self { $(AnyDevice::$variant(d) => d.path(p, closure, out),)* }
+            }
+            fn n_knot(&self) -> usize {
+                match self { $(AnyDevice::$variant(d) => d.n_knot(),)* }
+            }
+            fn knot<T: Scalar>(&self, p: [T; 2], out: &mut [T]) {
+                match self { $(AnyDevice::$variant(d) => d.knot(p, out),)* }
+            }
+            fn dependent_angles(&self) -> usize {
+                match self { $(AnyDevice::$variant(d) => d.dependent_angles(),)* }
+            }
+            fn close<T: Scalar>(
+                &self,
+                human: &Model,
+                th: &mut [T; 5],
+                thd: &mut [T; 5],
+                thdd: &mut [T; 5],
+            ) -> T {
+                match self { $(AnyDevice::$variant(d) => d.close(human, th, thd, thdd),)* }
+            }
+            fn end_pose(&self, human: &Model, pose: &mut [f64; 4]) -> std::result::Result<(), String> {
+                match self { $(AnyDevice::$variant(d) => d.end_pose(human, pose),)* }
+            }
+            fn summary(&self, closure: f64, metrics: &mut Map<String, Value>) {
+                match self { $(AnyDevice::$variant(d) => d.summary(closure, metrics),)* }
+            }
+            fn starts_from_lift(&self) -> bool {
+                match self { $(AnyDevice::$variant(d) => d.starts_from_lift(),)* }
+            }
+            fn actuator_wrenches(&self, path: &PointMotion, wrench: [f64; 3]) -> Actuation {
+                match self { $(AnyDevice::$variant(d) => d.actuator_wrenches(path, wrench),)* }
+            }
+        }
+    };
+}
+
+devices! {
+    D(DeviceD) = "d", "device D: rotary base and telescopic shaft, seed 000";
+    VerticalLift(VerticalLift) = "vertical_lift", "a grab bar on a vertical guide, seed 000";
+    HandleRobot(HandleRobot) = "handle_robot", "a 2-DOF arm whose handles the hands hold, seed 003";
+    Orthosis(Orthosis) = "orthosis", "a hip torque with a crutch force at the shoulder, seed 002";
+}
+
+/// The device a `[device]` table describes, held at `grip` (the hand's position
+/// in the sitting pose, m), where the device's place is not given. The scenario's
+/// `kind` names the variant; a new device adds its arm here.
+pub fn from_spec(spec: &DeviceSpec, grip: [f64; 2]) -> Result<AnyDevice> {
+    Ok(match spec.kind {
+        DeviceKind::D => DeviceD::new(
+            [spec.base[0], spec.base[1]],
+            spec.m_i,
+            spec.l_i,
+            spec.m_ii,
+            spec.l_ii,
+        )?
+        .into(),
+        DeviceKind::VerticalLift => VerticalLift {
+            x: grip[0],
+            guide: spec.lift_guide,
+        }
+        .into(),
+    })
+}

@@ -1,0 +1,78 @@
+//! Seed 002's actuation (Narváez-Aroche et al.): on the three-link model (ankle,
+//! knee, hip) the inputs are `u = [τ₁, τ₂, F_x, F_y]`, the hip torque of the
+//! orthosis (or stimulation), the shoulder torque, and the force the arms push on
+//! the crutches with, at the shoulder. A pin at the shoulder: the crutch carries a
+//! force, no moment, and pushes (`F_y ≥ 0`). They enter the dynamics as
+//! `A_τ(θ) u` (`dynamics::three_link`); the controller allocates them
+//! (`control::feedback_linearization`).
+
+use super::{ActuatedJoint, Actuation, Attachment, Closure, Device, PointMotion};
+use crate::model::{JointType, Model};
+
+/// The inputs' names, in the order of `u`.
+pub const INPUTS: [&str; 4] = ["tau_hip", "tau_shoulder", "f_x", "f_y"];
+
+/// Seed 002's actuation with its allocation's default bounds and weights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Orthosis {
+    /// Bounds on `u` (N·m, N): by default the crutch only pushes, `F_y ≥ 0`.
+    pub lower: [f64; 4],
+    pub upper: [f64; 4],
+    /// Diagonal of W in the allocation's `½‖W u‖²`: by default `diag(1, 1, 10, 1)`,
+    /// a horizontal crutch force ten times dearer than the rest.
+    pub weights: [f64; 4],
+}
+
+impl Default for Orthosis {
+    fn default() -> Self {
+        Orthosis {
+            lower: [f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0],
+            upper: [f64::INFINITY; 4],
+            weights: [1.0, 1.0, 10.0, 1.0],
+        }
+    }
+}
+
+impl Orthosis {
+    /// The generalised forces of the inputs, `A_τ(θ) u` (N·m on the three joints).
+    pub fn generalized_forces(a_tau: &[[f64; 4]; 3], u: &[f64; 4]) -> [f64; 3] {
+        let mut r = [0.0; 3];
+        for i in 0..3 {
+            r[i] = a_tau[i].iter().zip(u).map(|(a, b)| a * b).sum::<f64>();
+        }
+        r
+    }
+}
+
+impl Device for Orthosis {
+    fn name(&self) -> &'static str {
+        "orthosis"
+    }
+    /// The shoulder, the end of the chain's last body (the trunk), pinned.
+    fn attachment(&self, human: &Model) -> Attachment {
+        Attachment {
+            closure: Closure::Pin,
+            ..Attachment::hand(human)
+        }
+    }
+    /// The crutch: its two force components are what the arms push (the
+    /// interaction force itself); a pin bears no moment. The hip and shoulder
+    /// torques act at joints, not at the attachment: the allocation decides them.
+    fn actuator_wrenches(&self, path: &PointMotion, w: [f64; 3]) -> Actuation {
+        let crutch = |name, q, force| ActuatedJoint {
+            name,
+            joint: JointType::Prismatic,
+            q,
+            force,
+        };
+        Actuation {
+            joints: vec![
+                crutch("f_x", path.p[0], w[0]),
+                crutch("f_y", path.p[1], w[1]),
+            ],
+            moment: 0.0,
+            closure: 0.0,
+            printed: None,
+        }
+    }
+}
