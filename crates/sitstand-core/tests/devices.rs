@@ -15,6 +15,7 @@ use sitstand_core::problems::device_sts::DeviceStsProblem;
 use sitstand_core::solvers::autodiff::{self, D};
 use sitstand_core::solvers::sqp::NlpProblem;
 use sitstand_core::splines::BSpline;
+use std::f64::consts::FRAC_PI_2;
 
 /// The sitting grip's x of examples/device_d.toml's poses (m), where the lift's
 /// guide stands (the pipeline reads it off the pose the same way).
@@ -53,18 +54,8 @@ fn problem(device: AnyDevice) -> DeviceStsProblem {
         model,
         spline: BSpline::new(3, 8, 0.0, 4.0).unwrap(),
         grid: (0..9).map(|i| 0.5 * i as f64).collect(),
-        sit: [
-            1.5707963267948966,
-            0.0,
-            1.5707963267948966,
-            3.7350045992678623,
-        ],
-        stand: [
-            1.5707963267948966,
-            1.5707963267948966,
-            1.5707963267948966,
-            4.537856055185257,
-        ],
+        sit: [FRAC_PI_2, 0.0, FRAC_PI_2, 3.7350045992678623],
+        stand: [FRAC_PI_2, FRAC_PI_2, FRAC_PI_2, 4.537856055185257],
         device,
         seat_y: 0.4,
         q_min: [70.0 * d, -140.0 * d, -20.0 * d, 0.0, -150.0 * d],
