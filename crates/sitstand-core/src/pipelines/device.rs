@@ -107,6 +107,41 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
         .device()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [device] table"))?;
+    let solved = solve_scenario(scenario, spec)?;
+    let (p, device, sol) = (&solved.problem, &solved.device, &solved.solution);
+    let (status, message) = crate::pipelines::sqp_outcome(&sol.status);
+    let (table, tally) = sample(p, device, &sol.x, spec, scenario.output.sample_dt);
+    let m = metrics(&solved, spec, &tally, scenario.output.sample_dt);
+    let seconds = solved.seconds;
+    Ok(RunResult {
+        summary: Summary {
+            scenario: scenario.name.clone(),
+            method: "device".into(),
+            status,
+            objective: Some(sol.objective),
+            iterations: sol.iterations,
+            solve_seconds: seconds,
+            message,
+            metrics: m,
+            timing: Map::new(),
+        },
+        trajectory: Some(table),
+        extra: vec![],
+    })
+}
+
+/// A solved device scenario: the problem, its device, the best start's solution,
+/// every start's objective and the solve time (s).
+struct Solved {
+    problem: DeviceStsProblem,
+    device: AnyDevice,
+    solution: SqpSolution,
+    starts: Vec<f64>,
+    seconds: f64,
+}
+
+/// Builds the problem a scenario describes and solves it from every start.
+fn solve_scenario(scenario: &Scenario, spec: &DeviceSpec) -> Result<Solved> {
     // where the hand grips while seated: the sitting pose alone decides it (a
     // device-D layout, every angle a spline, reads it off the pose)
     let grip = {
@@ -138,10 +173,36 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     }
     let (sol, starts) = solve(&p, spec.starts, spec.max_iterations, &extra);
     let seconds = clock.elapsed().as_secs_f64();
-    let (status, message) = crate::pipelines::sqp_outcome(&sol.status);
-    // the trajectory on the output grid
-    let x = &sol.x;
-    let dt = scenario.output.sample_dt;
+    Ok(Solved {
+        problem: p,
+        device,
+        solution: sol,
+        starts,
+        seconds,
+    })
+}
+
+/// Running peaks and sums over the output grid.
+struct Tally {
+    peak_tau: Vec<f64>,
+    peak_fd: f64,
+    peak_td: f64,
+    closure: f64,
+    knee_dense: f64,
+    integral: f64,
+    max_printed_diff: Option<[f64; 2]>,
+}
+
+/// The trajectory on the output grid (every `dt` s): the human's angles, rates,
+/// torques, CoM and knee reaction, the wrench, and the device's actuators by its
+/// own inverse dynamics along the hand's path.
+fn sample(
+    p: &DeviceStsProblem,
+    device: &AnyDevice,
+    x: &[f64],
+    spec: &DeviceSpec,
+    dt: f64,
+) -> (Table, Tally) {
     let rows = (spec.duration / dt).round() as usize + 1;
     let names = p.model.joint_names();
     let mut cols = vec!["time".to_string()];
@@ -230,6 +291,38 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         row.extend_from_slice(&[rot[0], lin[0], rot[1], lin[1], printed[0], printed[1]]);
         table.rows.push(row);
     }
+    let tally = Tally {
+        peak_tau,
+        peak_fd,
+        peak_td,
+        closure,
+        knee_dense,
+        integral,
+        max_printed_diff,
+    };
+    (table, tally)
+}
+
+/// The summary's metrics of a solved device scenario.
+fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally, dt: f64) -> Map<String, Value> {
+    let (p, device, sol, starts) = (
+        &solved.problem,
+        &solved.device,
+        &solved.solution,
+        &solved.starts,
+    );
+    let x = &sol.x;
+    let names = p.model.joint_names();
+    let mut data = Data::new(&p.model);
+    let Tally {
+        ref peak_tau,
+        peak_fd,
+        peak_td,
+        closure,
+        knee_dense,
+        integral,
+        max_printed_diff,
+    } = *tally;
     // the objective at the six knots of an 8-point cubic, for comparison with the paper
     let mut at_knots = 0.0;
     for &t in &p.spline.breakpoints() {
@@ -274,7 +367,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         json!(
             names
                 .iter()
-                .zip(&peak_tau)
+                .zip(peak_tau)
                 .map(|(j, v)| (j.to_string(), json!(v)))
                 .collect::<Map<_, _>>()
         ),
@@ -295,21 +388,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             json!({"bound_N": b, "max_control_point_N": ctrl_max, "max_on_dense_grid_N": knee_dense, "dense_grid_dt_s": dt}),
         );
     }
-    Ok(RunResult {
-        summary: Summary {
-            scenario: scenario.name.clone(),
-            method: "device".into(),
-            status,
-            objective: Some(sol.objective),
-            iterations: sol.iterations,
-            solve_seconds: seconds,
-            message,
-            metrics: m,
-            timing: Map::new(),
-        },
-        trajectory: Some(table),
-        extra: vec![],
-    })
+    m
 }
 
 /// Device D's variables from a vertical-lift solution: the same θ₁…θ₃ and wrench
