@@ -236,8 +236,236 @@ fn a_3d_run_gets_front_side_and_top_views() {
     assert_eq!(html.matches("class=\"views3d\"").count(), 3);
     // six snapshots of five segments in each view
     assert!(html.matches("stroke-linecap=\"round\"/>").count() >= 3 * 6 * 5);
-    // no planar stick figure: the animation section is hidden, the plots are there
+    // no planar stick figure: the planar animation is hidden, the 3D view and the plots are there
     assert!(html.contains("<section style=\"display:none\">"));
+    assert!(html.contains("<canvas id=\"stage3d\""));
     assert!(html.contains("id=\"plot-angles\"") && html.contains("id=\"plot-torques\""));
     assert!(!html.contains("http://") && !html.contains("https://"));
+}
+
+/// Self-contained and small: no external address, under 1 MB.
+fn assert_self_contained(name: &str, html: &str) {
+    assert!(
+        html.len() < 1_000_000,
+        "{name}: report is {} bytes",
+        html.len()
+    );
+    for bad in ["http://", "https://", "src=\"", "@import", "url("] {
+        assert!(!html.contains(bad), "{name}: report contains `{bad}`");
+    }
+}
+
+#[test]
+fn the_3d_frames_are_the_forward_kinematics_of_the_trajectory() {
+    use sitstand_core::model::anthropometry::Sex;
+    use sitstand_core::model::human3d::five_segment;
+    use sitstand_core::spatial3d::{Data3, forward_kinematics, point_position};
+    let dir = tempfile::tempdir().unwrap();
+    run_into("standing3d_amputee.toml", dir.path());
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert_self_contained("standing3d_amputee", &html);
+    let traj = Table::parse(
+        &std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap(),
+        "t",
+    )
+    .unwrap();
+    let data = embedded(&html);
+    let fr = data["runs"][0]["frames3d"].as_array().unwrap();
+    assert_eq!(fr.len(), traj.rows.len());
+    assert!(html.contains(&format!("data-frames3d=\"{}\"", fr.len())));
+    // the scenario's subject: 77 kg, 1.77 m
+    let chain = five_segment(77.0, 1.77, Sex::Male).unwrap();
+    let mut d = Data3::<f64>::new(&chain.model);
+    let col = |n: &str| traj.column_index(n).unwrap();
+    let close = |a: &serde_json::Value, b: [f64; 3], what: &str| {
+        for k in 0..3 {
+            let x = a[k].as_f64().unwrap();
+            assert!((x - b[k]).abs() < 1e-9, "{what}: {x} vs {}", b[k]);
+        }
+    };
+    for (f, row) in fr.iter().zip(&traj.rows) {
+        assert!((f["t"].as_f64().unwrap() - row[0]).abs() < 1e-12);
+        let q: Vec<f64> = chain
+            .coordinates
+            .iter()
+            .map(|c| row[col(&format!("q_{c}"))])
+            .collect();
+        forward_kinematics(&chain.model, &mut d, &q);
+        let joints = f["joints"].as_array().unwrap();
+        assert_eq!(joints.len(), 11);
+        for (b, j) in joints.iter().enumerate() {
+            close(j, point_position(&d, b, [0.0; 3]), "joint");
+        }
+        let la = point_position(&d, chain.left_shank, chain.left_ankle);
+        close(&f["left_ankle"], la, "left ankle");
+        // and they agree with the segment endpoints the pipeline wrote: right ankle,
+        // knee and hip (seg0, seg1), left knee and ankle (seg4)
+        let seg = |k: usize, e: &str| {
+            [
+                row[col(&format!("seg{k}_x{e}"))],
+                row[col(&format!("seg{k}_y{e}"))],
+                row[col(&format!("seg{k}_z{e}"))],
+            ]
+        };
+        close(&joints[0], seg(0, "0"), "right ankle");
+        close(&joints[3], seg(0, "1"), "right knee");
+        close(&joints[4], seg(1, "1"), "right hip");
+        close(&joints[10], seg(4, "0"), "left knee");
+        close(&f["left_ankle"], seg(4, "1"), "left ankle, seg4");
+        // the forces at the ankles are the table's
+        close(
+            &f["left_force"],
+            [
+                row[col("left_fx")],
+                row[col("left_fy")],
+                row[col("left_fz")],
+            ],
+            "left force",
+        );
+        close(
+            &f["right_force"],
+            [
+                row[col("right_fx")],
+                row[col("right_fy")],
+                row[col("right_fz")],
+            ],
+            "right force",
+        );
+    }
+    // eleven angle curves, eleven distinct colours
+    let plots = data["plots"].as_array().unwrap();
+    let angles = plots.iter().find(|p| p["id"] == "angles").unwrap();
+    let series = angles["series"].as_array().unwrap();
+    assert_eq!(series.len(), 11);
+    let mut colours: Vec<&str> = series
+        .iter()
+        .map(|s| s["colour"].as_str().unwrap())
+        .collect();
+    colours.sort();
+    colours.dedup();
+    assert_eq!(colours.len(), 11, "{colours:?}");
+    assert_eq!(angles["angle"], true);
+    assert_eq!(angles["y_desc_deg"], "angle (°)");
+    assert!(plots.iter().any(|p| p["id"] == "ankle_forces"));
+    // every plot is an interactive canvas
+    for p in plots {
+        let id = p["id"].as_str().unwrap();
+        assert!(html.contains(&format!("data-id=\"{id}\"")), "{id}");
+    }
+}
+
+#[test]
+fn plot_data_are_the_trajectory_in_si_units() {
+    let dir = tempfile::tempdir().unwrap();
+    run_into("ddp_maximal_assist_a.toml", dir.path());
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert_self_contained("ddp_maximal_assist_a", &html);
+    let traj = Table::parse(
+        &std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap(),
+        "t",
+    )
+    .unwrap();
+    let data = embedded(&html);
+    let run = &data["runs"][0];
+    let time = run["time"].as_array().unwrap();
+    assert_eq!(time.len(), traj.rows.len());
+    let angles = data["plots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["id"] == "angles")
+        .unwrap();
+    let knee = angles["series"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["label"] == "q_knee")
+        .unwrap();
+    let c = traj.column_index("q_knee").unwrap();
+    for (y, row) in knee["y"].as_array().unwrap().iter().zip(&traj.rows) {
+        // radians, to five significant digits
+        let (y, q) = (y.as_f64().unwrap(), row[c]);
+        assert!((y - q).abs() <= 1e-4 * q.abs().max(1e-3), "{y} vs {q}");
+    }
+    // a ground-reaction arrow at the ZMP on the floor, with the table's force
+    let f0 = &run["frames"][0];
+    let (gx, gy) = (
+        traj.column_index("grf_x").unwrap(),
+        traj.column_index("grf_y").unwrap(),
+    );
+    assert!((f0["grf"][2].as_f64().unwrap() - traj.rows[0][gx]).abs() < 1e-9);
+    assert!((f0["grf"][3].as_f64().unwrap() - traj.rows[0][gy]).abs() < 1e-9);
+    // the static figure's legend sits right of the plotting area, off the curves, and
+    // the angles are in degrees there
+    let svg = std::fs::read_to_string(dir.path().join("plots/angles.svg")).unwrap();
+    assert!(svg.contains("angle (°)"), "static angle plot in degrees");
+}
+
+#[test]
+fn the_ensemble_verdict_counts_the_runs_that_fail_each_criterion() {
+    let dir = tempfile::tempdir().unwrap();
+    run_into("orthosis_sts1.toml", dir.path());
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert_self_contained("orthosis_sts1", &html);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    let e = &summary["metrics"]["ensemble"];
+    let runs = e["runs"].as_u64().unwrap();
+    // every run is alive at t = 0 in ensemble.csv
+    let ens = Table::parse(
+        &std::fs::read_to_string(dir.path().join("ensemble.csv")).unwrap(),
+        "e",
+    )
+    .unwrap();
+    let rc = ens.column_index("runs").unwrap();
+    assert_eq!(ens.rows[0][rc] as u64, runs);
+    let v = RunView::load(dir.path()).unwrap();
+    let verdict = sitstand_core::report::ensemble_verdict(&v).unwrap();
+    assert!(verdict.len() >= 4);
+    for key in ["not_near_final", "sit_back", "step", "qp_infeasible"] {
+        let c = verdict.iter().find(|c| c.key == key).unwrap();
+        let failed = e["failures"][key].as_u64().unwrap();
+        assert_eq!(
+            (c.failed, c.met, c.runs),
+            (failed, runs - failed, runs),
+            "{key}"
+        );
+        assert!(html.contains(&format!(
+            "data-criterion=\"{key}\" data-met=\"{}\" data-failed=\"{failed}\"",
+            runs - failed
+        )));
+    }
+    let far = e["failures"]["not_near_final"].as_u64().unwrap();
+    assert!(
+        far > 0,
+        "the shipped ensemble has runs that end far from the pose"
+    );
+    assert!(html.contains(&format!("{far} of {runs} runs end farther than")));
+    assert!(html.contains("class=\"verdict amber\"") && html.contains("data-verdict=\"amber\""));
+    // counts print as integers
+    assert!(html.contains(&format!("<div class=\"v\">{runs}</div>")));
+    assert!(!html.contains(&format!("{runs}.0000")));
+}
+
+#[test]
+fn a_run_without_an_ensemble_has_no_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    run_into("pd_rise.toml", dir.path());
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert_self_contained("pd_rise", &html);
+    let v = RunView::load(dir.path()).unwrap();
+    assert!(sitstand_core::report::ensemble_verdict(&v).is_none());
+    assert!(!html.contains("class=\"verdict"));
+    // a summary without a subject or with garbage is no 3D run, and no panic
+    let mut bad = v.clone();
+    bad.summary["method"] = "standing3d".into();
+    assert!(sitstand_core::report::frames3d(&bad).is_empty());
+    bad.summary["metrics"]["ensemble"] = serde_json::json!({"runs": 3, "failures": {"step": "x"}});
+    assert!(
+        sitstand_core::report::ensemble_verdict(&bad)
+            .unwrap()
+            .is_empty()
+    );
+    assert!(sitstand_core::report::html(&[bad]).is_ok());
 }

@@ -1,6 +1,6 @@
 //! The self-contained HTML report: no network access, every asset inline.
 
-use super::{FigureGeometry, Frame, RunView, frames, plots};
+use super::{FigureGeometry, Frame, RunView, frames, frames3d, plots, round5};
 use crate::error::Result;
 use serde_json::{Value, json};
 
@@ -27,6 +27,8 @@ fn esc(s: &str) -> String {
 
 fn fmt_value(v: &Value) -> Option<String> {
     match v {
+        // counts are integers, printed as integers
+        Value::Number(n) if n.is_u64() || n.is_i64() => Some(n.to_string()),
         Value::Number(n) => n.as_f64().map(|x| {
             if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e5) {
                 format!("{x:.4e}")
@@ -78,7 +80,7 @@ fn summary_table(v: &RunView) -> String {
             esc(s["scenario"].as_str().unwrap_or("")),
         ),
         ("method".into(), esc(s["method"].as_str().unwrap_or(""))),
-        ("status".into(), format!("<b>{}</b>", esc(v.status()))),
+        ("status".into(), status_cell(v)),
         (
             "objective".into(),
             fmt_value(&s["objective"]).unwrap_or_else(|| "–".into()),
@@ -107,6 +109,144 @@ fn summary_table(v: &RunView) -> String {
         })
         .collect();
     format!("<div class=\"summary\">{body}</div>")
+}
+
+/// The criteria an ensemble's runs are judged by: the count key in
+/// `metrics.ensemble.failures`, what meeting it means, what failing it means.
+const CRITERIA: [(&str, &str, &str); 6] = [
+    ("not_near_final", "end near the final pose", ""),
+    (
+        "sit_back",
+        "do not sit back",
+        "sit back (the CoM ends behind the heel)",
+    ),
+    (
+        "step",
+        "need no step",
+        "would need a step (the CoM ends ahead of the toes)",
+    ),
+    (
+        "qp_infeasible",
+        "keep the allocation QP feasible",
+        "meet an infeasible allocation QP",
+    ),
+    (
+        "hyperextension",
+        "avoid hyperextension",
+        "hyperextend a joint",
+    ),
+    (
+        "numerical_failure",
+        "integrate without numerical failure",
+        "fail numerically",
+    ),
+];
+
+/// One criterion of an ensemble verdict.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Criterion {
+    pub key: String,
+    pub met: u64,
+    pub failed: u64,
+    pub runs: u64,
+    /// What meeting it means ("end near the final pose").
+    pub meaning: String,
+    /// What failing it means, with the numbers ("64 of 200 runs end farther than …").
+    pub failure: Option<String>,
+}
+
+/// A Monte Carlo run's verdict: the share of its runs meeting each criterion, from
+/// `metrics.ensemble` (`None` for a run without an ensemble).
+pub fn ensemble_verdict(v: &RunView) -> Option<Vec<Criterion>> {
+    let e = &v.summary["metrics"]["ensemble"];
+    let runs = e["runs"].as_u64()?;
+    let f = e["failures"].as_object()?;
+    let tol = e["final_tolerance"]
+        .as_f64()
+        .or_else(|| v.summary["metrics"]["final_tolerance"].as_f64())
+        .map_or("the final tolerance".to_string(), |t| format!("{t} rad"));
+    let out = CRITERIA
+        .iter()
+        .filter_map(|(key, meaning, fails)| {
+            let failed = f.get(*key)?.as_u64()?.min(runs);
+            let what = if *key == "not_near_final" {
+                format!("end farther than {tol} from the final pose")
+            } else {
+                fails.to_string()
+            };
+            Some(Criterion {
+                key: key.to_string(),
+                met: runs - failed,
+                failed,
+                runs,
+                meaning: meaning.to_string(),
+                failure: (failed > 0).then(|| format!("{failed} of {runs} runs {what}")),
+            })
+        })
+        .collect();
+    Some(out)
+}
+
+/// The status, and beside it the ensemble's verdict: amber when some runs fail a criterion.
+fn status_cell(v: &RunView) -> String {
+    let s = format!("<b>{}</b>", esc(v.status()));
+    match ensemble_verdict(v) {
+        Some(c) => {
+            let bad = c.iter().filter(|c| c.failed > 0).count();
+            let runs = c.first().map_or(0, |c| c.runs);
+            if bad > 0 {
+                {
+                    let what = if bad == 1 {
+                        "criterion fails"
+                    } else {
+                        "criteria fail"
+                    };
+                    format!(
+                        "{s} <span class=\"badge amber\">{bad} {what} in some of {runs} runs</span>"
+                    )
+                }
+            } else {
+                format!("{s} <span class=\"badge ok\">all {runs} runs meet every criterion</span>")
+            }
+        }
+        None => s,
+    }
+}
+
+/// The ensemble verdict as a block: one line per criterion, amber where some runs fail it.
+fn verdict_block(v: &RunView, i: usize) -> String {
+    let Some(c) = ensemble_verdict(v) else {
+        return String::new();
+    };
+    let amber = c.iter().any(|c| c.failed > 0);
+    let lines: String = c
+        .iter()
+        .map(|c| {
+            let pct = 100.0 * c.met as f64 / c.runs.max(1) as f64;
+            let (class, mark) = if c.failed > 0 { ("amber", "✗") } else { ("ok", "✓") };
+            format!(
+                "<li class=\"{class}\" data-criterion=\"{}\" data-met=\"{}\" data-failed=\"{}\">{mark} {} of {} runs ({pct:.0} %) {}{}</li>",
+                c.key,
+                c.met,
+                c.failed,
+                c.met,
+                c.runs,
+                esc(&c.meaning),
+                c.failure.as_ref().map(|f| format!(": <b>{}</b>", esc(f))).unwrap_or_default()
+            )
+        })
+        .collect();
+    format!(
+        "<div class=\"verdict {}\" id=\"verdict-{i}\"><b>{}: ensemble verdict</b> (status {}){}<ul>{lines}</ul></div>",
+        if amber { "amber" } else { "ok" },
+        esc(&v.label),
+        esc(v.status()),
+        if amber {
+            ": some runs fail a criterion"
+        } else {
+            ""
+        }
+    )
 }
 
 /// Stick figures at fixed intervals, side by side, as one SVG.
@@ -183,105 +323,18 @@ canvas { border: 1px solid #ccc; background: #fcfcfc; }
 .controls { margin: 0.4em 0; } .controls input[type=range] { width: 420px; vertical-align: middle; }
 .plots { display: flex; flex-wrap: wrap; } .plots figure { margin: 0.3em; } .plots svg { border: 1px solid #eee; }
 .legend span { display: inline-block; margin-right: 1em; }
+.badge { font-size: 0.9em; padding: 1px 6px; border-radius: 3px; margin-left: 0.5em; }
+.badge.amber, .verdict.amber { background: #fff1d6; border: 1px solid #e69500; color: #7a4a00; }
+.badge.ok, .verdict.ok { background: #e3f5e1; border: 1px solid #2ca02c; }
+.verdict { padding: 0.5em 1em; border-radius: 4px; margin: 0.6em 0; font-size: 0.92em; }
+.verdict ul { margin: 0.3em 0; padding-left: 1.2em; list-style: none; } .verdict li.amber { color: #8a4b00; }
+.bar { position: sticky; top: 0; background: #fff; z-index: 2; padding: 0.3em 0; border-bottom: 1px solid #ddd; }
+canvas.plot { border: 1px solid #eee; background: #fff; cursor: crosshair; }
+#stage3d { cursor: grab; }
 "#;
 
-const SCRIPT: &str = r#"
-(function () {
-  window.onerror = function (msg) { document.body.dataset.jsError = String(msg); };
-  var data = JSON.parse(document.getElementById('report-data').textContent);
-  var canvas = document.getElementById('stage');
-  var ctx = canvas.getContext('2d');
-  var slider = document.getElementById('slider');
-  var play = document.getElementById('play');
-  var label = document.getElementById('time');
-  var runs = data.runs;
-  var tEnd = 0;
-  runs.forEach(function (r) { if (r.frames.length) tEnd = Math.max(tEnd, r.frames[r.frames.length - 1].t); });
-  // a common view box over every run
-  var xs = [], ys = [];
-  runs.forEach(function (r) {
-    r.frames.forEach(function (f) { f.segments.forEach(function (s) { xs.push(s[0], s[2]); ys.push(s[1], s[3]); }); });
-    ys.push(r.geometry.floor_y);
-    if (r.geometry.foot) xs.push(r.geometry.foot[0], r.geometry.foot[1]);
-  });
-  if (!xs.length) { xs = [-1, 1]; ys = [0, 2]; }
-  var xmin = Math.min.apply(null, xs) - 0.35, xmax = Math.max.apply(null, xs) + 0.35;
-  var ymin = Math.min.apply(null, ys) - 0.05, ymax = Math.max.apply(null, ys) + 0.15;
-  var scale = Math.min(canvas.width / (xmax - xmin), canvas.height / (ymax - ymin));
-  function X(x) { return (x - xmin) * scale; }
-  function Y(y) { return canvas.height - (y - ymin) * scale; }
-  function frameAt(r, t) {
-    var f = r.frames, lo = 0, hi = f.length - 1;
-    if (!f.length) return null;
-    if (t >= f[hi].t) return f[hi];
-    while (hi - lo > 1) { var mid = (lo + hi) >> 1; if (f[mid].t <= t) lo = mid; else hi = mid; }
-    return f[lo];
-  }
-  var drawn = 0;
-  function draw(t) {
-    ctx.clearRect(0, 0, canvas.width, canvas.height);
-    runs.forEach(function (r, i) {
-      var g = r.geometry;
-      ctx.globalAlpha = i === 0 ? 1.0 : 0.55;
-      ctx.strokeStyle = '#777'; ctx.lineWidth = 1;
-      ctx.beginPath(); ctx.moveTo(0, Y(g.floor_y)); ctx.lineTo(canvas.width, Y(g.floor_y)); ctx.stroke();
-      if (g.chair && i === 0) {
-        ctx.fillStyle = '#d9cbb3';
-        ctx.fillRect(X(g.chair[0]), Y(g.chair[2]), X(g.chair[1]) - X(g.chair[0]), 6);
-        ctx.fillRect(X(g.chair[1]) - 4, Y(g.chair[2] + 0.45), 4, Y(g.floor_y) - Y(g.chair[2] + 0.45));
-        ctx.fillRect(X(g.chair[0]), Y(g.chair[2]), 4, Y(g.floor_y) - Y(g.chair[2]));
-      }
-      if (g.foot) {
-        ctx.strokeStyle = '#8c564b'; ctx.lineWidth = 6;
-        ctx.beginPath(); ctx.moveTo(X(g.foot[0]), Y(g.floor_y)); ctx.lineTo(X(g.foot[1]), Y(g.floor_y)); ctx.stroke();
-      }
-      var f = frameAt(r, t);
-      if (!f) return;
-      f.segments.forEach(function (s, k) {
-        ctx.strokeStyle = r.colours[k]; ctx.lineWidth = 7; ctx.lineCap = 'round';
-        ctx.beginPath(); ctx.moveTo(X(s[0]), Y(s[1])); ctx.lineTo(X(s[2]), Y(s[3])); ctx.stroke();
-        ctx.fillStyle = '#333'; ctx.beginPath(); ctx.arc(X(s[0]), Y(s[1]), 3.5, 0, 7); ctx.fill();
-      });
-      ctx.fillStyle = 'black'; ctx.beginPath(); ctx.arc(X(f.com[0]), Y(f.com[1]), 6, 0, 7); ctx.fill();
-      if (f.zmp !== null) {
-        ctx.fillStyle = '#d62728';
-        ctx.beginPath(); ctx.moveTo(X(f.zmp), Y(g.floor_y)); ctx.lineTo(X(f.zmp) - 7, Y(g.floor_y) + 12); ctx.lineTo(X(f.zmp) + 7, Y(g.floor_y) + 12); ctx.fill();
-      }
-      if (f.force) {
-        var k = 0.4 / Math.max(r.max_force, 1e-9);
-        var x0 = X(f.force[0]), y0 = Y(f.force[1]);
-        var x1 = X(f.force[0] + k * f.force[2]), y1 = Y(f.force[1] + k * f.force[3]);
-        ctx.strokeStyle = '#e377c2'; ctx.lineWidth = 3;
-        ctx.beginPath(); ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); ctx.stroke();
-        var a = Math.atan2(y1 - y0, x1 - x0);
-        ctx.beginPath(); ctx.moveTo(x1, y1);
-        ctx.lineTo(x1 - 10 * Math.cos(a - 0.4), y1 - 10 * Math.sin(a - 0.4));
-        ctx.lineTo(x1 - 10 * Math.cos(a + 0.4), y1 - 10 * Math.sin(a + 0.4));
-        ctx.closePath(); ctx.fillStyle = '#e377c2'; ctx.fill();
-      }
-    });
-    ctx.globalAlpha = 1.0;
-    label.textContent = 't = ' + t.toFixed(2) + ' s';
-    drawn += 1;
-    document.body.dataset.framesDrawn = String(drawn);
-  }
-  var playing = true, t = 0, last = null;
-  slider.max = String(tEnd); slider.step = String(tEnd / 500 || 0.01);
-  slider.oninput = function () { t = parseFloat(slider.value); draw(t); };
-  play.onclick = function () { playing = !playing; play.textContent = playing ? 'Pause' : 'Play'; last = null; };
-  function tick(now) {
-    if (playing) {
-      if (last !== null) { t += (now - last) / 1000; if (t > tEnd + 0.8) t = 0; }
-      last = now;
-      var shown = Math.min(t, tEnd);
-      slider.value = String(shown); draw(shown);
-    }
-    window.requestAnimationFrame(tick);
-  }
-  draw(0);
-  window.requestAnimationFrame(tick);
-})();
-"#;
+/// The page script (planar and 3D animation, interactive plots, the shared time cursor).
+const SCRIPT: &str = include_str!("report.js");
 
 /// Front, side and top views of a 3D run's segments (columns `seg<k>_x0 … z1`), as
 /// snapshot strips at fixed intervals.
@@ -342,27 +395,12 @@ fn views3d(v: &RunView) -> String {
     format!("<h2>3D views</h2>{out}")
 }
 
-/// The report of one or several runs.
-pub fn html(views: &[RunView]) -> Result<String> {
-    let mut runs = vec![];
-    for v in views {
-        let (geo, fr) = frames(v)?;
-        let colours: Vec<&str> = geo.bodies.iter().map(|b| colour(b)).collect();
-        let max_force = fr
-            .iter()
-            .filter_map(|f| f.force.map(|p| (p[2] * p[2] + p[3] * p[3]).sqrt()))
-            .fold(0.0f64, f64::max);
-        runs.push((v, geo, fr, colours, max_force));
-    }
-    let title = views
-        .iter()
-        .map(|v| v.label.as_str())
-        .collect::<Vec<_>>()
-        .join(" vs ");
-    let mut banners = String::new();
-    for v in views {
+/// The failure banners of the runs that did not succeed, and the ensemble verdicts.
+fn banners(views: &[RunView]) -> String {
+    let mut out = String::new();
+    for (i, v) in views.iter().enumerate() {
         if !v.succeeded() {
-            banners += &format!(
+            out += &format!(
                 "<div class=\"banner fail\">{}: the run did not succeed (status {}): the curves below are not an answer{}</div>",
                 esc(&v.label),
                 esc(v.status()),
@@ -372,59 +410,114 @@ pub fn html(views: &[RunView]) -> Result<String> {
                     .unwrap_or_default()
             );
         }
+        out += &verdict_block(v, i);
     }
+    out
+}
+
+/// The embedded data: every run's frames (planar and 3D), its times, and every plot's curves.
+fn embedded_data(views: &[RunView], runs: &[PlanarRun], plots: &[super::Plot]) -> String {
     let data = json!({
-        "runs": runs.iter().map(|(v, geo, fr, colours, mf)| json!({
+        "runs": runs.iter().zip(views).map(|((geo, fr, colours, mf), v)| json!({
             "label": v.label, "status": v.status(), "geometry": geo, "frames": fr,
-            "colours": colours, "max_force": mf,
-        })).collect::<Vec<_>>()
+            "frames3d": frames3d(v), "colours": colours, "max_force": mf,
+            "time": v.column("time").unwrap_or_default().into_iter().map(round5).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "plots": plots.iter().map(|p| p.data()).collect::<Vec<_>>(),
     });
     // keep `</script>` out of the embedded JSON
-    let data = data.to_string().replace("</", "<\\/");
+    data.to_string().replace("</", "<\\/")
+}
+
+/// A run's planar stick figure: geometry, frames, segment colours, largest interaction force.
+type PlanarRun = (FigureGeometry, Vec<Frame>, Vec<&'static str>, f64);
+
+/// The report of one or several runs.
+pub fn html(views: &[RunView]) -> Result<String> {
+    let mut runs: Vec<PlanarRun> = vec![];
+    for v in views {
+        let (geo, fr) = frames(v)?;
+        let colours: Vec<&str> = geo.bodies.iter().map(|b| colour(b)).collect();
+        let max_force = fr
+            .iter()
+            .filter_map(|f| f.force.map(|p| (p[2] * p[2] + p[3] * p[3]).sqrt()))
+            .fold(0.0f64, f64::max);
+        runs.push((geo, fr, colours, max_force));
+    }
+    let title = views
+        .iter()
+        .map(|v| v.label.as_str())
+        .collect::<Vec<_>>()
+        .join(" vs ");
+    let plots = plots(views);
+    let data = embedded_data(views, &runs, &plots);
     let legend: String = runs[0]
-        .1
+        .0
         .bodies
         .iter()
         .map(|b| format!("<span style=\"color:{}\">■ {}</span>", colour(b), esc(b)))
         .collect::<String>()
-        + "<span>● CoM</span><span style=\"color:#d62728\">▲ ZMP</span><span style=\"color:#e377c2\">→ interaction force</span>";
+        + "<span>● CoM</span><span style=\"color:#d62728\">▲ ZMP</span><span style=\"color:#e377c2\">→ interaction force</span><span style=\"color:#17becf\">→ ground reaction</span>";
     let summaries: String = views
         .iter()
         .map(|v| format!("<div><h2>{}</h2>{}</div>", esc(&v.label), summary_table(v)))
         .collect();
     let snaps: String = runs
         .iter()
-        .map(|(v, geo, fr, _, _)| format!("<h3>{}</h3>{}", esc(&v.label), snapshots(geo, fr)))
+        .zip(views)
+        .map(|((geo, fr, _, _), v)| format!("<h3>{}</h3>{}", esc(&v.label), snapshots(geo, fr)))
         .collect();
     let views3: String = views.iter().map(views3d).collect();
-    let figs: String = plots(views)
+    let figs: String = plots
         .iter()
-        .map(|p| format!("<figure id=\"plot-{}\">{}</figure>", p.id, p.svg))
+        .enumerate()
+        .map(|(i, p)| {
+            format!(
+                "<figure id=\"plot-{}\"><canvas class=\"plot\" data-plot=\"{i}\" data-id=\"{}\" width=\"760\" height=\"340\"></canvas><noscript>{}</noscript></figure>",
+                p.id, p.id, p.svg
+            )
+        })
         .collect();
     let status_attr = if views.iter().all(|v| v.succeeded()) {
         "ok"
     } else {
         "failed"
     };
-    // no planar stick figure (a 3D run): no animation section
-    let animated = runs.iter().any(|r| !r.2.is_empty());
-    let hide = if animated {
-        ""
+    let verdict_attr = if views
+        .iter()
+        .filter_map(ensemble_verdict)
+        .any(|c| c.iter().any(|c| c.failed > 0))
+    {
+        " data-verdict=\"amber\""
     } else {
-        " style=\"display:none\""
+        ""
+    };
+    // no planar stick figure (a 3D run): no planar animation section
+    let hide = |shown: bool| if shown { "" } else { " style=\"display:none\"" };
+    let frames3 = views.first().map_or(0, |v| frames3d(v).len());
+    let section3d = if views.iter().any(|v| !frames3d(v).is_empty()) {
+        "<section id=\"view3d\"><h2>3D view</h2><div class=\"legend\"><span style=\"color:#1f77b4\">■ right shank</span><span style=\"color:#ff7f0e\">■ right thigh</span><span style=\"color:#7f7f7f\">■ pelvis</span><span style=\"color:#2ca02c\">■ head-arms-trunk</span><span style=\"color:#bcbd22\">■ left thigh</span><span style=\"color:#17becf\">■ left shank</span><span style=\"color:#9467bd\">→ force on the body at an ankle</span><span style=\"color:#8c564b\">▬ ankles</span></div>\
+<canvas id=\"stage3d\" width=\"720\" height=\"560\"></canvas></section>\n"
+    } else {
+        ""
     };
     Ok(format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>sitstand report: {t}</title><style>{STYLE}</style></head>\n\
-<body data-status=\"{status_attr}\" data-runs=\"{n}\" data-frames=\"{frames}\">\n<h1>sitstand report: {t}</h1>\n{banners}\
-<div class=\"runs\">{summaries}</div>\n<section{hide}><h2>Animation</h2><div class=\"legend\">{legend}</div>\
-<canvas id=\"stage\" width=\"720\" height=\"520\"></canvas>\n<div class=\"controls\"><button id=\"play\">Pause</button> \
-<input type=\"range\" id=\"slider\" min=\"0\" value=\"0\"> <span id=\"time\"></span></div>\n\
-<h2>Snapshots</h2>{snaps}</section>\n{views3}\n<h2>Plots</h2><div class=\"plots\">{figs}</div>\n\
-<p>Units: SI (m, kg, s, N, N·m), angles in radians. Written by sitstand {ver}.</p>\n\
+<body data-status=\"{status_attr}\"{verdict_attr} data-runs=\"{n}\" data-frames=\"{frames}\" data-frames3d=\"{frames3}\">\n<h1>sitstand report: {t}</h1>\n{banners}\
+<div class=\"runs\">{summaries}</div>\n<div class=\"bar controls\"><button id=\"play\">Pause</button> \
+<input type=\"range\" id=\"slider\" min=\"0\" value=\"0\"> <span id=\"time\"></span> \
+<label><input type=\"checkbox\" id=\"degrees\" checked> angles in degrees</label> \
+<small>(hover a plot to move the time cursor)</small></div>\n\
+<section{hide_planar}><h2>Animation</h2><div class=\"legend\">{legend}</div>\
+<canvas id=\"stage\" width=\"720\" height=\"520\"></canvas>\n\
+<h2>Snapshots</h2>{snaps}</section>\n{section3d}{views3}\n<h2>Plots</h2><div class=\"plots\">{figs}</div>\n\
+<p>Units: SI (m, kg, s, N, N·m); angles in the files in radians, in the plots in degrees unless unticked. Written by sitstand {ver}.</p>\n\
 <script id=\"report-data\" type=\"application/json\">{data}</script>\n<script>{SCRIPT}</script>\n</body></html>\n",
         t = esc(&title),
         n = views.len(),
-        frames = runs[0].2.len(),
+        frames = runs[0].1.len(),
+        banners = banners(views),
+        hide_planar = hide(runs.iter().any(|r| !r.1.is_empty())),
         ver = env!("CARGO_PKG_VERSION"),
     ))
 }

@@ -11,12 +11,28 @@ mod opensim;
 mod osim;
 mod plots;
 
-pub use html::html;
+pub use html::{Criterion, ensemble_verdict, html};
 pub use opensim::{
     COORDINATES, forces_sto, motion_mot, osim_coordinate, read_storage, sitstand_joint,
 };
 pub use osim::{Chair, model_osim};
 pub use plots::{Plot, plots};
+
+/// A number rounded to five significant digits, for the report's embedded data
+/// (JSON `null` for a value that is not finite).
+pub(crate) fn round5(x: f64) -> f64 {
+    if !x.is_finite() || x == 0.0 {
+        return x;
+    }
+    let k = 4 - x.abs().log10().floor() as i32;
+    if k >= 0 {
+        let p = 10f64.powi(k.min(22));
+        (x * p).round() / p
+    } else {
+        let p = 10f64.powi((-k).min(22));
+        (x / p).round() * p
+    }
+}
 
 use crate::dynamics::{self, Data};
 use crate::error::{Error, Result};
@@ -24,6 +40,7 @@ use crate::io::csv::Table;
 use crate::io::read_text;
 use crate::model::Model;
 use crate::model::human::FootGeometry;
+use crate::model::human3d::{FiveSegment3d, five_segment};
 use serde_json::Value;
 use std::path::Path;
 
@@ -127,6 +144,8 @@ pub struct Frame {
     pub zmp: Option<f64>,
     /// `[x, y, fx, fy]`: where and what force acts.
     pub force: Option<[f64; 4]>,
+    /// `[x, y, fx, fy]`: the ground reaction on the body, at the ZMP on the floor.
+    pub grf: Option<[f64; 4]>,
 }
 
 /// What does not move: names of the drawn bodies, floor, foot, chair.
@@ -181,6 +200,8 @@ pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
             _ => None,
         },
     };
+    let grf_cols = find("grf_x").zip(find("grf_y"));
+    let floor_y = -view.foot.map_or(0.0, |f| f.ankle_height);
     let last = m.bodies.len() - 1;
     let mut data = Data::new(m);
     let mut out = Vec::with_capacity(view.table.rows.len());
@@ -203,6 +224,12 @@ pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
             .collect();
         let com = dynamics::center_of_mass(m, &data);
         let zmp = zmp_col.map(|c| row[c]).filter(|z| z.is_finite());
+        let grf = match (zmp, grf_cols) {
+            (Some(z), Some((a, b))) if row[a].is_finite() && row[b].is_finite() => {
+                Some([z, floor_y, row[a], row[b]])
+            }
+            _ => None,
+        };
         let force = force_cols.map(|(a, b, at)| {
             let p = match at {
                 Some((c, d)) => [row[c], row[d]],
@@ -216,9 +243,9 @@ pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
             com,
             zmp,
             force,
+            grf,
         });
     }
-    let floor_y = -view.foot.map_or(0.0, |f| f.ankle_height);
     // a chair under the start pose when the hips start low
     let chair = m.body("thigh").and_then(|thigh| {
         let first = out.first()?;
@@ -248,4 +275,92 @@ pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
         },
         out,
     ))
+}
+
+/// One instant of a 3D run: the eleven joint positions of the chain (the origin of
+/// each coordinate's body, in the trajectory's coordinate order, so the three
+/// revolutes of an ankle or a hip share a point), the left ankle (the chain's free
+/// end), the top of the head-arms-trunk, and the forces at both ankles.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Frame3 {
+    pub t: f64,
+    pub joints: Vec<[f64; 3]>,
+    pub left_ankle: [f64; 3],
+    pub head: [f64; 3],
+    /// `[fx, fy, fz]` on the body at the right and the left ankle, where the run has them.
+    pub right_force: Option<[f64; 3]>,
+    pub left_force: Option<[f64; 3]>,
+}
+
+/// The five-segment chain of a 3D run, rebuilt from its subject (the mass and
+/// stature `summary.json` records; seed 001's chain is male).
+pub fn chain3d(view: &RunView) -> Option<FiveSegment3d> {
+    let s = &view.summary["metrics"]["subject"];
+    let (mass, height) = (s["mass_kg"].as_f64()?, s["height_m"].as_f64()?);
+    five_segment(mass, height, crate::model::anthropometry::Sex::Male).ok()
+}
+
+/// The 3D stick figure of every row of a `standing3d` trajectory (none for another run).
+pub fn frames3d(view: &RunView) -> Vec<Frame3> {
+    use crate::spatial3d::{Data3, forward_kinematics, point_position};
+    if view.summary["method"].as_str() != Some("standing3d") {
+        return vec![];
+    }
+    let Some(chain) = chain3d(view) else {
+        return vec![];
+    };
+    let find = |name: &str| view.table.columns.iter().position(|c| c == name);
+    let cols: Option<Vec<usize>> = chain
+        .coordinates
+        .iter()
+        .map(|c| find(&format!("q_{c}")))
+        .collect();
+    let Some(cols) = cols else {
+        return vec![];
+    };
+    if cols.len() != chain.model.bodies.len() {
+        return vec![];
+    }
+    let force = |side: &str| -> Option<[usize; 3]> {
+        Some([
+            find(&format!("{side}_fx"))?,
+            find(&format!("{side}_fy"))?,
+            find(&format!("{side}_fz"))?,
+        ])
+    };
+    let (right, left) = (force("right"), force("left"));
+    let pick = |row: &[f64], c: Option<[usize; 3]>| {
+        c.map(|c| c.map(|j| row[j]))
+            .filter(|f| f.iter().all(|v| v.is_finite()))
+    };
+    let hat = chain.model.bodies.iter().position(|b| b.name == "hat");
+    let mut d = Data3::<f64>::new(&chain.model);
+    let mut q = vec![0.0; cols.len()];
+    let mut out = Vec::with_capacity(view.table.rows.len());
+    for row in &view.table.rows {
+        for (k, c) in cols.iter().enumerate() {
+            q[k] = row[*c];
+        }
+        if q.iter().any(|v| !v.is_finite()) {
+            continue;
+        }
+        forward_kinematics(&chain.model, &mut d, &q);
+        let joints = (0..q.len())
+            .map(|b| point_position(&d, b, [0.0; 3]))
+            .collect();
+        // the HAT's frame is at the right hip: its top above the mid-hip, twice its CoM height
+        let head = hat.map_or([f64::NAN; 3], |h| {
+            let c = chain.model.bodies[h].com;
+            point_position(&d, h, [0.0, 2.0 * c[1], -chain.half_hip_width])
+        });
+        out.push(Frame3 {
+            t: row[0],
+            joints,
+            left_ankle: point_position(&d, chain.left_shank, chain.left_ankle),
+            head,
+            right_force: pick(row, right),
+            left_force: pick(row, left),
+        });
+    }
+    out
 }

@@ -14,7 +14,55 @@ pub struct Plot {
     spec: Spec,
 }
 
+fn hex(c: RGBColor) -> String {
+    format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
+}
+
+fn rounded(v: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    v.into_iter().map(super::round5).collect()
+}
+
 impl Plot {
+    /// The figure's data for the report's interactive canvas, in SI units (angles in
+    /// radians; `angle` tells the page it may show degrees). A time plot's series
+    /// carry `y` only: their times are their run's `time`.
+    pub fn data(&self) -> serde_json::Value {
+        let sp = &self.spec;
+        let series: Vec<serde_json::Value> = sp
+            .series
+            .iter()
+            .map(|s| {
+                let mut o = serde_json::json!({
+                    "label": s.label, "colour": hex(COLORS[s.color % COLORS.len()]),
+                    "dashed": s.dashed || s.color >= COLORS.len(), "run": s.run,
+                    "y": rounded(s.points.iter().map(|p| p.1)),
+                });
+                if sp.xy {
+                    o["x"] = rounded(s.points.iter().map(|p| p.0)).into();
+                }
+                o
+            })
+            .collect();
+        let bands: Vec<serde_json::Value> = sp
+            .bands
+            .iter()
+            .map(|b| {
+                serde_json::json!({
+                    "colour": hex(COLORS[b.color % COLORS.len()]),
+                    "x": rounded(b.lo.iter().map(|p| p.0)),
+                    "lo": rounded(b.lo.iter().map(|p| p.1)),
+                    "hi": rounded(b.hi.iter().map(|p| p.1)),
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "id": self.id, "title": self.title, "x_desc": sp.x_desc, "y_desc": sp.y_desc,
+            "y_desc_deg": sp.y_desc_deg, "angle": sp.y_desc_deg.is_some(), "xy": sp.xy,
+            "equal_aspect": sp.equal_aspect, "series": series, "bands": bands,
+            "hlines": sp.hlines.iter().map(|(y, l)| serde_json::json!({"y": y, "label": l})).collect::<Vec<_>>(),
+        })
+    }
+
     /// The figure as PNG (drawn with the bundled DejaVu Sans, no system fonts).
     pub fn png(&self) -> Option<Vec<u8>> {
         register_font();
@@ -55,6 +103,34 @@ struct Spec {
     bands: Vec<Band>,
     hlines: Vec<(f64, String)>,
     equal_aspect: bool,
+    /// The axis label in degrees, for an angle plot (its data stay in radians).
+    y_desc_deg: Option<String>,
+    /// x is not time (a path): the cursor is a point on each series.
+    xy: bool,
+}
+
+impl Spec {
+    /// The figure as drawn: an angle plot in degrees.
+    fn shown(&self) -> Spec {
+        let Some(deg) = &self.y_desc_deg else {
+            return self.clone();
+        };
+        let k = 180.0 / std::f64::consts::PI;
+        let sc = |v: &[(f64, f64)]| v.iter().map(|p| (p.0, p.1 * k)).collect::<Vec<_>>();
+        let mut s = self.clone();
+        s.y_desc = deg.clone();
+        for x in &mut s.series {
+            x.points = sc(&x.points);
+        }
+        for b in &mut s.bands {
+            b.lo = sc(&b.lo);
+            b.hi = sc(&b.hi);
+        }
+        for h in &mut s.hlines {
+            h.0 *= k;
+        }
+        s
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -63,6 +139,8 @@ struct Series {
     points: Vec<(f64, f64)>,
     color: usize,
     dashed: bool,
+    /// Index of the run it belongs to.
+    run: usize,
 }
 
 #[derive(Clone, Debug)]
@@ -72,7 +150,9 @@ struct Band {
     color: usize,
 }
 
-const COLORS: [RGBColor; 8] = [
+/// Twelve distinct colours (Tableau 10, then navy and black): a 3D run's eleven
+/// coordinates each get their own; further curves are dashed.
+const COLORS: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -81,7 +161,14 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+    RGBColor(0, 0, 128),
+    RGBColor(0, 0, 0),
 ];
+
+/// Width of the legend column right of the plotting area (the legend never covers data).
+const LEGEND_W: u32 = 190;
 
 fn bounds(series: &[Series], bands: &[Band], hlines: &[f64]) -> ((f64, f64), (f64, f64)) {
     let mut xs = (f64::INFINITY, f64::NEG_INFINITY);
@@ -114,24 +201,7 @@ fn bounds(series: &[Series], bands: &[Band], hlines: &[f64]) -> ((f64, f64), (f6
     (pad(xs), pad(ys))
 }
 
-fn draw(
-    title: &str,
-    x_desc: &str,
-    y_desc: &str,
-    series: Vec<Series>,
-    bands: Vec<Band>,
-    hlines: &[(f64, &str)],
-    equal_aspect: bool,
-) -> (String, Spec) {
-    let spec = Spec {
-        title: title.into(),
-        x_desc: x_desc.into(),
-        y_desc: y_desc.into(),
-        series,
-        bands,
-        hlines: hlines.iter().map(|(y, l)| (*y, l.to_string())).collect(),
-        equal_aspect,
-    };
+fn draw(spec: Spec) -> (String, Spec) {
     // plotters measures text with the registered font, for SVG too
     register_font();
     let mut svg = String::new();
@@ -147,9 +217,10 @@ fn draw(
 }
 
 fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, spec: &Spec) {
+    let spec = &spec.shown();
     let (w, h) = SIZE;
+    let w = w - LEGEND_W;
     let (series, bands) = (&spec.series, &spec.bands);
-    let _ = root.fill(&WHITE);
     let hl: Vec<f64> = spec.hlines.iter().map(|l| l.0).collect();
     let (mut xr, mut yr) = bounds(series, bands, &hl);
     if spec.equal_aspect {
@@ -161,7 +232,9 @@ fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, sp
         xr = (cx - 0.5 * s * pw, cx + 0.5 * s * pw);
         yr = (cy - 0.5 * s * ph, cy + 0.5 * s * ph);
     }
-    let Ok(mut chart) = ChartBuilder::on(&root)
+    let _ = root.fill(&WHITE);
+    let (area, legend_area) = root.split_horizontally(w);
+    let Ok(mut chart) = ChartBuilder::on(&area)
         .caption(&spec.title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(36)
@@ -182,21 +255,22 @@ fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, sp
         poly.extend(b.hi.iter().rev());
         let _ = chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())));
     }
+    let mut legend: Vec<(String, RGBColor, bool)> = vec![];
     for (y, label) in &spec.hlines {
         let line = vec![(xr.0, *y), (xr.1, *y)];
-        if let Ok(s) = chart.draw_series(DashedLineSeries::new(
+        let _ = chart.draw_series(DashedLineSeries::new(
             line,
             6,
             4,
             BLACK.mix(0.6).stroke_width(1),
-        )) && !label.is_empty()
-        {
-            s.label(label.clone())
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.6)));
+        ));
+        if !label.is_empty() {
+            legend.push((label.clone(), RGBColor(100, 100, 100), true));
         }
     }
     for s in series {
         let c = COLORS[s.color % COLORS.len()];
+        let dashed = s.dashed || s.color >= COLORS.len();
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
@@ -204,24 +278,42 @@ fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, sp
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
         let style = c.stroke_width(2);
-        let drawn = if s.dashed {
+        let _ = if dashed {
             chart.draw_series(DashedLineSeries::new(pts, 8, 5, style))
         } else {
             chart.draw_series(LineSeries::new(pts, style))
         };
-        if let Ok(d) = drawn {
-            d.label(s.label.clone()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-            });
-        }
+        legend.push((s.label.clone(), c, dashed));
     }
-    let _ = chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw();
+    draw_legend(&legend_area, &legend, h);
     let _ = root.present();
+}
+
+/// The legend, in its own column right of the plot: one line per curve, smaller
+/// text when there are many.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    items: &[(String, RGBColor, bool)],
+    h: u32,
+) {
+    let n = items.len().max(1) as i32;
+    let step = ((h as i32 - 50) / n).clamp(9, 18);
+    let size = (step - 3).clamp(8, 13);
+    for (k, (label, c, dashed)) in items.iter().enumerate() {
+        let y = 40 + k as i32 * step;
+        let style = c.stroke_width(2);
+        let _ = if *dashed {
+            area.draw(&PathElement::new(vec![(4, y), (10, y)], style))
+                .and_then(|_| area.draw(&PathElement::new(vec![(14, y), (20, y)], style)))
+        } else {
+            area.draw(&PathElement::new(vec![(4, y), (20, y)], style))
+        };
+        let _ = area.draw(&Text::new(
+            label.clone(),
+            (26, y - size / 2 - 1),
+            ("sans-serif", size).into_font().color(&BLACK),
+        ));
+    }
 }
 
 /// Columns of a family: `prefix<joint>` or an explicit list.
@@ -254,7 +346,7 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
             || (crutch_torque && c == "tau_shoulder")
     };
     type Family<'f> = (&'f str, &'f str, &'f str, &'f dyn Fn(&str) -> bool);
-    let families: [Family; 6] = [
+    let families: [Family; 7] = [
         ("angles", "Joint angles", "angle (rad)", &|c| {
             c.starts_with("q_")
         }),
@@ -274,6 +366,17 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
         ("ground", "Ground reaction on the body", "force (N)", &|c| {
             c.starts_with("grf_")
         }),
+        (
+            "ankle_forces",
+            "Forces at the ankles (3D)",
+            "force (N)",
+            &|c| {
+                matches!(
+                    c,
+                    "left_fx" | "left_fy" | "left_fz" | "right_fx" | "right_fy" | "right_fz"
+                )
+            },
+        ),
         (
             "handle",
             "Robot handle (robot frame)",
@@ -312,6 +415,7 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
                     points: t.iter().copied().zip(y).collect(),
                     color,
                     dashed: vi > 0,
+                    run: vi,
                 });
             }
             // torque limits, where the run has them
@@ -332,8 +436,22 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
             }
         }
         hlines.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
-        let hl: Vec<(f64, &str)> = hlines.iter().map(|(y, s)| (*y, s.as_str())).collect();
-        let (svg, spec) = draw(title, "time (s)", unit, series, bands, &hl, false);
+        let deg = match id {
+            "angles" => Some("angle (°)".to_string()),
+            "velocities" => Some("angular velocity (°/s)".to_string()),
+            _ => None,
+        };
+        let (svg, spec) = draw(Spec {
+            title: title.into(),
+            x_desc: "time (s)".into(),
+            y_desc: unit.into(),
+            series,
+            bands,
+            hlines,
+            equal_aspect: false,
+            y_desc_deg: deg,
+            xy: false,
+        });
         out.push(Plot {
             id: id.into(),
             title: title.into(),
@@ -353,18 +471,21 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
                     points: x.into_iter().zip(y).collect(),
                     color: vi,
                     dashed: vi > 0,
+                    run: vi,
                 })
             })
             .collect();
-        let (svg, spec) = draw(
-            "Centre of mass path",
-            "x (m)",
-            "y (m)",
+        let (svg, spec) = draw(Spec {
+            title: "Centre of mass path".into(),
+            x_desc: "x (m)".into(),
+            y_desc: "y (m)".into(),
             series,
-            vec![],
-            &[],
-            true,
-        );
+            bands: vec![],
+            hlines: vec![],
+            equal_aspect: true,
+            y_desc_deg: None,
+            xy: true,
+        });
         out.push(Plot {
             id: "com_path".into(),
             title: "Centre of mass path".into(),
@@ -391,16 +512,27 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
                         .collect(),
                     color: vi,
                     dashed: vi > 0,
+                    run: vi,
                 })
             })
             .collect();
         let mut hl = vec![];
         if let Some(f) = first.foot {
-            hl.push((f.heel_x, "heel"));
-            hl.push((f.toe_x, "toe"));
+            hl.push((f.heel_x, "heel".to_string()));
+            hl.push((f.toe_x, "toe".to_string()));
         }
         let title = "Zero-moment point and the base of support";
-        let (svg, spec) = draw(title, "time (s)", "x (m)", series, vec![], &hl, false);
+        let (svg, spec) = draw(Spec {
+            title: title.into(),
+            x_desc: "time (s)".into(),
+            y_desc: "x (m)".into(),
+            series,
+            bands: vec![],
+            hlines: hl,
+            equal_aspect: false,
+            y_desc_deg: None,
+            xy: false,
+        });
         out.push(Plot {
             id: "zmp".into(),
             title: title.into(),
