@@ -459,6 +459,15 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
             spec,
         });
     }
+    out.extend(com_path(views));
+    out.extend(zmp_plot(views));
+    out
+}
+
+/// The CoM path in the sagittal plane, where the runs have one.
+fn com_path(views: &[RunView]) -> Option<Plot> {
+    let first = &views[0];
+    let multi = views.len() > 1;
     // CoM path in the sagittal plane
     if first.column("com_x").is_some() {
         let series: Vec<Series> = views
@@ -486,13 +495,20 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
             y_desc_deg: None,
             xy: true,
         });
-        out.push(Plot {
+        return Some(Plot {
             id: "com_path".into(),
             title: "Centre of mass path".into(),
             svg,
             spec,
         });
     }
+    None
+}
+
+/// The ZMP against the base of support, where the runs have one.
+fn zmp_plot(views: &[RunView]) -> Option<Plot> {
+    let first = &views[0];
+    let multi = views.len() > 1;
     // ZMP against the base of support
     if first.column("zmp_x").is_some() {
         let series: Vec<Series> = views
@@ -533,12 +549,12 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
             y_desc_deg: None,
             xy: false,
         });
-        out.push(Plot {
+        return Some(Plot {
             id: "zmp".into(),
             title: title.into(),
             svg,
             spec,
         });
     }
-    out
+    None
 }
