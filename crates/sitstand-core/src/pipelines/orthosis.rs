@@ -541,7 +541,9 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         && let Some(mc) = &spec.monte_carlo
     {
         let t1 = Instant::now();
-        let (ens, table) = monte_carlo(&nominal, mc, &ctrl, &plan, &cfg, progress);
+        let (mut ens, table) = monte_carlo(&nominal, mc, &ctrl, &plan, &cfg, progress);
+        // the report's verdict says how far "near the final pose" is
+        ens.insert("final_tolerance".into(), json!(cfg.final_tolerance));
         timing.insert("ensemble_seconds".into(), json!(t1.elapsed().as_secs_f64()));
         metrics.insert("ensemble".into(), Value::Object(ens));
         extra.push(("ensemble.csv".to_string(), table));
