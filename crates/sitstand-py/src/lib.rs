@@ -453,11 +453,12 @@ struct PyModel {
 }
 
 /// The rows of an array argument: `(values, rows)` with `rows = None` for 1-D.
-fn rows_of(
-    a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
-    arg: &str,
-    n: usize,
-) -> PyResult<(Vec<f64>, Option<usize>)> {
+/// Anything numpy cannot turn into an array of floats (strings, ragged lists,
+/// `None`) is a `ValueError` naming the argument, as a wrong shape or a NaN is.
+fn rows_of(obj: &Bound<'_, PyAny>, arg: &str, n: usize) -> PyResult<(Vec<f64>, Option<usize>)> {
+    let a: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj
+        .extract()
+        .map_err(|e: PyErr| value_err(arg, format!("expected an array of numbers ({e})")))?;
     let view = a.as_array();
     let shape = view.shape().to_vec();
     let rows = match shape.as_slice() {
@@ -653,15 +654,15 @@ impl PyModel {
     fn rnea<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        v: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        a: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        a: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let model = &self.human.model;
         let n = model.nq;
-        let (q, rq) = rows_of(&q, "q", n)?;
-        let (v, rv) = rows_of(&v, "v", n)?;
-        let (a, ra) = rows_of(&a, "a", n)?;
+        let (q, rq) = rows_of(q, "q", n)?;
+        let (v, rv) = rows_of(v, "v", n)?;
+        let (a, ra) = rows_of(a, "a", n)?;
         let rows = same_rows(&[("q", rq), ("v", rv), ("a", ra)])?;
         let mut data = Data::new(model);
         let mut out = Vec::with_capacity(q.len());
@@ -682,11 +683,11 @@ impl PyModel {
     fn mass_matrix<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let model = &self.human.model;
         let n = model.nq;
-        let (q, rows) = rows_of(&q, "q", n)?;
+        let (q, rows) = rows_of(q, "q", n)?;
         let mut data = Data::new(model);
         let mut out = Vec::with_capacity(q.len() * n);
         for r in 0..rows.unwrap_or(1) {
@@ -703,15 +704,15 @@ impl PyModel {
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        v: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        tau: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let model = &self.human.model;
         let n = model.nq;
-        let (q, rq) = rows_of(&q, "q", n)?;
-        let (v, rv) = rows_of(&v, "v", n)?;
-        let (tau, rt) = rows_of(&tau, "tau", n)?;
+        let (q, rq) = rows_of(q, "q", n)?;
+        let (v, rv) = rows_of(v, "v", n)?;
+        let (tau, rt) = rows_of(tau, "tau", n)?;
         let rows = same_rows(&[("q", rq), ("v", rv), ("tau", rt)])?;
         let mut data = Data::new(model);
         let mut out = Vec::with_capacity(q.len());
@@ -732,14 +733,10 @@ impl PyModel {
     }
 
     /// The whole-body centre of mass ``(x, y)`` (m, the world origin at the ankle).
-    fn com<'py>(
-        &self,
-        py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn com<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let model = &self.human.model;
         let n = model.nq;
-        let (q, rows) = rows_of(&q, "q", n)?;
+        let (q, rows) = rows_of(q, "q", n)?;
         let mut data = Data::new(model);
         let mut out = Vec::with_capacity(2 * rows.unwrap_or(1));
         for r in 0..rows.unwrap_or(1) {

@@ -182,6 +182,13 @@ def test_bad_input_raises_value_error_naming_the_argument():
         m.rnea(z, [0, np.nan, 0], z)
     with pytest.raises(ValueError, match=r"^q: row 1, element 2 is not a finite number"):
         m.com(np.array([[1, 1, 1], [1, 1, np.inf]]))
+    # what numpy cannot make an array of numbers of: named too, not numpy's bare message
+    with pytest.raises(ValueError, match=r"^q: expected an array of numbers \(.*could not convert string"):
+        m.rnea(["a", "b", "c"], z, z)
+    with pytest.raises(ValueError, match=r"^v: expected an array of numbers \("):
+        m.forward_dynamics(np.zeros((2, 3)), [[0, 0, 0], [0, 0]], np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"^q: "):
+        m.mass_matrix(None)
     with pytest.raises(ValueError, match=r"^tau: 2 rows but q is 1-D"):
         m.forward_dynamics(z, z, np.zeros((2, 3)))
     with pytest.raises(ValueError, match=r"^preset: unknown preset `nobody` \(known: "):
