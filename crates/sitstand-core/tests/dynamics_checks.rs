@@ -11,17 +11,14 @@ use sitstand_core::model::anthropometry::Sex;
 use sitstand_core::model::human::{self, SegmentSet};
 use sitstand_core::model::{Body, GRAVITY, JointType, Model, Placement, presets};
 
-/// A body, in the order of `Body`'s fields.
+/// A body, in the order of `Body`'s fields (length, mass, CoM and inertia together).
 fn body(
     name: &str,
     joint: &str,
     parent: Option<usize>,
     jt: JointType,
     placement: Placement,
-    length: f64,
-    mass: f64,
-    com: [f64; 2],
-    inertia: f64,
+    (length, mass, com, inertia): (f64, f64, [f64; 2], f64),
 ) -> Body {
     Body {
         name: name.into(),
@@ -52,10 +49,7 @@ fn device_tree() -> Model {
                     y: 0.1,
                     angle: 1.2,
                 },
-                0.85,
-                12.0,
-                [0.4, 0.02],
-                0.8,
+                (0.85, 12.0, [0.4, 0.02], 0.8),
             ),
             body(
                 "shaft",
@@ -67,10 +61,7 @@ fn device_tree() -> Model {
                     y: 0.0,
                     angle: 0.0,
                 },
-                0.8,
-                6.0,
-                [0.35, -0.01],
-                0.3,
+                (0.8, 6.0, [0.35, -0.01], 0.3),
             ),
             body(
                 "rest",
@@ -78,10 +69,7 @@ fn device_tree() -> Model {
                 Some(1),
                 JointType::Revolute,
                 Placement::at(0.8, 0.0),
-                0.3,
-                1.5,
-                [0.15, 0.0],
-                0.02,
+                (0.3, 1.5, [0.15, 0.0], 0.02),
             ),
             body(
                 "side",
@@ -93,10 +81,7 @@ fn device_tree() -> Model {
                     y: 0.05,
                     angle: -0.4,
                 },
-                0.4,
-                2.0,
-                [0.2, 0.03],
-                0.05,
+                (0.4, 2.0, [0.2, 0.03], 0.05),
             ),
             body(
                 "slide2",
@@ -108,10 +93,7 @@ fn device_tree() -> Model {
                     y: 0.0,
                     angle: 0.7,
                 },
-                0.2,
-                1.0,
-                [0.1, 0.0],
-                0.01,
+                (0.2, 1.0, [0.1, 0.0], 0.01),
             ),
         ],
         GRAVITY,
@@ -546,10 +528,7 @@ fn human_holding_a_device_closes_the_loop() {
         None,
         JointType::Revolute,
         Placement::at(0.55, -0.05),
-        0.85,
-        12.0,
-        [0.425, 0.0],
-        0.75,
+        (0.85, 12.0, [0.425, 0.0], 0.75),
     ));
     bodies.push(body(
         "device_shaft",
@@ -557,10 +536,7 @@ fn human_holding_a_device_closes_the_loop() {
         Some(5),
         JointType::Prismatic,
         Placement::ORIGIN,
-        0.8,
-        6.0,
-        [0.4, 0.0],
-        0.33,
+        (0.8, 6.0, [0.4, 0.0], 0.33),
     ));
     let model = Model::new("human_device", bodies, GRAVITY).unwrap();
     assert_eq!(model.nq, 7);

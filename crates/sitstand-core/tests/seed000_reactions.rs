@@ -86,11 +86,8 @@ fn eq56(c: &Chain, i: usize, th: &[f64], thd: &[f64], thdd: &[f64]) -> [f64; 2] 
 /// over p > j either as printed (including p = i) or excluding p = i.
 fn eq8(
     c: &Chain,
-    i: usize,
-    j: usize,
-    th: &[f64],
-    thd: &[f64],
-    thdd: &[f64],
+    (i, j): (usize, usize),
+    (th, thd, thdd): (&[f64], &[f64], &[f64]),
     tau_next: f64,
     printed: bool,
 ) -> f64 {
@@ -255,13 +252,13 @@ fn eq7_and_eq8_recover_eq4_once_the_double_counted_weight_is_removed() {
         }
         assert!(rel_err(t7, tau[i]) < 1e-10, "eq. 7: {t7} vs {}", tau[i]);
         // eq. 8 at joint 0 < i
-        let fixed = eq8(&c, i, 0, &th, &thd, &thdd, tau[1], false);
+        let fixed = eq8(&c, (i, 0), (&th, &thd, &thdd), tau[1], false);
         assert!(
             rel_err(fixed, tau[0]) < 1e-10,
             "eq. 8 corrected: {fixed} vs {}",
             tau[0]
         );
-        let printed = eq8(&c, i, 0, &th, &thd, &thdd, tau[1], true);
+        let printed = eq8(&c, (i, 0), (&th, &thd, &thdd), tau[1], true);
         let extra = c.m[i] * G * c.l[0] * th[0].cos();
         assert!(
             rel_err(printed - extra, tau[0]) < 1e-10,
