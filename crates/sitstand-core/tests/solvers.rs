@@ -461,3 +461,25 @@ fn second_order_rk4_is_the_first_order_one_and_is_generic() {
     assert_eq!(d.re.to_bits(), f(1.2).to_bits());
     assert!((d.eps - fd).abs() < 1e-7, "{} vs {fd}", d.eps);
 }
+
+/// Issue 19: `[orthosis.lqr] q = 1e300` looped for minutes inside the CARE solver
+/// (nalgebra's uncapped Schur iteration); it must return an error, and quickly.
+#[test]
+fn care_errs_instead_of_looping_on_huge_weights() {
+    let start = std::time::Instant::now();
+    for (q, r) in [
+        (1e300, 0.01),
+        (1.0, 1e-300),
+        (1e300, 1e-300),
+        (1e200, 1e-200),
+    ] {
+        match double_integrator_lqr(3, q, r) {
+            Err(e) => assert!(e.to_string().contains("CARE"), "q {q}, r {r}: {e}"),
+            Ok((kp, kd, s)) => assert!(
+                kp.iter().chain(kd.iter()).all(|v| v.is_finite()) && s.closed_loop_abscissa < 0.0,
+                "q {q}, r {r}: a non-finite or unstable success"
+            ),
+        }
+    }
+    assert!(start.elapsed().as_secs() < 10, "took {:?}", start.elapsed());
+}

@@ -729,3 +729,123 @@ fn id_reads_opensim_motion_files_and_awkward_csv() {
         .unwrap();
     assert_clean_error(&o, &format!("bad.mot:{}: column `ankle_angle_r`", at + 1));
 }
+
+/// `sitstand run` on a shipped example with each `(from, to)` replaced (each
+/// `from` must occur), killed after `secs` seconds: the output, or `None` if it
+/// was still running.
+fn run_example_edited(example: &str, edits: &[(&str, &str)], secs: u64) -> Option<Output> {
+    let mut text = std::fs::read_to_string(root().join("examples").join(example)).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "`{from}` not in {example}");
+        text = text.replacen(from, to, 1);
+    }
+    let tag = format!("{}-{}", example.trim_end_matches(".toml"), to_tag(edits));
+    let dir = std::env::temp_dir().join(format!("sitstand-issue19-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("edited.toml");
+    std::fs::write(&file, text).unwrap();
+    let mut child = bin()
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(secs);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    Some(out)
+}
+
+fn to_tag(edits: &[(&str, &str)]) -> String {
+    edits
+        .iter()
+        .map(|(_, to)| {
+            to.chars()
+                .filter(|c| c.is_ascii_alphanumeric())
+                .collect::<String>()
+        })
+        .collect::<Vec<_>>()
+        .join("-")
+}
+
+/// Issue 19: crossed `[ddp.assist]` bounds panicked in `f64::clamp` (exit 101).
+#[test]
+fn crossed_ddp_assist_bounds_are_an_input_error() {
+    let o = run_example_edited(
+        "ddp_maximal_assist_a.toml",
+        &[(
+            "weights = [8.0, 8.0, 8.0]\n",
+            "weights = [8.0, 8.0, 8.0]\nlower = [1.0, -inf, -inf]\nupper = [0.0, inf, inf]\n",
+        )],
+        60,
+    )
+    .expect("still running after 60 s");
+    assert_clean_error(
+        &o,
+        "ddp.assist.lower[0]: 1 is above ddp.assist.upper[0] = 0",
+    );
+    assert!(stderr(&o).contains("edited.toml:25:"), "{}", stderr(&o));
+}
+
+/// Issue 19: `[orthosis.lqr] q = 1e300` hung for minutes in the CARE solver.
+#[test]
+fn huge_lqr_weights_are_an_input_error_not_a_hang() {
+    for (from, to, field) in [
+        ("q = 1.0\n", "q = 1e300\n", "orthosis.lqr.q"),
+        ("r = 0.01\n", "r = 1e-300\n", "orthosis.lqr.r"),
+    ] {
+        let o = run_example_edited("orthosis_sts1.toml", &[(from, to)], 20)
+            .unwrap_or_else(|| panic!("{to}: still running after 20 s"));
+        assert_clean_error(&o, field);
+        assert!(
+            stderr(&o).contains("between 1e-12 and 1e12"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
+
+/// Issue 19: standing3d with 3 grid points (fewer than its 10 control points)
+/// ended `converged` with NaN rows.
+#[test]
+fn standing3d_grid_below_the_control_points_is_an_input_error() {
+    let o = run_example_edited(
+        "standing3d_amputee.toml",
+        &[("grid_points = 31", "grid_points = 3")],
+        60,
+    )
+    .expect("still running after 60 s");
+    assert_clean_error(&o, "standing3d.grid_points: 3 is below control_points = 10");
+}
+
+/// Issue 19: `sample_dt = 1e-300` gave `converged` with an empty trajectory
+/// (device, standing3d); `1e-8` in standing3d grew to gigabytes.
+#[test]
+fn absurd_sample_dt_is_an_input_error() {
+    for (example, from) in [
+        ("device_d.toml", "sample_dt = 0.02"),
+        ("standing3d_amputee.toml", "sample_dt = 0.02"),
+        ("standing3d_intact.toml", "sample_dt = 0.02"),
+    ] {
+        for to in [
+            "sample_dt = 1e-300",
+            "sample_dt = 1e-8",
+            "sample_dt = 100.0",
+        ] {
+            let o = run_example_edited(example, &[(from, to)], 30)
+                .unwrap_or_else(|| panic!("{example}, {to}: still running after 30 s"));
+            assert_clean_error(&o, "output.sample_dt: gives");
+        }
+    }
+}

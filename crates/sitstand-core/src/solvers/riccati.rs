@@ -12,6 +12,12 @@
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
+/// Cap on the iterations of the SVD and Schur decompositions inside [`care`]
+/// (nalgebra's defaults iterate until convergence, which never comes on matrices
+/// with entries near the overflow limit); a well-posed problem of the handful of
+/// states this is for needs a few dozen.
+const MAX_DECOMPOSITION_ITERATIONS: usize = 10_000;
+
 /// A stabilising solution of the CARE.
 #[derive(Clone, Debug)]
 pub struct CareSolution {
@@ -106,11 +112,13 @@ pub fn care(
         .copy_from(&(-(z.view((0, 0), (n, n)) + &eye)));
     rhs.view_mut((n, 0), (n, n))
         .copy_from(&(-z.view((n, 0), (n, n))));
-    let x = lhs
-        .clone()
-        .svd(true, true)
+    let x = nalgebra::SVD::try_new(lhs, true, true, f64::EPSILON, MAX_DECOMPOSITION_ITERATIONS)
+        .ok_or_else(|| no_solution("the SVD of the stable subspace did not converge"))?
         .solve(&rhs, 1e-12)
         .map_err(no_solution)?;
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(no_solution("the stable-subspace solution is not finite"));
+    }
     let mut x = (&x + x.transpose()) * 0.5;
 
     // Newton-Kleinman: (A − G X)ᵀ X⁺ + X⁺ (A − G X) = −(Q + X G X)
@@ -128,11 +136,16 @@ pub fn care(
     }
     let residual = (a.transpose() * &x + &x * a - &x * &g * &x + q).abs().max();
     let k = &rinv_bt * &x;
-    let closed_loop_abscissa = (a - b * &k)
-        .complex_eigenvalues()
-        .iter()
-        .map(|e| e.re)
-        .fold(f64::NEG_INFINITY, f64::max);
+    if !(x.iter().chain(k.iter()).all(|v| v.is_finite())) {
+        return Err(no_solution("the solution is not finite"));
+    }
+    let closed_loop_abscissa =
+        nalgebra::Schur::try_new(a - b * &k, f64::EPSILON, MAX_DECOMPOSITION_ITERATIONS)
+            .ok_or_else(|| no_solution("the closed-loop eigenvalues did not converge"))?
+            .complex_eigenvalues()
+            .iter()
+            .map(|e| e.re)
+            .fold(f64::NEG_INFINITY, f64::max);
     if !(closed_loop_abscissa < 0.0) {
         return Err(no_solution(format!(
             "the solution is not stabilising (closed-loop abscissa {closed_loop_abscissa:.3e})"

@@ -331,6 +331,18 @@ fn check_assist(cx: &Ctx, a: &AssistSpec, human: &Human) -> Result<()> {
             ));
         }
     }
+    // the bounds meet in a clamp, which needs lower <= upper
+    let inf = [f64::INFINITY; 3];
+    let lo = a.lower.as_deref().unwrap_or(&[f64::NEG_INFINITY; 3]);
+    let hi = a.upper.as_deref().unwrap_or(&inf);
+    if let Some(i) = (0..3).find(|&i| !(lo[i] <= hi[i])) {
+        return Err(cx.err_at(
+            asec,
+            "lower",
+            &format!("lower[{i}]"),
+            format!("{} is above {asec}.upper[{i}] = {}", lo[i], hi[i]),
+        ));
+    }
     Ok(())
 }
 

@@ -265,6 +265,16 @@ impl Ctx<'_> {
         Error::input(place, msg)
     }
 
+    /// As [`Ctx::err`], on the line of `key` but naming `field` (e.g. `lower[0]`).
+    fn err_at(&self, section: &str, key: &str, field: &str, msg: impl Into<String>) -> Error {
+        let line = locate(self.src, section, key).or_else(|| locate(self.src, section, ""));
+        let place = match line {
+            Some(l) => format!("{}:{l}: {section}.{field}", self.file),
+            None => format!("{}: {section}.{field}", self.file),
+        };
+        Error::input(place, msg)
+    }
+
     fn finite(&self, section: &str, key: &str, v: &[f64]) -> Result<()> {
         match v.iter().position(|x| !x.is_finite()) {
             Some(i) => Err(self.err(section, key, format!("element {i} is not a finite number"))),
@@ -321,7 +331,12 @@ impl Scenario {
         let raw: RawScenario = toml::from_str(src).map_err(|e| cx.toml_err(&e))?;
         let human = subject::build(&cx, &raw.subject)?;
         let method = method(&cx, &raw, &human)?;
-        output::check(&cx, &raw.output)?;
+        let sampled = match &method {
+            Method::Device(s) => Some(s.duration),
+            Method::Standing3d(s) => Some(s.duration),
+            _ => None,
+        };
+        output::check(&cx, &raw.output, sampled)?;
         let cost = cost_entries(&cx, &raw.cost, &method)?;
         let name = raw.name.clone().unwrap_or_else(|| {
             path.file_stem()

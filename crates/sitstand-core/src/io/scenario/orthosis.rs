@@ -177,13 +177,15 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
 }
 
 fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
-    let pos = |v: f64| v.is_finite() && v > 0.0;
     let l = "orthosis.lqr";
-    if !pos(s.lqr.q) {
-        return Err(cx.err(l, "q", "must be > 0"));
-    }
-    if !pos(s.lqr.r) {
-        return Err(cx.err(l, "r", "must be > 0"));
+    // The gains grow like sqrt(q / r): beyond 1e12 (or below 1e-12) either weight
+    // gives gains of 1e6 and more, far past any actuator, and the Hamiltonian's
+    // entries approach the overflow limit where the CARE solver cannot converge.
+    let sane = |v: f64| v.is_finite() && (1e-12..=1e12).contains(&v);
+    for (key, v) in [("q", s.lqr.q), ("r", s.lqr.r)] {
+        if !sane(v) {
+            return Err(cx.err(l, key, format!("{v} is not between 1e-12 and 1e12")));
+        }
     }
     let a = "orthosis.allocation";
     let al = &s.allocation;

@@ -115,6 +115,18 @@ pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
     if s.grid_points < 3 || s.grid_points > 400 {
         return Err(cx.err(sec, "grid_points", "between 3 and 400"));
     }
+    // fewer grid points than control points leave the spline underdetermined
+    // (a singular problem: `converged` with NaN rows, issue 19)
+    if s.grid_points < s.control_points {
+        return Err(cx.err(
+            sec,
+            "grid_points",
+            format!(
+                "{} is below control_points = {}: the spline needs at least one grid point per control point",
+                s.grid_points, s.control_points
+            ),
+        ));
+    }
     if let Some(c) = s.collocation_points
         && !(3..=400).contains(&c)
     {
