@@ -15,6 +15,26 @@ use sitstand_core::pipelines;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// Standard output that a closed pipe does not crash: `sitstand model X | head`
+/// ends quietly when `head` has read enough (Rust ignores SIGPIPE, so a plain
+/// `println!` would panic on the broken pipe).
+fn emit(text: &str) {
+    use std::io::Write;
+    if let Err(e) = std::io::stdout().lock().write_all(text.as_bytes())
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        eprintln!("error: standard output: {e}");
+    }
+}
+
+macro_rules! outln {
+    ($($t:tt)*) => { emit(&format!("{}\n", format_args!($($t)*))) };
+}
+
+macro_rules! out {
+    ($($t:tt)*) => { emit(&format!($($t)*)) };
+}
+
 #[derive(Parser)]
 #[command(
     name = "sitstand",
@@ -165,6 +185,8 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
         } => {
             let sc = Scenario::load(&scenario)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+            // an unwritable folder is an error now, not after the solve
+            sitstand_core::io::ensure_writable_dir(&dir)?;
             if !quiet {
                 match &sc.method {
                     Method::Standing3d(s) => eprintln!(
@@ -218,13 +240,15 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                 v["foot"] = serde_json::json!({
                     "ankle_height_m": h.foot.ankle_height, "heel_x_m": h.foot.heel_x, "toe_x_m": h.foot.toe_x
                 });
-                println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
+                outln!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
             } else {
-                print!("{}", h.model.table());
-                println!("source: {}", h.source);
-                println!(
+                out!("{}", h.model.table());
+                outln!("source: {}", h.source);
+                outln!(
                     "foot: ankle {:.3} m above the floor, heel {:+.3} m, toe {:+.3} m",
-                    h.foot.ankle_height, h.foot.heel_x, h.foot.toe_x
+                    h.foot.ankle_height,
+                    h.foot.heel_x,
+                    h.foot.toe_x
                 );
             }
             Ok(ExitCode::SUCCESS)
@@ -274,11 +298,11 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                     .iter()
                     .map(|(c, e)| (c.clone(), serde_json::json!(e)))
                     .collect();
-                println!("{}", serde_json::to_string_pretty(&m).expect("JSON"));
+                outln!("{}", serde_json::to_string_pretty(&m).expect("JSON"));
             } else {
-                println!("{:<24} e_v", "column");
+                outln!("{:<24} e_v", "column");
                 for (c, e) in &ev {
-                    println!("{c:<24} {e:.4}");
+                    outln!("{c:<24} {e:.4}");
                 }
             }
             Ok(ExitCode::SUCCESS)
@@ -286,7 +310,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
         Command::Presets => {
             for name in presets::NAMES {
                 let h = presets::by_name(name)?;
-                println!(
+                outln!(
                     "{name:<22} {} joints, {:.2} kg  {}",
                     h.model.nq,
                     h.model.total_mass(),

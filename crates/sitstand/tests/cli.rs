@@ -849,3 +849,85 @@ fn absurd_sample_dt_is_an_input_error() {
         }
     }
 }
+
+#[test]
+fn a_name_is_a_name_not_a_path() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, why) in [
+        ("../../x", "path separator"),
+        ("/tmp/x", "path separator"),
+        ("..", "starts with a dot"),
+        ("", "is empty"),
+    ] {
+        let o = run_variant(
+            dir.path(),
+            "method =",
+            &format!("name = {name:?}\nmethod ="),
+        );
+        assert_clean_error(&o, "bad.toml:1: name:");
+        assert!(stderr(&o).contains(why), "{name:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn an_unwritable_output_folder_is_found_before_the_solve() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a_file");
+    std::fs::write(&file, "not a folder").unwrap();
+    // device D solves for about a second: the error must come first
+    let t = std::time::Instant::now();
+    let o = bin()
+        .args(["run", "--quiet"])
+        .arg(root().join("examples/device_d.toml"))
+        .arg("--out")
+        .arg(file.join("out"))
+        .output()
+        .unwrap();
+    assert_clean_error(&o, "a_file");
+    assert!(t.elapsed().as_secs_f64() < 0.5, "{:?}", t.elapsed());
+}
+
+#[test]
+fn a_run_clears_what_an_interrupted_or_earlier_run_left() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(out.join("plots")).unwrap();
+    let stale = [
+        out.join(".summary.json.partial-99999"),
+        out.join("plots/.angles.svg.partial-99999"),
+        out.join("plots/an_earlier_plot.svg"),
+        out.join("plots/an_earlier_plot.png"),
+    ];
+    for f in &stale {
+        std::fs::write(f, "stale").unwrap();
+    }
+    let o = bin()
+        .args(["run", "--quiet"])
+        .arg(root().join("examples/pd_rise.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in &stale {
+        assert!(!f.exists(), "{} is still there", f.display());
+    }
+    assert!(out.join("summary.json").exists() && out.join("plots").read_dir().unwrap().count() > 0);
+}
+
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    use std::process::Stdio;
+    // the reader goes away before the command writes (`sitstand model X | head -0`)
+    let mut child = bin()
+        .args(["model", "narvaez2017", "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let e = stderr(&o);
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(o.status.code(), Some(0), "{e}");
+}

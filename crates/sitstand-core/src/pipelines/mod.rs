@@ -134,6 +134,7 @@ pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result
 /// mistaken for an answer), the extra tables, `timing.json` and, last, `summary.json`. Every file is written atomically.
 pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    crate::io::remove_partial_files(dir)?;
     let (good, bad) = (
         dir.join("trajectory.csv"),
         dir.join("trajectory.failed.csv"),
@@ -225,6 +226,19 @@ pub fn write_report(dir: &Path, views: &[crate::report::RunView]) -> Result<()> 
     let html = crate::report::html(views)?;
     let plots_dir = dir.join("plots");
     std::fs::create_dir_all(&plots_dir).map_err(|e| Error::io(&plots_dir, e))?;
+    // an earlier run's figures must not stay beside this run's
+    if let Ok(entries) = std::fs::read_dir(&plots_dir) {
+        for e in entries.flatten() {
+            let path = e.path();
+            if matches!(
+                path.extension().and_then(|x| x.to_str()),
+                Some("svg" | "png")
+            ) {
+                std::fs::remove_file(&path).map_err(|err| Error::io(&path, err))?;
+            }
+        }
+    }
+    crate::io::remove_partial_files(&plots_dir)?;
     for p in crate::report::plots(views) {
         write_atomic(&plots_dir.join(format!("{}.svg", p.id)), p.svg.as_bytes())?;
         if let Some(png) = p.png() {

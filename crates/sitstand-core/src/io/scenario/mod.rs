@@ -343,6 +343,11 @@ impl Scenario {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario".into())
         });
+        // the name becomes a folder under results/: a path would write (and first
+        // clear files) elsewhere
+        if let Some(why) = bad_name(&name) {
+            return Err(cx.err("", "name", format!("`{name}` {why}")));
+        }
         Ok(Scenario {
             path: path.to_path_buf(),
             name,
@@ -393,6 +398,19 @@ fn method(cx: &Ctx, raw: &RawScenario, human: &Human) -> Result<Method> {
             Method::Standing3d(s)
         }
     })
+}
+
+/// Why `name` cannot be a results folder's name, if it cannot.
+fn bad_name(name: &str) -> Option<&'static str> {
+    if name.is_empty() {
+        Some("is empty")
+    } else if name.contains(['/', '\\', '\0']) {
+        Some("contains a path separator: a name, not a path")
+    } else if name.starts_with('.') {
+        Some("starts with a dot: a name, not a hidden file or a parent folder")
+    } else {
+        None
+    }
 }
 
 /// The `[[cost]]` entries with their lines; only the `ddp` method takes them.
