@@ -62,6 +62,16 @@ impl CostTerm {
         self.from_knot = k;
         self
     }
+    /// Weight of element `i` of the activated residual at knot `k`, times `scale`
+    /// (a box's two hinges share the residual's element weights).
+    fn element_weight(&self, i: usize, k: usize, scale: f64) -> f64 {
+        if k < self.from_knot {
+            0.0
+        } else {
+            self.weight * self.element_weights[i % self.residual.dim()] * scale
+        }
+    }
+
     /// Length of the activated residual.
     pub fn dim(&self) -> usize {
         self.activation.dim(self.residual.dim())
@@ -142,11 +152,6 @@ impl CostSum {
         self.active().map(|t| t.dim()).sum()
     }
 
-    pub fn needs(&self) -> Needs {
-        self.active()
-            .fold(Needs::STATE, |n, t| n.union(t.residual.needs()))
-    }
-
     /// The first active term needing what `available` lacks.
     pub fn check_needs(&self, available: Needs, stage: &str) -> Result<(), String> {
         for t in self.active() {
@@ -181,15 +186,9 @@ impl CostSum {
         self.residuals(knot, r);
         let mut o = 0;
         for t in self.active() {
-            let n = t.residual.dim();
-            let m = t.activation.dim(n);
+            let m = t.dim();
             for i in 0..m {
-                let w = if k < t.from_knot {
-                    0.0
-                } else {
-                    t.weight * t.element_weights[i % n] * scale
-                };
-                r[o + i] *= w.sqrt();
+                r[o + i] *= t.element_weight(i, k, scale).sqrt();
             }
             o += m;
         }
@@ -200,14 +199,9 @@ impl CostSum {
     pub fn weights(&self, k: usize, scale: f64, w: &mut [f64]) {
         let mut o = 0;
         for t in self.active() {
-            let n = t.residual.dim();
-            let m = t.activation.dim(n);
+            let m = t.dim();
             for i in 0..m {
-                w[o + i] = if k < t.from_knot {
-                    0.0
-                } else {
-                    t.weight * t.element_weights[i % n] * scale
-                };
+                w[o + i] = t.element_weight(i, k, scale);
             }
             o += m;
         }
@@ -257,19 +251,8 @@ impl ConstraintManager {
         self.entries.push((name, residual, bound));
         Ok(())
     }
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
-    }
-    pub fn names(&self) -> impl Iterator<Item = &str> {
-        self.entries.iter().map(|e| e.0.as_str())
-    }
     pub fn dim(&self) -> usize {
         self.entries.iter().map(|e| e.2.dim(e.1.dim())).sum()
-    }
-    pub fn needs(&self) -> Needs {
-        self.entries
-            .iter()
-            .fold(Needs::STATE, |n, e| n.union(e.1.needs()))
     }
     /// `g` at `knot`, stacked.
     pub fn values<T: Scalar>(&self, knot: &mut Knot<T>, g: &mut [T]) {

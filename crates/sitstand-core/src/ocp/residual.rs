@@ -29,15 +29,6 @@ impl Needs {
         acceleration_memory: false,
         assist: false,
     };
-    pub fn union(self, o: Needs) -> Needs {
-        Needs {
-            acceleration: self.acceleration || o.acceleration,
-            torque: self.torque || o.torque,
-            torque_memory: self.torque_memory || o.torque_memory,
-            acceleration_memory: self.acceleration_memory || o.acceleration_memory,
-            assist: self.assist || o.assist,
-        }
-    }
     /// The first need of `self` that `available` lacks, by name.
     pub fn missing(self, available: Needs) -> Option<&'static str> {
         [

@@ -270,25 +270,6 @@ impl StsProblem {
         }
     }
 
-    /// The ZMP x at `(q, v, q̈)` with the control's wrench (after `accel`).
-    pub fn zmp_of<T: Scalar>(&self, s: &mut StsScratch<T>, q: &[T], v: &[T], u: &[T]) -> T {
-        let f = self.fext(u);
-        let fext: &[ExternalForce<T>] = match &f {
-            Some(f) => std::slice::from_ref(f),
-            None => &[],
-        };
-        let qdd = std::mem::take(&mut s.qdd);
-        dynamics::rnea_with_fext(&self.model, &mut s.data, q, v, &qdd, fext);
-        s.qdd = qdd;
-        let g = dynamics::ground_reaction(&self.model, &s.data);
-        let fy = if g.fy.val() < self.min_vertical_force {
-            T::c(self.min_vertical_force)
-        } else {
-            g.fy
-        };
-        (g.n + g.fx * self.ground_y) / fy
-    }
-
     /// Centre of mass of pose `q`.
     pub fn com<T: Scalar>(&self, s: &mut StsScratch<T>, q: &[T]) -> [T; 2] {
         dynamics::forward_kinematics(&self.model, &mut s.data, q);

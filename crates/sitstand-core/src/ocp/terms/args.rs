@@ -25,6 +25,22 @@ fn number(key: &str, v: &toml::Value) -> Result<f64, String> {
     }
 }
 
+/// An array of numbers, none NaN.
+fn numbers(key: &str, v: &toml::Value) -> Result<Vec<f64>, String> {
+    let toml::Value::Array(a) = v else {
+        return Err(format!("{key}: expected an array, found {}", v.type_str()));
+    };
+    let v = a
+        .iter()
+        .enumerate()
+        .map(|(i, x)| number(&format!("{key}[{i}]"), x))
+        .collect::<Result<Vec<_>, _>>()?;
+    match v.iter().position(|x| x.is_nan()) {
+        Some(i) => Err(format!("{key}[{i}]: NaN")),
+        None => Ok(v),
+    }
+}
+
 impl Args {
     pub fn new(table: toml::Table) -> Self {
         Args { table }
@@ -48,24 +64,7 @@ impl Args {
     }
 
     pub fn vec(&mut self, key: &str) -> Result<Option<Vec<f64>>, String> {
-        match self.table.remove(key) {
-            None => Ok(None),
-            Some(toml::Value::Array(a)) => {
-                let v = a
-                    .iter()
-                    .enumerate()
-                    .map(|(i, x)| number(&format!("{key}[{i}]"), x))
-                    .collect::<Result<Vec<_>, _>>()?;
-                if let Some(i) = v.iter().position(|x| x.is_nan()) {
-                    return Err(format!("{key}[{i}]: NaN"));
-                }
-                Ok(Some(v))
-            }
-            Some(other) => Err(format!(
-                "{key}: expected an array, found {}",
-                other.type_str()
-            )),
-        }
+        self.table.remove(key).map(|v| numbers(key, &v)).transpose()
     }
 
     pub fn required_vec(&mut self, key: &str) -> Result<Vec<f64>, String> {
@@ -88,15 +87,11 @@ impl Args {
                 .iter()
                 .enumerate()
                 .map(|(i, row)| {
-                    let mut one =
-                        Args::new(toml::Table::from_iter([(key.to_string(), row.clone())]));
-                    let v = one
-                        .vec(key)
-                        .map_err(|e| e.replacen(key, &format!("{key}[{i}]"), 1))?;
-                    match v {
-                        Some(v) if v.len() == len => Ok(v),
-                        Some(v) => Err(format!("{key}[{i}]: {} values, expected {len}", v.len())),
-                        None => unreachable!("the key was just inserted"),
+                    let v = numbers(&format!("{key}[{i}]"), row)?;
+                    if v.len() == len {
+                        Ok(v)
+                    } else {
+                        Err(format!("{key}[{i}]: {} values, expected {len}", v.len()))
                     }
                 })
                 .collect(),
