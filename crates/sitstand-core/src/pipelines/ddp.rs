@@ -712,6 +712,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
                 message,
                 metrics: Map::new(),
                 timing,
+                checks: vec![],
             },
             trajectory: None,
             extra: vec![],
@@ -740,6 +741,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
             message,
             metrics: rep.metrics,
             timing,
+            checks: vec![],
         },
         trajectory: Some(rep.table),
         // the feedback gains only of an answer

@@ -124,6 +124,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             message,
             metrics: m,
             timing: Map::new(),
+            checks: vec![],
         },
         trajectory: Some(table),
         extra: vec![],

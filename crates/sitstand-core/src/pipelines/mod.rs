@@ -1,5 +1,6 @@
 //! Pipelines: one per method, thin, each turning a [`Scenario`] into a [`RunResult`].
 
+pub mod checks;
 pub mod ddp;
 pub mod device;
 pub mod inverse_dynamics;
@@ -22,6 +23,11 @@ pub enum Status {
     Converged,
     /// A simulation reached its end time.
     Completed,
+    /// The optimiser converged, but a physics check of the result failed
+    /// (`summary.checks`): an answer to the problem posed, not a motion to trust.
+    ConvergedWithWarnings,
+    /// The simulation reached its end time, but a physics check failed.
+    CompletedWithWarnings,
     /// The problem has no feasible point (or a constraint could not be met).
     Infeasible,
     /// The iteration limit was reached before convergence.
@@ -33,7 +39,21 @@ pub enum Status {
 impl Status {
     /// Whether the run produced an answer (and its trajectory may be written as one).
     pub fn is_success(self) -> bool {
-        matches!(self, Status::Converged | Status::Completed)
+        matches!(
+            self,
+            Status::Converged
+                | Status::Completed
+                | Status::ConvergedWithWarnings
+                | Status::CompletedWithWarnings
+        )
+    }
+
+    /// Whether a physics check failed on an otherwise successful run.
+    pub fn has_warnings(self) -> bool {
+        matches!(
+            self,
+            Status::ConvergedWithWarnings | Status::CompletedWithWarnings
+        )
     }
 }
 
@@ -54,6 +74,10 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
     pub metrics: serde_json::Map<String, serde_json::Value>,
+    /// Physics checks of the result ([`checks::Check`]); empty where a pipeline
+    /// has none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub checks: Vec<checks::Check>,
     /// Further wall-clock times of the run's parts (s); written to `timing.json`.
     #[serde(skip)]
     pub timing: serde_json::Map<String, serde_json::Value>,

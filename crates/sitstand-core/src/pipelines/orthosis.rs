@@ -469,6 +469,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         message,
         metrics,
         timing: Map::new(),
+        checks: vec![],
     };
     let plan = match plan(&nominal, spec) {
         Ok(p) => p,

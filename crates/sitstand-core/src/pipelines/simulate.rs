@@ -154,6 +154,7 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
             message,
             metrics,
             timing: serde_json::Map::new(),
+            checks: vec![],
         },
         trajectory: Some(table),
         extra: vec![],
