@@ -5,6 +5,7 @@
 //! from it; the hot paths write into `Data` and never allocate.
 
 mod constraints;
+mod contact;
 mod crba;
 mod derivatives;
 mod energy;
@@ -18,6 +19,7 @@ mod zmp;
 pub use constraints::{
     Constraint, ConstraintData, ConstraintSet, DynamicsInputs, constrained_forward_dynamics,
 };
+pub use contact::SeatContact;
 pub use crba::{crba, mass_matrix};
 pub use derivatives::{DynamicsDerivatives, fd_jacobian};
 pub use energy::{kinetic_energy, mechanical_energy, potential_energy};
@@ -91,4 +93,16 @@ pub struct ExternalForce<T> {
     pub point: [f64; 2],
     pub force: [T; 2],
     pub moment: T,
+}
+
+impl<T: Scalar> ExternalForce<T> {
+    /// No force (on body 0), to fill fixed-size lists.
+    pub fn none() -> Self {
+        ExternalForce {
+            body: 0,
+            point: [0.0, 0.0],
+            force: [T::zero(), T::zero()],
+            moment: T::zero(),
+        }
+    }
 }

@@ -10,6 +10,7 @@
 //!   a fixed joint welds it (a foot on the ground).
 
 pub mod anthropometry;
+pub mod chair;
 pub mod human;
 pub mod human3d;
 pub mod presets;

@@ -33,6 +33,9 @@ pub struct Knot<'a, T> {
     pub dt: f64,
     /// The assistive wrench `(F_x, F_y, M_z)` and where it acts, when there is one.
     pub assist: Option<ExternalForce<T>>,
+    /// The seat's force on the body, while a seat carries it: part of the inverse
+    /// dynamics, so that the ground reaction is the feet's alone.
+    pub seat: Option<ExternalForce<T>>,
     kinematics_done: bool,
     dynamics_done: bool,
 }
@@ -53,6 +56,7 @@ impl<'a, T: Scalar> Knot<'a, T> {
             qdd_prev: &[],
             dt: 0.0,
             assist: None,
+            seat: None,
             kinematics_done: false,
             dynamics_done: false,
         }
@@ -80,11 +84,13 @@ impl<'a, T: Scalar> Knot<'a, T> {
     /// joint wrenches and the ground reaction are in `data`.
     pub fn inverse_dynamics(&mut self) -> &Data<T> {
         if !self.dynamics_done {
-            let fext: &[ExternalForce<T>] = match &self.assist {
-                Some(f) => std::slice::from_ref(f),
-                None => &[],
-            };
-            dynamics::rnea_with_fext(self.model, self.data, self.q, self.v, self.qdd, fext);
+            let mut f = [ExternalForce::none(); 2];
+            let mut k = 0;
+            for e in [self.assist, self.seat].into_iter().flatten() {
+                f[k] = e;
+                k += 1;
+            }
+            dynamics::rnea_with_fext(self.model, self.data, self.q, self.v, self.qdd, &f[..k]);
             self.dynamics_done = true;
             self.kinematics_done = true;
         }

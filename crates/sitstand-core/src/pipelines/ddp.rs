@@ -4,14 +4,20 @@
 //! mobility-assistance robot must follow.
 
 use super::{Progress, RunResult, Status, Summary};
-use crate::dynamics::{self, Data, ExternalForce};
+use crate::dynamics::{self, Data, ExternalForce, SeatContact};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
 // seed 003's handle robot lives in `devices`; its names stay reachable from here
+use super::ddp_outcome::{
+    DdpCheckInputs, SeatPhase, ddp_checks, seat_and_time_metrics, seat_phase,
+};
+use super::free_time::{FreeTime, solve_free_time};
 pub use crate::devices::handle_robot::{
     HandleReport, ROBOT_BOX, ROBOT_THETA_MAX, handle_report, robot_arm_ik,
 };
-use crate::io::scenario::{AssistPoint, DdpSpec, FirstTorque, JointLimits, Scenario, WeightPreset};
+use crate::io::scenario::{
+    AssistPoint, DdpSpec, FirstTorque, Horizon, JointLimits, Scenario, WeightPreset,
+};
 use crate::model::Model;
 use crate::ocp::{CostTerm, Stage, parse_cost_term};
 use crate::problems::sts::{Assist, StsProblem, StsScratch, Workspace};
@@ -178,6 +184,73 @@ fn assist(spec: &DdpSpec, model: &Model) -> Result<Option<Assist>> {
     })
 }
 
+/// The knot spacing and count: the scenario's for a fixed horizon; for a free
+/// one, `[ddp.free_time] knots` over the first guess of T.
+pub fn grid(spec: &DdpSpec) -> (f64, usize) {
+    match (spec.horizon, &spec.free_time) {
+        (Horizon::Free, Some(f)) => {
+            let t = f.guess.unwrap_or(0.5 * (f.bounds[0] + f.bounds[1]));
+            (t / f.knots as f64, f.knots)
+        }
+        (h, _) => {
+            let t = h.seconds_or(1.5);
+            (spec.dt, (t / spec.dt).round() as usize)
+        }
+    }
+}
+
+/// The seat of the scenario's `[chair]`: a Hunt-Crossley contact at the hip
+/// joint centre (the thigh's distal end), touching at `hip_above_seat` above the
+/// seat surface.
+fn seat(scenario: &Scenario) -> Result<Option<SeatContact>> {
+    let Some(c) = &scenario.chair else {
+        return Ok(None);
+    };
+    let human = &scenario.human;
+    let chair = c.chair(human)?;
+    let thigh = human
+        .model
+        .body("thigh")
+        .ok_or_else(|| Error::Model("a chair needs a model with a `thigh` body".into()))?;
+    Ok(Some(SeatContact {
+        body: thigh,
+        point: [human.model.bodies[thigh].length, 0.0],
+        surface_y: chair.seat_y(human.foot.ankle_height) + chair.hip_above_seat,
+        stiffness: c.stiffness,
+        damping: c.damping,
+        friction: c.friction,
+        slip_speed: c.slip_speed,
+    }))
+}
+
+/// The seated start of the scenario's `[chair]`, at rest, the seat compressed by
+/// the load it carries there: the pose for a compression, the load of the pose,
+/// repeated until the compression settles (a few micrometres after three rounds).
+fn seated_start(scenario: &Scenario, problem: &StsProblem) -> Result<Vec<f64>> {
+    let file = scenario.path.display().to_string();
+    let (Some(c), Some(seat)) = (&scenario.chair, &problem.seat) else {
+        return Err(Error::input(file, "ddp.q0: no start pose and no [chair]"));
+    };
+    let human = &scenario.human;
+    let chair = c.chair(human)?;
+    let mut compression = 0.0;
+    let mut q = vec![];
+    for _ in 0..6 {
+        q = chair
+            .seated_pose(&human.model, human.foot.ankle_height, compression)
+            .map_err(|(key, msg)| Error::input(format!("{file}: chair.{key}"), msg))?
+            .q;
+        let (_, fy) = problem.rest_torques(&q);
+        let next = seat.penetration_for(fy);
+        let settled = (next - compression).abs() < 1e-7;
+        compression = next;
+        if settled {
+            break;
+        }
+    }
+    Ok(q)
+}
+
 pub fn setup(scenario: &Scenario) -> Result<Setup> {
     let spec = scenario
         .ddp()
@@ -213,10 +286,11 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         .zmp_window
         .as_ref()
         .map_or([front, back], |v| [v[0], v[1]]);
+    let (dt, knots) = grid(spec);
     let mut problem = StsProblem {
         model,
-        dt: spec.dt,
-        knots: (spec.horizon / spec.dt).round() as usize,
+        dt,
+        knots,
         integrator: spec.integrator,
         smoothness: spec.smoothness,
         ground_y: -foot.ankle_height,
@@ -242,6 +316,7 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         tau_max,
         penalise_first_torque_change: spec.first_torque == FirstTorque::GravityCompensation,
         workspace: None,
+        seat: seat(scenario)?,
         assist,
         min_vertical_force: 0.05 * w_body,
         extra_terms: user_terms(scenario)?,
@@ -269,13 +344,20 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
     problem
         .build_cost()
         .map_err(|e| Error::input(scenario.path.display().to_string(), format!("cost: {e}")))?;
-    let x0 = problem.initial_state(&spec.q0);
-    let u0 = problem.initial_controls(&spec.q0);
+    let q0 = match &spec.q0 {
+        Some(q0) => q0.clone(),
+        None => seated_start(scenario, &problem)?,
+    };
+    let x0 = match &spec.v0 {
+        Some(v0) => problem.initial_state_moving(&q0, v0),
+        None => problem.initial_state(&q0),
+    };
+    let u0 = problem.initial_controls(&q0);
     Ok(Setup {
         problem,
         x0,
         u0,
-        q0: spec.q0.clone(),
+        q0,
         stand,
         body_weight: w_body,
     })
@@ -318,7 +400,12 @@ fn trajectory_columns(p: &StsProblem, handles: bool) -> Vec<String> {
     for pre in ["q", "qd", "qdd", "tau"] {
         cols.extend(names.iter().map(|j| format!("{pre}_{j}")));
     }
-    cols.extend(["com_x", "com_y", "zmp_x", "grf_x", "grf_y"].map(String::from));
+    cols.extend(
+        [
+            "com_x", "com_y", "com_vx", "com_vy", "zmp_x", "grf_x", "grf_y", "seat_fx", "seat_fy",
+        ]
+        .map(String::from),
+    );
     if p.assist.is_some() {
         cols.extend(
             [
@@ -395,7 +482,9 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
             force: [u[n], u[n + 1]],
             moment: u[n + 2],
         });
-        let fext: Vec<ExternalForce<f64>> = f.into_iter().collect();
+        let seat = p.seat_force(&mut data, q, v);
+        let fext: Vec<ExternalForce<f64>> = f.into_iter().chain(seat).collect();
+        let seat_f = seat.map_or([0.0, 0.0], |s| s.force);
         let qdd = dynamics::forward_dynamics(model, &mut data, q, v, &u[..n], &fext)
             .map(|a| a.to_vec())
             .unwrap_or(vec![f64::NAN; n]);
@@ -408,6 +497,7 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
         }
         dynamics::update_kinematics(model, &mut data, q, v, &qdd);
         let c = dynamics::center_of_mass(model, &data);
+        let cv = dynamics::com_velocity(model, &data);
         for j in 0..n {
             if k < p.knots {
                 peak_tau[j] = peak_tau[j].max(u[j].abs());
@@ -419,7 +509,9 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
         row.extend_from_slice(v);
         row.extend_from_slice(&qdd);
         row.extend_from_slice(&u[..n]);
-        row.extend_from_slice(&[c[0], c[1], zmp, g.fx, g.fy]);
+        row.extend_from_slice(&[
+            c[0], c[1], cv[0], cv[1], zmp, g.fx, g.fy, seat_f[0], seat_f[1],
+        ]);
         if let Some(a) = &p.assist {
             let fm = (u[n] * u[n] + u[n + 1] * u[n + 1]).sqrt();
             if k < p.knots {
@@ -668,26 +760,102 @@ pub fn report(setup: &Setup, spec: &DdpSpec, sol: &DdpSolution) -> Report {
     }
 }
 
-pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
-    let spec = scenario
-        .ddp()
-        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
-    let setup = setup(scenario)?;
-    let settings = DdpSettings {
+/// Why a converged run did not do the task: a seat that still carries the
+/// person says they could not rise; otherwise where the end state falls short.
+fn not_achieved(rep: &Report, seat: Option<SeatPhase>) -> String {
+    let excess = rep.metrics["joint_limit_excess_deg"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    match seat {
+        Some(s) if s.seat_off.is_none() => format!(
+            "the subject cannot rise from this chair: the best motion DDP found never leaves \
+             the seat (it still carries {:.0} N at the end; final CoM {:.3} m from standing)",
+            s.last, rep.final_com_error
+        ),
+        _ => format!(
+            "DDP converged, but the task is not achieved: final CoM error {:.4} m (limit 0.01 m), joint-limit excess {excess:.2} deg (limit 1 deg)",
+            rep.final_com_error
+        ),
+    }
+}
+
+/// The DDP settings of a scenario.
+pub fn settings(spec: &DdpSpec) -> DdpSettings {
+    DdpSettings {
         max_iterations: spec.max_iterations,
         // hard joint limits to 1e-3 rad (0.06°), well inside the task's 1°
         constraint_tolerance: 1e-3,
         ..DdpSettings::default()
+    }
+}
+
+/// The weight moment `m g h` (N·m) that scales the time term: body weight times
+/// the standing centre of mass's height above the floor.
+pub fn weight_moment(setup: &Setup) -> f64 {
+    let p = &setup.problem;
+    setup.body_weight * (p.com_target[1] - p.ground_y)
+}
+
+/// The free-time search of a `horizon = "free"` scenario, its weight scaled to
+/// the subject (`weight · (m g h)²` per second).
+pub fn free_time(scenario: &Scenario, spec: &DdpSpec, setup: &Setup) -> Option<FreeTime> {
+    let _ = scenario;
+    match (spec.horizon, &spec.free_time) {
+        (Horizon::Free, Some(f)) => Some(FreeTime {
+            bounds: [f.bounds[0], f.bounds[1]],
+            guess: f.guess.unwrap_or(0.5 * (f.bounds[0] + f.bounds[1])),
+            weight: f.weight * weight_moment(setup).powi(2),
+            tolerance: f.tolerance,
+        }),
+        _ => None,
+    }
+}
+
+pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
+    let spec = scenario
+        .ddp()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
+    let mut setup = setup(scenario)?;
+    let settings = settings(spec);
+    let (sol, free) = match free_time(scenario, spec, &setup) {
+        Some(ft) => {
+            let line = |m: &str| progress.message(m);
+            match solve_free_time(
+                &mut setup.problem,
+                &settings,
+                &setup.x0,
+                &setup.u0,
+                &ft,
+                &line,
+            ) {
+                Ok(r) => {
+                    let meta = json!({
+                        "bounds_s": ft.bounds,
+                        "time_weight_per_s": ft.weight,
+                        "status": format!("{:?}", r.status),
+                        "evaluations": r.samples,
+                        "ddp_iterations": r.iterations,
+                    });
+                    let mut sol = r.best.solution;
+                    sol.iterations = r.iterations;
+                    sol.seconds = r.seconds;
+                    (sol, Some(meta))
+                }
+                Err(failed) => (failed, None),
+            }
+        }
+        None => {
+            let mut ddp = Ddp::new(&setup.problem, settings);
+            let report_line = |it: &crate::solvers::ddp::IterationLog| {
+                progress.message(&format!(
+                    "DDP iteration {} (outer {}): cost {:.6e}, step {:.3}, regularisation {:.1e}, constraint violation {:.1e}",
+                    it.iteration, it.outer, it.cost, it.step, it.regularization, it.violation
+                ))
+            };
+            ddp.observer = Some(&report_line);
+            (ddp.solve(&setup.x0, &setup.u0), None)
+        }
     };
-    let mut ddp = Ddp::new(&setup.problem, settings);
-    let report_line = |it: &crate::solvers::ddp::IterationLog| {
-        progress.message(&format!(
-            "DDP iteration {} (outer {}): cost {:.6e}, step {:.3}, regularisation {:.1e}, constraint violation {:.1e}",
-            it.iteration, it.outer, it.cost, it.step, it.regularization, it.violation
-        ))
-    };
-    ddp.observer = Some(&report_line);
-    let sol = ddp.solve(&setup.x0, &setup.u0);
     progress.finish();
     let (mut status, mut message) = status_of(&sol.status);
     let mut timing = Map::new();
@@ -718,34 +886,53 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
             extra: vec![],
         });
     }
-    let rep = report(&setup, spec, &sol);
+    let mut rep = report(&setup, spec, &sol);
+    let p = &setup.problem;
+    let seat = p.seat.and_then(|_| seat_phase(&rep.table));
+    let duration = p.knots as f64 * p.dt;
+    let time_term = free_time(scenario, spec, &setup).map_or(0.0, |f| f.weight * duration);
+    seat_and_time_metrics(&mut rep.metrics, seat, duration, free);
+    let checks = ddp_checks(&DdpCheckInputs {
+        table: &rep.table,
+        metrics: &rep.metrics,
+        zmp_window: p.zmp_window,
+        body_weight: setup.body_weight,
+        seat,
+    });
+    let never_left = seat.is_some_and(|s| s.seat_off.is_none());
     if status == Status::Converged && !rep.task_achieved {
         // every penalty is soft: a converged solver is not a person standing up
         status = Status::Infeasible;
-        message = Some(format!(
-            "DDP converged, but the task is not achieved: final CoM error {:.4} m (limit 0.01 m), joint-limit excess {:.2} deg (limit 1 deg)",
-            rep.final_com_error,
-            rep.metrics["joint_limit_excess_deg"]
-                .as_f64()
-                .unwrap_or(f64::NAN)
-        ));
+        message = Some(not_achieved(&rep, seat));
+    } else if status == Status::Infeasible && never_left {
+        // limits that cannot be met by someone who never left the seat: the
+        // finding is that they cannot rise, the violation is the detail
+        let detail = message.take().unwrap_or_default();
+        message = Some(format!("{}; {detail}", not_achieved(&rep, seat)));
     }
+    let mut summary = Summary {
+        scenario: scenario.name.clone(),
+        method: "ddp".into(),
+        status,
+        objective: Some(sol.cost + time_term),
+        iterations: sol.iterations,
+        solve_seconds: sol.seconds,
+        message,
+        metrics: rep.metrics,
+        timing,
+        checks: vec![],
+    };
+    if status.is_success() {
+        super::checks::apply(&mut summary, checks);
+    } else {
+        summary.checks = checks;
+    }
+    let ok = summary.status.is_success();
     Ok(RunResult {
-        summary: Summary {
-            scenario: scenario.name.clone(),
-            method: "ddp".into(),
-            status,
-            objective: Some(sol.cost),
-            iterations: sol.iterations,
-            solve_seconds: sol.seconds,
-            message,
-            metrics: rep.metrics,
-            timing,
-            checks: vec![],
-        },
+        summary,
         trajectory: Some(rep.table),
         // the feedback gains only of an answer
-        extra: if status.is_success() {
+        extra: if ok {
             vec![("gains.csv".into(), rep.gains)]
         } else {
             vec![]

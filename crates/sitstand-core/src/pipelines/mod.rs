@@ -2,7 +2,9 @@
 
 pub mod checks;
 pub mod ddp;
+pub mod ddp_outcome;
 pub mod device;
+pub mod free_time;
 pub mod inverse_dynamics;
 pub mod orthosis;
 pub mod simulate;

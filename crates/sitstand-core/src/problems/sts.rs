@@ -15,12 +15,12 @@
 //! option, the true jerk; joint limits are hinges (W5) and, optionally, hard
 //! constraints for the augmented-Lagrangian loop.
 
-use crate::dynamics::{self, Data, ExternalForce};
+use crate::dynamics::{self, Data, ExternalForce, SeatContact};
 use crate::integrators::{Rk4Stages, rk4_second_order};
 use crate::model::Model;
 use crate::ocp::terms::{
-    Acceleration, AssistWrench, Com, Effort, Jerk, JointAngles, JointSpeeds, Point, TorqueChange,
-    Zmp,
+    Acceleration, AssistWrench, Com, Effort, GroundForce, Jerk, JointAngles, JointSpeeds, Point,
+    TorqueChange, Zmp,
 };
 use crate::ocp::{Activation, ConstraintManager, CostSum, CostTerm, Knot, Needs, Stage, Term};
 use crate::scalar::Scalar;
@@ -111,6 +111,10 @@ pub struct StsProblem {
     pub assist: Option<Assist>,
     /// Hard constraint (augmented Lagrangian) keeping a point inside a box.
     pub workspace: Option<Workspace>,
+    /// A seat the person starts on: a compliant contact pushing on the hips
+    /// (`dynamics::SeatContact`), part of the dynamics, so that seat-off is where
+    /// its force vanishes.
+    pub seat: Option<SeatContact>,
     /// Smallest vertical ground force (N) used in the ZMP quotient: when the floor
     /// barely carries the body (a lift), the ZMP is taken with this force instead.
     pub min_vertical_force: f64,
@@ -157,15 +161,50 @@ impl StsProblem {
         [0, n, 2 * n, 3 * n]
     }
 
-    /// The initial state: at rest in pose `q0`, with `τ₋` gravity compensation.
+    /// The initial state: at rest in pose `q0`, with `τ₋` the torques that hold it.
     pub fn initial_state(&self, q0: &[f64]) -> Vec<f64> {
+        self.initial_state_moving(q0, &vec![0.0; self.nq()])
+    }
+
+    /// The initial state in pose `q0` with joint rates `v0`, `τ₋` the torques
+    /// that would hold the pose at rest.
+    pub fn initial_state_moving(&self, q0: &[f64], v0: &[f64]) -> Vec<f64> {
         let n = self.nq();
-        let mut data = Data::new(&self.model);
-        let g = dynamics::gravity_torques(&self.model, &mut data, q0).to_vec();
+        let (g, _) = self.rest_torques(q0);
         let mut x = vec![0.0; self.state_dim()];
         x[..n].copy_from_slice(q0);
+        x[n..2 * n].copy_from_slice(v0);
         x[2 * n..3 * n].copy_from_slice(&g);
         x
+    }
+
+    /// The joint torques that hold pose `q0` at rest, and the seat's vertical
+    /// force: gravity compensation without a seat; on a seat, the split of the
+    /// weight between seat and joints with the least squared torques (the seat
+    /// carries what it can, never pulling), at the seat force the pose's
+    /// compression gives no say in: the pose is built for that load.
+    pub fn rest_torques(&self, q0: &[f64]) -> (Vec<f64>, f64) {
+        let n = self.nq();
+        let mut data = Data::new(&self.model);
+        let mut g = dynamics::gravity_torques(&self.model, &mut data, q0).to_vec();
+        let Some(seat) = &self.seat else {
+            return (g, 0.0);
+        };
+        dynamics::forward_kinematics(&self.model, &mut data, q0);
+        let mut jac = vec![0.0; 3 * n];
+        dynamics::point_jacobian(&self.model, &data, seat.body, seat.point, &mut jac);
+        // g = τ + J_yᵀ F_y: the F_y that minimises |τ|²
+        let jy = &jac[2 * n..3 * n];
+        let jj: f64 = jy.iter().map(|a| a * a).sum();
+        let fy = if jj > 0.0 {
+            (jy.iter().zip(&g).map(|(a, b)| a * b).sum::<f64>() / jj).max(0.0)
+        } else {
+            0.0
+        };
+        for j in 0..n {
+            g[j] -= jy[j] * fy;
+        }
+        (g, fy)
     }
 
     /// The paper's first guess: gravity compensation of the initial pose at every
@@ -177,7 +216,7 @@ impl StsProblem {
         let n = self.nq();
         let nu = self.control_dim();
         let mut data = Data::new(&self.model);
-        let g = dynamics::gravity_torques(&self.model, &mut data, q0).to_vec();
+        let (g, _) = self.rest_torques(q0);
         let mut tau: Vec<f64> = (0..n)
             .map(|j| g[j].clamp(self.tau_min[j], self.tau_max[j]))
             .collect();
@@ -255,15 +294,45 @@ impl StsProblem {
         self.accel_into(&mut s.data, q, v, u, &mut s.qdd);
     }
 
+    /// The seat's force at `(q, v)`, when there is a seat.
+    pub fn seat_force<T: Scalar>(
+        &self,
+        data: &mut Data<T>,
+        q: &[T],
+        v: &[T],
+    ) -> Option<ExternalForce<T>> {
+        self.seat
+            .as_ref()
+            .map(|s| s.external(&self.model, data, q, v))
+    }
+
+    /// The external forces at `(q, v)` under control `u`: the assist, then the
+    /// seat; `(forces, how many)`, on the stack.
+    fn externals<T: Scalar>(
+        &self,
+        data: &mut Data<T>,
+        q: &[T],
+        v: &[T],
+        u: &[T],
+    ) -> ([ExternalForce<T>; 2], usize) {
+        let mut f = [ExternalForce::none(); 2];
+        let mut k = 0;
+        for e in [self.fext(u), self.seat_force(data, q, v)]
+            .into_iter()
+            .flatten()
+        {
+            f[k] = e;
+            k += 1;
+        }
+        (f, k)
+    }
+
     /// `q̈` into `out`; NaN where the mass matrix is singular, so that the
     /// solver's line search rejects the step instead of the problem panicking.
     fn accel_into<T: Scalar>(&self, data: &mut Data<T>, q: &[T], v: &[T], u: &[T], out: &mut [T]) {
         let n = self.nq();
-        let f = self.fext(u);
-        let fext: &[ExternalForce<T>] = match &f {
-            Some(f) => std::slice::from_ref(f),
-            None => &[],
-        };
+        let (f, k) = self.externals(data, q, v, u);
+        let fext = &f[..k];
         match dynamics::forward_dynamics(&self.model, data, q, v, &u[..n], fext) {
             Ok(a) => out.copy_from_slice(a),
             Err(_) => out.iter_mut().for_each(|a| *a = T::c(f64::NAN)),
@@ -385,7 +454,37 @@ impl StsProblem {
         });
         c.add(CostTerm::new("posture", posture, self.w_q_ref))?;
         let reg = Term::Effort(Effort { nq: n });
-        c.add(CostTerm::new("torque_regularisation", reg, self.w_tau_reg))
+        c.add(CostTerm::new("torque_regularisation", reg, self.w_tau_reg))?;
+        if self.seat.is_some() {
+            self.seated_balance(c)?;
+        }
+        Ok(())
+    }
+
+    /// Balance where the motion starts on a seat: the seed's W1 is a preference,
+    /// set for a start already over the feet; from a chair it lets the optimum
+    /// rise with the ZMP far behind the heel (the welded foot pulling on the
+    /// floor). Here the support is a limit, weighted like the joint limits (W5):
+    /// the ZMP inside the foot's window, and the floor pushing, never pulling.
+    fn seated_balance(&self, c: &mut CostSum) -> Result<(), String> {
+        let zmp = Term::Zmp(Zmp {
+            ground_y: self.ground_y,
+            min_vertical_force: self.min_vertical_force,
+        });
+        let window = Activation::Box {
+            lower: vec![self.zmp_window[0]],
+            upper: vec![self.zmp_window[1]],
+        };
+        c.add(CostTerm::new("support_zmp", zmp, self.w_limits * 100.0).with_activation(window))?;
+        let body_weight = self.model.total_mass() * self.model.gravity;
+        let push = Term::GroundForce(GroundForce {
+            share: 0.0,
+            body_weight,
+        });
+        c.add(
+            CostTerm::new("support_push", push, self.w_limits * 100.0)
+                .with_activation(Activation::HingeBelow(vec![0.0])),
+        )
     }
 
     fn default_terminal(&self, c: &mut CostSum) -> Result<(), String> {
@@ -452,6 +551,7 @@ impl StsProblem {
             knot.qdd_prev = &x[3 * n..4 * n];
         }
         knot.assist = self.fext(u);
+        knot.seat = self.seat_force(knot.data, &x[..n], &x[n..2 * n]);
         self.cost.running.residuals(&mut knot, r);
     }
 }

@@ -397,6 +397,20 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         Ok(x)
     }
 
+    /// The cost (without augmented-Lagrangian terms) of rolling `u` out from
+    /// `x0`: what a solution's `cost` is, for any controls. At an optimum, its
+    /// change with a parameter of the problem at fixed `u` is the optimal cost's
+    /// (the envelope theorem; the control bounds are fixed).
+    pub fn trajectory_cost(&self, x0: &[f64], u: &[f64]) -> Result<f64, String> {
+        let x = self.rollout(x0, u)?;
+        let al = Lagrangian {
+            lambda: vec![0.0; (self.n + 1) * self.ng],
+            mu: 1.0,
+        };
+        let (plain, _) = self.cost(&x, u, &al);
+        Ok(plain)
+    }
+
     /// The cost of a trajectory: (plain cost, augmented-Lagrangian terms).
     fn cost(&self, x: &[f64], u: &[f64], al: &Lagrangian) -> (f64, f64) {
         let (nx, nu, p) = (self.nx, self.nu, self.problem);

@@ -6,4 +6,5 @@ pub mod box_qp;
 pub mod ddp;
 pub mod qp;
 pub mod riccati;
+pub mod scalar;
 pub mod sqp;

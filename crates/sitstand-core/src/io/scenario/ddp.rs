@@ -45,21 +45,100 @@ choice! {
     }
 }
 
+/// The movement time: fixed seconds, or `"free"`, found by the optimiser
+/// between the bounds of `[ddp.free_time]` against its time term.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Horizon {
+    Fixed(f64),
+    Free,
+}
+
+impl Horizon {
+    /// The fixed time, or the free time's first guess.
+    pub fn seconds_or(self, guess: f64) -> f64 {
+        match self {
+            Horizon::Fixed(t) => t,
+            Horizon::Free => guess,
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Horizon {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Horizon;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a movement time in s or \"free\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Horizon, E> {
+                Ok(Horizon::Fixed(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Horizon, E> {
+                Ok(Horizon::Fixed(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<Horizon, E> {
+                match v {
+                    "free" => Ok(Horizon::Free),
+                    _ => Err(E::custom(format!(
+                        "unknown horizon `{v}`: a movement time in s or \"free\""
+                    ))),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[ddp.free_time]`: the bounds, the time term and the grid of a free movement time.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FreeTimeSpec {
+    /// `[T_min, T_max]` (s).
+    #[serde(default = "default_time_bounds")]
+    pub bounds: Vec<f64>,
+    /// The time term `weight · (m g H)² · T`: a cost per second of movement in
+    /// units of the squared weight moment `m g H` (N·m) of the subject (mass m,
+    /// height H), so that it scales with the effort terms across subjects.
+    pub weight: f64,
+    /// Number of knots; `dt = T / knots`.
+    #[serde(default = "default_free_knots")]
+    pub knots: usize,
+    /// First guess of T (s); the middle of the bounds if absent.
+    pub guess: Option<f64>,
+    /// Stop when the bracket of the optimal T is this narrow (s).
+    #[serde(default = "default_time_tolerance")]
+    pub tolerance: f64,
+}
+
+fn default_time_bounds() -> Vec<f64> {
+    vec![0.6, 4.0]
+}
+fn default_free_knots() -> usize {
+    150
+}
+fn default_time_tolerance() -> f64 {
+    2e-3
+}
+
 /// Settings of the `ddp` method (seed 003): sit-to-stand as optimal feedback
 /// control, solved by control-limited DDP.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DdpSpec {
-    /// Movement time T (s).
+    /// Movement time T (s), or `"free"` with `[ddp.free_time]`.
     #[serde(default = "default_horizon")]
-    pub horizon: f64,
+    pub horizon: Horizon,
+    pub free_time: Option<FreeTimeSpec>,
     /// Knot spacing Δt (s).
     #[serde(default = "default_ddp_dt")]
     pub dt: f64,
     #[serde(default = "default_integrator")]
     pub integrator: crate::problems::sts::Integrator,
-    /// Start pose (rad), one angle per joint; at rest.
-    pub q0: Vec<f64>,
+    /// Start pose (rad), one angle per joint; solved from `[chair]` if absent.
+    pub q0: Option<Vec<f64>>,
+    /// Start joint rates (rad/s); at rest if absent.
+    pub v0: Option<Vec<f64>>,
     /// The standing pose whose CoM is the target; upright (shank vertical, the rest
     /// straight) if absent.
     pub stand: Option<Vec<f64>>,
@@ -110,8 +189,8 @@ pub struct DdpSpec {
     pub replace_default_cost: bool,
 }
 
-fn default_horizon() -> f64 {
-    1.5
+fn default_horizon() -> Horizon {
+    Horizon::Fixed(1.5)
 }
 fn default_ddp_dt() -> f64 {
     0.01
@@ -185,7 +264,7 @@ pub struct HandleSpec {
     pub keep_in_workspace: Option<bool>,
 }
 
-pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
+pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result<()> {
     let sec = "ddp";
     let n = human.model.nq;
     let pos = |v: f64| v.is_finite() && v > 0.0;
@@ -201,28 +280,41 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
             "the ddp method needs a foot welded to the floor: `geravand2016_s1`, or segments `three_link_foot` or `six_body`",
         ));
     }
-    if !(pos(s.horizon) && s.horizon <= 60.0) {
-        return Err(cx.err(sec, "horizon", "must be between 0 and 60 s"));
+    match (s.horizon, &s.free_time) {
+        (Horizon::Fixed(t), None) => check_fixed_horizon(cx, t, s.dt)?,
+        (Horizon::Fixed(_), Some(_)) => {
+            return Err(cx.err(
+                "ddp.free_time",
+                "weight",
+                "[ddp.free_time] needs `horizon = \"free\"`",
+            ));
+        }
+        (Horizon::Free, None) => {
+            return Err(cx.err(
+                sec,
+                "horizon",
+                "`horizon = \"free\"` needs a [ddp.free_time] table with the time term's `weight`",
+            ));
+        }
+        (Horizon::Free, Some(f)) => check_free_time(cx, f)?,
     }
-    if !(pos(s.dt) && s.dt <= s.horizon) {
-        return Err(cx.err(
-            sec,
-            "dt",
-            "must be a positive step no longer than the horizon",
-        ));
+    match &s.q0 {
+        Some(q0) => check_n(cx, sec, "q0", q0, n, "one angle per joint")?,
+        None if !chair => {
+            return Err(cx.err(
+                sec,
+                "q0",
+                "a start pose is needed: give `q0`, or a [chair] to start seated on",
+            ));
+        }
+        None => {}
     }
-    let knots = s.horizon / s.dt;
-    if (knots - knots.round()).abs() > 1e-6 * knots || knots.round() > 20000.0 {
-        return Err(cx.err(
-            sec,
-            "dt",
-            format!(
-                "must divide the horizon {} s into at most 20000 whole knots",
-                s.horizon
-            ),
-        ));
+    if let Some(v0) = &s.v0 {
+        check_n(cx, sec, "v0", v0, n, "one rate per joint (rad/s)")?;
+        if v0.iter().any(|v| v.abs() > s.speed_limit) {
+            return Err(cx.err(sec, "v0", "a start rate is beyond ddp.speed_limit"));
+        }
     }
-    check_n(cx, sec, "q0", &s.q0, n, "one angle per joint")?;
     if let Some(v) = &s.stand {
         check_n(cx, sec, "stand", v, n, "one angle per joint")?;
     }
@@ -276,6 +368,57 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
     }
     if let Some(h) = &s.handles {
         check_handles(cx, h, s.assist.as_ref())?;
+    }
+    Ok(())
+}
+
+fn check_fixed_horizon(cx: &Ctx, horizon: f64, dt: f64) -> Result<()> {
+    let sec = "ddp";
+    if !(horizon.is_finite() && horizon > 0.0 && horizon <= 60.0) {
+        return Err(cx.err(sec, "horizon", "must be between 0 and 60 s"));
+    }
+    if !(dt.is_finite() && dt > 0.0 && dt <= horizon) {
+        return Err(cx.err(
+            sec,
+            "dt",
+            "must be a positive step no longer than the horizon",
+        ));
+    }
+    let knots = horizon / dt;
+    if (knots - knots.round()).abs() > 1e-6 * knots || knots.round() > 20000.0 {
+        return Err(cx.err(
+            sec,
+            "dt",
+            format!("must divide the horizon {horizon} s into at most 20000 whole knots"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_free_time(cx: &Ctx, f: &FreeTimeSpec) -> Result<()> {
+    let sec = "ddp.free_time";
+    check_n(cx, sec, "bounds", &f.bounds, 2, "[T_min, T_max] in s")?;
+    let [lo, hi] = [f.bounds[0], f.bounds[1]];
+    if !(lo > 0.0 && lo < hi && hi <= 60.0) {
+        return Err(cx.err(sec, "bounds", "needs 0 < T_min < T_max <= 60 s"));
+    }
+    if !(f.weight.is_finite() && f.weight >= 0.0 && f.weight <= 1e6) {
+        return Err(cx.err(sec, "weight", "must be between 0 and 1e6"));
+    }
+    if !(10..=20000).contains(&f.knots) {
+        return Err(cx.err(sec, "knots", "must be between 10 and 20000"));
+    }
+    if let Some(g) = f.guess
+        && !(g >= lo && g <= hi)
+    {
+        return Err(cx.err(sec, "guess", "must lie within the bounds"));
+    }
+    if !(f.tolerance.is_finite() && f.tolerance > 0.0 && f.tolerance < hi - lo) {
+        return Err(cx.err(
+            sec,
+            "tolerance",
+            "must be a positive time below T_max - T_min",
+        ));
     }
     Ok(())
 }

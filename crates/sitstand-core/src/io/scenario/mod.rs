@@ -70,6 +70,7 @@ macro_rules! choice {
     };
 }
 
+mod chair;
 mod ddp;
 mod device;
 mod orthosis;
@@ -78,9 +79,10 @@ mod simulate;
 mod standing3d;
 mod subject;
 
+pub use chair::ChairSpec;
 pub use ddp::{
-    AssistPoint, AssistSpec, DdpSpec, FirstTorque, HandleSpec, JointLimits, WeightOverrides,
-    WeightPreset,
+    AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon, JointLimits,
+    WeightOverrides, WeightPreset,
 };
 pub use device::{DeviceKind, DeviceSpec, LiftGuide};
 pub use orthosis::{AllocationSpec, HalfWidths, LcCenter, LqrSpec, MonteCarloSpec, OrthosisSpec};
@@ -122,6 +124,7 @@ struct RawScenario {
     ddp: Option<DdpSpec>,
     device: Option<DeviceSpec>,
     standing3d: Option<Standing3dSpec>,
+    chair: Option<chair::ChairSpec>,
     #[serde(default)]
     output: OutputSpec,
     #[serde(default)]
@@ -175,6 +178,8 @@ pub struct Scenario {
     pub output: OutputSpec,
     /// User-listed cost terms (`[[cost]]`, `ddp` only), not yet interpreted.
     pub cost: Vec<CostEntry>,
+    /// The chair the person starts on (`[chair]`, `ddp` only).
+    pub chair: Option<chair::ChairSpec>,
 }
 
 impl Scenario {
@@ -338,6 +343,19 @@ impl Scenario {
         };
         output::check(&cx, &raw.output, sampled)?;
         let cost = cost_entries(&cx, &raw.cost, &method)?;
+        if let Some(c) = &raw.chair {
+            if !matches!(method, Method::Ddp(_)) {
+                return Err(cx.err(
+                    "chair",
+                    "height",
+                    format!(
+                        "[chair] is for the ddp method (this scenario's method is `{}`)",
+                        method.name()
+                    ),
+                ));
+            }
+            chair::check(&cx, c, &human)?;
+        }
         let name = raw.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -356,6 +374,7 @@ impl Scenario {
             human,
             output: raw.output,
             cost,
+            chair: raw.chair,
         })
     }
 }
@@ -384,7 +403,7 @@ fn method(cx: &Ctx, raw: &RawScenario, human: &Human) -> Result<Method> {
         }
         MethodName::Ddp => {
             let s = needs(cx, &raw.ddp, "ddp", "a")?;
-            ddp::check(cx, &s, human)?;
+            ddp::check(cx, &s, human, raw.chair.is_some())?;
             Method::Ddp(s)
         }
         MethodName::Device => {

@@ -1,0 +1,351 @@
+//! Bounded minimisation of a function of one variable whose derivative is known,
+//! where every evaluation is expensive (a whole optimal control solve): bracket
+//! the root of the derivative by growing steps downhill, then close the bracket
+//! by safeguarded secant steps (regula falsi with the Illinois modification,
+//! bisection when a step would leave the bracket). Every evaluation is kept, so
+//! the caller can report the optima it saw, and the best point evaluated is
+//! returned whatever the shape of the function.
+
+/// How a bounded scalar minimisation ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ScalarStatus {
+    /// The derivative changes sign inside the bounds and the bracket closed.
+    Converged,
+    /// The minimum lies at a bound (the derivative points out of the interval there).
+    AtLowerBound,
+    AtUpperBound,
+    /// The evaluation budget ran out first.
+    EvaluationLimit,
+    /// An evaluation failed (its message).
+    EvaluationFailed(String),
+}
+
+/// One evaluation: the point, the value and the derivative there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScalarSample {
+    pub x: f64,
+    pub value: f64,
+    pub derivative: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct ScalarMinimum {
+    pub status: ScalarStatus,
+    /// The best point evaluated.
+    pub best: ScalarSample,
+    /// Every evaluation, in order.
+    pub samples: Vec<ScalarSample>,
+}
+
+/// Settings: the bounds, the first point, the bracket width at which to stop
+/// and the evaluation budget.
+#[derive(Clone, Copy, Debug)]
+pub struct ScalarSettings {
+    pub lower: f64,
+    pub upper: f64,
+    pub start: f64,
+    pub tolerance: f64,
+    /// First step, as a share of the interval.
+    pub first_step: f64,
+    pub max_evaluations: usize,
+}
+
+/// Minimises `f` (returning value and derivative, or why it failed) over
+/// `[lower, upper]`.
+pub fn minimise<F>(settings: ScalarSettings, mut f: F) -> ScalarMinimum
+where
+    F: FnMut(f64) -> Result<(f64, f64), String>,
+{
+    let ScalarSettings {
+        lower,
+        upper,
+        tolerance,
+        ..
+    } = settings;
+    let mut samples: Vec<ScalarSample> = vec![];
+    let mut eval = |x: f64, samples: &mut Vec<ScalarSample>| -> Result<ScalarSample, String> {
+        let (value, derivative) = f(x)?;
+        let s = ScalarSample {
+            x,
+            value,
+            derivative,
+        };
+        samples.push(s);
+        Ok(s)
+    };
+    let finish = |status: ScalarStatus, samples: Vec<ScalarSample>| {
+        let best = samples
+            .iter()
+            .copied()
+            .filter(|s| s.value.is_finite())
+            .min_by(|a, b| a.value.total_cmp(&b.value))
+            .unwrap_or(ScalarSample {
+                x: f64::NAN,
+                value: f64::NAN,
+                derivative: f64::NAN,
+            });
+        ScalarMinimum {
+            status,
+            best,
+            samples,
+        }
+    };
+    macro_rules! try_eval {
+        ($x:expr) => {
+            match eval($x, &mut samples) {
+                Ok(s) => s,
+                Err(why) => return finish(ScalarStatus::EvaluationFailed(why), samples),
+            }
+        };
+    }
+    // bracket: step downhill, growing, until the derivative turns or a bound is hit
+    let mut a = try_eval!(settings.start.clamp(lower, upper));
+    let mut step = settings.first_step * (upper - lower);
+    let mut b;
+    loop {
+        if samples.len() >= settings.max_evaluations {
+            return finish(ScalarStatus::EvaluationLimit, samples);
+        }
+        let downhill = if a.derivative > 0.0 { -1.0 } else { 1.0 };
+        let x = (a.x + downhill * step).clamp(lower, upper);
+        if x == a.x {
+            let at = if downhill < 0.0 {
+                ScalarStatus::AtLowerBound
+            } else {
+                ScalarStatus::AtUpperBound
+            };
+            return finish(at, samples);
+        }
+        b = try_eval!(x);
+        if (b.derivative > 0.0) != (a.derivative > 0.0) {
+            break;
+        }
+        a = b;
+        step *= 1.6;
+    }
+    // close the bracket [lo, hi] with g(lo) < 0 < g(hi)
+    let (mut lo, mut hi) = if a.x < b.x { (a, b) } else { (b, a) };
+    let mut side = 0i8;
+    let mut last = b.x;
+    let (mut glo, mut ghi) = (lo.derivative, hi.derivative);
+    while hi.x - lo.x > tolerance {
+        if samples.len() >= settings.max_evaluations {
+            return finish(ScalarStatus::EvaluationLimit, samples);
+        }
+        let mut x = lo.x - glo * (hi.x - lo.x) / (ghi - glo);
+        if !(x > lo.x && x < hi.x) {
+            x = 0.5 * (lo.x + hi.x);
+        }
+        let c = try_eval!(x);
+        if c.derivative > 0.0 {
+            hi = c;
+            ghi = c.derivative;
+            if side == 1 {
+                glo *= 0.5;
+            }
+            side = 1;
+        } else {
+            lo = c;
+            glo = c.derivative;
+            if side == -1 {
+                ghi *= 0.5;
+            }
+            side = -1;
+        }
+        // successive points closer than the tolerance: the root is found (the
+        // bracket's far end, which regula falsi moves slowly, may still be wide)
+        if c.derivative == 0.0 || (x - last).abs() < tolerance {
+            break;
+        }
+        last = x;
+    }
+    finish(ScalarStatus::Converged, samples)
+}
+
+/// Brent's (1973) bounded minimisation without derivatives: golden-section
+/// steps with parabolic interpolation, for a function whose derivative is not
+/// to be trusted (the optimal cost of a solve that converged only to a
+/// tolerance, whose envelope derivative can be wrong by orders of magnitude).
+/// Stops when the minimum is bracketed to `tolerance`; the best point is
+/// returned with every evaluation (`derivative` NaN: not evaluated).
+pub fn minimise_brent<F>(settings: ScalarSettings, mut f: F) -> ScalarMinimum
+where
+    F: FnMut(f64) -> Result<f64, String>,
+{
+    let golden = 0.5 * (3.0 - 5f64.sqrt());
+    let (mut a, mut b) = (settings.lower, settings.upper);
+    let mut samples: Vec<ScalarSample> = vec![];
+    let mut eval = |x: f64, samples: &mut Vec<ScalarSample>| -> Result<f64, String> {
+        let value = f(x)?;
+        samples.push(ScalarSample {
+            x,
+            value,
+            derivative: f64::NAN,
+        });
+        Ok(value)
+    };
+    let finish = |status: ScalarStatus, samples: Vec<ScalarSample>| {
+        let best = samples
+            .iter()
+            .copied()
+            .filter(|s| s.value.is_finite())
+            .min_by(|p, q| p.value.total_cmp(&q.value))
+            .unwrap_or(ScalarSample {
+                x: f64::NAN,
+                value: f64::NAN,
+                derivative: f64::NAN,
+            });
+        ScalarMinimum {
+            status,
+            best,
+            samples,
+        }
+    };
+    let mut x = settings.start.clamp(a, b);
+    let mut fx = match eval(x, &mut samples) {
+        Ok(v) => v,
+        Err(why) => return finish(ScalarStatus::EvaluationFailed(why), samples),
+    };
+    let (mut w, mut v, mut fw, mut fv) = (x, x, fx, fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    loop {
+        let m = 0.5 * (a + b);
+        let tol1 = 1e-10 * x.abs() + 0.25 * settings.tolerance;
+        let tol2 = 2.0 * tol1;
+        if (x - m).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        if samples.len() >= settings.max_evaluations {
+            return finish(ScalarStatus::EvaluationLimit, samples);
+        }
+        let mut golden_step = true;
+        if e.abs() > tol1 {
+            // a parabola through x, w, v
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let e_old = e;
+            if p.abs() < (0.5 * q * e_old).abs() && p > q * (a - x) && p < q * (b - x) {
+                e = d;
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = if x < m { tol1 } else { -tol1 };
+                }
+                golden_step = false;
+            }
+        }
+        if golden_step {
+            e = if x < m { b - x } else { a - x };
+            d = golden * e;
+        }
+        let u = if d.abs() >= tol1 {
+            x + d
+        } else if d > 0.0 {
+            x + tol1
+        } else {
+            x - tol1
+        };
+        let fu = match eval(u, &mut samples) {
+            Ok(v) => v,
+            Err(why) => return finish(ScalarStatus::EvaluationFailed(why), samples),
+        };
+        if fu <= fx {
+            if u < x {
+                b = x;
+            } else {
+                a = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
+        }
+    }
+    let span = settings.upper - settings.lower;
+    let status = if x - settings.lower < 1e-3 * span {
+        ScalarStatus::AtLowerBound
+    } else if settings.upper - x < 1e-3 * span {
+        ScalarStatus::AtUpperBound
+    } else {
+        ScalarStatus::Converged
+    };
+    finish(status, samples)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(start: f64) -> ScalarSettings {
+        ScalarSettings {
+            lower: 0.5,
+            upper: 4.0,
+            start,
+            tolerance: 1e-6,
+            first_step: 0.05,
+            max_evaluations: 60,
+        }
+    }
+
+    #[test]
+    fn finds_the_interior_minimum_of_a_ratio_plus_a_line() {
+        // a/T + b T: minimum at sqrt(a/b), the shape of effort against time
+        let (a, b) = (3.0, 1.3);
+        for start in [0.6, 1.0, 3.9] {
+            let m = minimise(settings(start), |t| Ok((a / t + b * t, -a / (t * t) + b)));
+            assert_eq!(m.status, ScalarStatus::Converged);
+            assert!((m.best.x - (a / b).sqrt()).abs() < 1e-5, "{:?}", m.best);
+            assert!(m.samples.len() < 25, "{} evaluations", m.samples.len());
+        }
+    }
+
+    #[test]
+    fn brent_finds_the_interior_minimum_without_derivatives() {
+        let (a, b) = (3.0, 1.3);
+        for start in [0.6, 1.0, 3.9] {
+            let m = minimise_brent(settings(start), |t| Ok(a / t + b * t));
+            assert_eq!(m.status, ScalarStatus::Converged);
+            assert!((m.best.x - (a / b).sqrt()).abs() < 1e-5, "{:?}", m.best);
+            assert!(m.samples.len() < 40, "{} evaluations", m.samples.len());
+        }
+        let m = minimise_brent(settings(2.0), |t| Ok(t));
+        assert_eq!(m.status, ScalarStatus::AtLowerBound);
+    }
+
+    #[test]
+    fn reports_a_minimum_at_a_bound() {
+        let m = minimise(settings(2.0), |t| Ok((t, 1.0)));
+        assert_eq!(m.status, ScalarStatus::AtLowerBound);
+        assert_eq!(m.best.x, 0.5);
+        let m = minimise(settings(2.0), |t| Ok((-t, -1.0)));
+        assert_eq!(m.status, ScalarStatus::AtUpperBound);
+        assert_eq!(m.best.x, 4.0);
+    }
+
+    #[test]
+    fn a_failed_evaluation_is_reported() {
+        let m = minimise(settings(2.0), |t| {
+            if t > 2.1 {
+                Err("no".into())
+            } else {
+                Ok((-t, -1.0))
+            }
+        });
+        assert_eq!(m.status, ScalarStatus::EvaluationFailed("no".into()));
+        assert_eq!(m.best.x, 2.0);
+    }
+}
