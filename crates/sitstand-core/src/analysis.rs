@@ -121,3 +121,90 @@ pub fn compare_tables(
         })
         .collect()
 }
+
+/// How to bring a simulation into a recording's frame before comparing them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Alignment {
+    /// Compare on normalised time `s = (t − t₀)/(t_end − t₀)` of each table.
+    pub normalise_time: bool,
+    /// Negate the simulation's x columns (`*_x`, `*_vx`, `*_ax`): sitstand's
+    /// people face −x, most labs' face +x.
+    pub mirror_x: bool,
+    /// Add to the simulation's `*_x` and `*_y` position columns (m; not the
+    /// ground reaction's `grf_x`, `grf_y`), after mirroring.
+    pub shift: [f64; 2],
+    /// Instead of `shift`, shift by what makes the simulation's `com_x`, `com_y`
+    /// start where the recording's do.
+    pub align_start: bool,
+}
+
+fn normalise_time(t: &mut Table) -> Result<()> {
+    let j = t
+        .column_index("time")
+        .ok_or_else(|| Error::Numerical("no `time` column to normalise".into()))?;
+    let (t0, t1) = match (t.rows.first(), t.rows.last()) {
+        (Some(a), Some(b)) => (a[j], b[j]),
+        _ => {
+            return Err(Error::Numerical(
+                "an empty table has no time to normalise".into(),
+            ));
+        }
+    };
+    if !(t1 > t0) {
+        return Err(Error::Numerical(
+            "time does not advance: nothing to normalise".into(),
+        ));
+    }
+    for r in &mut t.rows {
+        r[j] = (r[j] - t0) / (t1 - t0);
+    }
+    Ok(())
+}
+
+/// The recording and the simulation as [`Alignment`] says; the columns and
+/// their meaning are kept, only their values move.
+pub fn align(recorded: &Table, simulated: &Table, a: &Alignment) -> Result<(Table, Table)> {
+    let (mut rec, mut sim) = (recorded.clone(), simulated.clone());
+    if a.normalise_time {
+        normalise_time(&mut rec)?;
+        normalise_time(&mut sim)?;
+    }
+    let is_x = |c: &str| c.ends_with("_x") || c.ends_with("_vx") || c.ends_with("_ax");
+    if a.mirror_x {
+        for (j, c) in sim.columns.clone().iter().enumerate() {
+            if is_x(c) {
+                sim.rows.iter_mut().for_each(|r| r[j] = -r[j]);
+            }
+        }
+    }
+    let shift = if a.align_start {
+        let first = |t: &Table, c: &str| {
+            t.column_index(c)
+                .and_then(|j| t.rows.first().map(|r| r[j]))
+                .ok_or_else(|| {
+                    Error::Numerical(format!("--align start needs a `{c}` column in both"))
+                })
+        };
+        [
+            first(&rec, "com_x")? - first(&sim, "com_x")?,
+            first(&rec, "com_y")? - first(&sim, "com_y")?,
+        ]
+    } else {
+        a.shift
+    };
+    for (j, c) in sim.columns.clone().iter().enumerate() {
+        // positions only: the ground reaction's components end in _x, _y too
+        if c.starts_with("grf") {
+            continue;
+        }
+        let d = if c.ends_with("_x") {
+            shift[0]
+        } else if c.ends_with("_y") {
+            shift[1]
+        } else {
+            continue;
+        };
+        sim.rows.iter_mut().for_each(|r| r[j] += d);
+    }
+    Ok((rec, sim))
+}

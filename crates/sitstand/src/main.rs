@@ -105,6 +105,40 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        /// Compare on normalised time s = (t - t0) / (t_end - t0) of each file.
+        #[arg(long)]
+        normalise_time: bool,
+        /// Negate the simulation's x columns first (sitstand's people face -x).
+        #[arg(long)]
+        mirror_x: bool,
+        /// Add to the simulation's *_x position columns (m), after --mirror-x.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        shift_x: f64,
+        /// Add to the simulation's *_y position columns (m).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        shift_y: f64,
+        /// `start`: shift the simulation so that its com_x, com_y start where the recording's do.
+        #[arg(long)]
+        align: Option<String>,
+    },
+    /// Predict measured people: run a template scenario (with a [chair]) for every subject of a
+    /// dataset in the STS_SB format (subjects.csv, subjectK_S.csv) and write validation.csv,
+    /// validation.md and validation.svg (docs/validation.md).
+    Validate {
+        /// Template scenario (ddp with a [chair]).
+        template: PathBuf,
+        /// Folder with subjects.csv and subjectK_S.csv.
+        #[arg(long)]
+        data: PathBuf,
+        /// Strategies, comma-separated (N natural, MT momentum transfer, QS quasi-static).
+        #[arg(long, value_delimiter = ',', default_value = "N")]
+        strategies: Vec<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// List the preset models.
     Presets,
@@ -284,8 +318,32 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             simulated,
             columns,
             json,
+            normalise_time,
+            mirror_x,
+            shift_x,
+            shift_y,
+            align,
         } => {
-            let (rec, sim) = (read_motion(&recorded)?, read_motion(&simulated)?);
+            let align_start = match align.as_deref() {
+                None => false,
+                Some("start") => true,
+                Some(other) => {
+                    return Err(sitstand_core::Error::input(
+                        "--align",
+                        format!("`{other}` is not an alignment mode (known: start)"),
+                    ));
+                }
+            };
+            let (rec, sim) = sitstand_core::analysis::align(
+                &read_motion(&recorded)?,
+                &read_motion(&simulated)?,
+                &sitstand_core::analysis::Alignment {
+                    normalise_time,
+                    mirror_x,
+                    shift: [shift_x, shift_y],
+                    align_start,
+                },
+            )?;
             let ev = sitstand_core::analysis::compare_tables(
                 &rec,
                 &recorded.display().to_string(),
@@ -304,6 +362,32 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                 for (c, e) in &ev {
                     outln!("{c:<24} {e:.4}");
                 }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Validate {
+            template,
+            data,
+            strategies,
+            out,
+            quiet,
+        } => {
+            let sc = Scenario::load(&template)?;
+            sitstand_core::io::ensure_writable_dir(&out)?;
+            let bar = Bar {
+                bar: ProgressBar::hidden(),
+                quiet,
+                spinning: false.into(),
+            };
+            let rows = pipelines::validate::validate(&sc, &data, &strategies, &bar)?;
+            use pipelines::validate::{CITATION, rows_csv, rows_markdown, rows_svg};
+            let md = format!("{}\n{CITATION}\n", rows_markdown(&rows));
+            write_atomic(&out.join("validation.csv"), rows_csv(&rows).as_bytes())?;
+            write_atomic(&out.join("validation.md"), md.as_bytes())?;
+            write_atomic(&out.join("validation.svg"), rows_svg(&rows).as_bytes())?;
+            if !quiet {
+                out!("{md}");
+                outln!("wrote {}", out.display());
             }
             Ok(ExitCode::SUCCESS)
         }
