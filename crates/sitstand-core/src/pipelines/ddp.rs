@@ -339,7 +339,11 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
     let mut s = problem.scratch::<f64>();
     problem.com_target = match &spec.com_target {
         Some(c) => [c[0], c[1]],
-        None => problem.com(&mut s, &stand),
+        None => {
+            // the person faces −x: forward is −x
+            let c = problem.com(&mut s, &stand);
+            [c[0] - spec.stand_com_forward, c[1]]
+        }
     };
     problem
         .build_cost()

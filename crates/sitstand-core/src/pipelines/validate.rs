@@ -495,9 +495,12 @@ pub fn rows_markdown(rows: &[Row]) -> String {
             r.peak_forward_speed_s
         );
     }
-    let mean = |f: &dyn Fn(&Row) -> f64| rows.iter().map(f).sum::<f64>() / rows.len().max(1) as f64;
+    // over the rows with an answer; failed ones are counted in the line's label
+    let ok: Vec<&Row> = rows.iter().filter(|r| r.rms_m.is_finite()).collect();
+    let mean =
+        |f: &dyn Fn(&Row) -> f64| ok.iter().map(|r| f(r)).sum::<f64>() / ok.len().max(1) as f64;
     s += &format!(
-        "| **mean** | | | **{:.3}** | **{:.3}** | {:.3} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} | {:.2} |\n",
+        "| **mean** ({} of {} solved) | | | **{:.3}** | **{:.3}** | {:.3} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} | {:.2} |\n",
         mean(&|r| r.rms_m),
         mean(&|r| r.baseline_rms_m),
         mean(&|r| r.e_v),

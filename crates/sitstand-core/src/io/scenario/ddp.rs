@@ -144,6 +144,10 @@ pub struct DdpSpec {
     pub stand: Option<Vec<f64>>,
     /// The CoM target (m), instead of `stand`.
     pub com_target: Option<Vec<f64>>,
+    /// The standing target's CoM this far in front of where `stand` puts it (m):
+    /// in quiet standing the CoM lies a few cm in front of the ankle.
+    #[serde(default)]
+    pub stand_com_forward: f64,
     /// Weight preset of Table 2: `healthy`, `unassisted_elderly`, `assisted_elderly`.
     #[serde(default = "default_weight_preset")]
     pub weights: WeightPreset,
@@ -320,6 +324,9 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
     }
     if let Some(v) = &s.com_target {
         check_n(cx, sec, "com_target", v, 2, "[x, y] in m")?;
+    }
+    if !(s.stand_com_forward.is_finite() && s.stand_com_forward.abs() <= 0.2) {
+        return Err(cx.err(sec, "stand_com_forward", "must be between -0.2 and 0.2 m"));
     }
     for (key, v) in [("q_min", &s.q_min), ("q_max", &s.q_max)] {
         if let Some(v) = v {
