@@ -700,6 +700,7 @@ fn intact_3d_standing_up_is_symmetric_and_keeps_the_left_ankle() {
         left_ankle_world: [0.0, 0.0, -w],
         q_min,
         q_max,
+        tau_max: None,
     };
     let s = Sqp::new(
         &p,
@@ -806,6 +807,7 @@ fn small_standing_problem(amputee: bool) -> sitstand_core::problems::standing3d:
         left_ankle_world: [0.0, 0.0, -w],
         q_min,
         q_max,
+        tau_max: None,
     }
 }
 
@@ -950,6 +952,7 @@ fn the_amputee_leans_over_the_intact_leg_and_the_prosthesis_takes_its_share() {
         left_ankle_world: target,
         q_min,
         q_max,
+        tau_max: None,
     };
     let s = Sqp::new(
         &p,

@@ -2,7 +2,9 @@
 //! `sitstand-core`; it holds no physics.
 //!
 //! Exit codes: 0 success; 1 the run ended without an answer (failed simulation,
-//! solver not converged); 2 bad input or an I/O error.
+//! solver not converged), or with `--strict` an answer that failed a physics
+//! check; 2 bad input or an I/O error; 3 an answer that failed a physics check
+//! (`converged_with_warnings`, `completed_with_warnings`; docs/checks.md).
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -50,6 +52,11 @@ struct Cli {
 enum Command {
     /// Run a scenario and write summary.json, trajectory.csv, model.json, model.osim and timing.json
     /// (and ensemble.csv for a Monte Carlo study, gains.csv for DDP).
+    ///
+    /// Exit codes: 0 an answer that passes its physics checks; 3 an answer that
+    /// fails one (status converged_with_warnings / completed_with_warnings, the
+    /// failed checks printed); 1 no answer (or, with --strict, a failed check);
+    /// 2 bad input or an I/O error.
     Run {
         /// Scenario file (TOML, see docs/scenario.md).
         scenario: PathBuf,
@@ -59,6 +66,10 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
+        /// Treat a failed physics check as a failed run: exit 1 instead of 3
+        /// (the files are written as without it; docs/checks.md).
+        #[arg(long)]
+        strict: bool,
     },
     /// Show a model: a preset name or a scenario file.
     Model {
@@ -165,6 +176,18 @@ fn load_human(spec: &str) -> Result<Human, sitstand_core::Error> {
     }
 }
 
+/// The exit code of a run: 0 an answer, 3 an answer with failed physics checks
+/// (1 with `--strict`), 1 no answer.
+fn exit_code(status: pipelines::Status, strict: bool) -> ExitCode {
+    if status.has_warnings() {
+        ExitCode::from(if strict { 1 } else { 3 })
+    } else if status.is_success() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli.command) {
@@ -182,6 +205,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             scenario,
             out,
             quiet,
+            strict,
         } => {
             let sc = Scenario::load(&scenario)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
@@ -226,11 +250,20 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                 }
                 eprintln!("wrote {}", dir.display());
             }
-            Ok(if s.status.is_success() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            })
+            // the failed checks are printed even with --quiet: they are why the
+            // exit code is not 0
+            let failed = pipelines::checks::failed_lines(&s.checks);
+            if !failed.is_empty() {
+                eprintln!(
+                    "{} of {} physics checks failed:",
+                    failed.len(),
+                    s.checks.len()
+                );
+                for line in &failed {
+                    eprintln!("  {line}");
+                }
+            }
+            Ok(exit_code(s.status, strict))
         }
         Command::Model { spec, json } => {
             let h = load_human(&spec)?;

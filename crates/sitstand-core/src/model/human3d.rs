@@ -31,6 +31,51 @@ pub struct FiveSegment3d {
     pub coordinates: Vec<String>,
 }
 
+/// The eleven coordinates in chain order, as seed 001 numbers them.
+pub const COORDINATES: [&str; 11] = [
+    "r_ankle_flexion",
+    "r_ankle_adduction",
+    "r_ankle_rotation",
+    "r_knee",
+    "r_hip_flexion",
+    "r_hip_adduction",
+    "r_hip_rotation",
+    "l_hip_rotation",
+    "l_hip_adduction",
+    "l_hip_flexion",
+    "l_knee",
+];
+
+/// The base of support of one foot, about its ankle, in the ground plane: the
+/// feet are not bodies of the chain (their mass is left out), but each ankle
+/// stands on one, and its centre of pressure must lie on it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Foot3d {
+    /// Height of the ankle above the sole (m).
+    pub ankle_height: f64,
+    /// Heel (x > 0, behind the ankle: the person faces −x) and toe tip (x < 0).
+    pub heel_x: f64,
+    pub toe_x: f64,
+    /// Half the foot's breadth (m), about the ankle in z.
+    pub half_width: f64,
+}
+
+/// The feet of a subject: de Leva's foot length and ankle height for the sex,
+/// the heel [`HEEL_FRACTION`](super::human::HEEL_FRACTION) of the length behind
+/// the ankle as in the planar models, and a breadth of 0.055 × stature
+/// (Drillis & Contini 1966; de Leva gives none).
+pub fn feet(mass: f64, height: f64, sex: Sex) -> Foot3d {
+    let a = Anthropometry::new(mass, height, sex);
+    let l = a.segment("foot").length;
+    let back = super::human::HEEL_FRACTION;
+    Foot3d {
+        ankle_height: a.ankle_height(),
+        heel_x: back * l,
+        toe_x: -(1.0 - back) * l,
+        half_width: 0.5 * 0.055 * height,
+    }
+}
+
 const I3: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 const FLIP_X: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]];
 
@@ -175,21 +220,7 @@ pub fn five_segment(mass: f64, height: f64, sex: Sex) -> Result<FiveSegment3d> {
         com: [0.0, shank.com, 0.0],
         inertia: inertia(&shank),
     });
-    let coordinates = [
-        "r_ankle_flexion",
-        "r_ankle_adduction",
-        "r_ankle_rotation",
-        "r_knee",
-        "r_hip_flexion",
-        "r_hip_adduction",
-        "r_hip_rotation",
-        "l_hip_rotation",
-        "l_hip_adduction",
-        "l_hip_flexion",
-        "l_knee",
-    ]
-    .map(String::from)
-    .to_vec();
+    let coordinates = COORDINATES.map(String::from).to_vec();
     let left_shank = b.len() - 1;
     // the feet are not modelled: the chain carries the rest of the body
     let model = Model3::new(b, [0.0, -crate::model::GRAVITY, 0.0])?;

@@ -56,8 +56,12 @@ pub fn apply(summary: &mut Summary, checks: Vec<Check>) {
         .filter(|c| !c.passed)
         .map(|c| {
             format!(
-                "{}: {:.4} {} against a limit of {:.4} {}",
-                c.name, c.value, c.unit, c.limit, c.unit
+                "{}: {} {} against a limit of {} {}",
+                c.name,
+                fmt_number(c.value),
+                c.unit,
+                fmt_number(c.limit),
+                c.unit
             )
         })
         .collect();
@@ -77,5 +81,118 @@ pub fn apply(summary: &mut Summary, checks: Vec<Check>) {
             Some(m) => format!("{m}; {note}"),
             None => note,
         });
+    }
+}
+
+/// How far (m) a point may lie outside the base of support before the check
+/// fails: the foot's outline comes from de Leva's length ratios and a heel placed
+/// at a round 25 % of the foot behind the ankle, so a centimetre is within what
+/// the model knows of the foot.
+pub const SUPPORT_TOLERANCE: f64 = 0.01;
+
+/// How far (rad) a joint may pass its range before the check fails: half a
+/// degree, below what a goniometer resolves.
+pub const RANGE_TOLERANCE: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// The distance (m, ≥ 0) by which the interval `[lo, hi]` a point swept leaves
+/// the support `[front, back]`; 0 when it stays inside, infinite for an empty or
+/// non-finite sweep (no point to judge: never a pass).
+pub fn excursion(lo: f64, hi: f64, front: f64, back: f64) -> f64 {
+    if !(lo.is_finite() && hi.is_finite()) || lo > hi {
+        return f64::INFINITY;
+    }
+    (front - lo).max(hi - back).max(0.0)
+}
+
+/// `name` for a point that must stay inside the base of support, with the
+/// tolerance [`SUPPORT_TOLERANCE`].
+pub fn inside_support(name: &str, what: &str, lo: f64, hi: f64, front: f64, back: f64) -> Check {
+    Check::at_most(
+        name,
+        what,
+        excursion(lo, hi, front, back),
+        SUPPORT_TOLERANCE,
+        "m",
+    )
+}
+
+/// One check per joint with a finite limit: the peak |τ| against it (N·m).
+/// `peaks` and `limits` are in joint order; a joint without a limit (infinite)
+/// has no check.
+pub fn torques_within(names: &[&str], peaks: &[f64], limits: &[f64]) -> Vec<Check> {
+    names
+        .iter()
+        .zip(peaks.iter().zip(limits))
+        .filter(|(_, (_, l))| l.is_finite())
+        .map(|(j, (p, l))| {
+            Check::at_most(
+                &format!("torque_{j}"),
+                &format!("peak |torque| at the {j} within the subject's limit"),
+                *p,
+                *l,
+                "N·m",
+            )
+        })
+        .collect()
+}
+
+/// One check per joint with a range: by how much (rad, ≥ 0) the swept interval
+/// `[lo, hi]` leaves `[q_min, q_max]`, held to [`RANGE_TOLERANCE`].
+pub fn ranges_within(
+    names: &[&str],
+    swept: &[[f64; 2]],
+    ranges: &[Option<(f64, f64)>],
+) -> Vec<Check> {
+    names
+        .iter()
+        .zip(swept.iter().zip(ranges))
+        .filter_map(|(j, (s, r))| {
+            let (q_min, q_max) = (*r)?;
+            let out = excursion(s[0], s[1], q_min, q_max);
+            Some(Check::at_most(
+                &format!("range_{j}"),
+                &format!(
+                    "the {j} stays in its range [{:.0}°, {:.0}°]",
+                    q_min.to_degrees(),
+                    q_max.to_degrees()
+                ),
+                out,
+                RANGE_TOLERANCE,
+                "rad",
+            ))
+        })
+        .collect()
+}
+
+/// The failed checks, one line each (`name: value unit against a limit of …`).
+pub fn failed_lines(checks: &[Check]) -> Vec<String> {
+    checks
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| {
+            format!(
+                "{}: {} {} against a limit of {} {} ({})",
+                c.name,
+                fmt_number(c.value),
+                c.unit,
+                fmt_number(c.limit),
+                c.unit,
+                c.what
+            )
+        })
+        .collect()
+}
+
+/// A number as the verdict prints it: four significant decimals, scientific
+/// outside [1e-3, 1e5).
+pub fn fmt_number(x: f64) -> String {
+    if x.is_finite() && x.fract() == 0.0 && x.abs() < 1e9 {
+        format!("{x:.0}")
+    } else if x != 0.0 && x.is_finite() && (x.abs() < 1e-3 || x.abs() >= 1e5) {
+        format!("{x:.4e}")
+    } else if x.is_finite() {
+        format!("{x:.4}")
+    } else {
+        format!("{x}")
     }
 }

@@ -7,13 +7,15 @@
 //! at every RK4 stage (a continuous-time controller); with `control_dt` it is sampled
 //! and its input held (a digital controller).
 
+use super::checks::{self, Check};
 use super::{Progress, RunResult, Status, Summary};
 use crate::control::feedback_linearization::{TrackingController, TrackingSettings};
 use crate::dynamics::three_link::{ThreeLink, Trig};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{LcCenter, MonteCarloSpec, OrthosisSpec, Scenario};
-use crate::model::presets::{NARVAEZ_2017_UNCERTAINTY, ThreeLinkParams};
+use crate::model::human::Human;
+use crate::model::presets::{self, NARVAEZ_2017, NARVAEZ_2017_UNCERTAINTY, ThreeLinkParams};
 use crate::planning::com_space::{ComReference, ComSpaceMap, JointState};
 use crate::sampling::latin_hypercube;
 use crate::solvers::qp::QpStatus;
@@ -341,9 +343,30 @@ pub fn closed_loop(
     }
 }
 
-/// The parameters of Monte Carlo run `k`: the 12 parameters from row `k` of the
-/// Latin hypercube, `p = p̄ + (2u − 1) w`, with l_ci centred as the spec says.
-pub fn sample_parameters(nominal: &ThreeLinkParams, mc: &MonteCarloSpec) -> Vec<ThreeLinkParams> {
+/// Whether the subject is one of seed 002's presets, unchanged: Table 1's
+/// absolute half-widths and its l_i/2 centring were written for that body.
+pub fn is_seed002_preset(human: &Human) -> bool {
+    human.model.name.starts_with("narvaez2017")
+        && presets::by_name(&human.model.name).is_ok_and(|p| p == *human)
+}
+
+/// The half-widths and the l_c centring a Monte Carlo study uses: the given
+/// ones; else, for seed 002's presets, Table 1's absolute ± values about l_i/2;
+/// for any other subject Table 1's values as fractions of seed 002's nominal
+/// (±0.1 kg of 9.68 kg is ±1.0 % of the shank's mass), applied to the subject's
+/// own parameters, about the subject's own centres of mass. Table 1's ±0.1 kg m²
+/// on a small subject's shank (0.06 kg m² for 60 kg, 1.60 m) would sample
+/// negative inertias, and l_i/2 puts a de Leva trunk's CoM 8 cm off its own.
+pub fn sampling_rule(
+    nominal: &ThreeLinkParams,
+    mc: &MonteCarloSpec,
+    preset: bool,
+) -> (ThreeLinkParams, LcCenter) {
+    let centre = mc.lc_center.unwrap_or(if preset {
+        LcCenter::SampledHalfLength
+    } else {
+        LcCenter::Nominal
+    });
     let w = match &mc.half_widths {
         Some(h) => ThreeLinkParams {
             m: [h.m[0], h.m[1], h.m[2]],
@@ -351,8 +374,32 @@ pub fn sample_parameters(nominal: &ThreeLinkParams, mc: &MonteCarloSpec) -> Vec<
             l: [h.l[0], h.l[1], h.l[2]],
             lc: [h.lc[0], h.lc[1], h.lc[2]],
         },
-        None => NARVAEZ_2017_UNCERTAINTY,
+        None if preset => NARVAEZ_2017_UNCERTAINTY,
+        None => {
+            let (u, s) = (NARVAEZ_2017_UNCERTAINTY, NARVAEZ_2017);
+            let rel = |w: [f64; 3], base: [f64; 3], own: [f64; 3]| {
+                std::array::from_fn(|k| w[k] / base[k] * own[k])
+            };
+            ThreeLinkParams {
+                m: rel(u.m, s.m, nominal.m),
+                i: rel(u.i, s.i, nominal.i),
+                l: rel(u.l, s.l, nominal.l),
+                lc: rel(u.lc, s.lc, nominal.lc),
+            }
+        }
     };
+    (w, centre)
+}
+
+/// The parameters of Monte Carlo run `k`: the 12 parameters from row `k` of the
+/// Latin hypercube, `p = p̄ + (2u − 1) w`, with the half-widths `w` and the l_ci
+/// centring of [`sampling_rule`].
+pub fn sample_parameters(
+    nominal: &ThreeLinkParams,
+    mc: &MonteCarloSpec,
+    preset: bool,
+) -> Vec<ThreeLinkParams> {
+    let (w, lc_center) = sampling_rule(nominal, mc, preset);
     latin_hypercube(mc.runs, 12, mc.seed)
         .into_iter()
         .map(|u| {
@@ -362,7 +409,7 @@ pub fn sample_parameters(nominal: &ThreeLinkParams, mc: &MonteCarloSpec) -> Vec<
                 p.m[i] = nominal.m[i] + s(i) * w.m[i];
                 p.i[i] = nominal.i[i] + s(3 + i) * w.i[i];
                 p.l[i] = nominal.l[i] + s(6 + i) * w.l[i];
-                let centre = match mc.lc_center {
+                let centre = match lc_center {
                     LcCenter::SampledHalfLength => p.l[i] / 2.0,
                     LcCenter::Nominal => nominal.lc[i],
                 };
@@ -542,7 +589,8 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         && let Some(mc) = &spec.monte_carlo
     {
         let t1 = Instant::now();
-        let (mut ens, table) = monte_carlo(&nominal, mc, &ctrl, &plan, &cfg, progress);
+        let preset = is_seed002_preset(&scenario.human);
+        let (mut ens, table) = monte_carlo(&nominal, mc, preset, &ctrl, &plan, &cfg, progress);
         // the report's verdict says how far "near the final pose" is
         ens.insert("final_tolerance".into(), json!(cfg.final_tolerance));
         timing.insert("ensemble_seconds".into(), json!(t1.elapsed().as_secs_f64()));
@@ -550,6 +598,10 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         extra.push(("ensemble.csv".to_string(), table));
     }
     let iterations = rec.metrics.qp_solves;
+    let mut found = nominal_checks(&rec, &cfg, scenario);
+    if let Some(Value::Object(ens)) = metrics.get("ensemble") {
+        found.extend(ensemble_checks(ens));
+    }
     let mut s = summary(
         status,
         message,
@@ -558,6 +610,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         start.elapsed().as_secs_f64(),
     );
     s.timing = timing;
+    checks::apply(&mut s, found);
     Ok(RunResult {
         summary: s,
         trajectory: Some(traj),
@@ -570,12 +623,14 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
 pub fn monte_carlo(
     nominal: &ThreeLinkParams,
     mc: &MonteCarloSpec,
+    preset: bool,
     ctrl: &TrackingController,
     plan: &Plan,
     cfg: &LoopConfig,
     progress: &dyn Progress,
 ) -> (Map<String, Value>, Table) {
-    let params = sample_parameters(nominal, mc);
+    let params = sample_parameters(nominal, mc, preset);
+    let (widths, lc_center) = sampling_rule(nominal, mc, preset);
     progress.start(params.len() as u64, "Monte Carlo runs");
     let records: Vec<RunRecord> = params
         .par_iter()
@@ -606,10 +661,15 @@ pub fn monte_carlo(
     o.insert("seed".into(), json!(mc.seed));
     o.insert(
         "lc_center".into(),
-        json!(match mc.lc_center {
+        json!(match lc_center {
             LcCenter::SampledHalfLength => "sampled_half_length",
             LcCenter::Nominal => "nominal",
         }),
+    );
+    o.insert(
+        "half_widths".into(),
+        json!({"m": widths.m, "i": widths.i, "l": widths.l, "lc": widths.lc,
+            "rule": if mc.half_widths.is_some() { "given" } else if preset { "seed002_absolute" } else { "relative_to_subject" }}),
     );
     let completed: Vec<&RunRecord> = records
         .iter()
@@ -656,6 +716,86 @@ pub fn monte_carlo(
     }
     let every = cfg.record_every.unwrap_or(1);
     (o, ensemble_table(&records, every as f64 * plan.dt))
+}
+
+/// The nominal run's checks: no knee hyperextension, the final pose reached, the
+/// centre of mass ending over the foot.
+fn nominal_checks(rec: &RunRecord, cfg: &LoopConfig, scenario: &Scenario) -> Vec<Check> {
+    let m = &rec.metrics;
+    let done = rec.outcome == Outcome::Completed;
+    let (front, back) = scenario.human.foot.support();
+    let end_x = if done { m.final_com_x } else { f64::NAN };
+    vec![
+        Check::at_most(
+            "nominal_knee_hyperextension",
+            "the nominal run's largest knee angle θ₂ (positive is hyperextension)",
+            m.max_theta2,
+            0.0,
+            "rad",
+        ),
+        Check::at_most(
+            "nominal_final_pose",
+            "the nominal run ends near the final pose (largest joint error)",
+            if done { m.final_angle_error } else { f64::NAN },
+            cfg.final_tolerance,
+            "rad",
+        ),
+        checks::inside_support(
+            "nominal_com_over_foot",
+            "the nominal run's centre of mass ends over the foot (no sit-back, no step)",
+            end_x,
+            end_x,
+            front,
+            back,
+        ),
+    ]
+}
+
+/// The ensemble's criteria as counts of runs, each held to zero: every run of a
+/// robust design must end near the final pose, without hyperextension, without
+/// sitting back or stepping, with a feasible allocation and finite numbers.
+fn ensemble_checks(ens: &Map<String, Value>) -> Vec<Check> {
+    let f = &ens["failures"];
+    let runs = ens["runs"].as_u64().unwrap_or(0);
+    let criteria: [(&str, &str, &str); 6] = [
+        (
+            "not_near_final",
+            "ensemble_missing_final_pose",
+            "runs ending farther than the final tolerance from the final pose",
+        ),
+        (
+            "hyperextension",
+            "ensemble_knee_hyperextension",
+            "runs hyperextending the knee (θ₂ > 0)",
+        ),
+        (
+            "numerical_failure",
+            "ensemble_numerical_failures",
+            "runs failing numerically (non-finite state, singular mass matrix)",
+        ),
+        (
+            "qp_infeasible",
+            "ensemble_allocation_infeasible",
+            "runs meeting an infeasible allocation QP",
+        ),
+        (
+            "sit_back",
+            "ensemble_sit_back",
+            "runs whose CoM ends behind the heel",
+        ),
+        (
+            "step",
+            "ensemble_step",
+            "runs whose CoM ends ahead of the toes",
+        ),
+    ];
+    criteria
+        .iter()
+        .map(|(key, name, what)| {
+            let n = f[*key].as_u64().map_or(f64::NAN, |n| n as f64);
+            Check::at_most(name, &format!("{what}, of {runs}"), n, 0.0, "runs")
+        })
+        .collect()
 }
 
 fn arr4(v: &[f64]) -> [f64; 4] {

@@ -1,6 +1,7 @@
 //! Forward simulation under a joint torque law: the smallest real job of `sitstand run`.
 //! RK4 at the scenario's step, the torque law evaluated at every stage.
 
+use super::checks::{self, Check};
 use super::{RunResult, Status, Summary};
 use crate::dynamics::{self, Data};
 use crate::error::{Error, Result};
@@ -32,6 +33,16 @@ pub fn torque_law(
     }
 }
 
+/// Clamp every torque to `±limits[j]` (a muscle, or a motor, gives no more than
+/// its strength whatever the law asks); returns which joints were clamped.
+pub fn saturate(tau: &mut [f64], limits: Option<&[f64]>, clamped: &mut [bool]) {
+    let Some(l) = limits else { return };
+    for j in 0..tau.len() {
+        clamped[j] = tau[j].abs() > l[j];
+        tau[j] = tau[j].clamp(-l[j], l[j]);
+    }
+}
+
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
         .simulate()
@@ -59,6 +70,9 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
     let mut tau = vec![0.0; n];
     let mut tau_stage = vec![0.0; n];
     let mut tally = Tally::new(n);
+    let limits = spec.torque_limits.as_deref();
+    let mut clamped = vec![false; n];
+    let mut clamped_stage = vec![false; n];
     let start = Instant::now();
     let mut failure: Option<String> = None;
     let mut done = 0;
@@ -67,6 +81,7 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
         // record (and accumulate metrics at) the current state
         let (q, v) = x.split_at(n);
         torque_law(model, &mut data, &spec.controller, q, v, &mut tau);
+        saturate(&mut tau, limits, &mut clamped);
         let qdd = match dynamics::forward_dynamics(model, &mut data, q, v, &tau, &[]) {
             Ok(a) => a.to_vec(),
             Err(e) => {
@@ -81,9 +96,7 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
         if k < steps {
             tally.effort += spec.dt * tau.iter().map(|t| t * t).sum::<f64>();
         }
-        for j in 0..n {
-            tally.peak_tau[j] = tally.peak_tau[j].max(tau[j].abs());
-        }
+        tally.record(q, &tau, &clamped);
         // ground reaction from inverse dynamics at the realised accelerations
         dynamics::rnea(model, &mut data, q, v, &qdd);
         let grf = dynamics::ground_reaction(model, &data);
@@ -125,6 +138,7 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
         let res = rk.step(t, spec.dt, &mut x, |_, s, ds| {
             let (q, v) = s.split_at(n);
             torque_law(model, &mut data, law, q, v, &mut tau_stage);
+            saturate(&mut tau_stage, limits, &mut clamped_stage);
             let qdd = dynamics::forward_dynamics(model, &mut data, q, v, &tau_stage, &[])?;
             ds[..n].copy_from_slice(v);
             ds[n..].copy_from_slice(qdd);
@@ -143,22 +157,82 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
     };
     let (q, _) = x.split_at(n);
     let metrics = metrics(spec, scenario, q, done, &tally);
+    let mut summary = Summary {
+        scenario: scenario.name.clone(),
+        method: "simulate".into(),
+        status,
+        objective: Some(tally.effort),
+        iterations: done,
+        solve_seconds: seconds,
+        message,
+        metrics,
+        timing: serde_json::Map::new(),
+        checks: vec![],
+    };
+    checks::apply(&mut summary, physics_checks(spec, scenario, q, &tally));
     Ok(RunResult {
-        summary: Summary {
-            scenario: scenario.name.clone(),
-            method: "simulate".into(),
-            status,
-            objective: Some(tally.effort),
-            iterations: done,
-            solve_seconds: seconds,
-            message,
-            metrics,
-            timing: serde_json::Map::new(),
-            checks: vec![],
-        },
+        summary,
         trajectory: Some(table),
         extra: vec![],
     })
+}
+
+/// The run's physics checks: the ZMP inside the foot (with a positive vertical
+/// ground reaction, without which it is undefined), every torque within the
+/// subject's limits, every joint in its anatomical range (where one is known)
+/// and, for a PD law, the target pose reached.
+fn physics_checks(
+    spec: &SimulateSpec,
+    scenario: &Scenario,
+    q: &[f64],
+    tally: &Tally,
+) -> Vec<Check> {
+    let names = scenario.human.model.joint_names();
+    let (front, back) = scenario.human.foot.support();
+    let mut out = vec![
+        checks::inside_support(
+            "zmp_inside_support",
+            "the zero-moment point stays on the foot (heel to toe)",
+            tally.zmp_lo,
+            tally.zmp_hi,
+            front,
+            back,
+        ),
+        Check::at_most(
+            "ground_reaction_pushes",
+            "steps at which the floor would have to pull (vertical reaction ≤ 0, ZMP undefined)",
+            tally.zmp_undefined as f64,
+            0.0,
+            "steps",
+        ),
+    ];
+    if let Some(l) = &spec.torque_limits {
+        out.extend(checks::torques_within(&names, &tally.peak_tau, l));
+    }
+    let ranges: Vec<Option<(f64, f64)>> = names
+        .iter()
+        .map(|j| super::ddp::joint_range(j, false))
+        .collect();
+    out.extend(checks::ranges_within(&names, &tally.q_range, &ranges));
+    if let ControllerSpec::GravityPd { target, .. } = &spec.controller {
+        let err = q
+            .iter()
+            .zip(target)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        out.push(Check::at_most(
+            "target_pose_reached",
+            "the final pose within the tolerance of the target (the subject stands up)",
+            if q.iter().all(|x| x.is_finite()) {
+                err
+            } else {
+                f64::NAN
+            },
+            spec.final_tolerance,
+            "rad",
+        ));
+    }
+    out
 }
 
 /// The trajectory table's columns: time, per joint `q`, `qd`, `qdd`, `tau`, then
@@ -186,6 +260,10 @@ struct Tally {
     zmp_hi: f64,
     /// Steps at which the ZMP is undefined.
     zmp_undefined: usize,
+    /// `[min, max]` of every joint angle over the steps (rad).
+    q_range: Vec<[f64; 2]>,
+    /// Steps at which each joint's torque was clamped to its limit.
+    saturated: Vec<usize>,
 }
 
 impl Tally {
@@ -196,6 +274,17 @@ impl Tally {
             zmp_lo: f64::INFINITY,
             zmp_hi: f64::NEG_INFINITY,
             zmp_undefined: 0,
+            q_range: vec![[f64::INFINITY, f64::NEG_INFINITY]; n],
+            saturated: vec![0; n],
+        }
+    }
+
+    fn record(&mut self, q: &[f64], tau: &[f64], clamped: &[bool]) {
+        for j in 0..q.len() {
+            self.peak_tau[j] = self.peak_tau[j].max(tau[j].abs());
+            self.q_range[j][0] = self.q_range[j][0].min(q[j]);
+            self.q_range[j][1] = self.q_range[j][1].max(q[j]);
+            self.saturated[j] += clamped[j] as usize;
         }
     }
 }
@@ -231,6 +320,26 @@ fn metrics(
         .map(|(j, t)| (j.to_string(), json!(t)))
         .collect();
     metrics.insert("peak_abs_tau_Nm".into(), json!(peak));
+    if let Some(l) = &spec.torque_limits {
+        let sat: serde_json::Map<_, _> = names
+            .iter()
+            .zip(&tally.saturated)
+            .map(|(j, k)| (j.to_string(), json!(k)))
+            .collect();
+        // inf is no JSON number: a joint without a limit is written as null
+        let lim: serde_json::Map<_, _> = names
+            .iter()
+            .zip(l)
+            .map(|(j, x)| {
+                (
+                    j.to_string(),
+                    if x.is_finite() { json!(x) } else { json!(null) },
+                )
+            })
+            .collect();
+        metrics.insert("torque_limits_Nm".into(), json!(lim));
+        metrics.insert("saturated_steps".into(), json!(sat));
+    }
     let (zmp_lo, zmp_hi) = (tally.zmp_lo, tally.zmp_hi);
     if zmp_lo.is_finite() {
         let (front, back) = scenario.human.foot.support();

@@ -3,13 +3,14 @@
 //! orientation, joint angles and torques, both ankle wrenches and each leg's share
 //! of the weight.
 
+use super::checks::{self, Check};
 use super::{RunResult, Status, Summary};
 use crate::dynamics::spatial3d;
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{ClosureKind, Scenario, Standing3dSpec};
 use crate::model::anthropometry::Sex;
-use crate::model::human3d::{FiveSegment3d, five_segment};
+use crate::model::human3d::{FiveSegment3d, Foot3d, feet, five_segment};
 use crate::papers::kuzelicki2005::table2;
 use crate::problems::standing3d::{
     Closure, LeftAnkle, Standing3dProblem, Weights3d, amputee, default_bounds, default_poses,
@@ -168,6 +169,7 @@ fn problem(
         left_ankle_world: target,
         q_min: lo,
         q_max: hi,
+        tau_max: spec.torque_limit_array(),
     })
 }
 
@@ -328,7 +330,7 @@ fn metrics(
     let mut m = Map::new();
     m.insert(
         "subject".into(),
-        json!({"mass_kg": spec.mass, "height_m": spec.height}),
+        json!({"mass_kg": spec.mass, "height_m": spec.height, "sex": spec.sex.unwrap_or(Sex::Male)}),
     );
     m.insert("kkt_residual".into(), json!(s.kkt_residual));
     m.insert("constraint_violation".into(), json!(s.constraint_violation));
@@ -381,7 +383,9 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec: &Standing3dSpec = scenario.standing3d().ok_or_else(|| {
         Error::input(scenario.path.display().to_string(), "no [standing3d] table")
     })?;
-    let chain = five_segment(spec.mass, spec.height, Sex::Male)?;
+    // the sex is filled in from [subject] at load; male (seed 001's) otherwise
+    let sex = spec.sex.unwrap_or(Sex::Male);
+    let chain = five_segment(spec.mass, spec.height, sex)?;
     // the weight carried at the ankles (the feet are not modelled)
     let weight = chain.model.total_mass() * chain.model.gravity[1].abs();
     let row = table2(spec.weights.name()).ok_or_else(|| {
@@ -437,21 +441,133 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     .solve(&p.initial_guess());
     let (status, message) = crate::pipelines::sqp_outcome(&s.status);
     let (table, extremes) = sample(&p, &s.x, spec.duration, scenario.output.sample_dt, weight);
-    let m = metrics(spec, &s, &extremes, projection, &table, &load);
+    let mut m = metrics(spec, &s, &extremes, projection, &table, &load);
+    let foot = feet(spec.mass, spec.height, sex);
+    let (found, cop) = physics_checks(&p, &table, &foot);
+    m.insert("centre_of_pressure".into(), cop);
+    let mut summary = Summary {
+        scenario: scenario.name.clone(),
+        method: "standing3d".into(),
+        status,
+        objective: Some(s.objective),
+        iterations: s.iterations,
+        solve_seconds: s.seconds,
+        message,
+        metrics: m,
+        timing: Map::new(),
+        checks: vec![],
+    };
+    checks::apply(&mut summary, found);
     Ok(RunResult {
-        summary: Summary {
-            scenario: scenario.name.clone(),
-            method: "standing3d".into(),
-            status,
-            objective: Some(s.objective),
-            iterations: s.iterations,
-            solve_seconds: s.seconds,
-            message,
-            metrics: m,
-            timing: Map::new(),
-            checks: vec![],
-        },
+        summary,
         trajectory: Some(table),
         extra: vec![],
     })
+}
+
+/// The centre of pressure of a foot, `(x, z)` about its ankle, from the ground's
+/// wrench on it (force `f`, moment `m` about the ankle) with the sole `h` below
+/// the ankle: the force acts at `p = (x, −h, z)` with only a free moment about
+/// the vertical, so `m_z = x f_y + h f_x` and `m_x = −h f_z − z f_y`. `None` when
+/// the foot carries no weight (`f_y ≤ 0`: no centre of pressure).
+pub fn centre_of_pressure(f: [f64; 3], m: [f64; 3], h: f64) -> Option<[f64; 2]> {
+    (f[1] > 0.0).then(|| [(m[2] - h * f[0]) / f[1], (-h * f[2] - m[0]) / f[1]])
+}
+
+/// The physics checks of the sampled motion, and the centre-of-pressure figures
+/// of the metrics. The chain has no seat: the ankles carry the whole weight from
+/// t = 0, so seat-off is the first sample and every sample is "at seat-off or
+/// after". Each foot's centre of pressure must stay on its foot (heel to toe,
+/// and within its breadth) and its vertical force must push; each limited torque
+/// stay within its limit; each coordinate within its bounds.
+fn physics_checks(p: &Standing3dProblem, table: &Table, foot: &Foot3d) -> (Vec<Check>, Value) {
+    let col = |n: &str| table.columns.iter().position(|c| c == n);
+    let mut out = vec![];
+    let mut cop = Map::new();
+    for side in ["right", "left"] {
+        let ix = |k: &str| col(&format!("{side}_{k}"));
+        let idx: Vec<Option<usize>> = ["fx", "fy", "fz", "mx", "my", "mz"]
+            .iter()
+            .map(|k| ix(k))
+            .collect();
+        let (mut worst, mut min_fy, mut at_start) = (0.0f64, f64::INFINITY, None);
+        let mut swept = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
+        for (r, row) in table.rows.iter().enumerate() {
+            let v = |i: usize| idx[i].map_or(f64::NAN, |c| row[c]);
+            let (f, m) = ([v(0), v(1), v(2)], [v(3), v(4), v(5)]);
+            min_fy = min_fy.min(f[1]);
+            let c = centre_of_pressure(f, m, foot.ankle_height);
+            let out_by = c.map_or(f64::INFINITY, |c| {
+                let x = checks::excursion(c[0], c[0], foot.toe_x, foot.heel_x);
+                let z = checks::excursion(c[1], c[1], -foot.half_width, foot.half_width);
+                x.max(z)
+            });
+            // a NaN row (failed sample) is never inside
+            worst = if out_by.is_nan() {
+                f64::INFINITY
+            } else {
+                worst.max(out_by)
+            };
+            if let Some(c) = c {
+                for k in 0..2 {
+                    swept[k] = [swept[k][0].min(c[k]), swept[k][1].max(c[k])];
+                }
+            }
+            if r == 0 {
+                at_start = c;
+            }
+        }
+        cop.insert(
+            side.into(),
+            json!({"x_range_m": swept[0], "z_range_m": swept[1], "at_seat_off_m": at_start,
+                "largest_distance_outside_foot_m": if worst.is_finite() { json!(worst) } else { json!(null) }}),
+        );
+        out.push(Check::at_most(
+            &format!("cop_{side}_inside_foot"),
+            &format!(
+                "the {side} foot's centre of pressure stays on the foot, from seat-off (t = 0) on"
+            ),
+            worst,
+            checks::SUPPORT_TOLERANCE,
+            "m",
+        ));
+        out.push(Check::at_least(
+            &format!("{side}_foot_pushes"),
+            &format!("the least vertical force under the {side} foot (the floor cannot pull)"),
+            min_fy,
+            0.0,
+            "N",
+        ));
+    }
+    cop.insert(
+        "foot".into(),
+        json!({"ankle_height_m": foot.ankle_height, "heel_x_m": foot.heel_x, "toe_x_m": foot.toe_x, "half_width_m": foot.half_width}),
+    );
+    let names: Vec<&str> = p.chain.coordinates.iter().map(String::as_str).collect();
+    let extreme = |pre: &str, abs: bool| -> Vec<[f64; 2]> {
+        names
+            .iter()
+            .map(|n| {
+                let c = col(&format!("{pre}_{n}"));
+                table
+                    .rows
+                    .iter()
+                    .fold([f64::INFINITY, f64::NEG_INFINITY], |a, r| {
+                        let x = c.map_or(f64::NAN, |c| if abs { r[c].abs() } else { r[c] });
+                        if x.is_nan() {
+                            [f64::NAN; 2]
+                        } else {
+                            [a[0].min(x), a[1].max(x)]
+                        }
+                    })
+            })
+            .collect()
+    };
+    if let Some(l) = p.tau_max {
+        let peaks: Vec<f64> = extreme("tau", true).iter().map(|e| e[1]).collect();
+        out.extend(checks::torques_within(&names, &peaks, &l));
+    }
+    let ranges: Vec<Option<(f64, f64)>> = (0..11).map(|j| Some((p.q_min[j], p.q_max[j]))).collect();
+    out.extend(checks::ranges_within(&names, &extreme("q", false), &ranges));
+    (out, Value::Object(cop))
 }

@@ -203,9 +203,41 @@ pub struct Standing3dProblem {
     pub left_ankle_world: [f64; 3],
     pub q_min: [f64; 11],
     pub q_max: [f64; 11],
+    /// `|τ_j| ≤ tau_max[j]` (N·m) on the grid, for the finite entries: a subject's
+    /// strength as bounds, not as a cost; `None` for no limit.
+    pub tau_max: Option<[f64; 11]>,
 }
 
 impl Standing3dProblem {
+    /// The coordinates with a finite torque limit.
+    pub fn limited(&self) -> Vec<usize> {
+        self.tau_max
+            .map_or(vec![], |l| (0..11).filter(|&j| l[j].is_finite()).collect())
+    }
+    /// The closure's inequality rows (exact closure: the dependent coordinates'
+    /// bounds on the grid); the torque limits follow them.
+    fn n_ineq_closure(&self) -> usize {
+        match self.closure {
+            Closure::Collocation => 0,
+            Closure::Exact => 6 * self.grid.len(),
+        }
+    }
+    /// `τ_j / τ_max,j − 1 ≤ 0` and `−τ_j / τ_max,j − 1 ≤ 0` at every grid point:
+    /// dimensionless rows, so that a 40 N·m knee and a 300 N·m hip weigh alike.
+    fn torque_rows<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], ci: &mut [T]) {
+        let (Some(l), limited) = (self.tau_max, self.limited()) else {
+            return;
+        };
+        let mut r = 0;
+        for &t in &self.grid {
+            let tau = self.dynamics_at(d, x, t).tau;
+            for &j in &limited {
+                ci[r] = tau[j] / T::c(l[j]) - T::c(1.0);
+                ci[r + 1] = -tau[j] / T::c(l[j]) - T::c(1.0);
+                r += 2;
+            }
+        }
+    }
     fn free(&self) -> usize {
         self.spline.n_ctrl - 4
     }
@@ -506,11 +538,7 @@ impl NlpProblem for Standing3dProblem {
         }
     }
     fn n_ineq(&self) -> usize {
-        match self.closure {
-            Closure::Collocation => 0,
-            // the dependent coordinates' bounds, on the grid
-            Closure::Exact => 6 * self.grid.len(),
-        }
+        self.n_ineq_closure() + 2 * self.limited().len() * self.grid.len()
     }
     /// The joint bounds on the control points: a B-spline lies in the convex hull
     /// of its control points, so q(t) keeps them at every t, not only on the grid.
@@ -530,6 +558,8 @@ impl NlpProblem for Standing3dProblem {
         r.iter().fold(T::c(0.0), |a, v| a + *v * *v)
     }
     fn constraints<T: Scalar>(&self, d: &mut Data3<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
+        let (ci, ci_tau) = ci.split_at_mut(self.n_ineq_closure());
+        self.torque_rows(d, x, ci_tau);
         if self.closure == Closure::Exact {
             for (k, &t) in self.grid.iter().enumerate() {
                 let ([q, ..], _) = self.state(x, t);

@@ -393,7 +393,8 @@ fn method(cx: &Ctx, raw: &RawScenario, human: &Human) -> Result<Method> {
             Method::Device(s)
         }
         MethodName::Standing3d => {
-            let s = needs(cx, &raw.standing3d, "standing3d", "a")?;
+            let mut s = needs(cx, &raw.standing3d, "standing3d", "a")?;
+            standing3d::agree_with_subject(cx, &mut s, &raw.subject)?;
             standing3d::check(cx, &s)?;
             Method::Standing3d(s)
         }

@@ -98,9 +98,14 @@ pub struct MonteCarloSpec {
     #[serde(default = "default_runs")]
     pub runs: usize,
     pub seed: u64,
-    #[serde(default)]
-    pub lc_center: LcCenter,
-    /// Half-widths of the uniform ranges; Table 1's ± values if absent.
+    /// Where l_ci is centred; absent: `sampled_half_length` for seed 002's
+    /// presets (Table 1's rule), `nominal` (the subject's own CoM) for any other
+    /// subject, whose centres of mass are not at half the link.
+    pub lc_center: Option<LcCenter>,
+    /// Half-widths of the uniform ranges, absolute; absent: Table 1's ± values
+    /// for seed 002's presets, and for any other subject the same values as
+    /// fractions of seed 002's nominal parameters, applied to the subject's own
+    /// (docs/scenario.md).
     pub half_widths: Option<HalfWidths>,
 }
 
@@ -172,6 +177,25 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
     check_lqr_and_allocation(cx, s)?;
     if let Some(mc) = &s.monte_carlo {
         check_monte_carlo(cx, mc)?;
+        // a half-width as large as the parameter samples a zero or negative mass,
+        // inertia or length: a body that does not exist
+        if let (Some(h), Ok(p)) = (&mc.half_widths, ThreeLinkParams::from_model(&human.model)) {
+            let h_sec = "orthosis.monte_carlo.half_widths";
+            for (key, w, nominal) in [("m", &h.m, p.m), ("i", &h.i, p.i), ("l", &h.l, p.l)] {
+                if let Some(k) = (0..3).find(|&k| w[k] >= nominal[k]) {
+                    return Err(cx.err(
+                        h_sec,
+                        key,
+                        format!(
+                            "element {k}: half-width {} is not below the subject's value {}: some runs would sample a non-positive {}",
+                            w[k],
+                            nominal[k],
+                            match key { "m" => "mass", "i" => "inertia", _ => "length" }
+                        ),
+                    ));
+                }
+            }
+        }
     }
     Ok(())
 }
@@ -231,6 +255,13 @@ fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
 
 fn check_monte_carlo(cx: &Ctx, mc: &MonteCarloSpec) -> Result<()> {
     let m = "orthosis.monte_carlo";
+    if mc.runs == 0 {
+        return Err(cx.err(
+            m,
+            "runs",
+            "must be at least 1 (or leave out [orthosis.monte_carlo])",
+        ));
+    }
     if mc.runs > 100_000 {
         return Err(cx.err(m, "runs", "at most 100000 runs"));
     }

@@ -16,7 +16,19 @@ pub struct SimulateSpec {
     pub q0: Vec<f64>,
     /// Initial joint velocities (rad/s); zero if absent.
     pub v0: Option<Vec<f64>>,
+    /// `|τ_j| ≤ torque_limits[j]` (N·m) per joint of the model (a lumped planar
+    /// joint carries both legs: twice one knee's strength); `inf` for none. The
+    /// controller's torques saturate at these limits.
+    pub torque_limits: Option<Vec<f64>>,
+    /// A PD run "reaches the target" when every |q_j(end) − target_j| is below
+    /// this (rad); a physics check. Default 0.05 rad (about 3°).
+    #[serde(default = "default_final_tolerance")]
+    pub final_tolerance: f64,
     pub controller: ControllerSpec,
+}
+
+fn default_final_tolerance() -> f64 {
+    0.05
 }
 
 /// A joint torque law.
@@ -63,13 +75,34 @@ pub(super) fn check(cx: &Ctx, s: &SimulateSpec, nq: usize) -> Result<()> {
     if let Some(v0) = &s.v0 {
         check_len(cx, sec, "v0", v0, nq)?;
     }
+    if let Some(l) = &s.torque_limits {
+        if l.len() != nq {
+            return Err(cx.err(
+                sec,
+                "torque_limits",
+                format!("has {} values, the model has {nq} joints", l.len()),
+            ));
+        }
+        if let Some(j) = l.iter().position(|x| !(*x > 0.0)) {
+            return Err(cx.err(
+                sec,
+                "torque_limits",
+                format!("element {j} must be a positive torque (N·m) or inf for none"),
+            ));
+        }
+    }
+    if !(s.final_tolerance.is_finite() && s.final_tolerance > 0.0) {
+        return Err(cx.err(sec, "final_tolerance", "must be a positive angle (rad)"));
+    }
     if let ControllerSpec::GravityPd { target, kp, kd } = &s.controller {
         let c = "simulate.controller";
         check_len(cx, c, "target", target, nq)?;
         check_len(cx, c, "kp", kp, nq)?;
         check_len(cx, c, "kd", kd, nq)?;
-        if kp.iter().chain(kd).any(|g| *g < 0.0) {
-            return Err(cx.err(c, "kp", "gains must be >= 0"));
+        for (key, g) in [("kp", kp), ("kd", kd)] {
+            if let Some(j) = g.iter().position(|g| *g < 0.0) {
+                return Err(cx.err(c, key, format!("element {j}: gains must be >= 0")));
+            }
         }
     }
     Ok(())

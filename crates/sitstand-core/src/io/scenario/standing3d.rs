@@ -1,9 +1,13 @@
 //! `[standing3d]`: seed 001's 3D standing-up of intact subjects and trans-femoral
 //! amputees.
 
+use super::subject::RawSubject;
 use super::{Ctx, check_n};
 use crate::error::Result;
+use crate::model::anthropometry::Sex;
+use crate::model::human3d::COORDINATES;
 use serde::Deserialize;
+use std::collections::BTreeMap;
 
 choice! {
     /// How the closed chain (both feet on the ground) is held.
@@ -35,13 +39,19 @@ impl Standing3dWeights {
 }
 
 /// Settings of the `standing3d` method (seed 001, intact subjects and amputees): the
-/// 3D five-segment chain built from the subject's mass and height (male, as in
-/// seed 001); the `[subject]` table is not used for the model.
+/// 3D five-segment chain built from the subject's mass, height and sex (de Leva's
+/// male or female parameters); `[subject]` must describe the same body.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Standing3dSpec {
     pub mass: f64,
     pub height: f64,
+    /// `male` or `female`; absent: `[subject]`'s (filled in at load, so it is
+    /// always given after [`Scenario::parse`](super::Scenario::parse)).
+    pub sex: Option<Sex>,
+    /// `|τ| ≤ limit` (N·m) per coordinate, by name (`r_knee = 40.0`): bounds of
+    /// the optimisation, on its grid; coordinates not named are free.
+    pub torque_limits: Option<BTreeMap<String, f64>>,
     #[serde(default = "default_3d_duration")]
     pub duration: f64,
     #[serde(default = "default_3d_ctrl")]
@@ -94,8 +104,87 @@ fn default_3d_iterations() -> usize {
     200
 }
 
+impl Standing3dSpec {
+    /// The torque limits per coordinate, in chain order; infinite where none is given.
+    pub fn torque_limit_array(&self) -> Option<[f64; 11]> {
+        let given = self.torque_limits.as_ref()?;
+        Some(std::array::from_fn(|j| {
+            given.get(COORDINATES[j]).copied().unwrap_or(f64::INFINITY)
+        }))
+    }
+}
+
+/// `[standing3d]` against `[subject]`: the same body or an error naming the
+/// field that disagrees; the sex taken from `[subject]` when not given here.
+pub(super) fn agree_with_subject(
+    cx: &Ctx,
+    s: &mut Standing3dSpec,
+    subject: &RawSubject,
+) -> Result<()> {
+    let sec = "standing3d";
+    let (preset, mass, height, sex) = subject.written();
+    if preset.is_some() {
+        return Err(cx.err(
+            "subject",
+            "preset",
+            "standing3d builds its 3D body from mass, height and sex: give those in [subject] instead of a preset",
+        ));
+    }
+    let differs = |a: f64, b: f64| (a - b).abs() > 1e-9 * a.abs().max(b.abs());
+    for (key, mine, theirs) in [("mass", s.mass, mass), ("height", s.height, height)] {
+        if let Some(t) = theirs
+            && differs(mine, t)
+        {
+            return Err(cx.err(
+                sec,
+                key,
+                format!(
+                    "{mine} contradicts subject.{key} = {t}: model.json would describe another body"
+                ),
+            ));
+        }
+    }
+    match (s.sex, sex) {
+        (Some(a), Some(b)) if a != b => {
+            return Err(cx.err(
+                sec,
+                "sex",
+                format!("{a:?} contradicts subject.sex = {b:?}").to_lowercase(),
+            ));
+        }
+        (None, b) => s.sex = Some(b.unwrap_or(Sex::Male)),
+        _ => {}
+    }
+    Ok(())
+}
+
 pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
     let sec = "standing3d";
+    if let Some(t) = &s.torque_limits {
+        // written as a [standing3d.torque_limits] table or inline on one line
+        let sub = "standing3d.torque_limits";
+        let err = |name: &str, msg: String| {
+            if super::locate(cx.src, sub, name).is_some() {
+                cx.err(sub, name, msg)
+            } else {
+                cx.err_at(sec, "torque_limits", &format!("torque_limits.{name}"), msg)
+            }
+        };
+        for (name, v) in t {
+            if !COORDINATES.contains(&name.as_str()) {
+                return Err(err(
+                    name,
+                    format!("unknown coordinate (known: {})", COORDINATES.join(", ")),
+                ));
+            }
+            if !(*v > 0.0) {
+                return Err(err(
+                    name,
+                    "must be a positive torque (N·m) or inf for none".into(),
+                ));
+            }
+        }
+    }
     if !(s.mass.is_finite() && s.mass > 0.0) {
         return Err(cx.err(sec, "mass", "must be a positive number of kg"));
     }

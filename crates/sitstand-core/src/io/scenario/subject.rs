@@ -17,6 +17,14 @@ pub(super) struct RawSubject {
     segments: Option<SegmentSet>,
 }
 
+impl RawSubject {
+    /// The preset, mass, height and sex as written (for a method that builds its
+    /// own body from them and must describe the same one).
+    pub(super) fn written(&self) -> (Option<&str>, Option<f64>, Option<f64>, Option<Sex>) {
+        (self.preset.as_deref(), self.mass, self.height, self.sex)
+    }
+}
+
 /// The human model the `[subject]` table describes.
 pub(super) fn build(cx: &Ctx, s: &RawSubject) -> Result<Human> {
     if let Some(p) = &s.preset {
