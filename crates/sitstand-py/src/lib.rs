@@ -270,7 +270,9 @@ struct PyRunResult {
 
 #[pymethods]
 impl PyRunResult {
-    /// ``converged``, ``completed``, ``infeasible``, ``iteration_limit`` or ``numerical_failure``.
+    /// ``converged``, ``completed``, ``converged_with_warnings``,
+    /// ``completed_with_warnings`` (an answer that fails a physics check, see
+    /// :attr:`checks`), ``infeasible``, ``iteration_limit`` or ``numerical_failure``.
     #[getter]
     fn status(&self) -> String {
         serde_json::to_value(self.result.summary.status)
@@ -278,10 +280,31 @@ impl PyRunResult {
             .and_then(|v| v.as_str().map(String::from))
             .unwrap_or_default()
     }
-    /// Whether the run produced an answer (converged or completed).
+    /// Whether the run produced an answer (converged or completed, with or
+    /// without warnings).
     #[getter]
     fn success(&self) -> bool {
         self.result.summary.status.is_success()
+    }
+    /// Whether the run produced an answer that fails a physics check (the
+    /// command line's exit code 3).
+    #[getter]
+    fn warnings(&self) -> bool {
+        self.result.summary.status.has_warnings()
+    }
+    /// The physics checks, as ``summary["checks"]``: a list of dicts with
+    /// ``name``, ``what``, ``value``, ``limit``, ``unit``, ``bound``
+    /// (``at_most``/``at_least``) and ``passed``.
+    #[getter]
+    fn checks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let v = serde_json::to_value(&self.result.summary.checks)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        json_to_py(py, &v)
+    }
+    /// The failed checks, one line each, as the command line prints them.
+    #[getter]
+    fn failed_checks(&self) -> Vec<String> {
+        pipelines::checks::failed_lines(&self.result.summary.checks)
     }
     /// The summary, equal to the command line's ``summary.json``.
     #[getter]

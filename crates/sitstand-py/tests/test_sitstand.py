@@ -27,10 +27,13 @@ def read_csv(path):
 def test_run_summary_and_files_equal_the_cli(root, cli, tmp_path, example):
     path = root / "examples" / f"{example}.toml"
     r = sitstand.run(str(path))
-    cli("run", path, "--out", tmp_path / "cli", "--quiet")
+    p = cli("run", path, "--out", tmp_path / "cli", "--quiet", check=False)
+    # exit 3: an answer that fails a physics check (pd_rise's ZMP leaves the foot)
+    assert p.returncode == (3 if r.warnings else 0), p.stderr
     with open(tmp_path / "cli" / "summary.json") as f:
         assert r.summary == json.load(f)
     assert r.status == r.summary["status"] and r.success
+    assert r.checks == r.summary.get("checks", [])
     traj = read_csv(tmp_path / "cli" / "trajectory.csv")
     assert list(r.trajectory) == list(traj)
     for c, v in traj.items():
@@ -234,3 +237,14 @@ def test_to_osim_and_read_motion(root, tmp_path):
     first = [float(x) for x in lines[1].split("\t")]
     assert labels == ["time", "ankle_angle_r", "knee_angle_r", "hip_flexion_r"]
     np.testing.assert_allclose(first[1], np.degrees(r.trajectory["q_ankle"][0] - np.pi / 2), atol=1e-6)
+
+
+def test_checks_and_warnings_of_pd_rise(root):
+    r = sitstand.run(os.path.join(root, "examples", "pd_rise.toml"))
+    # the PD law reaches the pose, but its ZMP leaves the foot by metres
+    assert r.status == "completed_with_warnings" and r.success and r.warnings
+    by_name = {c["name"]: c for c in r.checks}
+    assert by_name["target_pose_reached"]["passed"]
+    zmp = by_name["zmp_inside_support"]
+    assert not zmp["passed"] and zmp["value"] > 1.0 and zmp["bound"] == "at_most"
+    assert any(line.startswith("zmp_inside_support:") for line in r.failed_checks)

@@ -19,29 +19,44 @@ pub struct Check {
     pub value: f64,
     pub limit: f64,
     pub unit: String,
+    /// Whether `limit` is an upper (`at_most`) or a lower (`at_least`) limit.
+    pub bound: Bound,
     /// `value <= limit` for an upper limit, `value >= limit` for a lower one; a
     /// non-finite value never passes.
     pub passed: bool,
 }
 
+/// Which side of its limit a check's value must stay.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bound {
+    AtMost,
+    AtLeast,
+}
+
 impl Check {
     /// Holds when `value ≤ limit`.
     pub fn at_most(name: &str, what: &str, value: f64, limit: f64, unit: &str) -> Check {
-        Check::new(name, what, value, limit, unit, value <= limit)
+        Check::new(name, what, value, limit, unit, Bound::AtMost)
     }
 
     /// Holds when `value ≥ limit`.
     pub fn at_least(name: &str, what: &str, value: f64, limit: f64, unit: &str) -> Check {
-        Check::new(name, what, value, limit, unit, value >= limit)
+        Check::new(name, what, value, limit, unit, Bound::AtLeast)
     }
 
-    fn new(name: &str, what: &str, value: f64, limit: f64, unit: &str, holds: bool) -> Check {
+    fn new(name: &str, what: &str, value: f64, limit: f64, unit: &str, bound: Bound) -> Check {
+        let holds = match bound {
+            Bound::AtMost => value <= limit,
+            Bound::AtLeast => value >= limit,
+        };
         Check {
             name: name.into(),
             what: what.into(),
             value,
             limit,
             unit: unit.into(),
+            bound,
             passed: holds && value.is_finite(),
         }
     }
@@ -152,7 +167,7 @@ pub fn ranges_within(
             Some(Check::at_most(
                 &format!("range_{j}"),
                 &format!(
-                    "the {j} stays in its range [{:.0}°, {:.0}°]",
+                    "largest excursion of the {j} beyond its range [{:.0}°, {:.0}°]",
                     q_min.to_degrees(),
                     q_max.to_degrees()
                 ),

@@ -735,14 +735,14 @@ fn nominal_checks(rec: &RunRecord, cfg: &LoopConfig, scenario: &Scenario) -> Vec
         ),
         Check::at_most(
             "nominal_final_pose",
-            "the nominal run ends near the final pose (largest joint error)",
+            "the nominal run's largest joint error from the final pose",
             if done { m.final_angle_error } else { f64::NAN },
             cfg.final_tolerance,
             "rad",
         ),
         checks::inside_support(
             "nominal_com_over_foot",
-            "the nominal run's centre of mass ends over the foot (no sit-back, no step)",
+            "distance of the nominal run's final centre of mass outside the foot (sit-back or step)",
             end_x,
             end_x,
             front,

@@ -192,7 +192,7 @@ fn physics_checks(
     let mut out = vec![
         checks::inside_support(
             "zmp_inside_support",
-            "the zero-moment point stays on the foot (heel to toe)",
+            "largest distance of the zero-moment point outside the foot (heel to toe)",
             tally.zmp_lo,
             tally.zmp_hi,
             front,
@@ -222,7 +222,7 @@ fn physics_checks(
             .fold(0.0, f64::max);
         out.push(Check::at_most(
             "target_pose_reached",
-            "the final pose within the tolerance of the target (the subject stands up)",
+            "largest joint error from the target pose at the end: whether the subject stands up",
             if q.iter().all(|x| x.is_finite()) {
                 err
             } else {

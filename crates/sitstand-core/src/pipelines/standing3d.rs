@@ -525,7 +525,7 @@ fn physics_checks(p: &Standing3dProblem, table: &Table, foot: &Foot3d) -> (Vec<C
         out.push(Check::at_most(
             &format!("cop_{side}_inside_foot"),
             &format!(
-                "the {side} foot's centre of pressure stays on the foot, from seat-off (t = 0) on"
+                "largest distance of the {side} foot's centre of pressure outside the foot, from seat-off (t = 0) on"
             ),
             worst,
             checks::SUPPORT_TOLERANCE,

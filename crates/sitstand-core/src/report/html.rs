@@ -90,9 +90,6 @@ fn summary_table(v: &RunView) -> String {
             fmt_value(&s["iterations"]).unwrap_or_default(),
         ),
     ];
-    if let Some(t) = v.timing.as_ref().and_then(|t| t["solve_seconds"].as_f64()) {
-        rows.push(("solve time".into(), format!("{:.1} ms", t * 1e3)));
-    }
     if let Some(m) = s["message"].as_str() {
         rows.push(("message".into(), esc(m)));
     }
@@ -328,6 +325,15 @@ canvas { border: 1px solid #ccc; background: #fcfcfc; }
 .badge.ok, .verdict.ok { background: #e3f5e1; border: 1px solid #2ca02c; }
 .verdict { padding: 0.5em 1em; border-radius: 4px; margin: 0.6em 0; font-size: 0.92em; }
 .verdict ul { margin: 0.3em 0; padding-left: 1.2em; list-style: none; } .verdict li.amber { color: #8a4b00; }
+.card { padding: 0.6em 1em; border-radius: 4px; margin: 0.6em 0; }
+.card.ok { background: #e3f5e1; border: 1px solid #2ca02c; }
+.card.amber { background: #fff1d6; border: 2px solid #e69500; color: #5a3700; }
+.card.red { background: #fde2e1; border: 2px solid #d62728; color: #8b0000; }
+.card .headline { font-weight: bold; font-size: 1.05em; margin-bottom: 0.3em; }
+table.checks { border-collapse: collapse; font-size: 0.9em; }
+table.checks td, table.checks th { padding: 2px 10px; text-align: left; border-bottom: 1px solid rgba(0,0,0,0.08); }
+table.checks td.num { font-family: monospace; text-align: right; white-space: nowrap; }
+table.checks tr.warn td { font-weight: bold; }
 .bar { position: sticky; top: 0; background: #fff; z-index: 2; padding: 0.3em 0; border-bottom: 1px solid #ddd; }
 canvas.plot { border: 1px solid #eee; background: #fff; cursor: crosshair; }
 #stage3d { cursor: grab; }
@@ -395,10 +401,76 @@ fn views3d(v: &RunView) -> String {
     format!("<h2>3D views</h2>{out}")
 }
 
-/// The failure banners of the runs that did not succeed, and the ensemble verdicts.
+/// A number of a check as the card prints it.
+fn fmt_check_number(v: &Value) -> String {
+    match v.as_f64() {
+        Some(x) => crate::pipelines::checks::fmt_number(x),
+        // a non-finite value is written to JSON as null
+        None => "not finite".into(),
+    }
+}
+
+/// The verdict card of a run's physics checks (`summary.checks`): one row per
+/// check with its value and limit, failed ones first; green when all pass,
+/// amber when an answer fails some, red when the run gave no answer.
+fn checks_card(v: &RunView, i: usize) -> String {
+    let checks = v.checks();
+    if checks.is_empty() {
+        return String::new();
+    }
+    let passed = |c: &Value| c["passed"].as_bool().unwrap_or(false);
+    let failed = checks.iter().filter(|c| !passed(c)).count();
+    let class = match (failed, v.succeeded()) {
+        (0, _) => "ok",
+        (_, true) => "amber",
+        _ => "red",
+    };
+    let headline = if failed == 0 {
+        format!("all {} physics checks pass", checks.len())
+    } else {
+        format!(
+            "{failed} of {} physics checks fail: {}",
+            checks.len(),
+            if v.succeeded() {
+                "the solver's answer is not a motion to trust as it stands"
+            } else {
+                "and the run gave no answer"
+            }
+        )
+    };
+    let mut ordered: Vec<&Value> = checks.iter().filter(|c| !passed(c)).collect();
+    ordered.extend(checks.iter().filter(|c| passed(c)));
+    let rows: String = ordered
+        .iter()
+        .map(|c| {
+            let ok = passed(c);
+            let unit = esc(c["unit"].as_str().unwrap_or(""));
+            let rel = if c["bound"] == "at_least" { "≥" } else { "≤" };
+            format!(
+                "<tr class=\"{}\" data-check=\"{}\"><td>{}</td><td>{}</td><td class=\"num\">{} {unit}</td><td class=\"num\">{rel} {} {unit}</td></tr>",
+                if ok { "pass" } else { "warn" },
+                esc(c["name"].as_str().unwrap_or("")),
+                if ok { "✓ pass" } else { "✗ warn" },
+                esc(c["what"].as_str().unwrap_or("")),
+                fmt_check_number(&c["value"]),
+                fmt_check_number(&c["limit"]),
+            )
+        })
+        .collect();
+    format!(
+        "<div class=\"card {class}\" id=\"checks-{i}\" data-failed=\"{failed}\"><div class=\"headline\">{}: {headline} (status {})</div>\
+<table class=\"checks\"><tr><th></th><th>check</th><th>value</th><th>limit</th></tr>{rows}</table></div>",
+        esc(&v.label),
+        esc(v.status()),
+    )
+}
+
+/// The verdict cards of the physics checks, the failure banners of the runs that
+/// did not succeed, and the ensemble verdicts.
 fn banners(views: &[RunView]) -> String {
     let mut out = String::new();
     for (i, v) in views.iter().enumerate() {
+        out += &checks_card(v, i);
         if !v.succeeded() {
             out += &format!(
                 "<div class=\"banner fail\">{}: the run did not succeed (status {}): the curves below are not an answer{}</div>",
@@ -492,6 +564,15 @@ pub fn html(views: &[RunView]) -> Result<String> {
     } else {
         ""
     };
+    let checks_attr = if views
+        .iter()
+        .flat_map(|v| v.checks())
+        .any(|c| c["passed"] != true)
+    {
+        " data-checks=\"warn\""
+    } else {
+        ""
+    };
     // no planar stick figure (a 3D run): no planar animation section
     let hide = |shown: bool| if shown { "" } else { " style=\"display:none\"" };
     let frames3 = views.first().map_or(0, |v| frames3d(v).len());
@@ -503,7 +584,7 @@ pub fn html(views: &[RunView]) -> Result<String> {
     };
     Ok(format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>sitstand report: {t}</title><style>{STYLE}</style></head>\n\
-<body data-status=\"{status_attr}\"{verdict_attr} data-runs=\"{n}\" data-frames=\"{frames}\" data-frames3d=\"{frames3}\">\n<h1>sitstand report: {t}</h1>\n{banners}\
+<body data-status=\"{status_attr}\"{verdict_attr}{checks_attr} data-runs=\"{n}\" data-frames=\"{frames}\" data-frames3d=\"{frames3}\">\n<h1>sitstand report: {t}</h1>\n{banners}\
 <div class=\"runs\">{summaries}</div>\n<div class=\"bar controls\"><button id=\"play\">Pause</button> \
 <input type=\"range\" id=\"slider\" min=\"0\" value=\"0\"> <span id=\"time\"></span> \
 <label><input type=\"checkbox\" id=\"degrees\" checked> angles in degrees</label> \

@@ -111,7 +111,17 @@ impl RunView {
     }
 
     pub fn succeeded(&self) -> bool {
-        matches!(self.status(), "converged" | "completed") && !self.failed
+        matches!(
+            self.status(),
+            "converged" | "completed" | "converged_with_warnings" | "completed_with_warnings"
+        ) && !self.failed
+    }
+
+    /// The physics checks of `summary.checks` (none for a run written before them).
+    pub fn checks(&self) -> &[Value] {
+        self.summary["checks"]
+            .as_array()
+            .map_or(&[], |a| a.as_slice())
     }
 
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
