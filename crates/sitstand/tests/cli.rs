@@ -15,6 +15,11 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A run that gave an answer: exit 0, or 3 when the answer fails a physics check.
+fn answered(o: &Output) -> bool {
+    matches!(o.status.code(), Some(0 | 3))
+}
+
 /// A one-line error, exit code 2, no panic.
 fn assert_clean_error(o: &Output, needle: &str) {
     let e = stderr(o);
@@ -42,11 +47,31 @@ fn every_shipped_example_runs_and_writes_its_files() {
             .arg("--quiet")
             .output()
             .unwrap();
-        assert!(o.status.success(), "{}: {}", path.display(), stderr(&o));
+        assert!(answered(&o), "{}: {}", path.display(), stderr(&o));
         let s: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
         )
         .unwrap();
+        // exit 3 exactly when a physics check failed, and the failed ones printed
+        let warned = s["status"].as_str().unwrap().ends_with("_with_warnings");
+        let failed: Vec<&serde_json::Value> = s["checks"].as_array().map_or(vec![], |c| {
+            c.iter().filter(|c| c["passed"] != true).collect()
+        });
+        assert_eq!(
+            o.status.code(),
+            Some(if warned { 3 } else { 0 }),
+            "{}",
+            path.display()
+        );
+        assert_eq!(warned, !failed.is_empty(), "{}: {s}", path.display());
+        for c in failed {
+            let name = c["name"].as_str().unwrap();
+            assert!(
+                stderr(&o).contains(&format!("{name}: ")),
+                "{}: {name} not printed",
+                path.display()
+            );
+        }
         for key in [
             "scenario",
             "method",
@@ -100,7 +125,8 @@ fn runs_are_deterministic() {
                 .arg("-q")
                 .status()
                 .unwrap()
-                .success()
+                .code()
+                .is_some_and(|c| c == 0 || c == 3)
         );
     }
     let ta = std::fs::read(a.path().join("trajectory.csv")).unwrap();
@@ -155,7 +181,7 @@ fn id_from_the_command_line() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(answered(&o), "{}", stderr(&o));
     let t = std::fs::read_to_string(&out).unwrap();
     assert!(
         t.starts_with("time,tau_ankle,tau_knee,tau_hip,rx_ankle,ry_ankle"),
@@ -195,7 +221,7 @@ fn bad_input_gives_one_clear_line() {
         .arg("-q")
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(answered(&o), "{}", stderr(&o));
 
     let o = bin().args(["model", "nobody"]).output().unwrap();
     assert_clean_error(&o, "unknown preset `nobody`");
@@ -288,7 +314,7 @@ fn orthosis_bad_input_and_failed_runs() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let o = run_orthosis(d, "", "");
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(answered(&o), "{}", stderr(&o));
 
     let o = run_orthosis(d, "narvaez2017_precise", "rakshit2017");
     assert_clean_error(
@@ -381,7 +407,7 @@ fn compare_prints_the_validation_error() {
         .arg(&b)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(answered(&o), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!((v["com_x"].as_f64().unwrap() - 0.05).abs() < 1e-12);
     assert!(v["com_y"].as_f64().unwrap().abs() < 1e-12);
@@ -408,7 +434,7 @@ fn report_rebuilds_and_overlays_from_results_folders() {
             .arg("-q")
             .output()
             .unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(answered(&o), "{}", stderr(&o));
         assert!(d.join(ex).join("report.html").exists() && d.join(ex).join("motion.mot").exists());
     }
     let o = bin()
@@ -419,7 +445,7 @@ fn report_rebuilds_and_overlays_from_results_folders() {
         .arg(d.join("both"))
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(answered(&o), "{}", stderr(&o));
     let html = std::fs::read_to_string(d.join("both/report.html")).unwrap();
     assert!(html.contains("pd_rise vs pd_rise_female") && html.contains("data-runs=\"2\""));
     assert!(d.join("both/plots/angles.svg").exists());
@@ -668,7 +694,7 @@ fn id_reads_opensim_motion_files_and_awkward_csv() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(answered(&o), "{}", stderr(&o));
     assert!(d.join("run/model.osim").exists());
     let id = |motion: &Path, out: &str| {
         let o = bin()
@@ -678,7 +704,7 @@ fn id_reads_opensim_motion_files_and_awkward_csv() {
             .arg(d.join(out))
             .output()
             .unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(answered(&o), "{}", stderr(&o));
         let text = std::fs::read_to_string(d.join(out)).unwrap();
         sitstand_core::io::csv::Table::parse(&text, out).unwrap()
     };
@@ -908,7 +934,7 @@ fn a_run_clears_what_an_interrupted_or_earlier_run_left() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(answered(&o), "{}", stderr(&o));
     for f in &stale {
         assert!(!f.exists(), "{} is still there", f.display());
     }
