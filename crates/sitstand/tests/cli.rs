@@ -957,3 +957,112 @@ fn a_closed_pipe_ends_the_output_quietly() {
     assert!(!e.contains("panicked"), "{e}");
     assert_eq!(o.status.code(), Some(0), "{e}");
 }
+
+/// A run's output folder and its exit code, with or without `--strict`.
+fn run_example(name: &str, out: &Path, strict: bool) -> Output {
+    let mut c = bin();
+    c.arg("run")
+        .arg(root().join(format!("examples/{name}.toml")))
+        .arg("--out")
+        .arg(out)
+        .arg("-q");
+    if strict {
+        c.arg("--strict");
+    }
+    c.output().unwrap()
+}
+
+#[test]
+fn a_failed_physics_check_exits_3_and_1_under_strict() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_example("pd_rise", &dir.path().join("a"), false);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{e}");
+    // printed even with --quiet: the failed check with its value and limit
+    assert!(
+        e.contains("physics checks failed")
+            && e.contains("zmp_inside_support: 4.6569 m against a limit of 0.0100 m"),
+        "{e}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("a/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["status"], "completed_with_warnings");
+    // an answer all the same: trajectory.csv, not trajectory.failed.csv
+    assert!(dir.path().join("a/trajectory.csv").exists());
+    let o = run_example("pd_rise", &dir.path().join("b"), true);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(dir.path().join("b/trajectory.csv").exists());
+    // a run that meets its checks exits 0 under --strict too
+    let src = std::fs::read_to_string(root().join("examples/orthosis_sts1.toml")).unwrap();
+    let (cut, end) = (
+        src.find("[orthosis.monte_carlo]").unwrap(),
+        src.find("[output]").unwrap(),
+    );
+    let p = dir.path().join("nominal.toml");
+    std::fs::write(&p, format!("{}{}", &src[..cut], &src[end..])).unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(&p)
+        .arg("--out")
+        .arg(dir.path().join("c"))
+        .args(["-q", "--strict"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn report_html_is_byte_identical_across_runs_and_has_the_verdict_on_top() {
+    let dir = tempfile::tempdir().unwrap();
+    for d in ["a", "b"] {
+        run_example("pd_rise", &dir.path().join(d), false);
+    }
+    let a = std::fs::read(dir.path().join("a/report.html")).unwrap();
+    let b = std::fs::read(dir.path().join("b/report.html")).unwrap();
+    assert!(
+        a == b,
+        "report.html differs between two runs of the same scenario"
+    );
+    // the wall time is in timing.json only
+    let html = String::from_utf8(a).unwrap();
+    assert!(!html.contains("solve time") && !html.contains("solve_seconds"));
+    let card = html
+        .find("<div class=\"card amber\"")
+        .expect("an amber verdict card");
+    assert!(
+        card < html.find("<div class=\"runs\">").unwrap(),
+        "the card comes first"
+    );
+    assert!(html.contains("data-check=\"zmp_inside_support\"><td>✗ warn</td>"));
+    assert!(html.contains("data-check=\"target_pose_reached\"><td>✓ pass</td>"));
+    assert!(html.contains(" data-checks=\"warn\""));
+    // and re-reported from its folder, the same card
+    let o = bin()
+        .arg("report")
+        .arg(dir.path().join("a"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let again = std::fs::read_to_string(dir.path().join("a/report.html")).unwrap();
+    assert_eq!(again, html);
+}
+
+#[test]
+fn her_examples_say_what_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_example("elderly_weak_knee_simulate", &dir.path().join("s"), false);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{e}");
+    assert!(
+        e.contains("target_pose_reached:") && !e.contains("torque_knee:"),
+        "{e}"
+    );
+    let o = run_example("elderly_weak_knee_orthosis", &dir.path().join("o"), false);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{e}");
+    assert!(
+        e.contains("ensemble_missing_final_pose:") && !e.contains("ensemble_numerical_failures:"),
+        "{e}"
+    );
+}

@@ -394,8 +394,8 @@ fn method(cx: &Ctx, raw: &RawScenario, human: &Human) -> Result<Method> {
         }
         MethodName::Standing3d => {
             let mut s = needs(cx, &raw.standing3d, "standing3d", "a")?;
-            standing3d::agree_with_subject(cx, &mut s, &raw.subject)?;
             standing3d::check(cx, &s)?;
+            standing3d::agree_with_subject(cx, &mut s, &raw.subject)?;
             Method::Standing3d(s)
         }
     })
