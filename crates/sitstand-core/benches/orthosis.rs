@@ -63,7 +63,15 @@ fn benches(c: &mut Criterion) {
         g.sample_size(10);
         g.bench_function("ensemble_200_runs", |b| {
             b.iter(|| {
-                orthosis::monte_carlo(&NARVAEZ_2017_PRECISE, &mc, &ctrl, &plan, &cfg, &Silent)
+                orthosis::monte_carlo(
+                    &NARVAEZ_2017_PRECISE,
+                    &mc,
+                    true,
+                    &ctrl,
+                    &plan,
+                    &cfg,
+                    &Silent,
+                )
             })
         });
         g.bench_function("pipeline_end_to_end", |b| {

@@ -11,6 +11,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sitstand_core::io::csv::read_motion;
 use sitstand_core::io::scenario::{Method, Scenario};
 use sitstand_core::io::write_atomic;
+use sitstand_core::model::anthropometry::Sex;
 use sitstand_core::model::human::Human;
 use sitstand_core::model::presets;
 use sitstand_core::pipelines;
@@ -199,6 +200,77 @@ fn main() -> ExitCode {
     }
 }
 
+/// `sitstand run`: load, check the output folder, run, write, print the
+/// outcome and the failed checks; the exit code of [`exit_code`].
+fn run_command(
+    scenario: PathBuf,
+    out: Option<PathBuf>,
+    quiet: bool,
+    strict: bool,
+) -> Result<ExitCode, sitstand_core::Error> {
+    let sc = Scenario::load(&scenario)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    // an unwritable folder is an error now, not after the solve
+    sitstand_core::io::ensure_writable_dir(&dir)?;
+    if !quiet {
+        match &sc.method {
+            Method::Standing3d(s) => eprintln!(
+                "sitstand: {} (standing3d), 3D five-segment chain, 11 coordinates, {} kg, {} m, {}, {} weights",
+                sc.name,
+                s.mass,
+                s.height,
+                format!("{:?}", s.sex.unwrap_or(Sex::Male)).to_lowercase(),
+                s.weights
+            ),
+            m => eprintln!(
+                "sitstand: {} ({}), model {} with {} joints",
+                sc.name,
+                m.name(),
+                sc.human.model.name,
+                sc.human.model.nq
+            ),
+        }
+    }
+    let bar = Bar {
+        bar: ProgressBar::hidden(),
+        quiet,
+        spinning: false.into(),
+    };
+    let result = pipelines::run_with_progress(&sc, &bar)?;
+    pipelines::write_outputs(&dir, &sc, &result)?;
+    let s = &result.summary;
+    if !quiet {
+        let obj = s
+            .objective
+            .map(|o| format!("{o:.6e}"))
+            .unwrap_or_else(|| "-".into());
+        eprintln!(
+            "status {:?}, objective {obj}, {} iterations, {:.3} ms",
+            s.status,
+            s.iterations,
+            s.solve_seconds * 1e3
+        );
+        if let Some(m) = &s.message {
+            eprintln!("note: {m}");
+        }
+        eprintln!("wrote {}", dir.display());
+    }
+    // the failed checks are printed even with --quiet: they are why the
+    // exit code is not 0
+    let failed = pipelines::checks::failed_lines(&s.checks);
+    if !failed.is_empty() {
+        eprintln!(
+            "{} of {} physics checks failed:",
+            failed.len(),
+            s.checks.len()
+        );
+        for line in &failed {
+            eprintln!("  {line}");
+        }
+    }
+    Ok(exit_code(s.status, strict))
+}
+
 fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
     match cmd {
         Command::Run {
@@ -206,65 +278,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             out,
             quiet,
             strict,
-        } => {
-            let sc = Scenario::load(&scenario)?;
-            let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
-            // an unwritable folder is an error now, not after the solve
-            sitstand_core::io::ensure_writable_dir(&dir)?;
-            if !quiet {
-                match &sc.method {
-                    Method::Standing3d(s) => eprintln!(
-                        "sitstand: {} (standing3d), 3D five-segment chain, 11 coordinates, {} kg, {} m, {} weights",
-                        sc.name, s.mass, s.height, s.weights
-                    ),
-                    m => eprintln!(
-                        "sitstand: {} ({}), model {} with {} joints",
-                        sc.name,
-                        m.name(),
-                        sc.human.model.name,
-                        sc.human.model.nq
-                    ),
-                }
-            }
-            let bar = Bar {
-                bar: ProgressBar::hidden(),
-                quiet,
-                spinning: false.into(),
-            };
-            let result = pipelines::run_with_progress(&sc, &bar)?;
-            pipelines::write_outputs(&dir, &sc, &result)?;
-            let s = &result.summary;
-            if !quiet {
-                let obj = s
-                    .objective
-                    .map(|o| format!("{o:.6e}"))
-                    .unwrap_or_else(|| "-".into());
-                eprintln!(
-                    "status {:?}, objective {obj}, {} iterations, {:.3} ms",
-                    s.status,
-                    s.iterations,
-                    s.solve_seconds * 1e3
-                );
-                if let Some(m) = &s.message {
-                    eprintln!("note: {m}");
-                }
-                eprintln!("wrote {}", dir.display());
-            }
-            // the failed checks are printed even with --quiet: they are why the
-            // exit code is not 0
-            let failed = pipelines::checks::failed_lines(&s.checks);
-            if !failed.is_empty() {
-                eprintln!(
-                    "{} of {} physics checks failed:",
-                    failed.len(),
-                    s.checks.len()
-                );
-                for line in &failed {
-                    eprintln!("  {line}");
-                }
-            }
-            Ok(exit_code(s.status, strict))
-        }
+        } => run_command(scenario, out, quiet, strict),
         Command::Model { spec, json } => {
             let h = load_human(&spec)?;
             if json {
