@@ -194,7 +194,17 @@ fn shipped_ensembles_against_the_reports_claims() {
     };
     let (s1, s2) = (run("orthosis_sts1.toml"), run("orthosis_sts2.toml"));
     for (name, r) in [("STS 1", &s1), ("STS 2", &s2)] {
-        assert_eq!(r.summary.status, Status::Completed);
+        // about a third of the runs miss the final pose by more than 0.05 rad:
+        // an answer with warnings, that one physics check failed (issue 19)
+        assert_eq!(r.summary.status, Status::CompletedWithWarnings);
+        let failed: Vec<&str> = r
+            .summary
+            .checks
+            .iter()
+            .filter(|c| !c.passed)
+            .map(|c| c.name.as_str())
+            .collect();
+        assert_eq!(failed, ["ensemble_missing_final_pose"], "{name}");
         assert_eq!(metric(r, &["ensemble", "runs"]), 200.0);
         assert_eq!(metric(r, &["ensemble", "completed"]), 200.0, "{name}");
         // no sit-back or step failure, no hyperextension: θ₂ ≤ 0 in every run

@@ -1097,15 +1097,23 @@ fn every_table_2_amputee_stands_up() {
                 "prosthesis_share = 0.4",
                 &format!("prosthesis_share = {share}"),
             );
-        let text = format!(
-            "{}[standing3d]{edited}",
-            src.split("[standing3d]").next().unwrap()
-        );
+        // [subject] describes the same body (a contradiction is an error, issue 19)
+        let subject = src
+            .split("[standing3d]")
+            .next()
+            .unwrap()
+            .replace("mass = 77.0", &format!("mass = {mass}"))
+            .replace("height = 1.77", &format!("height = {height}"));
+        let text = format!("{subject}[standing3d]{edited}");
         let sc = Scenario::parse(&text, &path).unwrap();
         let r = run(&sc).unwrap();
-        assert_eq!(
-            r.summary.status,
-            Status::Converged,
+        // converged; the seatless start's centre of pressure behind the heel is a
+        // physics warning (issue 19), not the solver's
+        assert!(
+            matches!(
+                r.summary.status,
+                Status::Converged | Status::ConvergedWithWarnings
+            ),
             "{name}: {:?}",
             r.summary.message
         );
