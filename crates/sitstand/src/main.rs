@@ -2,13 +2,16 @@
 //! `sitstand-core`; it holds no physics.
 //!
 //! Exit codes: 0 success; 1 the run ended without an answer (failed simulation,
-//! solver not converged); 2 bad input or an I/O error.
+//! solver not converged), or with `--strict` an answer that failed a physics
+//! check; 2 bad input or an I/O error; 3 an answer that failed a physics check
+//! (`converged_with_warnings`, `completed_with_warnings`; docs/checks.md).
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sitstand_core::io::csv::read_motion;
 use sitstand_core::io::scenario::{Method, Scenario};
 use sitstand_core::io::write_atomic;
+use sitstand_core::model::anthropometry::Sex;
 use sitstand_core::model::human::Human;
 use sitstand_core::model::presets;
 use sitstand_core::pipelines;
@@ -50,6 +53,11 @@ struct Cli {
 enum Command {
     /// Run a scenario and write summary.json, trajectory.csv, model.json, model.osim and timing.json
     /// (and ensemble.csv for a Monte Carlo study, gains.csv for DDP).
+    ///
+    /// Exit codes: 0 an answer that passes its physics checks; 3 an answer that
+    /// fails one (status converged_with_warnings / completed_with_warnings, the
+    /// failed checks printed); 1 no answer (or, with --strict, a failed check);
+    /// 2 bad input or an I/O error.
     Run {
         /// Scenario file (TOML, see docs/scenario.md).
         scenario: PathBuf,
@@ -59,6 +67,10 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
+        /// Treat a failed physics check as a failed run: exit 1 instead of 3
+        /// (the files are written as without it; docs/checks.md).
+        #[arg(long)]
+        strict: bool,
     },
     /// Show a model: a preset name or a scenario file.
     Model {
@@ -199,6 +211,18 @@ fn load_human(spec: &str) -> Result<Human, sitstand_core::Error> {
     }
 }
 
+/// The exit code of a run: 0 an answer, 3 an answer with failed physics checks
+/// (1 with `--strict`), 1 no answer.
+fn exit_code(status: pipelines::Status, strict: bool) -> ExitCode {
+    if status.has_warnings() {
+        ExitCode::from(if strict { 1 } else { 3 })
+    } else if status.is_success() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli.command) {
@@ -210,62 +234,85 @@ fn main() -> ExitCode {
     }
 }
 
+/// `sitstand run`: load, check the output folder, run, write, print the
+/// outcome and the failed checks; the exit code of [`exit_code`].
+fn run_command(
+    scenario: PathBuf,
+    out: Option<PathBuf>,
+    quiet: bool,
+    strict: bool,
+) -> Result<ExitCode, sitstand_core::Error> {
+    let sc = Scenario::load(&scenario)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    // an unwritable folder is an error now, not after the solve
+    sitstand_core::io::ensure_writable_dir(&dir)?;
+    if !quiet {
+        match &sc.method {
+            Method::Standing3d(s) => eprintln!(
+                "sitstand: {} (standing3d), 3D five-segment chain, 11 coordinates, {} kg, {} m, {}, {} weights",
+                sc.name,
+                s.mass,
+                s.height,
+                format!("{:?}", s.sex.unwrap_or(Sex::Male)).to_lowercase(),
+                s.weights
+            ),
+            m => eprintln!(
+                "sitstand: {} ({}), model {} with {} joints",
+                sc.name,
+                m.name(),
+                sc.human.model.name,
+                sc.human.model.nq
+            ),
+        }
+    }
+    let bar = Bar {
+        bar: ProgressBar::hidden(),
+        quiet,
+        spinning: false.into(),
+    };
+    let result = pipelines::run_with_progress(&sc, &bar)?;
+    pipelines::write_outputs(&dir, &sc, &result)?;
+    let s = &result.summary;
+    if !quiet {
+        let obj = s
+            .objective
+            .map(|o| format!("{o:.6e}"))
+            .unwrap_or_else(|| "-".into());
+        eprintln!(
+            "status {:?}, objective {obj}, {} iterations, {:.3} ms",
+            s.status,
+            s.iterations,
+            s.solve_seconds * 1e3
+        );
+        if let Some(m) = &s.message {
+            eprintln!("note: {m}");
+        }
+        eprintln!("wrote {}", dir.display());
+    }
+    // the failed checks are printed even with --quiet: they are why the
+    // exit code is not 0
+    let failed = pipelines::checks::failed_lines(&s.checks);
+    if !failed.is_empty() {
+        eprintln!(
+            "{} of {} physics checks failed:",
+            failed.len(),
+            s.checks.len()
+        );
+        for line in &failed {
+            eprintln!("  {line}");
+        }
+    }
+    Ok(exit_code(s.status, strict))
+}
+
 fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
     match cmd {
         Command::Run {
             scenario,
             out,
             quiet,
-        } => {
-            let sc = Scenario::load(&scenario)?;
-            let dir = out.unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
-            // an unwritable folder is an error now, not after the solve
-            sitstand_core::io::ensure_writable_dir(&dir)?;
-            if !quiet {
-                match &sc.method {
-                    Method::Standing3d(s) => eprintln!(
-                        "sitstand: {} (standing3d), 3D five-segment chain, 11 coordinates, {} kg, {} m, {} weights",
-                        sc.name, s.mass, s.height, s.weights
-                    ),
-                    m => eprintln!(
-                        "sitstand: {} ({}), model {} with {} joints",
-                        sc.name,
-                        m.name(),
-                        sc.human.model.name,
-                        sc.human.model.nq
-                    ),
-                }
-            }
-            let bar = Bar {
-                bar: ProgressBar::hidden(),
-                quiet,
-                spinning: false.into(),
-            };
-            let result = pipelines::run_with_progress(&sc, &bar)?;
-            pipelines::write_outputs(&dir, &sc, &result)?;
-            let s = &result.summary;
-            if !quiet {
-                let obj = s
-                    .objective
-                    .map(|o| format!("{o:.6e}"))
-                    .unwrap_or_else(|| "-".into());
-                eprintln!(
-                    "status {:?}, objective {obj}, {} iterations, {:.3} ms",
-                    s.status,
-                    s.iterations,
-                    s.solve_seconds * 1e3
-                );
-                if let Some(m) = &s.message {
-                    eprintln!("note: {m}");
-                }
-                eprintln!("wrote {}", dir.display());
-            }
-            Ok(if s.status.is_success() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            })
-        }
+            strict,
+        } => run_command(scenario, out, quiet, strict),
         Command::Model { spec, json } => {
             let h = load_human(&spec)?;
             if json {
