@@ -501,6 +501,8 @@ pub fn rows_markdown(rows: &[Row]) -> String {
         |f: &dyn Fn(&Row) -> f64| ok.iter().map(|r| f(r)).sum::<f64>() / ok.len().max(1) as f64;
     s += &format!(
         "| **mean** ({} of {} solved) | | | **{:.3}** | **{:.3}** | {:.3} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} | {:.2} |\n",
+        ok.len(),
+        rows.len(),
         mean(&|r| r.rms_m),
         mean(&|r| r.baseline_rms_m),
         mean(&|r| r.e_v),
