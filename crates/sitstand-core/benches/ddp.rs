@@ -45,6 +45,11 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // the whole chair rise, free time included (several warm-started solves)
+    let chair = scenario("chair_rise");
+    g.bench_function("chair_rise/run", |b| {
+        b.iter(|| sitstand_core::pipelines::run(black_box(&chair)).unwrap())
+    });
     g.finish();
 }
 

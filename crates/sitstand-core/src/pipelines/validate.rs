@@ -495,8 +495,12 @@ pub fn rows_markdown(rows: &[Row]) -> String {
             r.peak_forward_speed_s
         );
     }
-    // over the rows with an answer; failed ones are counted in the line's label
-    let ok: Vec<&Row> = rows.iter().filter(|r| r.rms_m.is_finite()).collect();
+    // over the rows whose solve is an answer (a failed solve's path is shown in
+    // its row, not averaged); the label counts them
+    let ok: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.status.is_success() && r.rms_m.is_finite())
+        .collect();
     let mean =
         |f: &dyn Fn(&Row) -> f64| ok.iter().map(|r| f(r)).sum::<f64>() / ok.len().max(1) as f64;
     s += &format!(
