@@ -570,9 +570,13 @@ fn final_state(
     let limit_excess_deg = ex.limit_excess.max(0.0).to_degrees();
     let peak_tau = &ex.peak_tau;
     let tau_within = (0..n).all(|j| peak_tau[j] <= p.tau_max[j].max(-p.tau_min[j]) * (1.0 + 1e-12));
+    // joint ranges are part of the task where the problem imposes them (seed
+    // 003's W5 hinges, or hard limits); a cost of the user's own without them
+    // leaves the ranges to the physics checks
+    let ranges_posed = !p.replace_default_cost || p.hard_limits;
     let task_achieved = sol.status == DdpStatus::Converged
         && final_com_error < 0.01
-        && limit_excess_deg <= 1.0
+        && (limit_excess_deg <= 1.0 || !ranges_posed)
         && tau_within;
     FinalState {
         com: cn,
@@ -902,6 +906,11 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         zmp_window: p.zmp_window,
         body_weight: setup.body_weight,
         seat,
+        welded_foot: p
+            .model
+            .bodies
+            .first()
+            .is_some_and(|b| b.joint == crate::model::JointType::Fixed),
     });
     let never_left = seat.is_some_and(|s| s.seat_off.is_none());
     if status == Status::Converged && !rep.task_achieved {

@@ -63,6 +63,9 @@ pub struct DdpCheckInputs<'a> {
     pub zmp_window: [f64; 2],
     pub body_weight: f64,
     pub seat: Option<SeatPhase>,
+    /// Whether the feet are welded to the floor: without a foot the root
+    /// reaction is an ankle pin's, and balance is not checked.
+    pub welded_foot: bool,
 }
 
 /// ZMP tolerance beyond the foot (m): the window is a penalty (a hinge), which
@@ -80,7 +83,9 @@ pub fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
         0.01,
         "m",
     )];
-    if let Some(e) = zmp_excursion(c.table, c.zmp_window, 0.05 * c.body_weight) {
+    if !c.welded_foot {
+        // no foot, no balance to check: the ankle is pinned to the world
+    } else if let Some(e) = zmp_excursion(c.table, c.zmp_window, 0.05 * c.body_weight) {
         checks.push(Check::at_most(
             "zmp_inside_support",
             "the ZMP stays over the feet wherever they carry ≥ 5 % of the weight",
@@ -89,7 +94,7 @@ pub fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
             "m",
         ));
     }
-    if let Some(fy) = c.table.column("grf_y") {
+    if let Some(fy) = c.table.column("grf_y").filter(|_| c.welded_foot) {
         let least = fy.iter().cloned().fold(f64::INFINITY, f64::min);
         checks.push(Check::at_least(
             "floor_pushes",

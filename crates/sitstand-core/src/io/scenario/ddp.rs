@@ -272,16 +272,27 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
     let sec = "ddp";
     let n = human.model.nq;
     let pos = |v: f64| v.is_finite() && v > 0.0;
-    if !human
+    let welded = human
         .model
         .bodies
         .first()
-        .is_some_and(|b| b.joint == crate::model::JointType::Fixed)
-    {
+        .is_some_and(|b| b.joint == crate::model::JointType::Fixed);
+    // seed 003's cost needs the welded foot for its ZMP; a cost of the user's own
+    // (`replace_default_cost`) may do without one
+    if !welded && !s.replace_default_cost {
         return Err(cx.err(
             "subject",
             "preset",
-            "the ddp method needs a foot welded to the floor: `geravand2016_s1`, or segments `three_link_foot` or `six_body`",
+            "the ddp method's default cost (its ZMP window) needs a foot welded to the floor: \
+             `geravand2016_s1`, or segments `three_link_foot` or `six_body`; a model without a \
+             foot needs `replace_default_cost = true` and [[cost]] terms",
+        ));
+    }
+    if !welded && chair {
+        return Err(cx.err(
+            "subject",
+            "preset",
+            "a [chair] needs a foot welded to the floor (the seated balance limits use its ZMP)",
         ));
     }
     match (s.horizon, &s.free_time) {
