@@ -59,6 +59,19 @@ impl Table {
     /// quoted (`"time"`), spaces around fields are trimmed, and blank lines and lines
     /// starting with `#` are skipped. Errors give the line and the column.
     pub fn parse(text: &str, origin: &str) -> Result<Table> {
+        Self::parse_with(text, origin, false)
+    }
+
+    /// As [`Table::parse`], for a table that `sitstand run` wrote: `nan` (what
+    /// [`Table::to_csv`] writes for an undefined value, e.g. the ZMP with the feet
+    /// unloaded or a device angle where the device is not used) is read back as NaN.
+    /// Infinities and other text are still refused. Recorded input (`id`,
+    /// `compare`) goes through [`Table::parse`], where a NaN is an error.
+    pub fn parse_results(text: &str, origin: &str) -> Result<Table> {
+        Self::parse_with(text, origin, true)
+    }
+
+    fn parse_with(text: &str, origin: &str, allow_nan: bool) -> Result<Table> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut reader = ::csv::ReaderBuilder::new()
             .has_headers(false)
@@ -132,7 +145,7 @@ impl Table {
                         format!("column `{c}`: `{f}` is not a number"),
                     )
                 })?;
-                if !v.is_finite() {
+                if !v.is_finite() && !(allow_nan && f.eq_ignore_ascii_case("nan")) {
                     return Err(Error::input(
                         format!("{origin}:{line}"),
                         format!("column `{c}`: `{f}` is not a finite number"),

@@ -86,10 +86,15 @@ impl RunView {
                 "no trajectory.csv or trajectory.failed.csv: nothing to show",
             ));
         };
-        let table = Table::parse(&read_text(&path)?, &path.display().to_string())?;
+        // `nan` marks undefined values the run wrote itself (issue 19: 3 of the
+        // shipped examples could not be re-reported)
+        let table = Table::parse_results(&read_text(&path)?, &path.display().to_string())?;
         let ens = dir.join("ensemble.csv");
         let ensemble = if ens.exists() {
-            Some(Table::parse(&read_text(&ens)?, &ens.display().to_string())?)
+            Some(Table::parse_results(
+                &read_text(&ens)?,
+                &ens.display().to_string(),
+            )?)
         } else {
             None
         };

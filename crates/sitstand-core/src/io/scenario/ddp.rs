@@ -1,7 +1,7 @@
 //! `[ddp]`: seed 003's sit-to-stand as optimal feedback control, solved by
 //! control-limited DDP.
 
-use super::{Ctx, check_n};
+use super::{Ctx, MAX_DISTANCE, MAX_WEIGHT, check_n};
 use crate::error::Result;
 use crate::model::human::Human;
 use serde::Deserialize;
@@ -223,15 +223,19 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
         ));
     }
     check_n(cx, sec, "q0", &s.q0, n, "one angle per joint")?;
+    cx.angles(sec, "q0", &s.q0)?;
     if let Some(v) = &s.stand {
         check_n(cx, sec, "stand", v, n, "one angle per joint")?;
+        cx.angles(sec, "stand", v)?;
     }
     if let Some(v) = &s.com_target {
         check_n(cx, sec, "com_target", v, 2, "[x, y] in m")?;
+        cx.range_all(sec, "com_target", v, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
     }
     for (key, v) in [("q_min", &s.q_min), ("q_max", &s.q_max)] {
         if let Some(v) = v {
             check_n(cx, sec, key, v, n, "one angle per joint")?;
+            cx.angles(sec, key, v)?;
         }
     }
     if let (Some(lo), Some(hi)) = (&s.q_min, &s.q_max)
@@ -245,6 +249,7 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
     }
     if let Some(v) = &s.zmp_window {
         check_n(cx, sec, "zmp_window", v, 2, "[p_min, p_max] in m")?;
+        cx.range_all(sec, "zmp_window", v, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
         if !(v[0] < v[1]) {
             return Err(cx.err(sec, "zmp_window", "p_min must be below p_max"));
         }
@@ -252,11 +257,14 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
     if !pos(s.speed_limit) {
         return Err(cx.err(sec, "speed_limit", "must be a positive speed (rad/s)"));
     }
+    cx.range(sec, "speed_limit", s.speed_limit, 0.0, 100.0, " rad/s")?;
     if let Some(t) = &s.torque_limits {
         check_n(cx, sec, "torque_limits", t, n, "one limit per joint (N m)")?;
         if t.iter().any(|v| !(*v >= 0.0)) {
             return Err(cx.err(sec, "torque_limits", "limits must be >= 0 N m"));
         }
+        // 1e9 is the shipped examples' "no limit" for the arm joints
+        cx.range_all(sec, "torque_limits", t, 0.0, 1e10, " N m")?;
     }
     for (key, v) in [
         ("regularise_q", s.regularise_q),
@@ -266,6 +274,7 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human) -> Result<()> {
         if !(v.is_finite() && v >= 0.0) {
             return Err(cx.err(sec, key, "must be >= 0"));
         }
+        cx.range(sec, key, v, 0.0, MAX_WEIGHT, "")?;
     }
     if s.max_iterations == 0 || s.max_iterations > 100_000 {
         return Err(cx.err(sec, "max_iterations", "must be between 1 and 100000"));
@@ -294,9 +303,14 @@ fn check_weights(cx: &Ctx, w: &WeightOverrides) -> Result<()> {
         {
             return Err(cx.err("ddp.weight", key, "weights must be >= 0"));
         }
+        if let Some(v) = v {
+            cx.range("ddp.weight", key, v, 0.0, MAX_WEIGHT, "")?;
+        }
     }
     if let Some(e) = &w.effort {
         check_n(cx, "ddp.weight", "effort", e, 3, "W4 for ankle, knee, hip")?;
+        // a negative effort weight rewards torque: the optimum is unbounded (issue 19)
+        cx.range_all("ddp.weight", "effort", e, 0.0, MAX_WEIGHT, "")?;
     }
     Ok(())
 }
@@ -316,10 +330,14 @@ fn check_assist(cx: &Ctx, a: &AssistSpec, human: &Human) -> Result<()> {
     {
         return Err(cx.err(asec, "trunk_distance", "must be a positive distance (m)"));
     }
+    if let Some(d) = a.trunk_distance {
+        cx.range(asec, "trunk_distance", d, 0.0, 2.0, " m")?;
+    }
     check_n(cx, asec, "weights", &a.weights, 3, "W6 for Fx, Fy, Mz")?;
     if a.weights.iter().any(|v| *v < 0.0) {
         return Err(cx.err(asec, "weights", "must be >= 0"));
     }
+    cx.range_all(asec, "weights", &a.weights, 0.0, MAX_WEIGHT, "")?;
     for (key, v) in [("lower", &a.lower), ("upper", &a.upper)] {
         if let Some(v) = v
             && (v.len() != 3 || v.iter().any(|x| x.is_nan()))
@@ -356,11 +374,13 @@ fn check_handles(cx: &Ctx, h: &HandleSpec, assist: Option<&AssistSpec>) -> Resul
         ));
     }
     check_n(cx, "ddp.handles", "origin", &h.origin, 2, "[x, y] in m")?;
+    cx.range_all("ddp.handles", "origin", &h.origin, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
     if let Some(l) = &h.link_lengths {
         check_n(cx, "ddp.handles", "link_lengths", l, 2, "two lengths (m)")?;
         if l.iter().any(|v| !pos(*v)) {
             return Err(cx.err("ddp.handles", "link_lengths", "must be positive"));
         }
+        cx.range_all("ddp.handles", "link_lengths", l, 0.0, 5.0, " m")?;
     }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! `[device]`: seed 000's human holding an assistive device, B-spline
 //! transcription, SQP.
 
-use super::{Ctx, check_n};
+use super::{Ctx, MAX_DISTANCE, MAX_WEIGHT, check_n};
 use crate::error::Result;
 use crate::model::human::Human;
 use serde::Deserialize;
@@ -122,16 +122,18 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     }
     let pos = |v: f64| v.is_finite() && v > 0.0;
     check_n(cx, sec, "base", &s.base, 2, "[x, y] in m")?;
-    for (k, v) in [
-        ("l_i", s.l_i),
-        ("l_ii", s.l_ii),
-        ("m_i", s.m_i),
-        ("m_ii", s.m_ii),
-        ("duration", s.duration),
+    cx.range_all(sec, "base", &s.base, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
+    for (k, v, hi, unit) in [
+        ("l_i", s.l_i, 5.0, " m"),
+        ("l_ii", s.l_ii, 5.0, " m"),
+        ("m_i", s.m_i, 500.0, " kg"),
+        ("m_ii", s.m_ii, 500.0, " kg"),
+        ("duration", s.duration, 60.0, " s"),
     ] {
         if !pos(v) {
             return Err(cx.err(sec, k, "must be > 0"));
         }
+        cx.range(sec, k, v, 0.0, hi, unit)?;
     }
     if s.control_points < 7 || s.control_points > 60 {
         return Err(cx.err(
@@ -142,6 +144,11 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     }
     if s.grid_points < 2 || s.grid_points > 2000 {
         return Err(cx.err(sec, "grid_points", "between 2 and 2000"));
+    }
+    for (k, v) in [("sit", &s.sit), ("stand", &s.stand)] {
+        if v.len() == 4 {
+            cx.angles(sec, k, v)?;
+        }
     }
     check_n(
         cx,
@@ -159,18 +166,20 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
         4,
         "absolute angles of shank, thigh, trunk, upper arm (rad)",
     )?;
-    if let Some(h) = s.seat_height
-        && !h.is_finite()
-    {
-        return Err(cx.err(sec, "seat_height", "must be a finite height (m)"));
+    if let Some(h) = s.seat_height {
+        cx.range(sec, "seat_height", h, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
     }
     if !(s.wrench_regularisation.is_finite() && s.wrench_regularisation >= 0.0) {
         return Err(cx.err(sec, "wrench_regularisation", "must be >= 0"));
     }
+    cx.range(sec, "wrench_regularisation", s.wrench_regularisation, 0.0, MAX_WEIGHT, "")?;
     if let Some(k) = s.knee_bound
         && !pos(k)
     {
         return Err(cx.err(sec, "knee_bound", "must be a positive force (N)"));
+    }
+    if let Some(k) = s.knee_bound {
+        cx.range(sec, "knee_bound", k, 0.0, 1e5, " N")?;
     }
     if s.starts == 0 || s.starts > 50 {
         return Err(cx.err(sec, "starts", "between 1 and 50"));

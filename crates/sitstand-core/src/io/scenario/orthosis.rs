@@ -1,7 +1,7 @@
 //! `[orthosis]`: seed 002's powered orthosis, a reference planned in centre-of-mass
 //! space tracked by feedback linearisation.
 
-use super::{Ctx, check_n};
+use super::{Ctx, MAX_DISTANCE, check_n};
 use crate::error::Result;
 use crate::model::human::Human;
 use crate::model::presets::ThreeLinkParams;
@@ -119,15 +119,22 @@ pub struct HalfWidths {
 }
 
 /// The orthosis's settings, and a subject that is seed 002's three-link chain.
+/// Most integrator steps of one study, every Monte Carlo run and the nominal one
+/// together (a time budget: a few minutes on a laptop).
+pub const MAX_STEPS: f64 = 1e8;
+
 pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
-    if let Err(e) = ThreeLinkParams::from_model(&human.model) {
-        let msg = e.to_string();
-        return Err(cx.err(
-            "subject",
-            "preset",
-            msg.trim_start_matches("model: ").to_string(),
-        ));
-    }
+    let nominal = match ThreeLinkParams::from_model(&human.model) {
+        Ok(p) => p,
+        Err(e) => {
+            let msg = e.to_string();
+            return Err(cx.err(
+                "subject",
+                "preset",
+                msg.trim_start_matches("model: ").to_string(),
+            ));
+        }
+    };
     let sec = "orthosis";
     let pos = |v: f64| v.is_finite() && v > 0.0;
     if !(pos(s.tf) && s.tf <= 600.0) {
@@ -144,8 +151,16 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
     if !(pos(s.dt) && s.dt <= s.tf) {
         return Err(cx.err(sec, "dt", "must be a positive step no longer than tf"));
     }
-    if duration / s.dt > 1e8 {
-        return Err(cx.err(sec, "dt", "more than 1e8 steps: choose a larger step"));
+    let runs = s.monte_carlo.as_ref().map_or(0, |m| m.runs) as f64;
+    if (runs + 1.0) * duration / s.dt > MAX_STEPS {
+        return Err(cx.err(
+            sec,
+            "dt",
+            format!(
+                "{:.3e} integrator steps over the nominal run and {runs} Monte Carlo runs: at most {MAX_STEPS:e} (a larger step or fewer runs)",
+                (runs + 1.0) * duration / s.dt
+            ),
+        ));
     }
     let whole = |x: f64| (x - x.round()).abs() <= 1e-9 * x.abs().max(1.0);
     if !whole(duration / s.dt) {
@@ -156,7 +171,7 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
         ));
     }
     if let Some(c) = s.control_dt
-        && !(pos(c) && c >= s.dt && whole(c / s.dt))
+        && !(pos(c) && c >= s.dt && c <= duration && whole(c / s.dt))
     {
         return Err(cx.err(
             sec,
@@ -165,13 +180,17 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
         ));
     }
     check_n(cx, sec, "q0", &s.q0, 3, "the three joint angles")?;
+    cx.angles(sec, "q0", &s.q0)?;
     check_n(cx, sec, "z_final", &s.z_final, 3, "[theta2, x_com, y_com]")?;
+    cx.angles(sec, "z_final", &s.z_final[..1])?;
+    cx.range_all(sec, "z_final", &s.z_final, -MAX_DISTANCE, MAX_DISTANCE, " (rad, m, m)")?;
     if !pos(s.final_tolerance) {
         return Err(cx.err(sec, "final_tolerance", "must be a positive angle (rad)"));
     }
+    cx.range(sec, "final_tolerance", s.final_tolerance, 0.0, std::f64::consts::PI, " rad")?;
     check_lqr_and_allocation(cx, s)?;
     if let Some(mc) = &s.monte_carlo {
-        check_monte_carlo(cx, mc)?;
+        check_monte_carlo(cx, mc, &nominal)?;
     }
     Ok(())
 }
@@ -187,6 +206,19 @@ fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
             return Err(cx.err(l, key, format!("{v} is not between 1e-12 and 1e12")));
         }
     }
+    // the Riccati equation is solved here, not after the plan: a pair it cannot
+    // solve is bad input, reported at its line (issue 19: CARE failures came
+    // back as errors after the solve)
+    if let Err(e) = crate::solvers::riccati::double_integrator_lqr(3, s.lqr.q, s.lqr.r) {
+        return Err(cx.err(
+            l,
+            "q",
+            format!(
+                "the LQR gains of q = {}, r = {} cannot be computed ({e}): bring q / r nearer 1",
+                s.lqr.q, s.lqr.r
+            ),
+        ));
+    }
     let a = "orthosis.allocation";
     let al = &s.allocation;
     check_n(
@@ -200,6 +232,9 @@ fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
     if al.weights.iter().any(|w| !(*w > 0.0)) {
         return Err(cx.err(a, "weights", "must all be > 0"));
     }
+    // the QP's Hessian is diag(w²): 1e-300 squared is zero (issue 19: "allocation
+    // weights must be positive" for positive weights, with no file or field)
+    cx.range_all(a, "weights", &al.weights, 1e-6, 1e6, "")?;
     for (key, v) in [("lower", &al.lower), ("upper", &al.upper)] {
         if v.len() != 4 {
             return Err(cx.err(
@@ -229,10 +264,14 @@ fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
     Ok(())
 }
 
-fn check_monte_carlo(cx: &Ctx, mc: &MonteCarloSpec) -> Result<()> {
+fn check_monte_carlo(cx: &Ctx, mc: &MonteCarloSpec, nominal: &ThreeLinkParams) -> Result<()> {
     let m = "orthosis.monte_carlo";
-    if mc.runs > 100_000 {
-        return Err(cx.err(m, "runs", "at most 100000 runs"));
+    if mc.runs == 0 || mc.runs > 100_000 {
+        return Err(cx.err(
+            m,
+            "runs",
+            "between 1 and 100000 runs (leave out [orthosis.monte_carlo] for the nominal run only)",
+        ));
     }
     if let Some(h) = &mc.half_widths {
         let h_sec = "orthosis.monte_carlo.half_widths";
@@ -241,6 +280,45 @@ fn check_monte_carlo(cx: &Ctx, mc: &MonteCarloSpec) -> Result<()> {
             if v.iter().any(|x| *x < 0.0) {
                 return Err(cx.err(h_sec, key, "half-widths must be >= 0"));
             }
+        }
+        check_half_widths(cx, h, nominal, mc.lc_center)?;
+    }
+    Ok(())
+}
+
+/// Every sampled mass, inertia, length and CoM distance stays positive: a
+/// half-width is below its nominal value (issue 19: absurd half-widths were
+/// accepted, and sampled negative inertias).
+fn check_half_widths(
+    cx: &Ctx,
+    h: &HalfWidths,
+    nominal: &ThreeLinkParams,
+    lc_center: LcCenter,
+) -> Result<()> {
+    let h_sec = "orthosis.monte_carlo.half_widths";
+    // the smallest sampled length bounds the CoM distance when it is centred on l/2
+    let lc_centre = |k: usize| match lc_center {
+        LcCenter::SampledHalfLength => (nominal.l[k] - h.l[k]) / 2.0,
+        LcCenter::Nominal => nominal.lc[k],
+    };
+    for (key, v, nom) in [
+        ("m", &h.m, nominal.m),
+        ("i", &h.i, nominal.i),
+        ("l", &h.l, nominal.l),
+        ("lc", &h.lc, std::array::from_fn(lc_centre)),
+    ] {
+        if let Some(k) = (0..3).find(|&k| !(v[k] < nom[k])) {
+            return Err(cx.err_at(
+                h_sec,
+                key,
+                &format!("{key}[{k}]"),
+                format!(
+                    "{} is not below the smallest centre value {:.6} of link {}: samples would not be positive",
+                    v[k],
+                    nom[k],
+                    k + 1
+                ),
+            ));
         }
     }
     Ok(())

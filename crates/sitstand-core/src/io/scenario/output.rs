@@ -31,11 +31,11 @@ pub const MAX_ROWS: f64 = 1e6;
 /// `duration`: of the methods that sample their trajectory at `sample_dt` itself
 /// (the others sample at a multiple of their step).
 pub(super) fn check(cx: &Ctx, o: &OutputSpec, duration: Option<f64>) -> Result<()> {
-    if !(o.sample_dt.is_finite() && o.sample_dt > 0.0) {
+    if !(o.sample_dt.is_finite() && o.sample_dt > 0.0 && o.sample_dt <= 600.0) {
         return Err(cx.err(
             "output",
             "sample_dt",
-            "must be a positive number of seconds",
+            "must be a positive number of seconds, at most 600",
         ));
     }
     if let Some(d) = duration {

@@ -20,8 +20,7 @@ pub struct SimulateSpec {
 }
 
 /// A joint torque law.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum ControllerSpec {
     /// No joint torque: the body falls.
     Passive,
@@ -31,6 +30,50 @@ pub enum ControllerSpec {
         kp: Vec<f64>,
         kd: Vec<f64>,
     },
+}
+
+choice! {
+    /// The torque law's name (the `kind` key).
+    pub enum ControllerKind ("controller") {
+        Passive = "passive",
+        GravityPd = "gravity_pd",
+    }
+}
+
+/// `[simulate.controller]` as written. Read as a plain table rather than an
+/// internally tagged enum: serde buffers a tagged enum's content and its errors
+/// lose the key and its line (`kp = [1, "x"]` was reported against the table,
+/// issue 19).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    kind: ControllerKind,
+    target: Option<Vec<f64>>,
+    kp: Option<Vec<f64>>,
+    kd: Option<Vec<f64>>,
+}
+
+impl<'de> Deserialize<'de> for ControllerSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let r = RawController::deserialize(d)?;
+        match r.kind {
+            ControllerKind::Passive => match [("target", &r.target), ("kp", &r.kp), ("kd", &r.kd)]
+                .into_iter()
+                .find(|(_, v)| v.is_some())
+            {
+                Some((k, _)) => Err(D::Error::custom(format!(
+                    "unknown field `{k}`: kind `passive` takes no target or gains"
+                ))),
+                None => Ok(ControllerSpec::Passive),
+            },
+            ControllerKind::GravityPd => Ok(ControllerSpec::GravityPd {
+                target: r.target.ok_or_else(|| D::Error::missing_field("target"))?,
+                kp: r.kp.ok_or_else(|| D::Error::missing_field("kp"))?,
+                kd: r.kd.ok_or_else(|| D::Error::missing_field("kd"))?,
+            }),
+        }
+    }
 }
 
 fn check_len(cx: &Ctx, section: &str, key: &str, v: &[f64], n: usize) -> Result<()> {
@@ -44,6 +87,16 @@ fn check_len(cx: &Ctx, section: &str, key: &str, v: &[f64], n: usize) -> Result<
     cx.finite(section, key, v)
 }
 
+/// Largest PD gain (N·m/rad, N·m·s/rad): a stiffer law is not a muscle and needs a
+/// step far below any the integrator is given.
+pub const MAX_GAIN: f64 = 1e6;
+
+/// Most integrator steps of one simulation (a time budget: about a minute).
+pub const MAX_STEPS: f64 = 1e7;
+
+/// Largest initial joint speed (rad/s).
+pub const MAX_SPEED: f64 = 100.0;
+
 pub(super) fn check(cx: &Ctx, s: &SimulateSpec, nq: usize) -> Result<()> {
     let sec = "simulate";
     if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= 600.0) {
@@ -56,20 +109,36 @@ pub(super) fn check(cx: &Ctx, s: &SimulateSpec, nq: usize) -> Result<()> {
             "must be a positive step no longer than the duration",
         ));
     }
-    if s.duration / s.dt > 1e8 {
-        return Err(cx.err(sec, "dt", "more than 1e8 steps: choose a larger step"));
+    if s.duration / s.dt > MAX_STEPS {
+        return Err(cx.err(
+            sec,
+            "dt",
+            format!("more than {MAX_STEPS:e} steps: choose a larger step"),
+        ));
     }
     check_len(cx, sec, "q0", &s.q0, nq)?;
+    cx.angles(sec, "q0", &s.q0)?;
     if let Some(v0) = &s.v0 {
         check_len(cx, sec, "v0", v0, nq)?;
+        cx.range_all(sec, "v0", v0, -MAX_SPEED, MAX_SPEED, " rad/s")?;
     }
     if let ControllerSpec::GravityPd { target, kp, kd } = &s.controller {
         let c = "simulate.controller";
         check_len(cx, c, "target", target, nq)?;
+        cx.angles(c, "target", target)?;
         check_len(cx, c, "kp", kp, nq)?;
         check_len(cx, c, "kd", kd, nq)?;
-        if kp.iter().chain(kd).any(|g| *g < 0.0) {
-            return Err(cx.err(c, "kp", "gains must be >= 0"));
+        for (key, gains) in [("kp", kp), ("kd", kd)] {
+            if let Some(j) = gains.iter().position(|g| !(*g >= 0.0 && *g <= MAX_GAIN)) {
+                return Err(cx.err(
+                    c,
+                    key,
+                    format!(
+                        "element {j} is {}: gains must be between 0 and {MAX_GAIN:e}",
+                        gains[j]
+                    ),
+                ));
+            }
         }
     }
     Ok(())

@@ -96,8 +96,13 @@ fn default_3d_iterations() -> usize {
 
 pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
     let sec = "standing3d";
-    if !(s.mass.is_finite() && s.mass > 0.0) {
-        return Err(cx.err(sec, "mass", "must be a positive number of kg"));
+    let (lo, hi) = (super::subject::MIN_MASS, super::subject::MAX_MASS);
+    if !(s.mass.is_finite() && (lo..=hi).contains(&s.mass)) {
+        return Err(cx.err(
+            sec,
+            "mass",
+            format!("must be between {lo} and {hi} kg, got {}", s.mass),
+        ));
     }
     if !(s.height.is_finite() && (0.5..=2.6).contains(&s.height)) {
         return Err(cx.err(sec, "height", "must be between 0.5 and 2.6 m"));
@@ -135,6 +140,7 @@ pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
     for (k, v) in [("q0", &s.q0), ("qf", &s.qf)] {
         if let Some(v) = v {
             check_n(cx, sec, k, v, 11, "the eleven coordinates (rad)")?;
+            cx.angles(sec, k, v)?;
         }
     }
     if s.max_iterations == 0 || s.max_iterations > 100_000 {
@@ -183,6 +189,9 @@ fn check_prosthesis(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
             check_n(cx, sec, k, v, 2, "[start, end] (N)")?;
         }
     }
+    if let Some(v) = &s.prosthesis_lateral_force {
+        cx.range_all(sec, "prosthesis_lateral_force", v, -1e4, 1e4, " N")?;
+    }
     if let Some(v) = &s.prosthesis_axial_force
         && v.iter().any(|f| *f < 0.0)
     {
@@ -191,6 +200,9 @@ fn check_prosthesis(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
             "prosthesis_axial_force",
             "must not be negative: the ground pushes on the foot, it cannot pull",
         ));
+    }
+    if let Some(v) = &s.prosthesis_axial_force {
+        cx.range_all(sec, "prosthesis_axial_force", v, 0.0, 1e4, " N")?;
     }
     Ok(())
 }

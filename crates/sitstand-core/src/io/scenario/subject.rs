@@ -17,6 +17,10 @@ pub(super) struct RawSubject {
     segments: Option<SegmentSet>,
 }
 
+/// Range of a subject's mass (kg).
+pub const MIN_MASS: f64 = 15.0;
+pub const MAX_MASS: f64 = 300.0;
+
 /// The human model the `[subject]` table describes.
 pub(super) fn build(cx: &Ctx, s: &RawSubject) -> Result<Human> {
     if let Some(p) = &s.preset {
@@ -41,11 +45,13 @@ pub(super) fn build(cx: &Ctx, s: &RawSubject) -> Result<Human> {
     let height = s
         .height
         .ok_or_else(|| cx.err("subject", "height", "missing (or give `preset`)"))?;
-    if !(mass.is_finite() && mass > 0.0) {
+    // de Leva's regressions are for adults; the range holds children from about
+    // 4 years to the heaviest adults, and refuses 1e-300 kg (issue 19)
+    if !(mass.is_finite() && (MIN_MASS..=MAX_MASS).contains(&mass)) {
         return Err(cx.err(
             "subject",
             "mass",
-            format!("must be a positive number of kg, got {mass}"),
+            format!("must be between {MIN_MASS} and {MAX_MASS} kg, got {mass}"),
         ));
     }
     if !(height.is_finite() && (0.5..=2.6).contains(&height)) {
