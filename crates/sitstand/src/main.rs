@@ -6,7 +6,7 @@
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sitstand_core::io::csv::read_motion;
+use sitstand_core::io::csv::{read_motion, read_motion_lines};
 use sitstand_core::io::scenario::{Method, Scenario};
 use sitstand_core::io::write_atomic;
 use sitstand_core::model::human::Human;
@@ -256,8 +256,9 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
         Command::Id { model, motion, out } => {
             let h = load_human(&model)?;
             let origin = motion.display().to_string();
-            let table = read_motion(&motion)?;
-            let result = pipelines::inverse_dynamics::inverse_dynamics(&h, &table, &origin)?;
+            let (table, lines) = read_motion_lines(&motion)?;
+            let result =
+                pipelines::inverse_dynamics::inverse_dynamics_at(&h, &table, &lines, &origin)?;
             write_atomic(&out, result.to_csv().as_bytes())?;
             eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
             Ok(ExitCode::SUCCESS)

@@ -11,21 +11,46 @@ use std::path::Path;
 /// names turned into sitstand's `q_<joint>`, see [`crate::report::read_storage`])
 /// or a CSV file.
 pub fn read_motion(path: &Path) -> Result<Table> {
+    read_motion_lines(path).map(|(t, _)| t)
+}
+
+/// [`read_motion`] with the file line (1-based) of every row, for errors that
+/// name `file:line: column`.
+pub fn read_motion_lines(path: &Path) -> Result<(Table, Vec<usize>)> {
     let text = super::read_text(path)?;
-    let origin = path.display().to_string();
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let storage = matches!(ext.as_deref(), Some("mot" | "sto"))
+    parse_motion(&text, &path.display().to_string(), ext.as_deref())
+}
+
+/// A motion's text as [`read_motion_lines`] reads it; `ext` is the file's
+/// extension (`mot`, `sto`, `csv`), lower case. The fuzz target of `id` and `compare`.
+pub fn parse_motion(text: &str, origin: &str, ext: Option<&str>) -> Result<(Table, Vec<usize>)> {
+    let storage = matches!(ext, Some("mot" | "sto"))
         || text
             .lines()
             .take(50)
             .any(|l| l.trim().eq_ignore_ascii_case("endheader"));
     if storage {
-        crate::report::read_storage(&text, &origin)
+        let table = crate::report::read_storage(text, origin)?;
+        Ok((table, storage_lines(text)))
     } else {
-        Table::parse(&text, &origin)
+        Table::parse_with(text, origin, false)
     }
+}
+
+/// The lines of a storage file's rows: the non-blank lines after the column
+/// labels that follow `endheader` (as [`crate::report::read_storage`] reads them).
+fn storage_lines(text: &str) -> Vec<usize> {
+    let mut it = text
+        .lines()
+        .enumerate()
+        .skip_while(|(_, l)| !l.trim().eq_ignore_ascii_case("endheader"))
+        .skip(1)
+        .filter(|(_, l)| !l.trim().is_empty());
+    it.next();
+    it.map(|(i, _)| i + 1).collect()
 }
 
 /// A numeric table read from or written to CSV.
@@ -59,7 +84,7 @@ impl Table {
     /// quoted (`"time"`), spaces around fields are trimmed, and blank lines and lines
     /// starting with `#` are skipped. Errors give the line and the column.
     pub fn parse(text: &str, origin: &str) -> Result<Table> {
-        Self::parse_with(text, origin, false)
+        Self::parse_with(text, origin, false).map(|(t, _)| t)
     }
 
     /// As [`Table::parse`], for a table that `sitstand run` wrote: `nan` (what
@@ -68,10 +93,11 @@ impl Table {
     /// Infinities and other text are still refused. Recorded input (`id`,
     /// `compare`) goes through [`Table::parse`], where a NaN is an error.
     pub fn parse_results(text: &str, origin: &str) -> Result<Table> {
-        Self::parse_with(text, origin, true)
+        Self::parse_with(text, origin, true).map(|(t, _)| t)
     }
 
-    fn parse_with(text: &str, origin: &str, allow_nan: bool) -> Result<Table> {
+    /// The table and the file line of every row.
+    fn parse_with(text: &str, origin: &str, allow_nan: bool) -> Result<(Table, Vec<usize>)> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut reader = ::csv::ReaderBuilder::new()
             .has_headers(false)
@@ -81,6 +107,7 @@ impl Table {
             .from_reader(text.as_bytes());
         let mut header: Option<Vec<String>> = None;
         let mut rows = Vec::new();
+        let mut lines = Vec::new();
         let mut record = ::csv::StringRecord::new();
         loop {
             let more = reader.read_record(&mut record).map_err(|e| {
@@ -154,11 +181,12 @@ impl Table {
                 row.push(v);
             }
             rows.push(row);
+            lines.push(line as usize);
         }
         let columns = header.ok_or_else(|| {
             Error::input(origin, "empty file: expected a header line of column names")
         })?;
-        Ok(Table { columns, rows })
+        Ok((Table { columns, rows }, lines))
     }
 
     /// CSV text; every number in its shortest form that reads back exactly.

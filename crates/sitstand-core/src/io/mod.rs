@@ -3,6 +3,7 @@
 //! never leaves a half-written file that looks complete.
 
 pub mod csv;
+pub mod fuzz;
 pub mod scenario;
 
 use crate::error::{Error, Result};
@@ -50,6 +51,16 @@ pub fn remove_partial_files(dir: &Path) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// A number for a message: plain in [1e-4, 1e6), scientific outside (1e300 is
+/// not written with 300 digits).
+pub fn show(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// Read a whole text file.

@@ -42,8 +42,40 @@ pub fn differentiate(f: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
     (d1, d2)
 }
 
-/// Inverse dynamics of every row of `motion`; `origin` names the file in errors.
+/// Fewest and most samples a motion may have.
+pub const MIN_ROWS: usize = 5;
+pub const MAX_ROWS: usize = 1_000_000;
+
+/// Shortest time step (s): 1 MHz, far past any motion capture. Below it the
+/// finite differences divide by nearly nothing (issue 19: steps of 1e-300 s gave
+/// infinite torques and exit code 0).
+pub const MIN_STEP: f64 = 1e-6;
+
+/// Largest |time| (s).
+pub const MAX_TIME: f64 = 1e6;
+
+/// Largest |q| of a revolute joint (rad), |q̇| (rad/s) and |q̈| (rad/s²) given in
+/// the file; a prismatic joint's position is bounded by [`MAX_SLIDE`] (m).
+pub const MAX_ANGLE: f64 = std::f64::consts::TAU;
+pub const MAX_SPEED: f64 = 1e3;
+pub const MAX_ACCELERATION: f64 = 1e6;
+pub const MAX_SLIDE: f64 = 10.0;
+
+/// Inverse dynamics of every row of `motion`; `origin` names the file in errors,
+/// whose lines are taken as the header's line 1 and one row per line after it.
 pub fn inverse_dynamics(human: &Human, motion: &Table, origin: &str) -> Result<Table> {
+    let lines: Vec<usize> = (0..motion.rows.len()).map(|i| i + 2).collect();
+    inverse_dynamics_at(human, motion, &lines, origin)
+}
+
+/// [`inverse_dynamics`] with the file line of every row (from
+/// [`crate::io::csv::parse_motion`]), so that an error names `file:line: column`.
+pub fn inverse_dynamics_at(
+    human: &Human,
+    motion: &Table,
+    lines: &[usize],
+    origin: &str,
+) -> Result<Table> {
     let model = &human.model;
     let names = model.joint_names();
     let n = model.nq;
@@ -63,20 +95,15 @@ pub fn inverse_dynamics(human: &Human, motion: &Table, origin: &str) -> Result<T
             )
         })?);
     }
-    if rows < 5 {
+    if !(MIN_ROWS..=MAX_ROWS).contains(&rows) {
         return Err(Error::input(
             origin,
-            format!("{rows} rows: at least 5 samples are needed"),
+            format!("{rows} rows: between {MIN_ROWS} and {MAX_ROWS} samples are needed"),
         ));
     }
-    for i in 1..rows {
-        if !(time[i] > time[i - 1]) {
-            return Err(Error::input(
-                format!("{origin}:{}", i + 2),
-                "column `time` must increase strictly",
-            ));
-        }
-    }
+    let line = |i: usize| lines.get(i).copied().unwrap_or(i + 2);
+    check_time(&time, origin, &line)?;
+    check_ranges(human, motion, origin, &line)?;
     let h = (time[rows - 1] - time[0]) / (rows - 1) as f64;
     let mut qd = Vec::with_capacity(n);
     let mut qdd = Vec::with_capacity(n);
@@ -88,7 +115,7 @@ pub fn inverse_dynamics(human: &Human, motion: &Table, origin: &str) -> Result<T
                 (1..rows).find(|&i| ((time[i] - time[i - 1]) - h).abs() > 1e-6 * h.max(1e-9))
         {
             return Err(Error::input(
-                format!("{origin}:{}", i + 2),
+                format!("{origin}:{}: time", line(i)),
                 format!(
                     "time steps are not uniform: differentiating `q_{j}` needs a uniform grid (or give `qd_{j}` and `qdd_{j}`)"
                 ),
@@ -126,7 +153,86 @@ pub fn inverse_dynamics(human: &Human, motion: &Table, origin: &str) -> Result<T
         let g = dynamics::ground_reaction(model, &data);
         let z = dynamics::zmp(model, &data, -human.foot.ankle_height).unwrap_or(f64::NAN);
         row.extend([c[0], c[1], g.fx, g.fy, z]);
+        // the ZMP is undefined (NaN) with the feet unloaded; anything else that is
+        // not finite is a failure, not a result
+        if let Some(k) = row[..row.len() - 1].iter().position(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "{origin}:{}: column `{}` of the result is {} (the motion's derivatives overflow): nothing written",
+                line(r),
+                out.columns[k],
+                row[k]
+            )));
+        }
         out.rows.push(row);
     }
     Ok(out)
+}
+
+/// `time` finite, within [`MAX_TIME`], rising by at least [`MIN_STEP`].
+fn check_time(time: &[f64], origin: &str, line: &dyn Fn(usize) -> usize) -> Result<()> {
+    for (i, t) in time.iter().enumerate() {
+        if !(t.abs() <= MAX_TIME) {
+            return Err(Error::input(
+                format!("{origin}:{}: time", line(i)),
+                format!(
+                    "{} is not between -{MAX_TIME:e} and {MAX_TIME:e} s",
+                    crate::io::show(*t)
+                ),
+            ));
+        }
+        if i > 0 && !(time[i] > time[i - 1]) {
+            return Err(Error::input(
+                format!("{origin}:{}: time", line(i)),
+                "column `time` must increase strictly",
+            ));
+        }
+        if i > 0 && !(time[i] - time[i - 1] >= MIN_STEP) {
+            return Err(Error::input(
+                format!("{origin}:{}: time", line(i)),
+                format!(
+                    "a step of {:e} s from the previous row: at least {MIN_STEP:e} s",
+                    time[i] - time[i - 1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The given positions, speeds and accelerations within their ranges.
+fn check_ranges(
+    human: &Human,
+    motion: &Table,
+    origin: &str,
+    line: &dyn Fn(usize) -> usize,
+) -> Result<()> {
+    let model = &human.model;
+    for (k, j) in model.joint_names().iter().enumerate() {
+        let slide =
+            model.bodies[model.body_of_coordinate(k)].joint == crate::model::JointType::Prismatic;
+        let (pos, unit) = if slide {
+            (MAX_SLIDE, "m")
+        } else {
+            (MAX_ANGLE, "rad")
+        };
+        for (col, max, unit) in [
+            (format!("q_{j}"), pos, unit.to_string()),
+            (format!("qd_{j}"), MAX_SPEED, format!("{unit}/s")),
+            (format!("qdd_{j}"), MAX_ACCELERATION, format!("{unit}/s^2")),
+        ] {
+            let Some(c) = motion.column_index(&col) else {
+                continue;
+            };
+            if let Some(i) = motion.rows.iter().position(|r| !(r[c].abs() <= max)) {
+                return Err(Error::input(
+                    format!("{origin}:{}: {col}", line(i)),
+                    format!(
+                        "{} is not between -{max} and {max} {unit}",
+                        crate::io::show(motion.rows[i][c])
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

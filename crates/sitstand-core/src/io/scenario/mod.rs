@@ -386,7 +386,12 @@ impl Ctx<'_> {
         Err(self.err(
             section,
             key,
-            format!("{v} is not between {lo} and {hi}{unit}"),
+            format!(
+                "{} is not between {} and {}{unit}",
+                crate::io::show(v),
+                crate::io::show(lo),
+                crate::io::show(hi)
+            ),
         ))
     }
 
@@ -405,7 +410,12 @@ impl Ctx<'_> {
                 section,
                 key,
                 &format!("{key}[{i}]"),
-                format!("{} is not between {lo} and {hi}{unit}", v[i]),
+                format!(
+                    "{} is not between {} and {}{unit}",
+                    crate::io::show(v[i]),
+                    crate::io::show(lo),
+                    crate::io::show(hi)
+                ),
             )),
             None => Ok(()),
         }
@@ -457,7 +467,7 @@ impl Scenario {
         if let Some(why) = bad_name(&name) {
             return Err(cx.err("", "name", format!("`{name}` {why}")));
         }
-        Ok(Scenario {
+        let sc = Scenario {
             path: path.to_path_buf(),
             name,
             description: raw.description,
@@ -465,7 +475,34 @@ impl Scenario {
             human,
             output: raw.output,
             cost,
-        })
+        };
+        if sc.ddp().is_some() {
+            check_ddp_problem(&cx, &sc)?;
+        }
+        Ok(sc)
+    }
+}
+
+/// Builds the DDP problem (cheap: no solve) so that what only the problem can
+/// tell, a `[[cost]]` term's keys or two terms of one name, is an error at load
+/// with its line, not after `run` has started (issue 19).
+fn check_ddp_problem(cx: &Ctx, sc: &Scenario) -> Result<()> {
+    match crate::pipelines::ddp::setup(sc) {
+        Ok(_) => Ok(()),
+        Err(Error::Input { place, msg }) if !place.starts_with(&format!("{}:", cx.file)) => {
+            // the problem's own errors name the file only: put them on the first
+            // `[[cost]]` entry (a cost error) or on `[ddp]`
+            let msg = msg.strip_prefix("ddp: ").unwrap_or(&msg).to_string();
+            match (msg.strip_prefix("cost: "), sc.cost.first()) {
+                (Some(m), Some(first)) => Err(Error::input(
+                    format!("{}:{}: cost", cx.file, first.line),
+                    m,
+                )),
+                _ => Err(cx.err_field("ddp", "", "ddp", msg)),
+            }
+        }
+        Err(Error::Input { place, msg }) => Err(Error::Input { place, msg }),
+        Err(e) => Err(cx.err_field("ddp", "", "ddp", e.to_string())),
     }
 }
 
