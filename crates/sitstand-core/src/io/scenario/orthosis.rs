@@ -203,7 +203,11 @@ fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
     let sane = |v: f64| v.is_finite() && (1e-12..=1e12).contains(&v);
     for (key, v) in [("q", s.lqr.q), ("r", s.lqr.r)] {
         if !sane(v) {
-            return Err(cx.err(l, key, format!("{v} is not between 1e-12 and 1e12")));
+            return Err(cx.err(
+                l,
+                key,
+                format!("{} is not between 1e-12 and 1e12", crate::io::show(v)),
+            ));
         }
     }
     // the Riccati equation is solved here, not after the plan: a pair it cannot

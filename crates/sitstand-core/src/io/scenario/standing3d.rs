@@ -96,12 +96,18 @@ fn default_3d_iterations() -> usize {
 
 pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
     let sec = "standing3d";
+    if !(s.mass.is_finite() && s.mass > 0.0) {
+        return Err(cx.err(sec, "mass", "must be a positive number of kg"));
+    }
     let (lo, hi) = (super::subject::MIN_MASS, super::subject::MAX_MASS);
-    if !(s.mass.is_finite() && (lo..=hi).contains(&s.mass)) {
+    if !(lo..=hi).contains(&s.mass) {
         return Err(cx.err(
             sec,
             "mass",
-            format!("must be between {lo} and {hi} kg, got {}", s.mass),
+            format!(
+                "must be between {lo} and {hi} kg, got {}",
+                crate::io::show(s.mass)
+            ),
         ));
     }
     if !(s.height.is_finite() && (0.5..=2.6).contains(&s.height)) {

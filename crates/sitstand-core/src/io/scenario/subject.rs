@@ -47,11 +47,21 @@ pub(super) fn build(cx: &Ctx, s: &RawSubject) -> Result<Human> {
         .ok_or_else(|| cx.err("subject", "height", "missing (or give `preset`)"))?;
     // de Leva's regressions are for adults; the range holds children from about
     // 4 years to the heaviest adults, and refuses 1e-300 kg (issue 19)
-    if !(mass.is_finite() && (MIN_MASS..=MAX_MASS).contains(&mass)) {
+    if !(mass.is_finite() && mass > 0.0) {
         return Err(cx.err(
             "subject",
             "mass",
-            format!("must be between {MIN_MASS} and {MAX_MASS} kg, got {mass}"),
+            format!("must be a positive number of kg, got {mass}"),
+        ));
+    }
+    if !(MIN_MASS..=MAX_MASS).contains(&mass) {
+        return Err(cx.err(
+            "subject",
+            "mass",
+            format!(
+                "must be between {MIN_MASS} and {MAX_MASS} kg, got {}",
+                crate::io::show(mass)
+            ),
         ));
     }
     if !(height.is_finite() && (0.5..=2.6).contains(&height)) {
