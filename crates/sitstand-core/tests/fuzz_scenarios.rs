@@ -39,7 +39,9 @@ impl Rng {
 }
 
 fn read_dir(dir: &str, exts: &[&str]) -> Vec<(String, String)> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(dir);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(dir);
     let mut v: Vec<(String, String)> = std::fs::read_dir(&root)
         .unwrap_or_else(|e| panic!("{}: {e}", root.display()))
         .flatten()
@@ -236,7 +238,9 @@ fn scenario_case(name: &str, src: &str, seed: u64) -> Result<Outcome, String> {
 fn motion_case(name: &str, src: &str, seed: u64) -> Result<Outcome, String> {
     let mut rng = Rng(seed);
     let text = mutate_motion(src, &mut rng);
-    let ext = Path::new(name).extension().map(|e| e.to_string_lossy().into_owned());
+    let ext = Path::new(name)
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned());
     let start = Instant::now();
     let out = std::panic::catch_unwind(|| fuzz::motion(&text, name, ext.as_deref()))
         .map_err(|_| "panic".to_string())
@@ -299,8 +303,10 @@ fn seeded_fuzz_run() {
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let mut findings = Vec::new();
     let start = Instant::now();
+    let mut slowest = (Duration::ZERO, String::new());
     for k in 0..n {
         let i = (k % (ex.len() + mo.len()) as u64) as usize;
+        let case = Instant::now();
         let (kind, r) = match ex.get(i) {
             Some((name, src)) => ("scenario", scenario_case(name, src, k)),
             None => {
@@ -308,6 +314,11 @@ fn seeded_fuzz_run() {
                 ("motion", motion_case(name, src, k))
             }
         };
+        let took = case.elapsed();
+        if took > slowest.0 {
+            let name = ex.get(i).or_else(|| mo.get(i - ex.len())).unwrap();
+            slowest = (took, format!("{}, seed {k}", name.0));
+        }
         let key = match &r {
             Ok(o) => format!("{kind} {o:?}"),
             Err(_) => format!("{kind} finding"),
@@ -317,7 +328,12 @@ fn seeded_fuzz_run() {
             findings.push(f);
         }
     }
-    eprintln!("{n} cases in {:.1} s", start.elapsed().as_secs_f64());
+    eprintln!(
+        "{n} cases in {:.1} s; slowest {:.3} s ({})",
+        start.elapsed().as_secs_f64(),
+        slowest.0.as_secs_f64(),
+        slowest.1
+    );
     for (k, c) in &counts {
         eprintln!("{k}: {c}");
     }

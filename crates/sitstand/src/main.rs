@@ -6,7 +6,7 @@
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sitstand_core::io::csv::{read_motion, read_motion_lines};
+use sitstand_core::io::csv::{read_motion, read_motion_lines, read_run_motion};
 use sitstand_core::io::scenario::{Method, Scenario};
 use sitstand_core::io::write_atomic;
 use sitstand_core::model::human::Human;
@@ -286,14 +286,23 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             columns,
             json,
         } => {
-            let (rec, sim) = (read_motion(&recorded)?, read_motion(&simulated)?);
+            // the simulated side may be a run's trajectory.csv, with `nan` where a
+            // value is undefined: only a compared column must be defined
+            let (rec, sim) = (read_motion(&recorded)?, read_run_motion(&simulated)?);
+            let sim_name = simulated.display().to_string();
             let ev = sitstand_core::analysis::compare_tables(
                 &rec,
                 &recorded.display().to_string(),
                 &sim,
-                &simulated.display().to_string(),
+                &sim_name,
                 columns.as_deref(),
             )?;
+            if let Some((c, _)) = ev.iter().find(|(_, e)| !e.is_finite()) {
+                return Err(sitstand_core::Error::input(
+                    sim_name,
+                    format!("column `{c}` has undefined (nan) values: no e_v"),
+                ));
+            }
             if json {
                 let m: serde_json::Map<String, serde_json::Value> = ev
                     .iter()

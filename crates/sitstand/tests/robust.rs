@@ -80,11 +80,18 @@ fn every_run_that_writes_nan_can_be_reported_again_and_overlaid() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let mut with_nan = Vec::new();
-    for ex in ["vertical_lift", "ddp_moderate_assist_a", "ddp_moderate_assist_b"] {
+    for ex in [
+        "vertical_lift",
+        "ddp_moderate_assist_a",
+        "ddp_moderate_assist_b",
+    ] {
         let o = run(&root().join(format!("examples/{ex}.toml")), &d.join(ex));
         assert!(o.status.success(), "{ex}: {}", stderr(&o));
         let csv = std::fs::read_to_string(d.join(ex).join("trajectory.csv")).unwrap();
-        assert!(csv.contains("nan"), "{ex} no longer writes nan: pick another");
+        assert!(
+            csv.contains("nan"),
+            "{ex} no longer writes nan: pick another"
+        );
         with_nan.push(d.join(ex));
         std::fs::remove_file(d.join(ex).join("report.html")).unwrap();
         let o = bin().arg("report").arg(d.join(ex)).output().unwrap();
@@ -101,6 +108,44 @@ fn every_run_that_writes_nan_can_be_reported_again_and_overlaid() {
     assert!(o.status.success(), "{}", stderr(&o));
     let html = std::fs::read_to_string(d.join("overlay/report.html")).unwrap();
     assert!(html.contains("data-runs=\"3\""));
+    // compare takes a run's trajectory as the simulated side: its defined columns
+    // compare, a column with nan is refused by name
+    let vl = d.join("vertical_lift/trajectory.csv");
+    let o = bin()
+        .args(["compare", "--recorded"])
+        .arg(&vl)
+        .arg("--simulated")
+        .arg(&vl)
+        .args(["--columns", "com_x,com_y"])
+        .output()
+        .unwrap();
+    // the recorded side is recorded input: nan is refused there
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let rec = d.join("rec.csv");
+    std::fs::write(
+        &rec,
+        "time,com_x,device_theta\n0,0.3,1\n1,0.35,1.2\n2,0.4,1.1\n",
+    )
+    .unwrap();
+    let cmp = |cols: &str| {
+        bin()
+            .args(["compare", "--recorded"])
+            .arg(&rec)
+            .arg("--simulated")
+            .arg(&vl)
+            .args(["--columns", cols])
+            .output()
+            .unwrap()
+    };
+    let o = cmp("com_x");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = cmp("device_theta");
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("column `device_theta` has undefined (nan) values"),
+        "{}",
+        stderr(&o)
+    );
     // a recorded motion is still refused with a NaN in it
     let rec = d.join("rec.csv");
     std::fs::write(&rec, "time,com_x\n0,1\n0.1,nan\n").unwrap();
@@ -152,7 +197,11 @@ fn id_refuses_huge_angles_and_vanishing_time_steps_at_their_line() {
         r[40][k] = "1e300".into();
     });
     assert_located_error(&o, "motion.csv", "q_knee: 1e300 is not between");
-    assert!(stderr(&o).contains("motion.csv:41: q_knee"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("motion.csv:41: q_knee"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.exists());
 
     let (o, out, _d) = id_with(|r| {
@@ -213,12 +262,20 @@ fn type_errors_and_gains_name_their_own_field() {
 fn orthosis_weights_the_controller_cannot_use_are_refused_at_load() {
     refused(
         "orthosis_sts1.toml",
-        &[("weights = [1.0, 1.0, 10.0, 1.0]", "weights = [1e-300, 1.0, 10.0, 1.0]")],
+        &[(
+            "weights = [1.0, 1.0, 10.0, 1.0]",
+            "weights = [1e-300, 1.0, 10.0, 1.0]",
+        )],
         "orthosis.allocation.weights[0]: 1e-300 is not between 1e-6 and 1e6",
     );
     // the Riccati equation is solved at load now: every corner of the range the
     // load accepts is one the solver takes
-    for (q, r) in [("1e12", "1e-12"), ("1e-12", "1e12"), ("1e12", "1e12"), ("1e-12", "1e-12")] {
+    for (q, r) in [
+        ("1e12", "1e-12"),
+        ("1e-12", "1e12"),
+        ("1e12", "1e12"),
+        ("1e-12", "1e-12"),
+    ] {
         let dir = tempfile::tempdir().unwrap();
         let q_line = format!("q = {q}\n");
         let r_line = format!("r = {r}\n");
@@ -283,10 +340,45 @@ fn cost_terms_are_checked_at_load() {
     let text = std::fs::read_to_string(root().join("examples/ddp_custom_cost.toml")).unwrap();
     assert!(text.contains("[[cost]]"));
     let dir = tempfile::tempdir().unwrap();
-    let twice = format!("{text}\n[[cost]]\nterm = \"effort\"\nname = \"a\"\n\n[[cost]]\nterm = \"effort\"\nname = \"a\"\n");
+    let twice = format!(
+        "{text}\n[[cost]]\nterm = \"effort\"\nname = \"a\"\n\n[[cost]]\nterm = \"effort\"\nname = \"a\"\n"
+    );
     let file = dir.path().join("edited.toml");
     std::fs::write(&file, &twice).unwrap();
     let o = bin().arg("model").arg(&file).output().unwrap();
     assert_located_error(&o, "edited.toml", "cost");
     assert!(stderr(&o).contains("`a`"), "{}", stderr(&o));
+}
+
+/// The shipped sample motion is a DDP run's own trajectory: its inverse dynamics
+/// give back the torques the run wrote (an independent check of `id` through the
+/// sample files the README points at). The last row repeats the last control, so
+/// it is left out.
+#[test]
+fn id_of_the_sample_motion_gives_back_the_runs_torques() {
+    let (o, out, _d) = id_with(|_| {});
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |p: &Path| {
+        let t = std::fs::read_to_string(p).unwrap();
+        let mut lines = t.lines();
+        let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        (head, rows)
+    };
+    let (h_in, r_in) = read(&root().join("examples/data/ddp_healthy.csv"));
+    let (h_out, r_out) = read(&out);
+    assert_eq!(r_in.len(), r_out.len());
+    for j in ["tau_ankle", "tau_knee", "tau_hip"] {
+        let a = h_in.iter().position(|c| c == j).unwrap();
+        let b = h_out.iter().position(|c| c == j).unwrap();
+        for k in 0..r_in.len() - 1 {
+            let (x, y) = (r_in[k][a], r_out[k][b]);
+            assert!(
+                (x - y).abs() < 1e-9 * (1.0 + x.abs()),
+                "{j} row {k}: {x} vs {y}"
+            );
+        }
+    }
 }

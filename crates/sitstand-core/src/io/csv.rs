@@ -24,6 +24,21 @@ pub fn read_motion_lines(path: &Path) -> Result<(Table, Vec<usize>)> {
     parse_motion(&text, &path.display().to_string(), ext.as_deref())
 }
 
+/// A trajectory that `sitstand run` wrote, as the simulated side of `compare`:
+/// as [`read_motion`], but a CSV may hold `nan` (an undefined value, e.g. a device
+/// angle where no device acts), which [`Table::parse`] refuses in recorded input.
+pub fn read_run_motion(path: &Path) -> Result<Table> {
+    let text = super::read_text(path)?;
+    let origin = path.display().to_string();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("csv") => Table::parse_results(&text, &origin),
+        _ => parse_motion(&text, &origin, ext.as_deref()).map(|(t, _)| t),
+    }
+}
+
 /// A motion's text as [`read_motion_lines`] reads it; `ext` is the file's
 /// extension (`mot`, `sto`, `csv`), lower case. The fuzz target of `id` and `compare`.
 pub fn parse_motion(text: &str, origin: &str, ext: Option<&str>) -> Result<(Table, Vec<usize>)> {

@@ -55,7 +55,11 @@ pub fn scenario(src: &str, solve: bool) -> Result<Outcome, String> {
     let sc = match Scenario::parse(src, Path::new(SCENARIO_FILE)) {
         Ok(sc) => sc,
         Err(e) if located(&e, SCENARIO_FILE) => return Ok(Outcome::Refused),
-        Err(e) => return Err(format!("an error not of the form file:line: field: what: {e}")),
+        Err(e) => {
+            return Err(format!(
+                "an error not of the form file:line: field: what: {e}"
+            ));
+        }
     };
     let Some(sc) = solve.then(|| cheap(sc)).flatten() else {
         return Ok(Outcome::Loaded);
@@ -138,10 +142,16 @@ pub fn motion(text: &str, origin: &str, ext: Option<&str>) -> Result<Outcome, St
         &human, &table, &lines, origin,
     ) {
         Ok(out) => out,
-        Err(e @ (Error::Input { .. } | Error::Numerical(_))) if starts(&e) || e.to_string().contains(origin) => {
+        Err(e @ (Error::Input { .. } | Error::Numerical(_)))
+            if starts(&e) || e.to_string().contains(origin) =>
+        {
             return Ok(Outcome::Refused);
         }
-        Err(e) => return Err(format!("inverse dynamics: an error that does not name the file: {e}")),
+        Err(e) => {
+            return Err(format!(
+                "inverse dynamics: an error that does not name the file: {e}"
+            ));
+        }
     };
     finite_motion_columns(&out).map_err(|e| format!("inverse dynamics gave {e}"))?;
     if let Ok(ev) = crate::analysis::compare_tables(&table, origin, &table, origin, None)

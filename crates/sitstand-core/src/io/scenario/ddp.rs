@@ -374,7 +374,14 @@ fn check_handles(cx: &Ctx, h: &HandleSpec, assist: Option<&AssistSpec>) -> Resul
         ));
     }
     check_n(cx, "ddp.handles", "origin", &h.origin, 2, "[x, y] in m")?;
-    cx.range_all("ddp.handles", "origin", &h.origin, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
+    cx.range_all(
+        "ddp.handles",
+        "origin",
+        &h.origin,
+        -MAX_DISTANCE,
+        MAX_DISTANCE,
+        " m",
+    )?;
     if let Some(l) = &h.link_lengths {
         check_n(cx, "ddp.handles", "link_lengths", l, 2, "two lengths (m)")?;
         if l.iter().any(|v| !pos(*v)) {

@@ -172,7 +172,14 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     if !(s.wrench_regularisation.is_finite() && s.wrench_regularisation >= 0.0) {
         return Err(cx.err(sec, "wrench_regularisation", "must be >= 0"));
     }
-    cx.range(sec, "wrench_regularisation", s.wrench_regularisation, 0.0, MAX_WEIGHT, "")?;
+    cx.range(
+        sec,
+        "wrench_regularisation",
+        s.wrench_regularisation,
+        0.0,
+        MAX_WEIGHT,
+        "",
+    )?;
     if let Some(k) = s.knee_bound
         && !pos(k)
     {

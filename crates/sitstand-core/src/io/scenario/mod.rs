@@ -346,13 +346,21 @@ fn field_at(src: &str, offset: usize) -> String {
     for (i, l) in src.lines().enumerate().take(line) {
         let t = l.trim();
         if let Some(h) = t.strip_prefix('[') {
-            section = h.trim_start_matches('[').split(']').next().unwrap_or("").trim().to_string();
+            section = h
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string();
             field = (i + 1 == line).then(|| section.clone());
         } else if i + 1 == line {
             let key = t.split('=').next().unwrap_or("").trim().trim_matches('"');
             let key_ok = !key.is_empty()
                 && t.contains('=')
-                && key.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
+                && key
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
             field = Some(match (key_ok, section.is_empty()) {
                 (true, true) => key.to_string(),
                 (true, false) => format!("{section}.{key}"),
@@ -494,10 +502,9 @@ fn check_ddp_problem(cx: &Ctx, sc: &Scenario) -> Result<()> {
             // `[[cost]]` entry (a cost error) or on `[ddp]`
             let msg = msg.strip_prefix("ddp: ").unwrap_or(&msg).to_string();
             match (msg.strip_prefix("cost: "), sc.cost.first()) {
-                (Some(m), Some(first)) => Err(Error::input(
-                    format!("{}:{}: cost", cx.file, first.line),
-                    m,
-                )),
+                (Some(m), Some(first)) => {
+                    Err(Error::input(format!("{}:{}: cost", cx.file, first.line), m))
+                }
                 _ => Err(cx.err_field("ddp", "", "ddp", msg)),
             }
         }

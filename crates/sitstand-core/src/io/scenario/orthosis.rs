@@ -183,11 +183,25 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
     cx.angles(sec, "q0", &s.q0)?;
     check_n(cx, sec, "z_final", &s.z_final, 3, "[theta2, x_com, y_com]")?;
     cx.angles(sec, "z_final", &s.z_final[..1])?;
-    cx.range_all(sec, "z_final", &s.z_final, -MAX_DISTANCE, MAX_DISTANCE, " (rad, m, m)")?;
+    cx.range_all(
+        sec,
+        "z_final",
+        &s.z_final,
+        -MAX_DISTANCE,
+        MAX_DISTANCE,
+        " (rad, m, m)",
+    )?;
     if !pos(s.final_tolerance) {
         return Err(cx.err(sec, "final_tolerance", "must be a positive angle (rad)"));
     }
-    cx.range(sec, "final_tolerance", s.final_tolerance, 0.0, std::f64::consts::PI, " rad")?;
+    cx.range(
+        sec,
+        "final_tolerance",
+        s.final_tolerance,
+        0.0,
+        std::f64::consts::PI,
+        " rad",
+    )?;
     check_lqr_and_allocation(cx, s)?;
     if let Some(mc) = &s.monte_carlo {
         check_monte_carlo(cx, mc, &nominal)?;
