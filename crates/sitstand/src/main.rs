@@ -253,16 +253,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Id { model, motion, out } => {
-            let h = load_human(&model)?;
-            let origin = motion.display().to_string();
-            let (table, lines) = read_motion_lines(&motion)?;
-            let result =
-                pipelines::inverse_dynamics::inverse_dynamics_at(&h, &table, &lines, &origin)?;
-            write_atomic(&out, result.to_csv().as_bytes())?;
-            eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Id { model, motion, out } => id(&model, &motion, &out),
         Command::Report { dirs, out } => {
             let views = dirs
                 .iter()
@@ -285,38 +276,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             simulated,
             columns,
             json,
-        } => {
-            // the simulated side may be a run's trajectory.csv, with `nan` where a
-            // value is undefined: only a compared column must be defined
-            let (rec, sim) = (read_motion(&recorded)?, read_run_motion(&simulated)?);
-            let sim_name = simulated.display().to_string();
-            let ev = sitstand_core::analysis::compare_tables(
-                &rec,
-                &recorded.display().to_string(),
-                &sim,
-                &sim_name,
-                columns.as_deref(),
-            )?;
-            if let Some((c, _)) = ev.iter().find(|(_, e)| !e.is_finite()) {
-                return Err(sitstand_core::Error::input(
-                    sim_name,
-                    format!("column `{c}` has undefined (nan) values: no e_v"),
-                ));
-            }
-            if json {
-                let m: serde_json::Map<String, serde_json::Value> = ev
-                    .iter()
-                    .map(|(c, e)| (c.clone(), serde_json::json!(e)))
-                    .collect();
-                outln!("{}", serde_json::to_string_pretty(&m).expect("JSON"));
-            } else {
-                outln!("{:<24} e_v", "column");
-                for (c, e) in &ev {
-                    outln!("{c:<24} {e:.4}");
-                }
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        } => compare(&recorded, &simulated, columns.as_deref(), json),
         Command::Presets => {
             for name in presets::NAMES {
                 let h = presets::by_name(name)?;
@@ -330,4 +290,54 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// `sitstand id`: the motion checked and its inverse dynamics written.
+fn id(model: &str, motion: &Path, out: &Path) -> Result<ExitCode, sitstand_core::Error> {
+    let h = load_human(model)?;
+    let origin = motion.display().to_string();
+    let (table, lines) = read_motion_lines(motion)?;
+    let result = pipelines::inverse_dynamics::inverse_dynamics_at(&h, &table, &lines, &origin)?;
+    write_atomic(out, result.to_csv().as_bytes())?;
+    eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `sitstand compare`: e_v of every compared column.
+fn compare(
+    recorded: &Path,
+    simulated: &Path,
+    columns: Option<&[String]>,
+    json: bool,
+) -> Result<ExitCode, sitstand_core::Error> {
+    // the simulated side may be a run's trajectory.csv, with `nan` where a value
+    // is undefined: only a compared column must be defined
+    let (rec, sim) = (read_motion(recorded)?, read_run_motion(simulated)?);
+    let sim_name = simulated.display().to_string();
+    let ev = sitstand_core::analysis::compare_tables(
+        &rec,
+        &recorded.display().to_string(),
+        &sim,
+        &sim_name,
+        columns,
+    )?;
+    if let Some((c, _)) = ev.iter().find(|(_, e)| !e.is_finite()) {
+        return Err(sitstand_core::Error::input(
+            sim_name,
+            format!("column `{c}` has undefined (nan) values: no e_v"),
+        ));
+    }
+    if json {
+        let m: serde_json::Map<String, serde_json::Value> = ev
+            .iter()
+            .map(|(c, e)| (c.clone(), serde_json::json!(e)))
+            .collect();
+        outln!("{}", serde_json::to_string_pretty(&m).expect("JSON"));
+    } else {
+        outln!("{:<24} e_v", "column");
+        for (c, e) in &ev {
+            outln!("{c:<24} {e:.4}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }

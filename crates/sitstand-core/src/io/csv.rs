@@ -187,7 +187,8 @@ impl Table {
                         format!("column `{c}`: `{f}` is not a number"),
                     )
                 })?;
-                if !v.is_finite() && !(allow_nan && f.eq_ignore_ascii_case("nan")) {
+                let undefined = allow_nan && f.eq_ignore_ascii_case("nan");
+                if !(v.is_finite() || undefined) {
                     return Err(Error::input(
                         format!("{origin}:{line}"),
                         format!("column `{c}`: `{f}` is not a finite number"),
