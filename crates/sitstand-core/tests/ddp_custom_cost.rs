@@ -150,7 +150,9 @@ fn a_bad_cost_entry_names_file_line_and_key() {
         // appended after [output], so the entry's header is at a known line
         let src = format!("{base}\n{extra}");
         let line = base.lines().count() + 2;
-        let err = setup(&Scenario::parse(&src, &path).unwrap())
+        // refused at load since issue 19 (the problem is built there), or by setup
+        let err = Scenario::parse(&src, &path)
+            .and_then(|sc| setup(&sc).map(|_| ()))
             .err()
             .expect("an error")
             .to_string();
