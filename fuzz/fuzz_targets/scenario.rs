@@ -1,5 +1,7 @@
-//! A scenario file: it loads, or it is refused with `fuzz.toml:line: field: what`;
-//! what loads and is cheap to solve succeeds with finite numbers or says it did not.
+//! A scenario file: it loads, or it is refused with `fuzz.toml:line: field: what`.
+//! Load and validation only: a solve, even capped, takes libFuzzer from thousands
+//! of executions a second to one; the seeded mutation test
+//! (crates/sitstand-core/tests/fuzz_scenarios.rs) solves what is cheap.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -9,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(src) = std::str::from_utf8(data) else {
         return;
     };
-    if let Err(finding) = sitstand_core::io::fuzz::scenario(src, true) {
+    if let Err(finding) = sitstand_core::io::fuzz::scenario(src, false) {
         panic!("{finding}");
     }
 });
