@@ -153,8 +153,7 @@ fn a_bad_cost_entry_names_file_line_and_key() {
         // refused at load since issue 19 (the problem is built there), or by setup
         let err = Scenario::parse(&src, &path)
             .and_then(|sc| setup(&sc).map(|_| ()))
-            .err()
-            .expect("an error")
+            .expect_err("an error")
             .to_string();
         assert!(err.contains(want), "{extra:?}: {err}");
         if want.starts_with("cost[2]") {
