@@ -603,6 +603,45 @@ mod tests {
         assert_eq!(WeightPreset::NAMES, DDP_WEIGHT_PRESETS);
     }
 
+    /// Issue 19: about one bad input in ten gave an error without a line or a
+    /// field (syntax errors, missing keys, tables left out).
+    #[test]
+    fn every_error_has_a_line_and_a_field() {
+        let base = "method = \"simulate\"\n[subject]\npreset = \"narvaez2017\"\n[simulate]\nduration = 1.0\ndt = 0.01\nq0 = [1.6, -1.5, 1.4]\n[simulate.controller]\nkind = \"passive\"\n";
+        let err = |src: &str| {
+            Scenario::parse(src, Path::new("e.toml"))
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(Scenario::parse(base, Path::new("e.toml")).is_ok());
+        let e = err(&base.replace("dt = 0.01", "dt = 0.0.1"));
+        assert!(e.starts_with("e.toml:6: simulate.dt: "), "{e}");
+        let e = err(&base.replace("q0 = [1.6, -1.5, 1.4]\n", ""));
+        assert!(
+            e.starts_with("e.toml:4: simulate.q0: missing field `q0`"),
+            "{e}"
+        );
+        // `[simulate.controller]` still makes a `simulate` table, without its keys
+        let e = err(&base.replace("[simulate]", "[simulation]"));
+        assert!(
+            e.starts_with("e.toml:8: simulate.duration: missing field `duration`"),
+            "{e}"
+        );
+        let e = err(&base.replace("kind = \"passive\"", "kind = \"passive\"\nkp = [1, 1, 1]"));
+        assert!(
+            e.starts_with("e.toml:8: simulate.controller: unknown field `kp`"),
+            "{e}"
+        );
+        let only = "method = \"ddp\"\n[subject]\npreset = \"geravand2016_s1\"\n";
+        assert_eq!(err(only), "e.toml:1: ddp: method `ddp` needs a [ddp] table");
+        // an array element names its index, and a number is not written in 300 digits
+        let e = err(&base.replace("q0 = [1.6,", "q0 = [1e300,"));
+        assert_eq!(
+            e,
+            "e.toml:7: simulate.q0[0]: 1e300 is not between -6.283185307179586 and 6.283185307179586 rad (a full turn)"
+        );
+    }
+
     #[test]
     fn cost_entries_keep_their_lines() {
         let src = "method = \"ddp\"\n[subject]\npreset = \"geravand2016_s1\"\n[ddp]\nq0 = [1.6, -1.6, 1.5]\nreplace_default_cost = true\n\n[[cost]]\nterm = \"effort\"\nweight = 2.0\n\n# the second\n[[cost]]\nterm = \"zmp\"\n";
