@@ -150,9 +150,10 @@ fn a_bad_cost_entry_names_file_line_and_key() {
         // appended after [output], so the entry's header is at a known line
         let src = format!("{base}\n{extra}");
         let line = base.lines().count() + 2;
-        let err = setup(&Scenario::parse(&src, &path).unwrap())
-            .err()
-            .expect("an error")
+        // refused at load since issue 19 (the problem is built there), or by setup
+        let err = Scenario::parse(&src, &path)
+            .and_then(|sc| setup(&sc).map(|_| ()))
+            .expect_err("an error")
             .to_string();
         assert!(err.contains(want), "{extra:?}: {err}");
         if want.starts_with("cost[2]") {

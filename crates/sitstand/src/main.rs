@@ -8,7 +8,7 @@
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sitstand_core::io::csv::read_motion;
+use sitstand_core::io::csv::{read_motion, read_motion_lines, read_run_motion};
 use sitstand_core::io::scenario::{Method, Scenario};
 use sitstand_core::io::write_atomic;
 use sitstand_core::model::anthropometry::Sex;
@@ -334,15 +334,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Id { model, motion, out } => {
-            let h = load_human(&model)?;
-            let origin = motion.display().to_string();
-            let table = read_motion(&motion)?;
-            let result = pipelines::inverse_dynamics::inverse_dynamics(&h, &table, &origin)?;
-            write_atomic(&out, result.to_csv().as_bytes())?;
-            eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Id { model, motion, out } => id(&model, &motion, &out),
         Command::Report { dirs, out } => {
             let views = dirs
                 .iter()
@@ -381,36 +373,13 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                     ));
                 }
             };
-            let (rec, sim) = sitstand_core::analysis::align(
-                &read_motion(&recorded)?,
-                &read_motion(&simulated)?,
-                &sitstand_core::analysis::Alignment {
-                    normalise_time,
-                    mirror_x,
-                    shift: [shift_x, shift_y],
-                    align_start,
-                },
-            )?;
-            let ev = sitstand_core::analysis::compare_tables(
-                &rec,
-                &recorded.display().to_string(),
-                &sim,
-                &simulated.display().to_string(),
-                columns.as_deref(),
-            )?;
-            if json {
-                let m: serde_json::Map<String, serde_json::Value> = ev
-                    .iter()
-                    .map(|(c, e)| (c.clone(), serde_json::json!(e)))
-                    .collect();
-                outln!("{}", serde_json::to_string_pretty(&m).expect("JSON"));
-            } else {
-                outln!("{:<24} e_v", "column");
-                for (c, e) in &ev {
-                    outln!("{c:<24} {e:.4}");
-                }
-            }
-            Ok(ExitCode::SUCCESS)
+            let alignment = sitstand_core::analysis::Alignment {
+                normalise_time,
+                mirror_x,
+                shift: [shift_x, shift_y],
+                align_start,
+            };
+            compare(&recorded, &simulated, columns.as_deref(), json, &alignment)
         }
         Command::Validate {
             template,
@@ -418,26 +387,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             strategies,
             out,
             quiet,
-        } => {
-            let sc = Scenario::load(&template)?;
-            sitstand_core::io::ensure_writable_dir(&out)?;
-            let bar = Bar {
-                bar: ProgressBar::hidden(),
-                quiet,
-                spinning: false.into(),
-            };
-            let rows = pipelines::validate::validate(&sc, &data, &strategies, &bar)?;
-            use pipelines::validate::{CITATION, rows_csv, rows_markdown, rows_svg};
-            let md = format!("{}\n{CITATION}\n", rows_markdown(&rows));
-            write_atomic(&out.join("validation.csv"), rows_csv(&rows).as_bytes())?;
-            write_atomic(&out.join("validation.md"), md.as_bytes())?;
-            write_atomic(&out.join("validation.svg"), rows_svg(&rows).as_bytes())?;
-            if !quiet {
-                out!("{md}");
-                outln!("wrote {}", out.display());
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        } => validate(&template, &data, &strategies, &out, quiet),
         Command::Presets => {
             for name in presets::NAMES {
                 let h = presets::by_name(name)?;
@@ -451,4 +401,87 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// `sitstand id`: the motion checked and its inverse dynamics written.
+fn id(model: &str, motion: &Path, out: &Path) -> Result<ExitCode, sitstand_core::Error> {
+    let h = load_human(model)?;
+    let origin = motion.display().to_string();
+    let (table, lines) = read_motion_lines(motion)?;
+    let result = pipelines::inverse_dynamics::inverse_dynamics_at(&h, &table, &lines, &origin)?;
+    write_atomic(out, result.to_csv().as_bytes())?;
+    eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `sitstand compare`: e_v of every compared column.
+/// `sitstand validate`: a template over a dataset of measured people.
+fn validate(
+    template: &Path,
+    data: &Path,
+    strategies: &[String],
+    out: &Path,
+    quiet: bool,
+) -> Result<ExitCode, sitstand_core::Error> {
+    let sc = Scenario::load(template)?;
+    sitstand_core::io::ensure_writable_dir(out)?;
+    let bar = Bar {
+        bar: ProgressBar::hidden(),
+        quiet,
+        spinning: false.into(),
+    };
+    let rows = pipelines::validate::validate(&sc, data, strategies, &bar)?;
+    use pipelines::validate::{CITATION, rows_csv, rows_markdown, rows_svg};
+    let md = format!("{}\n{CITATION}\n", rows_markdown(&rows));
+    write_atomic(&out.join("validation.csv"), rows_csv(&rows).as_bytes())?;
+    write_atomic(&out.join("validation.md"), md.as_bytes())?;
+    write_atomic(&out.join("validation.svg"), rows_svg(&rows).as_bytes())?;
+    if !quiet {
+        out!("{md}");
+        outln!("wrote {}", out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn compare(
+    recorded: &Path,
+    simulated: &Path,
+    columns: Option<&[String]>,
+    json: bool,
+    alignment: &sitstand_core::analysis::Alignment,
+) -> Result<ExitCode, sitstand_core::Error> {
+    // the simulated side may be a run's trajectory.csv, with `nan` where a value
+    // is undefined: only a compared column must be defined
+    let (rec, sim) = sitstand_core::analysis::align(
+        &read_motion(recorded)?,
+        &read_run_motion(simulated)?,
+        alignment,
+    )?;
+    let sim_name = simulated.display().to_string();
+    let ev = sitstand_core::analysis::compare_tables(
+        &rec,
+        &recorded.display().to_string(),
+        &sim,
+        &sim_name,
+        columns,
+    )?;
+    if let Some((c, _)) = ev.iter().find(|(_, e)| !e.is_finite()) {
+        return Err(sitstand_core::Error::input(
+            sim_name,
+            format!("column `{c}` has undefined (nan) values: no e_v"),
+        ));
+    }
+    if json {
+        let m: serde_json::Map<String, serde_json::Value> = ev
+            .iter()
+            .map(|(c, e)| (c.clone(), serde_json::json!(e)))
+            .collect();
+        outln!("{}", serde_json::to_string_pretty(&m).expect("JSON"));
+    } else {
+        outln!("{:<24} e_v", "column");
+        for (c, e) in &ev {
+            outln!("{c:<24} {e:.4}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
