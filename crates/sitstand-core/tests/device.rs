@@ -48,11 +48,16 @@ fn the_three_cases_converge_and_device_d_needs_less_effort() {
         m(&lift, "objective_on_grid_N2m2"),
     );
     assert!(fd < fl, "device D {fd} vs lift {fl}");
-    // the injured knee: the bound holds on every control point, the objective is not lower
+    // the injured knee: the bound holds on every grid point and, to 1 %, between
+    // them (a 1 ms grid); the objective is not lower
     let kb = &knee.summary.metrics["knee_bound"];
-    assert!(kb["max_control_point_N"].as_f64().unwrap() <= 200.0 + 1e-6);
-    assert!(kb["max_on_dense_grid_N"].as_f64().unwrap() > 0.0);
+    assert!(kb["max_on_grid_N"].as_f64().unwrap() <= 200.0 + 1e-6);
+    let dense = kb["max_on_dense_grid_N"].as_f64().unwrap();
+    assert!(dense > 199.0 && dense <= 202.0, "{dense}");
     assert!(m(&knee, "objective_on_grid_N2m2") >= fd);
+    // the global search finds the lift's better optimum (knee forward, trunk
+    // upright: 9.96956e4, IPOPT's), not 1.00770e5
+    assert!(lift.summary.objective.unwrap() <= 9.9696e4 * (1.0 + 1e-4));
 }
 
 #[test]
@@ -127,14 +132,23 @@ fn the_lift_guide_at_the_knots_drifts_between_them() {
             "kind = \"vertical_lift\"",
             "kind = \"vertical_lift\"\nlift_guide = \"knots\"",
         )
-        .replace("starts = 4", "starts = 1");
+        .replace("starts = 4", "starts = 1\nglobal_starts = 0");
     let r = pipelines::run(&Scenario::parse(&src, &p).unwrap()).unwrap();
+    // converged, and the closure check says the hand left the guide
     assert_eq!(
         r.summary.status,
-        Status::Converged,
+        Status::ConvergedWithWarnings,
         "{:?}",
         r.summary.message
     );
+    let failed: Vec<&str> = r
+        .summary
+        .checks
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| c.name.as_str())
+        .collect();
+    assert_eq!(failed, ["closure_residual"]);
     let drift = m(&r, "guide_drift_m");
     assert!(drift > 1e-5 && drift < 0.05, "drift {drift} m");
     // and it is zero at the knots

@@ -3,6 +3,7 @@
 //! SQP; then the device's actuator wrenches from the hand path and the interaction
 //! wrench, by the device's own inverse dynamics (`crate::devices`).
 
+use super::checks::Check;
 use super::{RunResult, Summary};
 use crate::devices::{self, AnyDevice, Device, DeviceD, PointMotion, VerticalLift};
 use crate::dynamics::{self, Data};
@@ -11,7 +12,7 @@ use crate::io::csv::Table;
 use crate::io::scenario::{DeviceSpec, LiftGuide, Scenario};
 use crate::model::JointType;
 use crate::problems::device_sts::DeviceStsProblem;
-use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution};
+use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution, SqpStatus};
 use crate::splines::BSpline;
 use serde_json::{Map, Value, json};
 
@@ -41,6 +42,11 @@ fn build(
         q_max: [120.0 * d, 0.0, 120.0 * d, 230.0 * d, 0.0],
         wrench_regularisation: spec.wrench_regularisation,
         knee_bound: knee,
+        tau_max: match &spec.torque_limits {
+            Some(t) => [t[0], t[1], t[2], t[3], t[4]],
+            None => [f64::INFINITY; 5],
+        },
+        max_angle_step: spec.max_step,
         cost: DeviceStsProblem::default_cost(scenario.human.model.nq)?,
     };
     let x0 = p.initial_guess();
@@ -51,19 +57,21 @@ fn build(
     Ok(p)
 }
 
-/// Solve from the plain first guess, from `starts − 1` perturbed ones and from any
-/// `extra` guesses; keep the lowest converged objective (a local SQP can land in a
-/// worse minimum).
-fn solve(
+/// The starts of a device problem: the plain first guess, `starts − 1`
+/// perturbed ones (±0.3 rad at most, as before the global search), any `extra`
+/// guesses, and `global` points of a Latin hypercube (seeded) over the box of the
+/// free angle control points ([`search_box`]). The wrench starts at zero: for
+/// given angles the torques are affine in it and the objective convex.
+fn starts_of(
     p: &DeviceStsProblem,
     starts: usize,
-    max_iterations: usize,
     extra: &[Vec<f64>],
-) -> (SqpSolution, Vec<f64>) {
+    global: usize,
+    seed: u64,
+    margin: f64,
+) -> Vec<Vec<f64>> {
     let base = p.initial_guess();
     let nang = p.wrench_offset();
-    let mut best: Option<SqpSolution> = None;
-    let mut all = vec![];
     let mut guesses: Vec<Vec<f64>> = (0..starts.max(1))
         .map(|k| {
             let mut x0 = base.clone();
@@ -75,32 +83,101 @@ fn solve(
         })
         .collect();
     guesses.extend(extra.iter().cloned());
-    for x0 in guesses {
-        let s = Sqp::new(
-            p,
-            SqpSettings {
-                max_iterations,
-                ..SqpSettings::default()
-            },
-        )
-        .solve(&x0);
-        all.push(if s.status.is_solution() {
-            s.objective
-        } else {
-            f64::NAN
-        });
-        let better = match &best {
-            None => true,
-            Some(b) => {
-                let (bc, sc) = (b.status.is_solution(), s.status.is_solution());
-                (sc && !bc) || (sc == bc && s.objective < b.objective)
+    let (lo, hi) = search_box(p, margin);
+    for u in crate::sampling::latin_hypercube(global, nang, seed) {
+        // a point whose motion leaves the seat, the joint ranges or the device's
+        // reach is drawn towards the plain guess (by halves) until it does not: the
+        // starts spread over the feasible part of the box
+        let mut x0 = base.clone();
+        let mut s = 1.0;
+        for _ in 0..8 {
+            for i in 0..nang {
+                x0[i] = base[i] + s * (lo[i] + u[i] * (hi[i] - lo[i]) - base[i]);
             }
-        };
-        if better {
-            best = Some(s);
+            if p.kinematically_feasible(&x0) {
+                break;
+            }
+            s *= 0.5;
+        }
+        guesses.push(x0);
+    }
+    guesses
+}
+
+/// The box of the global search over the free angle control points: each
+/// absolute angle's control points within the range of its end poses widened by
+/// `margin` on both sides. Not clipped to the joint ranges: those bound the
+/// curve, and a control point lies outside the curve's range (the vertical lift's
+/// best optimum has a shank control point at 136°, the ankle's range ending at 120°).
+pub fn search_box(p: &DeviceStsProblem, margin: f64) -> (Vec<f64>, Vec<f64>) {
+    let f = p.free_per_angle();
+    let (mut lo, mut hi) = (vec![], vec![]);
+    for j in 0..p.free_angles() {
+        for _ in 0..f {
+            lo.push(p.sit[j].min(p.stand[j]) - margin);
+            hi.push(p.sit[j].max(p.stand[j]) + margin);
         }
     }
-    (best.expect("at least one start"), all)
+    (lo, hi)
+}
+
+/// Solve from every start, in parallel (rayon); each solve is sequential and
+/// the results are collected in the starts' order, so the outcome is the same
+/// bytes on any number of threads. The best: a solution to tolerance before one
+/// to the acceptable level before any other, then the lowest objective, then the
+/// first start.
+fn solve(p: &DeviceStsProblem, guesses: &[Vec<f64>], max_iterations: usize) -> (SqpSolution, Vec<SqpSolution>) {
+    use rayon::prelude::*;
+    let settings = SqpSettings {
+        max_iterations,
+        active_set_qp: true,
+        ..SqpSettings::default()
+    };
+    let all: Vec<SqpSolution> = guesses
+        .par_iter()
+        .map(|x0| Sqp::new(p, settings.clone()).solve(x0))
+        .collect();
+    let rank = |s: &SqpSolution| match s.status {
+        SqpStatus::Converged => 0,
+        SqpStatus::Acceptable { .. } => 1,
+        _ => 2,
+    };
+    let mut best = 0;
+    for (i, s) in all.iter().enumerate() {
+        let b = &all[best];
+        if rank(s) < rank(b) || (rank(s) == rank(b) && s.objective < b.objective) {
+            best = i;
+        }
+    }
+    (all[best].clone(), all)
+}
+
+/// The distinct local optima among the converged starts, lowest first: two
+/// starts share an optimum when their objectives agree to 1e-6 relative and their
+/// angle control points to 1e-3 rad. Each: objective, the starts that reached it
+/// (count) and the first of them (index into `starts_objectives`).
+fn local_optima(p: &DeviceStsProblem, all: &[SqpSolution]) -> Vec<Value> {
+    let nang = p.wrench_offset();
+    let mut order: Vec<usize> = (0..all.len())
+        .filter(|&i| all[i].status.is_solution())
+        .collect();
+    order.sort_by(|&a, &b| all[a].objective.total_cmp(&all[b].objective).then(a.cmp(&b)));
+    let mut reps: Vec<(usize, usize)> = vec![];
+    for i in order {
+        let s = &all[i];
+        let same = reps.iter_mut().find(|(r, _)| {
+            let o = &all[*r];
+            (o.objective - s.objective).abs() <= 1e-6 * o.objective.abs()
+                && (0..nang).all(|k| (o.x[k] - s.x[k]).abs() <= 1e-3)
+        });
+        match same {
+            Some(r) => r.1 += 1,
+            None => reps.push((i, 1)),
+        }
+    }
+    reps.iter()
+        .map(|&(i, c)| json!({"objective": all[i].objective, "starts": c, "first_start": i}))
+        .collect()
 }
 
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
@@ -111,10 +188,10 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let (p, device, sol) = (&solved.problem, &solved.device, &solved.solution);
     let (status, message) = crate::pipelines::sqp_outcome(&sol.status);
     let (table, tally) = sample(p, device, &sol.x, spec, scenario.output.sample_dt);
-    let m = metrics(&solved, spec, &tally, scenario.output.sample_dt);
+    let m = metrics(&solved, spec, &tally);
     let seconds = solved.seconds;
-    Ok(RunResult {
-        summary: Summary {
+    let checks = physics_checks(&solved, tally.closure);
+    let mut summary = Summary {
             scenario: scenario.name.clone(),
             method: "device".into(),
             status,
@@ -125,7 +202,10 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
             metrics: m,
             timing: Map::new(),
             checks: vec![],
-        },
+        };
+    crate::pipelines::checks::apply(&mut summary, checks);
+    Ok(RunResult {
+        summary,
         trajectory: Some(table),
         extra: vec![],
     })
@@ -137,8 +217,11 @@ struct Solved {
     problem: DeviceStsProblem,
     device: AnyDevice,
     solution: SqpSolution,
-    starts: Vec<f64>,
+    starts: Vec<SqpSolution>,
     seconds: f64,
+    /// The best solution's excursions on the grid and on the dense grid.
+    on_grid: Excursions,
+    dense: Excursions,
 }
 
 /// Builds the problem a scenario describes and solves it from every start.
@@ -167,19 +250,24 @@ fn solve_scenario(scenario: &Scenario, spec: &DeviceSpec) -> Result<Solved> {
             guide: LiftGuide::Exact,
         };
         let lift = build(scenario, spec, exact.into(), None)?;
-        let (ls, _) = solve(&lift, 1, spec.max_iterations, &[]);
+        let (ls, _) = solve(&lift, &[lift.initial_guess()], spec.max_iterations);
         if ls.status.is_solution() {
             extra.push(lift_to_d(&lift, &ls.x, &p));
         }
     }
-    let (sol, starts) = solve(&p, spec.starts, spec.max_iterations, &extra);
+    let guesses = starts_of(&p, spec.starts, &extra, spec.global_starts, spec.seed, spec.search_margin);
+    let (sol, starts) = solve(&p, &guesses, spec.max_iterations);
     let seconds = clock.elapsed().as_secs_f64();
+    let on_grid = excursions(&p, &sol.x, p.grid.len());
+    let dense = excursions(&p, &sol.x, DENSE_POINTS);
     Ok(Solved {
         problem: p,
         device,
         solution: sol,
         starts,
         seconds,
+        on_grid,
+        dense,
     })
 }
 
@@ -189,7 +277,6 @@ struct Tally {
     peak_fd: f64,
     peak_td: f64,
     closure: f64,
-    knee_dense: f64,
     integral: f64,
     max_printed_diff: Option<[f64; 2]>,
 }
@@ -234,7 +321,6 @@ fn sample(
     let mut data = Data::new(&p.model);
     let (mut peak_tau, mut peak_fd, mut peak_td) = (vec![0.0f64; 5], 0.0f64, 0.0f64);
     let mut closure = 0.0f64;
-    let mut knee_dense = 0.0f64;
     let mut integral = 0.0;
     let mut max_printed_diff: Option<[f64; 2]> = None;
     for k in 0..rows {
@@ -259,9 +345,6 @@ fn sample(
         integral += dt
             * tau.iter().map(|v| v * v).sum::<f64>()
             * if k == 0 || k == rows - 1 { 0.5 } else { 1.0 };
-        if spec.knee_bound.is_some() {
-            knee_dense = knee_dense.max(knee[0].abs()).max(knee[1].abs());
-        }
         let mut row = vec![t];
         row.extend_from_slice(&q);
         row.extend_from_slice(&v);
@@ -297,7 +380,6 @@ fn sample(
         peak_fd,
         peak_td,
         closure,
-        knee_dense,
         integral,
         max_printed_diff,
     };
@@ -305,7 +387,7 @@ fn sample(
 }
 
 /// The summary's metrics of a solved device scenario.
-fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally, dt: f64) -> Map<String, Value> {
+fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Value> {
     let (p, device, sol, starts) = (
         &solved.problem,
         &solved.device,
@@ -320,7 +402,6 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally, dt: f64) -> Map<St
         peak_fd,
         peak_td,
         closure,
-        knee_dense,
         integral,
         max_printed_diff,
     } = *tally;
@@ -359,7 +440,7 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally, dt: f64) -> Map<St
         json!(
             starts
                 .iter()
-                .map(|v| if v.is_finite() { json!(v) } else { Value::Null })
+                .map(|s| if s.status.is_solution() { json!(s.objective) } else { Value::Null })
                 .collect::<Vec<_>>()
         ),
     );
@@ -379,17 +460,146 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally, dt: f64) -> Map<St
         m.insert("max_difference_printed_eq15_Nm".into(), json!(d[0]));
         m.insert("max_difference_printed_eq14_N".into(), json!(d[1]));
     }
+    let dense = &solved.dense;
     if let Some(b) = spec.knee_bound {
-        let ko = p.knee_offset();
-        let ctrl_max = x[ko..ko + 2 * p.spline.n_ctrl]
-            .iter()
-            .fold(0.0f64, |a, v| a.max(v.abs()));
         m.insert(
             "knee_bound".into(),
-            json!({"bound_N": b, "max_control_point_N": ctrl_max, "max_on_dense_grid_N": knee_dense, "dense_grid_dt_s": dt}),
+            json!({"bound_N": b, "max_on_grid_N": solved.on_grid.knee, "max_on_dense_grid_N": dense.knee, "dense_grid_dt_s": dense.dt}),
         );
     }
+    if p.tau_max.iter().any(|v| v.is_finite()) {
+        let lim: Map<String, Value> = names
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| p.tau_max[j].is_finite())
+            .map(|(j, n)| (n.to_string(), json!({"limit_Nm": p.tau_max[j], "peak_on_grid_Nm": solved.on_grid.tau[j], "peak_on_dense_grid_Nm": dense.tau[j]})))
+            .collect();
+        m.insert("torque_limits".into(), Value::Object(lim));
+    }
+    m.insert("local_optima".into(), json!(local_optima(p, starts)));
+    m.insert(
+        "starts_status".into(),
+        json!(starts.iter().map(|s| crate::pipelines::sqp_outcome(&s.status).0).collect::<Vec<_>>()),
+    );
+    m.insert(
+        "starts_iterations".into(),
+        json!(starts.iter().map(|s| s.iterations).collect::<Vec<_>>()),
+    );
+    m.insert(
+        "starts_converged_to_tolerance".into(),
+        json!(starts.iter().filter(|s| s.status == SqpStatus::Converged).count()),
+    );
     m
+}
+
+/// The largest excursions of a solution, over a set of times: the knee reaction
+/// component, each joint's |τ|, the joint ranges' excess (rad), the seat's
+/// (hip below it, m) and the device's path inequalities (m, its reach).
+pub struct Excursions {
+    pub knee: f64,
+    pub tau: [f64; 5],
+    pub range: f64,
+    pub seat: f64,
+    pub device: f64,
+    /// Spacing of the times (s).
+    pub dt: f64,
+}
+
+/// [`Excursions`] at `points` evenly spaced times over the movement (both ends
+/// included): a check between the grid points where the constraints are imposed.
+pub fn excursions(p: &DeviceStsProblem, x: &[f64], points: usize) -> Excursions {
+    let t1 = *p.grid.last().expect("a grid");
+    let mut e = Excursions {
+        knee: 0.0,
+        tau: [0.0; 5],
+        range: f64::NEG_INFINITY,
+        seat: f64::NEG_INFINITY,
+        device: f64::NEG_INFINITY,
+        dt: t1 / (points - 1) as f64,
+    };
+    let mut data = Data::new(&p.model);
+    let np = p.device.n_path();
+    let mut dev = vec![0.0; np];
+    for k in 0..points {
+        let t = t1 * k as f64 / (points - 1) as f64;
+        let st = p.state(&mut data, x, t);
+        e.knee = e.knee.max(st.knee[0].abs()).max(st.knee[1].abs());
+        for j in 0..5 {
+            e.tau[j] = e.tau[j].max(st.tau[j].abs());
+            e.range = e.range.max(st.q[j] - p.q_max[j]).max(p.q_min[j] - st.q[j]);
+        }
+        let hip = dynamics::point_position(&data, 1, [p.model.bodies[1].length, 0.0]);
+        e.seat = e.seat.max(p.seat_y - hip[1]);
+        p.device.path(st.hand, st.reach, &mut dev);
+        e.device = dev.iter().fold(e.device, |a, v| a.max(*v));
+    }
+    e
+}
+
+/// Points of the dense grid the constraints are verified on between the grid
+/// points: 4000 intervals (1 ms over 4 s).
+const DENSE_POINTS: usize = 4001;
+
+/// Physics checks of a device run, on the dense grid: the knee reaction within its
+/// bound and the torques within their limits (1 % tolerated between the grid
+/// points where they are imposed), the joint ranges (0.01 rad), the seat and the
+/// device's reach (1 cm), and the closure (the hand on the device, 1e-6 m).
+fn physics_checks(solved: &Solved, closure: f64) -> Vec<Check> {
+    let p = &solved.problem;
+    let d = &solved.dense;
+    let names = p.model.joint_names();
+    let mut c = vec![];
+    if let Some(b) = p.knee_bound {
+        c.push(Check::at_most(
+            "knee_reaction_within_bound",
+            "largest |F_x|, |F_y| of the knee reaction on a 1 ms grid, against its bound + 1 %",
+            d.knee,
+            1.01 * b,
+            "N",
+        ));
+    }
+    for j in 0..5 {
+        if p.tau_max[j].is_finite() {
+            c.push(Check::at_most(
+                &format!("torque_within_limit_{}", names[j]),
+                &format!("peak |τ| of the {} on a 1 ms grid, against the subject's limit + 1 %", names[j]),
+                d.tau[j],
+                1.01 * p.tau_max[j],
+                "N·m",
+            ));
+        }
+    }
+    c.push(Check::at_most(
+        "joint_ranges",
+        "largest excess over the anatomical joint ranges on a 1 ms grid",
+        d.range.max(0.0),
+        0.01,
+        "rad",
+    ));
+    c.push(Check::at_most(
+        "hip_above_seat",
+        "largest depth of the hip below the seat on a 1 ms grid",
+        d.seat.max(0.0),
+        0.01,
+        "m",
+    ));
+    if p.device.n_path() > 0 {
+        c.push(Check::at_most(
+            "device_reach",
+            "largest excess of the hand beyond the device's reach on a 1 ms grid",
+            d.device.max(0.0),
+            0.01,
+            "m",
+        ));
+    }
+    c.push(Check::at_most(
+        "closure_residual",
+        "largest distance of the hand from the device's end effector (or guide)",
+        closure,
+        1e-6,
+        "m",
+    ));
+    c
 }
 
 /// Device D's variables from a vertical-lift solution: the same θ₁…θ₃ and wrench

@@ -6,15 +6,25 @@
 //! variables are the interior control points of the absolute angles θ₁…θ₄ (the
 //! end points hold the sitting and standing poses at rest: zero velocity and
 //! acceleration) and all control points of the interaction wrench (F_x, F_y, T_c)
-//! the device applies to the hand (and, for an injured knee, of the knee reaction).
-//! Human torques come from inverse dynamics with that wrench (the constrained
-//! Lagrangian's eq. 13 is RNEA with an external wrench). The objective is Σ τ² over
-//! the human joints summed on a time grid, plus a small wrench regularisation.
+//! the device applies to the hand. Human torques come from inverse dynamics with
+//! that wrench (the constrained Lagrangian's eq. 13 is RNEA with an external
+//! wrench). The objective is Σ τ² over the human joints summed on a time grid,
+//! plus a small wrench regularisation. An injured knee's reaction bound and the
+//! human's torque limits are inequalities at every grid point, on the true
+//! reaction and torques.
 //!
 //! The device is any [`Device`] (`crate::devices`): it says where it holds the
 //! person, which angles its closure solves (the vertical lift's θ₄), and the
 //! constraints it puts on the attachment point (device D's reach, the lift's
 //! guide); the problem knows no device by name.
+//!
+//! Everything at one time depends only on the free angles, their rates and
+//! accelerations and the wrench at that time (at most 3·4 + 3 = 15 numbers), and
+//! each of those on at most four control points (a cubic's support). The problem
+//! therefore gives the SQP its derivatives itself
+//! ([`NlpProblem::derivatives`]): one 16-direction dual pass per grid point over
+//! those local inputs, chained with the B-spline basis, instead of dual passes
+//! over all the variables at every grid point.
 
 use crate::devices::{AnyDevice, Device};
 use crate::dynamics::{self, Data, ExternalForce};
@@ -22,19 +32,24 @@ use crate::model::Model;
 use crate::ocp::terms::Effort;
 use crate::ocp::{CostSum, CostTerm, Knot, Term};
 use crate::scalar::Scalar;
-use crate::solvers::sqp::NlpProblem;
+use crate::solvers::sqp::{Derivatives, NlpProblem};
 use crate::splines::BSpline;
+use num_dual::DualSVec64;
+
+/// Directions of the local dual pass: the local inputs of one time (≤ 15).
+const LOCAL: usize = 16;
+type Dl = DualSVec64<LOCAL>;
 
 /// The human at one time of the transcription.
-struct PointState<T> {
-    tau: [T; 5],
-    knee: [T; 2],
-    hand: [T; 2],
-    q: [T; 5],
-    v: [T; 5],
-    a: [T; 5],
-    reach: T,
-    wrench: [T; 3],
+pub struct PointState<T> {
+    pub tau: [T; 5],
+    pub knee: [T; 2],
+    pub hand: [T; 2],
+    pub q: [T; 5],
+    pub v: [T; 5],
+    pub a: [T; 5],
+    pub reach: T,
+    pub wrench: [T; 3],
 }
 
 #[derive(Clone, Debug)]
@@ -55,8 +70,15 @@ pub struct DeviceStsProblem {
     pub q_max: [f64; 5],
     /// Weight of Σ |F|² of the interaction wrench control points.
     pub wrench_regularisation: f64,
-    /// Injured knee: bound (N) on both components of the knee reaction.
+    /// Injured knee: bound (N) on both components of the knee reaction, at every
+    /// grid point.
     pub knee_bound: Option<f64>,
+    /// The human's torque limits: |τ_j| ≤ `tau_max[j]` (N·m) at every grid point;
+    /// infinite for none.
+    pub tau_max: [f64; 5],
+    /// Largest change of an angle control point in one SQP step (rad; infinite
+    /// for none).
+    pub max_angle_step: f64,
     /// The running cost, evaluated at every grid point with the torques of the
     /// inverse dynamics (unit quadrature weights, as the paper sums): by default
     /// seed 000's Σ τ², the same `effort` term seed 003's DDP uses.
@@ -72,59 +94,39 @@ impl DeviceStsProblem {
         Ok(c)
     }
 
-    /// The cost's residuals at grid point `k`, each times √weight, into `r`
-    /// (`cost.dim()` values); leaves the inverse dynamics of that point in `data`.
-    fn cost_residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], k: usize, r: &mut [T]) {
-        let t = self.grid[k];
-        let st = self.point_state(data, x, t);
-        let at = self.device.attachment(&self.model);
-        let mut knot = Knot::new(&self.model, data, &st.q, &st.v).with_computed(true, true);
-        knot.k = k;
-        knot.time = t;
-        knot.qdd = &st.a;
-        knot.tau = &st.tau;
-        knot.assist = Some(ExternalForce {
-            body: at.body,
-            point: at.point,
-            force: [st.wrench[0], st.wrench[1]],
-            moment: st.wrench[2],
-        });
-        self.cost.weighted_residuals(&mut knot, 1.0, r);
-    }
-
     fn nc(&self) -> usize {
         self.spline.n_ctrl
     }
     /// θ₁…θ₄ less those the device's closure solves.
-    fn free_angles(&self) -> usize {
+    pub fn free_angles(&self) -> usize {
         4 - self.device.dependent_angles()
     }
     /// Free interior control points per angle (the first and last three hold the
     /// end poses at rest).
-    fn free_per_angle(&self) -> usize {
+    pub fn free_per_angle(&self) -> usize {
         self.nc() - 6
     }
     fn n_angle_vars(&self) -> usize {
         self.free_angles() * self.free_per_angle()
     }
-    /// Offsets of the wrench and knee-force variables.
+    /// Offset of the wrench variables.
     pub fn wrench_offset(&self) -> usize {
         self.n_angle_vars()
     }
-    pub fn knee_offset(&self) -> usize {
-        self.n_angle_vars() + 3 * self.nc()
+    /// Number of local inputs at one time: free angles, rates, accelerations, wrench.
+    fn n_local(&self) -> usize {
+        3 * self.free_angles() + 3
     }
-    /// Control points of angle `j` from the variables.
-    fn angle_ctrl<T: Scalar>(&self, x: &[T], j: usize, out: &mut [T]) {
+
+    /// Control point `c` of free angle `j` (fixed at the ends).
+    fn angle_point<T: Scalar>(&self, x: &[T], j: usize, c: usize) -> T {
         let nc = self.nc();
-        let (a, b) = (T::c(self.sit[j]), T::c(self.stand[j]));
-        for i in 0..3 {
-            out[i] = a;
-            out[nc - 1 - i] = b;
-        }
-        let f = self.free_per_angle();
-        for i in 0..f {
-            out[3 + i] = x[j * f + i];
+        if c < 3 {
+            T::c(self.sit[j])
+        } else if c >= nc - 3 {
+            T::c(self.stand[j])
+        } else {
+            x[j * self.free_per_angle() + c - 3]
         }
     }
 
@@ -141,95 +143,45 @@ impl DeviceStsProblem {
         x
     }
 
-    /// θ, θ̇, θ̈ (absolute, five links) at time `t`, and the device's closure
-    /// residual (`> 0` where the lift's guide cannot be met: the arm cannot reach).
-    pub fn absolute<T: Scalar>(&self, x: &[T], t: f64) -> ([T; 5], [T; 5], [T; 5], T) {
+    /// The local inputs at `t` (free θ, θ̇, θ̈, then the wrench) into `z`, from the
+    /// basis `(i0, ders)` of the spline at `t`.
+    fn local_inputs<T: Scalar>(&self, x: &[T], basis: &(usize, Vec<Vec<f64>>), z: &mut [T]) {
+        let (i0, ders) = basis;
+        let nf = self.free_angles();
         let nc = self.nc();
-        let mut c = vec![T::c(0.0); nc];
+        let o = self.wrench_offset();
+        for v in z.iter_mut() {
+            *v = T::c(0.0);
+        }
+        for (b, _) in ders[0].iter().enumerate() {
+            let c = i0 + b;
+            for j in 0..nf {
+                let p = self.angle_point(x, j, c);
+                for d in 0..3 {
+                    z[d * nf + j] += p * ders[d][b];
+                }
+            }
+            for k in 0..3 {
+                z[3 * nf + k] += x[o + k * nc + c] * ders[0][b];
+            }
+        }
+    }
+
+    /// The state at one time from its local inputs `z`; leaves the inverse
+    /// dynamics in `data`.
+    fn state_from_local<T: Scalar>(&self, data: &mut Data<T>, z: &[T]) -> PointState<T> {
+        let nf = self.free_angles();
         let mut th = [T::c(0.0); 5];
         let mut thd = [T::c(0.0); 5];
         let mut thdd = [T::c(0.0); 5];
-        for j in 0..self.free_angles() {
-            self.angle_ctrl(x, j, &mut c);
-            th[j] = self.spline.eval(&c, t, 0);
-            thd[j] = self.spline.eval(&c, t, 1);
-            thdd[j] = self.spline.eval(&c, t, 2);
+        for j in 0..nf {
+            th[j] = z[j];
+            thd[j] = z[nf + j];
+            thdd[j] = z[2 * nf + j];
         }
         th[4] = T::c(std::f64::consts::PI);
         // the angles the device's closure fixes (the lift's θ₄), and its reach
         let reach = self.device.close(&self.model, &mut th, &mut thd, &mut thdd);
-        (th, thd, thdd, reach)
-    }
-
-    /// Wrench on the hand (device → human) at `t`.
-    pub fn wrench<T: Scalar>(&self, x: &[T], t: f64) -> [T; 3] {
-        let nc = self.nc();
-        let o = self.wrench_offset();
-        let mut w = [T::c(0.0); 3];
-        for k in 0..3 {
-            w[k] = self.spline.eval(&x[o + k * nc..o + (k + 1) * nc], t, 0);
-        }
-        w
-    }
-
-    /// Seat, joint ranges and the device's reach on the grid; the lift's guide
-    /// and the knee collocation at the knots.
-    fn path_constraints<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
-        let (_, ni) = self.per_point();
-        let nc = self.nc();
-        for (k, &t) in self.grid.iter().enumerate() {
-            let (_, _, hand, q, reach) = self.dynamics_at(data, x, t);
-            let mut r = k * ni;
-            // seat: the hip no lower than the seat
-            let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
-            ci[r] = -hip[1] + self.seat_y;
-            r += 1;
-            for j in 0..5 {
-                ci[r] = q[j] - self.q_max[j];
-                ci[r + 1] = -q[j] + self.q_min[j];
-                r += 2;
-            }
-            let np = self.device.n_path();
-            self.device.path(hand, reach, &mut ci[r..r + np]);
-        }
-        let mut e0 = 0;
-        let nk = self.device.n_knot();
-        if nk > 0 {
-            let knots = self.spline.breakpoints();
-            for &t in &knots[1..knots.len() - 1] {
-                let (_, _, hand, _, _) = self.dynamics_at(data, x, t);
-                self.device.knot(hand, &mut ce[e0..e0 + nk]);
-                e0 += nk;
-            }
-        }
-        if self.knee_bound.is_some() {
-            let o = self.knee_offset();
-            for (k, t) in self.spline.breakpoints().into_iter().enumerate() {
-                let (_, knee, ..) = self.dynamics_at(data, x, t);
-                for c in 0..2 {
-                    let s = self.spline.eval(&x[o + c * nc..o + (c + 1) * nc], t, 0);
-                    ce[e0 + 2 * k + c] = s - knee[c];
-                }
-            }
-        }
-    }
-
-    /// Human torques, the knee reaction (force on the thigh from the shank) and the
-    /// hand position at `t`.
-    pub fn dynamics_at<T: Scalar>(
-        &self,
-        data: &mut Data<T>,
-        x: &[T],
-        t: f64,
-    ) -> ([T; 5], [T; 2], [T; 2], [T; 5], T) {
-        let s = self.point_state(data, x, t);
-        (s.tau, s.knee, s.hand, s.q, s.reach)
-    }
-
-    /// Everything at `t`: relative coordinates, rates, accelerations, torques,
-    /// the knee reaction, the hand and the guide residual.
-    fn point_state<T: Scalar>(&self, data: &mut Data<T>, x: &[T], t: f64) -> PointState<T> {
-        let (th, thd, thdd, reach) = self.absolute(x, t);
         let mut q = [T::c(0.0); 5];
         let mut v = [T::c(0.0); 5];
         let mut a = [T::c(0.0); 5];
@@ -243,7 +195,7 @@ impl DeviceStsProblem {
             v[j] = thd[j] - pd;
             a[j] = thdd[j] - pdd;
         }
-        let w = self.wrench(x, t);
+        let w = [z[3 * nf], z[3 * nf + 1], z[3 * nf + 2]];
         let at = self.device.attachment(&self.model);
         let f = ExternalForce {
             body: at.body,
@@ -268,9 +220,250 @@ impl DeviceStsProblem {
         }
     }
 
-    fn per_point(&self) -> (usize, usize) {
-        // inequalities: seat, 10 joint ranges, the device's (D's reach, the lift's)
-        (0, 1 + 10 + self.device.n_path())
+    /// Everything at `t`: relative coordinates, rates, accelerations, torques,
+    /// the knee reaction (force on the thigh from the shank), the hand and the
+    /// closure residual.
+    pub fn state<T: Scalar>(&self, data: &mut Data<T>, x: &[T], t: f64) -> PointState<T> {
+        let basis = self.spline.basis(t, 2);
+        let mut z = vec![T::c(0.0); self.n_local()];
+        self.local_inputs(x, &basis, &mut z);
+        self.state_from_local(data, &z)
+    }
+
+    /// θ, θ̇, θ̈ (absolute, five links) at time `t`, and the device's closure
+    /// residual (`> 0` where the lift's guide cannot be met: the arm cannot reach).
+    pub fn absolute<T: Scalar>(&self, x: &[T], t: f64) -> ([T; 5], [T; 5], [T; 5], T) {
+        let mut data = Data::new(&self.model);
+        let s = self.state(&mut data, x, t);
+        let (mut th, mut thd, mut thdd) = ([T::c(0.0); 5], [T::c(0.0); 5], [T::c(0.0); 5]);
+        for j in 0..5 {
+            th[j] = s.q[j] + if j > 0 { th[j - 1] } else { T::c(0.0) };
+            thd[j] = s.v[j] + if j > 0 { thd[j - 1] } else { T::c(0.0) };
+            thdd[j] = s.a[j] + if j > 0 { thdd[j - 1] } else { T::c(0.0) };
+        }
+        (th, thd, thdd, s.reach)
+    }
+
+    /// Wrench on the hand (device → human) at `t`.
+    pub fn wrench<T: Scalar>(&self, x: &[T], t: f64) -> [T; 3] {
+        let nc = self.nc();
+        let o = self.wrench_offset();
+        let mut w = [T::c(0.0); 3];
+        for k in 0..3 {
+            w[k] = self.spline.eval(&x[o + k * nc..o + (k + 1) * nc], t, 0);
+        }
+        w
+    }
+
+    /// Human torques, the knee reaction (force on the thigh from the shank), the
+    /// hand position, the relative coordinates and the closure residual at `t`.
+    pub fn dynamics_at<T: Scalar>(
+        &self,
+        data: &mut Data<T>,
+        x: &[T],
+        t: f64,
+    ) -> ([T; 5], [T; 2], [T; 2], [T; 5], T) {
+        let s = self.state(data, x, t);
+        (s.tau, s.knee, s.hand, s.q, s.reach)
+    }
+
+    /// The cost's residuals at grid point `k` (`cost.dim()` values, each times
+    /// √weight) into `r`, from the state `st` whose inverse dynamics is in `data`.
+    fn cost_residuals<T: Scalar>(&self, data: &mut Data<T>, st: &PointState<T>, k: usize, r: &mut [T]) {
+        let at = self.device.attachment(&self.model);
+        let mut knot = Knot::new(&self.model, data, &st.q, &st.v).with_computed(true, true);
+        knot.k = k;
+        knot.time = self.grid[k];
+        knot.qdd = &st.a;
+        knot.tau = &st.tau;
+        knot.assist = Some(ExternalForce {
+            body: at.body,
+            point: at.point,
+            force: [st.wrench[0], st.wrench[1]],
+            moment: st.wrench[2],
+        });
+        self.cost.weighted_residuals(&mut knot, 1.0, r);
+    }
+
+    /// Joints with a torque limit.
+    fn limited(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..5).filter(|&j| self.tau_max[j].is_finite())
+    }
+
+    /// Inequalities at one grid point (`≤ 0` when met), into `ci` (`per_point`
+    /// values): the seat, the joint ranges, the device's, the knee reaction, the
+    /// torque limits.
+    fn point_inequalities<T: Scalar>(&self, data: &Data<T>, st: &PointState<T>, ci: &mut [T]) {
+        // seat: the hip no lower than the seat
+        let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
+        ci[0] = -hip[1] + self.seat_y;
+        let mut r = 1;
+        for j in 0..5 {
+            ci[r] = st.q[j] - self.q_max[j];
+            ci[r + 1] = -st.q[j] + self.q_min[j];
+            r += 2;
+        }
+        let np = self.device.n_path();
+        self.device.path(st.hand, st.reach, &mut ci[r..r + np]);
+        r += np;
+        if let Some(b) = self.knee_bound {
+            for c in 0..2 {
+                ci[r] = st.knee[c] - b;
+                ci[r + 1] = -st.knee[c] - b;
+                r += 2;
+            }
+        }
+        for j in self.limited() {
+            ci[r] = st.tau[j] - self.tau_max[j];
+            ci[r + 1] = -st.tau[j] - self.tau_max[j];
+            r += 2;
+        }
+    }
+
+    /// Whether the seat, joint ranges and device inequalities hold at every grid
+    /// point (those that do not depend on the wrench): a start of the global search.
+    pub fn kinematically_feasible(&self, x: &[f64]) -> bool {
+        let mut data = Data::new(&self.model);
+        let nk = 11 + self.device.n_path();
+        let mut ci = vec![0.0; self.per_point()];
+        self.grid.iter().all(|&t| {
+            let st = self.state(&mut data, x, t);
+            self.point_inequalities(&data, &st, &mut ci);
+            ci[..nk].iter().all(|v| *v <= 0.0)
+        })
+    }
+
+    /// Inequalities per grid point.
+    pub fn per_point(&self) -> usize {
+        1 + 10
+            + self.device.n_path()
+            + if self.knee_bound.is_some() { 4 } else { 0 }
+            + 2 * self.limited().count()
+    }
+
+    /// The interior knots, where the device's equalities (the lift's guide at the
+    /// knots) are imposed.
+    fn interior_knots(&self) -> Vec<f64> {
+        let k = self.spline.breakpoints();
+        k[1..k.len() - 1].to_vec()
+    }
+
+    /// The outputs at one time from its local inputs: the cost residuals (`r`,
+    /// grid point `k`) and inequalities (`ci`), or the device's knot equalities
+    /// (`ce`), whichever slices are non-empty.
+    #[allow(clippy::too_many_arguments)]
+    fn local_outputs<T: Scalar>(
+        &self,
+        data: &mut Data<T>,
+        z: &[T],
+        k: usize,
+        r: &mut [T],
+        ci: &mut [T],
+        ce: &mut [T],
+    ) {
+        let st = self.state_from_local(data, z);
+        if !ci.is_empty() {
+            self.point_inequalities(data, &st, ci);
+        }
+        if !ce.is_empty() {
+            self.device.knot(st.hand, ce);
+        }
+        if !r.is_empty() {
+            self.cost_residuals(data, &st, k, r);
+        }
+    }
+
+    /// Every output of the problem at `x` (any scalar): residuals, equalities,
+    /// inequalities.
+    fn all_outputs<T: Scalar>(&self, data: &mut Data<T>, x: &[T], r: &mut [T], ce: &mut [T], ci: &mut [T]) {
+        let (nr, ni, nk) = (self.cost.dim(), self.per_point(), self.device.n_knot());
+        let mut z = vec![T::c(0.0); self.n_local()];
+        for (k, &t) in self.grid.iter().enumerate() {
+            self.local_inputs(x, &self.spline.basis(t, 2), &mut z);
+            let rk: &mut [T] = if r.is_empty() {
+                &mut []
+            } else {
+                &mut r[nr * k..nr * (k + 1)]
+            };
+            let cik: &mut [T] = if ci.is_empty() {
+                &mut []
+            } else {
+                &mut ci[ni * k..ni * (k + 1)]
+            };
+            self.local_outputs(data, &z, k, rk, cik, &mut []);
+        }
+        if nk > 0 && !ce.is_empty() {
+            for (e, t) in self.interior_knots().into_iter().enumerate() {
+                self.local_inputs(x, &self.spline.basis(t, 2), &mut z);
+                self.local_outputs(data, &z, 0, &mut [], &mut [], &mut ce[nk * e..nk * (e + 1)]);
+            }
+        }
+        let nw = 3 * self.nc();
+        if r.len() > nr * self.grid.len() {
+            let o = self.wrench_offset();
+            let w = self.wrench_regularisation.sqrt();
+            let base = nr * self.grid.len();
+            for i in 0..nw {
+                r[base + i] = x[o + i] * w;
+            }
+        }
+    }
+
+    /// Adds the local Jacobian row `dz` (derivatives by the local inputs) of one
+    /// output, chained with the spline basis at that time, into `row` (`n` wide).
+    fn scatter(&self, basis: &(usize, Vec<Vec<f64>>), dz: &[f64], row: &mut [f64]) {
+        let (i0, ders) = basis;
+        let (nf, nc, f) = (self.free_angles(), self.nc(), self.free_per_angle());
+        let o = self.wrench_offset();
+        for (b, _) in ders[0].iter().enumerate() {
+            let c = i0 + b;
+            if c >= 3 && c < nc - 3 {
+                for j in 0..nf {
+                    let v: f64 = (0..3).map(|d| dz[d * nf + j] * ders[d][b]).sum();
+                    row[j * f + c - 3] += v;
+                }
+            }
+            for k in 0..3 {
+                row[o + k * nc + c] += dz[3 * nf + k] * ders[0][b];
+            }
+        }
+    }
+
+    /// One local dual pass at a time with basis `basis`: values and local
+    /// Jacobians of its outputs, chained into the rows of `jr`, `ji`, `je` from
+    /// the given first rows.
+    #[allow(clippy::too_many_arguments)]
+    fn local_pass(
+        &self,
+        data: &mut Data<Dl>,
+        x: &[f64],
+        basis: &(usize, Vec<Vec<f64>>),
+        k: usize,
+        sizes: [usize; 3],
+        out: &mut Derivatives,
+        rows: [usize; 3],
+    ) {
+        let n = x.len();
+        let nl = self.n_local();
+        let mut z = vec![0.0; nl];
+        self.local_inputs(x, basis, &mut z);
+        let zd: Vec<Dl> = (0..nl).map(|i| Dl::from_re(z[i]).derivative(i)).collect();
+        let zero = Dl::from_re(0.0);
+        let [nr, ni, ne] = sizes;
+        let (mut r, mut ci, mut ce) = (vec![zero; nr], vec![zero; ni], vec![zero; ne]);
+        self.local_outputs(data, &zd, k, &mut r, &mut ci, &mut ce);
+        let mut dz = vec![0.0; nl];
+        let mut put = |vals: &[Dl], dst: &mut [f64], jac: &mut [f64], first: usize| {
+            for (i, v) in vals.iter().enumerate() {
+                dst[first + i] = v.re;
+                let e = v.eps.unwrap_generic(nalgebra::Const::<LOCAL>, nalgebra::U1);
+                dz.copy_from_slice(&e.as_slice()[..nl]);
+                self.scatter(basis, &dz, &mut jac[(first + i) * n..(first + i + 1) * n]);
+            }
+        };
+        put(&r, &mut out.r, &mut out.jr, rows[0]);
+        put(&ci, &mut out.ci, &mut out.ji, rows[1]);
+        put(&ce, &mut out.ce, &mut out.je, rows[2]);
     }
 }
 
@@ -280,58 +473,23 @@ impl NlpProblem for DeviceStsProblem {
         Data::new(&self.model)
     }
     fn n(&self) -> usize {
-        self.n_angle_vars()
-            + 3 * self.nc()
-            + if self.knee_bound.is_some() {
-                2 * self.nc()
-            } else {
-                0
-            }
+        self.n_angle_vars() + 3 * self.nc()
     }
     fn n_eq(&self) -> usize {
-        // the knee force spline meets the true reaction at the knots (collocation);
         // the device's at the interior knots (the lift's guide)
-        let knots = self.spline.breakpoints().len();
-        let knee = if self.knee_bound.is_some() {
-            2 * knots
-        } else {
-            0
-        };
-        let guide = self.device.n_knot() * (knots - 2);
-        knee + guide
+        self.device.n_knot() * self.interior_knots().len()
     }
     fn n_ineq(&self) -> usize {
-        self.per_point().1 * self.grid.len()
+        self.per_point() * self.grid.len()
     }
-    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
-        if let Some(b) = self.knee_bound {
-            // the convex hull: bounds on the control points bound the curve
-            let o = self.knee_offset();
-            for i in o..o + 2 * self.nc() {
-                lo[i] = -b;
-                hi[i] = b;
-            }
-        }
-    }
+    fn bounds(&self, _lo: &mut [f64], _hi: &mut [f64]) {}
     fn evaluate<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) -> T {
-        let mut f = T::c(0.0);
-        let mut rc = vec![T::c(0.0); self.cost.dim()];
-        for k in 0..self.grid.len() {
-            self.cost_residuals(data, x, k, &mut rc);
-            for &r in &rc {
-                f += r * r;
-            }
-        }
-        self.path_constraints(data, x, ce, ci);
-        let o = self.wrench_offset();
-        let mut reg = T::c(0.0);
-        for i in o..o + 3 * self.nc() {
-            reg += x[i] * x[i];
-        }
-        f + reg * self.wrench_regularisation
+        let mut r = vec![T::c(0.0); self.n_residuals()];
+        self.all_outputs(data, x, &mut r, ce, ci);
+        r.iter().fold(T::c(0.0), |a, v| a + *v * *v)
     }
     fn constraints<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
-        self.path_constraints(data, x, ce, ci);
+        self.all_outputs(data, x, &mut [], ce, ci);
     }
     fn n_residuals(&self) -> usize {
         self.cost.dim() * self.grid.len() + 3 * self.nc()
@@ -339,15 +497,44 @@ impl NlpProblem for DeviceStsProblem {
     /// The objective as least squares: the cost's residuals on the grid (by
     /// default every τ), and √w·F of the wrench.
     fn residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], r: &mut [T]) {
-        let nr = self.cost.dim();
-        for k in 0..self.grid.len() {
-            self.cost_residuals(data, x, k, &mut r[nr * k..nr * (k + 1)]);
-        }
+        self.all_outputs(data, x, r, &mut [], &mut []);
+    }
+    /// Angle control points move at most `max_angle_step` (rad) per step; the
+    /// wrench freely (the torques are affine in it).
+    fn step_limits(&self, limits: &mut [f64]) {
         let o = self.wrench_offset();
-        let w = self.wrench_regularisation.sqrt();
-        let base = nr * self.grid.len();
-        for i in 0..3 * self.nc() {
-            r[base + i] = x[o + i] * w;
+        for (i, v) in limits.iter_mut().enumerate() {
+            *v = if i < o {
+                self.max_angle_step
+            } else {
+                f64::INFINITY
+            };
         }
+    }
+    /// Local dual passes chained with the spline basis (module docs).
+    fn derivatives(&self, x: &[f64]) -> Option<Derivatives> {
+        if self.n_local() > LOCAL {
+            return None;
+        }
+        let (n, me, mi, nres) = (self.n(), self.n_eq(), self.n_ineq(), self.n_residuals());
+        let mut out = Derivatives::zeros(n, me, mi, nres);
+        let mut data = Data::<Dl>::new(&self.model);
+        let (nr, ni, nk) = (self.cost.dim(), self.per_point(), self.device.n_knot());
+        for (k, &t) in self.grid.iter().enumerate() {
+            let basis = self.spline.basis(t, 2);
+            self.local_pass(&mut data, x, &basis, k, [nr, ni, 0], &mut out, [nr * k, ni * k, 0]);
+        }
+        for (e, t) in self.interior_knots().into_iter().enumerate() {
+            let basis = self.spline.basis(t, 2);
+            self.local_pass(&mut data, x, &basis, 0, [0, 0, nk], &mut out, [0, 0, nk * e]);
+        }
+        // the wrench regularisation: linear residuals √w·x
+        let (o, w, base) = (self.wrench_offset(), self.wrench_regularisation.sqrt(), nr * self.grid.len());
+        for i in 0..3 * self.nc() {
+            out.r[base + i] = x[o + i] * w;
+            out.jr[(base + i) * n + o + i] = w;
+        }
+        out.finish_least_squares();
+        Some(out)
     }
 }

@@ -4,6 +4,7 @@
 pub mod autodiff;
 pub mod box_qp;
 pub mod ddp;
+pub mod dense_qp;
 pub mod qp;
 pub mod riccati;
 pub mod sqp;

@@ -56,6 +56,21 @@ pub trait NlpProblem {
     ) {
         self.evaluate(s, x, ce, ci);
     }
+    /// Values and first derivatives at `x` computed by the problem itself (one
+    /// that knows its sparsity: each output depends on a few variables). `None`,
+    /// the default: the solver differentiates `evaluate` (or `residuals` and
+    /// `constraints`) with vector dual numbers over all the variables.
+    fn derivatives(&self, _x: &[f64]) -> Option<Derivatives> {
+        None
+    }
+    /// Largest `|d_j|` of a step (a box trust region), per variable; infinite
+    /// (the default) for none. Honoured by the active-set subproblem
+    /// ([`SqpSettings::active_set_qp`]): a start then stays in its own basin
+    /// instead of leaping by a first Gauss-Newton step into another one, which
+    /// is what a multi-start search wants.
+    fn step_limits(&self, limits: &mut [f64]) {
+        limits.iter_mut().for_each(|v| *v = f64::INFINITY);
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -102,6 +117,11 @@ pub struct SqpSettings {
     pub elastic_penalty: f64,
     /// Scale the objective so that its gradient at the start is at most 100.
     pub scale_objective: bool,
+    /// Solve each subproblem first without slacks by the dense dual active set
+    /// ([`super::dense_qp`]), falling back to the elastic QP (clarabel) when it is
+    /// infeasible or fails or a multiplier exceeds the elastic penalty (then the
+    /// two QPs differ). For many inequalities of which few are active.
+    pub active_set_qp: bool,
 }
 
 impl Default for SqpSettings {
@@ -113,6 +133,7 @@ impl Default for SqpSettings {
             step_tolerance: 1e-10,
             elastic_penalty: 1e4,
             scale_objective: false,
+            active_set_qp: false,
         }
     }
 }
@@ -132,16 +153,58 @@ pub struct SqpSolution {
     pub seconds: f64,
 }
 
-/// Values and first derivatives at a point.
-struct Point {
-    f: f64,
-    g: Vec<f64>,
-    ce: Vec<f64>,
-    ci: Vec<f64>,
-    je: Vec<f64>, // n_eq × n, row-major
-    ji: Vec<f64>, // n_ineq × n
-    jr: Vec<f64>, // n_residuals × n
+/// Values and first derivatives at a point: what a problem may compute itself
+/// ([`NlpProblem::derivatives`]). Dense row-major Jacobians; for a least-squares
+/// objective `r` and `jr` hold the residuals and their Jacobian, `f = Σ r²` and
+/// `g = 2 J_rᵀ r`.
+#[derive(Clone, Debug)]
+pub struct Derivatives {
+    pub f: f64,
+    pub g: Vec<f64>,
+    pub ce: Vec<f64>,
+    pub ci: Vec<f64>,
+    /// `n_eq × n`
+    pub je: Vec<f64>,
+    /// `n_ineq × n`
+    pub ji: Vec<f64>,
+    pub r: Vec<f64>,
+    /// `n_residuals × n`
+    pub jr: Vec<f64>,
 }
+
+impl Derivatives {
+    /// All zero, for `n` variables, `me` equalities, `mi` inequalities and `nr` residuals.
+    pub fn zeros(n: usize, me: usize, mi: usize, nr: usize) -> Derivatives {
+        Derivatives {
+            f: 0.0,
+            g: vec![0.0; n],
+            ce: vec![0.0; me],
+            ci: vec![0.0; mi],
+            je: vec![0.0; me * n],
+            ji: vec![0.0; mi * n],
+            r: vec![0.0; nr],
+            jr: vec![0.0; nr * n],
+        }
+    }
+
+    /// `f = Σ r²` and `g = 2 J_rᵀ r` from the residuals and their Jacobian.
+    pub fn finish_least_squares(&mut self) {
+        let n = self.g.len();
+        self.f = self.r.iter().map(|v| v * v).sum();
+        self.g.iter_mut().for_each(|v| *v = 0.0);
+        for (i, ri) in self.r.iter().enumerate() {
+            if *ri == 0.0 {
+                continue;
+            }
+            let row = &self.jr[i * n..(i + 1) * n];
+            for j in 0..n {
+                self.g[j] += 2.0 * ri * row[j];
+            }
+        }
+    }
+}
+
+type Point = Derivatives;
 
 /// The iterate of a solve and what carries over between iterations.
 struct SqpState<P: NlpProblem> {
@@ -191,6 +254,13 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
     /// Values and derivatives, the objective (and its residuals) scaled by `scale`.
     fn point(&self, s: &mut P::Scratch<D>, x: &[f64], scale: f64) -> Point {
         let p = self.problem;
+        if let Some(mut pt) = p.derivatives(x) {
+            pt.f *= scale;
+            pt.g.iter_mut().for_each(|v| *v *= scale);
+            let rs = scale.sqrt();
+            pt.jr.iter_mut().for_each(|v| *v *= rs);
+            return pt;
+        }
         let (n, me, mi, nr) = (p.n(), p.n_eq(), p.n_ineq(), p.n_residuals());
         // outputs [f, c_E, c_I, r]: their Jacobian rows are ∇f, J_E, J_I, J_r
         let m = 1 + me + mi + nr;
@@ -220,6 +290,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             ci: val[1 + me..1 + me + mi].to_vec(),
             je: jac[je0..ji0].to_vec(),
             ji: jac[ji0..jr0].to_vec(),
+            r: vec![],
             jr: jac[jr0..].to_vec(),
         };
         pt.f *= scale;
@@ -383,6 +454,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 "the QP subproblem failed".into(),
             ));
         };
+        st.rho = st.rho.max(qp.rho_needed);
         st.lam_e.copy_from_slice(&qp.lam_e);
         st.lam_i.copy_from_slice(&qp.lam_i);
         // KKT residual of the NLP at x with the QP's multipliers (bounds: their own)
@@ -575,6 +647,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             ci: pt.ci.clone(),
             je: pt.je.clone(),
             ji: pt.ji.clone(),
+            r: vec![],
             jr: vec![],
         };
         for k in 0..me {
@@ -616,6 +689,13 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         rho: f64,
     ) -> Option<QpStep> {
         let (n, me, mi) = (pt.g.len(), pt.ce.len(), pt.ci.len());
+        let mut dmax = vec![f64::INFINITY; n];
+        self.problem.step_limits(&mut dmax);
+        if self.settings.active_set_qp
+            && let Some(step) = active_set_step(pt, b, x, lo, hi, &dmax, rho)
+        {
+            return Some(step);
+        }
         let nz = n + 2 * me + mi;
         // P: B (upper triangle) and a tiny weight on the slacks
         let mut trip = vec![];
@@ -718,8 +798,87 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             lam_bound,
             slack,
             slack_ratio: if l1 > 0.0 { (slack / l1).min(1.0) } else { 0.0 },
+            rho_needed: rho,
         })
     }
+}
+
+/// The subproblem without slacks by the dense dual active set: `None` when it is
+/// infeasible or fails. Its step is the elastic QP's for any penalty above its
+/// largest multiplier (ℓ₁ exact penalty): `rho_needed` says which, and the SQP
+/// raises `ρ` to it, where the elastic QP would have raised it by tens.
+fn active_set_step(
+    pt: &Point,
+    b: &[f64],
+    x: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    dmax: &[f64],
+    rho: f64,
+) -> Option<QpStep> {
+    let (n, mi) = (pt.g.len(), pt.ci.len());
+    let mut ai = pt.ji.clone();
+    let mut bi: Vec<f64> = pt.ci.iter().map(|c| -c).collect();
+    // bounds as rows: d_j ≤ u_j − x_j, −d_j ≤ x_j − l_j, or the step limit
+    // where it is tighter (its multiplier is no bound's: `None`)
+    let mut bound_rows = vec![];
+    for j in 0..n {
+        for (sign, lim) in [(1.0, hi[j] - x[j]), (-1.0, x[j] - lo[j])] {
+            let (lim, nlp) = if dmax[j] < lim {
+                (dmax[j], false)
+            } else {
+                (lim, true)
+            };
+            if lim.is_finite() {
+                let mut r = vec![0.0; n];
+                r[j] = sign;
+                ai.extend_from_slice(&r);
+                bi.push(lim);
+                bound_rows.push((j, sign, nlp));
+            }
+        }
+    }
+    let e: Vec<f64> = pt.ce.iter().map(|c| -c).collect();
+    let bsym: Vec<f64> = (0..n * n)
+        .map(|k| 0.5 * (b[k] + b[(k % n) * n + k / n]))
+        .collect();
+    let qp = super::dense_qp::DenseQp {
+        n,
+        b: &bsym,
+        g: &pt.g,
+        je: &pt.je,
+        e: &e,
+        ai: &ai,
+        bi: &bi,
+    };
+    let sol = qp.solve(10 * (n + bi.len()) + 100).ok()?;
+    let lmax = sol
+        .lam_e
+        .iter()
+        .chain(&sol.lam_i)
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    if sol.d.iter().any(|v| !v.is_finite()) || !lmax.is_finite() {
+        return None;
+    }
+    let mut lam_bound = vec![0.0; n];
+    for (k, &(j, sign, nlp)) in bound_rows.iter().enumerate() {
+        if nlp {
+            lam_bound[j] += sign * sol.lam_i[mi + k];
+        }
+    }
+    Some(QpStep {
+        d: sol.d,
+        lam_e: sol.lam_e,
+        lam_i: sol.lam_i[..mi].to_vec(),
+        lam_bound,
+        slack: 0.0,
+        slack_ratio: 0.0,
+        rho_needed: if lmax < 0.99 * rho {
+            rho
+        } else {
+            10.0 * lmax
+        },
+    })
 }
 
 struct QpStep {
@@ -729,6 +888,8 @@ struct QpStep {
     lam_bound: Vec<f64>,
     slack: f64,
     slack_ratio: f64,
+    /// The elastic penalty the step is exact for (the clarabel QP's: its own ρ).
+    rho_needed: f64,
 }
 
 /// The Gauss-Newton Hessian `2 JᵀJ` of a least-squares objective into `b`, lightly

@@ -64,13 +64,31 @@ pub struct DeviceSpec {
     pub seat_height: Option<f64>,
     #[serde(default = "default_wrench_regularisation")]
     pub wrench_regularisation: f64,
-    /// Injured knee: |F_x|, |F_y| of the knee reaction bounded (N).
+    /// Injured knee: |F_x|, |F_y| of the knee reaction bounded (N) at every grid point.
     pub knee_bound: Option<f64>,
+    /// The human's torque limits |τ_j| ≤ value (N·m), ankle, knee, hip, shoulder,
+    /// elbow, at every grid point; `inf` for a joint without one.
+    pub torque_limits: Option<Vec<f64>>,
     /// Starts of the SQP (the plain guess and perturbed ones); the best is kept.
     #[serde(default = "default_starts")]
     pub starts: usize,
+    /// Further starts, a Latin hypercube over the box of the free angle control
+    /// points (global search).
+    #[serde(default = "default_global_starts")]
+    pub global_starts: usize,
+    /// Seed of the Latin hypercube.
+    #[serde(default)]
+    pub seed: u64,
+    /// The box: each free angle's control points within the end poses' range
+    /// widened by this much on both sides (rad).
+    #[serde(default = "default_search_margin")]
+    pub search_margin: f64,
     #[serde(default = "default_sqp_iterations")]
     pub max_iterations: usize,
+    /// Largest change of an angle control point in one SQP step (rad): a start
+    /// stays in its own basin (the global search explores, not a first leap).
+    #[serde(default = "default_max_step")]
+    pub max_step: f64,
 }
 
 fn default_device_base() -> Vec<f64> {
@@ -105,6 +123,15 @@ fn default_wrench_regularisation() -> f64 {
 }
 fn default_starts() -> usize {
     4
+}
+fn default_global_starts() -> usize {
+    12
+}
+fn default_search_margin() -> f64 {
+    1.0
+}
+fn default_max_step() -> f64 {
+    0.2
 }
 fn default_sqp_iterations() -> usize {
     300
@@ -171,6 +198,28 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
         && !pos(k)
     {
         return Err(cx.err(sec, "knee_bound", "must be a positive force (N)"));
+    }
+    if let Some(t) = &s.torque_limits {
+        // not `check_n`: `inf` is how a joint without a limit is written
+        if t.len() != 5 {
+            return Err(cx.err(
+                sec,
+                "torque_limits",
+                format!("has {} values, needs 5 (N·m: ankle, knee, hip, shoulder, elbow; inf for none)", t.len()),
+            ));
+        }
+        if t.iter().any(|v| v.is_nan() || *v <= 0.0) {
+            return Err(cx.err(sec, "torque_limits", "every limit must be > 0 N·m (inf for none)"));
+        }
+    }
+    if s.global_starts > 1000 {
+        return Err(cx.err(sec, "global_starts", "between 0 and 1000"));
+    }
+    if !(s.search_margin.is_finite() && (0.0..=std::f64::consts::PI).contains(&s.search_margin)) {
+        return Err(cx.err(sec, "search_margin", "between 0 and π rad"));
+    }
+    if !(s.max_step > 0.0) {
+        return Err(cx.err(sec, "max_step", "must be > 0 rad (inf for no limit)"));
     }
     if s.starts == 0 || s.starts > 50 {
         return Err(cx.err(sec, "starts", "between 1 and 50"));
