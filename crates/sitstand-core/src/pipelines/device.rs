@@ -131,6 +131,7 @@ fn solve(p: &DeviceStsProblem, guesses: &[Vec<f64>], max_iterations: usize) -> (
     let settings = SqpSettings {
         max_iterations,
         active_set_qp: true,
+        structured_hessian: true,
         ..SqpSettings::default()
     };
     let all: Vec<SqpSolution> = guesses
@@ -153,8 +154,9 @@ fn solve(p: &DeviceStsProblem, guesses: &[Vec<f64>], max_iterations: usize) -> (
 }
 
 /// The distinct local optima among the converged starts, lowest first: two
-/// starts share an optimum when their objectives agree to 1e-6 relative and their
-/// angle control points to 1e-3 rad. Each: objective, the starts that reached it
+/// starts share an optimum when their objectives agree to 1e-5 relative and their
+/// angle control points to 0.01 rad (a start stopped by the step test a little
+/// short of the optimum is not another optimum). Each: objective, the starts that reached it
 /// (count) and the first of them (index into `starts_objectives`).
 fn local_optima(p: &DeviceStsProblem, all: &[SqpSolution]) -> Vec<Value> {
     let nang = p.wrench_offset();
@@ -167,8 +169,8 @@ fn local_optima(p: &DeviceStsProblem, all: &[SqpSolution]) -> Vec<Value> {
         let s = &all[i];
         let same = reps.iter_mut().find(|(r, _)| {
             let o = &all[*r];
-            (o.objective - s.objective).abs() <= 1e-6 * o.objective.abs()
-                && (0..nang).all(|k| (o.x[k] - s.x[k]).abs() <= 1e-3)
+            (o.objective - s.objective).abs() <= 1e-5 * o.objective.abs()
+                && (0..nang).all(|k| (o.x[k] - s.x[k]).abs() <= 1e-2)
         });
         match same {
             Some(r) => r.1 += 1,

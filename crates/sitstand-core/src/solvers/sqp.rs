@@ -122,6 +122,12 @@ pub struct SqpSettings {
     /// infeasible or fails or a multiplier exceeds the elastic penalty (then the
     /// two QPs differ). For many inequalities of which few are active.
     pub active_set_qp: bool,
+    /// For a least-squares objective whose residuals the problem returns
+    /// ([`NlpProblem::derivatives`]): add to the Gauss-Newton Hessian a secant
+    /// model of what it leaves out, `Σ 2 rᵢ ∇²rᵢ + Σ λ ∇²c` (Dennis, Gay & Welsch
+    /// 1981, NL2SOL's structured update). Gauss-Newton alone converges linearly
+    /// when the residuals stay large at the optimum, as Σ τ² does.
+    pub structured_hessian: bool,
 }
 
 impl Default for SqpSettings {
@@ -134,6 +140,7 @@ impl Default for SqpSettings {
             elastic_penalty: 1e4,
             scale_objective: false,
             active_set_qp: false,
+            structured_hessian: false,
         }
     }
 }
@@ -221,6 +228,9 @@ struct SqpState<P: NlpProblem> {
     nu: f64,
     /// Whether the quasi-Newton model was reset since the last accepted step.
     reset_done: bool,
+    /// The structured secant term `S` added to the Gauss-Newton Hessian
+    /// ([`SqpSettings::structured_hessian`]), `n × n`; empty when unused.
+    s_term: Vec<f64>,
     /// Objectives of the latest run of feasible, nearly stationary iterates.
     history: Vec<f64>,
     iterations: usize,
@@ -259,6 +269,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             pt.g.iter_mut().for_each(|v| *v *= scale);
             let rs = scale.sqrt();
             pt.jr.iter_mut().for_each(|v| *v *= rs);
+            pt.r.iter_mut().for_each(|v| *v *= rs);
             return pt;
         }
         let (n, me, mi, nr) = (p.n(), p.n_eq(), p.n_ineq(), p.n_residuals());
@@ -369,6 +380,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             rho: set.elastic_penalty,
             nu: 1.0,
             reset_done: false,
+            s_term: vec![],
             history: vec![],
             iterations: 0,
             lo,
@@ -448,6 +460,18 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         let nr = self.problem.n_residuals();
         if nr > 0 {
             gauss_newton_hessian(&st.pt, nr, n, &mut st.b);
+            if st.s_term.len() == n * n {
+                let mut b = st.b.clone();
+                for k in 0..n * n {
+                    b[k] += st.s_term[k];
+                }
+                // kept only while the sum stays positive definite (the QP needs it)
+                if crate::dynamics::linalg::cholesky_in_place(&mut b.clone(), n) {
+                    st.b = b;
+                } else {
+                    st.s_term.iter_mut().for_each(|v| *v = 0.0);
+                }
+            }
         }
         let Some(qp) = self.subproblem(&st.pt, &st.b, &st.x, &st.lo, &st.hi, st.rho) else {
             return Some(SqpStatus::NumericalFailure(
@@ -515,6 +539,12 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             );
         };
         let new = self.point(&mut st.sd, &xn, st.scale);
+        if nr > 0 && self.settings.structured_hessian && new.r.len() == nr && st.pt.r.len() == nr {
+            if st.s_term.is_empty() {
+                st.s_term = vec![0.0; n * n];
+            }
+            structured_update(&mut st.s_term, &st.x, &xn, &new, &st.pt, &st.lam_e, &st.lam_i);
+        }
         bfgs_update(&mut st.b, &st.x, &xn, &new, &st.pt, &st.lam_e, &st.lam_i);
         st.x = xn;
         st.pt = new;
@@ -963,6 +993,68 @@ fn bfgs_update(
                     b[i * n + j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
                 }
             }
+        }
+    }
+}
+
+/// The structured secant update of `S` (Dennis, Gay & Welsch 1981): `S s = y#`
+/// after the step `s = x⁺ − x`, with `y# = 2 (J_r⁺ − J_r)ᵀ r⁺ + (J_c⁺ − J_c)ᵀ λ` the
+/// change of the Lagrangian gradient the Gauss-Newton term does not model; a
+/// symmetric rank-two correction in the direction `y = ∇L⁺ − ∇L`, `S` first sized
+/// down by `min(1, |sᵀy#| / |sᵀSs|)` so that it does not outgrow the curvature seen.
+fn structured_update(
+    sm: &mut [f64],
+    x: &[f64],
+    xn: &[f64],
+    new: &Point,
+    old: &Point,
+    lam_e: &[f64],
+    lam_i: &[f64],
+) {
+    let n = x.len();
+    let st: Vec<f64> = (0..n).map(|j| xn[j] - x[j]).collect();
+    // y# from the residuals at x⁺ and the constraint Jacobians
+    let mut ys = vec![0.0; n];
+    for (i, ri) in new.r.iter().enumerate() {
+        for j in 0..n {
+            ys[j] += 2.0 * ri * (new.jr[i * n + j] - old.jr[i * n + j]);
+        }
+    }
+    for (jac_new, jac_old, lam) in [(&new.je, &old.je, lam_e), (&new.ji, &old.ji, lam_i)] {
+        for (k, l) in lam.iter().enumerate() {
+            if *l == 0.0 {
+                continue;
+            }
+            for j in 0..n {
+                ys[j] += l * (jac_new[k * n + j] - jac_old[k * n + j]);
+            }
+        }
+    }
+    let (g1, g0) = (
+        lagrangian_gradient(new, lam_e, lam_i),
+        lagrangian_gradient(old, lam_e, lam_i),
+    );
+    let y: Vec<f64> = (0..n).map(|j| g1[j] - g0[j]).collect();
+    let sy: f64 = (0..n).map(|j| st[j] * y[j]).sum();
+    if !(sy > 1e-16) {
+        return;
+    }
+    let ss_: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| sm[i * n + j] * st[j]).sum())
+        .collect();
+    let sss: f64 = (0..n).map(|j| st[j] * ss_[j]).sum();
+    let sys: f64 = (0..n).map(|j| st[j] * ys[j]).sum();
+    let size = if sss.abs() > 1e-16 {
+        (sys.abs() / sss.abs()).min(1.0)
+    } else {
+        1.0
+    };
+    sm.iter_mut().for_each(|v| *v *= size);
+    let w: Vec<f64> = (0..n).map(|j| ys[j] - size * ss_[j]).collect();
+    let ws: f64 = (0..n).map(|j| w[j] * st[j]).sum();
+    for i in 0..n {
+        for j in 0..n {
+            sm[i * n + j] += (w[i] * y[j] + y[i] * w[j]) / sy - ws * y[i] * y[j] / (sy * sy);
         }
     }
 }
