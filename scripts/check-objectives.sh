@@ -13,9 +13,16 @@ declare -A ref=(
   [ddp_moderate_assist_a]=254765.48531606162
   [ddp_moderate_assist_b]=532282.5227263
   [ddp_healthy_paper_start]=825.0114424423647
-  [device_d]=97857.89692665052
-  [vertical_lift]=100770.06499972755
-  [device_d_injured_knee]=100755.93184365863
+  # issue 15 changed the device SQP (sparse derivatives, active-set QP, structured
+  # Hessian, global search) and the knee bound: device_d 97857.89692665052 before
+  # (the same optimum, 3e-15 lower now); vertical_lift 100770.06499972755 before
+  # (the global search finds the better optimum, knee forward, trunk upright);
+  # device_d_injured_knee 100755.93184365863 before, when the bound held only on
+  # spline control points (the true reaction reached 374 N): the true reaction
+  # bounded at every grid point costs +0.76 %
+  [device_d]=97857.89692665025
+  [vertical_lift]=99695.56497584053
+  [device_d_injured_knee]=101526.02608239285
   [standing3d_intact]=799.6746560007749
   [standing3d_amputee]=19973.10799033643
 )

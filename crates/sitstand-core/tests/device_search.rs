@@ -63,8 +63,16 @@ fn sparse_derivatives_equal_the_dense_dual_ones() {
     };
     let devices: Vec<AnyDevice> = vec![
         d.into(),
-        VerticalLift { x: grip, guide: LiftGuide::Exact }.into(),
-        VerticalLift { x: grip, guide: LiftGuide::Knots }.into(),
+        VerticalLift {
+            x: grip,
+            guide: LiftGuide::Exact,
+        }
+        .into(),
+        VerticalLift {
+            x: grip,
+            guide: LiftGuide::Knots,
+        }
+        .into(),
     ];
     let mut rng = rng(7);
     for device in devices {
@@ -85,7 +93,9 @@ fn sparse_derivatives_equal_the_dense_dual_ones() {
         autodiff::jacobian(&x, &mut zd, &mut out, &mut val, &mut jac, |z, o| {
             o.copy_from_slice(&outputs(&p, z))
         });
-        let s = p.derivatives(&x).expect("the device problem gives its derivatives");
+        let s = p
+            .derivatives(&x)
+            .expect("the device problem gives its derivatives");
         let (nr, me) = (p.n_residuals(), p.n_eq());
         let mut sv = s.r.clone();
         sv.extend(&s.ce);
@@ -100,7 +110,13 @@ fn sparse_derivatives_equal_the_dense_dual_ones() {
                 assert!(
                     (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
                     "row {i} ({}), x[{j}]: sparse {a}, dense {b}",
-                    if i < nr { "residual" } else if i < nr + me { "equality" } else { "inequality" }
+                    if i < nr {
+                        "residual"
+                    } else if i < nr + me {
+                        "equality"
+                    } else {
+                        "inequality"
+                    }
                 );
             }
         }
@@ -120,7 +136,10 @@ fn the_dense_qp_meets_its_kkt_conditions_on_random_instances() {
     let mut solved = 0;
     for _ in 0..300 {
         let n = 2 + (uniform(&mut r, 0.0, 8.0) as usize);
-        let (me, mi) = ((uniform(&mut r, 0.0, 2.0)) as usize, 1 + uniform(&mut r, 0.0, 20.0) as usize);
+        let (me, mi) = (
+            (uniform(&mut r, 0.0, 2.0)) as usize,
+            1 + uniform(&mut r, 0.0, 20.0) as usize,
+        );
         // B = MᵀM + I
         let mm: Vec<f64> = (0..n * n).map(|_| uniform(&mut r, -1.0, 1.0)).collect();
         let mut b = vec![0.0; n * n];
@@ -135,7 +154,15 @@ fn the_dense_qp_meets_its_kkt_conditions_on_random_instances() {
         let e: Vec<f64> = (0..me).map(|_| uniform(&mut r, -1.0, 1.0)).collect();
         let ai: Vec<f64> = (0..mi * n).map(|_| uniform(&mut r, -1.0, 1.0)).collect();
         let bi: Vec<f64> = (0..mi).map(|_| uniform(&mut r, -0.5, 1.0)).collect();
-        let qp = DenseQp { n, b: &b, g: &g, je: &je, e: &e, ai: &ai, bi: &bi };
+        let qp = DenseQp {
+            n,
+            b: &b,
+            g: &g,
+            je: &je,
+            e: &e,
+            ai: &ai,
+            bi: &bi,
+        };
         let Ok(s) = qp.solve(10_000) else { continue };
         solved += 1;
         let dot = |row: &[f64]| row.iter().zip(&s.d).map(|(a, b)| a * b).sum::<f64>();
@@ -144,7 +171,12 @@ fn the_dense_qp_meets_its_kkt_conditions_on_random_instances() {
         }
         for k in 0..mi {
             let c = dot(&ai[k * n..(k + 1) * n]) - bi[k];
-            assert!(c < 1e-9, "inequality {k} violated by {c}; n {n} me {me} mi {mi} lam {:?} it {}", s.lam_i, s.iterations);
+            assert!(
+                c < 1e-9,
+                "inequality {k} violated by {c}; n {n} me {me} mi {mi} lam {:?} it {}",
+                s.lam_i,
+                s.iterations
+            );
             assert!(s.lam_i[k] >= 0.0);
             // complementarity
             assert!((s.lam_i[k] * c).abs() < 1e-8, "λ c = {}", s.lam_i[k] * c);
@@ -181,7 +213,10 @@ fn the_multi_start_is_seeded_and_the_same_on_one_thread_and_two() {
     let (a, b) = (on_threads(1, &sc), on_threads(2, &sc));
     let ja = serde_json::to_string(&a.summary.metrics).unwrap();
     assert_eq!(ja, serde_json::to_string(&b.summary.metrics).unwrap());
-    assert_eq!(a.summary.objective.unwrap().to_bits(), b.summary.objective.unwrap().to_bits());
+    assert_eq!(
+        a.summary.objective.unwrap().to_bits(),
+        b.summary.objective.unwrap().to_bits()
+    );
     let (ta, tb) = (a.trajectory.unwrap(), b.trajectory.unwrap());
     for (ra, rb) in ta.rows.iter().zip(&tb.rows) {
         assert!(ra.iter().zip(rb).all(|(x, y)| x.to_bits() == y.to_bits()));
@@ -191,56 +226,116 @@ fn the_multi_start_is_seeded_and_the_same_on_one_thread_and_two() {
     assert!(lo.len() >= 2, "{lo:?}");
     assert_eq!(lo[0]["objective"].as_f64(), a.summary.objective);
     let counted: u64 = lo.iter().map(|o| o["starts"].as_u64().unwrap()).sum();
-    assert!(counted as usize <= a.summary.metrics["starts_objectives"].as_array().unwrap().len());
+    assert!(
+        counted as usize
+            <= a.summary.metrics["starts_objectives"]
+                .as_array()
+                .unwrap()
+                .len()
+    );
     // another seed draws other starts
-    let c = on_threads(2, &scenario("vertical_lift", |s| s.replace("starts = 4", "starts = 4\nseed = 1")));
-    assert_ne!(serde_json::to_string(&c.summary.metrics["starts_iterations"]).unwrap(),
-        serde_json::to_string(&a.summary.metrics["starts_iterations"]).unwrap());
+    let c = on_threads(
+        2,
+        &scenario("vertical_lift", |s| {
+            s.replace("starts = 4", "starts = 4\nseed = 1")
+        }),
+    );
+    assert_ne!(
+        serde_json::to_string(&c.summary.metrics["starts_iterations"]).unwrap(),
+        serde_json::to_string(&a.summary.metrics["starts_iterations"]).unwrap()
+    );
 }
 
 #[test]
 fn the_knee_bound_is_verified_between_the_grid_points() {
     // on a coarse grid (9 points, every 0.5 s) the bound holds where it is
     // imposed but not between: the dense check must see it and warn
-    let coarse = on_threads(2, &scenario("device_d_injured_knee", |s| {
-        s.replace("grid_points = 41", "grid_points = 9")
-            .replace("starts = 4", "starts = 2\nglobal_starts = 0")
-    }));
+    let coarse = on_threads(
+        2,
+        &scenario("device_d_injured_knee", |s| {
+            s.replace("grid_points = 41", "grid_points = 9")
+                .replace("starts = 4", "starts = 2\nglobal_starts = 0")
+        }),
+    );
     let kb = &coarse.summary.metrics["knee_bound"];
-    let (grid, dense) = (kb["max_on_grid_N"].as_f64().unwrap(), kb["max_on_dense_grid_N"].as_f64().unwrap());
+    let (grid, dense) = (
+        kb["max_on_grid_N"].as_f64().unwrap(),
+        kb["max_on_dense_grid_N"].as_f64().unwrap(),
+    );
     assert!(grid <= 200.0 + 1e-6, "{grid}");
     assert!(dense > 202.0, "dense {dense}");
     assert_eq!(coarse.summary.status, Status::ConvergedWithWarnings);
-    let c = coarse.summary.checks.iter().find(|c| c.name == "knee_reaction_within_bound").unwrap();
+    let c = coarse
+        .summary
+        .checks
+        .iter()
+        .find(|c| c.name == "knee_reaction_within_bound")
+        .unwrap();
     assert!(!c.passed && c.value == dense);
     // on the shipped 41-point grid it holds to 1 % everywhere, from every start
     // converged to tolerance
     let fine = on_threads(2, &scenario("device_d_injured_knee", |s| s));
     let kb = &fine.summary.metrics["knee_bound"];
     assert!(kb["max_on_dense_grid_N"].as_f64().unwrap() <= 202.0);
-    assert!(fine.summary.checks.iter().all(|c| c.passed), "{:?}", fine.summary.checks);
+    assert!(
+        fine.summary.checks.iter().all(|c| c.passed),
+        "{:?}",
+        fine.summary.checks
+    );
 }
 
 #[test]
 fn torque_limits_bound_the_torques() {
-    let free = on_threads(2, &scenario("device_d", |s| s.replace("starts = 4", "starts = 1\nglobal_starts = 0")));
-    let peak = free.summary.metrics["peak_abs_tau_Nm"]["hip"].as_f64().unwrap();
+    let free = on_threads(
+        2,
+        &scenario("device_d", |s| {
+            s.replace("starts = 4", "starts = 1\nglobal_starts = 0")
+        }),
+    );
+    let peak = free.summary.metrics["peak_abs_tau_Nm"]["hip"]
+        .as_f64()
+        .unwrap();
     let limit = 0.8 * peak;
-    let held = on_threads(2, &scenario("device_d", |s| {
-        s.replace("starts = 4", &format!("starts = 1\nglobal_starts = 0\ntorque_limits = [inf, inf, {limit}, inf, inf]"))
-    }));
-    assert!(held.summary.status.is_success(), "{:?}", held.summary.message);
+    let held = on_threads(
+        2,
+        &scenario("device_d", |s| {
+            s.replace(
+                "starts = 4",
+                &format!(
+                    "starts = 1\nglobal_starts = 0\ntorque_limits = [inf, inf, {limit}, inf, inf]"
+                ),
+            )
+        }),
+    );
+    assert!(
+        held.summary.status.is_success(),
+        "{:?}",
+        held.summary.message
+    );
     let t = &held.summary.metrics["torque_limits"]["hip"];
     assert_eq!(t["limit_Nm"].as_f64(), Some(limit));
     // held where it is imposed (the grid), active, and nearly held between
     let grid = t["peak_on_grid_Nm"].as_f64().unwrap();
-    assert!(grid <= limit * (1.0 + 1e-9) && grid >= limit * (1.0 - 1e-6), "{grid} vs {limit}");
+    assert!(
+        grid <= limit * (1.0 + 1e-9) && grid >= limit * (1.0 - 1e-6),
+        "{grid} vs {limit}"
+    );
     let dense = t["peak_on_dense_grid_Nm"].as_f64().unwrap();
     assert!(dense >= grid && dense <= 1.05 * limit, "{dense} vs {limit}");
     // the check says whether the 1 % between grid points holds, and nothing else fails
-    let c = held.summary.checks.iter().find(|c| c.name == "torque_within_limit_hip").unwrap();
+    let c = held
+        .summary
+        .checks
+        .iter()
+        .find(|c| c.name == "torque_within_limit_hip")
+        .unwrap();
     assert_eq!(c.passed, dense <= 1.01 * limit);
-    assert!(held.summary.checks.iter().all(|c| c.passed || c.name == "torque_within_limit_hip"));
+    assert!(
+        held.summary
+            .checks
+            .iter()
+            .all(|c| c.passed || c.name == "torque_within_limit_hip")
+    );
     // a limit costs effort
     assert!(held.summary.objective.unwrap() > free.summary.objective.unwrap());
 }

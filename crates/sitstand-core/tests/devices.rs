@@ -62,7 +62,13 @@ fn problem(device: AnyDevice) -> DeviceStsProblem {
         q_max: [120.0 * d, 0.0, 120.0 * d, 230.0 * d, 0.0],
         wrench_regularisation: 1e-3,
         knee_bound: Some(200.0),
-        tau_max: [f64::INFINITY, 150.0, f64::INFINITY, f64::INFINITY, f64::INFINITY],
+        tau_max: [
+            f64::INFINITY,
+            150.0,
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::INFINITY,
+        ],
         max_angle_step: f64::INFINITY,
         cost: DeviceStsProblem::default_cost(nq).unwrap(),
     }

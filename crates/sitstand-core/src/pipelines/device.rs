@@ -126,7 +126,11 @@ pub fn search_box(p: &DeviceStsProblem, margin: f64) -> (Vec<f64>, Vec<f64>) {
 /// bytes on any number of threads. The best: a solution to tolerance before one
 /// to the acceptable level before any other, then the lowest objective, then the
 /// first start.
-fn solve(p: &DeviceStsProblem, guesses: &[Vec<f64>], max_iterations: usize) -> (SqpSolution, Vec<SqpSolution>) {
+fn solve(
+    p: &DeviceStsProblem,
+    guesses: &[Vec<f64>],
+    max_iterations: usize,
+) -> (SqpSolution, Vec<SqpSolution>) {
     use rayon::prelude::*;
     let settings = SqpSettings {
         max_iterations,
@@ -163,7 +167,12 @@ fn local_optima(p: &DeviceStsProblem, all: &[SqpSolution]) -> Vec<Value> {
     let mut order: Vec<usize> = (0..all.len())
         .filter(|&i| all[i].status.is_solution())
         .collect();
-    order.sort_by(|&a, &b| all[a].objective.total_cmp(&all[b].objective).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| {
+        all[a]
+            .objective
+            .total_cmp(&all[b].objective)
+            .then(a.cmp(&b))
+    });
     let mut reps: Vec<(usize, usize)> = vec![];
     for i in order {
         let s = &all[i];
@@ -194,17 +203,17 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let seconds = solved.seconds;
     let checks = physics_checks(&solved, tally.closure);
     let mut summary = Summary {
-            scenario: scenario.name.clone(),
-            method: "device".into(),
-            status,
-            objective: Some(sol.objective),
-            iterations: sol.iterations,
-            solve_seconds: seconds,
-            message,
-            metrics: m,
-            timing: Map::new(),
-            checks: vec![],
-        };
+        scenario: scenario.name.clone(),
+        method: "device".into(),
+        status,
+        objective: Some(sol.objective),
+        iterations: sol.iterations,
+        solve_seconds: seconds,
+        message,
+        metrics: m,
+        timing: Map::new(),
+        checks: vec![],
+    };
     crate::pipelines::checks::apply(&mut summary, checks);
     Ok(RunResult {
         summary,
@@ -257,7 +266,14 @@ fn solve_scenario(scenario: &Scenario, spec: &DeviceSpec) -> Result<Solved> {
             extra.push(lift_to_d(&lift, &ls.x, &p));
         }
     }
-    let guesses = starts_of(&p, spec.starts, &extra, spec.global_starts, spec.seed, spec.search_margin);
+    let guesses = starts_of(
+        &p,
+        spec.starts,
+        &extra,
+        spec.global_starts,
+        spec.seed,
+        spec.search_margin,
+    );
     let (sol, starts) = solve(&p, &guesses, spec.max_iterations);
     let seconds = clock.elapsed().as_secs_f64();
     let on_grid = excursions(&p, &sol.x, p.grid.len());
@@ -442,7 +458,11 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Val
         json!(
             starts
                 .iter()
-                .map(|s| if s.status.is_solution() { json!(s.objective) } else { Value::Null })
+                .map(|s| if s.status.is_solution() {
+                    json!(s.objective)
+                } else {
+                    Value::Null
+                })
                 .collect::<Vec<_>>()
         ),
     );
@@ -481,7 +501,12 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Val
     m.insert("local_optima".into(), json!(local_optima(p, starts)));
     m.insert(
         "starts_status".into(),
-        json!(starts.iter().map(|s| crate::pipelines::sqp_outcome(&s.status).0).collect::<Vec<_>>()),
+        json!(
+            starts
+                .iter()
+                .map(|s| crate::pipelines::sqp_outcome(&s.status).0)
+                .collect::<Vec<_>>()
+        ),
     );
     m.insert(
         "starts_iterations".into(),
@@ -489,7 +514,12 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Val
     );
     m.insert(
         "starts_converged_to_tolerance".into(),
-        json!(starts.iter().filter(|s| s.status == SqpStatus::Converged).count()),
+        json!(
+            starts
+                .iter()
+                .filter(|s| s.status == SqpStatus::Converged)
+                .count()
+        ),
     );
     m
 }
@@ -564,7 +594,10 @@ fn physics_checks(solved: &Solved, closure: f64) -> Vec<Check> {
         if p.tau_max[j].is_finite() {
             c.push(Check::at_most(
                 &format!("torque_within_limit_{}", names[j]),
-                &format!("peak |τ| of the {} on a 1 ms grid, against the subject's limit + 1 %", names[j]),
+                &format!(
+                    "peak |τ| of the {} on a 1 ms grid, against the subject's limit + 1 %",
+                    names[j]
+                ),
                 d.tau[j],
                 1.01 * p.tau_max[j],
                 "N·m",

@@ -269,7 +269,13 @@ impl DeviceStsProblem {
 
     /// The cost's residuals at grid point `k` (`cost.dim()` values, each times
     /// √weight) into `r`, from the state `st` whose inverse dynamics is in `data`.
-    fn cost_residuals<T: Scalar>(&self, data: &mut Data<T>, st: &PointState<T>, k: usize, r: &mut [T]) {
+    fn cost_residuals<T: Scalar>(
+        &self,
+        data: &mut Data<T>,
+        st: &PointState<T>,
+        k: usize,
+        r: &mut [T],
+    ) {
         let at = self.device.attachment(&self.model);
         let mut knot = Knot::new(&self.model, data, &st.q, &st.v).with_computed(true, true);
         knot.k = k;
@@ -375,7 +381,14 @@ impl DeviceStsProblem {
 
     /// Every output of the problem at `x` (any scalar): residuals, equalities,
     /// inequalities.
-    fn all_outputs<T: Scalar>(&self, data: &mut Data<T>, x: &[T], r: &mut [T], ce: &mut [T], ci: &mut [T]) {
+    fn all_outputs<T: Scalar>(
+        &self,
+        data: &mut Data<T>,
+        x: &[T],
+        r: &mut [T],
+        ce: &mut [T],
+        ci: &mut [T],
+    ) {
         let (nr, ni, nk) = (self.cost.dim(), self.per_point(), self.device.n_knot());
         let mut z = vec![T::c(0.0); self.n_local()];
         for (k, &t) in self.grid.iter().enumerate() {
@@ -522,14 +535,34 @@ impl NlpProblem for DeviceStsProblem {
         let (nr, ni, nk) = (self.cost.dim(), self.per_point(), self.device.n_knot());
         for (k, &t) in self.grid.iter().enumerate() {
             let basis = self.spline.basis(t, 2);
-            self.local_pass(&mut data, x, &basis, k, [nr, ni, 0], &mut out, [nr * k, ni * k, 0]);
+            self.local_pass(
+                &mut data,
+                x,
+                &basis,
+                k,
+                [nr, ni, 0],
+                &mut out,
+                [nr * k, ni * k, 0],
+            );
         }
         for (e, t) in self.interior_knots().into_iter().enumerate() {
             let basis = self.spline.basis(t, 2);
-            self.local_pass(&mut data, x, &basis, 0, [0, 0, nk], &mut out, [0, 0, nk * e]);
+            self.local_pass(
+                &mut data,
+                x,
+                &basis,
+                0,
+                [0, 0, nk],
+                &mut out,
+                [0, 0, nk * e],
+            );
         }
         // the wrench regularisation: linear residuals √w·x
-        let (o, w, base) = (self.wrench_offset(), self.wrench_regularisation.sqrt(), nr * self.grid.len());
+        let (o, w, base) = (
+            self.wrench_offset(),
+            self.wrench_regularisation.sqrt(),
+            nr * self.grid.len(),
+        );
         for i in 0..3 * self.nc() {
             out.r[base + i] = x[o + i] * w;
             out.jr[(base + i) * n + o + i] = w;

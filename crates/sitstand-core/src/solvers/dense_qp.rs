@@ -116,7 +116,12 @@ impl DenseQp<'_> {
     /// the constraint `vp`; `None` if the active normals are dependent. A `w`
     /// below 1e-9 of `vp` counts as zero: `n_p` is in the span of the active
     /// normals (rounding would otherwise give a huge, meaningless step).
-    fn directions(&self, l: &[f64], active: &[Active], vp: &[f64]) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+    fn directions(
+        &self,
+        l: &[f64],
+        active: &[Active],
+        vp: &[f64],
+    ) -> Option<(Vec<f64>, Vec<f64>, f64)> {
         let (n, k) = (self.n, active.len());
         let mut m = vec![0.0; k * k];
         let mut r = vec![0.0; k];
@@ -176,7 +181,11 @@ impl DenseQp<'_> {
             for (a, act) in active.iter_mut().enumerate() {
                 act.u -= t * r[a];
             }
-            active.push(Active { index: k, v: vp, u: t });
+            active.push(Active {
+                index: k,
+                v: vp,
+                u: t,
+            });
             iterations += 1;
         }
         loop {
@@ -186,7 +195,10 @@ impl DenseQp<'_> {
                 let (row, rhs) = self.row(me + i);
                 let v = dot(row, &d) - rhs;
                 let norm = dot(row, row).sqrt();
-                if v > 1e-10 * (1.0 + rhs.abs()) && norm > 0.0 && !active.iter().any(|a| a.index == me + i) {
+                if v > 1e-10 * (1.0 + rhs.abs())
+                    && norm > 0.0
+                    && !active.iter().any(|a| a.index == me + i)
+                {
                     let s = v / norm;
                     if worst.is_none_or(|(_, w)| s > w) {
                         worst = Some((me + i, s));

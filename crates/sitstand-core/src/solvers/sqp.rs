@@ -543,7 +543,15 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             if st.s_term.is_empty() {
                 st.s_term = vec![0.0; n * n];
             }
-            structured_update(&mut st.s_term, &st.x, &xn, &new, &st.pt, &st.lam_e, &st.lam_i);
+            structured_update(
+                &mut st.s_term,
+                &st.x,
+                &xn,
+                &new,
+                &st.pt,
+                &st.lam_e,
+                &st.lam_i,
+            );
         }
         bfgs_update(&mut st.b, &st.x, &xn, &new, &st.pt, &st.lam_e, &st.lam_i);
         st.x = xn;
@@ -903,11 +911,7 @@ fn active_set_step(
         lam_bound,
         slack: 0.0,
         slack_ratio: 0.0,
-        rho_needed: if lmax < 0.99 * rho {
-            rho
-        } else {
-            10.0 * lmax
-        },
+        rho_needed: if lmax < 0.99 * rho { rho } else { 10.0 * lmax },
     })
 }
 

@@ -205,11 +205,18 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
             return Err(cx.err(
                 sec,
                 "torque_limits",
-                format!("has {} values, needs 5 (N·m: ankle, knee, hip, shoulder, elbow; inf for none)", t.len()),
+                format!(
+                    "has {} values, needs 5 (N·m: ankle, knee, hip, shoulder, elbow; inf for none)",
+                    t.len()
+                ),
             ));
         }
         if t.iter().any(|v| v.is_nan() || *v <= 0.0) {
-            return Err(cx.err(sec, "torque_limits", "every limit must be > 0 N·m (inf for none)"));
+            return Err(cx.err(
+                sec,
+                "torque_limits",
+                "every limit must be > 0 N·m (inf for none)",
+            ));
         }
     }
     if s.global_starts > 1000 {
