@@ -1,5 +1,6 @@
-//! Seed 000: the B-spline basis, and one SQP solve (plain first guess) of each
-//! shipped device problem; `sitstand run` adds the other starts.
+//! Seed 000: the B-spline basis, the problem's sparse derivatives at the first
+//! guess, one SQP solve (plain first guess) of each shipped device problem, and
+//! the whole shipped run (every start, the global search included).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use sitstand_core::io::scenario::Scenario;
@@ -8,13 +9,15 @@ use sitstand_core::splines::BSpline;
 use std::hint::black_box;
 use std::path::Path;
 
-fn scenario(name: &str, starts: usize) -> Scenario {
+/// The example, with `Some(k)`: `k` local starts and no global ones.
+fn scenario(name: &str, starts: Option<usize>) -> Scenario {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../examples")
         .join(format!("{name}.toml"));
-    let src = std::fs::read_to_string(&p)
-        .unwrap()
-        .replace("starts = 4", &format!("starts = {starts}"));
+    let mut src = std::fs::read_to_string(&p).unwrap();
+    if let Some(k) = starts {
+        src = src.replace("starts = 4", &format!("starts = {k}\nglobal_starts = 0"));
+    }
     Scenario::parse(&src, &p).unwrap()
 }
 
@@ -26,9 +29,13 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("device");
     g.sample_size(10);
     for name in ["vertical_lift", "device_d", "device_d_injured_knee"] {
-        let sc = scenario(name, 1);
+        let sc = scenario(name, Some(1));
         g.bench_function(format!("{name}/pipeline_one_start"), |bn| {
             bn.iter(|| pipelines::run(black_box(&sc)).unwrap())
+        });
+        let all = scenario(name, None);
+        g.bench_function(format!("{name}/pipeline_shipped"), |bn| {
+            bn.iter(|| pipelines::run(black_box(&all)).unwrap())
         });
     }
     g.finish();
