@@ -275,6 +275,13 @@ fn the_knee_bound_is_verified_between_the_grid_points() {
     // on the shipped 41-point grid it holds to 1 % everywhere, from every start
     // converged to tolerance
     let fine = on_threads(2, &scenario("device_d_injured_knee", |s| s));
+    let mt = &fine.summary.metrics;
+    assert_eq!(
+        mt["starts_converged_to_tolerance"].as_u64().unwrap() as usize,
+        mt["starts_status"].as_array().unwrap().len(),
+        "{:?}",
+        mt["starts_iterations"]
+    );
     let kb = &fine.summary.metrics["knee_bound"];
     assert!(kb["max_on_dense_grid_N"].as_f64().unwrap() <= 202.0);
     assert!(

@@ -237,3 +237,27 @@ fn an_invalid_start_is_reported_not_solved() {
         assert_eq!((s.multipliers_eq.len(), s.multipliers_ineq.len()), (1, 1));
     }
 }
+
+#[test]
+fn the_active_set_subproblem_reaches_the_same_optima_and_verdicts() {
+    let set = SqpSettings {
+        active_set_qp: true,
+        ..SqpSettings::default()
+    };
+    let a = Sqp::new(&Hs71, set.clone()).solve(&[1.0, 5.0, 5.0, 1.0]);
+    assert_eq!(a.status, SqpStatus::Converged, "{a:?}");
+    assert!((a.objective - 17.0140173).abs() < 1e-6, "{}", a.objective);
+    let b = Sqp::new(&Hs35, set.clone()).solve(&[0.5, 0.5, 0.5]);
+    assert_eq!(b.status, SqpStatus::Converged, "{b:?}");
+    assert!((b.objective - 1.0 / 9.0).abs() < 1e-8);
+    assert!((b.multipliers_ineq[0] - 2.0 / 9.0).abs() < 1e-5);
+    let c = Sqp::new(&RosenbrockCircle, set.clone()).solve(&[1.3, 0.4]);
+    assert!(c.objective < 1e-10, "{c:?}");
+    // infeasible linearisations fall back to the elastic QP, which says so
+    let d = Sqp::new(&Infeasible, set).solve(&[0.1, 0.2]);
+    assert!(
+        matches!(d.status, SqpStatus::Infeasible { .. }),
+        "{:?}",
+        d.status
+    );
+}
