@@ -245,11 +245,19 @@ struct SqpState<P: NlpProblem> {
 pub struct Sqp<'a, P: NlpProblem> {
     pub problem: &'a P,
     pub settings: SqpSettings,
+    /// Set after a failed line search with the active-set subproblem: the next
+    /// subproblems are the elastic QP's until a step is accepted (its slacks are
+    /// what tells an infeasible NLP from a hard one).
+    elastic_only: std::cell::Cell<bool>,
 }
 
 impl<'a, P: NlpProblem> Sqp<'a, P> {
     pub fn new(problem: &'a P, settings: SqpSettings) -> Self {
-        Sqp { problem, settings }
+        Sqp {
+            problem,
+            settings,
+            elastic_only: std::cell::Cell::new(false),
+        }
     }
 
     /// `f` times `scale`, and the constraints.
@@ -478,7 +486,6 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
                 "the QP subproblem failed".into(),
             ));
         };
-        st.rho = st.rho.max(qp.rho_needed);
         st.lam_e.copy_from_slice(&qp.lam_e);
         st.lam_i.copy_from_slice(&qp.lam_i);
         // KKT residual of the NLP at x with the QP's multipliers (bounds: their own)
@@ -521,6 +528,10 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             return Some(SqpStatus::Infeasible { violation: viol });
         }
         let Some(xn) = self.line_search(st, &qp) else {
+            if self.settings.active_set_qp && !self.elastic_only.get() {
+                self.elastic_only.set(true);
+                return None;
+            }
             // a stale quasi-Newton model: start it again once before giving up
             if !st.reset_done {
                 st.reset_done = true;
@@ -557,6 +568,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         st.x = xn;
         st.pt = new;
         st.reset_done = false;
+        self.elastic_only.set(false);
         None
     }
 
@@ -730,7 +742,8 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         let mut dmax = vec![f64::INFINITY; n];
         self.problem.step_limits(&mut dmax);
         if self.settings.active_set_qp
-            && let Some(step) = active_set_step(pt, b, x, lo, hi, &dmax, rho)
+            && !self.elastic_only.get()
+            && let Some(step) = active_set_step(pt, b, x, lo, hi, &dmax)
         {
             return Some(step);
         }
@@ -836,15 +849,14 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             lam_bound,
             slack,
             slack_ratio: if l1 > 0.0 { (slack / l1).min(1.0) } else { 0.0 },
-            rho_needed: rho,
         })
     }
 }
 
 /// The subproblem without slacks by the dense dual active set: `None` when it is
 /// infeasible or fails. Its step is the elastic QP's for any penalty above its
-/// largest multiplier (ℓ₁ exact penalty): `rho_needed` says which, and the SQP
-/// raises `ρ` to it, where the elastic QP would have raised it by tens.
+/// largest multiplier (ℓ₁ exact penalty); the elastic penalty `ρ` itself is left
+/// to the elastic QP, which alone uses it.
 fn active_set_step(
     pt: &Point,
     b: &[f64],
@@ -852,7 +864,6 @@ fn active_set_step(
     lo: &[f64],
     hi: &[f64],
     dmax: &[f64],
-    rho: f64,
 ) -> Option<QpStep> {
     let (n, mi) = (pt.g.len(), pt.ci.len());
     let mut ai = pt.ji.clone();
@@ -911,7 +922,6 @@ fn active_set_step(
         lam_bound,
         slack: 0.0,
         slack_ratio: 0.0,
-        rho_needed: if lmax < 0.99 * rho { rho } else { 10.0 * lmax },
     })
 }
 
@@ -922,8 +932,6 @@ struct QpStep {
     lam_bound: Vec<f64>,
     slack: f64,
     slack_ratio: f64,
-    /// The elastic penalty the step is exact for (the clarabel QP's: its own ρ).
-    rho_needed: f64,
 }
 
 /// The Gauss-Newton Hessian `2 JᵀJ` of a least-squares objective into `b`, lightly
