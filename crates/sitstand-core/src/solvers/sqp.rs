@@ -56,6 +56,21 @@ pub trait NlpProblem {
     ) {
         self.evaluate(s, x, ce, ci);
     }
+    /// Values and first derivatives at `x` computed by the problem itself (one
+    /// that knows its sparsity: each output depends on a few variables). `None`,
+    /// the default: the solver differentiates `evaluate` (or `residuals` and
+    /// `constraints`) with vector dual numbers over all the variables.
+    fn derivatives(&self, _x: &[f64]) -> Option<Derivatives> {
+        None
+    }
+    /// Largest `|d_j|` of a step (a box trust region), per variable; infinite
+    /// (the default) for none. Honoured by the active-set subproblem
+    /// ([`SqpSettings::active_set_qp`]): a start then stays in its own basin
+    /// instead of leaping by a first Gauss-Newton step into another one, which
+    /// is what a multi-start search wants.
+    fn step_limits(&self, limits: &mut [f64]) {
+        limits.iter_mut().for_each(|v| *v = f64::INFINITY);
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -102,6 +117,17 @@ pub struct SqpSettings {
     pub elastic_penalty: f64,
     /// Scale the objective so that its gradient at the start is at most 100.
     pub scale_objective: bool,
+    /// Solve each subproblem first without slacks by the dense dual active set
+    /// ([`super::dense_qp`]), falling back to the elastic QP (clarabel) when it is
+    /// infeasible or fails or a multiplier exceeds the elastic penalty (then the
+    /// two QPs differ). For many inequalities of which few are active.
+    pub active_set_qp: bool,
+    /// For a least-squares objective whose residuals the problem returns
+    /// ([`NlpProblem::derivatives`]): add to the Gauss-Newton Hessian a secant
+    /// model of what it leaves out, `Σ 2 rᵢ ∇²rᵢ + Σ λ ∇²c` (Dennis, Gay & Welsch
+    /// 1981, NL2SOL's structured update). Gauss-Newton alone converges linearly
+    /// when the residuals stay large at the optimum, as Σ τ² does.
+    pub structured_hessian: bool,
 }
 
 impl Default for SqpSettings {
@@ -113,6 +139,8 @@ impl Default for SqpSettings {
             step_tolerance: 1e-10,
             elastic_penalty: 1e4,
             scale_objective: false,
+            active_set_qp: false,
+            structured_hessian: false,
         }
     }
 }
@@ -132,16 +160,58 @@ pub struct SqpSolution {
     pub seconds: f64,
 }
 
-/// Values and first derivatives at a point.
-struct Point {
-    f: f64,
-    g: Vec<f64>,
-    ce: Vec<f64>,
-    ci: Vec<f64>,
-    je: Vec<f64>, // n_eq × n, row-major
-    ji: Vec<f64>, // n_ineq × n
-    jr: Vec<f64>, // n_residuals × n
+/// Values and first derivatives at a point: what a problem may compute itself
+/// ([`NlpProblem::derivatives`]). Dense row-major Jacobians; for a least-squares
+/// objective `r` and `jr` hold the residuals and their Jacobian, `f = Σ r²` and
+/// `g = 2 J_rᵀ r`.
+#[derive(Clone, Debug)]
+pub struct Derivatives {
+    pub f: f64,
+    pub g: Vec<f64>,
+    pub ce: Vec<f64>,
+    pub ci: Vec<f64>,
+    /// `n_eq × n`
+    pub je: Vec<f64>,
+    /// `n_ineq × n`
+    pub ji: Vec<f64>,
+    pub r: Vec<f64>,
+    /// `n_residuals × n`
+    pub jr: Vec<f64>,
 }
+
+impl Derivatives {
+    /// All zero, for `n` variables, `me` equalities, `mi` inequalities and `nr` residuals.
+    pub fn zeros(n: usize, me: usize, mi: usize, nr: usize) -> Derivatives {
+        Derivatives {
+            f: 0.0,
+            g: vec![0.0; n],
+            ce: vec![0.0; me],
+            ci: vec![0.0; mi],
+            je: vec![0.0; me * n],
+            ji: vec![0.0; mi * n],
+            r: vec![0.0; nr],
+            jr: vec![0.0; nr * n],
+        }
+    }
+
+    /// `f = Σ r²` and `g = 2 J_rᵀ r` from the residuals and their Jacobian.
+    pub fn finish_least_squares(&mut self) {
+        let n = self.g.len();
+        self.f = self.r.iter().map(|v| v * v).sum();
+        self.g.iter_mut().for_each(|v| *v = 0.0);
+        for (i, ri) in self.r.iter().enumerate() {
+            if *ri == 0.0 {
+                continue;
+            }
+            let row = &self.jr[i * n..(i + 1) * n];
+            for j in 0..n {
+                self.g[j] += 2.0 * ri * row[j];
+            }
+        }
+    }
+}
+
+type Point = Derivatives;
 
 /// The iterate of a solve and what carries over between iterations.
 struct SqpState<P: NlpProblem> {
@@ -158,6 +228,9 @@ struct SqpState<P: NlpProblem> {
     nu: f64,
     /// Whether the quasi-Newton model was reset since the last accepted step.
     reset_done: bool,
+    /// The structured secant term `S` added to the Gauss-Newton Hessian
+    /// ([`SqpSettings::structured_hessian`]), `n × n`; empty when unused.
+    s_term: Vec<f64>,
     /// Objectives of the latest run of feasible, nearly stationary iterates.
     history: Vec<f64>,
     iterations: usize,
@@ -172,11 +245,19 @@ struct SqpState<P: NlpProblem> {
 pub struct Sqp<'a, P: NlpProblem> {
     pub problem: &'a P,
     pub settings: SqpSettings,
+    /// Set after a failed line search with the active-set subproblem: the next
+    /// subproblems are the elastic QP's until a step is accepted (its slacks are
+    /// what tells an infeasible NLP from a hard one).
+    elastic_only: std::cell::Cell<bool>,
 }
 
 impl<'a, P: NlpProblem> Sqp<'a, P> {
     pub fn new(problem: &'a P, settings: SqpSettings) -> Self {
-        Sqp { problem, settings }
+        Sqp {
+            problem,
+            settings,
+            elastic_only: std::cell::Cell::new(false),
+        }
     }
 
     /// `f` times `scale`, and the constraints.
@@ -191,6 +272,14 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
     /// Values and derivatives, the objective (and its residuals) scaled by `scale`.
     fn point(&self, s: &mut P::Scratch<D>, x: &[f64], scale: f64) -> Point {
         let p = self.problem;
+        if let Some(mut pt) = p.derivatives(x) {
+            pt.f *= scale;
+            pt.g.iter_mut().for_each(|v| *v *= scale);
+            let rs = scale.sqrt();
+            pt.jr.iter_mut().for_each(|v| *v *= rs);
+            pt.r.iter_mut().for_each(|v| *v *= rs);
+            return pt;
+        }
         let (n, me, mi, nr) = (p.n(), p.n_eq(), p.n_ineq(), p.n_residuals());
         // outputs [f, c_E, c_I, r]: their Jacobian rows are ∇f, J_E, J_I, J_r
         let m = 1 + me + mi + nr;
@@ -220,6 +309,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             ci: val[1 + me..1 + me + mi].to_vec(),
             je: jac[je0..ji0].to_vec(),
             ji: jac[ji0..jr0].to_vec(),
+            r: vec![],
             jr: jac[jr0..].to_vec(),
         };
         pt.f *= scale;
@@ -298,6 +388,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             rho: set.elastic_penalty,
             nu: 1.0,
             reset_done: false,
+            s_term: vec![],
             history: vec![],
             iterations: 0,
             lo,
@@ -377,6 +468,18 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         let nr = self.problem.n_residuals();
         if nr > 0 {
             gauss_newton_hessian(&st.pt, nr, n, &mut st.b);
+            if st.s_term.len() == n * n {
+                let mut b = st.b.clone();
+                for k in 0..n * n {
+                    b[k] += st.s_term[k];
+                }
+                // kept only while the sum stays positive definite (the QP needs it)
+                if crate::dynamics::linalg::cholesky_in_place(&mut b.clone(), n) {
+                    st.b = b;
+                } else {
+                    st.s_term.iter_mut().for_each(|v| *v = 0.0);
+                }
+            }
         }
         let Some(qp) = self.subproblem(&st.pt, &st.b, &st.x, &st.lo, &st.hi, st.rho) else {
             return Some(SqpStatus::NumericalFailure(
@@ -425,6 +528,10 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             return Some(SqpStatus::Infeasible { violation: viol });
         }
         let Some(xn) = self.line_search(st, &qp) else {
+            if self.settings.active_set_qp && !self.elastic_only.get() {
+                self.elastic_only.set(true);
+                return None;
+            }
             // a stale quasi-Newton model: start it again once before giving up
             if !st.reset_done {
                 st.reset_done = true;
@@ -443,10 +550,25 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             );
         };
         let new = self.point(&mut st.sd, &xn, st.scale);
+        if nr > 0 && self.settings.structured_hessian && new.r.len() == nr && st.pt.r.len() == nr {
+            if st.s_term.is_empty() {
+                st.s_term = vec![0.0; n * n];
+            }
+            structured_update(
+                &mut st.s_term,
+                &st.x,
+                &xn,
+                &new,
+                &st.pt,
+                &st.lam_e,
+                &st.lam_i,
+            );
+        }
         bfgs_update(&mut st.b, &st.x, &xn, &new, &st.pt, &st.lam_e, &st.lam_i);
         st.x = xn;
         st.pt = new;
         st.reset_done = false;
+        self.elastic_only.set(false);
         None
     }
 
@@ -575,6 +697,7 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             ci: pt.ci.clone(),
             je: pt.je.clone(),
             ji: pt.ji.clone(),
+            r: vec![],
             jr: vec![],
         };
         for k in 0..me {
@@ -616,6 +739,14 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         rho: f64,
     ) -> Option<QpStep> {
         let (n, me, mi) = (pt.g.len(), pt.ce.len(), pt.ci.len());
+        let mut dmax = vec![f64::INFINITY; n];
+        self.problem.step_limits(&mut dmax);
+        if self.settings.active_set_qp
+            && !self.elastic_only.get()
+            && let Some(step) = active_set_step(pt, b, x, lo, hi, &dmax)
+        {
+            return Some(step);
+        }
         let nz = n + 2 * me + mi;
         // P: B (upper triangle) and a tiny weight on the slacks
         let mut trip = vec![];
@@ -722,6 +853,78 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
     }
 }
 
+/// The subproblem without slacks by the dense dual active set: `None` when it is
+/// infeasible or fails. Its step is the elastic QP's for any penalty above its
+/// largest multiplier (ℓ₁ exact penalty); the elastic penalty `ρ` itself is left
+/// to the elastic QP, which alone uses it.
+fn active_set_step(
+    pt: &Point,
+    b: &[f64],
+    x: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    dmax: &[f64],
+) -> Option<QpStep> {
+    let (n, mi) = (pt.g.len(), pt.ci.len());
+    let mut ai = pt.ji.clone();
+    let mut bi: Vec<f64> = pt.ci.iter().map(|c| -c).collect();
+    // bounds as rows: d_j ≤ u_j − x_j, −d_j ≤ x_j − l_j, or the step limit
+    // where it is tighter (its multiplier is no bound's: `None`)
+    let mut bound_rows = vec![];
+    for j in 0..n {
+        for (sign, lim) in [(1.0, hi[j] - x[j]), (-1.0, x[j] - lo[j])] {
+            let (lim, nlp) = if dmax[j] < lim {
+                (dmax[j], false)
+            } else {
+                (lim, true)
+            };
+            if lim.is_finite() {
+                let mut r = vec![0.0; n];
+                r[j] = sign;
+                ai.extend_from_slice(&r);
+                bi.push(lim);
+                bound_rows.push((j, sign, nlp));
+            }
+        }
+    }
+    let e: Vec<f64> = pt.ce.iter().map(|c| -c).collect();
+    let bsym: Vec<f64> = (0..n * n)
+        .map(|k| 0.5 * (b[k] + b[(k % n) * n + k / n]))
+        .collect();
+    let qp = super::dense_qp::DenseQp {
+        n,
+        b: &bsym,
+        g: &pt.g,
+        je: &pt.je,
+        e: &e,
+        ai: &ai,
+        bi: &bi,
+    };
+    let sol = qp.solve(10 * (n + bi.len()) + 100).ok()?;
+    let lmax = sol
+        .lam_e
+        .iter()
+        .chain(&sol.lam_i)
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    if sol.d.iter().any(|v| !v.is_finite()) || !lmax.is_finite() {
+        return None;
+    }
+    let mut lam_bound = vec![0.0; n];
+    for (k, &(j, sign, nlp)) in bound_rows.iter().enumerate() {
+        if nlp {
+            lam_bound[j] += sign * sol.lam_i[mi + k];
+        }
+    }
+    Some(QpStep {
+        d: sol.d,
+        lam_e: sol.lam_e,
+        lam_i: sol.lam_i[..mi].to_vec(),
+        lam_bound,
+        slack: 0.0,
+        slack_ratio: 0.0,
+    })
+}
+
 struct QpStep {
     d: Vec<f64>,
     lam_e: Vec<f64>,
@@ -802,6 +1005,68 @@ fn bfgs_update(
                     b[i * n + j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
                 }
             }
+        }
+    }
+}
+
+/// The structured secant update of `S` (Dennis, Gay & Welsch 1981): `S s = y#`
+/// after the step `s = x⁺ − x`, with `y# = 2 (J_r⁺ − J_r)ᵀ r⁺ + (J_c⁺ − J_c)ᵀ λ` the
+/// change of the Lagrangian gradient the Gauss-Newton term does not model; a
+/// symmetric rank-two correction in the direction `y = ∇L⁺ − ∇L`, `S` first sized
+/// down by `min(1, |sᵀy#| / |sᵀSs|)` so that it does not outgrow the curvature seen.
+fn structured_update(
+    sm: &mut [f64],
+    x: &[f64],
+    xn: &[f64],
+    new: &Point,
+    old: &Point,
+    lam_e: &[f64],
+    lam_i: &[f64],
+) {
+    let n = x.len();
+    let st: Vec<f64> = (0..n).map(|j| xn[j] - x[j]).collect();
+    // y# from the residuals at x⁺ and the constraint Jacobians
+    let mut ys = vec![0.0; n];
+    for (i, ri) in new.r.iter().enumerate() {
+        for j in 0..n {
+            ys[j] += 2.0 * ri * (new.jr[i * n + j] - old.jr[i * n + j]);
+        }
+    }
+    for (jac_new, jac_old, lam) in [(&new.je, &old.je, lam_e), (&new.ji, &old.ji, lam_i)] {
+        for (k, l) in lam.iter().enumerate() {
+            if *l == 0.0 {
+                continue;
+            }
+            for j in 0..n {
+                ys[j] += l * (jac_new[k * n + j] - jac_old[k * n + j]);
+            }
+        }
+    }
+    let (g1, g0) = (
+        lagrangian_gradient(new, lam_e, lam_i),
+        lagrangian_gradient(old, lam_e, lam_i),
+    );
+    let y: Vec<f64> = (0..n).map(|j| g1[j] - g0[j]).collect();
+    let sy: f64 = (0..n).map(|j| st[j] * y[j]).sum();
+    if !(sy > 1e-16) {
+        return;
+    }
+    let ss_: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| sm[i * n + j] * st[j]).sum())
+        .collect();
+    let sss: f64 = (0..n).map(|j| st[j] * ss_[j]).sum();
+    let sys: f64 = (0..n).map(|j| st[j] * ys[j]).sum();
+    let size = if sss.abs() > 1e-16 {
+        (sys.abs() / sss.abs()).min(1.0)
+    } else {
+        1.0
+    };
+    sm.iter_mut().for_each(|v| *v *= size);
+    let w: Vec<f64> = (0..n).map(|j| ys[j] - size * ss_[j]).collect();
+    let ws: f64 = (0..n).map(|j| w[j] * st[j]).sum();
+    for i in 0..n {
+        for j in 0..n {
+            sm[i * n + j] += (w[i] * y[j] + y[i] * w[j]) / sy - ws * y[i] * y[j] / (sy * sy);
         }
     }
 }
