@@ -208,20 +208,13 @@ fn the_free_time_is_a_minimum_of_the_total_cost() {
 
 #[test]
 fn a_subject_too_weak_to_rise_is_told_so() {
-    let sc = Scenario::parse(
-        &std::fs::read_to_string(example_path())
-            .unwrap()
-            .replace(
-                "horizon = \"free\"",
-                "horizon = 1.4\ndt = 0.02\ntorque_limits = [40.0, 30.0, 40.0]",
-            )
-            .replace("[ddp.free_time]", "[ignored_free_time]")
-            .split("[ignored_free_time]")
-            .next()
-            .unwrap(),
-        &example_path(),
-    )
-    .unwrap();
+    let src = std::fs::read_to_string(example_path()).unwrap().replace(
+        "horizon = \"free\"",
+        "horizon = 1.4\ndt = 0.02\ntorque_limits = [40.0, 30.0, 40.0]",
+    );
+    // the fixed horizon without the free-time table (the rest of the file)
+    let head = src.split("[ddp.free_time]").next().unwrap();
+    let sc = Scenario::parse(head, &example_path()).unwrap();
     let r = pipelines::run(&sc).unwrap();
     assert!(!r.summary.status.is_success(), "{:?}", r.summary.status);
     let msg = r.summary.message.unwrap_or_default();

@@ -77,7 +77,7 @@ fn every_case_converges_and_the_person_stands_up() {
                 .all(|c| ["zmp_inside_support", "handle_reachable"].contains(c)),
             "{name}: {failed:?}"
         );
-        if ["ddp_healthy", "ddp_elderly"].contains(name) {
+        if ["ddp_healthy", "ddp_elderly"].contains(&name) {
             assert!(failed.is_empty(), "{name}: {failed:?}");
         }
         assert_eq!(r.summary.metrics["task_achieved"], true, "{name}");

@@ -849,7 +849,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
                     sol.seconds = r.seconds;
                     (sol, Some(meta))
                 }
-                Err(failed) => (failed, None),
+                Err(failed) => (*failed, None),
             }
         }
         None => {

@@ -33,12 +33,12 @@ pub fn solve_at(
     x0: &[f64],
     warm: &[f64],
     horizon: f64,
-) -> Result<TimedSolve, DdpSolution> {
+) -> Result<TimedSolve, Box<DdpSolution>> {
     let n = problem.knots as f64;
     problem.dt = horizon / n;
     let solution = Ddp::new(problem, settings.clone()).solve(x0, warm);
     if solution.status != DdpStatus::Converged {
-        return Err(solution);
+        return Err(Box::new(solution));
     }
     Ok(TimedSolve { horizon, solution })
 }
@@ -130,10 +130,10 @@ pub fn solve_free_time(
     u0: &[f64],
     ft: &FreeTime,
     report: &dyn Fn(&str),
-) -> Result<FreeTimeResult, DdpSolution> {
+) -> Result<FreeTimeResult, Box<DdpSolution>> {
     let start = std::time::Instant::now();
     let mut solves: Vec<TimedSolve> = vec![];
-    let mut failure: Option<DdpSolution> = None;
+    let mut failure: Option<Box<DdpSolution>> = None;
     let mut iterations = 0;
     let search = scalar::minimise_brent(
         ScalarSettings {

@@ -322,7 +322,7 @@ mod tests {
             assert!((m.best.x - (a / b).sqrt()).abs() < 1e-5, "{:?}", m.best);
             assert!(m.samples.len() < 40, "{} evaluations", m.samples.len());
         }
-        let m = minimise_brent(settings(2.0), |t| Ok(t));
+        let m = minimise_brent(settings(2.0), Ok);
         assert_eq!(m.status, ScalarStatus::AtLowerBound);
     }
 

@@ -132,6 +132,9 @@ struct RawScenario {
 }
 
 /// The method of a scenario with its settings: the `method` key and its table.
+// parsed once per scenario and moved rarely: the size of the largest
+// variant (`ddp`'s many optional settings) costs nothing worth a box
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Method {
     Simulate(SimulateSpec),
