@@ -407,7 +407,7 @@ fn monte_carlo_half_widths_are_relative_for_her_and_absolute_for_the_preset() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("orthosis.monte_carlo.half_widths.i") && e.contains("non-positive inertia"),
+        e.contains("orthosis.monte_carlo.half_widths.i") && e.contains("would not be positive"),
         "{e}"
     );
 }

@@ -39,7 +39,8 @@ fn report_holds_the_run_and_nothing_external() {
     .unwrap();
     let data = embedded(&html);
     let run = &data["runs"][0];
-    assert_eq!(run["status"], "converged");
+    // the maximal assist's ZMP leaves the foot: a converged run with warnings
+    assert_eq!(run["status"], "converged_with_warnings");
     assert_eq!(run["frames"].as_array().unwrap().len(), traj.rows.len());
     assert!(html.contains("data-status=\"ok\""));
     // the frames are the trajectory: the first frame's CoM is the table's

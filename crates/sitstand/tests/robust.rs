@@ -86,7 +86,12 @@ fn every_run_that_writes_nan_can_be_reported_again_and_overlaid() {
         "ddp_moderate_assist_b",
     ] {
         let o = run(&root().join(format!("examples/{ex}.toml")), &d.join(ex));
-        assert!(o.status.success(), "{ex}: {}", stderr(&o));
+        // an answer: 0, or 3 where a physics check fails (docs/checks.md)
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)),
+            "{ex}: {}",
+            stderr(&o)
+        );
         let csv = std::fs::read_to_string(d.join(ex).join("trajectory.csv")).unwrap();
         assert!(
             csv.contains("nan"),

@@ -806,8 +806,7 @@ pub fn weight_moment(setup: &Setup) -> f64 {
 
 /// The free-time search of a `horizon = "free"` scenario, its weight scaled to
 /// the subject (`weight · (m g h)²` per second).
-pub fn free_time(scenario: &Scenario, spec: &DdpSpec, setup: &Setup) -> Option<FreeTime> {
-    let _ = scenario;
+pub fn free_time(spec: &DdpSpec, setup: &Setup) -> Option<FreeTime> {
     match (spec.horizon, &spec.free_time) {
         (Horizon::Free, Some(f)) => Some(FreeTime {
             bounds: [f.bounds[0], f.bounds[1]],
@@ -825,7 +824,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
     let mut setup = setup(scenario)?;
     let settings = settings(spec);
-    let (sol, free) = match free_time(scenario, spec, &setup) {
+    let (sol, free) = match free_time(spec, &setup) {
         Some(ft) => {
             let line = |m: &str| progress.message(m);
             match solve_free_time(
@@ -898,7 +897,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let p = &setup.problem;
     let seat = p.seat.and_then(|_| seat_phase(&rep.table));
     let duration = p.knots as f64 * p.dt;
-    let time_term = free_time(scenario, spec, &setup).map_or(0.0, |f| f.weight * duration);
+    let time_term = free_time(spec, &setup).map_or(0.0, |f| f.weight * duration);
     seat_and_time_metrics(&mut rep.metrics, seat, duration, free);
     let checks = ddp_checks(&DdpCheckInputs {
         table: &rep.table,

@@ -155,7 +155,17 @@ pub fn solve_free_time(
                 }
                 None => u0.to_vec(),
             };
-            match solve_at(problem, settings, x0, &warm, t) {
+            // a warm start stretched too far can diverge on its first rollout (the
+            // standing person is unstable open loop): then start cold, from the
+            // controls that hold the seated pose
+            let attempt = match solve_at(problem, settings, x0, &warm, t) {
+                Err(failed) if nearest.is_some() => {
+                    iterations += failed.iterations;
+                    solve_at(problem, settings, x0, u0, t)
+                }
+                other => other,
+            };
+            match attempt {
                 Ok(s) => {
                     iterations += s.solution.iterations;
                     let value = s.solution.cost + ft.weight * t;
