@@ -3,13 +3,14 @@
 //!
 //! The outer problem has one variable, and each evaluation is a whole DDP solve,
 //! so it is solved by Brent's bounded minimisation ([`crate::solvers::scalar`]),
-//! each solve warm-started from the solve at the nearest T already evaluated (the
-//! knots keep their index as T changes).
+//! each solve warm-started from the feedback policy of the solve at the nearest
+//! T already evaluated, rolled out on the new grid (the knots keep their index
+//! as T changes), and started cold from the seated controls if that diverges.
 //!
 //! Why not a derivative: the envelope theorem gives `dJ*/dT = ∂J(u*, T)/∂T` at
 //! fixed optimal controls, a central difference of two rollouts. Tried on
 //! `examples/chair_rise.toml` at T = 1.32 s it gives +4.8e6 per second where
-//! whole solves give about −6e3: the optimum is converged to a relative cost
+//! whole solves give about −8e3: the optimum is converged to a relative cost
 //! change of 1e-7, not to a zero gradient, and the open-loop rollout of the
 //! stretched grid moves the final CoM, which its 7e7 N/m² weight turns into a
 //! large slope. [`cost_derivative`] is kept for that comparison (a test shows
