@@ -196,6 +196,13 @@ impl Model {
         self.bodies.iter().position(|b| b.name == name)
     }
 
+    /// Whether the root body is welded to the world (a foot on the floor).
+    pub fn welded_root(&self) -> bool {
+        self.bodies
+            .first()
+            .is_some_and(|b| b.joint == JointType::Fixed)
+    }
+
     /// Names of the moving joints, in coordinate order.
     pub fn joint_names(&self) -> Vec<&str> {
         self.bodies

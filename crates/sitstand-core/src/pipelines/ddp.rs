@@ -905,11 +905,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         zmp_window: p.zmp_window,
         body_weight: setup.body_weight,
         seat,
-        welded_foot: p
-            .model
-            .bodies
-            .first()
-            .is_some_and(|b| b.joint == crate::model::JointType::Fixed),
+        welded_foot: p.model.welded_root(),
     });
     let never_left = seat.is_some_and(|s| s.seat_off.is_none());
     if status == Status::Converged && !rep.task_achieved {

@@ -142,7 +142,6 @@ pub fn solve_free_time(
             upper: ft.bounds[1],
             start: ft.guess,
             tolerance: ft.tolerance,
-            first_step: 0.05,
             max_evaluations: 40,
         },
         |t| {

@@ -429,16 +429,21 @@ fn predict(
 pub const CITATION: &str = "Measured paths: Holmes, Danforth, Fu, Moore, Vasudevan, arXiv:1908.01876, \
      data github.com/pdholmes/STS_SB (CC BY 4.0)";
 
+/// A status as `summary.json` writes it.
+fn status_name(status: Status) -> String {
+    serde_json::to_value(status)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default()
+}
+
 /// The rows as CSV.
 pub fn rows_csv(rows: &[Row]) -> String {
     let mut s = String::from(
         "subject,strategy,status,rms_m,baseline_rms_m,e_v,excursion_pred_m,excursion_meas_m,half_rise_pred,half_rise_meas,lean_first_pred,lean_first_meas,duration_pred_s,duration_meas_s,seat_off_pred_s,peak_forward_speed_meas_s,chair_height_m,chair_front_m,seated_trunk_lean_rad\n",
     );
     for r in rows {
-        let status = serde_json::to_value(r.status)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default();
+        let status = status_name(r.status);
         s += &format!(
             "{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3}\n",
             r.subject,
@@ -471,10 +476,7 @@ pub fn rows_markdown(rows: &[Row]) -> String {
         "| subject | strategy | status | CoM RMS (m) | baseline RMS (m) | e_v | forward travel pred / meas (m) | half rise s pred / meas | lean-first pred / meas | duration pred / meas (s) | seat-off pred (s) | peak fwd speed meas (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        let status = serde_json::to_value(r.status)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default();
+        let status = status_name(r.status);
         s += &format!(
             "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} | {:.2} |\n",
             r.subject,

@@ -1,17 +1,15 @@
-//! Bounded minimisation of a function of one variable whose derivative is known,
-//! where every evaluation is expensive (a whole optimal control solve): bracket
-//! the root of the derivative by growing steps downhill, then close the bracket
-//! by safeguarded secant steps (regula falsi with the Illinois modification,
-//! bisection when a step would leave the bracket). Every evaluation is kept, so
-//! the caller can report the optima it saw, and the best point evaluated is
-//! returned whatever the shape of the function.
+//! Bounded minimisation of a function of one variable where every evaluation is
+//! expensive (a whole optimal control solve): Brent's (1973) method,
+//! golden-section steps with parabolic interpolation, without derivatives.
+//! Every evaluation is kept, so the caller can report the optima it saw, and the
+//! best point evaluated is returned whatever the shape of the function.
 
 /// How a bounded scalar minimisation ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ScalarStatus {
-    /// The derivative changes sign inside the bounds and the bracket closed.
+    /// The minimum is bracketed to the tolerance inside the bounds.
     Converged,
-    /// The minimum lies at a bound (the derivative points out of the interval there).
+    /// The minimum lies at a bound.
     AtLowerBound,
     AtUpperBound,
     /// The evaluation budget ran out first.
@@ -20,12 +18,11 @@ pub enum ScalarStatus {
     EvaluationFailed(String),
 }
 
-/// One evaluation: the point, the value and the derivative there.
+/// One evaluation: the point and the value there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScalarSample {
     pub x: f64,
     pub value: f64,
-    pub derivative: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -45,121 +42,7 @@ pub struct ScalarSettings {
     pub upper: f64,
     pub start: f64,
     pub tolerance: f64,
-    /// First step, as a share of the interval.
-    pub first_step: f64,
     pub max_evaluations: usize,
-}
-
-/// Minimises `f` (returning value and derivative, or why it failed) over
-/// `[lower, upper]`.
-pub fn minimise<F>(settings: ScalarSettings, mut f: F) -> ScalarMinimum
-where
-    F: FnMut(f64) -> Result<(f64, f64), String>,
-{
-    let ScalarSettings {
-        lower,
-        upper,
-        tolerance,
-        ..
-    } = settings;
-    let mut samples: Vec<ScalarSample> = vec![];
-    let mut eval = |x: f64, samples: &mut Vec<ScalarSample>| -> Result<ScalarSample, String> {
-        let (value, derivative) = f(x)?;
-        let s = ScalarSample {
-            x,
-            value,
-            derivative,
-        };
-        samples.push(s);
-        Ok(s)
-    };
-    let finish = |status: ScalarStatus, samples: Vec<ScalarSample>| {
-        let best = samples
-            .iter()
-            .copied()
-            .filter(|s| s.value.is_finite())
-            .min_by(|a, b| a.value.total_cmp(&b.value))
-            .unwrap_or(ScalarSample {
-                x: f64::NAN,
-                value: f64::NAN,
-                derivative: f64::NAN,
-            });
-        ScalarMinimum {
-            status,
-            best,
-            samples,
-        }
-    };
-    macro_rules! try_eval {
-        ($x:expr) => {
-            match eval($x, &mut samples) {
-                Ok(s) => s,
-                Err(why) => return finish(ScalarStatus::EvaluationFailed(why), samples),
-            }
-        };
-    }
-    // bracket: step downhill, growing, until the derivative turns or a bound is hit
-    let mut a = try_eval!(settings.start.clamp(lower, upper));
-    let mut step = settings.first_step * (upper - lower);
-    let mut b;
-    loop {
-        if samples.len() >= settings.max_evaluations {
-            return finish(ScalarStatus::EvaluationLimit, samples);
-        }
-        let downhill = if a.derivative > 0.0 { -1.0 } else { 1.0 };
-        let x = (a.x + downhill * step).clamp(lower, upper);
-        if x == a.x {
-            let at = if downhill < 0.0 {
-                ScalarStatus::AtLowerBound
-            } else {
-                ScalarStatus::AtUpperBound
-            };
-            return finish(at, samples);
-        }
-        b = try_eval!(x);
-        if (b.derivative > 0.0) != (a.derivative > 0.0) {
-            break;
-        }
-        a = b;
-        step *= 1.6;
-    }
-    // close the bracket [lo, hi] with g(lo) < 0 < g(hi)
-    let (mut lo, mut hi) = if a.x < b.x { (a, b) } else { (b, a) };
-    let mut side = 0i8;
-    let mut last = b.x;
-    let (mut glo, mut ghi) = (lo.derivative, hi.derivative);
-    while hi.x - lo.x > tolerance {
-        if samples.len() >= settings.max_evaluations {
-            return finish(ScalarStatus::EvaluationLimit, samples);
-        }
-        let mut x = lo.x - glo * (hi.x - lo.x) / (ghi - glo);
-        if !(x > lo.x && x < hi.x) {
-            x = 0.5 * (lo.x + hi.x);
-        }
-        let c = try_eval!(x);
-        if c.derivative > 0.0 {
-            hi = c;
-            ghi = c.derivative;
-            if side == 1 {
-                glo *= 0.5;
-            }
-            side = 1;
-        } else {
-            lo = c;
-            glo = c.derivative;
-            if side == -1 {
-                ghi *= 0.5;
-            }
-            side = -1;
-        }
-        // successive points closer than the tolerance: the root is found (the
-        // bracket's far end, which regula falsi moves slowly, may still be wide)
-        if c.derivative == 0.0 || (x - last).abs() < tolerance {
-            break;
-        }
-        last = x;
-    }
-    finish(ScalarStatus::Converged, samples)
 }
 
 /// Brent's (1973) bounded minimisation without derivatives: golden-section
@@ -167,7 +50,7 @@ where
 /// to be trusted (the optimal cost of a solve that converged only to a
 /// tolerance, whose envelope derivative can be wrong by orders of magnitude).
 /// Stops when the minimum is bracketed to `tolerance`; the best point is
-/// returned with every evaluation (`derivative` NaN: not evaluated).
+/// returned with every evaluation.
 pub fn minimise_brent<F>(settings: ScalarSettings, mut f: F) -> ScalarMinimum
 where
     F: FnMut(f64) -> Result<f64, String>,
@@ -177,11 +60,7 @@ where
     let mut samples: Vec<ScalarSample> = vec![];
     let mut eval = |x: f64, samples: &mut Vec<ScalarSample>| -> Result<f64, String> {
         let value = f(x)?;
-        samples.push(ScalarSample {
-            x,
-            value,
-            derivative: f64::NAN,
-        });
+        samples.push(ScalarSample { x, value });
         Ok(value)
     };
     let finish = |status: ScalarStatus, samples: Vec<ScalarSample>| {
@@ -193,7 +72,6 @@ where
             .unwrap_or(ScalarSample {
                 x: f64::NAN,
                 value: f64::NAN,
-                derivative: f64::NAN,
             });
         ScalarMinimum {
             status,
@@ -296,25 +174,13 @@ mod tests {
             upper: 4.0,
             start,
             tolerance: 1e-6,
-            first_step: 0.05,
             max_evaluations: 60,
         }
     }
 
     #[test]
-    fn finds_the_interior_minimum_of_a_ratio_plus_a_line() {
-        // a/T + b T: minimum at sqrt(a/b), the shape of effort against time
-        let (a, b) = (3.0, 1.3);
-        for start in [0.6, 1.0, 3.9] {
-            let m = minimise(settings(start), |t| Ok((a / t + b * t, -a / (t * t) + b)));
-            assert_eq!(m.status, ScalarStatus::Converged);
-            assert!((m.best.x - (a / b).sqrt()).abs() < 1e-5, "{:?}", m.best);
-            assert!(m.samples.len() < 25, "{} evaluations", m.samples.len());
-        }
-    }
-
-    #[test]
     fn brent_finds_the_interior_minimum_without_derivatives() {
+        // a/T + b T: minimum at sqrt(a/b), the shape of effort against time
         let (a, b) = (3.0, 1.3);
         for start in [0.6, 1.0, 3.9] {
             let m = minimise_brent(settings(start), |t| Ok(a / t + b * t));
@@ -322,28 +188,22 @@ mod tests {
             assert!((m.best.x - (a / b).sqrt()).abs() < 1e-5, "{:?}", m.best);
             assert!(m.samples.len() < 40, "{} evaluations", m.samples.len());
         }
-        let m = minimise_brent(settings(2.0), Ok);
-        assert_eq!(m.status, ScalarStatus::AtLowerBound);
     }
 
     #[test]
     fn reports_a_minimum_at_a_bound() {
-        let m = minimise(settings(2.0), |t| Ok((t, 1.0)));
+        let m = minimise_brent(settings(2.0), Ok);
         assert_eq!(m.status, ScalarStatus::AtLowerBound);
-        assert_eq!(m.best.x, 0.5);
-        let m = minimise(settings(2.0), |t| Ok((-t, -1.0)));
+        assert!((m.best.x - 0.5).abs() < 1e-5, "{:?}", m.best);
+        let m = minimise_brent(settings(2.0), |t| Ok(-t));
         assert_eq!(m.status, ScalarStatus::AtUpperBound);
-        assert_eq!(m.best.x, 4.0);
+        assert!((m.best.x - 4.0).abs() < 1e-5, "{:?}", m.best);
     }
 
     #[test]
     fn a_failed_evaluation_is_reported() {
-        let m = minimise(settings(2.0), |t| {
-            if t > 2.1 {
-                Err("no".into())
-            } else {
-                Ok((-t, -1.0))
-            }
+        let m = minimise_brent(settings(2.0), |t| {
+            if t > 2.1 { Err("no".into()) } else { Ok(-t) }
         });
         assert_eq!(m.status, ScalarStatus::EvaluationFailed("no".into()));
         assert_eq!(m.best.x, 2.0);

@@ -272,11 +272,7 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
     let sec = "ddp";
     let n = human.model.nq;
     let pos = |v: f64| v.is_finite() && v > 0.0;
-    let welded = human
-        .model
-        .bodies
-        .first()
-        .is_some_and(|b| b.joint == crate::model::JointType::Fixed);
+    let welded = human.model.welded_root();
     // seed 003's cost needs the welded foot for its ZMP; a cost of the user's own
     // (`replace_default_cost`) may do without one
     if !welded && !s.replace_default_cost {
