@@ -154,6 +154,20 @@ fn without_the_robot_the_weak_person_cannot_rise() {
         let r = run_src(&alone, &path);
         let e = m(&r, "final_com_error_m");
         assert_ne!(r.summary.status, Status::Converged, "case {case}");
+        if case == "b" {
+            // 40 N·m everywhere with hard joint limits: IPOPT on the same problem
+            // (../shared/peers/geravand_exact.py weak_b_unassisted) ends
+            // Infeasible_Problem_Detected; the penalty's stiffness ends DDP's, and
+            // the status says so rather than naming the regularisation
+            assert_eq!(
+                r.summary.status,
+                Status::Infeasible,
+                "{:?}",
+                r.summary.message
+            );
+            let why = r.summary.message.as_deref().unwrap();
+            assert!(why.starts_with("infeasible: no motion"), "{why}");
+        }
         assert_eq!(r.summary.metrics["task_achieved"], false);
         assert!(r.extra.is_empty(), "no gains for a failed run");
         // with the robot the CoM ends within millimetres; alone, far off
@@ -194,7 +208,7 @@ fn impossible_problems_end_with_a_clear_status() {
             .message
             .as_deref()
             .unwrap()
-            .contains("joint limits cannot be met")
+            .contains("keeps the hard joint limits")
     );
 }
 

@@ -377,7 +377,8 @@ fn status_of(s: &DdpStatus) -> (Status, Option<String>) {
         DdpStatus::ConstraintsUnmet { violation } => (
             Status::Infeasible,
             Some(format!(
-                "the joint limits cannot be met: largest violation {violation:.3e} after the augmented-Lagrangian loop"
+                "infeasible: no motion was found that keeps the hard joint limits (within the torque limits, if any): \
+                 largest violation {violation:.3e} rad when the augmented-Lagrangian loop stopped (a local verdict)"
             )),
         ),
         DdpStatus::NumericalFailure(why) | DdpStatus::InvalidInput(why) => {

@@ -77,7 +77,9 @@ pub enum DdpStatus {
     /// The iteration cap was reached first.
     IterationLimit,
     /// The constraints could not be met: the augmented-Lagrangian loop ended with
-    /// a violation above tolerance.
+    /// a violation above tolerance, at its penalty or outer-iteration cap or when
+    /// the raised penalty left no descent direction (a local verdict, as IPOPT's
+    /// infeasibility detection is).
     ConstraintsUnmet { violation: f64 },
     /// A non-finite value, or regularisation beyond its cap (no descent direction).
     NumericalFailure(String),
@@ -784,7 +786,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                         break;
                     }
                     Step::Stop(s) => {
-                        status = s;
+                        status = self.stopped(&st, s);
                         break 'outer;
                     }
                     Step::Abort(why) => {
@@ -846,6 +848,23 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                 )))
             }
             None => Step::Continue,
+        }
+    }
+
+    /// The status of a solve that stopped without a descent direction. When the
+    /// penalty had to be raised because the hard constraints stayed violated and
+    /// they still are, the stiffness that broke the backward pass is the penalty's:
+    /// the constraints cannot be met from here (IPOPT's "locally infeasible"), which
+    /// says more than the regularisation does.
+    fn stopped(&self, st: &SolveState<P>, status: DdpStatus) -> DdpStatus {
+        if !matches!(status, DdpStatus::NumericalFailure(_)) || self.ng == 0 || st.outer < 2 {
+            return status;
+        }
+        let violation = self.violation(&st.x);
+        if violation > self.settings.constraint_tolerance {
+            DdpStatus::ConstraintsUnmet { violation }
+        } else {
+            status
         }
     }
 
