@@ -1,10 +1,11 @@
-//! `[subject]`: who rises, a named preset or a body built from mass, height and sex.
+//! `[subject]`: who rises, a named preset, a body built from mass, height and
+//! sex, or one given segment by segment (`[[subject.segment]]`).
 
 use super::Ctx;
 use crate::error::Result;
 use crate::model::anthropometry::Sex;
-use crate::model::human::{self, Human, SegmentSet};
-use crate::model::presets;
+use crate::model::human::{self, FootGeometry, Human, SegmentSet};
+use crate::model::{ChainLink, Placement, presets, serial_chain};
 use serde::Deserialize;
 
 #[derive(Clone, Debug, Deserialize)]
@@ -15,6 +16,36 @@ pub(super) struct RawSubject {
     height: Option<f64>,
     sex: Option<Sex>,
     segments: Option<SegmentSet>,
+    /// Body parameters given directly, from the ankle up (issue 15).
+    segment: Option<Vec<RawSegment>>,
+    foot: Option<RawFoot>,
+}
+
+/// One link of a given body: a revolute joint at its lower end, the next link's
+/// joint at its upper end, the centre of mass on the link's axis.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSegment {
+    name: String,
+    joint: String,
+    /// m
+    length: f64,
+    /// kg
+    mass: f64,
+    /// Distance of the centre of mass from the lower joint, along the link (m).
+    com: f64,
+    /// About the centre of mass, sagittal axis (kg·m²).
+    inertia: f64,
+}
+
+/// The base of support of a given body, relative to the ankle (m); the person
+/// faces −x, so the toe tip is at negative x.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFoot {
+    ankle_height: f64,
+    heel_x: f64,
+    toe_x: f64,
 }
 
 impl RawSubject {
@@ -30,6 +61,16 @@ pub const MAX_MASS: f64 = 300.0;
 
 /// The human model the `[subject]` table describes.
 pub(super) fn build(cx: &Ctx, s: &RawSubject) -> Result<Human> {
+    if let Some(segs) = &s.segment {
+        return given(cx, s, segs);
+    }
+    if s.foot.is_some() {
+        return Err(cx.err(
+            "subject",
+            "foot",
+            "only for a body given by `[[subject.segment]]` tables",
+        ));
+    }
     if let Some(p) = &s.preset {
         if s.mass.is_some() || s.height.is_some() || s.sex.is_some() || s.segments.is_some() {
             return Err(cx.err(
@@ -83,4 +124,121 @@ pub(super) fn build(cx: &Ctx, s: &RawSubject) -> Result<Human> {
         .ok_or_else(|| cx.err("subject", "sex", "missing: `male` or `female`"))?;
     let set = s.segments.unwrap_or(SegmentSet::ThreeLink);
     human::build(mass, height, sex, set).map_err(|e| cx.err("subject", "mass", e.to_string()))
+}
+
+/// A body given segment by segment: a serial chain rooted at the ankle, no foot
+/// body (the foot's weight is then not in the model; its `[subject.foot]`
+/// geometry is the base of support).
+fn given(cx: &Ctx, s: &RawSubject, segs: &[RawSegment]) -> Result<Human> {
+    if s.preset.is_some() || s.mass.is_some() || s.height.is_some() || s.segments.is_some() {
+        return Err(cx.err(
+            "subject",
+            "segment",
+            "give either `[[subject.segment]]` tables or preset/mass/height/segments, not both",
+        ));
+    }
+    if !(1..=8).contains(&segs.len()) {
+        return Err(cx.err(
+            "subject",
+            "segment",
+            format!("1 to 8 segments, got {}", segs.len()),
+        ));
+    }
+    for (i, g) in segs.iter().enumerate() {
+        let at = |key: &str, msg: String| {
+            cx.err_at("subject", "segment", &format!("segment[{i}].{key}"), msg)
+        };
+        let positive = [
+            ("length", g.length),
+            ("mass", g.mass),
+            ("inertia", g.inertia),
+        ];
+        for (key, v) in positive {
+            if !(v.is_finite() && v > 0.0 && v < 1e3) {
+                return Err(at(key, format!("must be positive and below 1000, got {v}")));
+            }
+        }
+        if !(g.com.is_finite() && (0.0..=g.length).contains(&g.com)) {
+            return Err(at(
+                "com",
+                format!(
+                    "must lie on the link, 0 to its length {} m, got {}",
+                    g.length, g.com
+                ),
+            ));
+        }
+        if g.name.is_empty()
+            || g.joint.is_empty()
+            || segs[..i]
+                .iter()
+                .any(|o| o.name == g.name || o.joint == g.joint)
+        {
+            return Err(at(
+                "name",
+                "names and joints must be non-empty and distinct".into(),
+            ));
+        }
+    }
+    let total: f64 = segs.iter().map(|g| g.mass).sum();
+    if !(MIN_MASS..=MAX_MASS).contains(&total) {
+        return Err(cx.err(
+            "subject",
+            "segment",
+            format!("the segments weigh {total} kg together; a body is {MIN_MASS}-{MAX_MASS} kg"),
+        ));
+    }
+    let foot = s.foot.ok_or_else(|| {
+        cx.err(
+            "subject",
+            "foot",
+            "missing: a given body needs its `[subject.foot]` (ankle_height, heel_x, toe_x in m)",
+        )
+    })?;
+    let f = |key: &str, msg: String| cx.err_at("subject", "foot", &format!("foot.{key}"), msg);
+    if !(foot.ankle_height.is_finite() && (0.0..0.5).contains(&foot.ankle_height)) {
+        return Err(f(
+            "ankle_height",
+            format!("must be 0 to 0.5 m, got {}", foot.ankle_height),
+        ));
+    }
+    if !(foot.heel_x.is_finite() && (0.0..0.5).contains(&foot.heel_x)) {
+        return Err(f(
+            "heel_x",
+            format!(
+                "the heel is behind the ankle: 0 to 0.5 m, got {}",
+                foot.heel_x
+            ),
+        ));
+    }
+    if !(foot.toe_x.is_finite() && (-0.5..0.0).contains(&foot.toe_x)) {
+        return Err(f(
+            "toe_x",
+            format!(
+                "the toes are in front (the person faces −x): −0.5 to 0 m, got {}",
+                foot.toe_x
+            ),
+        ));
+    }
+    let links: Vec<ChainLink> = segs
+        .iter()
+        .map(|g| ChainLink {
+            name: &g.name,
+            joint: &g.joint,
+            length: g.length,
+            mass: g.mass,
+            com: g.com,
+            inertia: g.inertia,
+        })
+        .collect();
+    let model = serial_chain("given", Placement::ORIGIN, &links)
+        .map_err(|e| cx.err("subject", "segment", e.to_string()))?;
+    Ok(Human {
+        model,
+        foot: FootGeometry {
+            ankle_height: foot.ankle_height,
+            heel_x: foot.heel_x,
+            toe_x: foot.toe_x,
+        },
+        source: "given in the scenario ([[subject.segment]])".into(),
+    })
 }
