@@ -63,6 +63,31 @@ fn a_given_body_is_the_preset_it_copies() {
 }
 
 #[test]
+fn a_given_body_with_its_own_joint_names_needs_its_ranges_only() {
+    let (src, path) = example();
+    let text = given(&src)
+        .replace("joint = \"ankle\"", "joint = \"j1\"")
+        .replace("joint = \"knee\"", "joint = \"j2\"")
+        .replace("joint = \"hip\"", "joint = \"j3\"");
+    let e = Scenario::parse(&text, &path)
+        .and_then(|s| pipelines::run(&s))
+        .err()
+        .expect("no range for j1");
+    assert!(
+        e.to_string().contains("give ddp.q_min and ddp.q_max"),
+        "{e}"
+    );
+    let ranged = text.replace(
+        "hard_limits = false",
+        "hard_limits = false\nq_min = [0.5, -2.5, -0.5]\nq_max = [2.5, 0.0, 2.5]\nstand = [1.5707963267948966, 0.0, 0.0]",
+    );
+    let r = pipelines::run(&Scenario::parse(&ranged, &path).unwrap()).unwrap();
+    let (a, _) = example();
+    let base = pipelines::run(&Scenario::parse(&a, &path).unwrap()).unwrap();
+    assert_eq!(r.summary.objective, base.summary.objective);
+}
+
+#[test]
 fn bad_given_bodies_are_located_errors() {
     let (src, path) = example();
     let text = given(&src);

@@ -135,6 +135,12 @@ fn joint_ranges(
     let mut q_min = vec![0.0; n];
     let mut q_max = vec![0.0; n];
     for (j, name) in names.iter().enumerate() {
+        if let (Some(lo), Some(hi)) = (&spec.q_min, &spec.q_max) {
+            // given ranges need no anatomical default (a body given by its segments)
+            q_min[j] = lo[j];
+            q_max[j] = hi[j];
+            continue;
+        }
         let (lo, hi) = joint_range(name, restricted).ok_or_else(|| {
             Error::input(
                 scenario.path.display().to_string(),
