@@ -69,10 +69,9 @@ fn a_given_body_with_its_own_joint_names_needs_its_ranges_only() {
         .replace("joint = \"ankle\"", "joint = \"j1\"")
         .replace("joint = \"knee\"", "joint = \"j2\"")
         .replace("joint = \"hip\"", "joint = \"j3\"");
-    let e = Scenario::parse(&text, &path)
-        .and_then(|s| pipelines::run(&s))
-        .err()
-        .expect("no range for j1");
+    let Err(e) = Scenario::parse(&text, &path).and_then(|s| pipelines::run(&s)) else {
+        panic!("no range for j1: must be an error")
+    };
     assert!(
         e.to_string().contains("give ddp.q_min and ddp.q_max"),
         "{e}"

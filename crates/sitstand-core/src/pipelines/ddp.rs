@@ -280,13 +280,27 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
             .collect()
     });
     let assist = assist(spec, &model)?;
-    let (tau_min, tau_max) = match &spec.torque_limits {
-        Some(t) => (t.iter().map(|v| -v).collect(), t.clone()),
-        None => (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]),
+    let (tau_min, tau_max) = match (&spec.torque_limits, &spec.legs) {
+        (Some(t), _) => (t.iter().map(|v| -v).collect(), t.clone()),
+        // two legs: the lumped joint gives at most what both legs give together
+        (None, Some(legs)) => {
+            let hi: Vec<f64> = (0..n)
+                .map(|j| {
+                    match (
+                        legs.left_torque_limits.get(j),
+                        legs.right_torque_limits.get(j),
+                    ) {
+                        (Some(a), Some(b)) => a + b,
+                        _ => f64::INFINITY,
+                    }
+                })
+                .collect();
+            (hi.iter().map(|v| -v).collect(), hi)
+        }
+        (None, None) => (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]),
     };
-    let hard = spec
-        .hard_limits
-        .unwrap_or(spec.torque_limits.is_some() || spec.assist.is_some());
+    let limited = spec.torque_limits.is_some() || spec.legs.is_some();
+    let hard = spec.hard_limits.unwrap_or(limited || spec.assist.is_some());
     let (front, back) = foot.support();
     let zmp_window = spec
         .zmp_window
@@ -831,6 +845,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
     let mut setup = setup(scenario)?;
     let settings = settings(spec);
+    let mut per_leg = None;
     let (sol, free) = match free_time(spec, &setup) {
         Some(ft) => {
             let line = |m: &str| progress.message(m);
@@ -859,15 +874,25 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
             }
         }
         None => {
-            let mut ddp = Ddp::new(&setup.problem, settings);
             let report_line = |it: &crate::solvers::ddp::IterationLog| {
                 progress.message(&format!(
                     "DDP iteration {} (outer {}): cost {:.6e}, step {:.3}, regularisation {:.1e}, constraint violation {:.1e}",
                     it.iteration, it.outer, it.cost, it.step, it.regularization, it.violation
                 ))
             };
-            ddp.observer = Some(&report_line);
-            (ddp.solve(&setup.x0, &setup.u0), None)
+            match &spec.legs {
+                Some(legs) => {
+                    let (sol, split) = super::ddp_legs::solve(&setup, legs, settings, &report_line)
+                        .map_err(|e| Error::input(scenario.path.display().to_string(), e))?;
+                    per_leg = Some(split);
+                    (sol, None)
+                }
+                None => {
+                    let mut ddp = Ddp::new(&setup.problem, settings);
+                    ddp.observer = Some(&report_line);
+                    (ddp.solve(&setup.x0, &setup.u0), None)
+                }
+            }
         }
     };
     progress.finish();
@@ -902,6 +927,9 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     }
     let mut rep = report(&setup, spec, &sol);
     let p = &setup.problem;
+    if let (Some(legs), Some(split)) = (&spec.legs, &per_leg) {
+        super::ddp_legs::add_to_report(&mut rep.table, &mut rep.metrics, p, legs, split);
+    }
     let seat = p.seat.and_then(|_| seat_phase(&rep.table));
     let duration = p.knots as f64 * p.dt;
     let time_term = free_time(spec, &setup).map_or(0.0, |f| f.weight * duration);

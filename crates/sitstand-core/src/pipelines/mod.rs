@@ -2,6 +2,7 @@
 
 pub mod checks;
 pub mod ddp;
+pub mod ddp_legs;
 pub mod ddp_outcome;
 pub mod device;
 pub mod free_time;

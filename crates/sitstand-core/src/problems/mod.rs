@@ -4,3 +4,4 @@
 pub mod device_sts;
 pub mod standing3d;
 pub mod sts;
+pub mod two_legs;

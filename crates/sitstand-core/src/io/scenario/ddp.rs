@@ -187,6 +187,8 @@ pub struct DdpSpec {
     pub max_iterations: usize,
     pub assist: Option<AssistSpec>,
     pub handles: Option<HandleSpec>,
+    /// Two legs with their own torque limits (`problems::two_legs`).
+    pub legs: Option<LegsSpec>,
     /// The user-listed `[[cost]]` terms replace the default cost of Table 2 instead
     /// of adding to it.
     #[serde(default)]
@@ -234,6 +236,16 @@ pub struct WeightOverrides {
     /// W_f1 / w and W_f2 / w, w the body weight (N).
     pub final_com_per_newton: Option<f64>,
     pub final_velocity_per_newton: Option<f64>,
+}
+
+/// `[ddp.legs]`: the left and the right leg's own torque limits (N·m) at the
+/// leg joints (the first joints of the chain: ankle, knee, hip), so that one
+/// weak knee beside a strong one can be modelled.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LegsSpec {
+    pub left_torque_limits: Vec<f64>,
+    pub right_torque_limits: Vec<f64>,
 }
 
 /// The assistive wrench `(F_x, F_y, M_z)`.
@@ -366,6 +378,9 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
         return Err(cx.err(sec, "speed_limit", "must be a positive speed (rad/s)"));
     }
     cx.range(sec, "speed_limit", s.speed_limit, 0.0, 100.0, " rad/s")?;
+    if let Some(legs) = &s.legs {
+        check_legs(cx, s, legs, n)?;
+    }
     if let Some(t) = &s.torque_limits {
         check_n(cx, sec, "torque_limits", t, n, "one limit per joint (N m)")?;
         if t.iter().any(|v| !(*v >= 0.0)) {
@@ -547,6 +562,54 @@ fn check_handles(cx: &Ctx, h: &HandleSpec, assist: Option<&AssistSpec>) -> Resul
             return Err(cx.err("ddp.handles", "link_lengths", "must be positive"));
         }
         cx.range_all("ddp.handles", "link_lengths", l, 0.0, 5.0, " m")?;
+    }
+    Ok(())
+}
+
+fn check_legs(cx: &Ctx, s: &DdpSpec, legs: &LegsSpec, n: usize) -> Result<()> {
+    let sec = "ddp.legs";
+    let l = legs.left_torque_limits.len();
+    if l == 0 || l > n.min(3) {
+        return Err(cx.err(
+            sec,
+            "left_torque_limits",
+            format!(
+                "one limit per leg joint (ankle, knee, hip): 1 to {}, got {l}",
+                n.min(3)
+            ),
+        ));
+    }
+    if legs.right_torque_limits.len() != l {
+        return Err(cx.err(
+            sec,
+            "right_torque_limits",
+            format!(
+                "as many limits as left_torque_limits ({l}), got {}",
+                legs.right_torque_limits.len()
+            ),
+        ));
+    }
+    for key in ["left_torque_limits", "right_torque_limits"] {
+        let v = if key == "left_torque_limits" {
+            &legs.left_torque_limits
+        } else {
+            &legs.right_torque_limits
+        };
+        cx.range_all(sec, key, v, 0.0, 1e10, " N m")?;
+    }
+    if s.torque_limits.is_some() {
+        return Err(cx.err(
+            sec,
+            "left_torque_limits",
+            "give the leg joints' limits per leg here, or the lumped `ddp.torque_limits`, not both",
+        ));
+    }
+    if s.horizon == Horizon::Free {
+        return Err(cx.err(
+            sec,
+            "left_torque_limits",
+            "two legs need a fixed horizon (not yet with `horizon = \"free\"`)",
+        ));
     }
     Ok(())
 }

@@ -82,7 +82,7 @@ mod subject;
 pub use chair::ChairSpec;
 pub use ddp::{
     AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon, JointLimits,
-    WeightOverrides, WeightPreset,
+    LegsSpec, WeightOverrides, WeightPreset,
 };
 pub use device::{DeviceKind, DeviceSpec, LiftGuide};
 pub use orthosis::{AllocationSpec, HalfWidths, LcCenter, LqrSpec, MonteCarloSpec, OrthosisSpec};
