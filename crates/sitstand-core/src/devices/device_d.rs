@@ -5,7 +5,7 @@
 //! from the general inverse dynamics of this two-body model with the human's wrench
 //! on the grab bar (the paper's eqs. 13-15).
 
-use super::{ActuatedJoint, Actuation, Device, PointMotion};
+use super::{ActuatedJoint, Actuation, Device, Parameter, Parametric, PointMotion};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::error::Result;
 use crate::model::{Body, GRAVITY, JointType, Model, Placement};
@@ -90,6 +90,25 @@ impl DeviceD {
             - (xd + l_ii) * (w[1] * c - w[0] * s)
             - w[2];
         (f_d, t_d)
+    }
+}
+
+impl Parametric for DeviceD {
+    /// Link I's and link II's lengths and the rotary base's position; the
+    /// masses stay (a design changes the geometry, not the material).
+    fn parameters(&self) -> Vec<Parameter> {
+        vec![
+            Parameter::new("l_i", self.l_i, "m"),
+            Parameter::new("l_ii", self.l_ii, "m"),
+            Parameter::new("base_x", self.base[0], "m"),
+            Parameter::new("base_y", self.base[1], "m"),
+        ]
+    }
+    /// Lengths that are not positive leave the device as it was.
+    fn set_parameters(&mut self, p: &[f64]) {
+        if let Ok(d) = DeviceD::new([p[2], p[3]], self.m_i, p[0], self.m_ii, p[1]) {
+            *self = d;
+        }
     }
 }
 

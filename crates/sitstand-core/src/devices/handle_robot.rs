@@ -6,7 +6,7 @@
 //! `0 < θ₂ < 91°`; it gives the links' lengths, not their masses, so the arm is
 //! massless here and its inverse dynamics is statics: τ = Jᵀ F.
 
-use super::{ActuatedJoint, Actuation, Device, PointMotion};
+use super::{ActuatedJoint, Actuation, Device, Parameter, Parametric, PointMotion};
 use crate::model::JointType;
 use crate::scalar::Scalar;
 use std::f64::consts::PI;
@@ -35,6 +35,61 @@ impl HandleRobot {
     /// against the robot's limits.
     pub fn report(&self, hands: &[[f64; 4]]) -> HandleReport {
         handle_report(hands, self.origin, self.links)
+    }
+}
+
+impl HandleRobot {
+    /// The robot with its arm's base (the shoulder joint, world frame, m) at
+    /// `base` and links `links`: the stretched-upright handle is `l₁ + l₂` above it.
+    pub fn from_base(base: [f64; 2], links: [f64; 2]) -> HandleRobot {
+        HandleRobot {
+            origin: [base[0], base[1] + links[0] + links[1]],
+            links,
+        }
+    }
+    /// The arm's base (world frame, m).
+    pub fn base(&self) -> [f64; 2] {
+        let [l1, l2] = self.links;
+        [self.origin[0], self.origin[1] - l1 - l2]
+    }
+}
+
+/// The robot's workspace as inequalities `g ≤ 0` on a handle at `p` (world),
+/// for links `l` and base `base`, `margin` (rad) inside every joint range:
+/// `[cos θ₂ − cos m, cos(91° − m) − cos θ₂, m − θ₁, θ₁ − (49° − m)]`. `cos θ₂`
+/// from the law of cosines carries the reach (beyond it `cos θ₂ > 1`), θ₁ the
+/// elbow-up inverse kinematics of [`robot_arm_ik`]; generic over the scalar so
+/// that the DDP differentiates them in the hand's position and the design.
+pub fn workspace_constraints<T: Scalar>(p: [T; 2], l: [T; 2], base: [T; 2], margin: f64, g: &mut [T]) {
+    // relative to the arm's base: a toward the person (+x world), b up
+    let a = p[0] - base[0];
+    let b = p[1] - base[1];
+    let r2 = a * a + b * b;
+    let c2 = (r2 - l[0] * l[0] - l[1] * l[1]) / (l[0] * l[1] * 2.0);
+    g[0] = c2 - margin.cos();
+    g[1] = T::c((ROBOT_THETA_MAX[1] - margin).cos()) - c2;
+    // beyond reach sin θ₂ is taken as 0 (the stretched arm): θ₁ stays
+    // continuous there, and the reach row says what is wrong
+    let s2sq = T::c(1.0) - c2 * c2;
+    let s2 = if s2sq.val() > 1e-12 { s2sq.sqrt() } else { T::c(1e-6) };
+    let t1 = a.atan2(b) - (l[1] * s2).atan2(l[0] + l[1] * c2);
+    g[2] = T::c(margin) - t1;
+    g[3] = t1 - T::c(ROBOT_THETA_MAX[0] - margin);
+}
+
+impl Parametric for HandleRobot {
+    /// The two link lengths and the base position.
+    fn parameters(&self) -> Vec<Parameter> {
+        let b = self.base();
+        vec![
+            Parameter::new("link_1", self.links[0], "m"),
+            Parameter::new("link_2", self.links[1], "m"),
+            Parameter::new("base_x", b[0], "m"),
+            Parameter::new("base_y", b[1], "m"),
+        ]
+    }
+    fn set_parameters(&mut self, p: &[f64]) {
+        *self = HandleRobot::from_base([p[2], p[3]], [p[0], p[1]]);
     }
 }
 

@@ -21,11 +21,13 @@
 pub mod device_d;
 pub mod handle_robot;
 pub mod orthosis;
+pub mod spring;
 pub mod vertical_lift;
 
 pub use device_d::DeviceD;
 pub use handle_robot::HandleRobot;
 pub use orthosis::Orthosis;
+pub use spring::JointSpring;
 pub use vertical_lift::VerticalLift;
 
 use crate::error::Result;
@@ -33,6 +35,29 @@ use crate::io::scenario::{DeviceKind, DeviceSpec};
 use crate::model::{JointType, Model};
 use crate::scalar::Scalar;
 use serde_json::{Map, Value};
+
+/// One design parameter of a device: what co-design may change (SI units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parameter {
+    pub name: &'static str,
+    pub value: f64,
+    pub unit: &'static str,
+}
+
+impl Parameter {
+    pub fn new(name: &'static str, value: f64, unit: &'static str) -> Parameter {
+        Parameter { name, value, unit }
+    }
+}
+
+/// A part whose geometry or stiffness co-design may change: it lists its
+/// parameters (names, values, units, in a fixed order) and takes new values in
+/// the same order, so that the co-design pipeline needs no device-specific code.
+pub trait Parametric {
+    fn parameters(&self) -> Vec<Parameter>;
+    /// Sets the parameters, `p` in the order of [`Parametric::parameters`].
+    fn set_parameters(&mut self, p: &[f64]);
+}
 
 /// Which wrench components the attachment transmits between device and person.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -253,6 +278,25 @@ devices! {
     VerticalLift(VerticalLift) = "vertical_lift", "a grab bar on a vertical guide, seed 000";
     HandleRobot(HandleRobot) = "handle_robot", "a 2-DOF arm whose handles the hands hold, seed 003";
     Orthosis(Orthosis) = "orthosis", "a hip torque with a crutch force at the shoulder, seed 002";
+}
+
+impl Parametric for AnyDevice {
+    /// Device D's and the handle robot's geometry; the lift and the orthosis
+    /// have no design parameters yet.
+    fn parameters(&self) -> Vec<Parameter> {
+        match self {
+            AnyDevice::D(d) => d.parameters(),
+            AnyDevice::HandleRobot(r) => r.parameters(),
+            AnyDevice::VerticalLift(_) | AnyDevice::Orthosis(_) => vec![],
+        }
+    }
+    fn set_parameters(&mut self, p: &[f64]) {
+        match self {
+            AnyDevice::D(d) => d.set_parameters(p),
+            AnyDevice::HandleRobot(r) => r.set_parameters(p),
+            AnyDevice::VerticalLift(_) | AnyDevice::Orthosis(_) => {}
+        }
+    }
 }
 
 /// The device a `[device]` table describes, held at `grip` (the hand's position

@@ -322,6 +322,7 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         extra_terms: user_terms(scenario)?,
         replace_default_cost: spec.replace_default_cost,
         cost: Default::default(),
+        design: Default::default(),
     };
     // the hands stay where the robot's handles can go (the paper's reachable box,
     // 0 < x < 0.5 m, 0 < y < 0.6 m in the robot frame), 1 cm inside it
@@ -489,7 +490,9 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
         let seat = p.seat_force(&mut data, q, v);
         let fext: Vec<ExternalForce<f64>> = f.into_iter().chain(seat).collect();
         let seat_f = seat.map_or([0.0, 0.0], |s| s.force);
-        let qdd = dynamics::forward_dynamics(model, &mut data, q, v, &u[..n], &fext)
+        // the human's torques and any passive spring's: what the dynamics saw
+        let tau = p.joint_torques(x, u);
+        let qdd = dynamics::forward_dynamics(model, &mut data, q, v, &tau, &fext)
             .map(|a| a.to_vec())
             .unwrap_or(vec![f64::NAN; n]);
         dynamics::rnea_with_fext(model, &mut data, q, v, &qdd, &fext);

@@ -1,6 +1,7 @@
 //! Pipelines: one per method, thin, each turning a [`Scenario`] into a [`RunResult`].
 
 pub mod checks;
+pub mod codesign;
 pub mod ddp;
 pub mod ddp_outcome;
 pub mod device;
@@ -150,6 +151,7 @@ pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result
     match scenario.method {
         Method::Simulate(_) => simulate::run(scenario),
         Method::Orthosis(_) => orthosis::run(scenario, progress),
+        Method::Ddp(_) if scenario.codesign.is_some() => codesign::run(scenario, progress),
         Method::Ddp(_) => ddp::run(scenario, progress),
         Method::Device(_) => device::run(scenario),
         Method::Standing3d(_) => standing3d::run(scenario),

@@ -15,6 +15,8 @@
 //! option, the true jerk; joint limits are hinges (W5) and, optionally, hard
 //! constraints for the augmented-Lagrangian loop.
 
+use crate::devices::handle_robot::workspace_constraints;
+use crate::devices::{HandleRobot, JointSpring};
 use crate::dynamics::{self, Data, ExternalForce, SeatContact};
 use crate::integrators::{Rk4Stages, rk4_second_order};
 use crate::model::Model;
@@ -68,6 +70,88 @@ pub struct Workspace {
     pub point: [f64; 2],
     pub lower: [f64; 2],
     pub upper: [f64; 2],
+}
+
+/// The handle robot's joint ranges and reach as hard constraints on a point of a
+/// body (the hands that hold its handles), `margin` (rad) inside each range.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotWorkspace {
+    pub body: usize,
+    pub point: [f64; 2],
+    pub robot: HandleRobot,
+    pub margin: f64,
+}
+
+/// Device parts in the problem and, for co-design, their parameters as decision
+/// variables. The parameter vector is every spring's `[k, q_rest]`, then the
+/// robot's `[l₁, l₂, base_x, base_y]`; the default (no parts) is seed 003's
+/// problem unchanged.
+#[derive(Clone, Debug, Default)]
+pub struct StsDesign {
+    /// Passive springs in the torque balance: `M q̈ + h = τ_human + τ_spring`.
+    pub springs: Vec<JointSpring>,
+    pub robot: Option<RobotWorkspace>,
+    /// When given, the parameters are decision variables of the same DDP as the
+    /// motion (see [`FreeDesign`]).
+    pub free: Option<FreeDesign>,
+}
+
+/// The parameters as states that the control sets once: the state carries
+/// `s = (p − lower)/(upper − lower)` (scaled to `[0, 1]`) with `s⁺ = s + Δs`,
+/// the control `Δs` is bounded to `[−s₀, 1 − s₀]` at knot 0 and to zero after,
+/// so that the whole horizon sees one design `p = lower + (upper − lower)(s₀ + Δs₀)`,
+/// chosen with the motion. `weight` is a small quadratic cost on `Δs₀` that keeps
+/// the control Hessian positive definite where the cost is flat in the design
+/// (a robot whose parameters only enter constraints). A parameter with
+/// `lower == upper` is held.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FreeDesign {
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    pub weight: f64,
+}
+
+impl StsDesign {
+    /// How many parameters the parts have.
+    pub fn len(&self) -> usize {
+        2 * self.springs.len() + if self.robot.is_some() { 4 } else { 0 }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The parts' parameter values (physical units), in the vector's order.
+    pub fn values(&self) -> Vec<f64> {
+        let mut p = vec![];
+        for s in &self.springs {
+            p.extend([s.stiffness, s.rest]);
+        }
+        if let Some(r) = &self.robot {
+            let b = r.robot.base();
+            p.extend([r.robot.links[0], r.robot.links[1], b[0], b[1]]);
+        }
+        p
+    }
+    /// Sets the parts' parameters from a vector in that order.
+    pub fn set_values(&mut self, p: &[f64]) {
+        for (i, s) in self.springs.iter_mut().enumerate() {
+            s.stiffness = p[2 * i];
+            s.rest = p[2 * i + 1];
+        }
+        let o = 2 * self.springs.len();
+        if let Some(r) = &mut self.robot {
+            r.robot = HandleRobot::from_base([p[o + 2], p[o + 3]], [p[o], p[o + 1]]);
+        }
+    }
+    /// The scaled value `s` of each parameter (0 for a held one).
+    pub fn scaled(&self, p: &[f64]) -> Vec<f64> {
+        let f = self.free.as_ref().expect("a free design");
+        (0..p.len())
+            .map(|j| {
+                let w = f.upper[j] - f.lower[j];
+                if w > 0.0 { (p[j] - f.lower[j]) / w } else { 0.0 }
+            })
+            .collect()
+    }
 }
 
 /// Every setting of the problem.
@@ -125,6 +209,9 @@ pub struct StsProblem {
     /// The cost and constraints the settings above describe, composed by
     /// [`StsProblem::build_cost`]: call it again after changing a setting.
     pub cost: StsCost,
+    /// Device parts (springs, the robot's workspace) and their parameters for
+    /// co-design; none by default.
+    pub design: StsDesign,
 }
 
 /// Seed 003's cost as composed terms: running (times Δt), terminal, and the
@@ -154,6 +241,59 @@ impl StsProblem {
     fn jerk(&self) -> bool {
         self.smoothness == SmoothnessTerm::Jerk
     }
+    /// The motion's part of the state: `[q, q̇, τ₋, (q̈₋)]`.
+    fn motion_dim(&self) -> usize {
+        self.nq() * if self.jerk() { 4 } else { 3 }
+    }
+    /// How many design parameters are decision variables (states and controls).
+    pub fn design_dim(&self) -> usize {
+        if self.design.free.is_some() {
+            self.design.len()
+        } else {
+            0
+        }
+    }
+
+    /// The design's parameters (physical units) at state `x`, with the design
+    /// control `u`'s step added when given: the value the knot's dynamics use.
+    fn params<T: Scalar>(&self, x: &[T], u: Option<&[T]>) -> Vec<T> {
+        match &self.design.free {
+            None => self.design.values().into_iter().map(T::c).collect(),
+            Some(f) => {
+                let (ox, ou) = (self.motion_dim(), self.nq() + self.nf());
+                (0..self.design.len())
+                    .map(|j| {
+                        let s = x[ox + j] + u.map_or(T::c(0.0), |u| u[ou + j]);
+                        s * (f.upper[j] - f.lower[j]) + f.lower[j]
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// The design a state holds (physical units): read at the last knot, it is
+    /// the design the solution chose.
+    pub fn design_at(&self, x: &[f64]) -> Vec<f64> {
+        self.params(x, None)
+    }
+
+    /// The torque balance's joint torques: the human's `u[..n]` plus the
+    /// springs' at the state `x` (the design control's step included).
+    pub fn joint_torques(&self, x: &[f64], u: &[f64]) -> Vec<f64> {
+        let n = self.nq();
+        let mut tau = u[..n].to_vec();
+        if !self.design.springs.is_empty() {
+            let par = self.params(x, Some(u));
+            self.add_springs(&x[..n], &par, &mut tau);
+        }
+        tau
+    }
+
+    fn add_springs<T: Scalar>(&self, q: &[T], par: &[T], tau: &mut [T]) {
+        for (i, s) in self.design.springs.iter().enumerate() {
+            tau[s.joint] += JointSpring::torque(q[s.joint], par[2 * i], par[2 * i + 1]);
+        }
+    }
 
     /// Layout of the state: `(q, v, τ₋, q̈₋)` offsets.
     pub fn state_layout(&self) -> [usize; 4] {
@@ -175,6 +315,10 @@ impl StsProblem {
         x[..n].copy_from_slice(q0);
         x[n..2 * n].copy_from_slice(v0);
         x[2 * n..3 * n].copy_from_slice(&g);
+        if self.design.free.is_some() {
+            let m = self.motion_dim();
+            x[m..].copy_from_slice(&self.design.scaled(&self.design.values()));
+        }
         x
     }
 
@@ -216,7 +360,15 @@ impl StsProblem {
         let n = self.nq();
         let nu = self.control_dim();
         let mut data = Data::new(&self.model);
-        let (g, _) = self.rest_torques(q0);
+        let (mut g, _) = self.rest_torques(q0);
+        // a spring holds part of the pose: the human's share is the rest
+        if !self.design.springs.is_empty() {
+            let mut ts = vec![0.0; n];
+            self.add_springs(q0, &self.design.values(), &mut ts);
+            for j in 0..n {
+                g[j] -= ts[j];
+            }
+        }
         let mut tau: Vec<f64> = (0..n)
             .map(|j| g[j].clamp(self.tau_min[j], self.tau_max[j]))
             .collect();
@@ -289,9 +441,21 @@ impl StsProblem {
         })
     }
 
-    /// `q̈` at `(q, v)` under control `u`, into `s.qdd`.
-    fn accel<T: Scalar>(&self, s: &mut StsScratch<T>, q: &[T], v: &[T], u: &[T]) {
-        self.accel_into(&mut s.data, q, v, u, &mut s.qdd);
+    /// `q̈` at state `x` under control `u`, into `s.qdd`.
+    fn accel<T: Scalar>(&self, s: &mut StsScratch<T>, x: &[T], u: &[T]) {
+        let n = self.nq();
+        let par = self.spring_params(x, u);
+        self.accel_into(&mut s.data, &x[..n], &x[n..2 * n], u, &par, &mut s.qdd);
+    }
+
+    /// The parameters the springs need (none without springs: the seed's
+    /// problem allocates nothing more).
+    fn spring_params<T: Scalar>(&self, x: &[T], u: &[T]) -> Vec<T> {
+        if self.design.springs.is_empty() {
+            vec![]
+        } else {
+            self.params(x, Some(u))
+        }
     }
 
     /// The seat's force at `(q, v)`, when there is a seat.
@@ -329,11 +493,28 @@ impl StsProblem {
 
     /// `q̈` into `out`; NaN where the mass matrix is singular, so that the
     /// solver's line search rejects the step instead of the problem panicking.
-    fn accel_into<T: Scalar>(&self, data: &mut Data<T>, q: &[T], v: &[T], u: &[T], out: &mut [T]) {
+    fn accel_into<T: Scalar>(
+        &self,
+        data: &mut Data<T>,
+        q: &[T],
+        v: &[T],
+        u: &[T],
+        par: &[T],
+        out: &mut [T],
+    ) {
         let n = self.nq();
         let (f, k) = self.externals(data, q, v, u);
         let fext = &f[..k];
-        match dynamics::forward_dynamics(&self.model, data, q, v, &u[..n], fext) {
+        let with_springs;
+        let tau = if self.design.springs.is_empty() {
+            &u[..n]
+        } else {
+            let mut t = u[..n].to_vec();
+            self.add_springs(q, par, &mut t);
+            with_springs = t;
+            &with_springs[..]
+        };
+        match dynamics::forward_dynamics(&self.model, data, q, v, tau, fext) {
             Ok(a) => out.copy_from_slice(a),
             Err(_) => out.iter_mut().for_each(|a| *a = T::c(f64::NAN)),
         }
@@ -552,7 +733,33 @@ impl StsProblem {
         }
         knot.assist = self.fext(u);
         knot.seat = self.seat_force(knot.data, &x[..n], &x[n..2 * n]);
-        self.cost.running.residuals(&mut knot, r);
+        let d = self.cost.running.dim();
+        self.cost.running.residuals(&mut knot, &mut r[..d]);
+        // the design's step, weighted at knot 0 only (zero after by its bounds)
+        let o = n + self.nf();
+        for j in 0..self.design_dim() {
+            r[d + j] = u[o + j];
+        }
+    }
+
+    /// The robot's workspace rows at state `x` into `g`: inactive (−1) at knot 0
+    /// of a free design, whose state there still holds the start design (the
+    /// design control acts from knot 0 on; knot 1 holds the same pose under the
+    /// explicit Euler step from rest).
+    fn robot_constraints<T: Scalar>(&self, knot: &mut Knot<T>, x: &[T], g: &mut [T]) {
+        let Some(w) = &self.design.robot else {
+            return;
+        };
+        if knot.k == 0 && self.design.free.is_some() {
+            g.iter_mut().for_each(|v| *v = T::c(-1.0));
+            return;
+        }
+        let par = self.params(x, None);
+        let o = 2 * self.design.springs.len();
+        let p = knot.point(w.body, w.point);
+        let l = [par[o], par[o + 1]];
+        let base = [par[o + 2], par[o + 3]];
+        workspace_constraints(p, l, base, w.margin, g);
     }
 }
 
@@ -569,22 +776,22 @@ impl OptimalControlProblem for StsProblem {
         }
     }
     fn state_dim(&self) -> usize {
-        self.nq() * if self.jerk() { 4 } else { 3 }
+        self.motion_dim() + self.design_dim()
     }
     fn control_dim(&self) -> usize {
-        self.nq() + self.nf()
+        self.nq() + self.nf() + self.design_dim()
     }
     fn knots(&self) -> usize {
         self.knots
     }
     fn running_dim(&self) -> usize {
-        self.cost.running.dim()
+        self.cost.running.dim() + self.design_dim()
     }
     fn terminal_dim(&self) -> usize {
         self.cost.terminal.dim()
     }
     fn constraint_dim(&self) -> usize {
-        self.cost.constraints.dim()
+        self.cost.constraints.dim() + if self.design.robot.is_some() { 4 } else { 0 }
     }
 
     fn dynamics<T: Scalar>(
@@ -600,14 +807,14 @@ impl OptimalControlProblem for StsProblem {
         let (q, v) = (&x[..n], &x[n..2 * n]);
         match self.integrator {
             Integrator::Euler => {
-                self.accel(s, q, v, u);
+                self.accel(s, x, u);
                 for j in 0..n {
                     next[j] = q[j] + v[j] * h;
                     next[n + j] = v[j] + s.qdd[j] * h;
                 }
             }
             Integrator::SemiImplicitEuler => {
-                self.accel(s, q, v, u);
+                self.accel(s, x, u);
                 for j in 0..n {
                     next[n + j] = v[j] + s.qdd[j] * h;
                     next[j] = q[j] + next[n + j] * h;
@@ -616,10 +823,11 @@ impl OptimalControlProblem for StsProblem {
             Integrator::Rk4 => {
                 // the control held over the step; the stages live in the scratch
                 let mut stages = std::mem::take(&mut s.rk4);
+                let par = self.spring_params(x, u);
                 let data = &mut s.data;
                 let (qn, vn) = next[..2 * n].split_at_mut(n);
                 let step = |qs: &[T], vs: &[T], a: &mut [T]| {
-                    self.accel_into(data, qs, vs, u, a);
+                    self.accel_into(data, qs, vs, u, &par, a);
                     Ok::<(), ()>(())
                 };
                 let _ = rk4_second_order(h, q, v, &mut stages, step, qn, vn);
@@ -634,11 +842,14 @@ impl OptimalControlProblem for StsProblem {
         if self.jerk() {
             next[3 * n..4 * n].copy_from_slice(&s.qdd);
         }
+        let (ox, ou) = (self.motion_dim(), n + self.nf());
+        for j in 0..self.design_dim() {
+            next[ox + j] = x[ox + j] + u[ou + j];
+        }
     }
 
     fn running<T: Scalar>(&self, s: &mut StsScratch<T>, k: usize, x: &[T], u: &[T], r: &mut [T]) {
-        let n = self.nq();
-        self.accel(s, &x[..n], &x[n..2 * n], u);
+        self.accel(s, x, u);
         self.running_at_qdd(s, k, x, u, r);
     }
 
@@ -657,7 +868,12 @@ impl OptimalControlProblem for StsProblem {
     }
 
     fn running_weights(&self, k: usize, w: &mut [f64]) {
-        self.cost.running.weights(k, self.dt, w);
+        let d = self.cost.running.dim();
+        self.cost.running.weights(k, self.dt, &mut w[..d]);
+        if let Some(f) = &self.design.free {
+            let wk = if k == 0 { f.weight } else { 0.0 };
+            w[d..].iter_mut().for_each(|v| *v = wk);
+        }
     }
 
     fn terminal<T: Scalar>(&self, s: &mut StsScratch<T>, x: &[T], r: &mut [T]) {
@@ -679,16 +895,28 @@ impl OptimalControlProblem for StsProblem {
         knot.k = k;
         knot.time = k as f64 * self.dt;
         knot.dt = self.dt;
-        self.cost.constraints.values(&mut knot, g);
+        let d = self.cost.constraints.dim();
+        self.cost.constraints.values(&mut knot, &mut g[..d]);
+        self.robot_constraints(&mut knot, x, &mut g[d..]);
     }
 
-    fn control_bounds(&self, _k: usize, lower: &mut [f64], upper: &mut [f64]) {
+    fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
         let n = self.nq();
         lower[..n].copy_from_slice(&self.tau_min);
         upper[..n].copy_from_slice(&self.tau_max);
         if let Some(a) = &self.assist {
             lower[n..n + 3].copy_from_slice(&a.lower);
             upper[n..n + 3].copy_from_slice(&a.upper);
+        }
+        // the design moves at knot 0 only, within its bounds
+        if self.design.free.is_some() {
+            let o = n + self.nf();
+            let s0 = self.design.scaled(&self.design.values());
+            for j in 0..s0.len() {
+                let (lo, hi) = if k == 0 { (-s0[j], 1.0 - s0[j]) } else { (0.0, 0.0) };
+                lower[o + j] = lo;
+                upper[o + j] = hi;
+            }
         }
     }
 }

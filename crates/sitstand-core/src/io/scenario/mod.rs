@@ -71,6 +71,7 @@ macro_rules! choice {
 }
 
 mod chair;
+mod codesign;
 mod ddp;
 mod device;
 mod orthosis;
@@ -80,6 +81,7 @@ mod standing3d;
 mod subject;
 
 pub use chair::ChairSpec;
+pub use codesign::{CodesignSpec, CodesignSubject, CohortObjective, DesignPart, Formulation};
 pub use ddp::{
     AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon, JointLimits,
     WeightOverrides, WeightPreset,
@@ -125,6 +127,7 @@ struct RawScenario {
     device: Option<DeviceSpec>,
     standing3d: Option<Standing3dSpec>,
     chair: Option<chair::ChairSpec>,
+    codesign: Option<CodesignSpec>,
     #[serde(default)]
     output: OutputSpec,
     #[serde(default)]
@@ -183,6 +186,8 @@ pub struct Scenario {
     pub cost: Vec<CostEntry>,
     /// The chair the person starts on (`[chair]`, `ddp` only).
     pub chair: Option<chair::ChairSpec>,
+    /// Device parameters designed with the motion (`[codesign]`, `ddp` only).
+    pub codesign: Option<CodesignSpec>,
 }
 
 impl Scenario {
@@ -486,6 +491,9 @@ impl Scenario {
             }
             chair::check(&cx, c, &human)?;
         }
+        if let Some(c) = &raw.codesign {
+            codesign::check(&cx, c, &human, matches!(method, Method::Ddp(_)))?;
+        }
         let name = raw.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -505,6 +513,7 @@ impl Scenario {
             output: raw.output,
             cost,
             chair: raw.chair,
+            codesign: raw.codesign,
         };
         if sc.ddp().is_some() {
             check_ddp_problem(&cx, &sc)?;

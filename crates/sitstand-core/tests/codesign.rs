@@ -1,0 +1,173 @@
+//! Co-design (issue 17): a passive knee spring in seed 003's DDP, designed with
+//! the motion, checked against whole solves (a scan of the stiffness, finite
+//! differences of the optimal cost); the handle robot's workspace as hard
+//! constraints, designed with the motion.
+
+use sitstand_core::dynamics::{self, Data};
+use sitstand_core::io::scenario::{CodesignSpec, Formulation, Scenario};
+use sitstand_core::pipelines::codesign::{self, Lower};
+use sitstand_core::pipelines::{self, Status};
+use std::path::Path;
+
+fn example(name: &str) -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
+    Scenario::load(&p).unwrap()
+}
+
+fn knee() -> (CodesignSpec, Vec<Lower>) {
+    let sc = example("codesign_knee_spring.toml");
+    let cs = sc.codesign.clone().unwrap();
+    let l = codesign::lowers(&sc, &cs, &[0.0, 0.0]).unwrap();
+    (cs, l)
+}
+
+/// J*(k) on a grid, each solve warm-started from its neighbour's optimum
+/// (continuation from k = 0, the no-spring optimum).
+fn scan(cs: &CodesignSpec, l: &mut [Lower], ks: &[f64]) -> Vec<f64> {
+    ks.iter()
+        .map(|&k| {
+            let s = codesign::solve_all(l, cs, &[k, 0.0], true);
+            assert_eq!(
+                format!("{:?}", s[0].solution.status),
+                "Converged",
+                "k = {k}"
+            );
+            s[0].solution.cost
+        })
+        .collect()
+}
+
+/// The one-problem optimum (stiffness a state of the DDP) against a 1-D scan of
+/// whole solves: the scan's minimum, refined by the parabola through its three
+/// lowest points, is where the one problem put k, and no scanned design beats it.
+#[test]
+fn knee_spring_optimum_matches_a_scan_of_whole_solves() {
+    let sc = example("codesign_knee_spring.toml");
+    let r = pipelines::run(&sc).unwrap();
+    assert_eq!(r.summary.status, Status::Converged, "{:?}", r.summary.message);
+    let c = &r.summary.metrics["codesign"];
+    let k_star = c["design"][0].as_f64().unwrap();
+    let j_star = c["cohort_objective_designed"].as_f64().unwrap();
+    let j_fixed = c["cohort_objective_fixed"].as_f64().unwrap();
+    let (cs, mut l) = knee();
+    let ks: Vec<f64> = (0..=10).map(|i| 20.0 * i as f64).collect();
+    let js = scan(&cs, &mut l, &ks);
+    // k = 0 is the fixed design
+    assert!((js[0] - j_fixed).abs() <= 1e-9 * j_fixed, "{} vs {j_fixed}", js[0]);
+    let i = (1..ks.len() - 1)
+        .min_by(|&a, &b| js[a].total_cmp(&js[b]))
+        .unwrap();
+    let (a, b, cc) = (js[i - 1], js[i], js[i + 1]);
+    let k_scan = ks[i] + 0.5 * 20.0 * (a - cc) / (a - 2.0 * b + cc);
+    println!("scan {ks:?}\n{js:?}\nk* = {k_star}, parabola {k_scan}, J* = {j_star}");
+    assert!((k_star - k_scan).abs() < 4.0, "k* {k_star} vs scan {k_scan}");
+    let jmin = js.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(j_star <= jmin * (1.0 + 1e-4), "J* {j_star} vs scan minimum {jmin}");
+    assert!(j_star < 0.9 * j_fixed, "the spring helps: {j_star} vs {j_fixed}");
+}
+
+/// The envelope theorem's gradient (the rollout's derivative with the optimal
+/// controls held, no re-solve) against central differences of whole solves,
+/// away from the optimum (k = 40) where the gradient is large.
+#[test]
+fn envelope_gradient_matches_finite_differences_of_whole_solves() {
+    let (cs, mut l) = knee();
+    scan(&cs, &mut l, &[10.0, 20.0, 30.0, 40.0]);
+    let at = codesign::solve_all(&mut l, &cs, &[40.0, 0.0], true);
+    let g = at[0].gradient[0];
+    let h = 2.0;
+    let warm = l[0].warm.clone();
+    let jp = codesign::solve_at(&l[0], &cs, &[40.0 + h, 0.0]).solution.cost;
+    l[0].warm = warm;
+    let jm = codesign::solve_at(&l[0], &cs, &[40.0 - h, 0.0]).solution.cost;
+    let fd = (jp - jm) / (2.0 * h);
+    println!("envelope {g}, whole solves {fd}");
+    assert!(g < 0.0, "a stiffer spring still helps at k = 40: {g}");
+    assert!((g - fd).abs() <= 0.02 * fd.abs(), "envelope {g} vs finite differences {fd}");
+    // the held rest angle has no gradient
+    assert_eq!(at[0].gradient[1], 0.0);
+}
+
+/// The bilevel search (outer projected gradient on k, envelope gradients)
+/// reaches the one problem's design.
+#[test]
+fn bilevel_search_reaches_the_one_problem_design() {
+    let sc = example("codesign_knee_spring.toml");
+    let one = pipelines::run(&sc).unwrap();
+    let mut sc2 = sc.clone();
+    let cs = sc2.codesign.as_mut().unwrap();
+    cs.formulation = Some(Formulation::Bilevel);
+    cs.max_iterations = 30;
+    let bi = pipelines::run(&sc2).unwrap();
+    let k1 = one.summary.metrics["codesign"]["design"][0].as_f64().unwrap();
+    let k2 = bi.summary.metrics["codesign"]["design"][0].as_f64().unwrap();
+    let j1 = one.summary.objective.unwrap();
+    let j2 = bi.summary.objective.unwrap();
+    println!("one problem k {k1} J {j1}; bilevel k {k2} J {j2}");
+    assert!((k1 - k2).abs() < 3.0, "{k1} vs {k2}");
+    assert!((j1 - j2).abs() < 1e-3 * j1, "{j1} vs {j2}");
+}
+
+/// The torque balance of the designed motion: inverse dynamics of the table's
+/// `q, q̇, q̈` gives the human's torque plus the spring's, `−k (q_knee − q_rest)`,
+/// at the knee, and the human's alone at the other joints.
+#[test]
+fn spring_torque_is_in_the_torque_balance() {
+    let sc = example("codesign_knee_spring.toml");
+    let r = pipelines::run(&sc).unwrap();
+    let k = r.summary.metrics["codesign"]["design"][0].as_f64().unwrap();
+    let t = r.trajectory.unwrap();
+    let model = &sc.human.model;
+    let mut data = Data::new(model);
+    let col = |n: &str| t.column(n).unwrap();
+    let names = ["ankle", "knee", "hip"];
+    for row in [0usize, 40, 80, 120] {
+        let get = |p: &str| -> Vec<f64> {
+            names.iter().map(|j| col(&format!("{p}_{j}"))[row]).collect()
+        };
+        let (q, v, a, tau) = (get("q"), get("qd"), get("qdd"), get("tau"));
+        let id = dynamics::rnea(model, &mut data, &q, &v, &a).to_vec();
+        let spring = -k * q[1];
+        for j in 0..3 {
+            let expect = tau[j] + if j == 1 { spring } else { 0.0 };
+            assert!(
+                (id[j] - expect).abs() < 1e-6 * (1.0 + expect.abs()),
+                "row {row} joint {j}: {} vs {expect}",
+                id[j]
+            );
+        }
+    }
+}
+
+/// A spring of zero stiffness changes nothing: the co-design's fixed design
+/// (k = 0) is the plain DDP scenario's optimum, to the last bit.
+#[test]
+fn zero_stiffness_is_the_plain_problem() {
+    let sc = example("codesign_knee_spring.toml");
+    let mut plain = sc.clone();
+    plain.codesign = None;
+    let r = pipelines::run(&plain).unwrap();
+    let c = pipelines::run(&sc).unwrap();
+    let j0 = c.summary.metrics["codesign"]["cohort_objective_fixed"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(r.summary.objective.unwrap().to_bits(), j0.to_bits());
+}
+
+/// The handle robot designed with the moderately assisted rise: every knot of
+/// the hands' path inside the designed arm's reach and joint ranges.
+#[test]
+fn handle_robot_design_holds_the_path_inside_its_workspace() {
+    let sc = example("codesign_handle_robot.toml");
+    let r = pipelines::run(&sc).unwrap();
+    let c = &r.summary.metrics["codesign"];
+    println!("{}", serde_json::to_string_pretty(c).unwrap());
+    println!("{:?} {:?}", r.summary.status, r.summary.message);
+    for ch in &r.summary.checks {
+        println!("{} {} {}", ch.name, ch.value, ch.passed);
+    }
+    let h = &c["subjects"][0]["handle_designed"];
+    assert_eq!(h["unreachable_knots"].as_u64(), Some(0));
+    assert_eq!(h["robot_joint_limit_knots"].as_u64(), Some(0));
+    assert!(r.summary.status.is_success());
+}
