@@ -170,3 +170,47 @@ fn handle_robot_design_holds_the_path_inside_its_workspace() {
     assert_eq!(h["robot_joint_limit_knots"].as_u64(), Some(0));
     assert!(r.summary.status.is_success());
 }
+
+/// One spring for three subjects: the mean-cost design lowers every subject's
+/// cost against no spring, lies between the subjects' own optima (each found
+/// by the one-problem DDP), and the mean's envelope gradient vanishes there
+/// against its size at k = 0.
+#[test]
+fn one_spring_for_a_cohort_lies_between_the_subjects_optima() {
+    let sc = example("codesign_knee_spring_cohort.toml");
+    let r = pipelines::run(&sc).unwrap();
+    assert!(r.summary.status.is_success(), "{:?}", r.summary.message);
+    let c = &r.summary.metrics["codesign"];
+    let k = c["design"][0].as_f64().unwrap();
+    let subjects = c["subjects"].as_array().unwrap();
+    assert_eq!(subjects.len(), 3);
+    for s in subjects {
+        assert!(s["gain"].as_f64().unwrap() > 0.0, "{s}");
+    }
+    // each subject alone
+    let cs = sc.codesign.clone().unwrap();
+    let mut own = vec![];
+    for (id, sub) in codesign::subjects(&sc, &cs).unwrap() {
+        let mut one = sub.clone();
+        one.codesign = Some(CodesignSpec {
+            subject: vec![],
+            subjects_csv: None,
+            formulation: None,
+            ..cs.clone()
+        });
+        let r1 = pipelines::run(&one).unwrap();
+        let k1 = r1.summary.metrics["codesign"]["design"][0].as_f64().unwrap();
+        println!("{id}: own optimum k = {k1}");
+        own.push(k1);
+    }
+    let (lo, hi) = own.iter().fold((f64::INFINITY, 0.0f64), |a, v| (a.0.min(*v), a.1.max(*v)));
+    println!("cohort k = {k}, subjects' own {own:?}");
+    assert!(k >= lo - 1.0 && k <= hi + 1.0, "{k} not within {lo}..{hi}");
+    let mut l = codesign::lowers(&sc, &cs, &[0.0, 0.0]).unwrap();
+    let at0 = codesign::solve_all(&mut l, &cs, &[0.0, 0.0], true);
+    let (_, g0) = codesign::cohort_objective(&cs, &at0);
+    println!("gradient at k = 0 {g0:?}");
+    let solved = codesign::solve_all(&mut l, &cs, &[k, 0.0], true);
+    let (_, gk) = codesign::cohort_objective(&cs, &solved);
+    assert!(gk[0].abs() < 0.02 * g0[0].abs(), "{gk:?} vs {g0:?}");
+}
