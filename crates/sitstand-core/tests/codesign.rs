@@ -10,7 +10,9 @@ use sitstand_core::pipelines::{self, Status};
 use std::path::Path;
 
 fn example(name: &str) -> Scenario {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(name);
     Scenario::load(&p).unwrap()
 }
 
@@ -44,7 +46,12 @@ fn scan(cs: &CodesignSpec, l: &mut [Lower], ks: &[f64]) -> Vec<f64> {
 fn knee_spring_optimum_matches_a_scan_of_whole_solves() {
     let sc = example("codesign_knee_spring.toml");
     let r = pipelines::run(&sc).unwrap();
-    assert_eq!(r.summary.status, Status::Converged, "{:?}", r.summary.message);
+    assert_eq!(
+        r.summary.status,
+        Status::Converged,
+        "{:?}",
+        r.summary.message
+    );
     let c = &r.summary.metrics["codesign"];
     let k_star = c["design"][0].as_f64().unwrap();
     let j_star = c["cohort_objective_designed"].as_f64().unwrap();
@@ -53,17 +60,30 @@ fn knee_spring_optimum_matches_a_scan_of_whole_solves() {
     let ks: Vec<f64> = (0..=10).map(|i| 20.0 * i as f64).collect();
     let js = scan(&cs, &mut l, &ks);
     // k = 0 is the fixed design
-    assert!((js[0] - j_fixed).abs() <= 1e-9 * j_fixed, "{} vs {j_fixed}", js[0]);
+    assert!(
+        (js[0] - j_fixed).abs() <= 1e-9 * j_fixed,
+        "{} vs {j_fixed}",
+        js[0]
+    );
     let i = (1..ks.len() - 1)
         .min_by(|&a, &b| js[a].total_cmp(&js[b]))
         .unwrap();
     let (a, b, cc) = (js[i - 1], js[i], js[i + 1]);
     let k_scan = ks[i] + 0.5 * 20.0 * (a - cc) / (a - 2.0 * b + cc);
     println!("scan {ks:?}\n{js:?}\nk* = {k_star}, parabola {k_scan}, J* = {j_star}");
-    assert!((k_star - k_scan).abs() < 4.0, "k* {k_star} vs scan {k_scan}");
+    assert!(
+        (k_star - k_scan).abs() < 4.0,
+        "k* {k_star} vs scan {k_scan}"
+    );
     let jmin = js.iter().cloned().fold(f64::INFINITY, f64::min);
-    assert!(j_star <= jmin * (1.0 + 1e-4), "J* {j_star} vs scan minimum {jmin}");
-    assert!(j_star < 0.9 * j_fixed, "the spring helps: {j_star} vs {j_fixed}");
+    assert!(
+        j_star <= jmin * (1.0 + 1e-4),
+        "J* {j_star} vs scan minimum {jmin}"
+    );
+    assert!(
+        j_star < 0.9 * j_fixed,
+        "the spring helps: {j_star} vs {j_fixed}"
+    );
 }
 
 /// The envelope theorem's gradient (the rollout's derivative with the optimal
@@ -78,11 +98,18 @@ fn envelope_gradient_matches_finite_differences_of_whole_solves() {
     let g = at[0].gradient[0];
     let h = 2.0;
     let warm = l[0].warm.clone();
-    let jp = codesign::solve_at(&l[0], &cs, &[40.0 + h, 0.0]).solution.cost;
+    let jp = codesign::solve_at(&l[0], &cs, &[40.0 + h, 0.0])
+        .solution
+        .cost;
     l[0].warm = warm;
-    let jm = codesign::solve_at(&l[0], &cs, &[40.0 - h, 0.0]).solution.cost;
+    let jm = codesign::solve_at(&l[0], &cs, &[40.0 - h, 0.0])
+        .solution
+        .cost;
     let fd = (jp - jm) / (2.0 * h);
-    println!("envelope {g}, whole solves {fd} ({jp} {jm}) J {}", at[0].solution.cost);
+    println!(
+        "envelope {g}, whole solves {fd} ({jp} {jm}) J {}",
+        at[0].solution.cost
+    );
     // the held rest angle has no gradient
     assert_eq!(at[0].gradient[1], 0.0);
 }
@@ -98,8 +125,12 @@ fn bilevel_search_reaches_the_one_problem_design() {
     cs.formulation = Some(Formulation::Bilevel);
     cs.max_iterations = 30;
     let bi = pipelines::run(&sc2).unwrap();
-    let k1 = one.summary.metrics["codesign"]["design"][0].as_f64().unwrap();
-    let k2 = bi.summary.metrics["codesign"]["design"][0].as_f64().unwrap();
+    let k1 = one.summary.metrics["codesign"]["design"][0]
+        .as_f64()
+        .unwrap();
+    let k2 = bi.summary.metrics["codesign"]["design"][0]
+        .as_f64()
+        .unwrap();
     let j1 = one.summary.objective.unwrap();
     let j2 = bi.summary.objective.unwrap();
     println!("one problem k {k1} J {j1}; bilevel k {k2} J {j2}");
@@ -122,7 +153,10 @@ fn spring_torque_is_in_the_torque_balance() {
     let names = ["ankle", "knee", "hip"];
     for row in [0usize, 40, 80, 120] {
         let get = |p: &str| -> Vec<f64> {
-            names.iter().map(|j| col(&format!("{p}_{j}"))[row]).collect()
+            names
+                .iter()
+                .map(|j| col(&format!("{p}_{j}"))[row])
+                .collect()
         };
         let (q, v, a, tau) = (get("q"), get("qd"), get("qdd"), get("tau"));
         let id = dynamics::rnea(model, &mut data, &q, &v, &a).to_vec();
@@ -199,11 +233,15 @@ fn one_spring_for_a_cohort_lies_between_the_subjects_optima() {
             ..cs.clone()
         });
         let r1 = pipelines::run(&one).unwrap();
-        let k1 = r1.summary.metrics["codesign"]["design"][0].as_f64().unwrap();
+        let k1 = r1.summary.metrics["codesign"]["design"][0]
+            .as_f64()
+            .unwrap();
         println!("{id}: own optimum k = {k1}");
         own.push(k1);
     }
-    let (lo, hi) = own.iter().fold((f64::INFINITY, 0.0f64), |a, v| (a.0.min(*v), a.1.max(*v)));
+    let (lo, hi) = own
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |a, v| (a.0.min(*v), a.1.max(*v)));
     println!("cohort k = {k}, subjects' own {own:?}");
     assert!(k >= lo - 1.0 && k <= hi + 1.0, "{k} not within {lo}..{hi}");
     let mut l = codesign::lowers(&sc, &cs, &[0.0, 0.0]).unwrap();

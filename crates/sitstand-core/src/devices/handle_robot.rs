@@ -60,7 +60,13 @@ impl HandleRobot {
 /// from the law of cosines carries the reach (beyond it `cos θ₂ > 1`), θ₁ the
 /// elbow-up inverse kinematics of [`robot_arm_ik`]; generic over the scalar so
 /// that the DDP differentiates them in the hand's position and the design.
-pub fn workspace_constraints<T: Scalar>(p: [T; 2], l: [T; 2], base: [T; 2], margin: f64, g: &mut [T]) {
+pub fn workspace_constraints<T: Scalar>(
+    p: [T; 2],
+    l: [T; 2],
+    base: [T; 2],
+    margin: f64,
+    g: &mut [T],
+) {
     // relative to the arm's base: a toward the person (+x world), b up
     let a = p[0] - base[0];
     let b = p[1] - base[1];
@@ -71,7 +77,11 @@ pub fn workspace_constraints<T: Scalar>(p: [T; 2], l: [T; 2], base: [T; 2], marg
     // beyond reach sin θ₂ is taken as 0 (the stretched arm): θ₁ stays
     // continuous there, and the reach row says what is wrong
     let s2sq = T::c(1.0) - c2 * c2;
-    let s2 = if s2sq.val() > 1e-12 { s2sq.sqrt() } else { T::c(1e-6) };
+    let s2 = if s2sq.val() > 1e-12 {
+        s2sq.sqrt()
+    } else {
+        T::c(1e-6)
+    };
     let t1 = a.atan2(b) - (l[1] * s2).atan2(l[0] + l[1] * c2);
     g[2] = T::c(margin) - t1;
     g[3] = t1 - T::c(ROBOT_THETA_MAX[0] - margin);

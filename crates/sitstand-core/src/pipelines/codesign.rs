@@ -94,7 +94,11 @@ pub fn install(setup: &mut Setup, cs: &CodesignSpec, spec: &DdpSpec, p: &[f64]) 
     let pr = &mut setup.problem;
     match cs.part {
         DesignPart::KneeSpring | DesignPart::HipSpring => {
-            let name = if cs.part == DesignPart::KneeSpring { "knee" } else { "hip" };
+            let name = if cs.part == DesignPart::KneeSpring {
+                "knee"
+            } else {
+                "hip"
+            };
             let joint = pr
                 .model
                 .joint_names()
@@ -119,7 +123,8 @@ pub fn install(setup: &mut Setup, cs: &CodesignSpec, spec: &DdpSpec, p: &[f64]) 
                 robot: HandleRobot::from_base([p[2], p[3]], [p[0], p[1]]),
                 margin: cs.margin,
             });
-            pr.build_cost().map_err(|e| Error::Model(format!("cost: {e}")))?;
+            pr.build_cost()
+                .map_err(|e| Error::Model(format!("cost: {e}")))?;
         }
     }
     pr.design.free = None;
@@ -171,7 +176,12 @@ pub fn solve_at(lower: &Lower, cs: &CodesignSpec, p: &[f64]) -> Solved {
 /// design as states (held: its step zero), seeded on the start state's design
 /// entries. Held parameters get 0. The augmented-Lagrangian terms are not in
 /// it: the springs' problems here have no hard constraints active.
-pub fn envelope_gradient(setup: &Setup, cs: &CodesignSpec, p: &[f64], sol: &DdpSolution) -> Vec<f64> {
+pub fn envelope_gradient(
+    setup: &Setup,
+    cs: &CodesignSpec,
+    p: &[f64],
+    sol: &DdpSolution,
+) -> Vec<f64> {
     let u = &sol.u;
     let nx_fixed = setup.problem.state_dim();
     let mut pr = setup.problem.clone();
@@ -280,9 +290,13 @@ pub fn subjects(scenario: &Scenario, cs: &CodesignSpec) -> Result<Vec<(String, S
                     .map(|d| d.insert("torque_limits".into(), v.into()));
             }
             t.insert("name".into(), format!("{}_{}", scenario.name, r.id).into());
-            let text = toml::to_string(&t).map_err(|e| Error::input(file.clone(), e.to_string()))?;
+            let text =
+                toml::to_string(&t).map_err(|e| Error::input(file.clone(), e.to_string()))?;
             let sc = Scenario::parse(&text, &scenario.path).map_err(|e| {
-                Error::input(format!("{file}: codesign.subject `{}`", r.id), e.to_string())
+                Error::input(
+                    format!("{file}: codesign.subject `{}`", r.id),
+                    e.to_string(),
+                )
             })?;
             Ok((r.id.clone(), sc))
         })
@@ -293,15 +307,19 @@ pub fn subjects(scenario: &Scenario, cs: &CodesignSpec) -> Result<Vec<(String, S
 fn read_subjects(path: &std::path::Path) -> Result<Vec<crate::io::scenario::CodesignSubject>> {
     let text = crate::io::read_text(path)?;
     let file = path.display().to_string();
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let header: Vec<String> = lines
         .next()
         .map(|(_, l)| l.split(',').map(|c| c.trim().to_lowercase()).collect())
         .unwrap_or_default();
     let col = |name: &str| {
-        header.iter().position(|h| h == name).ok_or_else(|| {
-            Error::input(format!("{file}:1: header"), format!("no `{name}` column"))
-        })
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| Error::input(format!("{file}:1: header"), format!("no `{name}` column")))
     };
     let (ci, cm, ch, cs) = (col("id")?, col("mass")?, col("height")?, col("sex")?);
     lines
@@ -318,12 +336,18 @@ fn read_subjects(path: &std::path::Path) -> Result<Vec<crate::io::scenario::Code
                     .ok()
                     .filter(|v| v.is_finite() && *v > 0.0)
                     .ok_or_else(|| {
-                        Error::input(format!("{file}:{}: {what}", i + 1), format!("`{s}` is not a positive number"))
+                        Error::input(
+                            format!("{file}:{}: {what}", i + 1),
+                            format!("`{s}` is not a positive number"),
+                        )
                     })
             };
             let sex = at(cs, "sex")?.to_lowercase();
             if sex != "male" && sex != "female" {
-                return Err(Error::input(format!("{file}:{}: sex", i + 1), "\"male\" or \"female\""));
+                return Err(Error::input(
+                    format!("{file}:{}: sex", i + 1),
+                    "\"male\" or \"female\"",
+                ));
             }
             Ok(crate::io::scenario::CodesignSubject {
                 id: at(ci, "id")?.to_string(),
@@ -389,7 +413,10 @@ pub fn cohort_objective(cs: &CodesignSpec, solved: &[Solved]) -> (f64, Vec<f64>)
     let m = solved.len() as f64;
     let np = cs.dim();
     // a design where some subject's motion did not converge has no objective
-    if solved.iter().any(|s| s.solution.status != DdpStatus::Converged) {
+    if solved
+        .iter()
+        .any(|s| s.solution.status != DdpStatus::Converged)
+    {
         return (f64::NAN, vec![0.0; np]);
     }
     match cs.objective {
@@ -424,21 +451,40 @@ pub struct Outer {
 /// box, Barzilai-Borwein steps with Armijo backtracking; it stops when the
 /// projected step moves less than 10⁻⁴ of the box, or after
 /// `cs.max_iterations` accepted steps.
-pub fn bilevel(lowers: &mut [Lower], cs: &CodesignSpec, start: &[f64], progress: &dyn Progress) -> Outer {
+pub fn bilevel(
+    lowers: &mut [Lower],
+    cs: &CodesignSpec,
+    start: &[f64],
+    progress: &dyn Progress,
+) -> Outer {
     let np = cs.dim();
     let w: Vec<f64> = (0..np).map(|j| cs.upper[j] - cs.lower[j]).collect();
     let to_p = |s: &[f64]| -> Vec<f64> { (0..np).map(|j| cs.lower[j] + w[j] * s[j]).collect() };
     let mut s: Vec<f64> = (0..np)
-        .map(|j| if w[j] > 0.0 { (start[j] - cs.lower[j]) / w[j] } else { 0.0 })
+        .map(|j| {
+            if w[j] > 0.0 {
+                (start[j] - cs.lower[j]) / w[j]
+            } else {
+                0.0
+            }
+        })
         .collect();
     let eval = |lowers: &mut [Lower], s: &[f64], keep: bool| {
         let solved = solve_all(lowers, cs, &to_p(s), keep);
         let (f, g) = cohort_objective(cs, &solved);
         // the gradient in the scaled variables
-        (f, (0..np).map(|j| g[j] * w[j]).collect::<Vec<f64>>(), solved)
+        (
+            f,
+            (0..np).map(|j| g[j] * w[j]).collect::<Vec<f64>>(),
+            solved,
+        )
     };
     let (mut f, mut g, _) = eval(lowers, &s, true);
-    let mut out = Outer { evaluations: 1, history: vec![f], ..Default::default() };
+    let mut out = Outer {
+        evaluations: 1,
+        history: vec![f],
+        ..Default::default()
+    };
     let gmax = g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     // the first step moves at most a twentieth of the box: a lower level
     // started from a policy far from its own optimum may settle in a worse one
@@ -446,7 +492,13 @@ pub fn bilevel(lowers: &mut [Lower], cs: &CodesignSpec, start: &[f64], progress:
     let project = |v: f64| v.clamp(0.0, 1.0);
     while out.iterations < cs.max_iterations && step > 0.0 {
         let trial: Vec<f64> = (0..np)
-            .map(|j| if w[j] > 0.0 { project(s[j] - step * g[j]) } else { 0.0 })
+            .map(|j| {
+                if w[j] > 0.0 {
+                    project(s[j] - step * g[j])
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let ds: Vec<f64> = (0..np).map(|j| trial[j] - s[j]).collect();
         if ds.iter().all(|d| d.abs() < 1e-4) {
@@ -483,14 +535,21 @@ pub fn bilevel(lowers: &mut [Lower], cs: &CodesignSpec, start: &[f64], progress:
     }
     out.design = to_p(&s);
     out.objective = f;
-    out.gradient = (0..np).map(|j| if w[j] > 0.0 { g[j] / w[j] } else { 0.0 }).collect();
+    out.gradient = (0..np)
+        .map(|j| if w[j] > 0.0 { g[j] / w[j] } else { 0.0 })
+        .collect();
     out
 }
 
 /// One problem: the design as states of the subject's DDP, from the fixed
 /// design's optimum (its controls, the design's step zero). Returns the design
 /// chosen and the solution.
-pub fn one_problem(lower: &Lower, cs: &CodesignSpec, start: &[f64], warm: &[f64]) -> (Vec<f64>, DdpSolution) {
+pub fn one_problem(
+    lower: &Lower,
+    cs: &CodesignSpec,
+    start: &[f64],
+    warm: &[f64],
+) -> (Vec<f64>, DdpSolution) {
     let mut setup = Setup {
         problem: lower.setup.problem.clone(),
         x0: vec![],
@@ -562,12 +621,19 @@ fn handle_json(h: &HandleReport) -> Value {
 fn status(sol: &DdpSolution) -> (Status, Option<String>) {
     match &sol.status {
         DdpStatus::Converged => (Status::Converged, None),
-        DdpStatus::IterationLimit => (Status::IterationLimit, Some("DDP reached its iteration limit".into())),
+        DdpStatus::IterationLimit => (
+            Status::IterationLimit,
+            Some("DDP reached its iteration limit".into()),
+        ),
         DdpStatus::ConstraintsUnmet { violation } => (
             Status::Infeasible,
-            Some(format!("the constraints cannot be met: largest violation {violation:.3e}")),
+            Some(format!(
+                "the constraints cannot be met: largest violation {violation:.3e}"
+            )),
         ),
-        DdpStatus::NumericalFailure(w) | DdpStatus::InvalidInput(w) => (Status::NumericalFailure, Some(w.clone())),
+        DdpStatus::NumericalFailure(w) | DdpStatus::InvalidInput(w) => {
+            (Status::NumericalFailure, Some(w.clone()))
+        }
     }
 }
 
@@ -601,7 +667,9 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         .codesign
         .as_ref()
         .ok_or_else(|| Error::input(file.clone(), "no [codesign] table"))?;
-    let spec = scenario.ddp().ok_or_else(|| Error::input(file.clone(), "no [ddp] table"))?;
+    let spec = scenario
+        .ddp()
+        .ok_or_else(|| Error::input(file.clone(), "no [ddp] table"))?;
     let start_time = std::time::Instant::now();
     let p0 = start_design(cs, spec);
     let mut lowers = lowers(scenario, cs, &p0)?;
@@ -613,7 +681,10 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
             let (design, sol) = one_problem(&lowers[0], cs, &p0, &lowers[0].warm);
             meta.insert("one_problem_objective".into(), json!(sol.cost));
             meta.insert("one_problem_iterations".into(), json!(sol.iterations));
-            meta.insert("one_problem_status".into(), json!(format!("{:?}", sol.status)));
+            meta.insert(
+                "one_problem_status".into(),
+                json!(format!("{:?}", sol.status)),
+            );
             // the motion at the chosen design, as the lower level (design held),
             // from the one problem's motion
             if !sol.x.is_empty() {
@@ -638,7 +709,9 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         }
     };
     progress.finish();
-    report(scenario, cs, spec, &lowers, &p0, &fixed, &design, &designed, meta, start_time)
+    report(
+        scenario, cs, spec, &lowers, &p0, &fixed, &design, &designed, meta, start_time,
+    )
 }
 
 /// The summary: the designed subject's run (the first subject's), the design,
@@ -673,8 +746,14 @@ fn report(
     c.insert("formulation".into(), json!(cs.formulation().name()));
     c.insert("objective".into(), json!(cs.objective.name()));
     let names = parameter_names(cs.part);
-    c.insert("parameters".into(), json!(names.iter().map(|n| n.0).collect::<Vec<_>>()));
-    c.insert("units".into(), json!(names.iter().map(|n| n.1).collect::<Vec<_>>()));
+    c.insert(
+        "parameters".into(),
+        json!(names.iter().map(|n| n.0).collect::<Vec<_>>()),
+    );
+    c.insert(
+        "units".into(),
+        json!(names.iter().map(|n| n.1).collect::<Vec<_>>()),
+    );
     c.insert("lower".into(), json!(cs.lower));
     c.insert("upper".into(), json!(cs.upper));
     c.insert("fixed_design".into(), json!(p0));
@@ -687,7 +766,10 @@ fn report(
     for ((lw, f), d) in lowers.iter().zip(fixed).zip(designed) {
         let (j0, j1) = (f.solution.cost, d.solution.cost);
         let mut row = json!({"id": lw.id, "objective_fixed": j0, "objective_designed": j1, "gain": 1.0 - j1 / j0, "status_fixed": format!("{:?}", f.solution.status), "status_designed": format!("{:?}", d.solution.status)});
-        if cs.part == DesignPart::HandleRobot && !f.solution.x.is_empty() && !d.solution.x.is_empty() {
+        if cs.part == DesignPart::HandleRobot
+            && !f.solution.x.is_empty()
+            && !d.solution.x.is_empty()
+        {
             row["handle_fixed"] = handle_json(&robot_report(&lw.setup, &f.solution, p0));
             row["handle_designed"] = handle_json(&robot_report(&lw.setup, &d.solution, design));
         }
@@ -712,17 +794,32 @@ fn report(
         let spec_star = spec_with_robot(spec, cs, design);
         let rep = ddp::report(&setup_star, &spec_star, sol);
         let fixed_rep = (!fixed[0].solution.x.is_empty()).then(|| {
-            let mut s0 = Setup { problem: l.setup.problem.clone(), x0: l.setup.x0.clone(), u0: vec![], q0: l.setup.q0.clone(), stand: l.setup.stand.clone(), body_weight: l.setup.body_weight };
+            let mut s0 = Setup {
+                problem: l.setup.problem.clone(),
+                x0: l.setup.x0.clone(),
+                u0: vec![],
+                q0: l.setup.q0.clone(),
+                stand: l.setup.stand.clone(),
+                body_weight: l.setup.body_weight,
+            };
             s0.problem.design.set_values(p0);
             ddp::report(&s0, &spec_with_robot(spec, cs, p0), &fixed[0].solution)
         });
         let e1 = effort_term(&rep.metrics);
-        let e0 = fixed_rep.as_ref().map_or(f64::NAN, |r| effort_term(&r.metrics));
+        let e0 = fixed_rep
+            .as_ref()
+            .map_or(f64::NAN, |r| effort_term(&r.metrics));
         c.insert("effort_term_fixed".into(), json!(e0));
         c.insert("effort_term_designed".into(), json!(e1));
         if cs.part == DesignPart::HandleRobot {
             let h = robot_report(&l.setup, sol, design);
-            checks_list.push(Check::at_most("handle_in_reach", "the designed robot reaches the handle at every knot (knots beyond reach)", h.unreachable as f64, 0.0, "knots"));
+            checks_list.push(Check::at_most(
+                "handle_in_reach",
+                "the designed robot reaches the handle at every knot (knots beyond reach)",
+                h.unreachable as f64,
+                0.0,
+                "knots",
+            ));
             checks_list.push(Check::at_most("handle_in_ranges", "the designed robot holds the handle within its joint ranges at every knot (knots outside)", h.joint_limit as f64, 0.0, "knots"));
         }
         let seat = setup_star.problem.seat.and_then(|_| seat_phase(&rep.table));
@@ -763,5 +860,9 @@ fn report(
     } else {
         summary.checks = checks_list;
     }
-    Ok(RunResult { summary, trajectory: table, extra })
+    Ok(RunResult {
+        summary,
+        trajectory: table,
+        extra,
+    })
 }

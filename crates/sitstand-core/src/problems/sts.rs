@@ -148,7 +148,11 @@ impl StsDesign {
         (0..p.len())
             .map(|j| {
                 let w = f.upper[j] - f.lower[j];
-                if w > 0.0 { (p[j] - f.lower[j]) / w } else { 0.0 }
+                if w > 0.0 {
+                    (p[j] - f.lower[j]) / w
+                } else {
+                    0.0
+                }
             })
             .collect()
     }
@@ -913,7 +917,11 @@ impl OptimalControlProblem for StsProblem {
             let o = n + self.nf();
             let s0 = self.design.scaled(&self.design.values());
             for j in 0..s0.len() {
-                let (lo, hi) = if k == 0 { (-s0[j], 1.0 - s0[j]) } else { (0.0, 0.0) };
+                let (lo, hi) = if k == 0 {
+                    (-s0[j], 1.0 - s0[j])
+                } else {
+                    (0.0, 0.0)
+                };
                 lower[o + j] = lo;
                 upper[o + j] = hi;
             }

@@ -115,7 +115,11 @@ impl CodesignSpec {
 pub(super) fn check(cx: &Ctx, s: &CodesignSpec, human: &Human, ddp: bool) -> Result<()> {
     let sec = "codesign";
     if !ddp {
-        return Err(cx.err(sec, "part", "[codesign] needs `method = \"ddp\"` (its lower level)"));
+        return Err(cx.err(
+            sec,
+            "part",
+            "[codesign] needs `method = \"ddp\"` (its lower level)",
+        ));
     }
     let n = s.dim();
     let what = "one value per parameter of the part";
@@ -127,12 +131,21 @@ pub(super) fn check(cx: &Ctx, s: &CodesignSpec, human: &Human, ddp: bool) -> Res
     if let Some(st) = &s.start {
         check_n(cx, sec, "start", st, n, what)?;
         if let Some(i) = (0..n).find(|&i| !(st[i] >= s.lower[i] && st[i] <= s.upper[i])) {
-            return Err(cx.err_at(sec, "start", &format!("start[{i}]"), "is outside [lower, upper]"));
+            return Err(cx.err_at(
+                sec,
+                "start",
+                &format!("start[{i}]"),
+                "is outside [lower, upper]",
+            ));
         }
     }
     match s.part {
         DesignPart::KneeSpring | DesignPart::HipSpring => {
-            let joint = if s.part == DesignPart::KneeSpring { "knee" } else { "hip" };
+            let joint = if s.part == DesignPart::KneeSpring {
+                "knee"
+            } else {
+                "hip"
+            };
             if !human.model.joint_names().contains(&joint) {
                 return Err(cx.err(sec, "part", format!("the model has no `{joint}` joint")));
             }
