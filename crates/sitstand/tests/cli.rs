@@ -1066,3 +1066,60 @@ fn her_examples_say_what_fails() {
         "{e}"
     );
 }
+
+/// Bad `[codesign]` input is one line naming file:line: field (issue 17).
+#[test]
+fn codesign_input_errors_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let variant = |name: &str, from: &str, to: &str| {
+        let src = std::fs::read_to_string(root().join(format!("examples/{name}.toml"))).unwrap();
+        assert!(src.contains(from), "{from}");
+        let p = d.join(format!("{name}.toml"));
+        std::fs::write(&p, src.replace(from, to)).unwrap();
+        bin()
+            .arg("run")
+            .arg(&p)
+            .arg("--out")
+            .arg(d.join("o"))
+            .arg("-q")
+            .output()
+            .unwrap()
+    };
+    let o = variant(
+        "codesign_knee_spring",
+        "lower = [0.0, 0.0]",
+        "lower = [0.0]",
+    );
+    assert_clean_error(
+        &o,
+        "codesign_knee_spring.toml:25: codesign.lower: has 1 values, needs 2",
+    );
+    let o = variant(
+        "codesign_knee_spring",
+        "upper = [400.0, 0.0]",
+        "upper = [-1.0, 0.0]",
+    );
+    assert_clean_error(
+        &o,
+        "codesign_knee_spring.toml:25: codesign.lower[0]: is above upper",
+    );
+    let o = variant(
+        "codesign_knee_spring",
+        "part = \"knee_spring\"",
+        "part = \"ankle_spring\"",
+    );
+    assert_clean_error(
+        &o,
+        "codesign_knee_spring.toml:23: codesign.part: unknown part `ankle_spring`",
+    );
+    let o = variant(
+        "codesign_handle_robot",
+        "part = \"handle_robot\"",
+        "part = \"handle_robot\"\nformulation = \"bilevel\"",
+    );
+    assert_clean_error(
+        &o,
+        "codesign.formulation: the robot's parameters enter only its constraints",
+    );
+}

@@ -436,6 +436,15 @@ pub fn cohort_objective(cs: &CodesignSpec, solved: &[Solved]) -> (f64, Vec<f64>)
     }
 }
 
+/// The cohort's objective from the costs alone, whatever the solves' statuses.
+fn cohort_value(cs: &CodesignSpec, solved: &[Solved]) -> f64 {
+    let costs = solved.iter().map(|s| s.solution.cost);
+    match cs.objective {
+        CohortObjective::Mean => costs.sum::<f64>() / solved.len() as f64,
+        CohortObjective::Worst => costs.fold(f64::NEG_INFINITY, f64::max),
+    }
+}
+
 /// The outer search's record.
 #[derive(Clone, Debug, Default)]
 pub struct Outer {
@@ -775,8 +784,9 @@ fn report(
         }
         rows.push(row);
     }
-    let (jf, _) = cohort_objective(cs, fixed);
-    let (jd, _) = cohort_objective(cs, designed);
+    // the comparison takes every solve's cost, converged or not: the fixed
+    // arm's unmet constraints are what its (penalised) cost says
+    let (jf, jd) = (cohort_value(cs, fixed), cohort_value(cs, designed));
     c.insert("cohort_objective_fixed".into(), json!(jf));
     c.insert("cohort_objective_designed".into(), json!(jd));
     c.insert("reduction".into(), json!(1.0 - jd / jf));
