@@ -740,10 +740,8 @@ impl StsProblem {
         let d = self.cost.running.dim();
         self.cost.running.residuals(&mut knot, &mut r[..d]);
         // the design's step, weighted at knot 0 only (zero after by its bounds)
-        let o = n + self.nf();
-        for j in 0..self.design_dim() {
-            r[d + j] = u[o + j];
-        }
+        let (o, m) = (n + self.nf(), self.design_dim());
+        r[d..d + m].copy_from_slice(&u[o..o + m]);
     }
 
     /// The robot's workspace rows at state `x` into `g`: inactive (−1) at knot 0
