@@ -266,10 +266,10 @@ pub fn subjects(scenario: &Scenario, cs: &CodesignSpec) -> Result<Vec<(String, S
         let dir = scenario.path.parent().unwrap_or(std::path::Path::new("."));
         rows.extend(read_subjects(&dir.join(csv))?);
     }
-    let src = crate::io::read_text(&scenario.path)?;
+    let src = &cs.source;
     let file = scenario.path.display().to_string();
     let base: toml::Table =
-        toml::from_str(&src).map_err(|e| Error::input(file.clone(), e.message().to_string()))?;
+        toml::from_str(src).map_err(|e| Error::input(file.clone(), e.message().to_string()))?;
     rows.iter()
         .map(|r| {
             let mut t = base.clone();

@@ -3,6 +3,7 @@
 //! hip, or the handle robot of `[ddp.handles]`; its parameters are bounded; one
 //! subject (the scenario's) or several (`[[codesign.subject]]` or a CSV).
 
+use super::DdpSpec;
 use super::{Ctx, check_n};
 use crate::error::Result;
 use crate::model::human::Human;
@@ -78,6 +79,9 @@ pub struct CodesignSpec {
     pub subject: Vec<CodesignSubject>,
     /// A CSV of subjects, `id,mass,height,sex` (path relative to the scenario).
     pub subjects_csv: Option<String>,
+    /// The scenario's text, from which each subject's scenario is made.
+    #[serde(skip)]
+    pub source: String,
 }
 
 fn default_objective() -> CohortObjective {
@@ -112,15 +116,20 @@ impl CodesignSpec {
     }
 }
 
-pub(super) fn check(cx: &Ctx, s: &CodesignSpec, human: &Human, ddp: bool) -> Result<()> {
+pub(super) fn check(
+    cx: &Ctx,
+    s: &CodesignSpec,
+    human: &Human,
+    ddp: Option<&DdpSpec>,
+) -> Result<()> {
     let sec = "codesign";
-    if !ddp {
+    let Some(ddp) = ddp else {
         return Err(cx.err(
             sec,
             "part",
             "[codesign] needs `method = \"ddp\"` (its lower level)",
         ));
-    }
+    };
     let n = s.dim();
     let what = "one value per parameter of the part";
     check_n(cx, sec, "lower", &s.lower, n, what)?;
@@ -154,6 +163,13 @@ pub(super) fn check(cx: &Ctx, s: &CodesignSpec, human: &Human, ddp: bool) -> Res
             }
         }
         DesignPart::HandleRobot => {
+            if ddp.assist.as_ref().map(|a| a.at) != Some(super::AssistPoint::Hands) {
+                return Err(cx.err(
+                    sec,
+                    "part",
+                    "the handle robot holds the hands: it needs [ddp.assist] with at = \"hands\"",
+                ));
+            }
             if s.lower[0] <= 0.0 || s.lower[1] <= 0.0 {
                 return Err(cx.err(sec, "lower", "link lengths must be positive"));
             }

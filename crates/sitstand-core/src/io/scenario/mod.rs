@@ -491,8 +491,14 @@ impl Scenario {
             }
             chair::check(&cx, c, &human)?;
         }
-        if let Some(c) = &raw.codesign {
-            codesign::check(&cx, c, &human, matches!(method, Method::Ddp(_)))?;
+        let mut codesign = raw.codesign.clone();
+        if let Some(c) = &mut codesign {
+            let ddp = match &method {
+                Method::Ddp(d) => Some(d),
+                _ => None,
+            };
+            codesign::check(&cx, c, &human, ddp)?;
+            c.source = src.to_string();
         }
         let name = raw.name.clone().unwrap_or_else(|| {
             path.file_stem()
@@ -513,10 +519,15 @@ impl Scenario {
             output: raw.output,
             cost,
             chair: raw.chair,
-            codesign: raw.codesign,
+            codesign,
         };
         if sc.ddp().is_some() {
             check_ddp_problem(&cx, &sc)?;
+        }
+        if let Some(cs) = &sc.codesign {
+            // every subject's scenario, built now: its errors are load errors
+            crate::pipelines::codesign::subjects(&sc, cs)
+                .map_err(|e| cx.err("codesign", "subject", e.to_string()))?;
         }
         Ok(sc)
     }
