@@ -168,6 +168,12 @@ pub struct DdpSolution {
     pub seconds: f64,
     /// Time in the expansions, the backward passes and the line searches (s).
     pub phase_seconds: [f64; 3],
+    /// The augmented-Lagrangian multipliers `(N + 1) × ng` and penalty of the last
+    /// inner solve: the iterate is a stationary point of the cost plus those terms
+    /// (what a sensitivity analysis of the optimum differentiates). Empty and 1 without
+    /// constraints.
+    pub multipliers: Vec<f64>,
+    pub penalty: f64,
 }
 
 impl DdpSolution {
@@ -687,6 +693,8 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             regularization: f64::NAN,
             seconds: start.elapsed().as_secs_f64(),
             phase_seconds: [0.0; 3],
+            multipliers: vec![],
+            penalty: 1.0,
         }
     }
 
@@ -1107,6 +1115,8 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             regularization: st.rho,
             seconds: start.elapsed().as_secs_f64(),
             phase_seconds: st.phases,
+            multipliers: st.al.lambda,
+            penalty: st.al.mu,
         }
     }
 }

@@ -8,4 +8,5 @@ pub mod dense_qp;
 pub mod qp;
 pub mod riccati;
 pub mod scalar;
+pub mod sensitivity;
 pub mod sqp;

@@ -1,0 +1,614 @@
+//! How the optimum of an [`OptimalControlProblem`] moves when its cost weights
+//! move: `dU*/dθ = −H⁻¹ ∂(∇_U J)/∂θ` from the optimality conditions at a DDP
+//! solution, not from finite differences of whole solves.
+//!
+//! The route is the multiple-shooting KKT system at the solution (as in the
+//! parametric sensitivity analysis of Büskens & Maurer 2001, in discrete time):
+//! with the Lagrangian `L = Σ ℓ_k(x_k, u_k) + ℓ_N(x_N) + Σ λ_{k+1}ᵀ (f_k − x_{k+1})`,
+//! the costates come from the adjoint recursion `λ_N = ∇ℓ_N`, `λ_k = ∇_x ℓ_k +
+//! f_xᵀ λ_{k+1}`; the exact per-knot Hessians `∇²(ℓ_k + λ_{k+1}ᵀ f_k)` come from
+//! hyper-dual numbers (the second derivatives of the dynamics count here, unlike in
+//! the solver's Gauss-Newton iLQR); and differentiating the KKT conditions with
+//! respect to a parameter gives an equality-constrained LQ problem (dynamics
+//! linearised, `δx_0 = 0`, the controls at a bound held there: strict
+//! complementarity assumed) whose linear term is the parameter's mixed derivative
+//! `∂∇_z ℓ_k/∂θ`. One Riccati factorisation serves every parameter: only the linear
+//! terms differ.
+//!
+//! A parameter here is a direction in the weights: `∂wᵢ/∂θ` for every running
+//! residual at every knot and every terminal one (the cost is `Σ wᵢ rᵢ²`, so
+//! `∂∇_z ℓ/∂θ = 2 Jᵀ diag(∂w/∂θ) r`). The augmented-Lagrangian terms of the
+//! solution's last inner solve (multipliers and penalty fixed) count as cost, since
+//! that is the function the iterate is stationary for.
+//!
+//! Rejected: finite differences of whole solves (each a full DDP run, accurate
+//! only to the solver's tolerance); the Gauss-Newton Hessian of the solver (it
+//! drops `r ∇²r` and `λᵀ∇²f`, so the gradient would be wrong wherever the
+//! residuals or costates are not small, e.g. at a recorded motion the model does
+//! not fit).
+
+use super::autodiff;
+use super::ddp::{DdpSolution, OptimalControlProblem};
+use crate::dynamics::linalg::{cholesky_in_place, cholesky_solve};
+use num_dual::HyperDualVec;
+use rayon::prelude::*;
+
+/// Width of a hyper-dual block: one pass gives a `B × B` block of a Hessian.
+const B: usize = 8;
+type H = HyperDualVec<f64, nalgebra::Const<B>, nalgebra::Const<B>>;
+
+/// A direction in the weights: `∂wᵢ/∂θ` of every running residual (`N × nr`,
+/// knot-major, as `running_weights` writes them) and terminal residual (`nt`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeightDirection {
+    pub running: Vec<f64>,
+    pub terminal: Vec<f64>,
+}
+
+/// The first-order change of the optimum along each direction: states
+/// `(N + 1) × nx` and controls `N × nu` per direction, and the costates.
+#[derive(Clone, Debug)]
+pub struct Sensitivity {
+    pub dx: Vec<Vec<f64>>,
+    pub du: Vec<Vec<f64>>,
+    /// `λ_1..λ_N` (index 0 unused, zeros), `(N + 1) × nx`.
+    pub costates: Vec<f64>,
+    /// Largest `|∇_u L|` over the free controls: how stationary the solution was.
+    pub stationarity: f64,
+    /// Controls held at a bound.
+    pub active_bounds: usize,
+}
+
+/// The exact second-order data at one knot.
+struct KnotSecond {
+    /// `∂f/∂x` (`nx × nx`) and `∂f/∂u` (`nx × nu`), row-major.
+    fx: Vec<f64>,
+    fu: Vec<f64>,
+    /// `∇_z ℓ` (`nz`), `z = [x, u]`.
+    grad: Vec<f64>,
+    /// `∇²_z (ℓ + λᵀ f)` (`nz × nz`).
+    hess: Vec<f64>,
+    /// Residual values and Jacobian (`nres × nz`), for the mixed derivatives.
+    r: Vec<f64>,
+    jr: Vec<f64>,
+}
+
+/// What the sensitivity needs of the solve besides the problem: the solution's
+/// trajectory and its augmented-Lagrangian multipliers and penalty.
+struct At<'a> {
+    x: &'a [f64],
+    u: &'a [f64],
+    lambda: &'a [f64],
+    mu: f64,
+}
+
+/// The knot, the costate `λ_{k+1}` that multiplies its dynamics (empty at the
+/// terminal knot) and its residual weights.
+#[derive(Clone, Copy)]
+struct Local<'a> {
+    k: usize,
+    costate: &'a [f64],
+    w: &'a [f64],
+}
+
+/// `max(0, a)`, on any scalar.
+fn pos<T: crate::scalar::Scalar>(a: T) -> T {
+    if a.val() > 0.0 { a } else { T::c(0.0) }
+}
+
+/// The scalar `ℓ_k(z) + costᵀ f_k(z)` (with the knot's augmented-Lagrangian
+/// terms) on hyper-dual numbers.
+fn knot_scalar<P: OptimalControlProblem>(
+    p: &P,
+    s: &mut P::Scratch<H>,
+    z: &[H],
+    local: &Local<'_>,
+    at: &At<'_>,
+    buf: &mut [H],
+) -> H {
+    let Local { k, costate, w } = *local;
+    let (nx, n, ng) = (p.state_dim(), p.knots(), p.constraint_dim());
+    let terminal = k == n;
+    let (xd, ud) = z.split_at(nx);
+    let nres = if terminal {
+        p.terminal_dim()
+    } else {
+        p.running_dim()
+    };
+    let (next, rest) = buf.split_at_mut(if terminal { 0 } else { nx });
+    let (r, g) = rest.split_at_mut(nres);
+    if terminal {
+        p.terminal(s, xd, r);
+    } else {
+        p.dynamics_and_running(s, k, xd, ud, next, r);
+    }
+    let mut phi = H::from_re(0.0);
+    for i in 0..nres {
+        if w[i] != 0.0 {
+            phi += r[i] * r[i] * w[i];
+        }
+    }
+    for j in 0..next.len() {
+        phi += next[j] * costate[j];
+    }
+    if k > 0 && ng > 0 {
+        p.constraints(s, k, xd, &mut g[..ng]);
+        for i in 0..ng {
+            let a = pos(g[i] + at.lambda[k * ng + i] / at.mu);
+            phi += a * a * (0.5 * at.mu);
+        }
+    }
+    phi
+}
+
+/// The exact Hessian of [`knot_scalar`] in `z`, one `B × B` block per pass.
+fn knot_hessian<P: OptimalControlProblem>(
+    p: &P,
+    z: &[f64],
+    local: &Local<'_>,
+    at: &At<'_>,
+    hess: &mut [f64],
+) {
+    let nz = z.len();
+    let nx = p.state_dim();
+    let rows = nx + p.running_dim().max(p.terminal_dim()) + p.constraint_dim();
+    let mut s = p.scratch::<H>();
+    let mut zd = vec![H::from_re(0.0); nz];
+    let mut buf = vec![H::from_re(0.0); rows];
+    let blocks = nz.div_ceil(B);
+    for bi in 0..blocks {
+        for bj in bi..blocks {
+            for i in 0..nz {
+                let mut v = H::from_re(z[i]);
+                if i / B == bi {
+                    v = v.derivative1(i % B);
+                }
+                if i / B == bj {
+                    v = v.derivative2(i % B);
+                }
+                zd[i] = v;
+            }
+            let phi = knot_scalar(p, &mut s, &zd, local, at, &mut buf);
+            let m = phi
+                .eps1eps2
+                .unwrap_generic(nalgebra::Const::<B>, nalgebra::Const::<B>);
+            for a in 0..B.min(nz - bi * B) {
+                for b in 0..B.min(nz - bj * B) {
+                    let (i, j) = (bi * B + a, bj * B + b);
+                    hess[i * nz + j] = m[(a, b)];
+                    hess[j * nz + i] = m[(a, b)];
+                }
+            }
+        }
+    }
+}
+
+/// First-order data at knot `k`: dynamics Jacobians, residuals and their
+/// Jacobian, and `∇_z ℓ` (with the augmented-Lagrangian terms).
+fn knot_first<P: OptimalControlProblem>(
+    p: &P,
+    k: usize,
+    z: &[f64],
+    at: &At<'_>,
+    w: &[f64],
+    out: &mut KnotSecond,
+) {
+    let (nx, n, ng) = (p.state_dim(), p.knots(), p.constraint_dim());
+    let terminal = k == n;
+    let nz = z.len();
+    let nd = if terminal { 0 } else { nx };
+    let nres = if terminal {
+        p.terminal_dim()
+    } else {
+        p.running_dim()
+    };
+    let nc = if k > 0 { ng } else { 0 };
+    let m = nd + nres + nc;
+    let mut s = p.scratch::<autodiff::D>();
+    let mut zd = vec![autodiff::D::from_re(0.0); nz];
+    let mut od = vec![autodiff::D::from_re(0.0); m];
+    let mut val = vec![0.0; m];
+    let mut jac = vec![0.0; m * nz];
+    autodiff::jacobian(z, &mut zd, &mut od, &mut val, &mut jac, |zd, o| {
+        let (xd, ud) = zd.split_at(nx);
+        let (next, rest) = o.split_at_mut(nd);
+        let (r, g) = rest.split_at_mut(nres);
+        if terminal {
+            p.terminal(&mut s, xd, r);
+        } else {
+            p.dynamics_and_running(&mut s, k, xd, ud, next, r);
+        }
+        if nc > 0 {
+            p.constraints(&mut s, k, xd, g);
+        }
+    });
+    let nu = nz - nx;
+    for i in 0..nd {
+        out.fx[i * nx..(i + 1) * nx].copy_from_slice(&jac[i * nz..i * nz + nx]);
+        out.fu[i * nu..(i + 1) * nu].copy_from_slice(&jac[i * nz + nx..(i + 1) * nz]);
+    }
+    out.r = val[nd..nd + nres].to_vec();
+    out.jr = jac[nd * nz..(nd + nres) * nz].to_vec();
+    out.grad.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..nres {
+        let c = 2.0 * w[i] * val[nd + i];
+        for a in 0..nz {
+            out.grad[a] += c * jac[(nd + i) * nz + a];
+        }
+    }
+    for i in 0..nc {
+        let a = val[nd + nres + i] + at.lambda[k * ng + i] / at.mu;
+        if a > 0.0 {
+            for b in 0..nx {
+                out.grad[b] += at.mu * a * jac[(nd + nres + i) * nz + b];
+            }
+        }
+    }
+}
+
+/// The Riccati factorisation of the sensitivity LQ problem, per knot: the
+/// feedback on the free controls and what the linear recursion needs.
+struct Factor {
+    free: Vec<usize>,
+    /// Cholesky factor of `Q_uu` on the free set (`m × m`).
+    chol: Vec<f64>,
+    /// `K` (`nu × nx`), zero on held rows.
+    gain: Vec<f64>,
+}
+
+/// Sensitivity of the solution `sol` of `problem` (solved from `x0`) along each
+/// weight direction. Errors when the solution is not a strict local minimum on
+/// its free controls (the LQ problem's `Q_uu` not positive definite) or when a
+/// direction has the wrong length.
+pub fn weight_sensitivity<P: OptimalControlProblem>(
+    problem: &P,
+    sol: &DdpSolution,
+    directions: &[WeightDirection],
+) -> Result<Sensitivity, String> {
+    let p = problem;
+    let (nx, nu, n) = (p.state_dim(), p.control_dim(), p.knots());
+    let (nr, nt, ng) = (p.running_dim(), p.terminal_dim(), p.constraint_dim());
+    if sol.x.len() != (n + 1) * nx || sol.u.len() != n * nu {
+        return Err("the solution's trajectory does not match the problem".into());
+    }
+    for (i, d) in directions.iter().enumerate() {
+        if d.running.len() != n * nr || d.terminal.len() != nt {
+            return Err(format!(
+                "weight direction {i}: {} running and {} terminal entries, expected {} and {nt}",
+                d.running.len(),
+                d.terminal.len(),
+                n * nr
+            ));
+        }
+    }
+    let zero = vec![0.0; (n + 1) * ng];
+    let at = At {
+        x: &sol.x,
+        u: &sol.u,
+        lambda: if sol.multipliers.len() == (n + 1) * ng {
+            &sol.multipliers
+        } else {
+            &zero
+        },
+        mu: sol.penalty,
+    };
+    let knots = first_and_costates(p, &at)?;
+    let (mut data, costates) = knots;
+    // the exact Hessians, in parallel: the knots are independent given the costates
+    data.par_iter_mut().enumerate().for_each(|(k, d)| {
+        let nuk = if k == n { 0 } else { nu };
+        let mut z = at.x[k * nx..(k + 1) * nx].to_vec();
+        z.extend_from_slice(&at.u[k * nu..k * nu + nuk]);
+        let mut w = vec![0.0; nr.max(nt)];
+        weights_at(p, k, &mut w);
+        let lam: &[f64] = if k < n {
+            &costates[(k + 1) * nx..(k + 2) * nx]
+        } else {
+            &[]
+        };
+        let local = Local {
+            k,
+            costate: lam,
+            w: &w,
+        };
+        knot_hessian(p, &z, &local, &at, &mut d.hess);
+    });
+    let (lo, hi) = bounds(p);
+    let held: Vec<bool> = (0..n * nu)
+        .map(|i| {
+            let u = at.u[i];
+            let tol = 1e-10 * (1.0 + u.abs());
+            u <= lo[i] + tol || u >= hi[i] - tol
+        })
+        .collect();
+    let stationarity = stationarity(&data, &costates, &held, nx, nu);
+    let factors = factorise(&data, &held, nx, nu)?;
+    let mut dx = vec![];
+    let mut du = vec![];
+    for d in directions {
+        let (x, u) = solve_direction(&data, &factors, d, nx, nu, nr, nt);
+        dx.push(x);
+        du.push(u);
+    }
+    Ok(Sensitivity {
+        dx,
+        du,
+        costates,
+        stationarity,
+        active_bounds: held.iter().filter(|h| **h).count(),
+    })
+}
+
+fn weights_at<P: OptimalControlProblem>(p: &P, k: usize, w: &mut [f64]) {
+    if k == p.knots() {
+        p.terminal_weights(&mut w[..p.terminal_dim()]);
+    } else {
+        p.running_weights(k, &mut w[..p.running_dim()]);
+    }
+}
+
+fn bounds<P: OptimalControlProblem>(p: &P) -> (Vec<f64>, Vec<f64>) {
+    let (nu, n) = (p.control_dim(), p.knots());
+    let mut lo = vec![0.0; n * nu];
+    let mut hi = vec![0.0; n * nu];
+    for k in 0..n {
+        p.control_bounds(
+            k,
+            &mut lo[k * nu..(k + 1) * nu],
+            &mut hi[k * nu..(k + 1) * nu],
+        );
+    }
+    (lo, hi)
+}
+
+/// First-order data of every knot, then the costates by the adjoint recursion.
+fn first_and_costates<P: OptimalControlProblem>(
+    p: &P,
+    at: &At<'_>,
+) -> Result<(Vec<KnotSecond>, Vec<f64>), String> {
+    let (nx, nu, n) = (p.state_dim(), p.control_dim(), p.knots());
+    let (nr, nt) = (p.running_dim(), p.terminal_dim());
+    let mut data: Vec<KnotSecond> = (0..=n)
+        .map(|k| {
+            let nz = nx + if k == n { 0 } else { nu };
+            KnotSecond {
+                fx: vec![0.0; nx * nx],
+                fu: vec![0.0; nx * nu],
+                grad: vec![0.0; nz],
+                hess: vec![0.0; nz * nz],
+                r: vec![],
+                jr: vec![],
+            }
+        })
+        .collect();
+    data.par_iter_mut().enumerate().for_each(|(k, d)| {
+        let nuk = if k == n { 0 } else { nu };
+        let mut z = at.x[k * nx..(k + 1) * nx].to_vec();
+        z.extend_from_slice(&at.u[k * nu..k * nu + nuk]);
+        let mut w = vec![0.0; nr.max(nt)];
+        weights_at(p, k, &mut w);
+        knot_first(p, k, &z, at, &w, d);
+    });
+    if data
+        .iter()
+        .any(|d| d.grad.iter().chain(&d.fx).chain(&d.fu).any(|v| !v.is_finite()))
+    {
+        return Err("non-finite derivatives at the solution".into());
+    }
+    let mut lam = vec![0.0; (n + 1) * nx];
+    lam[n * nx..].copy_from_slice(&data[n].grad[..nx]);
+    for k in (1..n).rev() {
+        for i in 0..nx {
+            let mut s = data[k].grad[i];
+            for j in 0..nx {
+                s += data[k].fx[j * nx + i] * lam[(k + 1) * nx + j];
+            }
+            lam[k * nx + i] = s;
+        }
+    }
+    Ok((data, lam))
+}
+
+/// Largest `|∇_u ℓ_k + f_uᵀ λ_{k+1}|` over the free controls.
+fn stationarity(data: &[KnotSecond], lam: &[f64], held: &[bool], nx: usize, nu: usize) -> f64 {
+    let n = data.len() - 1;
+    let mut worst = 0.0f64;
+    for k in 0..n {
+        for a in 0..nu {
+            if held[k * nu + a] {
+                continue;
+            }
+            let mut s = data[k].grad[nx + a];
+            for j in 0..nx {
+                s += data[k].fu[j * nu + a] * lam[(k + 1) * nx + j];
+            }
+            worst = worst.max(s.abs());
+        }
+    }
+    worst
+}
+
+/// `Q` blocks at knot `k` from the next value Hessian `P`:
+/// `(Q_xx, Q_uu, Q_ux)` with `Q = H_k + [A B]ᵀ P [A B]`.
+fn q_blocks(d: &KnotSecond, pm: &[f64], nx: usize, nu: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let nz = nx + nu;
+    // AB = [A B] (nx × nz), P AB (nx × nz)
+    let ab = |i: usize, c: usize| {
+        if c < nx {
+            d.fx[i * nx + c]
+        } else {
+            d.fu[i * nu + c - nx]
+        }
+    };
+    let mut pab = vec![0.0; nx * nz];
+    for i in 0..nx {
+        for c in 0..nz {
+            pab[i * nz + c] = (0..nx).map(|m| pm[i * nx + m] * ab(m, c)).sum();
+        }
+    }
+    let mut q = d.hess.clone();
+    for a in 0..nz {
+        for b in 0..nz {
+            q[a * nz + b] += (0..nx).map(|m| ab(m, a) * pab[m * nz + b]).sum::<f64>();
+        }
+    }
+    let mut qxx = vec![0.0; nx * nx];
+    let mut quu = vec![0.0; nu * nu];
+    let mut qux = vec![0.0; nu * nx];
+    for i in 0..nx {
+        for j in 0..nx {
+            qxx[i * nx + j] = q[i * nz + j];
+        }
+    }
+    for a in 0..nu {
+        for b in 0..nu {
+            quu[a * nu + b] = q[(nx + a) * nz + nx + b];
+        }
+        for j in 0..nx {
+            qux[a * nx + j] = q[(nx + a) * nz + j];
+        }
+    }
+    (qxx, quu, qux)
+}
+
+/// The Riccati factorisation, terminal knot down, controls at a bound held.
+fn factorise(
+    data: &[KnotSecond],
+    held: &[bool],
+    nx: usize,
+    nu: usize,
+) -> Result<Vec<Factor>, String> {
+    let n = data.len() - 1;
+    let mut pm = data[n].hess.clone();
+    let mut out: Vec<Factor> = Vec::with_capacity(n);
+    for k in (0..n).rev() {
+        let (qxx, quu, qux) = q_blocks(&data[k], &pm, nx, nu);
+        let free: Vec<usize> = (0..nu).filter(|a| !held[k * nu + a]).collect();
+        let m = free.len();
+        let mut chol = vec![0.0; m * m];
+        for (i, &a) in free.iter().enumerate() {
+            for (j, &b) in free.iter().enumerate() {
+                chol[i * m + j] = quu[a * nu + b];
+            }
+        }
+        if !cholesky_in_place(&mut chol, m) {
+            return Err(format!(
+                "the reduced Hessian Q_uu is not positive definite at knot {k}: \
+                 the solution is not a strict local minimum"
+            ));
+        }
+        let mut gain = vec![0.0; nu * nx];
+        let mut col = vec![0.0; m];
+        for j in 0..nx {
+            for (i, &a) in free.iter().enumerate() {
+                col[i] = -qux[a * nx + j];
+            }
+            cholesky_solve(&chol, m, &mut col);
+            for (i, &a) in free.iter().enumerate() {
+                gain[a * nx + j] = col[i];
+            }
+        }
+        // P = Q_xx + Q_uxᵀ K (K optimal on the free set: Kᵀ Q_uu K + Kᵀ Q_ux = 0)
+        for i in 0..nx {
+            for j in 0..nx {
+                pm[i * nx + j] = qxx[i * nx + j]
+                    + (0..nu)
+                        .map(|a| qux[a * nx + i] * gain[a * nx + j])
+                        .sum::<f64>();
+            }
+        }
+        // symmetrise against rounding
+        for i in 0..nx {
+            for j in 0..i {
+                let v = 0.5 * (pm[i * nx + j] + pm[j * nx + i]);
+                pm[i * nx + j] = v;
+                pm[j * nx + i] = v;
+            }
+        }
+        out.push(Factor { free, chol, gain });
+    }
+    out.reverse();
+    Ok(out)
+}
+
+/// `2 Jᵀ diag(dw) r` at a knot: the mixed derivative `∂∇_z ℓ/∂θ`.
+fn mixed(d: &KnotSecond, dw: &[f64], nz: usize) -> Vec<f64> {
+    let mut g = vec![0.0; nz];
+    for i in 0..d.r.len() {
+        let c = 2.0 * dw[i] * d.r[i];
+        if c != 0.0 {
+            for a in 0..nz {
+                g[a] += c * d.jr[i * nz + a];
+            }
+        }
+    }
+    g
+}
+
+/// The LQ problem's solution for one direction: the linear backward recursion
+/// on the shared factorisation, then the forward rollout from `δx_0 = 0`.
+fn solve_direction(
+    data: &[KnotSecond],
+    factors: &[Factor],
+    dir: &WeightDirection,
+    nx: usize,
+    nu: usize,
+    nr: usize,
+    nt: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = data.len() - 1;
+    let nz = nx + nu;
+    let mut pv = mixed(&data[n], &dir.terminal[..nt], nx);
+    let mut kff = vec![0.0; n * nu];
+    for k in (0..n).rev() {
+        let d = &data[k];
+        let g = mixed(d, &dir.running[k * nr..(k + 1) * nr], nz);
+        // q = g + [A B]ᵀ p
+        let mut q = g;
+        for c in 0..nz {
+            for i in 0..nx {
+                let ab = if c < nx {
+                    d.fx[i * nx + c]
+                } else {
+                    d.fu[i * nu + c - nx]
+                };
+                q[c] += ab * pv[i];
+            }
+        }
+        let f = &factors[k];
+        let m = f.free.len();
+        let mut col: Vec<f64> = f.free.iter().map(|&a| -q[nx + a]).collect();
+        cholesky_solve(&f.chol, m, &mut col[..m]);
+        for (i, &a) in f.free.iter().enumerate() {
+            kff[k * nu + a] = col[i];
+        }
+        // p = q_x + Kᵀ q_u (the terms in k cancel with K optimal)
+        for i in 0..nx {
+            pv[i] = q[i] + (0..nu).map(|a| f.gain[a * nx + i] * q[nx + a]).sum::<f64>();
+        }
+    }
+    let mut dx = vec![0.0; (n + 1) * nx];
+    let mut du = vec![0.0; n * nu];
+    for k in 0..n {
+        let f = &factors[k];
+        for a in 0..nu {
+            let mut v = kff[k * nu + a];
+            for j in 0..nx {
+                v += f.gain[a * nx + j] * dx[k * nx + j];
+            }
+            du[k * nu + a] = v;
+        }
+        let d = &data[k];
+        for i in 0..nx {
+            let mut v = 0.0;
+            for j in 0..nx {
+                v += d.fx[i * nx + j] * dx[k * nx + j];
+            }
+            for a in 0..nu {
+                v += d.fu[i * nu + a] * du[k * nu + a];
+            }
+            dx[(k + 1) * nx + i] = v;
+        }
+    }
+    (dx, du)
+}
