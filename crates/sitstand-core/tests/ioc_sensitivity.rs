@@ -4,7 +4,7 @@
 
 use sitstand_core::scalar::Scalar;
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, DdpStatus, OptimalControlProblem};
-use sitstand_core::solvers::sensitivity::{WeightDirection, weight_sensitivity};
+use sitstand_core::solvers::sensitivity::{WeightDirection, newton_polish, weight_sensitivity};
 
 /// A damped pendulum swung up, its five weights the parameters: effort, a
 /// posture-speed mix, a speed hinge above 3 rad/s, and the terminal angle and
@@ -222,3 +222,84 @@ fn a_direction_of_the_wrong_length_is_refused() {
     assert!(e.contains("weight direction 0"), "{e}");
 }
 
+
+/// The chair rise of `examples/chair_rise.toml` on a fixed horizon of 1.4 s.
+fn chair_scenario() -> sitstand_core::io::scenario::Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/chair_rise.toml");
+    let src = std::fs::read_to_string(&path).unwrap();
+    let start = src.find("[ddp.free_time]").unwrap();
+    let end = src.find("[output]").unwrap();
+    let src = format!("{}{}", &src[..start], &src[end..])
+        .replace("horizon = \"free\"", "horizon = 1.4\ndt = 0.028");
+    sitstand_core::io::scenario::Scenario::parse(&src, &path).unwrap()
+}
+
+#[test]
+fn the_implicit_gradient_equals_finite_differences_on_the_chair_rise() {
+    use sitstand_core::pipelines::ioc::{get_weight, set_weight, weight_direction};
+    let sc = chair_scenario();
+    let st = sitstand_core::pipelines::ddp::setup(&sc).unwrap();
+    let wb = st.body_weight;
+    let settings = DdpSettings {
+        max_iterations: 3000,
+        cost_tolerance: 1e-14,
+        gradient_tolerance: 1e-9,
+        ..DdpSettings::default()
+    };
+    let p = &st.problem;
+    let mut base = Ddp::new(p, settings.clone()).solve(&st.x0, &st.u0);
+    assert!(at_optimum(&base.status), "{:?}", base.status);
+    let before = sitstand_core::solvers::sensitivity::weight_sensitivity(p, &base, &[])
+        .unwrap()
+        .stationarity;
+    let after = newton_polish(p, &st.x0, &mut base, 8, 1e-9).unwrap();
+    println!("Newton polish: stationarity {before:.2e} -> {after:.2e}");
+    assert!(after < 1e-4 * before, "{before:.2e} -> {after:.2e}");
+    let names = ["smoothness", "effort_knee", "final_velocity", "zmp"];
+    let dirs: Vec<_> = names
+        .iter()
+        .map(|n| weight_direction(p, n, wb).unwrap())
+        .collect();
+    let sens = weight_sensitivity(p, &base, &dirs).unwrap();
+    println!(
+        "chair: {} iterations, stationarity {:.2e}",
+        base.iterations, sens.stationarity
+    );
+    let nx = p.state_dim();
+    let nq = p.nq();
+    let h = 1e-2;
+    for (i, name) in names.iter().enumerate() {
+        let solve_at = |s: f64| {
+            let mut q = p.clone();
+            let w = get_weight(&q, name, wb).unwrap();
+            set_weight(&mut q, name, w * s.exp(), wb);
+            q.build_cost().unwrap();
+            let mut sol = Ddp::new(&q, settings.clone()).solve(&st.x0, &base.u);
+            assert!(at_optimum(&sol.status), "{name}: {:?}", sol.status);
+            newton_polish(&q, &st.x0, &mut sol, 8, 1e-9).unwrap();
+            sol
+        };
+        let (plus, minus) = (solve_at(h), solve_at(-h));
+        // the joint angles along the motion
+        let (mut worst, mut scale) = (0.0f64, 0.0f64);
+        for k in 0..=p.knots() {
+            for j in 0..nq {
+                let idx = k * nx + j;
+                let fd = (plus.x[idx] - minus.x[idx]) / (2.0 * h);
+                worst = worst.max((fd - sens.dx[i][idx]).abs());
+                scale = scale.max(fd.abs());
+            }
+        }
+        println!("{name}: max |dq/dlnw| {scale:.3e} rad, max error {worst:.2e}");
+        if *name == "zmp" {
+            // the ZMP window's hinge is inactive along this rise: W1 moves nothing
+            assert!(scale < 1e-6 && worst < 1e-6, "{scale:.2e} {worst:.2e}");
+            continue;
+        }
+        assert!(scale > 1e-4, "{name} should move the motion");
+        // the weights that move the motion least carry the finite differences'
+        // convergence noise (a few % for W_f2); the largest agrees to 1e-5
+        let tol = if *name == "smoothness" { 1e-3 } else { 5e-2 };
+        assert!(worst < tol * scale, "{name}: {worst:.3e} vs {scale:.3e}");
+    }
+}

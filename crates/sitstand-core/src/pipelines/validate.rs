@@ -144,7 +144,7 @@ fn resample(grid: &[f64], v: &[f64], s: &[f64]) -> Vec<f64> {
 
 impl Path2 {
     /// The path on `n` equal steps of normalised time.
-    fn on(&self, n: usize) -> Path2 {
+    pub fn on(&self, n: usize) -> Path2 {
         let s: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
         Path2 {
             x: resample(&self.s, &self.x, &s),
@@ -206,7 +206,7 @@ fn rms(a: &Path2, b: &Path2) -> f64 {
 /// Jacobian, clamped to a plausible chair (0.3-0.7 m high, front 0.01-0.4 m),
 /// then on (seat height, seated trunk lean within -0.2..0.6 rad) for what the
 /// foot placement could not reach.
-fn subject_scenario(
+pub fn subject_scenario(
     template: &Scenario,
     sub: &Subject,
     start: [f64; 2],

@@ -2,6 +2,7 @@
 //! solutions and a status out.
 
 pub mod autodiff;
+pub mod bounded_lm;
 pub mod box_qp;
 pub mod ddp;
 pub mod dense_qp;

@@ -256,44 +256,22 @@ struct Factor {
     gain: Vec<f64>,
 }
 
-/// Sensitivity of the solution `sol` of `problem` (solved from `x0`) along each
-/// weight direction. Errors when the solution is not a strict local minimum on
-/// its free controls (the LQ problem's `Q_uu` not positive definite) or when a
-/// direction has the wrong length.
-pub fn weight_sensitivity<P: OptimalControlProblem>(
-    problem: &P,
-    sol: &DdpSolution,
-    directions: &[WeightDirection],
-) -> Result<Sensitivity, String> {
-    let p = problem;
+/// The KKT expansion at a trajectory: per-knot first and exact second
+/// derivatives, the costates, the controls held at a bound and the Riccati
+/// factorisation of the LQ problem.
+struct Expansion {
+    data: Vec<KnotSecond>,
+    costates: Vec<f64>,
+    held: Vec<bool>,
+    factors: Vec<Factor>,
+    stationarity: f64,
+}
+
+/// The expansion at `(x, u)` with multipliers `lambda` and penalty `mu`.
+fn expand<P: OptimalControlProblem>(p: &P, at: &At<'_>) -> Result<Expansion, String> {
     let (nx, nu, n) = (p.state_dim(), p.control_dim(), p.knots());
-    let (nr, nt, ng) = (p.running_dim(), p.terminal_dim(), p.constraint_dim());
-    if sol.x.len() != (n + 1) * nx || sol.u.len() != n * nu {
-        return Err("the solution's trajectory does not match the problem".into());
-    }
-    for (i, d) in directions.iter().enumerate() {
-        if d.running.len() != n * nr || d.terminal.len() != nt {
-            return Err(format!(
-                "weight direction {i}: {} running and {} terminal entries, expected {} and {nt}",
-                d.running.len(),
-                d.terminal.len(),
-                n * nr
-            ));
-        }
-    }
-    let zero = vec![0.0; (n + 1) * ng];
-    let at = At {
-        x: &sol.x,
-        u: &sol.u,
-        lambda: if sol.multipliers.len() == (n + 1) * ng {
-            &sol.multipliers
-        } else {
-            &zero
-        },
-        mu: sol.penalty,
-    };
-    let knots = first_and_costates(p, &at)?;
-    let (mut data, costates) = knots;
+    let (nr, nt) = (p.running_dim(), p.terminal_dim());
+    let (mut data, costates) = first_and_costates(p, at)?;
     // the exact Hessians, in parallel: the knots are independent given the costates
     data.par_iter_mut().enumerate().for_each(|(k, d)| {
         let nuk = if k == n { 0 } else { nu };
@@ -311,8 +289,11 @@ pub fn weight_sensitivity<P: OptimalControlProblem>(
             costate: lam,
             w: &w,
         };
-        knot_hessian(p, &z, &local, &at, &mut d.hess);
+        knot_hessian(p, &z, &local, at, &mut d.hess);
     });
+    if data.iter().any(|d| d.hess.iter().any(|v| !v.is_finite())) {
+        return Err("non-finite second derivatives at the solution".into());
+    }
     let (lo, hi) = bounds(p);
     let held: Vec<bool> = (0..n * nu)
         .map(|i| {
@@ -323,20 +304,198 @@ pub fn weight_sensitivity<P: OptimalControlProblem>(
         .collect();
     let stationarity = stationarity(&data, &costates, &held, nx, nu);
     let factors = factorise(&data, &held, nx, nu)?;
+    Ok(Expansion {
+        data,
+        costates,
+        held,
+        factors,
+        stationarity,
+    })
+}
+
+/// The multipliers of a solution, zeros when it carries none.
+fn multipliers<P: OptimalControlProblem>(p: &P, sol: &DdpSolution) -> Vec<f64> {
+    let len = (p.knots() + 1) * p.constraint_dim();
+    if sol.multipliers.len() == len {
+        sol.multipliers.clone()
+    } else {
+        vec![0.0; len]
+    }
+}
+
+/// Sensitivity of the solution `sol` of `problem` along each weight direction.
+/// Errors when the solution is not a strict local minimum on its free controls
+/// (the LQ problem's `Q_uu` not positive definite) or when a direction has the
+/// wrong length.
+pub fn weight_sensitivity<P: OptimalControlProblem>(
+    problem: &P,
+    sol: &DdpSolution,
+    directions: &[WeightDirection],
+) -> Result<Sensitivity, String> {
+    let p = problem;
+    let (nx, nu, n) = (p.state_dim(), p.control_dim(), p.knots());
+    let (nr, nt) = (p.running_dim(), p.terminal_dim());
+    if sol.x.len() != (n + 1) * nx || sol.u.len() != n * nu {
+        return Err("the solution's trajectory does not match the problem".into());
+    }
+    for (i, d) in directions.iter().enumerate() {
+        if d.running.len() != n * nr || d.terminal.len() != nt {
+            return Err(format!(
+                "weight direction {i}: {} running and {} terminal entries, expected {} and {nt}",
+                d.running.len(),
+                d.terminal.len(),
+                n * nr
+            ));
+        }
+    }
+    let lambda = multipliers(p, sol);
+    let at = At {
+        x: &sol.x,
+        u: &sol.u,
+        lambda: &lambda,
+        mu: sol.penalty,
+    };
+    let e = expand(p, &at)?;
     let mut dx = vec![];
     let mut du = vec![];
     for d in directions {
-        let (x, u) = solve_direction(&data, &factors, d, nx, nu, nr, nt);
+        let term = mixed(&e.data[n], &d.terminal, nx);
+        let run = |k: usize| mixed(&e.data[k], &d.running[k * nr..(k + 1) * nr], nx + nu);
+        let (x, u) = lq_solve(&e.data, &e.factors, term, &run, nx, nu);
         dx.push(x);
         du.push(u);
     }
     Ok(Sensitivity {
         dx,
         du,
-        costates,
-        stationarity,
-        active_bounds: held.iter().filter(|h| **h).count(),
+        costates: e.costates,
+        stationarity: e.stationarity,
+        active_bounds: e.held.iter().filter(|h| **h).count(),
     })
+}
+
+/// The cost with the augmented-Lagrangian terms at fixed multipliers (none for
+/// empty `lambda`), of rolling `u` out from `x0`: `(x, cost)`, none when the
+/// state became non-finite.
+fn rollout_cost<P: OptimalControlProblem>(
+    p: &P,
+    x0: &[f64],
+    u: &[f64],
+    lambda: &[f64],
+    mu: f64,
+) -> Option<(Vec<f64>, f64)> {
+    let (nx, nu, n) = (p.state_dim(), p.control_dim(), p.knots());
+    let (nr, nt, ng) = (p.running_dim(), p.terminal_dim(), p.constraint_dim());
+    let mut s = p.scratch::<f64>();
+    let mut x = vec![0.0; (n + 1) * nx];
+    x[..nx].copy_from_slice(x0);
+    let mut r = vec![0.0; nr.max(nt)];
+    let mut w = vec![0.0; nr.max(nt)];
+    let mut g = vec![0.0; ng];
+    let mut cost = 0.0;
+    for k in 0..=n {
+        if k < n {
+            let (cur, rest) = x.split_at_mut((k + 1) * nx);
+            p.dynamics_and_running(
+                &mut s,
+                k,
+                &cur[k * nx..],
+                &u[k * nu..(k + 1) * nu],
+                &mut rest[..nx],
+                &mut r[..nr],
+            );
+            p.running_weights(k, &mut w[..nr]);
+            cost += (0..nr).map(|i| w[i] * r[i] * r[i]).sum::<f64>();
+        } else {
+            p.terminal(&mut s, &x[n * nx..], &mut r[..nt]);
+            p.terminal_weights(&mut w[..nt]);
+            cost += (0..nt).map(|i| w[i] * r[i] * r[i]).sum::<f64>();
+        }
+        if k > 0 && ng > 0 && !lambda.is_empty() {
+            p.constraints(&mut s, k, &x[k * nx..(k + 1) * nx], &mut g);
+            for i in 0..ng {
+                let a = (g[i] + lambda[k * ng + i] / mu).max(0.0);
+                cost += 0.5 * mu * a * a;
+            }
+        }
+    }
+    (cost.is_finite() && x.iter().all(|v| v.is_finite())).then_some((x, cost))
+}
+
+/// Newton steps on the solution's controls with the exact Hessian of the
+/// Lagrangian (the same LQ problem, its linear term the cost gradient), controls
+/// at a bound held and the multipliers fixed, each along a backtracking line
+/// search on the cost; stops when the stationarity falls below `tolerance`, no
+/// step lowers the cost, or after `max_steps`. Gauss-Newton iLQR converges
+/// linearly where the residuals are large: a few of these steps make the
+/// solution stationary enough to differentiate. Returns the stationarity
+/// reached; `sol` keeps its last accepted iterate (its `cost` updated).
+pub fn newton_polish<P: OptimalControlProblem>(
+    problem: &P,
+    x0: &[f64],
+    sol: &mut DdpSolution,
+    max_steps: usize,
+    tolerance: f64,
+) -> Result<f64, String> {
+    let p = problem;
+    let (nx, nu) = (p.state_dim(), p.control_dim());
+    let lambda = multipliers(p, sol);
+    let (lo, hi) = bounds(p);
+    let mut cost = rollout_cost(p, x0, &sol.u, &lambda, sol.penalty)
+        .map(|(_, c)| c)
+        .ok_or("the solution's rollout is not finite")?;
+    // the most stationary iterate: near the optimum the cost is flat to
+    // rounding, and a step it accepts can cross a hinge's kink and undo the
+    // progress
+    let mut best: Option<(f64, Vec<f64>, Vec<f64>)> = None;
+    for _ in 0..=max_steps {
+        let at = At {
+            x: &sol.x,
+            u: &sol.u,
+            lambda: &lambda,
+            mu: sol.penalty,
+        };
+        let e = expand(p, &at)?;
+        let stat = e.stationarity;
+        if best.as_ref().is_none_or(|b| stat < b.0) {
+            best = Some((stat, sol.x.clone(), sol.u.clone()));
+        }
+        if stat <= tolerance {
+            break;
+        }
+        let n = e.data.len() - 1;
+        let term = e.data[n].grad.clone();
+        let run = |k: usize| e.data[k].grad.clone();
+        let (_, du) = lq_solve(&e.data, &e.factors, term, &run, nx, nu);
+        let mut accepted = false;
+        for alpha in [1.0, 0.5, 0.25, 0.1, 0.03] {
+            let u: Vec<f64> = (0..sol.u.len())
+                .map(|i| (sol.u[i] + alpha * du[i]).clamp(lo[i], hi[i]))
+                .collect();
+            if let Some((x, c)) = rollout_cost(p, x0, &u, &lambda, sol.penalty)
+                && c < cost
+            {
+                (sol.x, sol.u, cost) = (x, u, c);
+                accepted = true;
+                break;
+            }
+        }
+        if !accepted {
+            break;
+        }
+    }
+    let stat = match best {
+        Some((stat, x, u)) => {
+            (sol.x, sol.u) = (x, u);
+            stat
+        }
+        None => f64::INFINITY,
+    };
+    // the plain cost, as the solver reports it (no multipliers: no AL terms)
+    if let Some((_, c)) = rollout_cost(p, x0, &sol.u, &[], 1.0) {
+        sol.cost = c;
+    }
+    Ok(stat)
 }
 
 fn weights_at<P: OptimalControlProblem>(p: &P, k: usize, w: &mut [f64]) {
@@ -545,26 +704,25 @@ fn mixed(d: &KnotSecond, dw: &[f64], nz: usize) -> Vec<f64> {
     g
 }
 
-/// The LQ problem's solution for one direction: the linear backward recursion
-/// on the shared factorisation, then the forward rollout from `δx_0 = 0`.
-fn solve_direction(
+/// The LQ problem's solution for one linear term (terminal `g_N`, running
+/// `g_k(k)`): the linear backward recursion on the shared factorisation, then
+/// the forward rollout from `δx_0 = 0`.
+fn lq_solve(
     data: &[KnotSecond],
     factors: &[Factor],
-    dir: &WeightDirection,
+    terminal: Vec<f64>,
+    running: &dyn Fn(usize) -> Vec<f64>,
     nx: usize,
     nu: usize,
-    nr: usize,
-    nt: usize,
 ) -> (Vec<f64>, Vec<f64>) {
     let n = data.len() - 1;
     let nz = nx + nu;
-    let mut pv = mixed(&data[n], &dir.terminal[..nt], nx);
+    let mut pv = terminal;
     let mut kff = vec![0.0; n * nu];
     for k in (0..n).rev() {
         let d = &data[k];
-        let g = mixed(d, &dir.running[k * nr..(k + 1) * nr], nz);
         // q = g + [A B]ᵀ p
-        let mut q = g;
+        let mut q = running(k);
         for c in 0..nz {
             for i in 0..nx {
                 let ab = if c < nx {

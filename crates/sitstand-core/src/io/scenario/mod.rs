@@ -73,6 +73,7 @@ macro_rules! choice {
 mod chair;
 mod ddp;
 mod device;
+mod fit;
 mod orthosis;
 mod output;
 mod simulate;
@@ -80,6 +81,7 @@ mod standing3d;
 mod subject;
 
 pub use chair::ChairSpec;
+pub use fit::{FitSpec, SyntheticSpec};
 pub use ddp::{
     AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon, JointLimits,
     WeightOverrides, WeightPreset,
@@ -125,6 +127,7 @@ struct RawScenario {
     device: Option<DeviceSpec>,
     standing3d: Option<Standing3dSpec>,
     chair: Option<chair::ChairSpec>,
+    fit: Option<fit::FitSpec>,
     #[serde(default)]
     output: OutputSpec,
     #[serde(default)]
@@ -183,6 +186,8 @@ pub struct Scenario {
     pub cost: Vec<CostEntry>,
     /// The chair the person starts on (`[chair]`, `ddp` only).
     pub chair: Option<chair::ChairSpec>,
+    /// What `sitstand fit` identifies (`[fit]`, `ddp` only).
+    pub fit: Option<fit::FitSpec>,
 }
 
 impl Scenario {
@@ -505,7 +510,14 @@ impl Scenario {
             output: raw.output,
             cost,
             chair: raw.chair,
+            fit: raw.fit,
         };
+        if let Some(f) = &sc.fit {
+            if sc.ddp().is_none() {
+                return Err(cx.err("fit", "identify", "[fit] is for the ddp method"));
+            }
+            fit::check(&cx, f)?;
+        }
         if sc.ddp().is_some() {
             check_ddp_problem(&cx, &sc)?;
         }

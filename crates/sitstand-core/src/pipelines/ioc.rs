@@ -1,0 +1,438 @@
+//! Inverse optimal control (seed 003 §2.5, eq. 7): the cost weights of the
+//! sit-to-stand problem identified from recorded motion by a bilevel fit.
+//!
+//! The lower level is the `ddp` pipeline's problem ([`super::ddp::setup`]) for
+//! each recorded trial, its horizon the recording's duration, solved by DDP and
+//! warm-started from the previous accepted solve of the same trial. The upper
+//! level is weighted least squares of recorded minus predicted CoM path and/or
+//! joint angles on normalised time, over the log of the chosen weights within
+//! their boxes, by bounded Levenberg-Marquardt ([`crate::solvers::bounded_lm`]).
+//! Its Jacobian comes from the implicit sensitivity of each lower-level optimum
+//! ([`crate::solvers::sensitivity`]), not from finite differences of solves.
+//!
+//! The optimum of the lower level does not change when every weight is scaled
+//! by one factor: one weight (`reference`) is held at the template's value and
+//! fixes the scale. The box of a weight defaults to 10⁻² to 10² times the
+//! template's value: the seed's footnote prints "W_i·10⁻² to W_i·10⁻²", read as
+//! a typo for that (docs/reproduction.md).
+
+use super::ddp::Setup;
+use crate::error::{Error, Result};
+use crate::problems::sts::{StsProblem, StsScratch};
+use crate::solvers::bounded_lm::Residuals;
+use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
+use crate::solvers::sensitivity::{WeightDirection, weight_sensitivity};
+use num_dual::Dual64;
+use rayon::prelude::*;
+use std::sync::Mutex;
+
+/// The weights a fit can identify, as `[fit]` names them: Table 2's, the
+/// terminal ones per newton of body weight as the table gives them.
+pub const WEIGHT_NAMES: [&str; 9] = [
+    "zmp",
+    "smoothness",
+    "torque_change",
+    "effort_ankle",
+    "effort_knee",
+    "effort_hip",
+    "limits",
+    "final_com",
+    "final_velocity",
+];
+
+/// The value of a named weight in `p` (Table 2 units), `w_body` the body weight (N).
+pub fn get_weight(p: &StsProblem, name: &str, w_body: f64) -> Option<f64> {
+    let effort = |j: usize| p.w_effort.get(j).copied();
+    Some(match name {
+        "zmp" => p.w_zmp,
+        "smoothness" => *p.w_smooth.first()?,
+        "torque_change" => *p.w_torque_rate.first()?,
+        "effort_ankle" => effort(0)?,
+        "effort_knee" => effort(1)?,
+        "effort_hip" => effort(2)?,
+        "limits" => p.w_limits,
+        "final_com" => p.w_final_com / w_body,
+        "final_velocity" => p.w_final_velocity / w_body,
+        _ => return None,
+    })
+}
+
+/// Sets a named weight in `p` (the cost is not rebuilt); false for an unknown
+/// name. The arm joints take the hip's effort weight, as in the `ddp` pipeline.
+pub fn set_weight(p: &mut StsProblem, name: &str, value: f64, w_body: f64) -> bool {
+    let n = p.w_effort.len();
+    let mut effort = |idx: usize| {
+        for j in 0..n {
+            if j.min(2) == idx {
+                p.w_effort[j] = value;
+            }
+        }
+    };
+    match name {
+        "zmp" => p.w_zmp = value,
+        "smoothness" => p.w_smooth.iter_mut().for_each(|w| *w = value),
+        "torque_change" => p.w_torque_rate.iter_mut().for_each(|w| *w = value),
+        "effort_ankle" => effort(0),
+        "effort_knee" => effort(1),
+        "effort_hip" => effort(2),
+        "limits" => p.w_limits = value,
+        "final_com" => p.w_final_com = value * w_body,
+        "final_velocity" => p.w_final_velocity = value * w_body,
+        _ => return false,
+    }
+    true
+}
+
+/// Every residual weight of a problem: running `N × nr`, then terminal.
+fn all_weights(p: &StsProblem) -> (Vec<f64>, Vec<f64>) {
+    let (n, nr, nt) = (p.knots(), p.running_dim(), p.terminal_dim());
+    let mut running = vec![0.0; n * nr];
+    for k in 0..n {
+        p.running_weights(k, &mut running[k * nr..(k + 1) * nr]);
+    }
+    let mut terminal = vec![0.0; nt];
+    p.terminal_weights(&mut terminal);
+    (running, terminal)
+}
+
+/// `∂w/∂(log θ)` of every residual weight for the named weight θ at its value in
+/// `p`: the residual weights are linear in θ, so the difference between the
+/// problem with θ = 1 and θ = 0 is `∂w/∂θ` exactly.
+pub fn weight_direction(p: &StsProblem, name: &str, w_body: f64) -> Result<WeightDirection> {
+    let theta = get_weight(p, name, w_body)
+        .ok_or_else(|| Error::Numerical(format!("no weight `{name}`")))?;
+    let at = |v: f64| -> Result<(Vec<f64>, Vec<f64>)> {
+        let mut q = p.clone();
+        set_weight(&mut q, name, v, w_body);
+        q.build_cost().map_err(Error::Numerical)?;
+        Ok(all_weights(&q))
+    };
+    let (r1, t1) = at(1.0)?;
+    let (r0, t0) = at(0.0)?;
+    Ok(WeightDirection {
+        running: r1.iter().zip(&r0).map(|(a, b)| theta * (a - b)).collect(),
+        terminal: t1.iter().zip(&t0).map(|(a, b)| theta * (a - b)).collect(),
+    })
+}
+
+/// What is fitted of a trial, on normalised time `s ∈ [0, 1]` (the model's
+/// frame: origin at the ankle, the person facing −x).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target {
+    pub s: Vec<f64>,
+    /// CoM `(x, y)` per sample (m).
+    pub com: Option<Vec<[f64; 2]>>,
+    /// Joint angles per sample (rad), one per joint.
+    pub angles: Option<Vec<Vec<f64>>>,
+}
+
+/// One recorded trial and the problem that predicts it.
+pub struct Trial {
+    pub name: String,
+    pub setup: Setup,
+    pub target: Target,
+    pub w_body: f64,
+}
+
+/// Weights of the upper level's residuals: per m of CoM, per rad of angle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DataWeights {
+    pub com: f64,
+    pub angles: f64,
+}
+
+/// The predicted outputs of a trial at the samples, and their Jacobian in the
+/// states: `(values, rows of ∂y/∂x_k by knot)`. Linear interpolation between
+/// knots on `s N`.
+struct Outputs {
+    values: Vec<f64>,
+    /// Per output: `(knot, weight, ∂y/∂x at that knot (nx))`, two knots each.
+    grads: Vec<[(usize, f64); 2]>,
+    /// Per knot: CoM `[x, y]` and its `∂/∂q` (`2 × nq`).
+    com: Vec<([f64; 2], Vec<f64>)>,
+}
+
+/// CoM of pose `q` and its Jacobian (`2 × nq`, row-major) by dual numbers.
+fn com_and_jacobian(p: &StsProblem, s: &mut StsScratch<Dual64>, q: &[f64]) -> ([f64; 2], Vec<f64>) {
+    let n = q.len();
+    let mut jac = vec![0.0; 2 * n];
+    let mut c0 = [0.0; 2];
+    for j in 0..n {
+        let qd: Vec<Dual64> = (0..n)
+            .map(|i| {
+                if i == j {
+                    Dual64::from(q[i]).derivative()
+                } else {
+                    Dual64::from(q[i])
+                }
+            })
+            .collect();
+        let c = p.com(s, &qd);
+        c0 = [c[0].re, c[1].re];
+        jac[j] = c[0].eps;
+        jac[n + j] = c[1].eps;
+    }
+    (c0, jac)
+}
+
+/// The samples' knot pair and weights.
+fn bracket(s: f64, n: usize) -> [(usize, f64); 2] {
+    let t = (s * n as f64).clamp(0.0, n as f64);
+    let k = (t.floor() as usize).min(n.saturating_sub(1));
+    let w = t - k as f64;
+    [(k, 1.0 - w), (k + 1, w)]
+}
+
+fn outputs(trial: &Trial, sol: &DdpSolution, dw: DataWeights) -> Outputs {
+    let p = &trial.setup.problem;
+    let (nx, n, nq) = (p.state_dim(), p.knots(), p.nq());
+    let mut s = p.scratch::<Dual64>();
+    let com: Vec<([f64; 2], Vec<f64>)> = (0..=n)
+        .map(|k| com_and_jacobian(p, &mut s, &sol.x[k * nx..k * nx + nq]))
+        .collect();
+    let mut values = vec![];
+    let mut grads = vec![];
+    let (sc, sa) = (dw.com.sqrt(), dw.angles.sqrt());
+    for (j, &sj) in trial.target.s.iter().enumerate() {
+        let b = bracket(sj, n);
+        if let Some(c) = &trial.target.com {
+            for axis in 0..2 {
+                let pred: f64 = b.iter().map(|&(k, w)| w * com[k].0[axis]).sum();
+                values.push(sc * (pred - c[j][axis]));
+                grads.push(b);
+            }
+        }
+        if let Some(a) = &trial.target.angles {
+            for q in 0..nq {
+                let pred: f64 = b.iter().map(|&(k, w)| w * sol.x[k * nx + q]).sum();
+                values.push(sa * (pred - a[j][q]));
+                grads.push(b);
+            }
+        }
+    }
+    Outputs {
+        values,
+        grads,
+        com,
+    }
+}
+
+/// `∂(residual)/∂(log θ_p)` of the outputs from the state sensitivities `dx_p`.
+fn output_jacobian(
+    trial: &Trial,
+    out: &Outputs,
+    dx: &[Vec<f64>],
+    dw: DataWeights,
+) -> Vec<f64> {
+    let p = &trial.setup.problem;
+    let (nx, nq) = (p.state_dim(), p.nq());
+    let np = dx.len();
+    let m = out.values.len();
+    let mut jac = vec![0.0; m * np];
+    let (sc, sa) = (dw.com.sqrt(), dw.angles.sqrt());
+    let per_sample =
+        2 * usize::from(trial.target.com.is_some()) + nq * usize::from(trial.target.angles.is_some());
+    for row in 0..m {
+        let within = row % per_sample.max(1);
+        for (pi, d) in dx.iter().enumerate() {
+            let mut v = 0.0;
+            for &(k, w) in &out.grads[row] {
+                if w == 0.0 {
+                    continue;
+                }
+                let dxk = &d[k * nx..k * nx + nq];
+                let dy = if trial.target.com.is_some() && within < 2 {
+                    let jc = &out.com[k].1[within * nq..(within + 1) * nq];
+                    sc * jc.iter().zip(dxk).map(|(a, b)| a * b).sum::<f64>()
+                } else {
+                    let q = within - 2 * usize::from(trial.target.com.is_some());
+                    sa * dxk[q]
+                };
+                v += w * dy;
+            }
+            jac[row * np + pi] = v;
+        }
+    }
+    jac
+}
+
+/// How one lower-level solve ended, for the report.
+#[derive(Clone, Debug, Default)]
+pub struct LowerStats {
+    pub solves: usize,
+    pub failures: usize,
+    pub iterations: usize,
+    /// The last failure's message.
+    pub last_failure: Option<String>,
+}
+
+/// The lower-level settings of a fit: the scenario's, converged tighter, since
+/// the sensitivity differentiates the optimality conditions and needs them met.
+pub fn lower_settings(base: &DdpSettings) -> DdpSettings {
+    DdpSettings {
+        cost_tolerance: 1e-10,
+        gradient_tolerance: 1e-6,
+        ..base.clone()
+    }
+}
+
+/// Whether a solve ended at an optimum the sensitivity can use: converged, or
+/// stopped at the noise floor of its cost.
+pub fn usable(status: &DdpStatus) -> bool {
+    match status {
+        DdpStatus::Converged => true,
+        DdpStatus::NumericalFailure(why) => why.starts_with("no step decreases the cost"),
+        _ => false,
+    }
+}
+
+/// One trial's state across upper-level evaluations.
+struct TrialState {
+    /// Controls of the last accepted solve (the warm start) and of the last one.
+    u_accepted: Vec<f64>,
+    last: Option<DdpSolution>,
+    accepted: Option<DdpSolution>,
+}
+
+/// The upper level's residuals: every trial solved at the weights, in parallel.
+pub struct FitProblem<'a> {
+    pub trials: &'a mut [Trial],
+    pub names: Vec<String>,
+    pub data: DataWeights,
+    pub settings: DdpSettings,
+    states: Vec<Mutex<TrialState>>,
+    pub stats: LowerStats,
+    /// Called after every trial solve (a progress bar).
+    pub tick: &'a (dyn Fn() + Sync),
+}
+
+impl<'a> FitProblem<'a> {
+    pub fn new(
+        trials: &'a mut [Trial],
+        names: Vec<String>,
+        data: DataWeights,
+        settings: DdpSettings,
+        tick: &'a (dyn Fn() + Sync),
+    ) -> Self {
+        let states = trials
+            .iter()
+            .map(|t| {
+                Mutex::new(TrialState {
+                    u_accepted: t.setup.u0.clone(),
+                    last: None,
+                    accepted: None,
+                })
+            })
+            .collect();
+        FitProblem {
+            trials,
+            names,
+            data,
+            settings,
+            states,
+            stats: LowerStats::default(),
+            tick,
+        }
+    }
+
+    /// The accepted solutions, per trial.
+    pub fn solutions(&self) -> Vec<Option<DdpSolution>> {
+        self.states
+            .iter()
+            .map(|s| s.lock().map(|s| s.accepted.clone()).unwrap_or(None))
+            .collect()
+    }
+
+}
+
+/// What a trial solve needs of the fit besides the trial.
+struct Lower<'a> {
+    names: &'a [String],
+    data: DataWeights,
+    settings: &'a DdpSettings,
+    tick: &'a (dyn Fn() + Sync),
+}
+
+/// Solve one trial at log-weights `logw`, warm-started from its last accepted
+/// solve: residuals, Jacobian and DDP iterations.
+fn solve_trial(
+    lower: &Lower<'_>,
+    trial: &mut Trial,
+    state: &Mutex<TrialState>,
+    logw: &[f64],
+) -> std::result::Result<(Vec<f64>, Vec<f64>, usize), String> {
+    for (name, lw) in lower.names.iter().zip(logw) {
+        set_weight(&mut trial.setup.problem, name, lw.exp(), trial.w_body);
+    }
+    trial.setup.problem.build_cost()?;
+    let warm = state.lock().map_err(|e| e.to_string())?.u_accepted.clone();
+    let sol = Ddp::new(&trial.setup.problem, lower.settings.clone()).solve(&trial.setup.x0, &warm);
+    (lower.tick)();
+    let its = sol.iterations;
+    if !usable(&sol.status) {
+        return Err(format!("{}: lower level {:?}", trial.name, sol.status));
+    }
+    let p = &trial.setup.problem;
+    let dirs = lower
+        .names
+        .iter()
+        .map(|n| weight_direction(p, n, trial.w_body).map_err(|e| e.to_string()))
+        .collect::<std::result::Result<Vec<_>, String>>()?;
+    let sens = weight_sensitivity(p, &sol, &dirs).map_err(|e| format!("{}: {e}", trial.name))?;
+    let out = outputs(trial, &sol, lower.data);
+    let jac = output_jacobian(trial, &out, &sens.dx, lower.data);
+    state.lock().map_err(|e| e.to_string())?.last = Some(sol);
+    Ok((out.values, jac, its))
+}
+
+impl Residuals for FitProblem<'_> {
+    fn evaluate(&mut self, logw: &[f64]) -> std::result::Result<(Vec<f64>, Vec<f64>), String> {
+        let lower = Lower {
+            names: &self.names,
+            data: self.data,
+            settings: &self.settings,
+            tick: self.tick,
+        };
+        // the trials are independent: one rayon task each (the DDP's own knots
+        // run in parallel inside)
+        let outs: Vec<_> = self
+            .trials
+            .par_iter_mut()
+            .zip(self.states.par_iter())
+            .map(|(t, s)| solve_trial(&lower, t, s, logw))
+            .collect();
+        let mut r = vec![];
+        let mut j = vec![];
+        let mut err = None;
+        for o in outs {
+            self.stats.solves += 1;
+            match o {
+                Ok((rv, jv, its)) => {
+                    self.stats.iterations += its;
+                    r.extend(rv);
+                    j.extend(jv);
+                }
+                Err(e) => {
+                    self.stats.failures += 1;
+                    self.stats.last_failure = Some(e.clone());
+                    err = Some(e);
+                }
+            }
+        }
+        match err {
+            Some(e) => Err(e),
+            None => Ok((r, j)),
+        }
+    }
+
+    fn accept(&mut self) {
+        for s in &self.states {
+            if let Ok(mut s) = s.lock()
+                && let Some(sol) = s.last.take()
+            {
+                s.u_accepted = sol.u.clone();
+                s.accepted = Some(sol);
+            }
+        }
+    }
+}

@@ -1,0 +1,258 @@
+//! The fit of pipelines::ioc end to end: the boxes and the start, the bounded
+//! Levenberg-Marquardt upper level, identifiability, and what a fit reports.
+
+use super::Progress;
+use super::ioc::{DataWeights, FitProblem, LowerStats, Trial, get_weight, lower_settings};
+use crate::error::{Error, Result};
+use crate::io::scenario::{FitSpec, Scenario};
+use crate::solvers::bounded_lm::{self, LmSettings, LmStatus};
+use crate::solvers::ddp::{DdpSolution, OptimalControlProblem};
+use serde::Serialize;
+
+/// One identified weight.
+#[derive(Clone, Debug, Serialize)]
+pub struct FittedWeight {
+    pub name: String,
+    /// The template's value, where the fit started unless told otherwise.
+    pub start: f64,
+    pub fitted: f64,
+    pub lower: f64,
+    pub upper: f64,
+    /// Standard error of `ln w` (≈ the relative standard error of `w`);
+    /// infinite where the data do not determine it.
+    pub std_error_log: f64,
+    pub at_bound: bool,
+    /// Relative standard error below 0.3, finite, and not at a bound.
+    pub identified: bool,
+}
+
+/// One trial's fit error.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrialFit {
+    pub trial: String,
+    pub solved: bool,
+    /// RMS of the CoM distance (m) and of the joint angles (deg) at the samples,
+    /// NaN where the trial has none.
+    pub com_rms_m: f64,
+    pub angle_rms_deg: f64,
+    pub ddp_iterations: usize,
+    /// Predicted CoM and angles at the samples (model frame).
+    #[serde(skip)]
+    pub predicted_com: Vec<[f64; 2]>,
+    #[serde(skip)]
+    pub predicted_angles: Vec<Vec<f64>>,
+}
+
+/// What a fit found.
+#[derive(Clone, Debug)]
+pub struct FitOutcome {
+    pub status: LmStatus,
+    pub weights: Vec<FittedWeight>,
+    pub reference: (String, f64),
+    pub condition: f64,
+    pub cost: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub trials: Vec<TrialFit>,
+    pub lower: LowerStats,
+    pub seconds: f64,
+}
+
+/// The start and box of each identified weight, in `ln w`.
+fn start_and_box(trial: &Trial, spec: &FitSpec, file: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let mut x0 = vec![];
+    let mut lo = vec![];
+    let mut hi = vec![];
+    for name in &spec.identify {
+        let w = get_weight(&trial.setup.problem, name, trial.w_body).unwrap_or(f64::NAN);
+        let (l, h) = match spec.bounds.get(name) {
+            Some(b) => (b[0], b[1]),
+            None if w > 0.0 => (1e-2 * w, 1e2 * w),
+            None => {
+                return Err(Error::input(
+                    format!("{file}: fit.identify"),
+                    format!("`{name}` is {w} in the template: give fit.bounds.{name}"),
+                ));
+            }
+        };
+        let start = if w > 0.0 {
+            w.clamp(l, h)
+        } else {
+            (l * h).sqrt()
+        };
+        x0.push(start.ln());
+        lo.push(l.ln());
+        hi.push(h.ln());
+    }
+    Ok((x0, lo, hi))
+}
+
+/// Fit error and predictions of each trial from its accepted solution.
+fn trial_fits(trials: &[Trial], sols: &[Option<DdpSolution>]) -> Vec<TrialFit> {
+    trials
+        .iter()
+        .zip(sols)
+        .map(|(t, sol)| {
+            let p = &t.setup.problem;
+            let (nx, nq, n) = (p.state_dim(), p.nq(), p.knots());
+            let Some(sol) = sol else {
+                return TrialFit {
+                    trial: t.name.clone(),
+                    solved: false,
+                    com_rms_m: f64::NAN,
+                    angle_rms_deg: f64::NAN,
+                    ddp_iterations: 0,
+                    predicted_com: vec![],
+                    predicted_angles: vec![],
+                };
+            };
+            let mut s = p.scratch::<f64>();
+            let at = |si: f64, f: &mut dyn FnMut(usize) -> Vec<f64>| -> Vec<f64> {
+                let tt = (si * n as f64).clamp(0.0, n as f64);
+                let k = (tt.floor() as usize).min(n - 1);
+                let w = tt - k as f64;
+                let (a, b) = (f(k), f(k + 1));
+                a.iter().zip(&b).map(|(a, b)| (1.0 - w) * a + w * b).collect()
+            };
+            let com: Vec<[f64; 2]> = t
+                .target
+                .s
+                .iter()
+                .map(|&si| {
+                    let c = at(si, &mut |k| p.com(&mut s, &sol.x[k * nx..k * nx + nq]).to_vec());
+                    [c[0], c[1]]
+                })
+                .collect();
+            let ang: Vec<Vec<f64>> = t
+                .target
+                .s
+                .iter()
+                .map(|&si| at(si, &mut |k| sol.x[k * nx..k * nx + nq].to_vec()))
+                .collect();
+            let m = t.target.s.len() as f64;
+            let com_rms_m = t.target.com.as_ref().map_or(f64::NAN, |c| {
+                (c.iter()
+                    .zip(&com)
+                    .map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2))
+                    .sum::<f64>()
+                    / m)
+                    .sqrt()
+            });
+            let angle_rms_deg = t.target.angles.as_ref().map_or(f64::NAN, |a| {
+                let se: f64 = a
+                    .iter()
+                    .zip(&ang)
+                    .map(|(x, y)| x.iter().zip(y).map(|(u, v)| (u - v).powi(2)).sum::<f64>())
+                    .sum();
+                (se / (m * nq as f64)).sqrt().to_degrees()
+            });
+            TrialFit {
+                trial: t.name.clone(),
+                solved: true,
+                com_rms_m,
+                angle_rms_deg,
+                ddp_iterations: sol.iterations,
+                predicted_com: com,
+                predicted_angles: ang,
+            }
+        })
+        .collect()
+}
+
+/// Fits the weights `spec.identify` to the trials (which share the template's
+/// weights). `progress` counts the lower-level solves and shows each accepted
+/// upper-level iterate.
+pub fn fit(
+    scenario: &Scenario,
+    trials: &mut [Trial],
+    spec: &FitSpec,
+    progress: &dyn Progress,
+) -> Result<FitOutcome> {
+    let start_time = std::time::Instant::now();
+    let file = scenario.path.display().to_string();
+    let first = trials
+        .first()
+        .ok_or_else(|| Error::input(&file, "no recorded trial to fit"))?;
+    let (x0, lo, hi) = start_and_box(first, spec, &file)?;
+    let reference = (
+        spec.reference.clone(),
+        get_weight(&first.setup.problem, &spec.reference, first.w_body).unwrap_or(f64::NAN),
+    );
+    let ddp = scenario
+        .ddp()
+        .ok_or_else(|| Error::input(&file, "no [ddp] table"))?;
+    let settings = lower_settings(&super::ddp::settings(ddp));
+    let data = DataWeights {
+        com: spec.com_weight,
+        angles: spec.angle_weight,
+    };
+    let lm = LmSettings {
+        max_iterations: spec.max_iterations,
+        ..LmSettings::default()
+    };
+    progress.start(
+        (trials.len() * (spec.max_iterations + 1)) as u64,
+        "lower-level solves",
+    );
+    let tick = || progress.advance();
+    let names = spec.identify.clone();
+    let mut fp = FitProblem::new(trials, names.clone(), data, settings, &tick);
+    let observer = |it: &bounded_lm::LmIterate| {
+        let w: Vec<String> = names
+            .iter()
+            .zip(&it.p)
+            .map(|(n, v)| format!("{n} {:.4e}", v.exp()))
+            .collect();
+        progress.message(&format!(
+            "fit iteration {}: cost {:.6e}, λ {:.1e}: {}",
+            it.iteration,
+            it.cost,
+            it.lambda,
+            w.join(", ")
+        ));
+    };
+    let res = bounded_lm::minimise(&mut fp, &x0, &lo, &hi, &lm, &observer);
+    let sols = fp.solutions();
+    let lower = fp.stats.clone();
+    drop(fp);
+    progress.finish();
+    let id = if res.residuals.is_empty() {
+        None
+    } else {
+        Some(bounded_lm::identifiability(
+            &res.residuals,
+            &res.jacobian,
+            names.len(),
+        ))
+    };
+    let weights = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let se = id.as_ref().map_or(f64::INFINITY, |d| d.standard_errors[i]);
+            let at_bound = (res.p[i] - lo[i]).abs() < 1e-6 || (hi[i] - res.p[i]).abs() < 1e-6;
+            FittedWeight {
+                name: n.clone(),
+                start: x0[i].exp(),
+                fitted: res.p[i].exp(),
+                lower: lo[i].exp(),
+                upper: hi[i].exp(),
+                std_error_log: se,
+                at_bound,
+                identified: se.is_finite() && se < 0.3 && !at_bound,
+            }
+        })
+        .collect();
+    Ok(FitOutcome {
+        status: res.status,
+        weights,
+        reference,
+        condition: id.as_ref().map_or(f64::NAN, |d| d.condition),
+        cost: res.cost,
+        iterations: res.iterations,
+        evaluations: res.evaluations,
+        trials: trial_fits(trials, &sols),
+        lower,
+        seconds: start_time.elapsed().as_secs_f64(),
+    })
+}

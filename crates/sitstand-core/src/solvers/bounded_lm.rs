@@ -1,0 +1,370 @@
+//! Box-bounded Levenberg-Marquardt for a nonlinear least-squares problem
+//! `min ½ |r(p)|²`, `lo ≤ p ≤ hi`, with the Jacobian supplied by the caller, and
+//! the identifiability of the optimum from its Gauss-Newton Hessian `JᵀJ`.
+//!
+//! The step solves `(JᵀJ + λ diag(JᵀJ)) δ = −Jᵀr` (Marquardt 1963's scaling, so
+//! that the step does not depend on the units of the parameters) on the free
+//! set: a parameter at a bound whose gradient pushes it outward is held (the
+//! projected step of active-set bounded LM, as in Kanzow, Yamashita & Fukushima
+//! 2004, simplified); the step is then clipped into the box. A step is accepted
+//! when it lowers the cost, and `λ` falls; otherwise `λ` rises and the step is
+//! retried. Every evaluation is expensive here (optimal control solves), so
+//! the caller is told which evaluated point was accepted: it keeps its warm
+//! starts from that one.
+//!
+//! Rejected: a trust-region-reflective method (fmincon's, the seed's): more
+//! evaluations per iteration for a handful of parameters; no maintained Rust
+//! crate offers bounded LM or L-BFGS-B with a user Jacobian and a hook for the
+//! accepted point (`levenberg-marquardt` has no bounds; `argmin`'s L-BFGS-B
+//! solver needs only gradients but converges slower on a least-squares problem
+//! with a good Gauss-Newton model).
+
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+
+/// What the caller evaluates: residuals and their Jacobian at `p`.
+pub trait Residuals {
+    /// `r(p)` and `∂r/∂p` (`m × n`, row-major), or why the evaluation failed.
+    fn evaluate(&mut self, p: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String>;
+    /// The last evaluated point became the iterate.
+    fn accept(&mut self) {}
+}
+
+/// How the minimisation ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LmStatus {
+    /// The projected gradient, the step or the relative cost change met its
+    /// tolerance.
+    Converged(String),
+    /// The iteration cap came first.
+    IterationLimit,
+    /// No step lowered the cost before `λ` passed its cap: the iterate is the best
+    /// point found (at the noise floor of the evaluations, or a kink).
+    Stalled,
+    /// The first evaluation failed: nothing was minimised.
+    EvaluationFailed(String),
+}
+
+#[derive(Clone, Debug)]
+pub struct LmSettings {
+    pub max_iterations: usize,
+    /// Converged when the relative decrease of an accepted step is below this...
+    pub cost_tolerance: f64,
+    /// ...or the largest step component is below this...
+    pub step_tolerance: f64,
+    /// ...or the largest projected gradient component relative to the cost is.
+    pub gradient_tolerance: f64,
+    pub lambda_init: f64,
+    pub lambda_max: f64,
+}
+
+impl Default for LmSettings {
+    fn default() -> Self {
+        LmSettings {
+            max_iterations: 30,
+            cost_tolerance: 1e-6,
+            step_tolerance: 1e-4,
+            gradient_tolerance: 1e-8,
+            lambda_init: 1e-3,
+            lambda_max: 1e8,
+        }
+    }
+}
+
+/// One accepted iterate.
+#[derive(Clone, Debug)]
+pub struct LmIterate {
+    pub iteration: usize,
+    pub cost: f64,
+    pub lambda: f64,
+    pub p: Vec<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct LmResult {
+    pub status: LmStatus,
+    pub p: Vec<f64>,
+    /// `½ |r|²` at `p`.
+    pub cost: f64,
+    pub residuals: Vec<f64>,
+    pub jacobian: Vec<f64>,
+    pub iterations: usize,
+    pub evaluations: usize,
+    /// Evaluations that failed (treated as an infinite cost).
+    pub failed_evaluations: Vec<String>,
+    pub history: Vec<LmIterate>,
+}
+
+fn half_sq(r: &[f64]) -> f64 {
+    0.5 * r.iter().map(|v| v * v).sum::<f64>()
+}
+
+/// `JᵀJ` (`n × n`) and `Jᵀr`.
+fn normal_equations(j: &[f64], r: &[f64], n: usize) -> (DMatrix<f64>, DVector<f64>) {
+    let m = r.len();
+    let jm = DMatrix::from_row_slice(m, n, j);
+    let jt = jm.transpose();
+    (&jt * &jm, &jt * DVector::from_column_slice(r))
+}
+
+/// The free set at `p`: not at a bound that the descent direction `−g` leaves.
+fn free_set(p: &[f64], g: &DVector<f64>, lo: &[f64], hi: &[f64]) -> Vec<usize> {
+    (0..p.len())
+        .filter(|&i| {
+            let at_lo = p[i] <= lo[i] + 1e-12 * (1.0 + lo[i].abs()) && g[i] > 0.0;
+            let at_hi = p[i] >= hi[i] - 1e-12 * (1.0 + hi[i].abs()) && g[i] < 0.0;
+            !(at_lo || at_hi)
+        })
+        .collect()
+}
+
+/// The damped Gauss-Newton step on the free set (zero elsewhere).
+fn damped_step(a: &DMatrix<f64>, g: &DVector<f64>, free: &[usize], lambda: f64) -> Vec<f64> {
+    let n = g.len();
+    let f = free.len();
+    let mut m = DMatrix::zeros(f, f);
+    let mut b = DVector::zeros(f);
+    let dmax = (0..n).map(|i| a[(i, i)]).fold(0.0f64, f64::max);
+    for (i, &fi) in free.iter().enumerate() {
+        for (j, &fj) in free.iter().enumerate() {
+            m[(i, j)] = a[(fi, fj)];
+        }
+        // Marquardt's scaling with a floor, so that a parameter the data do not
+        // see still takes a bounded step
+        m[(i, i)] += lambda * a[(fi, fi)].max(1e-9 * dmax.max(1e-300));
+        b[i] = -g[fi];
+    }
+    let mut step = vec![0.0; n];
+    if let Some(ch) = m.cholesky() {
+        let x = ch.solve(&b);
+        for (i, &fi) in free.iter().enumerate() {
+            step[fi] = x[i];
+        }
+    }
+    step
+}
+
+/// Minimise `½ |r(p)|²` in the box from `p0` (clamped into it).
+pub fn minimise<R: Residuals>(
+    res: &mut R,
+    p0: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    settings: &LmSettings,
+    observer: &dyn Fn(&LmIterate),
+) -> LmResult {
+    let n = p0.len();
+    let mut p: Vec<f64> = (0..n).map(|i| p0[i].clamp(lo[i], hi[i])).collect();
+    let mut failed = vec![];
+    let (mut r, mut j) = match res.evaluate(&p) {
+        Ok(v) => v,
+        Err(e) => {
+            return LmResult {
+                status: LmStatus::EvaluationFailed(e),
+                p,
+                cost: f64::NAN,
+                residuals: vec![],
+                jacobian: vec![],
+                iterations: 0,
+                evaluations: 1,
+                failed_evaluations: failed,
+                history: vec![],
+            };
+        }
+    };
+    res.accept();
+    let mut cost = half_sq(&r);
+    let mut lambda = settings.lambda_init;
+    let mut evaluations = 1;
+    let mut history = vec![LmIterate {
+        iteration: 0,
+        cost,
+        lambda,
+        p: p.clone(),
+    }];
+    observer(&history[0]);
+    let mut status = LmStatus::IterationLimit;
+    let mut it = 0;
+    'outer: while it < settings.max_iterations {
+        it += 1;
+        let (a, g) = normal_equations(&j, &r, n);
+        let free = free_set(&p, &g, lo, hi);
+        let pg = free.iter().map(|&i| g[i].abs()).fold(0.0f64, f64::max);
+        if pg <= settings.gradient_tolerance * cost.max(1e-300) || free.is_empty() {
+            status = LmStatus::Converged(format!("projected gradient {pg:.2e}"));
+            break;
+        }
+        loop {
+            let step = damped_step(&a, &g, &free, lambda);
+            let trial: Vec<f64> = (0..n)
+                .map(|i| (p[i] + step[i]).clamp(lo[i], hi[i]))
+                .collect();
+            let moved = (0..n)
+                .map(|i| (trial[i] - p[i]).abs())
+                .fold(0.0f64, f64::max);
+            evaluations += 1;
+            let out = res.evaluate(&trial);
+            let new_cost = match &out {
+                Ok((rn, _)) => half_sq(rn),
+                Err(e) => {
+                    failed.push(e.clone());
+                    f64::INFINITY
+                }
+            };
+            if new_cost < cost {
+                res.accept();
+                let (rn, jn) = out.expect("a finite cost comes from an evaluation");
+                let decrease = (cost - new_cost) / cost.max(1e-300);
+                (p, r, j, cost) = (trial, rn, jn, new_cost);
+                lambda = (lambda / 3.0).max(1e-12);
+                let rec = LmIterate {
+                    iteration: it,
+                    cost,
+                    lambda,
+                    p: p.clone(),
+                };
+                observer(&rec);
+                history.push(rec);
+                if decrease < settings.cost_tolerance {
+                    status = LmStatus::Converged(format!("relative decrease {decrease:.2e}"));
+                    break 'outer;
+                }
+                if moved < settings.step_tolerance {
+                    status = LmStatus::Converged(format!("step {moved:.2e}"));
+                    break 'outer;
+                }
+                break;
+            }
+            lambda *= 4.0;
+            if lambda > settings.lambda_max || moved < 1e-12 {
+                status = LmStatus::Stalled;
+                break 'outer;
+            }
+        }
+    }
+    LmResult {
+        status,
+        p,
+        cost,
+        residuals: r,
+        jacobian: j,
+        iterations: it,
+        evaluations,
+        failed_evaluations: failed,
+        history,
+    }
+}
+
+/// What the Gauss-Newton Hessian at an optimum says of each parameter.
+#[derive(Clone, Debug)]
+pub struct Identifiability {
+    /// Condition number of `JᵀJ` over the free parameters (∞ when singular).
+    pub condition: f64,
+    /// Standard errors `sqrt(σ² [(JᵀJ)⁻¹]_ii)`, `σ² = |r|² / (m − n)`; ∞ where the
+    /// data do not determine the parameter.
+    pub standard_errors: Vec<f64>,
+    /// Eigenvalues of `JᵀJ`, ascending.
+    pub eigenvalues: Vec<f64>,
+}
+
+/// Standard errors and conditioning at `(r, J)`: the covariance is the
+/// pseudo-inverse over eigenvalues above `1e-12 ×` the largest; a parameter
+/// with weight in a dropped direction has an infinite error.
+pub fn identifiability(r: &[f64], j: &[f64], n: usize) -> Identifiability {
+    let m = r.len();
+    let (a, _) = normal_equations(j, r, n);
+    let eig = SymmetricEigen::new(a);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|x, y| eig.eigenvalues[*x].total_cmp(&eig.eigenvalues[*y]));
+    let eigenvalues: Vec<f64> = order.iter().map(|&i| eig.eigenvalues[i]).collect();
+    let top = eigenvalues.last().copied().unwrap_or(0.0);
+    let bottom = eigenvalues.first().copied().unwrap_or(0.0);
+    let condition = if bottom > 0.0 {
+        top / bottom
+    } else {
+        f64::INFINITY
+    };
+    let dof = m.saturating_sub(n).max(1) as f64;
+    let sigma2 = 2.0 * half_sq(r) / dof;
+    let mut se = vec![0.0; n];
+    for i in 0..n {
+        let mut var = 0.0;
+        for k in 0..n {
+            let l = eig.eigenvalues[k];
+            let v = eig.eigenvectors[(i, k)];
+            if l > 1e-12 * top && l > 0.0 {
+                var += v * v / l;
+            } else if v.abs() > 1e-3 {
+                var = f64::INFINITY;
+            }
+        }
+        se[i] = (sigma2 * var).sqrt();
+    }
+    Identifiability {
+        condition,
+        standard_errors: se,
+        eigenvalues,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rosenbrock as residuals `(10 (y − x²), 1 − x)`.
+    struct Rosen;
+    impl Residuals for Rosen {
+        fn evaluate(&mut self, p: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String> {
+            let (x, y) = (p[0], p[1]);
+            Ok((
+                vec![10.0 * (y - x * x), 1.0 - x],
+                vec![-20.0 * x, 10.0, -1.0, 0.0],
+            ))
+        }
+    }
+
+    #[test]
+    fn finds_the_rosenbrock_minimum_and_respects_a_bound() {
+        let s = LmSettings {
+            max_iterations: 200,
+            cost_tolerance: 1e-14,
+            step_tolerance: 1e-10,
+            ..LmSettings::default()
+        };
+        let r = minimise(&mut Rosen, &[-1.2, 1.0], &[-5.0; 2], &[5.0; 2], &s, &|_| {});
+        assert!(matches!(r.status, LmStatus::Converged(_)), "{:?}", r.status);
+        assert!((r.p[0] - 1.0).abs() < 1e-5 && (r.p[1] - 1.0).abs() < 1e-5);
+        // with x ≤ 0.5 the constrained minimum is on the bound, y = x²
+        let r = minimise(&mut Rosen, &[-1.2, 1.0], &[-5.0; 2], &[0.5, 5.0], &s, &|_| {});
+        assert!((r.p[0] - 0.5).abs() < 1e-9, "{:?}", r.p);
+        assert!((r.p[1] - 0.25).abs() < 1e-5, "{:?}", r.p);
+    }
+
+    #[test]
+    fn standard_errors_match_the_linear_regression_closed_form() {
+        // r = a + b t − y: the OLS covariance σ² (XᵀX)⁻¹
+        let t: Vec<f64> = (0..20).map(|i| i as f64 / 4.0).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(i, t)| 1.0 + 2.0 * t + 0.1 * ((i * 7 % 5) as f64 - 2.0))
+            .collect();
+        let n = t.len() as f64;
+        let (st, stt) = (t.iter().sum::<f64>(), t.iter().map(|v| v * v).sum::<f64>());
+        let sy = y.iter().sum::<f64>();
+        let sty = t.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>();
+        let det = n * stt - st * st;
+        let b = (n * sty - st * sy) / det;
+        let a = (sy - b * st) / n;
+        let r: Vec<f64> = t.iter().zip(&y).map(|(t, y)| a + b * t - y).collect();
+        let j: Vec<f64> = t.iter().flat_map(|t| [1.0, *t]).collect();
+        let s2 = r.iter().map(|v| v * v).sum::<f64>() / (n - 2.0);
+        let id = identifiability(&r, &j, 2);
+        assert!((id.standard_errors[0] - (s2 * stt / det).sqrt()).abs() < 1e-10);
+        assert!((id.standard_errors[1] - (s2 * n / det).sqrt()).abs() < 1e-10);
+        // a parameter the residuals do not depend on is not identified
+        let j0: Vec<f64> = t.iter().flat_map(|t| [1.0, *t, 0.0]).collect();
+        let id = identifiability(&r, &j0, 3);
+        assert!(id.standard_errors[2].is_infinite() && id.condition.is_infinite());
+        assert!(id.standard_errors[0].is_finite());
+    }
+}
