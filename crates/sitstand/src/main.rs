@@ -154,6 +154,26 @@ enum Command {
     },
     /// List the preset models.
     Presets,
+    /// Identify cost weights from recorded motion (inverse optimal control, seed 003
+    /// §2.5; docs/ioc.md): the scenario's [fit] weights fitted to the recordings, or
+    /// to synthetic recordings of [fit.synthetic] when none are given.
+    Fit {
+        /// Template scenario (ddp, with a [fit] table).
+        scenario: PathBuf,
+        /// Recordings: CSV files (time, com_x, com_y and/or q_<joint>, model frame) or
+        /// one folder in the STS_SB layout.
+        #[arg(long, num_args = 1..)]
+        recorded: Vec<PathBuf>,
+        /// Leave one subject out (STS_SB folder): fit on the others, predict each.
+        #[arg(long)]
+        leave_one_out: bool,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
 }
 
 /// A terminal progress bar for long pipelines (the Monte Carlo ensemble); drawn
@@ -388,6 +408,13 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             out,
             quiet,
         } => validate(&template, &data, &strategies, &out, quiet),
+        Command::Fit {
+            scenario,
+            recorded,
+            leave_one_out,
+            out,
+            quiet,
+        } => fit_command(&scenario, &recorded, leave_one_out, &out, quiet),
         Command::Presets => {
             for name in presets::NAMES {
                 let h = presets::by_name(name)?;
@@ -484,4 +511,71 @@ fn compare(
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `sitstand fit`: the weights of the scenario's [fit] identified from the
+/// recordings (or synthetic ones), written with their standard errors.
+fn fit_command(
+    scenario: &Path,
+    recorded: &[PathBuf],
+    leave_one_out: bool,
+    out: &Path,
+    quiet: bool,
+) -> Result<ExitCode, sitstand_core::Error> {
+    use pipelines::ioc_run;
+    let sc = Scenario::load(scenario)?;
+    sitstand_core::io::ensure_writable_dir(out)?;
+    let bar = Bar {
+        bar: ProgressBar::hidden(),
+        quiet,
+        spinning: false.into(),
+    };
+    if leave_one_out {
+        let [dir] = recorded else {
+            return Err(sitstand_core::Error::input(
+                "--leave-one-out",
+                "needs --recorded with one folder in the STS_SB layout",
+            ));
+        };
+        let rows = pipelines::ioc_loso::leave_one_out(&sc, dir, &bar)?;
+        let md = pipelines::ioc_loso::rows_markdown(&rows);
+        write_atomic(&out.join("leave_one_out.md"), md.as_bytes())?;
+        write_atomic(
+            &out.join("leave_one_out.csv"),
+            pipelines::ioc_loso::rows_csv(&rows).as_bytes(),
+        )?;
+        if !quiet {
+            out!("{md}");
+            outln!("wrote {}", out.display());
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let run = if recorded.is_empty() {
+        ioc_run::run_synthetic(&sc, &bar)?
+    } else {
+        ioc_run::run_fit(&sc, recorded, &bar)?
+    };
+    ioc_run::write_fit(out, &run)?;
+    let s = &run.summary;
+    if !quiet {
+        for w in &run.outcome.weights {
+            eprintln!(
+                "{:<16} {:>12.5e}  (se of ln w {:.3}{}{})",
+                w.name,
+                w.fitted,
+                w.std_error_log,
+                if w.at_bound { ", at a bound" } else { "" },
+                if w.identified { "" } else { ", not identified" }
+            );
+        }
+        eprintln!(
+            "status {:?}, upper cost {:.6e}, {} iterations, condition {:.2e}, {:.1} s",
+            s.status, run.outcome.cost, s.iterations, run.outcome.condition, s.solve_seconds
+        );
+        if let Some(m) = &s.message {
+            eprintln!("note: {m}");
+        }
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(exit_code(s.status, false))
 }

@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::problems::sts::{StsProblem, StsScratch};
 use crate::solvers::bounded_lm::Residuals;
 use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
-use crate::solvers::sensitivity::{WeightDirection, weight_sensitivity};
+use crate::solvers::sensitivity::{WeightDirection, newton_polish, weight_sensitivity};
 use num_dual::Dual64;
 use rayon::prelude::*;
 use std::sync::Mutex;
@@ -366,13 +366,18 @@ fn solve_trial(
     }
     trial.setup.problem.build_cost()?;
     let warm = state.lock().map_err(|e| e.to_string())?.u_accepted.clone();
-    let sol = Ddp::new(&trial.setup.problem, lower.settings.clone()).solve(&trial.setup.x0, &warm);
+    let mut sol =
+        Ddp::new(&trial.setup.problem, lower.settings.clone()).solve(&trial.setup.x0, &warm);
     (lower.tick)();
     let its = sol.iterations;
     if !usable(&sol.status) {
         return Err(format!("{}: lower level {:?}", trial.name, sol.status));
     }
     let p = &trial.setup.problem;
+    // iLQR converges linearly where residuals are large: Newton steps with the
+    // exact Hessian make the optimum stationary enough to differentiate
+    newton_polish(p, &trial.setup.x0, &mut sol, 6, 1e-8)
+        .map_err(|e| format!("{}: {e}", trial.name))?;
     let dirs = lower
         .names
         .iter()

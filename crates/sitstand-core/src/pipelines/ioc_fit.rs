@@ -256,3 +256,61 @@ pub fn fit(
         seconds: start_time.elapsed().as_secs_f64(),
     })
 }
+
+/// A status of the upper level as a run's status, with why.
+pub fn run_status(s: &LmStatus, lower: &LowerStats) -> (super::Status, Option<String>) {
+    use super::Status;
+    let lower_note = (lower.failures > 0).then(|| {
+        format!(
+            "{} of {} lower-level solves failed (last: {})",
+            lower.failures,
+            lower.solves,
+            lower.last_failure.clone().unwrap_or_default()
+        )
+    });
+    match s {
+        LmStatus::Converged(_) => (Status::Converged, lower_note),
+        LmStatus::Stalled => (
+            Status::Converged,
+            Some(
+                lower_note.unwrap_or_else(|| {
+                    "the upper level stalled: no step lowered the cost (the noise floor of the lower-level solves)".into()
+                }),
+            ),
+        ),
+        LmStatus::IterationLimit => (
+            Status::IterationLimit,
+            Some("the upper level reached fit.max_iterations".into()),
+        ),
+        LmStatus::EvaluationFailed(e) => (Status::NumericalFailure, Some(e.clone())),
+    }
+}
+
+/// The fit's metrics for `summary.json`.
+pub fn metrics(o: &FitOutcome) -> serde_json::Map<String, serde_json::Value> {
+    use serde_json::json;
+    let mut m = serde_json::Map::new();
+    let obj = |f: &dyn Fn(&FittedWeight) -> serde_json::Value| {
+        serde_json::Value::Object(o.weights.iter().map(|w| (w.name.clone(), f(w))).collect())
+    };
+    m.insert("weights_fitted".into(), obj(&|w| json!(w.fitted)));
+    m.insert("std_error_log".into(), obj(&|w| json!(w.std_error_log)));
+    m.insert("identified".into(), obj(&|w| json!(w.identified)));
+    m.insert("reference".into(), json!({ o.reference.0.clone(): o.reference.1 }));
+    m.insert("condition_number".into(), json!(o.condition));
+    m.insert("upper_cost".into(), json!(o.cost));
+    m.insert("upper_evaluations".into(), json!(o.evaluations));
+    m.insert("lower_solves".into(), json!(o.lower.solves));
+    m.insert("lower_failures".into(), json!(o.lower.failures));
+    m.insert("lower_ddp_iterations".into(), json!(o.lower.iterations));
+    let rms: Vec<f64> = o.trials.iter().map(|t| t.com_rms_m).collect();
+    m.insert("com_rms_m".into(), json!(rms));
+    let ok: Vec<f64> = rms.iter().copied().filter(|v| v.is_finite()).collect();
+    if !ok.is_empty() {
+        m.insert(
+            "mean_com_rms_m".into(),
+            json!(ok.iter().sum::<f64>() / ok.len() as f64),
+        );
+    }
+    m
+}

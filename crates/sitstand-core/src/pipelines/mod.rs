@@ -9,6 +9,8 @@ pub mod inverse_dynamics;
 pub mod ioc;
 pub mod ioc_data;
 pub mod ioc_fit;
+pub mod ioc_loso;
+pub mod ioc_run;
 pub mod orthosis;
 pub mod simulate;
 pub mod standing3d;

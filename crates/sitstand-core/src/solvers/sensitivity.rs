@@ -57,6 +57,11 @@ pub struct Sensitivity {
     pub stationarity: f64,
     /// Controls held at a bound.
     pub active_bounds: usize,
+    /// Knots where the exact `Q_uu` was not positive definite and was
+    /// regularised (the sensitivity there is approximate), and the largest
+    /// regularisation.
+    pub regularised_knots: usize,
+    pub max_regularisation: f64,
 }
 
 /// The exact second-order data at one knot.
@@ -265,6 +270,8 @@ struct Expansion {
     held: Vec<bool>,
     factors: Vec<Factor>,
     stationarity: f64,
+    /// Knots whose `Q_uu` needed regularisation, and the largest one added.
+    regularised: (usize, f64),
 }
 
 /// The expansion at `(x, u)` with multipliers `lambda` and penalty `mu`.
@@ -303,13 +310,14 @@ fn expand<P: OptimalControlProblem>(p: &P, at: &At<'_>) -> Result<Expansion, Str
         })
         .collect();
     let stationarity = stationarity(&data, &costates, &held, nx, nu);
-    let factors = factorise(&data, &held, nx, nu)?;
+    let (factors, regularised) = factorise(&data, &held, nx, nu)?;
     Ok(Expansion {
         data,
         costates,
         held,
         factors,
         stationarity,
+        regularised,
     })
 }
 
@@ -324,9 +332,8 @@ fn multipliers<P: OptimalControlProblem>(p: &P, sol: &DdpSolution) -> Vec<f64> {
 }
 
 /// Sensitivity of the solution `sol` of `problem` along each weight direction.
-/// Errors when the solution is not a strict local minimum on its free controls
-/// (the LQ problem's `Q_uu` not positive definite) or when a direction has the
-/// wrong length.
+/// Where the exact `Q_uu` of a knot is not positive definite it is regularised
+/// (counted in the result); errors when a direction has the wrong length.
 pub fn weight_sensitivity<P: OptimalControlProblem>(
     problem: &P,
     sol: &DdpSolution,
@@ -371,6 +378,8 @@ pub fn weight_sensitivity<P: OptimalControlProblem>(
         costates: e.costates,
         stationarity: e.stationarity,
         active_bounds: e.held.iter().filter(|h| **h).count(),
+        regularised_knots: e.regularised.0,
+        max_regularisation: e.regularised.1,
     })
 }
 
@@ -636,25 +645,48 @@ fn factorise(
     held: &[bool],
     nx: usize,
     nu: usize,
-) -> Result<Vec<Factor>, String> {
+) -> Result<(Vec<Factor>, (usize, f64)), String> {
     let n = data.len() - 1;
+    let mut reg = (0usize, 0.0f64);
     let mut pm = data[n].hess.clone();
     let mut out: Vec<Factor> = Vec::with_capacity(n);
     for k in (0..n).rev() {
         let (qxx, quu, qux) = q_blocks(&data[k], &pm, nx, nu);
         let free: Vec<usize> = (0..nu).filter(|a| !held[k * nu + a]).collect();
         let m = free.len();
-        let mut chol = vec![0.0; m * m];
-        for (i, &a) in free.iter().enumerate() {
-            for (j, &b) in free.iter().enumerate() {
-                chol[i * m + j] = quu[a * nu + b];
+        let fill = |rho: f64| {
+            let mut c = vec![0.0; m * m];
+            for (i, &a) in free.iter().enumerate() {
+                for (j, &b) in free.iter().enumerate() {
+                    c[i * m + j] = quu[a * nu + b];
+                }
+                c[i * m + i] += rho;
             }
-        }
+            c
+        };
+        let mut chol = fill(0.0);
         if !cholesky_in_place(&mut chol, m) {
-            return Err(format!(
-                "the reduced Hessian Q_uu is not positive definite at knot {k}: \
-                 the solution is not a strict local minimum"
-            ));
+            // not a strict local minimum in the exact Hessian here (a kink of the
+            // seat contact or a hinge, or a saddle of the true Lagrangian that
+            // Gauss-Newton cannot see): regularise as Levenberg-Marquardt does,
+            // from a millionth of the diagonal up, and count the knot
+            let scale = (0..m).map(|i| chol_diag(&quu, nu, &free, i)).fold(0.0, f64::max);
+            let mut rho = 1e-6 * scale.max(1e-12);
+            loop {
+                chol = fill(rho);
+                if cholesky_in_place(&mut chol, m) {
+                    break;
+                }
+                rho *= 10.0;
+                if !(rho < 1e6 * scale.max(1.0)) {
+                    return Err(format!(
+                        "the reduced Hessian Q_uu at knot {k} is not positive definite \
+                         even regularised by {rho:.1e}"
+                    ));
+                }
+            }
+            reg.0 += 1;
+            reg.1 = reg.1.max(rho);
         }
         let mut gain = vec![0.0; nu * nx];
         let mut col = vec![0.0; m];
@@ -687,7 +719,12 @@ fn factorise(
         out.push(Factor { free, chol, gain });
     }
     out.reverse();
-    Ok(out)
+    Ok((out, reg))
+}
+
+/// `|Q_uu|` on the diagonal of free control `i`.
+fn chol_diag(quu: &[f64], nu: usize, free: &[usize], i: usize) -> f64 {
+    quu[free[i] * nu + free[i]].abs()
 }
 
 /// `2 Jᵀ diag(dw) r` at a knot: the mixed derivative `∂∇_z ℓ/∂θ`.
