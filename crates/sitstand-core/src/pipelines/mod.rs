@@ -10,6 +10,7 @@ pub mod ioc;
 pub mod ioc_data;
 pub mod ioc_fit;
 pub mod ioc_loso;
+pub mod ioc_presets;
 pub mod ioc_run;
 pub mod orthosis;
 pub mod simulate;

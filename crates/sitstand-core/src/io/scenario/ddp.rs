@@ -12,6 +12,8 @@ choice! {
         Healthy = "healthy",
         UnassistedElderly = "unassisted_elderly",
         AssistedElderly = "assisted_elderly",
+        /// Fitted by `sitstand fit` on STS_SB's natural rises (data/ioc_presets.toml).
+        StsSbNatural = "sts_sb_natural",
     }
 }
 

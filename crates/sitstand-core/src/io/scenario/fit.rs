@@ -33,8 +33,8 @@ pub struct FitSpec {
     /// Upper-level (Levenberg-Marquardt) iterations.
     #[serde(default = "default_iterations")]
     pub max_iterations: usize,
-    /// The strategy read from an STS_SB-layout directory (`natural`,
-    /// `momentum_transfer`, `quasi_static`).
+    /// The strategy read from an STS_SB-layout directory, as its file names
+    /// write it (`N` natural, `MT` momentum transfer, `QS` quasi-static).
     #[serde(default = "default_strategy")]
     pub strategy: String,
     /// A synthetic check: recordings generated with known weights.
@@ -72,7 +72,7 @@ fn default_iterations() -> usize {
     30
 }
 fn default_strategy() -> String {
-    "natural".into()
+    "N".into()
 }
 fn default_seed() -> u64 {
     1

@@ -112,7 +112,12 @@ choice! {
 pub const METHODS: [&str; 5] = ["simulate", "orthosis", "ddp", "device", "standing3d"];
 
 /// Weight presets of seed 003, Table 2.
-pub const DDP_WEIGHT_PRESETS: [&str; 3] = ["healthy", "unassisted_elderly", "assisted_elderly"];
+pub const DDP_WEIGHT_PRESETS: [&str; 4] = [
+    "healthy",
+    "unassisted_elderly",
+    "assisted_elderly",
+    "sts_sb_natural",
+];
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
