@@ -25,10 +25,7 @@ fn line_of(src: &str, needle: &str) -> usize {
 #[test]
 fn an_unknown_weight_name_is_an_error_on_its_line() {
     let (src, _) = example_src();
-    let bad = src.replace(
-        "identify = [\"smoothness\",",
-        "identify = [\"smoothnes\",",
-    );
+    let bad = src.replace("identify = [\"smoothness\",", "identify = [\"smoothnes\",");
     let e = parse_err(&bad);
     let line = line_of(&bad, "identify = [");
     assert!(
@@ -56,7 +53,10 @@ fn a_box_with_lower_above_upper_is_an_error_on_its_line() {
 #[test]
 fn the_reference_weight_cannot_be_identified() {
     let (src, _) = example_src();
-    let bad = src.replace("reference = \"torque_change\"", "reference = \"smoothness\"");
+    let bad = src.replace(
+        "reference = \"torque_change\"",
+        "reference = \"smoothness\"",
+    );
     let e = parse_err(&bad);
     assert!(e.contains("fit.reference") && e.contains("scale"), "{e}");
 }
@@ -90,7 +90,7 @@ fn a_recording_shorter_than_the_horizon_is_an_error_naming_its_last_line() {
     let f = write(&dir, "short.csv", &recording(11, 0.1, None));
     let e = match sitstand_core::pipelines::ioc_run::run_fit(
         &sc,
-        &[f.clone()],
+        std::slice::from_ref(&f),
         &sitstand_core::pipelines::Silent,
     ) {
         Ok(_) => panic!("accepted"),
@@ -111,7 +111,7 @@ fn a_nan_in_a_recording_is_an_error_naming_its_line_and_column() {
     let f = write(&dir, "nan.csv", &recording(20, 0.1, Some(4)));
     let e = match sitstand_core::pipelines::ioc_run::run_fit(
         &sc,
-        &[f.clone()],
+        std::slice::from_ref(&f),
         &sitstand_core::pipelines::Silent,
     ) {
         Ok(_) => panic!("accepted"),

@@ -113,11 +113,7 @@ fn check_against_finite_differences(pb: &Pendulum, with_bounds_active: bool, tol
     let u0 = vec![0.0; pb.knots()];
     let x0 = [0.0, 0.0];
     let base = Ddp::new(pb, tight()).solve(&x0, &u0);
-    assert!(
-        at_optimum(&base.status),
-        "{:?}",
-        base.status
-    );
+    assert!(at_optimum(&base.status), "{:?}", base.status);
     let dirs: Vec<WeightDirection> = (0..5).map(|p| direction(pb, p)).collect();
     let sens = weight_sensitivity(pb, &base, &dirs).unwrap();
     println!(
@@ -138,11 +134,7 @@ fn check_against_finite_differences(pb: &Pendulum, with_bounds_active: bool, tol
             q.w[p] *= s.exp();
             // warm start from the base optimum
             let sol = Ddp::new(&q, tight()).solve(&x0, &base.u);
-            assert!(
-                at_optimum(&sol.status),
-                "{:?}",
-                sol.status
-            );
+            assert!(at_optimum(&sol.status), "{:?}", sol.status);
             sol
         };
         let (plus, minus) = (solve_at(h), solve_at(-h));
@@ -162,7 +154,10 @@ fn check_against_finite_differences(pb: &Pendulum, with_bounds_active: bool, tol
         println!(
             "weight {p}: max |dx| {scale:.3e}, max error {worst:.2e}; max |du| {scale_u:.3e}, error {worst_u:.2e}"
         );
-        assert!(worst < tol * scale, "weight {p}: {worst:.3e} vs {scale:.3e}");
+        assert!(
+            worst < tol * scale,
+            "weight {p}: {worst:.3e} vs {scale:.3e}"
+        );
         assert!(
             worst_u < 3.0 * tol * scale_u,
             "weight {p}: {worst_u:.3e} vs {scale_u:.3e}"
@@ -196,8 +191,13 @@ fn the_augmented_lagrangian_terms_count_as_cost_in_the_sensitivity() {
         speed_cap: Some(1.5),
     };
     let sol = Ddp::new(&pb, tight()).solve(&[0.0, 0.0], &vec![0.0; pb.knots()]);
-    assert!(sol.multipliers.iter().any(|l| *l > 0.0), "the cap should bind");
-    let peak = (0..=pb.knots()).map(|k| sol.x[2 * k + 1]).fold(0.0f64, f64::max);
+    assert!(
+        sol.multipliers.iter().any(|l| *l > 0.0),
+        "the cap should bind"
+    );
+    let peak = (0..=pb.knots())
+        .map(|k| sol.x[2 * k + 1])
+        .fold(0.0f64, f64::max);
     println!("peak speed {peak:.4} rad/s against the cap 1.5");
     // the multipliers move between the perturbed solves' outer loops and the
     // penalty is finite: the fixed-multiplier sensitivity is the O(1/μ)
@@ -222,10 +222,10 @@ fn a_direction_of_the_wrong_length_is_refused() {
     assert!(e.contains("weight direction 0"), "{e}");
 }
 
-
 /// The chair rise of `examples/chair_rise.toml` on a fixed horizon of 1.4 s.
 fn chair_scenario() -> sitstand_core::io::scenario::Scenario {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/chair_rise.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/chair_rise.toml");
     let src = std::fs::read_to_string(&path).unwrap();
     let start = src.find("[ddp.free_time]").unwrap();
     let end = src.find("[output]").unwrap();

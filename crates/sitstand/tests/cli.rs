@@ -1066,3 +1066,43 @@ fn her_examples_say_what_fails() {
         "{e}"
     );
 }
+
+#[test]
+fn fit_refuses_bad_input_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(root().join("examples/ioc_synthetic.toml")).unwrap();
+    let bad = scenario(
+        dir.path(),
+        &src.replace("identify = [\"smoothness\",", "identify = [\"smoothnes\","),
+    );
+    let o = bin()
+        .arg("fit")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    assert_clean_error(&o, "fit.identify[0]");
+    // a recording with a NaN: its line and column
+    let rec = dir.path().join("rec.csv");
+    let mut text = String::from("time,com_x,com_y\n");
+    for i in 0..20 {
+        let x = if i == 3 {
+            "nan".to_string()
+        } else {
+            "0.1".into()
+        };
+        text += &format!("{},{x},0.6\n", i as f64 * 0.1);
+    }
+    std::fs::write(&rec, text).unwrap();
+    let o = bin()
+        .arg("fit")
+        .arg(root().join("examples/ioc_synthetic.toml"))
+        .arg("--recorded")
+        .arg(&rec)
+        .arg("--out")
+        .arg(dir.path().join("out2"))
+        .output()
+        .unwrap();
+    assert_clean_error(&o, "rec.csv:5");
+}

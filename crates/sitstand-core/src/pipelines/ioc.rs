@@ -210,28 +210,19 @@ fn outputs(trial: &Trial, sol: &DdpSolution, dw: DataWeights) -> Outputs {
             }
         }
     }
-    Outputs {
-        values,
-        grads,
-        com,
-    }
+    Outputs { values, grads, com }
 }
 
 /// `∂(residual)/∂(log θ_p)` of the outputs from the state sensitivities `dx_p`.
-fn output_jacobian(
-    trial: &Trial,
-    out: &Outputs,
-    dx: &[Vec<f64>],
-    dw: DataWeights,
-) -> Vec<f64> {
+fn output_jacobian(trial: &Trial, out: &Outputs, dx: &[Vec<f64>], dw: DataWeights) -> Vec<f64> {
     let p = &trial.setup.problem;
     let (nx, nq) = (p.state_dim(), p.nq());
     let np = dx.len();
     let m = out.values.len();
     let mut jac = vec![0.0; m * np];
     let (sc, sa) = (dw.com.sqrt(), dw.angles.sqrt());
-    let per_sample =
-        2 * usize::from(trial.target.com.is_some()) + nq * usize::from(trial.target.angles.is_some());
+    let per_sample = 2 * usize::from(trial.target.com.is_some())
+        + nq * usize::from(trial.target.angles.is_some());
     for row in 0..m {
         let within = row % per_sample.max(1);
         for (pi, d) in dx.iter().enumerate() {
@@ -342,7 +333,6 @@ impl<'a> FitProblem<'a> {
             .map(|s| s.lock().map(|s| s.accepted.clone()).unwrap_or(None))
             .collect()
     }
-
 }
 
 /// What a trial solve needs of the fit besides the trial.

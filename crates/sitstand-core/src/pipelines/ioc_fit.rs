@@ -59,7 +59,11 @@ pub struct FitOutcome {
 }
 
 /// The start and box of each identified weight, in `ln w`.
-fn start_and_box(trial: &Trial, spec: &FitSpec, file: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+fn start_and_box(
+    trial: &Trial,
+    spec: &FitSpec,
+    file: &str,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     let mut x0 = vec![];
     let mut lo = vec![];
     let mut hi = vec![];
@@ -112,14 +116,19 @@ fn trial_fits(trials: &[Trial], sols: &[Option<DdpSolution>]) -> Vec<TrialFit> {
                 let k = (tt.floor() as usize).min(n - 1);
                 let w = tt - k as f64;
                 let (a, b) = (f(k), f(k + 1));
-                a.iter().zip(&b).map(|(a, b)| (1.0 - w) * a + w * b).collect()
+                a.iter()
+                    .zip(&b)
+                    .map(|(a, b)| (1.0 - w) * a + w * b)
+                    .collect()
             };
             let com: Vec<[f64; 2]> = t
                 .target
                 .s
                 .iter()
                 .map(|&si| {
-                    let c = at(si, &mut |k| p.com(&mut s, &sol.x[k * nx..k * nx + nq]).to_vec());
+                    let c = at(si, &mut |k| {
+                        p.com(&mut s, &sol.x[k * nx..k * nx + nq]).to_vec()
+                    });
                     [c[0], c[1]]
                 })
                 .collect();
@@ -296,7 +305,10 @@ pub fn metrics(o: &FitOutcome) -> serde_json::Map<String, serde_json::Value> {
     m.insert("weights_fitted".into(), obj(&|w| json!(w.fitted)));
     m.insert("std_error_log".into(), obj(&|w| json!(w.std_error_log)));
     m.insert("identified".into(), obj(&|w| json!(w.identified)));
-    m.insert("reference".into(), json!({ o.reference.0.clone(): o.reference.1 }));
+    m.insert(
+        "reference".into(),
+        json!({ o.reference.0.clone(): o.reference.1 }),
+    );
     m.insert("condition_number".into(), json!(o.condition));
     m.insert("upper_cost".into(), json!(o.cost));
     m.insert("upper_evaluations".into(), json!(o.evaluations));

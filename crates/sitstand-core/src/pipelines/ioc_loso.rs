@@ -77,14 +77,18 @@ pub fn leave_one_out(sc: &Scenario, dir: &Path, progress: &dyn Progress) -> Resu
         let o = fit(sc, &mut trials, spec, progress)?;
         let (status, _) = super::ioc_fit::run_status(&o.status, &o.lower);
         let mut me = super::ioc_data::subject_trial(sc, &cases[i].0, &cases[i].1, spec)?;
-        let weights: Vec<(String, f64)> =
-            o.weights.iter().map(|w| (w.name.clone(), w.fitted)).collect();
+        let weights: Vec<(String, f64)> = o
+            .weights
+            .iter()
+            .map(|w| (w.name.clone(), w.fitted))
+            .collect();
         for (n, v) in &weights {
             set_weight(&mut me.setup.problem, n, *v, me.w_body);
         }
         me.setup.problem.build_cost().map_err(Error::Numerical)?;
         let settings = super::ioc::lower_settings(&super::ddp::settings(
-            sc.ddp().ok_or_else(|| Error::input(sc.path.display().to_string(), "no [ddp]"))?,
+            sc.ddp()
+                .ok_or_else(|| Error::input(sc.path.display().to_string(), "no [ddp]"))?,
         ));
         let sol = Ddp::new(&me.setup.problem, settings).solve(&me.setup.x0, &me.setup.u0);
         let predicted_rms_m = if usable(&sol.status) {

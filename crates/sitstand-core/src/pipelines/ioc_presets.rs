@@ -27,7 +27,10 @@ pub fn preset(name: &str) -> Option<Table2> {
     if let Some(v) = get("torque_change") {
         w.torque_change = v;
     }
-    for (i, k) in ["effort_ankle", "effort_knee", "effort_hip"].iter().enumerate() {
+    for (i, k) in ["effort_ankle", "effort_knee", "effort_hip"]
+        .iter()
+        .enumerate()
+    {
         if let Some(v) = get(k) {
             w.effort[i] = v;
         }
@@ -51,7 +54,10 @@ mod tests {
         let doc: toml::Table = super::PRESETS.parse().unwrap();
         for name in doc.keys() {
             let w = super::preset(name).unwrap();
-            assert!(w.smoothness > 0.0 && w.effort.iter().all(|v| *v > 0.0), "{name}");
+            assert!(
+                w.smoothness > 0.0 && w.effort.iter().all(|v| *v > 0.0),
+                "{name}"
+            );
         }
     }
 }

@@ -111,11 +111,16 @@ pub fn run_synthetic(sc: &Scenario, progress: &dyn Progress) -> Result<FitRun> {
         last = Some((o, trials));
     }
     let (outcome, trials) = last.ok_or_else(|| {
-        Error::input(sc.path.display().to_string(), "fit.synthetic.truth is empty")
+        Error::input(
+            sc.path.display().to_string(),
+            "fit.synthetic.truth is empty",
+        )
     })?;
     let mut summary = summary(sc, &outcome);
     summary.metrics.insert("weights_true".into(), json!(truths));
-    summary.metrics.insert("weights_fitted".into(), json!(fitted));
+    summary
+        .metrics
+        .insert("weights_fitted".into(), json!(fitted));
     summary
         .metrics
         .insert("max_relative_error".into(), json!(worst));
@@ -169,15 +174,26 @@ fn report_svg(run: &FitRun) -> String {
     }
     let (w, h, pad) = (640.0, 480.0, 50.0);
     let fold = |i: usize, f: fn(f64, f64) -> f64, init: f64| {
-        pts.iter().map(|p| p[i]).filter(|v| v.is_finite()).fold(init, f)
+        pts.iter()
+            .map(|p| p[i])
+            .filter(|v| v.is_finite())
+            .fold(init, f)
     };
-    let (x0, x1) = (fold(0, f64::min, f64::INFINITY), fold(0, f64::max, f64::NEG_INFINITY));
-    let (y0, y1) = (fold(1, f64::min, f64::INFINITY), fold(1, f64::max, f64::NEG_INFINITY));
+    let (x0, x1) = (
+        fold(0, f64::min, f64::INFINITY),
+        fold(0, f64::max, f64::NEG_INFINITY),
+    );
+    let (y0, y1) = (
+        fold(1, f64::min, f64::INFINITY),
+        fold(1, f64::max, f64::NEG_INFINITY),
+    );
     let span = (x1 - x0).max(y1 - y0).max(1e-3);
     // the person faces −x: forward drawn to the right
     let px = |x: f64| pad + (x1 - x) / span * (w - 2.0 * pad);
     let py = |y: f64| h - pad - (y - y0) / span * (h - 2.0 * pad);
-    let colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
+    let colours = [
+        "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
+    ];
     let mut out = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\">\n\
          <text x=\"{pad}\" y=\"24\" font-family=\"sans-serif\" font-size=\"14\">\
@@ -251,7 +267,11 @@ pub fn write_fit(dir: &Path, run: &FitRun) -> Result<()> {
     }
     // the trial names as the first column
     let mut csv = String::from("trial,");
-    for (line, name) in errors.to_csv().lines().zip(std::iter::once("").chain(names.iter().map(String::as_str))) {
+    for (line, name) in errors
+        .to_csv()
+        .lines()
+        .zip(std::iter::once("").chain(names.iter().map(String::as_str)))
+    {
         if name.is_empty() {
             csv += line;
         } else {

@@ -334,7 +334,14 @@ mod tests {
         assert!(matches!(r.status, LmStatus::Converged(_)), "{:?}", r.status);
         assert!((r.p[0] - 1.0).abs() < 1e-5 && (r.p[1] - 1.0).abs() < 1e-5);
         // with x ≤ 0.5 the constrained minimum is on the bound, y = x²
-        let r = minimise(&mut Rosen, &[-1.2, 1.0], &[-5.0; 2], &[0.5, 5.0], &s, &|_| {});
+        let r = minimise(
+            &mut Rosen,
+            &[-1.2, 1.0],
+            &[-5.0; 2],
+            &[0.5, 5.0],
+            &s,
+            &|_| {},
+        );
         assert!((r.p[0] - 0.5).abs() < 1e-9, "{:?}", r.p);
         assert!((r.p[1] - 0.25).abs() < 1e-5, "{:?}", r.p);
     }

@@ -557,10 +557,13 @@ fn first_and_costates<P: OptimalControlProblem>(
         weights_at(p, k, &mut w);
         knot_first(p, k, &z, at, &w, d);
     });
-    if data
-        .iter()
-        .any(|d| d.grad.iter().chain(&d.fx).chain(&d.fu).any(|v| !v.is_finite()))
-    {
+    if data.iter().any(|d| {
+        d.grad
+            .iter()
+            .chain(&d.fx)
+            .chain(&d.fu)
+            .any(|v| !v.is_finite())
+    }) {
         return Err("non-finite derivatives at the solution".into());
     }
     let mut lam = vec![0.0; (n + 1) * nx];
@@ -670,7 +673,9 @@ fn factorise(
             // seat contact or a hinge, or a saddle of the true Lagrangian that
             // Gauss-Newton cannot see): regularise as Levenberg-Marquardt does,
             // from a millionth of the diagonal up, and count the knot
-            let scale = (0..m).map(|i| chol_diag(&quu, nu, &free, i)).fold(0.0, f64::max);
+            let scale = (0..m)
+                .map(|i| chol_diag(&quu, nu, &free, i))
+                .fold(0.0, f64::max);
             let mut rho = 1e-6 * scale.max(1e-12);
             loop {
                 chol = fill(rho);

@@ -149,7 +149,11 @@ pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
     cx.range("fit", "com_weight", f.com_weight, 0.0, 1e12, "")?;
     cx.range("fit", "angle_weight", f.angle_weight, 0.0, 1e12, "")?;
     if f.com_weight == 0.0 && f.angle_weight == 0.0 {
-        return Err(cx.err("fit", "com_weight", "com_weight and angle_weight are both 0"));
+        return Err(cx.err(
+            "fit",
+            "com_weight",
+            "com_weight and angle_weight are both 0",
+        ));
     }
     if !(3..=2000).contains(&f.samples) {
         return Err(cx.err("fit", "samples", "must be between 3 and 2000"));
@@ -176,7 +180,14 @@ pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
             }
         }
         cx.range("fit.synthetic", "noise_com", s.noise_com, 0.0, 0.1, " m")?;
-        cx.range("fit.synthetic", "noise_angle", s.noise_angle, 0.0, 0.5, " rad")?;
+        cx.range(
+            "fit.synthetic",
+            "noise_angle",
+            s.noise_angle,
+            0.0,
+            0.5,
+            " rad",
+        )?;
     }
     Ok(())
 }

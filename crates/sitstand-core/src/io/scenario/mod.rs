@@ -81,12 +81,12 @@ mod standing3d;
 mod subject;
 
 pub use chair::ChairSpec;
-pub use fit::{FitSpec, SyntheticSpec};
 pub use ddp::{
     AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon, JointLimits,
     WeightOverrides, WeightPreset,
 };
 pub use device::{DeviceKind, DeviceSpec, LiftGuide};
+pub use fit::{FitSpec, SyntheticSpec};
 pub use orthosis::{AllocationSpec, HalfWidths, LcCenter, LqrSpec, MonteCarloSpec, OrthosisSpec};
 pub use output::OutputSpec;
 pub use simulate::{ControllerSpec, SimulateSpec};
