@@ -2,10 +2,12 @@
 //! solutions and a status out.
 
 pub mod autodiff;
+pub mod bounded_lm;
 pub mod box_qp;
 pub mod ddp;
 pub mod dense_qp;
 pub mod qp;
 pub mod riccati;
 pub mod scalar;
+pub mod sensitivity;
 pub mod sqp;

@@ -74,6 +74,7 @@ mod chair;
 mod codesign;
 mod ddp;
 mod device;
+mod fit;
 mod orthosis;
 mod output;
 mod simulate;
@@ -87,6 +88,7 @@ pub use ddp::{
     LegsSpec, WeightOverrides, WeightPreset,
 };
 pub use device::{DeviceKind, DeviceSpec, LiftGuide};
+pub use fit::{FitSpec, SyntheticSpec};
 pub use orthosis::{AllocationSpec, HalfWidths, LcCenter, LqrSpec, MonteCarloSpec, OrthosisSpec};
 pub use output::OutputSpec;
 pub use simulate::{ControllerSpec, SimulateSpec};
@@ -112,7 +114,12 @@ choice! {
 pub const METHODS: [&str; 5] = ["simulate", "orthosis", "ddp", "device", "standing3d"];
 
 /// Weight presets of seed 003, Table 2.
-pub const DDP_WEIGHT_PRESETS: [&str; 3] = ["healthy", "unassisted_elderly", "assisted_elderly"];
+pub const DDP_WEIGHT_PRESETS: [&str; 4] = [
+    "healthy",
+    "unassisted_elderly",
+    "assisted_elderly",
+    "sts_sb_natural",
+];
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -128,6 +135,7 @@ struct RawScenario {
     standing3d: Option<Standing3dSpec>,
     chair: Option<chair::ChairSpec>,
     codesign: Option<CodesignSpec>,
+    fit: Option<fit::FitSpec>,
     #[serde(default)]
     output: OutputSpec,
     #[serde(default)]
@@ -188,6 +196,8 @@ pub struct Scenario {
     pub chair: Option<chair::ChairSpec>,
     /// Device parameters designed with the motion (`[codesign]`, `ddp` only).
     pub codesign: Option<CodesignSpec>,
+    /// What `sitstand fit` identifies (`[fit]`, `ddp` only).
+    pub fit: Option<fit::FitSpec>,
 }
 
 impl Scenario {
@@ -520,7 +530,14 @@ impl Scenario {
             cost,
             chair: raw.chair,
             codesign,
+            fit: raw.fit,
         };
+        if let Some(f) = &sc.fit {
+            if sc.ddp().is_none() {
+                return Err(cx.err("fit", "identify", "[fit] is for the ddp method"));
+            }
+            fit::check(&cx, f)?;
+        }
         if sc.ddp().is_some() {
             check_ddp_problem(&cx, &sc)?;
         }
