@@ -154,6 +154,28 @@ enum Command {
     },
     /// List the preset models.
     Presets,
+    /// Run a template scenario for every subject of a cohort table × impairment ×
+    /// device variant, in parallel, resuming an interrupted sweep; writes
+    /// cases/<id>/, cohort.csv, cohort.json, report.html and timing.json (docs/sweep.md).
+    ///
+    /// Exit codes: 0 the sweep ran (whatever its cases' statuses: see cohort.csv);
+    /// 2 bad input or an I/O error.
+    Sweep {
+        /// Template scenario (TOML; its [subject] gives mass, height and sex).
+        template: PathBuf,
+        /// Cohort CSV: id, mass, height, sex, optional <joint>_torque_limit, age, note.
+        #[arg(long)]
+        cohort: PathBuf,
+        /// Variants file: [[variant]] and [[impairment]] tables of overrides [default: the template alone].
+        #[arg(long)]
+        variants: Option<PathBuf>,
+        /// Output folder; a folder of an interrupted sweep is resumed.
+        #[arg(long)]
+        out: PathBuf,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
 }
 
 /// A terminal progress bar for long pipelines (the Monte Carlo ensemble); drawn
@@ -388,6 +410,13 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             out,
             quiet,
         } => validate(&template, &data, &strategies, &out, quiet),
+        Command::Sweep {
+            template,
+            cohort,
+            variants,
+            out,
+            quiet,
+        } => sweep(&template, &cohort, variants.as_deref(), &out, quiet),
         Command::Presets => {
             for name in presets::NAMES {
                 let h = presets::by_name(name)?;
@@ -482,6 +511,42 @@ fn compare(
         for (c, e) in &ev {
             outln!("{c:<24} {e:.4}");
         }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `sitstand sweep`: a template over a cohort × impairments × variants.
+fn sweep(
+    template: &Path,
+    cohort: &Path,
+    variants: Option<&Path>,
+    out: &Path,
+    quiet: bool,
+) -> Result<ExitCode, sitstand_core::Error> {
+    use pipelines::sweep;
+    let cohort = sitstand_core::io::cohort::read(cohort)?;
+    let variants = match variants {
+        Some(v) => sweep::Variants::load(v)?,
+        None => sweep::Variants::default(),
+    };
+    sitstand_core::io::ensure_writable_dir(out)?;
+    let plan = sweep::plan(template, &cohort, &variants, out)?;
+    let bar = Bar {
+        bar: ProgressBar::hidden(),
+        quiet,
+        spinning: false.into(),
+    };
+    let done = sweep::sweep(&plan, out, &bar)?;
+    if !quiet {
+        let answered = done.rows.iter().filter(|r| sweep::answered(r)).count();
+        eprintln!(
+            "{} cases ({} run now, {} finished before), {answered} answered, {:.1} s",
+            done.rows.len(),
+            done.ran,
+            done.skipped,
+            done.seconds
+        );
+        eprintln!("wrote {}", out.join("cohort.csv").display());
     }
     Ok(ExitCode::SUCCESS)
 }

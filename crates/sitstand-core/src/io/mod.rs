@@ -2,6 +2,7 @@
 //! Every file is written to a temporary name and renamed into place, so a crash
 //! never leaves a half-written file that looks complete.
 
+pub mod cohort;
 pub mod csv;
 pub mod fuzz;
 pub mod scenario;

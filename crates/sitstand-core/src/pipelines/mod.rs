@@ -9,6 +9,7 @@ pub mod inverse_dynamics;
 pub mod orthosis;
 pub mod simulate;
 pub mod standing3d;
+pub mod sweep;
 pub mod validate;
 
 use crate::error::{Error, Result};

@@ -6,6 +6,7 @@
 //! and (for Monte Carlo) ensemble, either in memory after a run or read back from a
 //! results folder, so `sitstand report DIR...` can overlay several runs.
 
+pub mod cohort;
 mod html;
 mod opensim;
 mod osim;
