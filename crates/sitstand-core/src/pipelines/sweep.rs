@@ -142,8 +142,14 @@ impl Variants {
     pub fn parse(src: &str, file: &str) -> Result<Variants> {
         let raw: RawVariants = toml::from_str(src).map_err(|e| {
             let line = e.span().map_or(1, |s| line_at(src, s.start));
+            // the key written on that line names the field (toml keeps its path private)
+            let text = src.lines().nth(line - 1).unwrap_or("").trim();
+            let field = match text.split_once('=') {
+                Some((k, _)) => k.trim().to_string(),
+                None => text.trim_matches(['[', ']']).to_string(),
+            };
             Error::input(
-                format!("{file}:{line}"),
+                format!("{file}:{line}: {field}"),
                 e.message().trim().replace('\n', " "),
             )
         })?;
