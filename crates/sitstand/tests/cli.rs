@@ -1066,3 +1066,149 @@ fn her_examples_say_what_fails() {
         "{e}"
     );
 }
+
+/// `sitstand sweep` (docs/sweep.md): a cheap template (seed 003's unassisted
+/// rise, three joints), eight subjects, two variants.
+fn sweep_inputs(dir: &Path) -> [PathBuf; 3] {
+    let t = dir.join("t.toml");
+    std::fs::write(
+        &t,
+        "method = \"ddp\"\n[subject]\nmass = 74.0\nheight = 1.72\nsex = \"male\"\nsegments = \"three_link_foot\"\n[ddp]\nhorizon = 1.5\ndt = 0.01\nq0 = [2.0071286397934789, -2.0071286397934789, 2.0943951023931953]\nweights = \"unassisted_elderly\"\n",
+    )
+    .unwrap();
+    let c = dir.join("c.csv");
+    std::fs::write(
+        &c,
+        "id,mass,height,sex\nA,60,1.60,female\nB,75,1.75,male\nC,90,1.80,male\nD,65,1.65,female\nE,70,1.70,male\nF,80,1.78,male\nG,58,1.58,female\nH,85,1.82,male\n",
+    )
+    .unwrap();
+    let v = dir.join("v.toml");
+    std::fs::write(
+        &v,
+        "[[variant]]\nid = \"elderly\"\n[[variant]]\nid = \"healthy\"\n[variant.set.ddp]\nweights = \"healthy\"\n",
+    )
+    .unwrap();
+    [t, c, v]
+}
+
+fn sweep_cmd(inputs: &[PathBuf; 3], out: &Path, threads: &str) -> Command {
+    let mut cmd = bin();
+    cmd.arg("sweep")
+        .arg(&inputs[0])
+        .arg("--cohort")
+        .arg(&inputs[1])
+        .arg("--variants")
+        .arg(&inputs[2])
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .env("RAYON_NUM_THREADS", threads);
+    cmd
+}
+
+fn finished_cases(out: &Path) -> Vec<(String, std::time::SystemTime)> {
+    let Ok(rd) = std::fs::read_dir(out.join("cases")) else {
+        return vec![];
+    };
+    let mut v: Vec<_> = rd
+        .flatten()
+        .filter_map(|e| {
+            let m = std::fs::metadata(e.path().join("case.json")).ok()?;
+            Some((
+                e.file_name().to_string_lossy().into_owned(),
+                m.modified().ok()?,
+            ))
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_killed_sweep_resumes_without_redoing_finished_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = sweep_inputs(dir.path());
+    // the reference: uninterrupted, on two threads
+    let whole = dir.path().join("whole");
+    let o = sweep_cmd(&inputs, &whole, "2").output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reference = std::fs::read_to_string(whole.join("cohort.csv")).unwrap();
+    assert_eq!(reference.lines().count(), 17);
+    // killed (SIGKILL, no chance to tidy up) once three cases are finished
+    let out = dir.path().join("killed");
+    let mut child = sweep_cmd(&inputs, &out, "1").spawn().unwrap();
+    let start = std::time::Instant::now();
+    while finished_cases(&out).len() < 3 {
+        assert!(start.elapsed().as_secs() < 300, "no case finished");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep ended before the kill"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let done = finished_cases(&out);
+    assert!(
+        done.len() >= 3 && done.len() < 16,
+        "{} finished",
+        done.len()
+    );
+    assert!(!out.join("cohort.csv").exists());
+    // resumed: the finished cases are not run again (their markers untouched)
+    let o = sweep_cmd(&inputs, &out, "2").output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let after = finished_cases(&out);
+    assert_eq!(after.len(), 16);
+    for (id, t) in &done {
+        let (_, t2) = after.iter().find(|(i, _)| i == id).unwrap();
+        assert_eq!(t, t2, "{id} was run again");
+    }
+    let timing: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("timing.json")).unwrap()).unwrap();
+    assert_eq!(timing["cases_skipped"].as_u64(), Some(done.len() as u64));
+    assert_eq!(timing["cases_run"].as_u64(), Some(16 - done.len() as u64));
+    // nothing of the killed run is left, and the table is the uninterrupted one's
+    let names: Vec<String> = std::fs::read_dir(out.join("cases"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".partial-")), "{names:?}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("cohort.csv")).unwrap(),
+        reference
+    );
+    for f in ["cohort.json", "report.html"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(whole.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+fn sweep_bad_input_gives_one_clear_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = sweep_inputs(dir.path());
+    std::fs::write(
+        &inputs[1],
+        "id,mass,height,sex\nA,60,1.60,female\nB,75,17.5,male\n",
+    )
+    .unwrap();
+    let o = sweep_cmd(&inputs, &dir.path().join("o"), "1")
+        .output()
+        .unwrap();
+    assert_clean_error(&o, "c.csv:3: height: 17.5 is not between 0.5 and 2.6 m");
+    let inputs = sweep_inputs(dir.path());
+    std::fs::write(
+        &inputs[2],
+        "[[variant]]\nid = \"x\"\n[variant.set.ddp]\nhorizon = -1.0\n",
+    )
+    .unwrap();
+    let o = sweep_cmd(&inputs, &dir.path().join("o"), "1")
+        .output()
+        .unwrap();
+    assert_clean_error(&o, "o/cases/A.none.x/scenario.toml:");
+}
