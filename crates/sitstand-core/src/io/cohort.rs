@@ -13,10 +13,11 @@
 
 use crate::error::{Error, Result};
 use crate::model::anthropometry::Sex;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// One person of a cohort.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Subject {
     pub id: String,
     pub mass: f64,

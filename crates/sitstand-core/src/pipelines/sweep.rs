@@ -209,8 +209,9 @@ impl Variants {
     }
 }
 
-/// One case of a sweep: a subject under an impairment with a variant.
-#[derive(Clone, Debug, PartialEq)]
+/// One case of a sweep: a subject under an impairment with a variant. Serialisable,
+/// so that another process (a Dask worker) can run it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Case {
     /// `<subject>.<impairment>.<variant>`: the case's folder under `cases/`.
     pub id: String,
@@ -227,7 +228,7 @@ pub struct Case {
 
 /// Every case of a sweep, in order: subjects (in the cohort's order) × impairments
 /// × variants.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Plan {
     pub template: PathBuf,
     pub cohort: String,
@@ -442,11 +443,18 @@ fn case(
         ));
     }
     set_torque_limits(&mut doc, method, &joints, &limits)?;
-    let header = [
-        format!("subject `{}` ({}:{})", s.id, cohort.file, s.line),
-        format!("impairment `{}` {}", imp.id, imp.place),
-        format!("variant `{}` {}", var.id, var.place),
-    ];
+    // ids and descriptions, no file names: the text decides whether a finished
+    // case is this case, and the same sweep given from another folder, or its
+    // variants as a file or as a Python dict, is the same sweep
+    let mut header = vec![format!(
+        "subject `{}`, impairment `{}`, variant `{}`",
+        s.id, imp.id, var.id
+    )];
+    for v in [imp, var] {
+        if let Some(d) = &v.description {
+            header.push(format!("{}: {}", v.id, d.replace('\n', " ")));
+        }
+    }
     let text = to_text(&doc, &id, &header);
     parse_case(&text, &path)?;
     let design = [imp.design(), var.design()]
@@ -596,7 +604,7 @@ fn finished(dir: &Path, case: &Case) -> Option<CaseRow> {
 }
 
 /// What running a case did.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CaseOutcome {
     pub row: CaseRow,
     /// False when the case was found finished and not run again.
@@ -703,7 +711,7 @@ pub struct SweepOutcome {
 }
 
 /// Runs every case of `plan` not yet finished in `out`, in parallel (rayon), then
-/// writes the cohort summary ([`write_cohort`]) and `timing.json`.
+/// writes the cohort summary and `timing.json` ([`finish`]).
 pub fn sweep(plan: &Plan, out: &Path, progress: &dyn Progress) -> Result<SweepOutcome> {
     crate::io::ensure_writable_dir(out)?;
     remove_partial_cases(out)?;
@@ -719,19 +727,48 @@ pub fn sweep(plan: &Plan, out: &Path, progress: &dyn Progress) -> Result<SweepOu
         })
         .collect();
     progress.finish();
-    let outcomes = outcomes?;
-    let seconds = start.elapsed().as_secs_f64();
+    let engine = format!("rayon, {} threads", rayon::current_num_threads());
+    finish(
+        out,
+        plan,
+        &outcomes?,
+        start.elapsed().as_secs_f64(),
+        &engine,
+    )
+}
+
+/// Writes the cohort summary ([`write_cohort`]) of the cases' outcomes (in the
+/// plan's order) and `timing.json`: wall-clock times, `engine` (what ran the
+/// cases), and how many cases were run now and found finished.
+pub fn finish(
+    out: &Path,
+    plan: &Plan,
+    outcomes: &[CaseOutcome],
+    seconds: f64,
+    engine: &str,
+) -> Result<SweepOutcome> {
+    if outcomes.len() != plan.cases.len()
+        || plan
+            .cases
+            .iter()
+            .zip(outcomes)
+            .any(|(c, o)| c.id != o.row.id)
+    {
+        return Err(Error::input(
+            out.display().to_string(),
+            "the outcomes are not those of the plan's cases, in its order",
+        ));
+    }
     let rows: Vec<CaseRow> = outcomes.iter().map(|o| o.row.clone()).collect();
     write_cohort(out, plan, &rows)?;
     let ran = outcomes.iter().filter(|o| o.ran).count();
-    let per_case: serde_json::Map<String, serde_json::Value> = plan
-        .cases
+    let per_case: serde_json::Map<String, serde_json::Value> = outcomes
         .iter()
-        .zip(&outcomes)
-        .filter(|(_, o)| o.ran)
-        .map(|(c, o)| (c.id.clone(), o.seconds.into()))
+        .filter(|o| o.ran)
+        .map(|o| (o.row.id.clone(), o.seconds.into()))
         .collect();
     let timing = serde_json::json!({
+        "engine": engine,
         "threads": rayon::current_num_threads(),
         "cases": plan.cases.len(),
         "cases_run": ran,
