@@ -177,7 +177,7 @@ fn same_bytes_on_one_and_two_threads() {
         assert!(ta == tb, "{na} differs between 1 and 2 threads");
     }
     let t: serde_json::Value = serde_json::from_str(&read(&two.join("timing.json"))).unwrap();
-    assert_eq!(t["threads"], 2);
+    assert_eq!(t["engine"], "rayon, 2 threads");
     assert_eq!(t["cases_run"], 6);
     // the cohort table: a header and a row per case, in the plan's order
     let csv = read(&out.join("cohort.csv"));

@@ -727,7 +727,10 @@ pub fn sweep(plan: &Plan, out: &Path, progress: &dyn Progress) -> Result<SweepOu
         })
         .collect();
     progress.finish();
-    let engine = format!("rayon, {} threads", rayon::current_num_threads());
+    let engine = match rayon::current_num_threads() {
+        1 => "rayon, 1 thread".to_string(),
+        n => format!("rayon, {n} threads"),
+    };
     finish(
         out,
         plan,
@@ -769,7 +772,6 @@ pub fn finish(
         .collect();
     let timing = serde_json::json!({
         "engine": engine,
-        "threads": rayon::current_num_threads(),
         "cases": plan.cases.len(),
         "cases_run": ran,
         "cases_skipped": plan.cases.len() - ran,
