@@ -280,7 +280,7 @@ mod tests {
         );
         assert_eq!(
             err(&GOOD.replace(",40,", ",-1,")),
-            "c.csv:3: knee_torque_limit: -1 is not between 0 and 10000000000 N·m"
+            "c.csv:3: knee_torque_limit: -1 is not between 0 and 1e10 N·m"
         );
         assert!(err(&GOOD.replace("A,", "a/b,")).starts_with("c.csv:3: id: `a/b` is not an id"));
         assert!(err("id,mass,sex\nA,60,male\n").starts_with("c.csv:1: height: missing column"));

@@ -197,6 +197,7 @@ fn strip(title: &str, unit: &str, groups: &[Group], connect: bool) -> String {
 /// answered cases' values of `f`.
 fn groups(rows: &[CaseRow], f: impl Fn(&CaseRow) -> Option<f64>) -> Vec<Group> {
     let mut out: Vec<(String, String, Group)> = vec![];
+    let mut counts: Vec<(usize, usize)> = vec![];
     let several = rows.iter().any(|r| r.impairment != rows[0].impairment);
     for r in rows {
         let i = match out
@@ -218,16 +219,26 @@ fn groups(rows: &[CaseRow], f: impl Fn(&CaseRow) -> Option<f64>) -> Vec<Group> {
                         points: vec![],
                     },
                 ));
+                counts.push((0, 0));
                 out.len() - 1
             }
         };
-        if answered(r)
-            && let Some(v) = f(r)
-        {
-            out[i].2.points.push((r.subject.clone(), v));
+        counts[i].1 += 1;
+        if answered(r) {
+            counts[i].0 += 1;
+            if let Some(v) = f(r) {
+                out[i].2.points.push((r.subject.clone(), v));
+            }
         }
     }
-    out.into_iter().map(|(_, _, g)| g).collect()
+    // the label says how many of the group's cases have an answer
+    out.into_iter()
+        .zip(counts)
+        .map(|((_, _, mut g), (a, n))| {
+            g.label = format!("{} ({a} of {n} answered)", g.label);
+            g
+        })
+        .collect()
 }
 
 /// The statuses by variant, as an HTML table.
