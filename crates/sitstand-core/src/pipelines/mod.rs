@@ -17,6 +17,7 @@ pub mod ioc_run;
 pub mod orthosis;
 pub mod simulate;
 pub mod standing3d;
+pub mod sweep;
 pub mod validate;
 
 use crate::error::{Error, Result};
