@@ -203,6 +203,46 @@ fn handle_robot_design_holds_the_path_inside_its_workspace() {
     assert_eq!(h["unreachable_knots"].as_u64(), Some(0));
     assert_eq!(h["robot_joint_limit_knots"].as_u64(), Some(0));
     assert!(r.summary.status.is_success());
+    // independently of the pipeline's inverse kinematics and counts: the arm's
+    // forward kinematics, with the designed links, at the reported joint angles
+    // puts the handle where the trajectory says (robot frame: x toward the
+    // person, y down from the stretched-upright handle), every angle inside
+    // seed 003's ranges (to the augmented Lagrangian's 1e-3 rad)
+    let d: Vec<f64> = c["design"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let (l1, l2) = (d[0], d[1]);
+    let t = r.trajectory.as_ref().unwrap();
+    let get = |name: &str| t.column(name).unwrap_or_else(|| panic!("no column {name}"));
+    let (t1, t2, hx, hy) = (
+        get("robot_theta1"),
+        get("robot_theta2"),
+        get("handle_x"),
+        get("handle_y"),
+    );
+    assert_eq!(t1.len(), 151);
+    let (max1, max2) = (49f64.to_radians(), 91f64.to_radians());
+    for k in 0..t1.len() {
+        let a = l1 * t1[k].sin() + l2 * (t1[k] + t2[k]).sin();
+        let b = l1 * t1[k].cos() + l2 * (t1[k] + t2[k]).cos();
+        assert!(
+            (a - hx[k]).abs() < 1e-9 && (l1 + l2 - b - hy[k]).abs() < 1e-9,
+            "knot {k}"
+        );
+        assert!(
+            (-1e-3..=max1 + 1e-3).contains(&t1[k]),
+            "knot {k}: θ₁ {}",
+            t1[k]
+        );
+        assert!(
+            (-1e-3..=max2 + 1e-3).contains(&t2[k]),
+            "knot {k}: θ₂ {}",
+            t2[k]
+        );
+    }
 }
 
 /// One spring for three subjects: the mean-cost design lowers every subject's
