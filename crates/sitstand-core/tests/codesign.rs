@@ -292,3 +292,39 @@ fn one_spring_for_a_cohort_lies_between_the_subjects_optima() {
     let (_, gk) = codesign::cohort_objective(&cs, &solved);
     assert!(gk[0].abs() < 0.02 * g0[0].abs(), "{gk:?} vs {g0:?}");
 }
+
+/// `objective = "worst"`: the minimax design. Its worst subject's optimal cost
+/// is no higher than the worst subject's under the mean-cost design (the
+/// minimax property, to the searches' tolerance), and its mean cost no lower
+/// than the mean design's (the mean property the other way round).
+#[test]
+fn the_worst_case_design_lowers_the_worst_subjects_cost() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/codesign_knee_spring_cohort.toml");
+    let src = std::fs::read_to_string(&p).unwrap();
+    assert!(src.contains("objective = \"mean\""));
+    let costs = |text: &str| -> (f64, Vec<f64>) {
+        let r = pipelines::run(&Scenario::parse(text, &p).unwrap()).unwrap();
+        assert!(r.summary.status.is_success(), "{:?}", r.summary.message);
+        let c = &r.summary.metrics["codesign"];
+        let js = c["subjects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["objective_designed"].as_f64().unwrap())
+            .collect();
+        (c["design"][0].as_f64().unwrap(), js)
+    };
+    let (k_mean, mean) = costs(&src);
+    let (k_worst, worst) = costs(&src.replace("objective = \"mean\"", "objective = \"worst\""));
+    let max = |v: &[f64]| v.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b));
+    let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    assert!(
+        max(&worst) <= max(&mean) * (1.0 + 1e-3),
+        "worst design {k_worst}: {worst:?}; mean design {k_mean}: {mean:?}"
+    );
+    assert!(
+        avg(&worst) >= avg(&mean) * (1.0 - 1e-3),
+        "worst design {k_worst}: {worst:?}; mean design {k_mean}: {mean:?}"
+    );
+}
