@@ -208,7 +208,7 @@ fn impossible_problems_end_with_a_clear_status() {
             .message
             .as_deref()
             .unwrap()
-            .contains("keeps the hard joint limits")
+            .contains("keeps the hard limits (the joint ranges")
     );
 }
 

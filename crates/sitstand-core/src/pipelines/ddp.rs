@@ -403,8 +403,8 @@ fn status_of(s: &DdpStatus) -> (Status, Option<String>) {
         DdpStatus::ConstraintsUnmet { violation } => (
             Status::Infeasible,
             Some(format!(
-                "infeasible: no motion was found that keeps the hard joint limits (within the torque limits, if any): \
-                 largest violation {violation:.3e} rad when the augmented-Lagrangian loop stopped (a local verdict)"
+                "infeasible: no motion was found that keeps the hard limits (the joint ranges, and the robot's workspace where one is imposed) within the torque limits, if any: \
+                 largest violation {violation:.3e} (rad for a joint range, m for the workspace) when the augmented-Lagrangian loop stopped (a local verdict)"
             )),
         ),
         DdpStatus::NumericalFailure(why) | DdpStatus::InvalidInput(why) => {
