@@ -404,7 +404,7 @@ fn status_of(s: &DdpStatus) -> (Status, Option<String>) {
             Status::Infeasible,
             Some(format!(
                 "infeasible: no motion was found that keeps the hard limits (the joint ranges, and the robot's workspace where one is imposed) within the torque limits, if any: \
-                 largest violation {violation:.3e} (rad for a joint range, m for the workspace) when the augmented-Lagrangian loop stopped (a local verdict)"
+                 largest violation {violation:.3e} (in the constraint's own unit: rad for a joint range) when the augmented-Lagrangian loop stopped (a local verdict)"
             )),
         ),
         DdpStatus::NumericalFailure(why) | DdpStatus::InvalidInput(why) => {
