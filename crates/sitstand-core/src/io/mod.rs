@@ -54,6 +54,16 @@ pub fn remove_partial_files(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Line (1-based) of byte `offset` in `src`: where a TOML span starts, for
+/// located errors.
+pub fn line_at(src: &str, offset: usize) -> usize {
+    src.as_bytes()[..offset.min(src.len())]
+        .iter()
+        .filter(|b| **b == b'\n')
+        .count()
+        + 1
+}
+
 /// A number for a message: plain in [1e-4, 1e6), scientific outside (1e300 is
 /// not written with 300 digits).
 pub fn show(v: f64) -> String {

@@ -723,6 +723,21 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     )
 }
 
+/// The lower level's setup with `design` set, for reporting a solution made
+/// with that design (no first guess: nothing is solved from it).
+fn report_setup(l: &Lower, design: &[f64]) -> Setup {
+    let mut s = Setup {
+        problem: l.setup.problem.clone(),
+        x0: l.setup.x0.clone(),
+        u0: vec![],
+        q0: l.setup.q0.clone(),
+        stand: l.setup.stand.clone(),
+        body_weight: l.setup.body_weight,
+    };
+    s.problem.design.set_values(design);
+    s
+}
+
 /// The summary: the designed subject's run (the first subject's), the design,
 /// the comparison with the fixed design per subject, and the checks.
 #[allow(clippy::too_many_arguments)]
@@ -741,15 +756,7 @@ fn report(
     let l = &lowers[0];
     let sol = &designed[0].solution;
     let (mut st, message) = status(sol);
-    let mut setup_star = Setup {
-        problem: l.setup.problem.clone(),
-        x0: l.setup.x0.clone(),
-        u0: vec![],
-        q0: l.setup.q0.clone(),
-        stand: l.setup.stand.clone(),
-        body_weight: l.setup.body_weight,
-    };
-    setup_star.problem.design.set_values(design);
+    let setup_star = report_setup(l, design);
     let mut c = Map::new();
     c.insert("part".into(), json!(cs.part.name()));
     c.insert("formulation".into(), json!(cs.formulation().name()));
@@ -804,15 +811,7 @@ fn report(
         let spec_star = spec_with_robot(spec, cs, design);
         let rep = ddp::report(&setup_star, &spec_star, sol);
         let fixed_rep = (!fixed[0].solution.x.is_empty()).then(|| {
-            let mut s0 = Setup {
-                problem: l.setup.problem.clone(),
-                x0: l.setup.x0.clone(),
-                u0: vec![],
-                q0: l.setup.q0.clone(),
-                stand: l.setup.stand.clone(),
-                body_weight: l.setup.body_weight,
-            };
-            s0.problem.design.set_values(p0);
+            let s0 = report_setup(l, p0);
             ddp::report(&s0, &spec_with_robot(spec, cs, p0), &fixed[0].solution)
         });
         let e1 = effort_term(&rep.metrics);

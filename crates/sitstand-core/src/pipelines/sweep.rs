@@ -24,6 +24,7 @@
 use super::{Progress, RunResult, Status};
 use crate::error::{Error, Result};
 use crate::io::cohort::{self, Cohort, Subject};
+use crate::io::line_at;
 use crate::io::scenario::{MethodName, Scenario};
 use crate::io::write_atomic;
 use crate::model::anthropometry::Sex;
@@ -121,15 +122,6 @@ struct RawVariant {
     unset: Vec<String>,
     #[serde(default)]
     torque_limits_per_kg: toml::Table,
-}
-
-/// Line (1-based) of byte `offset` in `src`.
-fn line_at(src: &str, offset: usize) -> usize {
-    src.as_bytes()[..offset.min(src.len())]
-        .iter()
-        .filter(|b| **b == b'\n')
-        .count()
-        + 1
 }
 
 impl Variants {

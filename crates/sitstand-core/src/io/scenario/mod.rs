@@ -95,6 +95,7 @@ pub use simulate::{ControllerSpec, SimulateSpec};
 pub use standing3d::{ClosureKind, Standing3dSpec, Standing3dWeights};
 
 use crate::error::{Error, Result};
+use crate::io::line_at;
 use crate::model::human::Human;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -257,15 +258,6 @@ pub fn locate(src: &str, section: &str, key: &str) -> Option<usize> {
         }
     }
     None
-}
-
-/// Line (1-based) of byte `offset` in `src`.
-fn line_at(src: &str, offset: usize) -> usize {
-    src.as_bytes()[..offset.min(src.len())]
-        .iter()
-        .filter(|b| **b == b'\n')
-        .count()
-        + 1
 }
 
 struct Ctx<'a> {
