@@ -718,9 +718,11 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         }
     };
     progress.finish();
-    report(
-        scenario, cs, spec, &lowers, &p0, &fixed, &design, &designed, meta, start_time,
-    )
+    let designs = Designs {
+        fixed: (&p0, &fixed),
+        designed: (&design, &designed),
+    };
+    report(scenario, cs, spec, &lowers, designs, meta, start_time)
 }
 
 /// The lower level's setup with `design` set, for reporting a solution made
@@ -738,21 +740,27 @@ fn report_setup(l: &Lower, design: &[f64]) -> Setup {
     s
 }
 
+/// The fixed design and the designed one, each with every subject's solve.
+struct Designs<'a> {
+    fixed: (&'a [f64], &'a [Solved]),
+    designed: (&'a [f64], &'a [Solved]),
+}
+
 /// The summary: the designed subject's run (the first subject's), the design,
 /// the comparison with the fixed design per subject, and the checks.
-#[allow(clippy::too_many_arguments)]
 fn report(
     scenario: &Scenario,
     cs: &CodesignSpec,
     spec: &DdpSpec,
     lowers: &[Lower],
-    p0: &[f64],
-    fixed: &[Solved],
-    design: &[f64],
-    designed: &[Solved],
+    designs: Designs<'_>,
     meta: Map<String, Value>,
     start: std::time::Instant,
 ) -> Result<RunResult> {
+    let Designs {
+        fixed: (p0, fixed),
+        designed: (design, designed),
+    } = designs;
     let l = &lowers[0];
     let sol = &designed[0].solution;
     let (mut st, message) = status(sol);
