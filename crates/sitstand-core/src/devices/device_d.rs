@@ -130,6 +130,15 @@ impl Device for DeviceD {
         out[0] = -d + self.l_ii;
         out[1] = d - (self.l_i + self.l_ii);
     }
+    /// The same reach with `design = [l_I, l_II, base_x, base_y]` as variables
+    /// (kept apart from [`Device::path`] so that the fixed design's arithmetic,
+    /// and so its optimum, stays exactly what it was).
+    fn path_designed<T: Scalar>(&self, p: [T; 2], _closure: T, design: &[T], out: &mut [T]) {
+        let (dx, dy) = (p[0] - design[2], p[1] - design[3]);
+        let d = (dx * dx + dy * dy).sqrt();
+        out[0] = -d + design[1];
+        out[1] = d - (design[0] + design[1]);
+    }
     /// Any hand path within its reach: the lift's vertical one too.
     fn starts_from_lift(&self) -> bool {
         true

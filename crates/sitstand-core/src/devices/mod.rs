@@ -158,6 +158,14 @@ pub trait Device {
     fn path<T: Scalar>(&self, p: [T; 2], closure: T, out: &mut [T]) {
         let _ = (p, closure, out);
     }
+    /// [`Device::path`] with the device's design parameters as variables
+    /// (`design`, in [`Parametric`] order): co-design differentiates the path
+    /// inequalities in the design as well as in `p`. A device whose design does
+    /// not enter its path keeps the default, which ignores them.
+    fn path_designed<T: Scalar>(&self, p: [T; 2], closure: T, design: &[T], out: &mut [T]) {
+        let _ = design;
+        self.path(p, closure, out);
+    }
     /// Equalities on the attachment point at the spline's interior knots.
     fn n_knot(&self) -> usize {
         0
@@ -238,6 +246,9 @@ macro_rules! devices {
             }
             fn path<T: Scalar>(&self, p: [T; 2], closure: T, out: &mut [T]) {
                 match self { $(AnyDevice::$variant(d) => d.path(p, closure, out),)* }
+            }
+            fn path_designed<T: Scalar>(&self, p: [T; 2], closure: T, design: &[T], out: &mut [T]) {
+                match self { $(AnyDevice::$variant(d) => d.path_designed(p, closure, design, out),)* }
             }
             fn n_knot(&self) -> usize {
                 match self { $(AnyDevice::$variant(d) => d.n_knot(),)* }

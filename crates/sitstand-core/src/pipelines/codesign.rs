@@ -61,6 +61,9 @@ pub fn parameter_names(part: DesignPart) -> Vec<(&'static str, &'static str)> {
         }
         .parameters(),
         DesignPart::HandleRobot => HandleRobot::from_base([0.0; 2], [1.0; 2]).parameters(),
+        DesignPart::DeviceD => crate::devices::DeviceD::new([0.0; 2], 1.0, 1.0, 1.0, 1.0)
+            .map(|d| d.parameters())
+            .unwrap_or_default(),
     };
     p.iter().map(|q| (q.name, q.unit)).collect()
 }
@@ -73,6 +76,8 @@ pub fn start_design(cs: &CodesignSpec, spec: &DdpSpec) -> Vec<f64> {
     }
     match cs.part {
         DesignPart::KneeSpring | DesignPart::HipSpring => vec![0.0, 0.0],
+        // device D is designed in its own SQP (`codesign_device_d`), from [device]
+        DesignPart::DeviceD => cs.lower.clone(),
         DesignPart::HandleRobot => {
             let h = spec.handles.as_ref();
             let origin = h.map_or([-0.75, 1.05], |h| [h.origin[0], h.origin[1]]);
@@ -125,6 +130,11 @@ pub fn install(setup: &mut Setup, cs: &CodesignSpec, spec: &DdpSpec, p: &[f64]) 
             });
             pr.build_cost()
                 .map_err(|e| Error::Model(format!("cost: {e}")))?;
+        }
+        DesignPart::DeviceD => {
+            return Err(Error::Model(
+                "device D is designed in the device method's SQP, not in a DDP".into(),
+            ));
         }
     }
     pr.design.free = None;

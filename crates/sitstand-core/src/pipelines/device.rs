@@ -5,7 +5,7 @@
 
 use super::checks::Check;
 use super::{RunResult, Summary};
-use crate::devices::{self, AnyDevice, Device, DeviceD, PointMotion, VerticalLift};
+use crate::devices::{self, AnyDevice, Device, DeviceD, Parametric, PointMotion, VerticalLift};
 use crate::dynamics::{self, Data};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
@@ -126,8 +126,8 @@ pub fn search_box(p: &DeviceStsProblem, margin: f64) -> (Vec<f64>, Vec<f64>) {
 /// bytes on any number of threads. The best: a solution to tolerance before one
 /// to the acceptable level before any other, then the lowest objective, then the
 /// first start.
-fn solve(
-    p: &DeviceStsProblem,
+pub(crate) fn solve<P: NlpProblem + Sync>(
+    p: &P,
     guesses: &[Vec<f64>],
     max_iterations: usize,
 ) -> (SqpSolution, Vec<SqpSolution>) {
@@ -195,16 +195,41 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
         .device()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [device] table"))?;
+    if scenario.codesign.is_some() {
+        return super::codesign_device_d::run(scenario);
+    }
     let solved = solve_scenario(scenario, spec)?;
+    Ok(result(scenario, spec, &solved, Extra::default()))
+}
+
+/// What a pipeline built on the device's adds to its summary: another method
+/// name, metrics and checks.
+#[derive(Default)]
+pub(crate) struct Extra {
+    pub method: Option<&'static str>,
+    pub metrics: Map<String, Value>,
+    pub checks: Vec<Check>,
+}
+
+/// The run's result from a solved device scenario: the trajectory, the metrics
+/// and the physics checks.
+pub(crate) fn result(
+    scenario: &Scenario,
+    spec: &DeviceSpec,
+    solved: &Solved,
+    extra: Extra,
+) -> RunResult {
     let (p, device, sol) = (&solved.problem, &solved.device, &solved.solution);
     let (status, message) = crate::pipelines::sqp_outcome(&sol.status);
     let (table, tally) = sample(p, device, &sol.x, spec, scenario.output.sample_dt);
-    let m = metrics(&solved, spec, &tally);
+    let mut m = metrics(solved, spec, &tally);
+    m.extend(extra.metrics);
     let seconds = solved.seconds;
-    let checks = physics_checks(&solved, tally.closure);
+    let mut checks = physics_checks(solved, tally.closure);
+    checks.extend(extra.checks);
     let mut summary = Summary {
         scenario: scenario.name.clone(),
-        method: "device".into(),
+        method: extra.method.unwrap_or("device").into(),
         status,
         objective: Some(sol.objective),
         iterations: sol.iterations,
@@ -215,28 +240,73 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         checks: vec![],
     };
     crate::pipelines::checks::apply(&mut summary, checks);
-    Ok(RunResult {
+    RunResult {
         summary,
         trajectory: Some(table),
         extra: vec![],
-    })
+    }
 }
 
 /// A solved device scenario: the problem, its device, the best start's solution,
 /// every start's objective and the solve time (s).
-struct Solved {
-    problem: DeviceStsProblem,
-    device: AnyDevice,
-    solution: SqpSolution,
-    starts: Vec<SqpSolution>,
-    seconds: f64,
+pub(crate) struct Solved {
+    pub problem: DeviceStsProblem,
+    pub device: AnyDevice,
+    pub solution: SqpSolution,
+    pub starts: Vec<SqpSolution>,
+    pub seconds: f64,
     /// The best solution's excursions on the grid and on the dense grid.
     on_grid: Excursions,
     dense: Excursions,
 }
 
+impl Solved {
+    /// A solved problem with its excursions.
+    pub fn new(
+        problem: DeviceStsProblem,
+        device: AnyDevice,
+        solution: SqpSolution,
+        starts: Vec<SqpSolution>,
+        seconds: f64,
+    ) -> Solved {
+        let on_grid = excursions(&problem, &solution.x, problem.grid.len());
+        let dense = excursions(&problem, &solution.x, DENSE_POINTS);
+        Solved {
+            problem,
+            device,
+            solution,
+            starts,
+            seconds,
+            on_grid,
+            dense,
+        }
+    }
+}
+
 /// Builds the problem a scenario describes and solves it from every start.
 fn solve_scenario(scenario: &Scenario, spec: &DeviceSpec) -> Result<Solved> {
+    let clock = std::time::Instant::now();
+    let prep = prepare(scenario, spec, None)?;
+    let (sol, starts) = solve(&prep.problem, &prep.guesses, spec.max_iterations);
+    let seconds = clock.elapsed().as_secs_f64();
+    Ok(Solved::new(prep.problem, prep.device, sol, starts, seconds))
+}
+
+/// A device problem and its starts.
+pub(crate) struct Prepared {
+    pub problem: DeviceStsProblem,
+    pub device: AnyDevice,
+    pub guesses: Vec<Vec<f64>>,
+}
+
+/// The problem a scenario describes, its device's parameters replaced by
+/// `design` where given (co-design), and its starts: [`starts_of`]'s, with the
+/// vertical lift's optimum among them where the device can start from it.
+pub(crate) fn prepare(
+    scenario: &Scenario,
+    spec: &DeviceSpec,
+    design: Option<&[f64]>,
+) -> Result<Prepared> {
     // where the hand grips while seated: the sitting pose alone decides it (a
     // device-D layout, every angle a spline, reads it off the pose)
     let grip = {
@@ -246,13 +316,15 @@ fn solve_scenario(scenario: &Scenario, spec: &DeviceSpec) -> Result<Solved> {
         probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0).2
     };
     // the lift holds the sitting grip's x (exactly, or at the knots)
-    let device = devices::from_spec(spec, grip)?;
+    let mut device = devices::from_spec(spec, grip)?;
+    if let Some(d) = design {
+        device.set_parameters(d);
+    }
     let mut p = build(scenario, spec, device.clone(), spec.knee_bound)?;
     // the end pose must meet the closure (the lift at the knots: θ₄ from its guide)
     device
         .end_pose(&p.model, &mut p.stand)
         .map_err(|e| Error::input(scenario.path.display().to_string(), format!("device: {e}")))?;
-    let clock = std::time::Instant::now();
     // device D also starts from the vertical lift's optimum (its hand path is one D can follow)
     let mut extra = vec![];
     if device.starts_from_lift() {
@@ -274,18 +346,10 @@ fn solve_scenario(scenario: &Scenario, spec: &DeviceSpec) -> Result<Solved> {
         spec.seed,
         spec.search_margin,
     );
-    let (sol, starts) = solve(&p, &guesses, spec.max_iterations);
-    let seconds = clock.elapsed().as_secs_f64();
-    let on_grid = excursions(&p, &sol.x, p.grid.len());
-    let dense = excursions(&p, &sol.x, DENSE_POINTS);
-    Ok(Solved {
+    Ok(Prepared {
         problem: p,
         device,
-        solution: sol,
-        starts,
-        seconds,
-        on_grid,
-        dense,
+        guesses,
     })
 }
 

@@ -2,6 +2,7 @@
 
 pub mod checks;
 pub mod codesign;
+pub mod codesign_device_d;
 pub mod ddp;
 pub mod ddp_legs;
 pub mod ddp_outcome;

@@ -39,6 +39,9 @@ use num_dual::DualSVec64;
 /// Directions of the local dual pass: the local inputs of one time (≤ 15).
 const LOCAL: usize = 16;
 type Dl = DualSVec64<LOCAL>;
+/// Directions of the design's dual pass: a device's parameters (device D: 4).
+pub const DESIGN: usize = 4;
+type Dp = DualSVec64<DESIGN>;
 
 /// The human at one time of the transcription.
 pub struct PointState<T> {
@@ -299,7 +302,13 @@ impl DeviceStsProblem {
     /// Inequalities at one grid point (`≤ 0` when met), into `ci` (`per_point`
     /// values): the seat, the joint ranges, the device's, the knee reaction, the
     /// torque limits.
-    fn point_inequalities<T: Scalar>(&self, data: &Data<T>, st: &PointState<T>, ci: &mut [T]) {
+    fn point_inequalities<T: Scalar>(
+        &self,
+        data: &Data<T>,
+        st: &PointState<T>,
+        design: &[T],
+        ci: &mut [T],
+    ) {
         // seat: the hip no lower than the seat
         let hip = dynamics::point_position(data, 1, [self.model.bodies[1].length, 0.0]);
         ci[0] = -hip[1] + self.seat_y;
@@ -310,7 +319,12 @@ impl DeviceStsProblem {
             r += 2;
         }
         let np = self.device.n_path();
-        self.device.path(st.hand, st.reach, &mut ci[r..r + np]);
+        if design.is_empty() {
+            self.device.path(st.hand, st.reach, &mut ci[r..r + np]);
+        } else {
+            self.device
+                .path_designed(st.hand, st.reach, design, &mut ci[r..r + np]);
+        }
         r += np;
         if let Some(b) = self.knee_bound {
             for c in 0..2 {
@@ -334,10 +348,14 @@ impl DeviceStsProblem {
         let mut ci = vec![0.0; self.per_point()];
         self.grid.iter().all(|&t| {
             let st = self.state(&mut data, x, t);
-            self.point_inequalities(&data, &st, &mut ci);
+            self.point_inequalities(&data, &st, &[], &mut ci);
             ci[..nk].iter().all(|v| *v <= 0.0)
         })
     }
+
+    /// Row of the device's first path inequality within a grid point's (after
+    /// the seat and the ten joint-range rows).
+    const PATH_ROW: usize = 11;
 
     /// Inequalities per grid point.
     pub fn per_point(&self) -> usize {
@@ -355,21 +373,24 @@ impl DeviceStsProblem {
     }
 
     /// The outputs at one time from its local inputs: the cost residuals (`r`,
-    /// grid point `k`) and inequalities (`ci`), or the device's knot equalities
-    /// (`ce`), whichever slices are non-empty.
+    /// grid point `k`) and inequalities (`ci`, with the device's `design` where
+    /// it is a variable), or the device's knot equalities (`ce`), whichever
+    /// slices are non-empty. Returns the hand and the closure's reach residual
+    /// there (what the path inequalities read).
     #[allow(clippy::too_many_arguments)]
     fn local_outputs<T: Scalar>(
         &self,
         data: &mut Data<T>,
         z: &[T],
         k: usize,
+        design: &[T],
         r: &mut [T],
         ci: &mut [T],
         ce: &mut [T],
-    ) {
+    ) -> ([T; 2], T) {
         let st = self.state_from_local(data, z);
         if !ci.is_empty() {
-            self.point_inequalities(data, &st, ci);
+            self.point_inequalities(data, &st, design, ci);
         }
         if !ce.is_empty() {
             self.device.knot(st.hand, ce);
@@ -377,14 +398,17 @@ impl DeviceStsProblem {
         if !r.is_empty() {
             self.cost_residuals(data, &st, k, r);
         }
+        (st.hand, st.reach)
     }
 
     /// Every output of the problem at `x` (any scalar): residuals, equalities,
-    /// inequalities.
+    /// inequalities; `design` the device's parameters where they are variables
+    /// (empty: the device's own).
     fn all_outputs<T: Scalar>(
         &self,
         data: &mut Data<T>,
         x: &[T],
+        design: &[T],
         r: &mut [T],
         ce: &mut [T],
         ci: &mut [T],
@@ -403,12 +427,13 @@ impl DeviceStsProblem {
             } else {
                 &mut ci[ni * k..ni * (k + 1)]
             };
-            self.local_outputs(data, &z, k, rk, cik, &mut []);
+            self.local_outputs(data, &z, k, design, rk, cik, &mut []);
         }
         if nk > 0 && !ce.is_empty() {
             for (e, t) in self.interior_knots().into_iter().enumerate() {
                 self.local_inputs(x, &self.spline.basis(t, 2), &mut z);
-                self.local_outputs(data, &z, 0, &mut [], &mut [], &mut ce[nk * e..nk * (e + 1)]);
+                let cee = &mut ce[nk * e..nk * (e + 1)];
+                self.local_outputs(data, &z, 0, design, &mut [], &mut [], cee);
             }
         }
         let nw = 3 * self.nc();
@@ -444,12 +469,15 @@ impl DeviceStsProblem {
 
     /// One local dual pass at a time with basis `basis`: values and local
     /// Jacobians of its outputs, chained into the rows of `jr`, `ji`, `je` from
-    /// the given first rows.
+    /// the given first rows. `x` is the whole variable vector (its length the
+    /// rows' width); with `design` (the device's parameters, the last entries
+    /// of `x`) the path rows get their design columns too.
     #[allow(clippy::too_many_arguments)]
     fn local_pass(
         &self,
         data: &mut Data<Dl>,
         x: &[f64],
+        design: &[f64],
         basis: &(usize, Vec<Vec<f64>>),
         k: usize,
         sizes: [usize; 3],
@@ -464,7 +492,9 @@ impl DeviceStsProblem {
         let zero = Dl::from_re(0.0);
         let [nr, ni, ne] = sizes;
         let (mut r, mut ci, mut ce) = (vec![zero; nr], vec![zero; ni], vec![zero; ne]);
-        self.local_outputs(data, &zd, k, &mut r, &mut ci, &mut ce);
+        // the design enters as constants here: its columns come below
+        let dc: Vec<Dl> = design.iter().map(|v| Dl::from_re(*v)).collect();
+        let (hand, reach) = self.local_outputs(data, &zd, k, &dc, &mut r, &mut ci, &mut ce);
         let mut dz = vec![0.0; nl];
         let mut put = |vals: &[Dl], dst: &mut [f64], jac: &mut [f64], first: usize| {
             for (i, v) in vals.iter().enumerate() {
@@ -477,6 +507,38 @@ impl DeviceStsProblem {
         put(&r, &mut out.r, &mut out.jr, rows[0]);
         put(&ci, &mut out.ci, &mut out.ji, rows[1]);
         put(&ce, &mut out.ce, &mut out.je, rows[2]);
+        if !design.is_empty() && ni > 0 {
+            let first = rows[1] + Self::PATH_ROW;
+            self.design_columns([hand[0].re, hand[1].re], reach.re, design, first, out);
+        }
+    }
+
+    /// The design columns of the path inequalities at one time (rows from
+    /// `first`): a dual pass over the parameters alone, the hand held (the
+    /// device's geometry enters nothing else: the wrench on the hand is a
+    /// variable, so the human's dynamics do not see the device).
+    fn design_columns(
+        &self,
+        hand: [f64; 2],
+        reach: f64,
+        design: &[f64],
+        first: usize,
+        out: &mut Derivatives,
+    ) {
+        let (nd, np) = (design.len(), self.device.n_path());
+        let n = out.g.len();
+        let c = Dp::from_re;
+        let dd: Vec<Dp> = (0..nd)
+            .map(|i| Dp::from_re(design[i]).derivative(i))
+            .collect();
+        let mut vals = vec![c(0.0); np];
+        self.device
+            .path_designed([c(hand[0]), c(hand[1])], c(reach), &dd, &mut vals);
+        for (i, v) in vals.iter().enumerate() {
+            let e = v.eps.unwrap_generic(nalgebra::Const::<DESIGN>, nalgebra::U1);
+            let row = &mut out.ji[(first + i) * n..(first + i + 1) * n];
+            row[n - nd..].copy_from_slice(&e.as_slice()[..nd]);
+        }
     }
 }
 
@@ -498,11 +560,11 @@ impl NlpProblem for DeviceStsProblem {
     fn bounds(&self, _lo: &mut [f64], _hi: &mut [f64]) {}
     fn evaluate<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) -> T {
         let mut r = vec![T::c(0.0); self.n_residuals()];
-        self.all_outputs(data, x, &mut r, ce, ci);
+        self.all_outputs(data, x, &[], &mut r, ce, ci);
         r.iter().fold(T::c(0.0), |a, v| a + *v * *v)
     }
     fn constraints<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
-        self.all_outputs(data, x, &mut [], ce, ci);
+        self.all_outputs(data, x, &[], &mut [], ce, ci);
     }
     fn n_residuals(&self) -> usize {
         self.cost.dim() * self.grid.len() + 3 * self.nc()
@@ -510,7 +572,7 @@ impl NlpProblem for DeviceStsProblem {
     /// The objective as least squares: the cost's residuals on the grid (by
     /// default every τ), and √w·F of the wrench.
     fn residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], r: &mut [T]) {
-        self.all_outputs(data, x, r, &mut [], &mut []);
+        self.all_outputs(data, x, &[], r, &mut [], &mut []);
     }
     /// Angle control points move at most `max_angle_step` (rad) per step; the
     /// wrench freely (the torques are affine in it).
@@ -526,10 +588,25 @@ impl NlpProblem for DeviceStsProblem {
     }
     /// Local dual passes chained with the spline basis (module docs).
     fn derivatives(&self, x: &[f64]) -> Option<Derivatives> {
-        if self.n_local() > LOCAL {
+        self.derivatives_with(x, 0, 0)
+    }
+}
+
+impl DeviceStsProblem {
+    /// [`NlpProblem::derivatives`] with the device's `nd` design parameters as
+    /// the last entries of `x` (none: `nd = 0`) and `extra` residuals after this
+    /// problem's (left zero, for the caller).
+    fn derivatives_with(&self, x: &[f64], nd: usize, extra: usize) -> Option<Derivatives> {
+        if self.n_local() > LOCAL || nd > DESIGN {
             return None;
         }
-        let (n, me, mi, nres) = (self.n(), self.n_eq(), self.n_ineq(), self.n_residuals());
+        let (n, me, mi, nres) = (
+            x.len(),
+            self.n_eq(),
+            self.n_ineq(),
+            self.n_residuals() + extra,
+        );
+        let design = &x[x.len() - nd..];
         let mut out = Derivatives::zeros(n, me, mi, nres);
         let mut data = Data::<Dl>::new(&self.model);
         let (nr, ni, nk) = (self.cost.dim(), self.per_point(), self.device.n_knot());
@@ -538,6 +615,7 @@ impl NlpProblem for DeviceStsProblem {
             self.local_pass(
                 &mut data,
                 x,
+                design,
                 &basis,
                 k,
                 [nr, ni, 0],
@@ -550,6 +628,7 @@ impl NlpProblem for DeviceStsProblem {
             self.local_pass(
                 &mut data,
                 x,
+                design,
                 &basis,
                 0,
                 [0, 0, nk],
@@ -566,6 +645,146 @@ impl NlpProblem for DeviceStsProblem {
         for i in 0..3 * self.nc() {
             out.r[base + i] = x[o + i] * w;
             out.jr[(base + i) * n + o + i] = w;
+        }
+        if extra == 0 {
+            out.finish_least_squares();
+        }
+        Some(out)
+    }
+}
+
+/// Bounds and regularisation of a device's design parameters when they are
+/// variables of the same NLP as the motion (co-design, docs/codesign.md).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeviceDesign {
+    /// Bounds of the parameters, in the device's [`crate::devices::Parametric`]
+    /// order (SI units; equal bounds hold a parameter).
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    /// The fixed design the regularisation pulls towards.
+    pub reference: Vec<f64>,
+    /// Weight w of Σ w ((p − p_ref)/(upper − lower))²: where the human's effort
+    /// does not depend on the design (the device's reach not binding) it picks
+    /// the design nearest the fixed one, and keeps the Hessian definite there.
+    pub weight: f64,
+    /// Largest change of a parameter in one SQP step (SI units).
+    pub max_step: f64,
+}
+
+impl DeviceDesign {
+    /// The scale of parameter `i` (its box's width; 1 for a held one).
+    fn scale(&self, i: usize) -> f64 {
+        let w = self.upper[i] - self.lower[i];
+        if w > 0.0 { w } else { 1.0 }
+    }
+}
+
+/// Seed 000's problem with the device's geometry as decision variables: the
+/// variables are the motion's ([`DeviceStsProblem`]) followed by the device's
+/// parameters, bounded. The parameters enter the device's path inequalities
+/// (device D's reach, `l_II ≤ |p − base| ≤ l_I + l_II`), the only place the
+/// device's geometry touches the person: the wrench on the hand is a variable
+/// (the closure's multiplier), so the human's dynamics do not depend on it.
+#[derive(Clone, Debug)]
+pub struct DesignedDeviceSts {
+    pub motion: DeviceStsProblem,
+    pub design: DeviceDesign,
+}
+
+impl DesignedDeviceSts {
+    /// Number of the motion's variables (the design's come after them).
+    pub fn n_motion(&self) -> usize {
+        self.motion.n()
+    }
+    fn nd(&self) -> usize {
+        self.design.lower.len()
+    }
+    /// The design part of `x`.
+    pub fn design_of<'a, T>(&self, x: &'a [T]) -> &'a [T] {
+        &x[self.n_motion()..]
+    }
+    /// A motion's variables `xm` followed by the design `p`.
+    pub fn join(&self, xm: &[f64], p: &[f64]) -> Vec<f64> {
+        let mut x = xm[..self.n_motion()].to_vec();
+        x.extend_from_slice(p);
+        x
+    }
+    /// The regularisation's share of the objective at `x`.
+    pub fn design_penalty(&self, x: &[f64]) -> f64 {
+        let p = self.design_of(x);
+        (0..self.nd())
+            .map(|i| {
+                let s = (p[i] - self.design.reference[i]) / self.design.scale(i);
+                self.design.weight * s * s
+            })
+            .sum()
+    }
+    /// The regularisation's residuals √w (p − p_ref)/scale into `r`.
+    fn design_residuals<T: Scalar>(&self, x: &[T], r: &mut [T]) {
+        let p = self.design_of(x);
+        let w = self.design.weight.sqrt();
+        for i in 0..self.nd() {
+            r[i] = (p[i] - T::c(self.design.reference[i])) * (w / self.design.scale(i));
+        }
+    }
+}
+
+impl NlpProblem for DesignedDeviceSts {
+    type Scratch<T: Scalar> = Data<T>;
+    fn scratch<T: Scalar>(&self) -> Data<T> {
+        Data::new(&self.motion.model)
+    }
+    fn n(&self) -> usize {
+        self.n_motion() + self.nd()
+    }
+    fn n_eq(&self) -> usize {
+        self.motion.n_eq()
+    }
+    fn n_ineq(&self) -> usize {
+        self.motion.n_ineq()
+    }
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        let m = self.n_motion();
+        self.motion.bounds(&mut lo[..m], &mut hi[..m]);
+        lo[m..].copy_from_slice(&self.design.lower);
+        hi[m..].copy_from_slice(&self.design.upper);
+    }
+    fn evaluate<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) -> T {
+        let mut r = vec![T::c(0.0); self.n_residuals()];
+        self.residuals(data, x, &mut r);
+        self.constraints(data, x, ce, ci);
+        r.iter().fold(T::c(0.0), |a, v| a + *v * *v)
+    }
+    fn constraints<T: Scalar>(&self, data: &mut Data<T>, x: &[T], ce: &mut [T], ci: &mut [T]) {
+        let d = self.design_of(x);
+        self.motion.all_outputs(data, x, d, &mut [], ce, ci);
+    }
+    fn n_residuals(&self) -> usize {
+        self.motion.n_residuals() + self.nd()
+    }
+    /// The motion's residuals, then the design's regularisation.
+    fn residuals<T: Scalar>(&self, data: &mut Data<T>, x: &[T], r: &mut [T]) {
+        let nm = self.motion.n_residuals();
+        let d = self.design_of(x);
+        let (rm, rd) = r.split_at_mut(nm);
+        self.motion.all_outputs(data, x, d, rm, &mut [], &mut []);
+        self.design_residuals(x, rd);
+    }
+    fn step_limits(&self, limits: &mut [f64]) {
+        let m = self.n_motion();
+        self.motion.step_limits(&mut limits[..m]);
+        limits[m..].iter_mut().for_each(|v| *v = self.design.max_step);
+    }
+    /// The motion's local passes with the design's columns of the path rows,
+    /// and the regularisation's (linear) rows.
+    fn derivatives(&self, x: &[f64]) -> Option<Derivatives> {
+        let (nd, nm) = (self.nd(), self.motion.n_residuals());
+        let mut out = self.motion.derivatives_with(x, nd, nd)?;
+        let n = x.len();
+        self.design_residuals(x, &mut out.r[nm..]);
+        let w = self.design.weight.sqrt();
+        for i in 0..nd {
+            out.jr[(nm + i) * n + self.n_motion() + i] = w / self.design.scale(i);
         }
         out.finish_least_squares();
         Some(out)

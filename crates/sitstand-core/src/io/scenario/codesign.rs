@@ -1,10 +1,11 @@
 //! `[codesign]`: device parameters as decision variables beside the motion of a
 //! `ddp` scenario (docs/codesign.md). The part is a passive spring at the knee or
 //! hip, or the handle robot of `[ddp.handles]`; its parameters are bounded; one
-//! subject (the scenario's) or several (`[[codesign.subject]]` or a CSV).
+//! subject (the scenario's) or several (`[[codesign.subject]]` or a CSV). Or, in
+//! a `device` scenario, device D's geometry beside seed 000's SQP motion.
 
-use super::DdpSpec;
 use super::{Ctx, check_n};
+use super::{DdpSpec, DeviceKind, DeviceSpec};
 use crate::error::Result;
 use crate::model::human::Human;
 use serde::Deserialize;
@@ -18,6 +19,8 @@ choice! {
         HipSpring = "hip_spring",
         /// The handle robot of `[ddp.handles]`: `[link_1, link_2, base_x, base_y]` (m).
         HandleRobot = "handle_robot",
+        /// Device D of a `device` scenario: `[l_i, l_ii, base_x, base_y]` (m).
+        DeviceD = "device_d",
     }
 }
 
@@ -79,6 +82,14 @@ pub struct CodesignSpec {
     pub subject: Vec<CodesignSubject>,
     /// A CSV of subjects, `id,mass,height,sex` (path relative to the scenario).
     pub subjects_csv: Option<String>,
+    /// Device D: weight (N²·m²) of the pull towards the fixed design,
+    /// Σ w ((p − p_fixed)/(upper − lower))², which decides the design where the
+    /// human's effort does not depend on it.
+    #[serde(default = "default_regularisation")]
+    pub regularisation: f64,
+    /// Device D: largest change of a parameter in one SQP step (m).
+    #[serde(default = "default_design_step")]
+    pub max_step: f64,
     /// The scenario's text, from which each subject's scenario is made.
     #[serde(skip)]
     pub source: String,
@@ -93,13 +104,19 @@ fn default_margin() -> f64 {
 fn default_outer() -> usize {
     12
 }
+fn default_regularisation() -> f64 {
+    1.0
+}
+fn default_design_step() -> f64 {
+    0.05
+}
 
 impl CodesignSpec {
     /// How many parameters the part has.
     pub fn dim(&self) -> usize {
         match self.part {
             DesignPart::KneeSpring | DesignPart::HipSpring => 2,
-            DesignPart::HandleRobot => 4,
+            DesignPart::HandleRobot | DesignPart::DeviceD => 4,
         }
     }
     pub fn several_subjects(&self) -> bool {
@@ -121,8 +138,12 @@ pub(super) fn check(
     s: &CodesignSpec,
     human: &Human,
     ddp: Option<&DdpSpec>,
+    device: Option<&DeviceSpec>,
 ) -> Result<()> {
     let sec = "codesign";
+    if s.part == DesignPart::DeviceD || device.is_some() {
+        return check_device_d(cx, s, human, device);
+    }
     let Some(ddp) = ddp else {
         return Err(cx.err(
             sec,
@@ -162,6 +183,7 @@ pub(super) fn check(
                 return Err(cx.err_at(sec, "lower", "lower[0]", "a stiffness is not negative"));
             }
         }
+        DesignPart::DeviceD => unreachable!("checked by check_device_d"),
         DesignPart::HandleRobot => {
             if ddp.assist.as_ref().map(|a| a.at) != Some(super::AssistPoint::Hands) {
                 return Err(cx.err(
@@ -204,4 +226,131 @@ pub(super) fn check(
         }
     }
     Ok(())
+}
+
+/// `[codesign] part = "device_d"` in a `device` scenario: bounds in order, positive
+/// lengths, the fixed design (`[device]`) inside them, and the loop closable: some
+/// design in the bounds, and the fixed one, reach the hand at both end poses.
+fn check_device_d(
+    cx: &Ctx,
+    s: &CodesignSpec,
+    human: &Human,
+    device: Option<&DeviceSpec>,
+) -> Result<()> {
+    let sec = "codesign";
+    let d = match device {
+        Some(d) if s.part == DesignPart::DeviceD && d.kind == DeviceKind::D => d,
+        Some(_) => {
+            return Err(cx.err(
+                sec,
+                "part",
+                "a `device` scenario designs device D: part = \"device_d\" with [device] kind = \"d\"",
+            ));
+        }
+        None => {
+            return Err(cx.err(
+                sec,
+                "part",
+                "device_d needs `method = \"device\"` with [device] kind = \"d\" (its SQP)",
+            ));
+        }
+    };
+    let what = "one value per parameter: [l_i, l_ii, base_x, base_y] (m)";
+    check_n(cx, sec, "lower", &s.lower, 4, what)?;
+    check_n(cx, sec, "upper", &s.upper, 4, what)?;
+    if let Some(i) = (0..4).find(|&i| s.lower[i] > s.upper[i]) {
+        return Err(cx.err_at(sec, "lower", &format!("lower[{i}]"), "is above upper"));
+    }
+    if let Some(i) = (0..2).find(|&i| !(s.lower[i] > 0.0)) {
+        return Err(cx.err_at(
+            sec,
+            "lower",
+            &format!("lower[{i}]"),
+            "a link length must be > 0 m",
+        ));
+    }
+    for (key, v) in [("lower", &s.lower), ("upper", &s.upper)] {
+        cx.range_all(sec, key, v, -super::MAX_DISTANCE, super::MAX_DISTANCE, " m")?;
+    }
+    for (key, bad) in [
+        ("start", s.start.is_some()),
+        ("formulation", s.formulation == Some(Formulation::Bilevel)),
+        ("subject", s.several_subjects()),
+    ] {
+        if bad {
+            return Err(cx.err(sec, key, "device D's co-design is one problem for the scenario's subject, from the fixed design of [device] (base, l_i, l_ii)"));
+        }
+    }
+    if !(s.regularisation.is_finite() && s.regularisation >= 0.0) {
+        return Err(cx.err(sec, "regularisation", "must be >= 0 (N²·m²)"));
+    }
+    if !(s.max_step > 0.0) {
+        return Err(cx.err(sec, "max_step", "must be > 0 m (inf for no limit)"));
+    }
+    let fixed = [d.l_i, d.l_ii, d.base[0], d.base[1]];
+    if let Some(i) = (0..4).find(|&i| !(fixed[i] >= s.lower[i] && fixed[i] <= s.upper[i])) {
+        let names = ["l_i", "l_ii", "base[0]", "base[1]"];
+        return Err(cx.err_at(
+            sec,
+            "lower",
+            &format!("lower[{i}]"),
+            format!(
+                "the fixed design's {} = {} m ([device]) is outside [lower, upper]",
+                names[i], fixed[i]
+            ),
+        ));
+    }
+    for (pose, angles) in [("sitting", &d.sit), ("standing", &d.stand)] {
+        let hand = end_hand(human, angles);
+        // the nearest and farthest base of the box from the hand
+        let (mut near, mut far) = (0.0f64, 0.0f64);
+        for k in 0..2 {
+            let (lo, hi) = (hand[k] - s.upper[k + 2], hand[k] - s.lower[k + 2]);
+            let n = if lo > 0.0 { lo } else if hi < 0.0 { -hi } else { 0.0 };
+            near += n * n;
+            far += lo.abs().max(hi.abs()).powi(2);
+        }
+        let (near, far) = (near.sqrt(), far.sqrt());
+        let longest = s.upper[0] + s.upper[1];
+        if near > longest || far < s.lower[1] {
+            return Err(cx.err(
+                sec,
+                "upper",
+                format!(
+                    "no design in the bounds closes the loop at the {pose} pose: the hand is {near:.3}-{far:.3} m from the bases, the device reaches {:.3}-{longest:.3} m",
+                    s.lower[1]
+                ),
+            ));
+        }
+        let r = ((hand[0] - fixed[2]).powi(2) + (hand[1] - fixed[3]).powi(2)).sqrt();
+        if r > fixed[0] + fixed[1] || r < fixed[1] {
+            return Err(cx.err(
+                "device",
+                "l_i",
+                format!(
+                    "the fixed design cannot close the loop at the {pose} pose: the hand is {r:.3} m from the base, the device reaches {:.3}-{:.3} m",
+                    fixed[1],
+                    fixed[0] + fixed[1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The hand (the last link's end) of the five-link chain at absolute angles
+/// θ₁…θ₄ and the forearm horizontal (θ₅ = π), as seed 000's device problem
+/// places it.
+fn end_hand(human: &Human, th: &[f64]) -> [f64; 2] {
+    let model = &human.model;
+    let mut abs = [0.0; 5];
+    abs[..4].copy_from_slice(&th[..4]);
+    abs[4] = std::f64::consts::PI;
+    let q: Vec<f64> = (0..5)
+        .map(|j| abs[j] - if j > 0 { abs[j - 1] } else { 0.0 })
+        .collect();
+    let mut data = crate::dynamics::Data::new(model);
+    crate::dynamics::forward_kinematics(model, &mut data, &q);
+    let last = model.bodies.len() - 1;
+    crate::dynamics::point_position(&data, last, [model.bodies[last].length, 0.0])
 }

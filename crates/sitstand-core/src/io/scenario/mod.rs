@@ -499,7 +499,11 @@ impl Scenario {
                 Method::Ddp(d) => Some(d),
                 _ => None,
             };
-            codesign::check(&cx, c, &human, ddp)?;
+            let device = match &method {
+                Method::Device(d) => Some(d),
+                _ => None,
+            };
+            codesign::check(&cx, c, &human, ddp, device)?;
             c.source = src.to_string();
         }
         let name = raw.name.clone().unwrap_or_else(|| {
