@@ -75,14 +75,25 @@ pub struct Codesigned {
     pub penalty: f64,
 }
 
-/// Solves the fixed design and the one problem from the same starts.
-pub fn codesign(scenario: &Scenario, cs: &CodesignSpec) -> Result<Codesigned> {
+/// The fixed design's problem and its starts, and the one problem built on
+/// it with the same starts (each with the fixed design).
+pub fn problems(
+    scenario: &Scenario,
+    cs: &CodesignSpec,
+) -> Result<(DeviceStsProblem, Vec<Vec<f64>>, DesignedDeviceSts, Vec<Vec<f64>>)> {
     let spec = device_spec(scenario)?;
     let p0 = fixed_design(spec);
     let prep = device::prepare(scenario, spec, None)?;
-    let (fixed, _) = device::solve(&prep.problem, &prep.guesses, spec.max_iterations);
     let dp = designed_problem(&prep.problem, cs, &p0);
     let guesses: Vec<Vec<f64>> = prep.guesses.iter().map(|g| dp.join(g, &p0)).collect();
+    Ok((prep.problem, prep.guesses, dp, guesses))
+}
+
+/// Solves the fixed design and the one problem from the same starts.
+pub fn codesign(scenario: &Scenario, cs: &CodesignSpec) -> Result<Codesigned> {
+    let spec = device_spec(scenario)?;
+    let (motion, starts0, dp, guesses) = problems(scenario, cs)?;
+    let (fixed, _) = device::solve(&motion, &starts0, spec.max_iterations);
     let (one, starts) = device::solve(&dp, &guesses, spec.max_iterations);
     let design = dp.design_of(&one.x).to_vec();
     let penalty = dp.design_penalty(&one.x);
