@@ -83,6 +83,7 @@ fn a_local_scan_of_whole_solves_never_beats_the_codesigned_optimum() {
                 sol.objective
             );
             worst_rise = worst_rise.max(sol.objective / j_star - 1.0);
+            eprintln!("p[{i}] {s:+} h: J = {} ({:+.3e})", sol.objective, sol.objective / j_star - 1.0);
         }
     }
     assert!(worst_rise > 1e-4, "every step within {worst_rise}: flat");
@@ -175,6 +176,7 @@ fn bad_bounds_are_located_one_line_errors() {
     ] {
         let t = text.replace(good, &format!("lower = {lower}"));
         let e = Scenario::parse(&t, &p).unwrap_err().to_string();
+        eprintln!("{e}");
         assert!(!e.contains('\n'), "{e}");
         let at = format!("codesign_device_d.toml:{line}: {field}");
         assert!(e.contains(&at) && e.contains(what), "{e}");
@@ -185,6 +187,7 @@ fn bad_bounds_are_located_one_line_errors() {
         .replace("upper = [1.1, 1.0, -0.9, 0.3]", "upper = [1.1, 1.0, -5.0, 0.3]")
         .replace("base = [-1.2, 0.0]", "base = [-5.5, 0.0]");
     let e = Scenario::parse(&t, &p).unwrap_err().to_string();
+        eprintln!("{e}");
     assert!(!e.contains('\n'), "{e}");
     assert!(
         e.contains("codesign.upper") && e.contains("no design in the bounds closes the loop"),
@@ -196,6 +199,7 @@ fn bad_bounds_are_located_one_line_errors() {
         .replace("l_ii = 0.8", "l_ii = 0.95")
         .replace("base = [-1.2, 0.0]", "base = [-0.9, 0.3]");
     let e = Scenario::parse(&t, &p).unwrap_err().to_string();
+        eprintln!("{e}");
     assert!(
         e.contains("device.l_i") && e.contains("cannot close the loop at the sitting pose"),
         "{e}"
