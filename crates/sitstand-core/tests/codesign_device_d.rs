@@ -33,7 +33,12 @@ fn num(v: &serde_json::Value) -> f64 {
 fn designed_objective_is_no_worse_than_the_fixed_design() {
     let sc = example();
     let r = pipelines::run(&sc).unwrap();
-    assert_eq!(r.summary.status, Status::Converged, "{:?}", r.summary.checks);
+    assert_eq!(
+        r.summary.status,
+        Status::Converged,
+        "{:?}",
+        r.summary.checks
+    );
     let c = &r.summary.metrics["codesign"];
     let (jf, jd) = (num(&c["objective_fixed"]), num(&c["objective_designed"]));
     let j1 = num(&c["one_problem_objective"]);
@@ -83,7 +88,11 @@ fn a_local_scan_of_whole_solves_never_beats_the_codesigned_optimum() {
                 sol.objective
             );
             worst_rise = worst_rise.max(sol.objective / j_star - 1.0);
-            eprintln!("p[{i}] {s:+} h: J = {} ({:+.3e})", sol.objective, sol.objective / j_star - 1.0);
+            eprintln!(
+                "p[{i}] {s:+} h: J = {} ({:+.3e})",
+                sol.objective,
+                sol.objective / j_star - 1.0
+            );
         }
     }
     assert!(worst_rise > 1e-4, "every step within {worst_rise}: flat");
@@ -170,9 +179,17 @@ fn bad_bounds_are_located_one_line_errors() {
         // lower above upper
         ("[1.2, 0.6, -1.5, -0.2]", "codesign.lower[0]", "above upper"),
         // a negative length
-        ("[0.6, -0.1, -1.5, -0.2]", "codesign.lower[1]", "link length"),
+        (
+            "[0.6, -0.1, -1.5, -0.2]",
+            "codesign.lower[1]",
+            "link length",
+        ),
         // the fixed design outside the bounds
-        ("[0.9, 0.6, -1.5, -0.2]", "codesign.lower[0]", "fixed design"),
+        (
+            "[0.9, 0.6, -1.5, -0.2]",
+            "codesign.lower[0]",
+            "fixed design",
+        ),
     ] {
         let t = text.replace(good, &format!("lower = {lower}"));
         let e = Scenario::parse(&t, &p).unwrap_err().to_string();
@@ -184,10 +201,13 @@ fn bad_bounds_are_located_one_line_errors() {
     // bases so far from the standing hand that no design reaches it
     let t = text
         .replace(good, "lower = [0.6, 0.6, -6.0, -0.2]")
-        .replace("upper = [1.1, 1.0, -0.9, 0.3]", "upper = [1.1, 1.0, -5.0, 0.3]")
+        .replace(
+            "upper = [1.1, 1.0, -0.9, 0.3]",
+            "upper = [1.1, 1.0, -5.0, 0.3]",
+        )
         .replace("base = [-1.2, 0.0]", "base = [-5.5, 0.0]");
     let e = Scenario::parse(&t, &p).unwrap_err().to_string();
-        eprintln!("{e}");
+    eprintln!("{e}");
     assert!(!e.contains('\n'), "{e}");
     assert!(
         e.contains("codesign.upper") && e.contains("no design in the bounds closes the loop"),
@@ -199,7 +219,7 @@ fn bad_bounds_are_located_one_line_errors() {
         .replace("l_ii = 0.8", "l_ii = 0.95")
         .replace("base = [-1.2, 0.0]", "base = [-0.9, 0.3]");
     let e = Scenario::parse(&t, &p).unwrap_err().to_string();
-        eprintln!("{e}");
+    eprintln!("{e}");
     assert!(
         e.contains("device.l_i") && e.contains("cannot close the loop at the sitting pose"),
         "{e}"

@@ -10,9 +10,9 @@
 //! the device's actuators by inverse dynamics with the designed geometry, its
 //! physics checks), with the comparison in `metrics.codesign`.
 
+use super::RunResult;
 use super::checks::Check;
 use super::device::{self, Extra, Solved};
-use super::RunResult;
 use crate::devices::{AnyDevice, Parametric};
 use crate::error::{Error, Result};
 use crate::io::scenario::{CodesignSpec, DeviceSpec, Scenario};
@@ -80,7 +80,12 @@ pub struct Codesigned {
 pub fn problems(
     scenario: &Scenario,
     cs: &CodesignSpec,
-) -> Result<(DeviceStsProblem, Vec<Vec<f64>>, DesignedDeviceSts, Vec<Vec<f64>>)> {
+) -> Result<(
+    DeviceStsProblem,
+    Vec<Vec<f64>>,
+    DesignedDeviceSts,
+    Vec<Vec<f64>>,
+)> {
     let spec = device_spec(scenario)?;
     let p0 = fixed_design(spec);
     let prep = device::prepare(scenario, spec, None)?;
@@ -165,7 +170,10 @@ fn codesign_metrics(
         "status_fixed".into(),
         json!(super::sqp_outcome(&c.fixed.status).0),
     );
-    m.insert("one_problem_objective".into(), json!(c.one_problem.objective));
+    m.insert(
+        "one_problem_objective".into(),
+        json!(c.one_problem.objective),
+    );
     m.insert("one_problem_regularisation".into(), json!(c.penalty));
     m.insert(
         "one_problem_iterations".into(),

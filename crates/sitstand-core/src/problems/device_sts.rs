@@ -535,7 +535,9 @@ impl DeviceStsProblem {
         self.device
             .path_designed([c(hand[0]), c(hand[1])], c(reach), &dd, &mut vals);
         for (i, v) in vals.iter().enumerate() {
-            let e = v.eps.unwrap_generic(nalgebra::Const::<DESIGN>, nalgebra::U1);
+            let e = v
+                .eps
+                .unwrap_generic(nalgebra::Const::<DESIGN>, nalgebra::U1);
             let row = &mut out.ji[(first + i) * n..(first + i + 1) * n];
             row[n - nd..].copy_from_slice(&e.as_slice()[..nd]);
         }
@@ -773,7 +775,9 @@ impl NlpProblem for DesignedDeviceSts {
     fn step_limits(&self, limits: &mut [f64]) {
         let m = self.n_motion();
         self.motion.step_limits(&mut limits[..m]);
-        limits[m..].iter_mut().for_each(|v| *v = self.design.max_step);
+        limits[m..]
+            .iter_mut()
+            .for_each(|v| *v = self.design.max_step);
     }
     /// The motion's local passes with the design's columns of the path rows,
     /// and the regularisation's (linear) rows.

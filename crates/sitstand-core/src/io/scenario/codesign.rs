@@ -306,7 +306,13 @@ fn check_device_d(
         let (mut near, mut far) = (0.0f64, 0.0f64);
         for k in 0..2 {
             let (lo, hi) = (hand[k] - s.upper[k + 2], hand[k] - s.lower[k + 2]);
-            let n = if lo > 0.0 { lo } else if hi < 0.0 { -hi } else { 0.0 };
+            let n = if lo > 0.0 {
+                lo
+            } else if hi < 0.0 {
+                -hi
+            } else {
+                0.0
+            };
             near += n * n;
             far += lo.abs().max(hi.abs()).powi(2);
         }
