@@ -106,7 +106,12 @@ fn a_local_scan_of_whole_solves_never_beats_the_codesigned_optimum() {
 fn parameter_jacobian_columns_equal_central_differences() {
     let sc = example();
     let cs = sc.codesign.clone().unwrap();
-    let (motion, _, dp, guesses) = cd::problems(&sc, &cs).unwrap();
+    let cd::Problems {
+        motion,
+        designed: dp,
+        designed_starts: guesses,
+        ..
+    } = cd::problems(&sc, &cs).unwrap();
     let nm = dp.n_motion();
     // a point with the design moved off the fixed one (the reach rows then
     // depend on it in every entry)

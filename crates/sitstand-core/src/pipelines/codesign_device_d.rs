@@ -76,30 +76,36 @@ pub struct Codesigned {
 }
 
 /// The fixed design's problem and its starts, and the one problem built on
-/// it with the same starts (each with the fixed design).
-pub fn problems(
-    scenario: &Scenario,
-    cs: &CodesignSpec,
-) -> Result<(
-    DeviceStsProblem,
-    Vec<Vec<f64>>,
-    DesignedDeviceSts,
-    Vec<Vec<f64>>,
-)> {
+/// it with the same starts (each with the fixed design appended).
+pub struct Problems {
+    pub motion: DeviceStsProblem,
+    pub starts: Vec<Vec<f64>>,
+    pub designed: DesignedDeviceSts,
+    pub designed_starts: Vec<Vec<f64>>,
+}
+
+/// [`Problems`] of a scenario (no solve but the vertical lift's, a start).
+pub fn problems(scenario: &Scenario, cs: &CodesignSpec) -> Result<Problems> {
     let spec = device_spec(scenario)?;
     let p0 = fixed_design(spec);
     let prep = device::prepare(scenario, spec, None)?;
-    let dp = designed_problem(&prep.problem, cs, &p0);
-    let guesses: Vec<Vec<f64>> = prep.guesses.iter().map(|g| dp.join(g, &p0)).collect();
-    Ok((prep.problem, prep.guesses, dp, guesses))
+    let designed = designed_problem(&prep.problem, cs, &p0);
+    let designed_starts = prep.guesses.iter().map(|g| designed.join(g, &p0)).collect();
+    Ok(Problems {
+        motion: prep.problem,
+        starts: prep.guesses,
+        designed,
+        designed_starts,
+    })
 }
 
 /// Solves the fixed design and the one problem from the same starts.
 pub fn codesign(scenario: &Scenario, cs: &CodesignSpec) -> Result<Codesigned> {
     let spec = device_spec(scenario)?;
-    let (motion, starts0, dp, guesses) = problems(scenario, cs)?;
-    let (fixed, _) = device::solve(&motion, &starts0, spec.max_iterations);
-    let (one, starts) = device::solve(&dp, &guesses, spec.max_iterations);
+    let pr = problems(scenario, cs)?;
+    let (fixed, _) = device::solve(&pr.motion, &pr.starts, spec.max_iterations);
+    let dp = &pr.designed;
+    let (one, starts) = device::solve(dp, &pr.designed_starts, spec.max_iterations);
     let design = dp.design_of(&one.x).to_vec();
     let penalty = dp.design_penalty(&one.x);
     Ok(Codesigned {
