@@ -1309,3 +1309,35 @@ fn sweep_bad_input_gives_one_clear_line() {
         .unwrap();
     assert_clean_error(&o, "o/cases/A.none.x/scenario.toml:");
 }
+
+/// Device D's co-design (issue 17, item b): bounds in which no design reaches
+/// the hand are one line naming file:line: field, exit 2.
+#[test]
+fn device_d_codesign_bounds_errors_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(root().join("examples/codesign_device_d.toml")).unwrap();
+    let p = dir.path().join("codesign_device_d.toml");
+    let bad = src
+        .replace(
+            "lower = [0.6, 0.6, -1.5, -0.2]",
+            "lower = [0.6, 0.6, -6.0, -0.2]",
+        )
+        .replace(
+            "upper = [1.1, 1.0, -0.9, 0.3]",
+            "upper = [1.1, 1.0, -5.0, 0.3]",
+        )
+        .replace("base = [-1.2, 0.0]", "base = [-5.5, 0.0]");
+    std::fs::write(&p, bad).unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(&p)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert_clean_error(
+        &o,
+        "codesign_device_d.toml:31: codesign.upper: no design in the bounds closes the loop at the sitting pose",
+    );
+}

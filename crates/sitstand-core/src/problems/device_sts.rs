@@ -25,6 +25,12 @@
 //! ([`NlpProblem::derivatives`]): one 16-direction dual pass per grid point over
 //! those local inputs, chained with the B-spline basis, instead of dual passes
 //! over all the variables at every grid point.
+//!
+//! Co-design ([`DesignedDeviceSts`], docs/codesign.md) appends the device's
+//! design parameters (device D: l_I, l_II, base) to the variables, bounded: they
+//! enter the device's path inequalities only ([`Device::path_designed`]), and
+//! their Jacobian columns come from a second, four-direction dual pass per grid
+//! point with the hand held. With no design the arithmetic is unchanged.
 
 use crate::devices::{AnyDevice, Device};
 use crate::dynamics::{self, Data, ExternalForce};
