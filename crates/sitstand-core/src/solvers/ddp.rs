@@ -116,6 +116,24 @@ pub struct DdpSettings {
     pub intermediate_cost_tolerance: f64,
     /// Differentiate the knots in parallel (rayon).
     pub parallel: bool,
+    /// Single shooting (every iterate a rollout) or feasibility-driven multiple
+    /// shooting (FDDP: the states are free, with gaps the steps close).
+    pub shooting: Shooting,
+}
+
+/// How the states of an iterate relate to its controls.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Shooting {
+    /// Every iterate is the rollout of its controls (classical DDP, Tassa et al.).
+    #[default]
+    Single,
+    /// Feasibility-driven DDP (Mastalli et al. 2020, Crocoddyl's FDDP): the states
+    /// start as a guess (`x_k = x_0` unless given), the gaps
+    /// `f_k = f(x_{k−1}, u_{k−1}) − x_k` enter the backward pass, a step of length
+    /// α leaves `(1 − α) f_k`, and a full step closes them, after which it is DDP.
+    /// While gaps remain, the feedback is that of the unconstrained `Q_uu` (the
+    /// forward pass still clamps), as in Crocoddyl's Box-FDDP.
+    Multiple,
 }
 
 impl Default for DdpSettings {
@@ -137,6 +155,7 @@ impl Default for DdpSettings {
             constraint_tolerance: 1e-4,
             intermediate_cost_tolerance: 1e-4,
             parallel: true,
+            shooting: Shooting::Single,
         }
     }
 }
@@ -252,6 +271,15 @@ struct Policy<'a> {
     gains: &'a mut [f64],
 }
 
+/// Multiple shooting's share of a backward pass: the gaps it shifts the value
+/// function by, where it keeps every `V_xx`, and the gap terms of the expected
+/// improvement it sums.
+struct GapPass<'a> {
+    f: &'a [f64],
+    vxx: &'a mut [f64],
+    terms: &'a mut [f64; 2],
+}
+
 /// Working memory of the backward pass, allocated once per solve: the value
 /// function `V_x`, `V_xx` carried from knot to knot, the `Q` expansion of the
 /// current knot (Tassa et al. 2014, eq. 5) and the box-QP workspace.
@@ -270,6 +298,8 @@ struct BackwardScratch {
     du: Vec<f64>,
     /// `Q_uu k`.
     quu_k: Vec<f64>,
+    /// `V_xx f` of a gap.
+    vf: Vec<f64>,
     /// Bounds of the feedforward step, `lower − ū` and `upper − ū`.
     lo_k: Vec<f64>,
     hi_k: Vec<f64>,
@@ -291,6 +321,7 @@ impl BackwardScratch {
             vfu: vec![0.0; nx * nu],
             du: vec![0.0; nu],
             quu_k: vec![0.0; nu],
+            vf: vec![0.0; nx],
             lo_k: vec![0.0; nu],
             hi_k: vec![0.0; nu],
             qp: BoxQp::new(nu),
@@ -314,6 +345,22 @@ struct SolveState<P: OptimalControlProblem> {
     gains: Vec<f64>,
     /// Expected cost change `α dv[0] + α² dv[1]` of the last backward pass.
     dv: [f64; 2],
+    /// Multiple shooting: the gaps `f_k = f(x_{k−1}, u_{k−1}) − x_k`, `(N + 1) × nx`
+    /// (`f_0 = 0`: `x_0` is given), the line search's trial gaps, and whether they
+    /// are closed (always, in single shooting).
+    gaps: Vec<f64>,
+    gaps_new: Vec<f64>,
+    feasible: bool,
+    /// `V_xx` at every knot of the last backward pass, `(N + 1) × nx × nx`, and the
+    /// gap terms `[−Σ V̂_xᵀf, Σ fᵀV_xx f]` of the expected improvement (Crocoddyl's
+    /// `dg`, `dq` less the control terms): multiple shooting only.
+    vxx_all: Vec<f64>,
+    gap_terms: [f64; 2],
+    /// `Σ fᵀV_xx (x̂ − x)` of the last trial (Crocoddyl's `dv`).
+    dv_trial: f64,
+    /// Control bounds of the unconstrained backward pass while gaps remain.
+    free_lo: Vec<f64>,
+    free_hi: Vec<f64>,
     /// Cost of the iterate, with the AL terms.
     cost: f64,
     /// Regularisation `ρ` of `Q_uu` and its multiplicative step `Δ` (Tassa's schedule).
@@ -403,6 +450,26 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             }
         }
         Ok(x)
+    }
+
+    /// The gaps `f(x_{k−1}, u_{k−1}) − x_k` of a trajectory, `(N + 1) × nx`, the
+    /// first zero. Fails on a non-finite state.
+    fn defects(&self, x: &[f64], u: &[f64]) -> Result<Vec<f64>, String> {
+        let (nx, nu) = (self.nx, self.nu);
+        let mut s = self.problem.scratch::<f64>();
+        let mut g = vec![0.0; (self.n + 1) * nx];
+        for k in 0..self.n {
+            let next = &mut g[(k + 1) * nx..(k + 2) * nx];
+            self.problem
+                .dynamics(&mut s, k, &x[k * nx..(k + 1) * nx], &u[k * nu..(k + 1) * nu], next);
+            for (i, v) in next.iter_mut().enumerate() {
+                *v -= x[(k + 1) * nx + i];
+            }
+            if next.iter().any(|v| !v.is_finite()) {
+                return Err(format!("the state became non-finite at knot {}", k + 1));
+            }
+        }
+        Ok(g)
     }
 
     /// The cost (without augmented-Lagrangian terms) of rolling `u` out from
@@ -700,10 +767,13 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         }
     }
 
-    /// Clamps the initial controls into their bounds and rolls them out.
+    /// Clamps the initial controls into their bounds and rolls them out (single
+    /// shooting), or takes the state guess and its gaps (multiple shooting; `x_k = x_0`
+    /// without a guess).
     fn initial_state(
         &self,
         x0: &[f64],
+        x_init: Option<&[f64]>,
         u_init: &[f64],
     ) -> Result<SolveState<P>, (Vec<f64>, String)> {
         let (nx, nu, n, ng) = (self.nx, self.nu, self.n, self.ng);
@@ -722,11 +792,37 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         for i in 0..n * nu {
             u[i] = u[i].clamp(lo[i], hi[i]);
         }
-        let x = match self.rollout(x0, &u) {
-            Ok(x) => x,
-            Err(e) => return Err((u, format!("initial rollout: {e}"))),
+        let multiple = set.shooting == Shooting::Multiple;
+        let x = match (multiple, x_init) {
+            (false, _) => match self.rollout(x0, &u) {
+                Ok(x) => x,
+                Err(e) => return Err((u, format!("initial rollout: {e}"))),
+            },
+            (true, Some(xi)) => {
+                let mut x = xi.to_vec();
+                x[..nx].copy_from_slice(x0);
+                x
+            }
+            (true, None) => x0.repeat(n + 1),
         };
+        let gaps = if multiple {
+            match self.defects(&x, &u) {
+                Ok(g) => g,
+                Err(e) => return Err((u, format!("initial gaps: {e}"))),
+            }
+        } else {
+            vec![]
+        };
+        let ms = |len: usize| if multiple { vec![0.0; len] } else { vec![] };
         Ok(SolveState {
+            gaps_new: ms(gaps.len()),
+            gaps,
+            feasible: !multiple,
+            vxx_all: ms((n + 1) * nx * nx),
+            gap_terms: [0.0; 2],
+            dv_trial: 0.0,
+            free_lo: if multiple { vec![f64::NEG_INFINITY; n * nu] } else { vec![] },
+            free_hi: if multiple { vec![f64::INFINITY; n * nu] } else { vec![] },
             x_new: x.clone(),
             u_new: u.clone(),
             x,
@@ -764,12 +860,31 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
     /// [`Self::iteration`] at a time. Inputs of the wrong size, or a non-finite `x0`,
     /// give [`DdpStatus::InvalidInput`] without a solve.
     pub fn solve(&self, x0: &[f64], u_init: &[f64]) -> DdpSolution {
+        self.solve_guess(x0, None, u_init)
+    }
+
+    /// [`Self::solve`] from a guess of the states too, `(N + 1) × nx` (its first
+    /// state is replaced by `x0`): multiple shooting starts there, gaps and all;
+    /// single shooting ignores it and rolls the controls out.
+    pub fn solve_from(&self, x0: &[f64], x_init: &[f64], u_init: &[f64]) -> DdpSolution {
+        if x_init.len() != (self.n + 1) * self.nx || x_init.iter().any(|v| !v.is_finite()) {
+            let why = format!(
+                "x_init must hold (N + 1) × nx = {} finite entries",
+                (self.n + 1) * self.nx
+            );
+            let (x, u) = (x_init.to_vec(), u_init.to_vec());
+            return self.failed(DdpStatus::InvalidInput(why), x, u, 0, Instant::now());
+        }
+        self.solve_guess(x0, Some(x_init), u_init)
+    }
+
+    fn solve_guess(&self, x0: &[f64], x_init: Option<&[f64]>, u_init: &[f64]) -> DdpSolution {
         let start = Instant::now();
         if let Some(why) = self.check_input(x0, u_init) {
             let u = u_init.to_vec();
             return self.failed(DdpStatus::InvalidInput(why), vec![], u, 0, start);
         }
-        let mut st = match self.initial_state(x0, u_init) {
+        let mut st = match self.initial_state(x0, x_init, u_init) {
             Ok(st) => st,
             Err((u, why)) => {
                 return self.failed(DdpStatus::NumericalFailure(why), vec![], u, 0, start);
@@ -840,7 +955,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             )));
         }
         st.gnorm = self.gradient_measure(&st.kff, &st.u);
-        if st.gnorm < set.gradient_tolerance && st.rho < 1e-5 {
+        if st.feasible && st.gnorm < set.gradient_tolerance && st.rho < 1e-5 {
             return Step::Converged;
         }
         let t_phase = Instant::now();
@@ -913,19 +1028,29 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
     /// gains, feedforward terms and expected improvement in `st`; false when `ρ`
     /// passed its cap.
     fn backward_pass(&self, st: &mut SolveState<P>) -> bool {
+        // while gaps remain the policy is the unconstrained one (Box-FDDP): the
+        // box QP's clamped rows would drop the feedback that closes them
+        let gapped = !st.feasible;
         loop {
+            let (lo, hi) = if gapped {
+                (&st.free_lo[..], &st.free_hi[..])
+            } else {
+                (&st.lo[..], &st.hi[..])
+            };
+            let gaps = gapped.then(|| GapPass {
+                f: &st.gaps,
+                vxx: &mut st.vxx_all,
+                terms: &mut st.gap_terms,
+            });
             let sweep = self.backward_sweep(
                 &st.derivs,
-                ControlBox {
-                    u: &st.u,
-                    lo: &st.lo,
-                    hi: &st.hi,
-                },
+                ControlBox { u: &st.u, lo, hi },
                 st.rho,
                 Policy {
                     kff: &mut st.kff,
                     gains: &mut st.gains,
                 },
+                gaps,
                 &mut st.bw,
             );
             if let Some(dv) = sweep {
@@ -947,6 +1072,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         controls: ControlBox<'_>,
         rho: f64,
         policy: Policy<'_>,
+        mut gaps: Option<GapPass<'_>>,
         bw: &mut BackwardScratch,
     ) -> Option<[f64; 2]> {
         let (nx, nu) = (self.nx, self.nu);
@@ -956,6 +1082,10 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         bw.vx.copy_from_slice(&t.lx);
         bw.vxx.copy_from_slice(&t.lxx);
         let mut dv = [0.0; 2];
+        if let Some(g) = gaps.as_mut() {
+            *g.terms = [0.0; 2];
+            shift_by_gap(nx, self.n, g, bw);
+        }
         for k in (0..self.n).rev() {
             q_expansion(nx, nu, &derivs[k], bw);
             let (ku, kg) = (k * nu..(k + 1) * nu, k * nu * nx..(k + 1) * nu * nx);
@@ -972,15 +1102,21 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                 return None;
             }
             value_update(nx, nu, &kff[ku], &gains[kg], bw, &mut dv);
+            if let Some(g) = gaps.as_mut() {
+                shift_by_gap(nx, k, g, bw);
+            }
         }
         Some(dv)
     }
 
     /// The rollout of the policy `u = ū + α k + K (x − x̄)`, controls clamped into
     /// their bounds, into `st.x_new`, `st.u_new`: its cost with the AL terms, or none
-    /// when the state became non-finite.
+    /// when the state became non-finite. With gaps (multiple shooting) each state is
+    /// `f(x̂, û) − (1 − α) f_k`, which leaves the gaps `(1 − α) f_k` in `st.gaps_new`
+    /// (Crocoddyl's FDDP forward pass), and `st.dv_trial` is set.
     fn forward_pass(&self, st: &mut SolveState<P>, x0: &[f64], alpha: f64) -> Option<f64> {
         let (nx, nu) = (self.nx, self.nu);
+        let gapped = !st.feasible;
         let SolveState {
             x,
             u,
@@ -993,6 +1129,8 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             fs,
             rbuf,
             wbuf,
+            gaps,
+            gaps_new,
             ..
         } = st;
         x_new[..nx].copy_from_slice(x0);
@@ -1014,6 +1152,13 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                 &mut rest[..nx],
                 rbuf,
             );
+            if gapped {
+                for i in 0..nx {
+                    let next = rest[i];
+                    rest[i] = next - (1.0 - alpha) * gaps[(k + 1) * nx + i];
+                    gaps_new[(k + 1) * nx + i] = next - rest[i];
+                }
+            }
             self.problem.running_weights(k, wbuf);
             running += (0..self.nr)
                 .map(|i| wbuf[i] * rbuf[i] * rbuf[i])
@@ -1022,8 +1167,33 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                 return None;
             }
         }
-        let (c, a) = self.final_and_constraint_cost(fs, x_new, &st.al);
+        if gapped {
+            st.dv_trial = self.trial_gap_term(st);
+        }
+        let (c, a) = self.final_and_constraint_cost(&mut st.fs, &st.x_new, &st.al);
         Some(running + c + a)
+    }
+
+    /// `Σ f_kᵀ V_xx,k (x̂_k − x_k)` over the trial: the part of the expected
+    /// improvement of multiple shooting that depends on where the trial went
+    /// (Crocoddyl's `dv`).
+    fn trial_gap_term(&self, st: &SolveState<P>) -> f64 {
+        let nx = self.nx;
+        let mut dv = 0.0;
+        for k in 1..=self.n {
+            let f = &st.gaps[k * nx..(k + 1) * nx];
+            let vxx = &st.vxx_all[k * nx * nx..(k + 1) * nx * nx];
+            for i in 0..nx {
+                if f[i] == 0.0 {
+                    continue;
+                }
+                let row: f64 = (0..nx)
+                    .map(|j| vxx[i * nx + j] * (st.x_new[k * nx + j] - st.x[k * nx + j]))
+                    .sum();
+                dv += f[i] * row;
+            }
+        }
+        dv
     }
 
     /// Backtracking on the actual cost (Tassa et al. 2014, Sec. II-D): the first
@@ -1036,16 +1206,28 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             let Some(new_cost) = self.forward_pass(st, x0, alpha) else {
                 continue;
             };
-            let expected = -(alpha * st.dv[0] + alpha * alpha * st.dv[1]);
+            let expected = self.expected_reduction(st, alpha);
             let actual = st.cost - new_cost;
             let ratio = if expected > 0.0 {
                 actual / expected
+            } else if !st.feasible {
+                // closing gaps may cost: accept up to twice the predicted increase
+                // (Crocoddyl's th_acceptnegstep)
+                if actual > 2.0 * expected { 1.0 } else { -1.0 }
             } else {
                 actual.signum()
             };
             if new_cost.is_finite() && ratio > set.armijo {
                 std::mem::swap(&mut st.x, &mut st.x_new);
                 std::mem::swap(&mut st.u, &mut st.u_new);
+                if !st.feasible {
+                    std::mem::swap(&mut st.gaps, &mut st.gaps_new);
+                    // a full step closes every gap: from here on it is DDP
+                    if alpha == 1.0 {
+                        st.feasible = true;
+                        st.gaps.iter_mut().for_each(|g| *g = 0.0);
+                    }
+                }
                 let change = actual;
                 st.cost = new_cost;
                 st.history.push(st.cost);
@@ -1066,6 +1248,9 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                         violation: viol_now,
                     });
                 }
+                if !st.feasible {
+                    return Some(false);
+                }
                 // ALTRO's looser tolerance while the constraints are still violated
                 let tol = if self.ng > 0 && viol_now > set.constraint_tolerance {
                     set.intermediate_cost_tolerance
@@ -1076,6 +1261,19 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             }
         }
         None
+    }
+
+    /// The cost reduction the quadratic model predicts for a step of length α:
+    /// `−(α dv₀ + α² dv₁)` without gaps; with them Crocoddyl's FDDP model
+    /// `α (d₀ + ½ α d₁)`, `d₀ = −dv₀ + g₀ + dv`, `d₁ = −2 dv₁ + g₁ − 2 dv` (`g` the gap
+    /// terms of the backward pass, `dv` the trial's).
+    fn expected_reduction(&self, st: &SolveState<P>, alpha: f64) -> f64 {
+        if st.feasible {
+            return -(alpha * st.dv[0] + alpha * alpha * st.dv[1]);
+        }
+        let d0 = -st.dv[0] + st.gap_terms[0] + st.dv_trial;
+        let d1 = -2.0 * st.dv[1] + st.gap_terms[1] - 2.0 * st.dv_trial;
+        alpha * (d0 + 0.5 * alpha * d1)
     }
 
     /// After an inner solve: the final status, or none after the multiplier and
@@ -1260,6 +1458,24 @@ fn knot_policy(
         }
     }
     true
+}
+
+/// Multiple shooting at knot `k`, after its value update: keeps `V_xx`, moves the
+/// gradient to where the gap lands, `V̂_x = V_x + V_xx f_k` (what the knot before
+/// sees: its step reaches `x_k + f_k` before the gap is closed), and adds
+/// `−V̂_xᵀf_k` and `f_kᵀV_xx f_k` to the gap terms (Mastalli et al. 2020, as
+/// Crocoddyl's FDDP).
+fn shift_by_gap(nx: usize, k: usize, g: &mut GapPass<'_>, bw: &mut BackwardScratch) {
+    let f = &g.f[k * nx..(k + 1) * nx];
+    g.vxx[k * nx * nx..(k + 1) * nx * nx].copy_from_slice(&bw.vxx);
+    for i in 0..nx {
+        bw.vf[i] = (0..nx).map(|j| bw.vxx[i * nx + j] * f[j]).sum();
+    }
+    for i in 0..nx {
+        bw.vx[i] += bw.vf[i];
+        g.terms[0] -= bw.vx[i] * f[i];
+        g.terms[1] += f[i] * bw.vf[i];
+    }
 }
 
 /// The expected improvement of the knot's policy, added to `dv`, and the value
