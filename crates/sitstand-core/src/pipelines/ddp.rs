@@ -822,6 +822,10 @@ pub fn settings(spec: &DdpSpec) -> DdpSettings {
         max_iterations: spec.max_iterations,
         // hard joint limits to 1e-3 rad (0.06°), well inside the task's 1°
         constraint_tolerance: 1e-3,
+        shooting: spec.shooting,
+        kkt_tolerance: spec
+            .kkt_tolerance
+            .unwrap_or(DdpSettings::default().kkt_tolerance),
         ..DdpSettings::default()
     }
 }

@@ -119,10 +119,23 @@ pub struct DdpSettings {
     /// Single shooting (every iterate a rollout) or feasibility-driven multiple
     /// shooting (FDDP: the states are free, with gaps the steps close).
     pub shooting: Shooting,
+    /// The KKT stopping rule, on when positive: once the gaps are closed and the
+    /// constraints hold to `constraint_tolerance`, converged when the decrease the
+    /// model predicts for the full step, `−(dv₀ + dv₁) = ½ gᵀ Q_uu⁻¹ g` over the
+    /// free controls (the squared KKT residual of the box-constrained controls in
+    /// the `Q_uu⁻¹` metric), is at most this × max(1, |J|); the cost-change rule
+    /// then stops only at `stall_tolerance`. 0: the cost-change rule alone.
+    pub kkt_tolerance: f64,
+    /// Under the KKT rule, converged also when an accepted step changes the cost by
+    /// less than this, relatively: where hinge residuals keep the Gauss-Newton
+    /// model from predicting the actual decrease, the iterate stalls without the
+    /// model decrease ever vanishing.
+    pub stall_tolerance: f64,
 }
 
 /// How the states of an iterate relate to its controls.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Shooting {
     /// Every iterate is the rollout of its controls (classical DDP, Tassa et al.).
     #[default]
@@ -156,6 +169,8 @@ impl Default for DdpSettings {
             intermediate_cost_tolerance: 1e-4,
             parallel: true,
             shooting: Shooting::Single,
+            kkt_tolerance: 0.0,
+            stall_tolerance: 1e-9,
         }
     }
 }
@@ -361,8 +376,9 @@ struct SolveState<P: OptimalControlProblem> {
     /// Control bounds of the unconstrained backward pass while gaps remain.
     free_lo: Vec<f64>,
     free_hi: Vec<f64>,
-    /// Cost of the iterate, with the AL terms.
+    /// Cost of the iterate, with the AL terms, and its constraint violation.
     cost: f64,
+    violation: f64,
     /// Regularisation `ρ` of `Q_uu` and its multiplicative step `Δ` (Tassa's schedule).
     rho: f64,
     drho: f64,
@@ -460,8 +476,13 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         let mut g = vec![0.0; (self.n + 1) * nx];
         for k in 0..self.n {
             let next = &mut g[(k + 1) * nx..(k + 2) * nx];
-            self.problem
-                .dynamics(&mut s, k, &x[k * nx..(k + 1) * nx], &u[k * nu..(k + 1) * nu], next);
+            self.problem.dynamics(
+                &mut s,
+                k,
+                &x[k * nx..(k + 1) * nx],
+                &u[k * nu..(k + 1) * nu],
+                next,
+            );
             for (i, v) in next.iter_mut().enumerate() {
                 *v -= x[(k + 1) * nx + i];
             }
@@ -821,8 +842,16 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             vxx_all: ms((n + 1) * nx * nx),
             gap_terms: [0.0; 2],
             dv_trial: 0.0,
-            free_lo: if multiple { vec![f64::NEG_INFINITY; n * nu] } else { vec![] },
-            free_hi: if multiple { vec![f64::INFINITY; n * nu] } else { vec![] },
+            free_lo: if multiple {
+                vec![f64::NEG_INFINITY; n * nu]
+            } else {
+                vec![]
+            },
+            free_hi: if multiple {
+                vec![f64::INFINITY; n * nu]
+            } else {
+                vec![]
+            },
             x_new: x.clone(),
             u_new: u.clone(),
             x,
@@ -838,6 +867,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             gains: vec![0.0; n * nu * nx],
             dv: [0.0; 2],
             cost: f64::NAN,
+            violation: f64::INFINITY,
             rho: set.regularization_init,
             drho: 1.0,
             gnorm: f64::INFINITY,
@@ -896,6 +926,7 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             st.outer += 1;
             let (c, a) = self.cost(&st.x, &st.u, &st.al);
             st.cost = c + a;
+            st.violation = self.violation(&st.x);
             if !st.cost.is_finite() {
                 let why = DdpStatus::NumericalFailure("the initial cost is not finite".into());
                 return self.failed(why, st.x, st.u, st.iterations, start);
@@ -957,6 +988,12 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         st.gnorm = self.gradient_measure(&st.kff, &st.u);
         if st.feasible && st.gnorm < set.gradient_tolerance && st.rho < 1e-5 {
             return Step::Converged;
+        }
+        if self.kkt_rule_applies(st) {
+            let decrement = -(st.dv[0] + st.dv[1]);
+            if decrement <= set.kkt_tolerance * st.cost.abs().max(1.0) {
+                return Step::Converged;
+            }
         }
         let t_phase = Instant::now();
         let searched = self.line_search(st, x0);
@@ -1248,12 +1285,15 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
                         violation: viol_now,
                     });
                 }
+                st.violation = viol_now;
                 if !st.feasible {
                     return Some(false);
                 }
                 // ALTRO's looser tolerance while the constraints are still violated
                 let tol = if self.ng > 0 && viol_now > set.constraint_tolerance {
                     set.intermediate_cost_tolerance
+                } else if self.kkt_rule_applies(st) {
+                    set.stall_tolerance
                 } else {
                     set.cost_tolerance
                 };
@@ -1261,6 +1301,16 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
             }
         }
         None
+    }
+
+    /// Whether the KKT rule decides convergence: it is on, the gaps are closed and
+    /// the constraints hold to tolerance (before, the AL loop's looser
+    /// intermediate cost-change rule stays in charge).
+    fn kkt_rule_applies(&self, st: &SolveState<P>) -> bool {
+        let set = &self.settings;
+        set.kkt_tolerance > 0.0
+            && st.feasible
+            && (self.ng == 0 || st.violation <= set.constraint_tolerance)
     }
 
     /// The cost reduction the quadratic model predicts for a step of length α:

@@ -187,6 +187,13 @@ pub struct DdpSpec {
     pub regularise_tau: f64,
     #[serde(default = "default_ddp_iterations")]
     pub max_iterations: usize,
+    /// `single` (every iterate a rollout) or `multiple` (feasibility-driven
+    /// multiple shooting, Crocoddyl's FDDP).
+    #[serde(default)]
+    pub shooting: crate::solvers::ddp::Shooting,
+    /// The KKT stopping rule's tolerance (relative model decrease of the full
+    /// step); 0 for the cost-change rule alone.
+    pub kkt_tolerance: Option<f64>,
     pub assist: Option<AssistSpec>,
     pub handles: Option<HandleSpec>,
     /// Two legs with their own torque limits (`problems::two_legs`).
@@ -342,6 +349,10 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
     }
     if let Some(q0) = &s.q0 {
         cx.angles(sec, "q0", q0)?;
+    }
+    if let Some(v) = s.kkt_tolerance {
+        // a relative model decrease: beyond 1e-2 it would stop far from an optimum
+        cx.range(sec, "kkt_tolerance", v, 0.0, 1e-2, "")?;
     }
     if let Some(v) = &s.stand {
         check_n(cx, sec, "stand", v, n, "one angle per joint")?;
