@@ -11,6 +11,13 @@
 //! directions out of the feedback gains; Levenberg-Marquardt regularisation of
 //! `Q_uu` follows Tassa's adaptive schedule; the forward pass is a backtracking line
 //! search on the actual cost.
+//!
+//! With [`Shooting::Multiple`] it is feasibility-driven DDP (Mastalli et al. 2020,
+//! Crocoddyl's Box-FDDP): the states are a guess with gaps that the steps close, which
+//! on Crocoddyl's three-link problem takes 12 iterations instead of 32; it is not the
+//! default because on two assisted examples it ends in worse local optima
+//! (docs/reproduction.md). `kkt_tolerance` switches the stopping rule from the cost
+//! change to the model decrease of the full step.
 
 use super::autodiff::{self, D};
 use super::box_qp::BoxQp;
