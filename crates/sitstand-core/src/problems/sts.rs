@@ -26,6 +26,7 @@ use crate::ocp::terms::{
 };
 use crate::ocp::{Activation, ConstraintManager, CostSum, CostTerm, Knot, Needs, Stage, Term};
 use crate::scalar::Scalar;
+use crate::solvers::autodiff::{self, D, W};
 use crate::solvers::ddp::OptimalControlProblem;
 
 /// Time discretisation of `M q̈ + h = τ + Jᵀ F` over one knot, control held.
@@ -233,6 +234,9 @@ pub struct StsScratch<T> {
     qdd: Vec<T>,
     /// RK4 stages (the shared integrator's, allocated once).
     rk4: Rk4Stages<T>,
+    /// The forward dynamics' exact Jacobians for a knot's dual pass
+    /// ([`StsProblem::jacobian_with_fd`]); created on first use.
+    fd: Option<Box<FdJacobians>>,
 }
 
 impl StsProblem {
@@ -449,7 +453,8 @@ impl StsProblem {
     fn accel<T: Scalar>(&self, s: &mut StsScratch<T>, x: &[T], u: &[T]) {
         let n = self.nq();
         let par = self.spring_params(x, u);
-        self.accel_into(&mut s.data, &x[..n], &x[n..2 * n], u, &par, &mut s.qdd);
+        let (q, v) = (&x[..n], &x[n..2 * n]);
+        self.accel_into(&mut s.data, &mut s.fd, q, v, u, &par, &mut s.qdd);
     }
 
     /// The parameters the springs need (none without springs: the seed's
@@ -497,15 +502,23 @@ impl StsProblem {
 
     /// `q̈` into `out`; NaN where the mass matrix is singular, so that the
     /// solver's line search rejects the step instead of the problem panicking.
+    /// While `fd` is switched on (a knot's dual pass), from the forward
+    /// dynamics' exact Jacobians instead of through the algorithm in `T`.
+    #[allow(clippy::too_many_arguments)]
     fn accel_into<T: Scalar>(
         &self,
         data: &mut Data<T>,
+        fd: &mut Option<Box<FdJacobians>>,
         q: &[T],
         v: &[T],
         u: &[T],
         par: &[T],
         out: &mut [T],
     ) {
+        if let Some(f) = fd.as_deref_mut().filter(|f| f.on) {
+            self.accel_by_jacobian(f, q, v, u, out);
+            return;
+        }
         let n = self.nq();
         let (f, k) = self.externals(data, q, v, u);
         let fext = &f[..k];
@@ -775,6 +788,7 @@ impl OptimalControlProblem for StsProblem {
             data: Data::new(&self.model),
             qdd: z(),
             rk4: Rk4Stages::new(n),
+            fd: None,
         }
     }
     fn state_dim(&self) -> usize {
@@ -826,10 +840,10 @@ impl OptimalControlProblem for StsProblem {
                 // the control held over the step; the stages live in the scratch
                 let mut stages = std::mem::take(&mut s.rk4);
                 let par = self.spring_params(x, u);
-                let data = &mut s.data;
+                let (data, fd) = (&mut s.data, &mut s.fd);
                 let (qn, vn) = next[..2 * n].split_at_mut(n);
                 let step = |qs: &[T], vs: &[T], a: &mut [T]| {
-                    self.accel_into(data, qs, vs, u, &par, a);
+                    self.accel_into(data, fd, qs, vs, u, &par, a);
                     Ok::<(), ()>(())
                 };
                 let _ = rk4_second_order(h, q, v, &mut stages, step, qn, vn);
@@ -902,6 +916,29 @@ impl OptimalControlProblem for StsProblem {
         self.robot_constraints(&mut knot, x, &mut g[d..]);
     }
 
+    /// The dual pass with the forward dynamics from their exact Jacobians
+    /// ([`StsProblem::jacobian_with_fd`]); the dual path where it does not apply.
+    fn knot_derivatives(
+        &self,
+        s: &mut StsScratch<D>,
+        k: usize,
+        z: &[f64],
+        val: &mut [f64],
+        jac: &mut [f64],
+    ) -> bool {
+        let (nx, nr) = (self.state_dim(), self.running_dim());
+        let with_g = val.len() > nx + nr;
+        self.jacobian_with_fd(s, |s| s, z, val, jac, |s, zd, o| {
+            let (xd, ud) = zd.split_at(nx);
+            let (next, rest) = o.split_at_mut(nx);
+            let (r, g) = rest.split_at_mut(nr);
+            self.dynamics_and_running(s, k, xd, ud, next, r);
+            if with_g {
+                OptimalControlProblem::constraints(self, s, k, xd, g);
+            }
+        })
+    }
+
     fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
         let n = self.nq();
         lower[..n].copy_from_slice(&self.tau_min);
@@ -923,6 +960,223 @@ impl OptimalControlProblem for StsProblem {
                 lower[o + j] = lo;
                 upper[o + j] = hi;
             }
+        }
+    }
+}
+
+/// The forward dynamics `q̈ = FD(q, v, τ, F)` of one stage, its value and exact
+/// Jacobian with respect to `(q, v, τ, F)` (`nq × (3 nq + nf)`, row-major).
+struct StageJacobian {
+    /// The real inputs it was taken at, `[q, v, τ, F]`.
+    at: Vec<f64>,
+    a: Vec<f64>,
+    da: Vec<f64>,
+    /// False where the mass matrix is singular: the stage's q̈ is NaN.
+    ok: bool,
+}
+
+/// What a knot's dual pass needs to take the forward dynamics from their
+/// Jacobians (Carpentier & Mansard 2018, eq. 5): `∂q̈/∂y = −M⁻¹ ∂ID/∂y` at
+/// `q̈ = FD(y)`, with `ID(q, v, q̈, F) − τ` the inverse dynamics' residual. The
+/// inverse dynamics are differentiated in `(q, v)` by one dual pass of RNEA (no
+/// mass matrix, no Cholesky factor in dual numbers; the seat's force, a function
+/// of `(q, v)`, inside it), in `τ` (−I) and the assistive wrench (`−Jᵀ` of its
+/// point) in closed form; `M⁻¹` is the Cholesky factor of the `f64` forward
+/// dynamics. The knot's functions then run in dual numbers as before, every
+/// forward dynamics replaced by `q̈ + (∂q̈/∂y) dy`: the chain rule, exact, at a
+/// fraction of the cost of differentiating through CRBA and the factorisation.
+struct FdJacobians {
+    /// Switched on only for the dual pass of [`StsProblem::jacobian_with_fd`].
+    on: bool,
+    data: Data<f64>,
+    dual: Data<D>,
+    qd: Vec<D>,
+    vd: Vec<D>,
+    ad: Vec<D>,
+    ud: Vec<D>,
+    /// Point Jacobian of the assist, `3 × nq`, and one column of `∂ID/∂y`.
+    jac: Vec<f64>,
+    col: Vec<f64>,
+    /// The stages of the current knot (one, four for RK4), computed on the
+    /// first of its dual passes and reused by the next ones (same real inputs).
+    stages: Vec<StageJacobian>,
+    /// The knot's dual inputs and outputs.
+    zd: Vec<D>,
+    out: Vec<D>,
+}
+
+impl FdJacobians {
+    fn new(p: &StsProblem) -> Self {
+        let n = p.nq();
+        let zero = || vec![D::from_re(0.0); n];
+        FdJacobians {
+            on: false,
+            data: Data::new(&p.model),
+            dual: Data::new(&p.model),
+            qd: zero(),
+            vd: zero(),
+            ad: zero(),
+            ud: vec![D::from_re(0.0); n + p.nf()],
+            jac: vec![0.0; 3 * n],
+            col: vec![0.0; n],
+            stages: Vec::with_capacity(4),
+            zd: vec![],
+            out: vec![],
+        }
+    }
+}
+
+impl StsProblem {
+    /// Values and Jacobian (row-major, `out.len() × z.len()`) of `f(z)`, as
+    /// [`autodiff::jacobian`] gives them, with every forward dynamics inside `f`
+    /// taken from its exact Jacobian ([`FdJacobians`]). `inner` finds this
+    /// problem's scratch in `s` (a wrapping problem's scratch holds it). False,
+    /// and nothing written, where this path does not apply: springs in the
+    /// torque balance (their design parameters enter the dynamics, which the
+    /// Jacobian does not cover).
+    pub fn jacobian_with_fd<S>(
+        &self,
+        s: &mut S,
+        inner: fn(&mut S) -> &mut StsScratch<D>,
+        z: &[f64],
+        val: &mut [f64],
+        jac: &mut [f64],
+        mut f: impl FnMut(&mut S, &[D], &mut [D]),
+    ) -> bool {
+        if !self.design.springs.is_empty() {
+            return false;
+        }
+        let fd = inner(s)
+            .fd
+            .get_or_insert_with(|| Box::new(FdJacobians::new(self)));
+        fd.on = true;
+        fd.stages.clear();
+        let (mut zd, mut out) = (std::mem::take(&mut fd.zd), std::mem::take(&mut fd.out));
+        zd.resize(z.len(), D::from_re(0.0));
+        out.resize(val.len(), D::from_re(0.0));
+        autodiff::jacobian(z, &mut zd, &mut out, val, jac, |zd, o| f(s, zd, o));
+        let fd = inner(s).fd.as_deref_mut().expect("created above");
+        fd.on = false;
+        (fd.zd, fd.out) = (zd, out);
+        true
+    }
+
+    /// `q̈` at dual `(q, v, u)` from the stage's value and Jacobian (computed
+    /// on first sight of these real inputs): `q̈ + Σⱼ (∂q̈/∂yⱼ)(yⱼ − re yⱼ)`.
+    fn accel_by_jacobian<T: Scalar>(
+        &self,
+        f: &mut FdJacobians,
+        q: &[T],
+        v: &[T],
+        u: &[T],
+        out: &mut [T],
+    ) {
+        let n = self.nq();
+        let m = n + self.nf();
+        let input = |j: usize| match j {
+            j if j < n => q[j],
+            j if j < 2 * n => v[j - n],
+            j => u[j - 2 * n],
+        };
+        let cols = 2 * n + m;
+        let found = f
+            .stages
+            .iter()
+            .position(|st| (0..cols).all(|j| st.at[j].to_bits() == input(j).val().to_bits()));
+        let i = match found {
+            Some(i) => i,
+            None => {
+                let at: Vec<f64> = (0..cols).map(|j| input(j).val()).collect();
+                let st = self.stage_jacobian(f, at);
+                f.stages.push(st);
+                f.stages.len() - 1
+            }
+        };
+        let st = &f.stages[i];
+        if !st.ok {
+            out.iter_mut().for_each(|a| *a = T::c(f64::NAN));
+            return;
+        }
+        for (r, o) in out.iter_mut().enumerate() {
+            let mut a = T::c(st.a[r]);
+            for j in 0..cols {
+                let d = st.da[r * cols + j];
+                if d != 0.0 {
+                    let y = input(j);
+                    a += (y - T::c(y.val())) * d;
+                }
+            }
+            *o = a;
+        }
+    }
+
+    /// The forward dynamics and their Jacobian at real inputs `at = [q, v, τ, F]`.
+    fn stage_jacobian(&self, f: &mut FdJacobians, at: Vec<f64>) -> StageJacobian {
+        let n = self.nq();
+        let m = n + self.nf();
+        let cols = 2 * n + m;
+        let (q, v, u) = (&at[..n], &at[n..2 * n], &at[2 * n..]);
+        let mut a = vec![0.0; n];
+        self.accel_into(&mut f.data, &mut None, q, v, u, &[], &mut a);
+        let mut da = vec![0.0; n * cols];
+        if !a.iter().all(|x| x.is_finite()) {
+            return StageJacobian {
+                at,
+                a,
+                da,
+                ok: false,
+            };
+        }
+        // ∂ID/∂(q, v) at the stage's q̈, by dual RNEA, W directions at a time
+        for j in 0..n {
+            f.ad[j] = D::from_re(a[j]);
+        }
+        for j in 0..m {
+            f.ud[j] = D::from_re(u[j]);
+        }
+        let mut c0 = 0;
+        while c0 < 2 * n {
+            let dir = |j: usize| (j >= c0 && j < c0 + W).then(|| j - c0);
+            for j in 0..n {
+                f.qd[j] = autodiff::seeded(q[j], dir(j));
+                f.vd[j] = autodiff::seeded(v[j], dir(n + j));
+            }
+            let (fe, k) = self.externals(&mut f.dual, &f.qd, &f.vd, &f.ud);
+            let tau = dynamics::rnea_with_fext(&self.model, &mut f.dual, &f.qd, &f.vd, &f.ad, &fe[..k]);
+            for r in 0..n {
+                for d in 0..W.min(2 * n - c0) {
+                    da[r * cols + c0 + d] = autodiff::eps(&tau[r], d);
+                }
+            }
+            c0 += W;
+        }
+        // ∂(ID − τ)/∂τ = −I; the assist's generalised force is Jᵀ (M_z, F_x, F_y)
+        for r in 0..n {
+            da[r * cols + 2 * n + r] = -1.0;
+        }
+        if let Some(asst) = &self.assist {
+            dynamics::point_jacobian(&self.model, &f.data, asst.body, asst.point, &mut f.jac);
+            for (c, row) in [1, 2, 0].into_iter().enumerate() {
+                for r in 0..n {
+                    da[r * cols + 3 * n + c] = -f.jac[row * n + r];
+                }
+            }
+        }
+        // ∂q̈/∂y = −M⁻¹ ∂(ID − τ)/∂y, column by column
+        for j in 0..cols {
+            for r in 0..n {
+                f.col[r] = -da[r * cols + j];
+            }
+            dynamics::linalg::cholesky_solve(&f.data.chol, n, &mut f.col);
+            for r in 0..n {
+                da[r * cols + j] = f.col[r];
+            }
+        }
+        StageJacobian {
+            at,
+            a,
+            da,
+            ok: true,
         }
     }
 }

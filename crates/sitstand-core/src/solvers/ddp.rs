@@ -66,6 +66,24 @@ pub trait OptimalControlProblem: Sync {
     }
     /// Control bounds at knot `k` (infinite for none).
     fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]);
+    /// The derivatives of a running knot `k < N` by the problem's own means:
+    /// at `z = [x, u]`, the values of `[x_{k+1}, r, g]` into `val` and their
+    /// Jacobian, row-major `val.len() × z.len()`, into `jac` (`g`, the
+    /// constraints, only when `val` has room for them: `k > 0`). Exactly what
+    /// the solver's dual pass over `dynamics_and_running` and `constraints`
+    /// would give, up to round-off, only cheaper (analytic derivatives of the
+    /// dynamics, say). False, the default: the solver differentiates by dual
+    /// numbers.
+    fn knot_derivatives(
+        &self,
+        _s: &mut Self::Scratch<D>,
+        _k: usize,
+        _z: &[f64],
+        _val: &mut [f64],
+        _jac: &mut [f64],
+    ) -> bool {
+        false
+    }
 }
 
 /// How a solve ended.
@@ -532,19 +550,23 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
         z[..nx].copy_from_slice(x);
         z[nx..nz].copy_from_slice(&u[..nuk]);
         let (val, jac) = (&mut val[..m], &mut jac[..m * nz]);
-        autodiff::jacobian(&z[..nz], &mut zd[..nz], &mut od[..m], val, jac, |zd, o| {
-            let (xd, ud) = zd.split_at(nx);
-            let (next, rest) = o.split_at_mut(nd);
-            let (r, g) = rest.split_at_mut(nres);
-            if terminal {
-                p.terminal(s, xd, r);
-            } else {
-                p.dynamics_and_running(s, k, xd, ud, next, r);
-            }
-            if nc > 0 {
-                p.constraints(s, k, xd, g);
-            }
-        });
+        // the problem's own derivatives where it has them, else dual numbers
+        let by_problem = !terminal && p.knot_derivatives(s, k, &z[..nz], val, jac);
+        if !by_problem {
+            autodiff::jacobian(&z[..nz], &mut zd[..nz], &mut od[..m], val, jac, |zd, o| {
+                let (xd, ud) = zd.split_at(nx);
+                let (next, rest) = o.split_at_mut(nd);
+                let (r, g) = rest.split_at_mut(nres);
+                if terminal {
+                    p.terminal(s, xd, r);
+                } else {
+                    p.dynamics_and_running(s, k, xd, ud, next, r);
+                }
+                if nc > 0 {
+                    p.constraints(s, k, xd, g);
+                }
+            });
+        }
         for i in 0..nd {
             out.fx[i * nx..(i + 1) * nx].copy_from_slice(&jac[i * nz..i * nz + nx]);
             out.fu[i * nu..(i + 1) * nu].copy_from_slice(&jac[i * nz + nx..(i + 1) * nz]);
