@@ -12,6 +12,7 @@ use proptest::prelude::*;
 use sitstand_core::devices::JointSpring;
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::pipelines::ddp::{Setup, setup};
+use sitstand_core::problems::sts::StsProblem;
 use sitstand_core::problems::two_legs::TwoLegs;
 use sitstand_core::solvers::autodiff::{self, D};
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, OptimalControlProblem};
@@ -43,12 +44,14 @@ fn by_duals<P: OptimalControlProblem>(p: &P, k: usize, z: &[f64], with_g: bool) 
     (val, jac)
 }
 
-/// The same by the problem's hook; None when it declines.
+/// The same by the problem's own path (`hook`: `knot_derivatives` or the
+/// problem's `knot_derivatives_by_fd`); None when it declines.
 fn by_hook<P: OptimalControlProblem>(
     p: &P,
     k: usize,
     z: &[f64],
     with_g: bool,
+    mut hook: impl FnMut(&mut P::Scratch<D>, usize, &[f64], &mut [f64], &mut [f64]) -> bool,
 ) -> Option<(Vec<f64>, Vec<f64>)> {
     let (nx, nr) = (p.state_dim(), p.running_dim());
     let m = nx + nr + if with_g { p.constraint_dim() } else { 0 };
@@ -56,11 +59,16 @@ fn by_hook<P: OptimalControlProblem>(
     let (mut val, mut jac) = (vec![0.0; m], vec![0.0; m * z.len()]);
     // twice on one scratch: the second call must not see the first's stages
     for _ in 0..2 {
-        if !p.knot_derivatives(&mut s, k, z, &mut val, &mut jac) {
+        if !hook(&mut s, k, z, &mut val, &mut jac) {
             return None;
         }
     }
     Some((val, jac))
+}
+
+/// The problem's analytic path, also where its trait hook keeps the dual one.
+fn sts_by_fd(p: &StsProblem, k: usize, z: &[f64], with_g: bool) -> Option<(Vec<f64>, Vec<f64>)> {
+    by_hook(p, k, z, with_g, |s, k, z, v, j| p.knot_derivatives_by_fd(s, k, z, v, j))
 }
 
 /// Each Jacobian entry within `tol` of the dual one, relative to the largest
@@ -117,13 +125,20 @@ fn knots<P: OptimalControlProblem>(
     out
 }
 
-fn check<P: OptimalControlProblem>(name: &str, p: &P, nq: usize, x0: &[f64], u0: &[f64]) {
+fn check<P: OptimalControlProblem>(
+    name: &str,
+    p: &P,
+    nq: usize,
+    x0: &[f64],
+    u0: &[f64],
+    hook: impl Fn(&P, usize, &[f64], bool) -> Option<(Vec<f64>, Vec<f64>)>,
+) {
     let nz = p.state_dim() + p.control_dim();
     for (k, z) in knots(p, nq, x0, u0, 15) {
         let with_g = k > 0 && p.constraint_dim() > 0;
-        let hook = by_hook(p, k, &z, with_g).unwrap_or_else(|| panic!("{name}: the hook declined"));
+        let own = hook(p, k, &z, with_g).unwrap_or_else(|| panic!("{name}: the hook declined"));
         let dual = by_duals(p, k, &z, with_g);
-        assert_same(&format!("{name} knot {k}"), nz, &hook, &dual, 1e-10);
+        assert_same(&format!("{name} knot {k}"), nz, &own, &dual, 1e-10);
     }
 }
 
@@ -143,7 +158,13 @@ fn the_analytic_knot_derivatives_equal_the_dual_ones_in_every_shipped_ddp_exampl
         "elderly_weak_knee_ddp",
     ] {
         let st = example(name);
-        check(name, &st.problem, st.problem.nq(), &st.x0, &st.u0);
+        let p = &st.problem;
+        check(name, p, p.nq(), &st.x0, &st.u0, sts_by_fd);
+        // the solver's hook takes this path, except on a seat (the dual path)
+        let mut z = st.x0.clone();
+        z.extend_from_slice(&st.u0[..p.control_dim()]);
+        let hooked = by_hook(p, 0, &z, false, |s, k, z, v, j| p.knot_derivatives(s, k, z, v, j));
+        assert_eq!(hooked.is_some(), p.seat.is_none(), "{name}");
     }
 }
 
@@ -154,7 +175,10 @@ fn the_two_legs_knot_derivatives_equal_the_dual_ones() {
     let n = p.nq();
     let lim = |s: f64| -> Vec<f64> { (0..n).map(|j| s * (100.0 + 20.0 * j as f64)).collect() };
     let legs = TwoLegs::new(p, [lim(-1.0), lim(-0.8)], [lim(1.0), lim(0.8)]).unwrap();
-    check("two legs", &legs, n, &st.x0, &legs.split(&st.u0));
+    let by_fd = |p: &TwoLegs, k, z: &[f64], g| {
+        by_hook(p, k, z, g, |s, k, z, v, j| p.knot_derivatives_by_fd(s, k, z, v, j))
+    };
+    check("two legs", &legs, n, &st.x0, &legs.split(&st.u0), by_fd);
 }
 
 #[test]
@@ -168,7 +192,9 @@ fn a_design_with_springs_keeps_the_dual_path() {
     let p = &st.problem;
     let mut z = st.x0.clone();
     z.extend_from_slice(&st.u0[..p.control_dim()]);
-    assert!(by_hook(p, 0, &z, false).is_none());
+    assert!(sts_by_fd(p, 0, &z, false).is_none());
+    let hooked = by_hook(p, 0, &z, false, |s, k, z, v, j| p.knot_derivatives(s, k, z, v, j));
+    assert!(hooked.is_none());
 }
 
 /// The hook's dynamics Jacobian against central differences of the `f64`
@@ -182,7 +208,7 @@ fn the_dynamics_jacobian_matches_central_differences() {
         let (nx, nu) = (p.state_dim(), p.control_dim());
         let nz = nx + nu;
         let (k, z) = knots(p, p.nq(), &st.x0, &st.u0, 7).swap_remove(2);
-        let (_, jac) = by_hook(p, k, &z, false).unwrap();
+        let (_, jac) = sts_by_fd(p, k, &z, false).unwrap();
         let mut s = p.scratch::<f64>();
         let mut f = |z: &[f64]| {
             let mut next = vec![0.0; nx];
@@ -232,9 +258,237 @@ proptest! {
             z[nx..nx + n].copy_from_slice(&tau[..n]);
             z[nx + n..nx + n + 3].copy_from_slice(&f);
             let with_g = p.constraint_dim() > 0;
-            let hook = by_hook(p, k, &z, with_g).unwrap();
+            let hook = sts_by_fd(p, k, &z, with_g).unwrap();
             let dual = by_duals(p, k, &z, with_g);
             assert_same("random state", nx + nu, &hook, &dual, 1e-10);
         });
+    }
+}
+
+/// The problem without its hook: the solver's dual pass (the path before).
+struct DualOnly<'a, P>(&'a P);
+
+impl<P: OptimalControlProblem> OptimalControlProblem for DualOnly<'_, P> {
+    type Scratch<T: sitstand_core::scalar::Scalar> = P::Scratch<T>;
+    fn scratch<T: sitstand_core::scalar::Scalar>(&self) -> P::Scratch<T> {
+        self.0.scratch()
+    }
+    fn state_dim(&self) -> usize {
+        self.0.state_dim()
+    }
+    fn control_dim(&self) -> usize {
+        self.0.control_dim()
+    }
+    fn knots(&self) -> usize {
+        self.0.knots()
+    }
+    fn running_dim(&self) -> usize {
+        self.0.running_dim()
+    }
+    fn terminal_dim(&self) -> usize {
+        self.0.terminal_dim()
+    }
+    fn constraint_dim(&self) -> usize {
+        self.0.constraint_dim()
+    }
+    fn dynamics<T: sitstand_core::scalar::Scalar>(
+        &self,
+        s: &mut P::Scratch<T>,
+        k: usize,
+        x: &[T],
+        u: &[T],
+        next: &mut [T],
+    ) {
+        self.0.dynamics(s, k, x, u, next)
+    }
+    fn running<T: sitstand_core::scalar::Scalar>(
+        &self,
+        s: &mut P::Scratch<T>,
+        k: usize,
+        x: &[T],
+        u: &[T],
+        r: &mut [T],
+    ) {
+        self.0.running(s, k, x, u, r)
+    }
+    fn running_weights(&self, k: usize, w: &mut [f64]) {
+        self.0.running_weights(k, w)
+    }
+    fn dynamics_and_running<T: sitstand_core::scalar::Scalar>(
+        &self,
+        s: &mut P::Scratch<T>,
+        k: usize,
+        x: &[T],
+        u: &[T],
+        next: &mut [T],
+        r: &mut [T],
+    ) {
+        self.0.dynamics_and_running(s, k, x, u, next, r)
+    }
+    fn terminal<T: sitstand_core::scalar::Scalar>(&self, s: &mut P::Scratch<T>, x: &[T], r: &mut [T]) {
+        self.0.terminal(s, x, r)
+    }
+    fn terminal_weights(&self, w: &mut [f64]) {
+        self.0.terminal_weights(w)
+    }
+    fn constraints<T: sitstand_core::scalar::Scalar>(
+        &self,
+        s: &mut P::Scratch<T>,
+        k: usize,
+        x: &[T],
+        g: &mut [T],
+    ) {
+        self.0.constraints(s, k, x, g)
+    }
+    fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
+        self.0.control_bounds(k, lower, upper)
+    }
+}
+
+#[test]
+#[ignore = "timing, run by hand: --ignored --nocapture"]
+fn timing_hook_against_dual_pass() {
+    for name in ["ddp_crocoddyl_three_link", "ddp_healthy", "ddp_maximal_assist_b", "elderly_weak_knee_ddp"] {
+        let st = example(name);
+        let set = DdpSettings {
+            parallel: false,
+            max_iterations: 20,
+            ..DdpSettings::default()
+        };
+        let (mut th, mut td) = (vec![], vec![]);
+        let (mut eh, mut ed) = (vec![], vec![]);
+        for _ in 0..7 {
+            let t = std::time::Instant::now();
+            let a = Ddp::new(&st.problem, set.clone()).solve(&st.x0, &st.u0);
+            th.push(t.elapsed().as_secs_f64() / a.iterations as f64);
+            eh.push(a.phase_seconds[0] / a.iterations as f64);
+            let t = std::time::Instant::now();
+            let b = Ddp::new(&DualOnly(&st.problem), set.clone()).solve(&st.x0, &st.u0);
+            td.push(t.elapsed().as_secs_f64() / b.iterations as f64);
+            ed.push(b.phase_seconds[0] / b.iterations as f64);
+        }
+        let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min) * 1e3;
+        println!(
+            "{name}: per iteration hook {:.3} ms (expansion {:.3}) dual {:.3} ms (expansion {:.3}); ratio {:.2} (expansion {:.2})",
+            min(&th), min(&eh), min(&td), min(&ed), min(&td) / min(&th), min(&ed) / min(&eh)
+        );
+    }
+}
+
+#[test]
+#[ignore = "timing, run by hand: --ignored --nocapture"]
+fn timing_pieces_of_one_knot() {
+    use sitstand_core::dynamics::{self, Data};
+    for name in ["ddp_crocoddyl_three_link", "ddp_healthy"] {
+        let st = example(name);
+        let p = &st.problem;
+        let (nx, nu) = (p.state_dim(), p.control_dim());
+        let (k, z) = knots(p, p.nq(), &st.x0, &st.u0, 3).swap_remove(2);
+        let reps = 20000;
+        let time = |f: &mut dyn FnMut()| {
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            t.elapsed().as_secs_f64() / reps as f64 * 1e6
+        };
+        let m = nx + p.running_dim();
+        let mut s = p.scratch::<D>();
+        let (mut val, mut jac) = (vec![0.0; m], vec![0.0; m * (nx + nu)]);
+        let hook = time(&mut || {
+            p.knot_derivatives(&mut s, k, &z, &mut val, &mut jac);
+        });
+        let dual = time(&mut || {
+            std::hint::black_box(by_duals(p, k, &z, false));
+        });
+        let mut s64 = p.scratch::<f64>();
+        let (mut next, mut r) = (vec![0.0; nx], vec![0.0; p.running_dim()]);
+        let f64_knot = time(&mut || {
+            p.dynamics_and_running(&mut s64, k, &z[..nx], &z[nx..], &mut next, &mut r);
+        });
+        let n = p.nq();
+        let mut dd = Data::<D>::new(&p.model);
+        let qd: Vec<D> = (0..n).map(|j| autodiff::seeded(z[j], Some(j))).collect();
+        let vd: Vec<D> = (0..n).map(|j| autodiff::seeded(z[n + j], Some(n + j))).collect();
+        let ad: Vec<D> = (0..n).map(|j| D::from_re(0.1 * j as f64)).collect();
+        let rnea_dual = time(&mut || {
+            std::hint::black_box(dynamics::rnea(&p.model, &mut dd, &qd, &vd, &ad));
+        });
+        let mut d64 = Data::<f64>::new(&p.model);
+        let rnea64 = time(&mut || {
+            std::hint::black_box(dynamics::rnea(&p.model, &mut d64, &z[..n], &z[n..2 * n], &z[..n]));
+        });
+        println!(
+            "{name}: µs per knot: hook {hook:.2}, dual pass {dual:.2}, f64 dynamics+running {f64_knot:.2}, RNEA in Dual8 {rnea_dual:.2}, RNEA f64 {rnea64:.3}"
+        );
+    }
+}
+
+/// The closed-form RNEA derivatives against dual-number RNEA, one direction at
+/// a time, on the human models (chains and the five-link's arm branch, a
+/// welded foot) with an external force on a body far down the tree, at random
+/// states.
+#[test]
+fn the_closed_form_rnea_derivatives_equal_dual_rnea() {
+    use num_dual::Dual64;
+    use sitstand_core::dynamics::{self, Data, ExternalForce};
+    use sitstand_core::model::anthropometry::Sex;
+    use sitstand_core::model::human::{self, SegmentSet};
+    use sitstand_core::spatial::Force;
+    let mut r = common::rng(31);
+    for set in [
+        SegmentSet::ThreeLink,
+        SegmentSet::ThreeLinkFoot,
+        SegmentSet::FiveLink,
+        SegmentSet::SixBody,
+    ] {
+        let model = human::build(70.0, 1.75, Sex::Female, set).unwrap().model;
+        let (n, nb) = (model.nq, model.nbodies());
+        for _ in 0..20 {
+            let q = common::vec(&mut r, n, -2.0, 2.0);
+            let v = common::vec(&mut r, n, -3.0, 3.0);
+            let a = common::vec(&mut r, n, -10.0, 10.0);
+            let fe = ExternalForce {
+                body: nb - 1,
+                point: [0.1, -0.05],
+                force: [common::uniform(&mut r, -200.0, 200.0), common::uniform(&mut r, -200.0, 200.0)],
+                moment: common::uniform(&mut r, -20.0, 20.0),
+            };
+            let mut data = Data::<f64>::new(&model);
+            dynamics::rnea_with_fext(&model, &mut data, &q, &v, &a, &[fe]);
+            let (mut dq, mut dv) = (vec![0.0; n * n], vec![0.0; n * n]);
+            let mut df = vec![Force::zero(); nb];
+            assert!(dynamics::rnea_derivatives(&model, &data, &[fe], &mut dq, &mut dv, &mut df));
+            let mut dd = Data::<Dual64>::new(&model);
+            let fd = ExternalForce {
+                body: fe.body,
+                point: fe.point,
+                force: fe.force.map(Dual64::from),
+                moment: Dual64::from(fe.moment),
+            };
+            for dir in 0..2 * n {
+                let seed = |x: &[f64], o: usize| -> Vec<Dual64> {
+                    (0..n)
+                        .map(|j| Dual64::new(x[j], if dir == o + j { 1.0 } else { 0.0 }))
+                        .collect()
+                };
+                let (qd, vd) = (seed(&q, 0), seed(&v, n));
+                let ad: Vec<Dual64> = a.iter().map(|x| Dual64::from(*x)).collect();
+                let tau = dynamics::rnea_with_fext(&model, &mut dd, &qd, &vd, &ad, &[fd]);
+                for i in 0..n {
+                    let (got, want) = if dir < n {
+                        (dq[i * n + dir], tau[i].eps)
+                    } else {
+                        (dv[i * n + dir - n], tau[i].eps)
+                    };
+                    assert!(
+                        (got - want).abs() <= 1e-10 * (1.0 + want.abs()),
+                        "{set:?}: ∂τ[{i}]/∂{}[{}] = {got:e}, dual {want:e}",
+                        if dir < n { "q" } else { "v" },
+                        dir % n
+                    );
+                }
+            }
+        }
     }
 }

@@ -12,6 +12,7 @@ mod energy;
 mod kinematics;
 pub mod linalg;
 mod rnea;
+mod rnea_derivatives;
 pub mod spatial3d;
 pub mod three_link;
 mod zmp;
@@ -30,6 +31,7 @@ pub use kinematics::{
 pub use rnea::{
     JointWrench, bias_forces, forward_dynamics, gravity_torques, joint_wrench, rnea, rnea_with_fext,
 };
+pub use rnea_derivatives::rnea_derivatives;
 pub use zmp::{GroundReaction, ground_reaction, zmp};
 
 use crate::model::Model;

@@ -917,7 +917,12 @@ impl OptimalControlProblem for StsProblem {
     }
 
     /// The dual pass with the forward dynamics from their exact Jacobians
-    /// ([`StsProblem::jacobian_with_fd`]); the dual path where it does not apply.
+    /// ([`StsProblem::knot_derivatives_by_fd`]); the dual path where it does
+    /// not apply, and on a seat: a seated rise runs 1,000 to 1,700 iterations
+    /// through the contact's switch, which amplifies round-off, so that the
+    /// other (equally exact) arithmetic moved its optimum by 2e-6 (chair rise,
+    /// the weak knee) to 5e-4 (two legs) relative: those runs keep the results
+    /// they had.
     fn knot_derivatives(
         &self,
         s: &mut StsScratch<D>,
@@ -926,17 +931,10 @@ impl OptimalControlProblem for StsProblem {
         val: &mut [f64],
         jac: &mut [f64],
     ) -> bool {
-        let (nx, nr) = (self.state_dim(), self.running_dim());
-        let with_g = val.len() > nx + nr;
-        self.jacobian_with_fd(s, |s| s, z, val, jac, |s, zd, o| {
-            let (xd, ud) = zd.split_at(nx);
-            let (next, rest) = o.split_at_mut(nx);
-            let (r, g) = rest.split_at_mut(nr);
-            self.dynamics_and_running(s, k, xd, ud, next, r);
-            if with_g {
-                OptimalControlProblem::constraints(self, s, k, xd, g);
-            }
-        })
+        if self.seat.is_some() {
+            return false;
+        }
+        self.knot_derivatives_by_fd(s, k, z, val, jac)
     }
 
     fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
@@ -996,6 +994,10 @@ struct FdJacobians {
     ud: Vec<D>,
     /// Point Jacobian of the assist, `3 × nq`, and one column of `∂ID/∂y`.
     jac: Vec<f64>,
+    /// `∂ID/∂q`, `∂ID/∂v` in closed form, and their scratch (a force per body).
+    dq: Vec<f64>,
+    dv: Vec<f64>,
+    df: Vec<crate::spatial::Force<f64>>,
     col: Vec<f64>,
     /// The stages of the current knot (one, four for RK4), computed on the
     /// first of its dual passes and reused by the next ones (same real inputs).
@@ -1018,6 +1020,9 @@ impl FdJacobians {
             ad: zero(),
             ud: vec![D::from_re(0.0); n + p.nf()],
             jac: vec![0.0; 3 * n],
+            dq: vec![0.0; n * n],
+            dv: vec![0.0; n * n],
+            df: vec![crate::spatial::Force::zero(); p.model.nbodies()],
             col: vec![0.0; n],
             stages: Vec::with_capacity(4),
             zd: vec![],
@@ -1061,6 +1066,30 @@ impl StsProblem {
         true
     }
 
+    /// The knot derivatives of [`OptimalControlProblem::knot_derivatives`] by
+    /// [`StsProblem::jacobian_with_fd`], also where the trait's hook keeps the
+    /// dual path (a seat); false where the path does not apply (springs).
+    pub fn knot_derivatives_by_fd(
+        &self,
+        s: &mut StsScratch<D>,
+        k: usize,
+        z: &[f64],
+        val: &mut [f64],
+        jac: &mut [f64],
+    ) -> bool {
+        let (nx, nr) = (self.state_dim(), self.running_dim());
+        let with_g = val.len() > nx + nr;
+        self.jacobian_with_fd(s, |s| s, z, val, jac, |s, zd, o| {
+            let (xd, ud) = zd.split_at(nx);
+            let (next, rest) = o.split_at_mut(nx);
+            let (r, g) = rest.split_at_mut(nr);
+            self.dynamics_and_running(s, k, xd, ud, next, r);
+            if with_g {
+                OptimalControlProblem::constraints(self, s, k, xd, g);
+            }
+        })
+    }
+
     /// `q̈` at dual `(q, v, u)` from the stage's value and Jacobian (computed
     /// on first sight of these real inputs): `q̈ + Σⱼ (∂q̈/∂yⱼ)(yⱼ − re yⱼ)`.
     fn accel_by_jacobian<T: Scalar>(
@@ -1097,13 +1126,44 @@ impl StsProblem {
             out.iter_mut().for_each(|a| *a = T::c(f64::NAN));
             return;
         }
+        // the inputs' derivative parts once (zero real parts), then the rows
+        let mut dy = [T::zero(); 32];
+        let dy = if cols <= 32 {
+            &mut dy[..cols]
+        } else {
+            return self.accel_by_jacobian_wide(st, &input, cols, out);
+        };
+        for (j, d) in dy.iter_mut().enumerate() {
+            let y = input(j);
+            *d = y - T::c(y.val());
+        }
+        for (r, o) in out.iter_mut().enumerate() {
+            let mut a = T::c(st.a[r]);
+            for (j, d) in dy.iter().enumerate() {
+                let c = st.da[r * cols + j];
+                if c != 0.0 {
+                    a += *d * c;
+                }
+            }
+            *o = a;
+        }
+    }
+
+    /// [`Self::accel_by_jacobian`]'s rows for a chain of more than 32 inputs.
+    fn accel_by_jacobian_wide<T: Scalar>(
+        &self,
+        st: &StageJacobian,
+        input: &dyn Fn(usize) -> T,
+        cols: usize,
+        out: &mut [T],
+    ) {
         for (r, o) in out.iter_mut().enumerate() {
             let mut a = T::c(st.a[r]);
             for j in 0..cols {
-                let d = st.da[r * cols + j];
-                if d != 0.0 {
+                let c = st.da[r * cols + j];
+                if c != 0.0 {
                     let y = input(j);
-                    a += (y - T::c(y.val())) * d;
+                    a += (y - T::c(y.val())) * c;
                 }
             }
             *o = a;
@@ -1127,7 +1187,37 @@ impl StsProblem {
                 ok: false,
             };
         }
-        // ∂ID/∂(q, v) at the stage's q̈, by dual RNEA, W directions at a time
+        // ∂ID/∂(q, v) at the stage's q̈: in closed form, or (a seat, whose
+        // force is a function of (q, v)) by dual RNEA
+        if self.seat.is_none() && self.rnea_derivatives_at(f, q, v, u, &a) {
+            for r in 0..n {
+                for c in 0..n {
+                    da[r * cols + c] = f.dq[r * n + c];
+                    da[r * cols + n + c] = f.dv[r * n + c];
+                }
+            }
+        } else {
+            self.dual_rnea_derivatives(f, q, v, u, &a, &mut da);
+        }
+        self.finish_stage_jacobian(f, at, a, da)
+    }
+
+    /// `∂ID/∂(q, v)` in closed form (`dynamics::rnea_derivatives`) into
+    /// `f.dq`, `f.dv`, with the assist as the external force; false where the
+    /// model has a joint the closed form does not cover.
+    fn rnea_derivatives_at(&self, f: &mut FdJacobians, q: &[f64], v: &[f64], u: &[f64], a: &[f64]) -> bool {
+        let fe = self.fext(u);
+        let fe = fe.as_slice();
+        dynamics::rnea_with_fext(&self.model, &mut f.data, q, v, a, fe);
+        dynamics::rnea_derivatives(&self.model, &f.data, fe, &mut f.dq, &mut f.dv, &mut f.df)
+    }
+
+    /// `∂ID/∂(q, v)` by dual RNEA, `W` directions at a time, into the first
+    /// `2 nq` columns of `da`.
+    fn dual_rnea_derivatives(&self, f: &mut FdJacobians, q: &[f64], v: &[f64], u: &[f64], a: &[f64], da: &mut [f64]) {
+        let n = self.nq();
+        let m = n + self.nf();
+        let cols = 2 * n + m;
         for j in 0..n {
             f.ad[j] = D::from_re(a[j]);
         }
@@ -1150,6 +1240,19 @@ impl StsProblem {
             }
             c0 += W;
         }
+    }
+
+    /// The stage's Jacobian from `∂ID/∂(q, v)` in `da`: the control columns,
+    /// then `∂q̈/∂y = −M⁻¹ ∂(ID − τ)/∂y`.
+    fn finish_stage_jacobian(
+        &self,
+        f: &mut FdJacobians,
+        at: Vec<f64>,
+        a: Vec<f64>,
+        mut da: Vec<f64>,
+    ) -> StageJacobian {
+        let n = self.nq();
+        let cols = 2 * n + n + self.nf();
         // ∂(ID − τ)/∂τ = −I; the assist's generalised force is Jᵀ (M_z, F_x, F_y)
         for r in 0..n {
             da[r * cols + 2 * n + r] = -1.0;
