@@ -3,7 +3,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::pipelines::ddp::setup;
-use sitstand_core::solvers::ddp::{Ddp, DdpSettings, OptimalControlProblem};
+use sitstand_core::solvers::ddp::{Ddp, DdpSettings, DualPath, OptimalControlProblem};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -21,6 +21,30 @@ fn benches(c: &mut Criterion) {
     c.bench_function("ddp/healthy/knot_expansion", |b| {
         b.iter(|| ddp.expansion(black_box(10), &st.x0, &st.u0[10 * nu..11 * nu]))
     });
+    // per iteration: 20 iterations of the problem's own knot derivatives (the
+    // forward dynamics from their exact Jacobians) against the dual path, one
+    // thread, back to back
+    let mut it = c.benchmark_group("ddp_per_iteration");
+    it.sample_size(10);
+    for name in [
+        "ddp_crocoddyl_three_link",
+        "ddp_healthy",
+        "ddp_maximal_assist_b",
+    ] {
+        let st = setup(&scenario(name)).unwrap();
+        let set = DdpSettings {
+            parallel: false,
+            max_iterations: 20,
+            ..DdpSettings::default()
+        };
+        it.bench_function(format!("{name}/20_iterations/analytic"), |b| {
+            b.iter(|| Ddp::new(&st.problem, set.clone()).solve(&st.x0, &st.u0))
+        });
+        it.bench_function(format!("{name}/20_iterations/dual"), |b| {
+            b.iter(|| Ddp::new(&DualPath(&st.problem), set.clone()).solve(&st.x0, &st.u0))
+        });
+    }
+    it.finish();
     let mut g = c.benchmark_group("ddp");
     g.sample_size(10);
     for name in [

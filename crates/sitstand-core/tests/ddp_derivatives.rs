@@ -15,7 +15,7 @@ use sitstand_core::pipelines::ddp::{Setup, setup};
 use sitstand_core::problems::sts::StsProblem;
 use sitstand_core::problems::two_legs::TwoLegs;
 use sitstand_core::solvers::autodiff::{self, D};
-use sitstand_core::solvers::ddp::{Ddp, DdpSettings, OptimalControlProblem};
+use sitstand_core::solvers::ddp::{Ddp, DdpSettings, DualPath, OptimalControlProblem};
 use std::path::Path;
 
 fn example(name: &str) -> Setup {
@@ -25,7 +25,12 @@ fn example(name: &str) -> Setup {
 
 /// Values and Jacobian of `[x_{k+1}, r, (g)]` at `z = [x, u]` by the solver's
 /// dual pass, as `Ddp::differentiate` runs it without the hook.
-fn by_duals<P: OptimalControlProblem>(p: &P, k: usize, z: &[f64], with_g: bool) -> (Vec<f64>, Vec<f64>) {
+fn by_duals<P: OptimalControlProblem>(
+    p: &P,
+    k: usize,
+    z: &[f64],
+    with_g: bool,
+) -> (Vec<f64>, Vec<f64>) {
     let (nx, nr) = (p.state_dim(), p.running_dim());
     let m = nx + nr + if with_g { p.constraint_dim() } else { 0 };
     let mut s = p.scratch::<D>();
@@ -68,7 +73,9 @@ fn by_hook<P: OptimalControlProblem>(
 
 /// The problem's analytic path, also where its trait hook keeps the dual one.
 fn sts_by_fd(p: &StsProblem, k: usize, z: &[f64], with_g: bool) -> Option<(Vec<f64>, Vec<f64>)> {
-    by_hook(p, k, z, with_g, |s, k, z, v, j| p.knot_derivatives_by_fd(s, k, z, v, j))
+    by_hook(p, k, z, with_g, |s, k, z, v, j| {
+        p.knot_derivatives_by_fd(s, k, z, v, j)
+    })
 }
 
 /// Each Jacobian entry within `tol` of the dual one, relative to the largest
@@ -160,10 +167,14 @@ fn the_analytic_knot_derivatives_equal_the_dual_ones_in_every_shipped_ddp_exampl
         let st = example(name);
         let p = &st.problem;
         check(name, p, p.nq(), &st.x0, &st.u0, sts_by_fd);
-        // the solver's hook takes this path, except on a seat (the dual path)
+        // the solver's hook takes this path, except on a seat or for a free
+        // design (the dual path)
         let mut z = st.x0.clone();
         z.extend_from_slice(&st.u0[..p.control_dim()]);
-        let hooked = by_hook(p, 0, &z, false, |s, k, z, v, j| p.knot_derivatives(s, k, z, v, j));
+        let hooked = by_hook(p, 0, &z, false, |s, k, z, v, j| {
+            p.knot_derivatives(s, k, z, v, j)
+        });
+        assert_eq!(hooked.is_some(), p.keeps_its_results_with_fd(), "{name}");
         assert_eq!(hooked.is_some(), p.seat.is_none(), "{name}");
     }
 }
@@ -176,7 +187,9 @@ fn the_two_legs_knot_derivatives_equal_the_dual_ones() {
     let lim = |s: f64| -> Vec<f64> { (0..n).map(|j| s * (100.0 + 20.0 * j as f64)).collect() };
     let legs = TwoLegs::new(p, [lim(-1.0), lim(-0.8)], [lim(1.0), lim(0.8)]).unwrap();
     let by_fd = |p: &TwoLegs, k, z: &[f64], g| {
-        by_hook(p, k, z, g, |s, k, z, v, j| p.knot_derivatives_by_fd(s, k, z, v, j))
+        by_hook(p, k, z, g, |s, k, z, v, j| {
+            p.knot_derivatives_by_fd(s, k, z, v, j)
+        })
     };
     check("two legs", &legs, n, &st.x0, &legs.split(&st.u0), by_fd);
 }
@@ -193,7 +206,9 @@ fn a_design_with_springs_keeps_the_dual_path() {
     let mut z = st.x0.clone();
     z.extend_from_slice(&st.u0[..p.control_dim()]);
     assert!(sts_by_fd(p, 0, &z, false).is_none());
-    let hooked = by_hook(p, 0, &z, false, |s, k, z, v, j| p.knot_derivatives(s, k, z, v, j));
+    let hooked = by_hook(p, 0, &z, false, |s, k, z, v, j| {
+        p.knot_derivatives(s, k, z, v, j)
+    });
     assert!(hooked.is_none());
 }
 
@@ -202,7 +217,11 @@ fn a_design_with_springs_keeps_the_dual_path() {
 /// (Euler, the wrench through its point Jacobian): independent of dual numbers.
 #[test]
 fn the_dynamics_jacobian_matches_central_differences() {
-    for name in ["ddp_crocoddyl_three_link", "ddp_maximal_assist_b", "chair_rise"] {
+    for name in [
+        "ddp_crocoddyl_three_link",
+        "ddp_maximal_assist_b",
+        "chair_rise",
+    ] {
         let st = example(name);
         let p = &st.problem;
         let (nx, nu) = (p.state_dim(), p.control_dim());
@@ -265,90 +284,22 @@ proptest! {
     }
 }
 
-/// The problem without its hook: the solver's dual pass (the path before).
-struct DualOnly<'a, P>(&'a P);
-
-impl<P: OptimalControlProblem> OptimalControlProblem for DualOnly<'_, P> {
-    type Scratch<T: sitstand_core::scalar::Scalar> = P::Scratch<T>;
-    fn scratch<T: sitstand_core::scalar::Scalar>(&self) -> P::Scratch<T> {
-        self.0.scratch()
-    }
-    fn state_dim(&self) -> usize {
-        self.0.state_dim()
-    }
-    fn control_dim(&self) -> usize {
-        self.0.control_dim()
-    }
-    fn knots(&self) -> usize {
-        self.0.knots()
-    }
-    fn running_dim(&self) -> usize {
-        self.0.running_dim()
-    }
-    fn terminal_dim(&self) -> usize {
-        self.0.terminal_dim()
-    }
-    fn constraint_dim(&self) -> usize {
-        self.0.constraint_dim()
-    }
-    fn dynamics<T: sitstand_core::scalar::Scalar>(
-        &self,
-        s: &mut P::Scratch<T>,
-        k: usize,
-        x: &[T],
-        u: &[T],
-        next: &mut [T],
-    ) {
-        self.0.dynamics(s, k, x, u, next)
-    }
-    fn running<T: sitstand_core::scalar::Scalar>(
-        &self,
-        s: &mut P::Scratch<T>,
-        k: usize,
-        x: &[T],
-        u: &[T],
-        r: &mut [T],
-    ) {
-        self.0.running(s, k, x, u, r)
-    }
-    fn running_weights(&self, k: usize, w: &mut [f64]) {
-        self.0.running_weights(k, w)
-    }
-    fn dynamics_and_running<T: sitstand_core::scalar::Scalar>(
-        &self,
-        s: &mut P::Scratch<T>,
-        k: usize,
-        x: &[T],
-        u: &[T],
-        next: &mut [T],
-        r: &mut [T],
-    ) {
-        self.0.dynamics_and_running(s, k, x, u, next, r)
-    }
-    fn terminal<T: sitstand_core::scalar::Scalar>(&self, s: &mut P::Scratch<T>, x: &[T], r: &mut [T]) {
-        self.0.terminal(s, x, r)
-    }
-    fn terminal_weights(&self, w: &mut [f64]) {
-        self.0.terminal_weights(w)
-    }
-    fn constraints<T: sitstand_core::scalar::Scalar>(
-        &self,
-        s: &mut P::Scratch<T>,
-        k: usize,
-        x: &[T],
-        g: &mut [T],
-    ) {
-        self.0.constraints(s, k, x, g)
-    }
-    fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
-        self.0.control_bounds(k, lower, upper)
-    }
+/// This thread's CPU time (s), from /proc (Linux): the machine is shared, and
+/// wall time counts the other processes' turns.
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap();
+    s.split_whitespace().next().unwrap().parse::<f64>().unwrap() * 1e-9
 }
 
 #[test]
 #[ignore = "timing, run by hand: --ignored --nocapture"]
 fn timing_hook_against_dual_pass() {
-    for name in ["ddp_crocoddyl_three_link", "ddp_healthy", "ddp_maximal_assist_b", "elderly_weak_knee_ddp"] {
+    for name in [
+        "ddp_crocoddyl_three_link",
+        "ddp_healthy",
+        "ddp_maximal_assist_b",
+        "elderly_weak_knee_ddp",
+    ] {
         let st = example(name);
         let set = DdpSettings {
             parallel: false,
@@ -358,19 +309,25 @@ fn timing_hook_against_dual_pass() {
         let (mut th, mut td) = (vec![], vec![]);
         let (mut eh, mut ed) = (vec![], vec![]);
         for _ in 0..7 {
-            let t = std::time::Instant::now();
+            let t = cpu_seconds();
             let a = Ddp::new(&st.problem, set.clone()).solve(&st.x0, &st.u0);
-            th.push(t.elapsed().as_secs_f64() / a.iterations as f64);
+            th.push((cpu_seconds() - t) / a.iterations as f64);
             eh.push(a.phase_seconds[0] / a.iterations as f64);
-            let t = std::time::Instant::now();
-            let b = Ddp::new(&DualOnly(&st.problem), set.clone()).solve(&st.x0, &st.u0);
-            td.push(t.elapsed().as_secs_f64() / b.iterations as f64);
+            let t = cpu_seconds();
+            let b = Ddp::new(&DualPath(&st.problem), set.clone()).solve(&st.x0, &st.u0);
+            td.push((cpu_seconds() - t) / b.iterations as f64);
+            assert_eq!(a.iterations, b.iterations, "{name}");
             ed.push(b.phase_seconds[0] / b.iterations as f64);
         }
         let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min) * 1e3;
         println!(
-            "{name}: per iteration hook {:.3} ms (expansion {:.3}) dual {:.3} ms (expansion {:.3}); ratio {:.2} (expansion {:.2})",
-            min(&th), min(&eh), min(&td), min(&ed), min(&td) / min(&th), min(&ed) / min(&eh)
+            "{name}: per iteration (CPU) hook {:.3} ms (expansion, wall {:.3}) dual {:.3} ms (expansion, wall {:.3}); ratio {:.2} (expansion {:.2})",
+            min(&th),
+            min(&eh),
+            min(&td),
+            min(&ed),
+            min(&td) / min(&th),
+            min(&ed) / min(&eh)
         );
     }
 }
@@ -386,11 +343,11 @@ fn timing_pieces_of_one_knot() {
         let (k, z) = knots(p, p.nq(), &st.x0, &st.u0, 3).swap_remove(2);
         let reps = 20000;
         let time = |f: &mut dyn FnMut()| {
-            let t = std::time::Instant::now();
+            let t = cpu_seconds();
             for _ in 0..reps {
                 f();
             }
-            t.elapsed().as_secs_f64() / reps as f64 * 1e6
+            (cpu_seconds() - t) / reps as f64 * 1e6
         };
         let m = nx + p.running_dim();
         let mut s = p.scratch::<D>();
@@ -409,14 +366,22 @@ fn timing_pieces_of_one_knot() {
         let n = p.nq();
         let mut dd = Data::<D>::new(&p.model);
         let qd: Vec<D> = (0..n).map(|j| autodiff::seeded(z[j], Some(j))).collect();
-        let vd: Vec<D> = (0..n).map(|j| autodiff::seeded(z[n + j], Some(n + j))).collect();
+        let vd: Vec<D> = (0..n)
+            .map(|j| autodiff::seeded(z[n + j], Some(n + j)))
+            .collect();
         let ad: Vec<D> = (0..n).map(|j| D::from_re(0.1 * j as f64)).collect();
         let rnea_dual = time(&mut || {
             std::hint::black_box(dynamics::rnea(&p.model, &mut dd, &qd, &vd, &ad));
         });
         let mut d64 = Data::<f64>::new(&p.model);
         let rnea64 = time(&mut || {
-            std::hint::black_box(dynamics::rnea(&p.model, &mut d64, &z[..n], &z[n..2 * n], &z[..n]));
+            std::hint::black_box(dynamics::rnea(
+                &p.model,
+                &mut d64,
+                &z[..n],
+                &z[n..2 * n],
+                &z[..n],
+            ));
         });
         println!(
             "{name}: µs per knot: hook {hook:.2}, dual pass {dual:.2}, f64 dynamics+running {f64_knot:.2}, RNEA in Dual8 {rnea_dual:.2}, RNEA f64 {rnea64:.3}"
@@ -451,14 +416,24 @@ fn the_closed_form_rnea_derivatives_equal_dual_rnea() {
             let fe = ExternalForce {
                 body: nb - 1,
                 point: [0.1, -0.05],
-                force: [common::uniform(&mut r, -200.0, 200.0), common::uniform(&mut r, -200.0, 200.0)],
+                force: [
+                    common::uniform(&mut r, -200.0, 200.0),
+                    common::uniform(&mut r, -200.0, 200.0),
+                ],
                 moment: common::uniform(&mut r, -20.0, 20.0),
             };
             let mut data = Data::<f64>::new(&model);
             dynamics::rnea_with_fext(&model, &mut data, &q, &v, &a, &[fe]);
             let (mut dq, mut dv) = (vec![0.0; n * n], vec![0.0; n * n]);
             let mut df = vec![Force::zero(); nb];
-            assert!(dynamics::rnea_derivatives(&model, &data, &[fe], &mut dq, &mut dv, &mut df));
+            assert!(dynamics::rnea_derivatives(
+                &model,
+                &data,
+                &[fe],
+                &mut dq,
+                &mut dv,
+                &mut df
+            ));
             let mut dd = Data::<Dual64>::new(&model);
             let fd = ExternalForce {
                 body: fe.body,
@@ -491,4 +466,37 @@ fn the_closed_form_rnea_derivatives_equal_dual_rnea() {
             }
         }
     }
+}
+
+/// The handle robot's co-design (a free design: the robot's links and base as
+/// states set at knot 0, its reach as constraints): the hook keeps the dual
+/// path there, and the analytic path still equals it.
+#[test]
+fn a_free_design_keeps_the_dual_path_and_the_analytic_one_equals_it() {
+    use sitstand_core::pipelines::codesign;
+    use sitstand_core::problems::sts::FreeDesign;
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/codesign_handle_robot.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let (cs, spec) = (sc.codesign.clone().unwrap(), sc.ddp().unwrap().clone());
+    let mut st = setup(&sc).unwrap();
+    let p0 = codesign::start_design(&cs, &spec);
+    codesign::install(&mut st, &cs, &spec, &p0).unwrap();
+    let nu_fixed = st.problem.control_dim();
+    let mut pr = st.problem.clone();
+    pr.design.free = Some(FreeDesign {
+        lower: cs.lower.clone(),
+        upper: cs.upper.clone(),
+        weight: 1e-3,
+    });
+    let mut x0 = st.x0.clone();
+    x0.extend(pr.design.scaled(&p0));
+    let m = pr.design_dim();
+    let mut u0 = vec![];
+    for k in 0..pr.knots() {
+        u0.extend_from_slice(&st.u0[k * nu_fixed..(k + 1) * nu_fixed]);
+        u0.extend(std::iter::repeat_n(0.0, m));
+    }
+    assert!(!pr.keeps_its_results_with_fd());
+    check("handle robot co-design", &pr, pr.nq(), &x0, &u0, sts_by_fd);
 }

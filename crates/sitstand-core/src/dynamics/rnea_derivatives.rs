@@ -66,7 +66,8 @@ pub fn rnea_derivatives(
                 let daq = sj.cross_motion(&(data.a[i] - al))
                     - sj.cross_motion(&vl).cross_motion(&(vi - vl));
                 // the inertia turning with the body
-                let turned = |m: &Motion<f64>| sj.cross_force(&ii.apply(m)) - ii.apply(&sj.cross_motion(m));
+                let turned =
+                    |m: &Motion<f64>| sj.cross_force(&ii.apply(m)) - ii.apply(&sj.cross_motion(m));
                 turned(&(data.a[i] + ag))
                     + ii.apply(&daq)
                     + dvq.cross_force(&ii.apply(&vi))

@@ -917,12 +917,8 @@ impl OptimalControlProblem for StsProblem {
     }
 
     /// The dual pass with the forward dynamics from their exact Jacobians
-    /// ([`StsProblem::knot_derivatives_by_fd`]); the dual path where it does
-    /// not apply, and on a seat: a seated rise runs 1,000 to 1,700 iterations
-    /// through the contact's switch, which amplifies round-off, so that the
-    /// other (equally exact) arithmetic moved its optimum by 2e-6 (chair rise,
-    /// the weak knee) to 5e-4 (two legs) relative: those runs keep the results
-    /// they had.
+    /// ([`StsProblem::knot_derivatives_by_fd`]) where
+    /// [`StsProblem::keeps_its_results_with_fd`]; the dual path elsewhere.
     fn knot_derivatives(
         &self,
         s: &mut StsScratch<D>,
@@ -931,10 +927,7 @@ impl OptimalControlProblem for StsProblem {
         val: &mut [f64],
         jac: &mut [f64],
     ) -> bool {
-        if self.seat.is_some() {
-            return false;
-        }
-        self.knot_derivatives_by_fd(s, k, z, val, jac)
+        self.keeps_its_results_with_fd() && self.knot_derivatives_by_fd(s, k, z, val, jac)
     }
 
     fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
@@ -1066,6 +1059,19 @@ impl StsProblem {
         true
     }
 
+    /// Whether the solver's hook takes [`StsProblem::knot_derivatives_by_fd`].
+    /// Not on a seat, nor for a free design: those solves amplify round-off
+    /// (a seated rise runs 1,000 to 1,700 iterations through the contact's
+    /// switch; a co-design's augmented-Lagrangian loop on the robot's reach
+    /// turns on which constraints are active), so that the other, equally
+    /// exact, arithmetic moved their optima: by 2e-6 relative (chair rise, the
+    /// weak knee), 5e-4 (two legs), 2e-3 (the handle robot's co-design). They
+    /// keep the results they had; every other shipped DDP example moved by
+    /// less than 1e-11.
+    pub fn keeps_its_results_with_fd(&self) -> bool {
+        self.seat.is_none() && self.design.free.is_none()
+    }
+
     /// The knot derivatives of [`OptimalControlProblem::knot_derivatives`] by
     /// [`StsProblem::jacobian_with_fd`], also where the trait's hook keeps the
     /// dual path (a seat); false where the path does not apply (springs).
@@ -1079,15 +1085,22 @@ impl StsProblem {
     ) -> bool {
         let (nx, nr) = (self.state_dim(), self.running_dim());
         let with_g = val.len() > nx + nr;
-        self.jacobian_with_fd(s, |s| s, z, val, jac, |s, zd, o| {
-            let (xd, ud) = zd.split_at(nx);
-            let (next, rest) = o.split_at_mut(nx);
-            let (r, g) = rest.split_at_mut(nr);
-            self.dynamics_and_running(s, k, xd, ud, next, r);
-            if with_g {
-                OptimalControlProblem::constraints(self, s, k, xd, g);
-            }
-        })
+        self.jacobian_with_fd(
+            s,
+            |s| s,
+            z,
+            val,
+            jac,
+            |s, zd, o| {
+                let (xd, ud) = zd.split_at(nx);
+                let (next, rest) = o.split_at_mut(nx);
+                let (r, g) = rest.split_at_mut(nr);
+                self.dynamics_and_running(s, k, xd, ud, next, r);
+                if with_g {
+                    OptimalControlProblem::constraints(self, s, k, xd, g);
+                }
+            },
+        )
     }
 
     /// `q̈` at dual `(q, v, u)` from the stage's value and Jacobian (computed
@@ -1205,7 +1218,14 @@ impl StsProblem {
     /// `∂ID/∂(q, v)` in closed form (`dynamics::rnea_derivatives`) into
     /// `f.dq`, `f.dv`, with the assist as the external force; false where the
     /// model has a joint the closed form does not cover.
-    fn rnea_derivatives_at(&self, f: &mut FdJacobians, q: &[f64], v: &[f64], u: &[f64], a: &[f64]) -> bool {
+    fn rnea_derivatives_at(
+        &self,
+        f: &mut FdJacobians,
+        q: &[f64],
+        v: &[f64],
+        u: &[f64],
+        a: &[f64],
+    ) -> bool {
         let fe = self.fext(u);
         let fe = fe.as_slice();
         dynamics::rnea_with_fext(&self.model, &mut f.data, q, v, a, fe);
@@ -1214,7 +1234,15 @@ impl StsProblem {
 
     /// `∂ID/∂(q, v)` by dual RNEA, `W` directions at a time, into the first
     /// `2 nq` columns of `da`.
-    fn dual_rnea_derivatives(&self, f: &mut FdJacobians, q: &[f64], v: &[f64], u: &[f64], a: &[f64], da: &mut [f64]) {
+    fn dual_rnea_derivatives(
+        &self,
+        f: &mut FdJacobians,
+        q: &[f64],
+        v: &[f64],
+        u: &[f64],
+        a: &[f64],
+        da: &mut [f64],
+    ) {
         let n = self.nq();
         let m = n + self.nf();
         let cols = 2 * n + m;
@@ -1232,7 +1260,8 @@ impl StsProblem {
                 f.vd[j] = autodiff::seeded(v[j], dir(n + j));
             }
             let (fe, k) = self.externals(&mut f.dual, &f.qd, &f.vd, &f.ud);
-            let tau = dynamics::rnea_with_fext(&self.model, &mut f.dual, &f.qd, &f.vd, &f.ad, &fe[..k]);
+            let tau =
+                dynamics::rnea_with_fext(&self.model, &mut f.dual, &f.qd, &f.vd, &f.ad, &fe[..k]);
             for r in 0..n {
                 for d in 0..W.min(2 * n - c0) {
                     da[r * cols + c0 + d] = autodiff::eps(&tau[r], d);

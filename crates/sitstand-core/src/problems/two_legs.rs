@@ -91,15 +91,22 @@ impl<'a> TwoLegs<'a> {
     ) -> bool {
         let (nx, nr) = (self.state_dim(), self.running_dim());
         let with_g = val.len() > nx + nr;
-        self.inner.jacobian_with_fd(s, |s| &mut s.inner, z, val, jac, |s, zd, o| {
-            let (xd, ud) = zd.split_at(nx);
-            let (next, rest) = o.split_at_mut(nx);
-            let (r, g) = rest.split_at_mut(nr);
-            self.dynamics_and_running(s, k, xd, ud, next, r);
-            if with_g {
-                self.constraints(s, k, xd, g);
-            }
-        })
+        self.inner.jacobian_with_fd(
+            s,
+            |s| &mut s.inner,
+            z,
+            val,
+            jac,
+            |s, zd, o| {
+                let (xd, ud) = zd.split_at(nx);
+                let (next, rest) = o.split_at_mut(nx);
+                let (r, g) = rest.split_at_mut(nr);
+                self.dynamics_and_running(s, k, xd, ud, next, r);
+                if with_g {
+                    self.constraints(s, k, xd, g);
+                }
+            },
+        )
     }
 
     /// The lumped controls of two-leg controls.
@@ -269,7 +276,8 @@ impl OptimalControlProblem for TwoLegs<'_> {
     fn constraints<T: Scalar>(&self, s: &mut TwoLegsScratch<T>, k: usize, x: &[T], g: &mut [T]) {
         self.inner.constraints(&mut s.inner, k, x, g);
     }
-    /// The lumped problem's path, where it takes it (not on a seat).
+    /// The lumped problem's path, where it takes it
+    /// ([`StsProblem::keeps_its_results_with_fd`]).
     fn knot_derivatives(
         &self,
         s: &mut TwoLegsScratch<D>,
@@ -278,7 +286,7 @@ impl OptimalControlProblem for TwoLegs<'_> {
         val: &mut [f64],
         jac: &mut [f64],
     ) -> bool {
-        self.inner.seat.is_none() && self.knot_derivatives_by_fd(s, k, z, val, jac)
+        self.inner.keeps_its_results_with_fd() && self.knot_derivatives_by_fd(s, k, z, val, jac)
     }
     fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
         let (l, nu) = (self.legs, self.inner.control_dim());

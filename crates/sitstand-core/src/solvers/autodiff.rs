@@ -58,9 +58,12 @@ pub fn jacobian<F>(
         f(zd, out);
         for i in 0..m {
             val[i] = out[i].re;
-            for d in 0..width {
-                jac[i * n + c0 + d] = eps(&out[i], d);
-            }
+            // the derivative part once per output (it is an optional vector:
+            // unwrapping it per direction rebuilt it W times)
+            let e = out[i]
+                .eps
+                .unwrap_generic(nalgebra::Const::<W>, nalgebra::U1);
+            jac[i * n + c0..i * n + c0 + width].copy_from_slice(&e.as_slice()[..width]);
         }
         c0 += W;
     }

@@ -86,6 +86,75 @@ pub trait OptimalControlProblem: Sync {
     }
 }
 
+/// A problem with its own knot derivatives switched off: the solver
+/// differentiates it by dual numbers. To compare the two paths (tests, the
+/// `ddp` bench) on one problem in one run.
+pub struct DualPath<'a, P>(pub &'a P);
+
+impl<P: OptimalControlProblem> OptimalControlProblem for DualPath<'_, P> {
+    type Scratch<T: Scalar> = P::Scratch<T>;
+    fn scratch<T: Scalar>(&self) -> P::Scratch<T> {
+        self.0.scratch()
+    }
+    fn state_dim(&self) -> usize {
+        self.0.state_dim()
+    }
+    fn control_dim(&self) -> usize {
+        self.0.control_dim()
+    }
+    fn knots(&self) -> usize {
+        self.0.knots()
+    }
+    fn running_dim(&self) -> usize {
+        self.0.running_dim()
+    }
+    fn terminal_dim(&self) -> usize {
+        self.0.terminal_dim()
+    }
+    fn constraint_dim(&self) -> usize {
+        self.0.constraint_dim()
+    }
+    fn dynamics<T: Scalar>(
+        &self,
+        s: &mut P::Scratch<T>,
+        k: usize,
+        x: &[T],
+        u: &[T],
+        next: &mut [T],
+    ) {
+        self.0.dynamics(s, k, x, u, next)
+    }
+    fn running<T: Scalar>(&self, s: &mut P::Scratch<T>, k: usize, x: &[T], u: &[T], r: &mut [T]) {
+        self.0.running(s, k, x, u, r)
+    }
+    fn running_weights(&self, k: usize, w: &mut [f64]) {
+        self.0.running_weights(k, w)
+    }
+    fn dynamics_and_running<T: Scalar>(
+        &self,
+        s: &mut P::Scratch<T>,
+        k: usize,
+        x: &[T],
+        u: &[T],
+        next: &mut [T],
+        r: &mut [T],
+    ) {
+        self.0.dynamics_and_running(s, k, x, u, next, r)
+    }
+    fn terminal<T: Scalar>(&self, s: &mut P::Scratch<T>, x: &[T], r: &mut [T]) {
+        self.0.terminal(s, x, r)
+    }
+    fn terminal_weights(&self, w: &mut [f64]) {
+        self.0.terminal_weights(w)
+    }
+    fn constraints<T: Scalar>(&self, s: &mut P::Scratch<T>, k: usize, x: &[T], g: &mut [T]) {
+        self.0.constraints(s, k, x, g)
+    }
+    fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
+        self.0.control_bounds(k, lower, upper)
+    }
+}
+
 /// How a solve ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum DdpStatus {
