@@ -297,8 +297,9 @@ fn timing_hook_against_dual_pass() {
     for name in [
         "ddp_crocoddyl_three_link",
         "ddp_healthy",
+        "ddp_elderly",
         "ddp_maximal_assist_b",
-        "elderly_weak_knee_ddp",
+        "ddp_moderate_assist_a",
     ] {
         let st = example(name);
         let set = DdpSettings {
@@ -308,7 +309,7 @@ fn timing_hook_against_dual_pass() {
         };
         let (mut th, mut td) = (vec![], vec![]);
         let (mut eh, mut ed) = (vec![], vec![]);
-        for _ in 0..7 {
+        for _ in 0..11 {
             let t = cpu_seconds();
             let a = Ddp::new(&st.problem, set.clone()).solve(&st.x0, &st.u0);
             th.push((cpu_seconds() - t) / a.iterations as f64);

@@ -1060,16 +1060,17 @@ impl StsProblem {
     }
 
     /// Whether the solver's hook takes [`StsProblem::knot_derivatives_by_fd`].
-    /// Not on a seat, nor for a free design: those solves amplify round-off
-    /// (a seated rise runs 1,000 to 1,700 iterations through the contact's
-    /// switch; a co-design's augmented-Lagrangian loop on the robot's reach
-    /// turns on which constraints are active), so that the other, equally
-    /// exact, arithmetic moved their optima: by 2e-6 relative (chair rise, the
-    /// weak knee), 5e-4 (two legs), 2e-3 (the handle robot's co-design). They
+    /// Not on a seat, nor with device parts (a design, fixed or free): those
+    /// solves amplify round-off (a seated rise runs 1,000 to 1,700 iterations
+    /// through the contact's switch; the handle robot's augmented-Lagrangian
+    /// loop on its reach turns on which constraints are active), so that the
+    /// other, equally exact, arithmetic moved their outcomes: the optimum by
+    /// 2e-6 relative (chair rise, the weak knee) and 5e-4 (two legs), and the
+    /// handle robot's co-design ended infeasible instead of converged. They
     /// keep the results they had; every other shipped DDP example moved by
     /// less than 1e-11.
     pub fn keeps_its_results_with_fd(&self) -> bool {
-        self.seat.is_none() && self.design.free.is_none()
+        self.seat.is_none() && self.design.is_empty()
     }
 
     /// The knot derivatives of [`OptimalControlProblem::knot_derivatives`] by
