@@ -83,7 +83,9 @@ pub fn rnea_derivatives(
                 df[e.body] = df[e.body] - Force::new(dn, 0.0, 0.0);
             }
         }
-        project(model, data, j, df, Some(&sj), dq, n, cj);
+        project(model, data, j, df, Some(&sj), &mut |r, t| {
+            dq[r * n + cj] = t
+        });
         // joint j's rate
         for i in 0..nb {
             df[i] = if moved(i) {
@@ -94,24 +96,21 @@ pub fn rnea_derivatives(
                 Force::zero()
             };
         }
-        project(model, data, j, df, None, dv, n, cj);
+        project(model, data, j, df, None, &mut |r, t| dv[r * n + cj] = t);
     }
     true
 }
 
 /// Sums the body-force derivatives `df` over subtrees (as RNEA sums the
-/// forces) and projects them on the joint axes into column `cj` of `out`; with
-/// `sj`, adds the turning axes' term `(S_j × S_i) · F_i`.
-#[allow(clippy::too_many_arguments)]
+/// forces) and projects them on the joint axes, `put(coordinate, value)`;
+/// with `sj`, adds the turning axes' term `(S_j × S_i) · F_i`.
 fn project(
     model: &Model,
     data: &Data<f64>,
     j: usize,
     df: &mut [Force<f64>],
     sj: Option<&Motion<f64>>,
-    out: &mut [f64],
-    n: usize,
-    cj: usize,
+    put: &mut dyn FnMut(usize, f64),
 ) {
     for i in (0..model.nbodies()).rev() {
         if let Some(p) = model.bodies[i].parent {
@@ -130,6 +129,6 @@ fn project(
         {
             t += sj.cross_motion(&data.s[i]).dot(&data.f[i]);
         }
-        out[r * n + cj] = t;
+        put(r, t);
     }
 }

@@ -454,7 +454,10 @@ impl StsProblem {
         let n = self.nq();
         let par = self.spring_params(x, u);
         let (q, v) = (&x[..n], &x[n..2 * n]);
-        self.accel_into(&mut s.data, &mut s.fd, q, v, u, &par, &mut s.qdd);
+        match s.fd.as_deref_mut().filter(|f| f.on) {
+            Some(f) => self.accel_by_jacobian(f, q, v, u, &mut s.qdd),
+            None => self.accel_into(&mut s.data, q, v, u, &par, &mut s.qdd),
+        }
     }
 
     /// The parameters the springs need (none without springs: the seed's
@@ -502,23 +505,17 @@ impl StsProblem {
 
     /// `q̈` into `out`; NaN where the mass matrix is singular, so that the
     /// solver's line search rejects the step instead of the problem panicking.
-    /// While `fd` is switched on (a knot's dual pass), from the forward
-    /// dynamics' exact Jacobians instead of through the algorithm in `T`.
-    #[allow(clippy::too_many_arguments)]
+    /// (During a knot's dual pass with [`StsProblem::jacobian_with_fd`] the
+    /// callers take `accel_by_jacobian` instead.)
     fn accel_into<T: Scalar>(
         &self,
         data: &mut Data<T>,
-        fd: &mut Option<Box<FdJacobians>>,
         q: &[T],
         v: &[T],
         u: &[T],
         par: &[T],
         out: &mut [T],
     ) {
-        if let Some(f) = fd.as_deref_mut().filter(|f| f.on) {
-            self.accel_by_jacobian(f, q, v, u, out);
-            return;
-        }
         let n = self.nq();
         let (f, k) = self.externals(data, q, v, u);
         let fext = &f[..k];
@@ -843,7 +840,10 @@ impl OptimalControlProblem for StsProblem {
                 let (data, fd) = (&mut s.data, &mut s.fd);
                 let (qn, vn) = next[..2 * n].split_at_mut(n);
                 let step = |qs: &[T], vs: &[T], a: &mut [T]| {
-                    self.accel_into(data, fd, qs, vs, u, &par, a);
+                    match fd.as_deref_mut().filter(|f| f.on) {
+                        Some(f) => self.accel_by_jacobian(f, qs, vs, u, a),
+                        None => self.accel_into(data, qs, vs, u, &par, a),
+                    }
                     Ok::<(), ()>(())
                 };
                 let _ = rk4_second_order(h, q, v, &mut stages, step, qn, vn);
@@ -1191,7 +1191,7 @@ impl StsProblem {
         let cols = 2 * n + m;
         let (q, v, u) = (&at[..n], &at[n..2 * n], &at[2 * n..]);
         let mut a = vec![0.0; n];
-        self.accel_into(&mut f.data, &mut None, q, v, u, &[], &mut a);
+        self.accel_into(&mut f.data, q, v, u, &[], &mut a);
         let mut da = vec![0.0; n * cols];
         if !a.iter().all(|x| x.is_finite()) {
             return StageJacobian {
