@@ -173,7 +173,10 @@ fn spring_torque_is_in_the_torque_balance() {
 }
 
 /// A spring of zero stiffness changes nothing: the co-design's fixed design
-/// (k = 0) is the plain DDP scenario's optimum, to the last bit.
+/// (k = 0) is the plain DDP scenario's optimum, to round-off (the plain
+/// problem's knots are differentiated with the forward dynamics' closed-form
+/// Jacobians, a problem with device parts by dual numbers throughout: the
+/// same derivatives in another arithmetic, 2e-12 apart here).
 #[test]
 fn zero_stiffness_is_the_plain_problem() {
     let sc = example("codesign_knee_spring.toml");
@@ -184,7 +187,8 @@ fn zero_stiffness_is_the_plain_problem() {
     let j0 = c.summary.metrics["codesign"]["cohort_objective_fixed"]
         .as_f64()
         .unwrap();
-    assert_eq!(r.summary.objective.unwrap().to_bits(), j0.to_bits());
+    let j = r.summary.objective.unwrap();
+    assert!((j - j0).abs() <= 1e-9 * j.abs(), "{j} vs {j0}");
 }
 
 /// The handle robot designed with the moderately assisted rise: every knot of
