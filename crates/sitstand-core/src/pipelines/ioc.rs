@@ -257,14 +257,45 @@ pub struct LowerStats {
     pub last_failure: Option<String>,
 }
 
-/// The lower-level settings of a fit: the scenario's, converged tighter, since
-/// the sensitivity differentiates the optimality conditions and needs them met.
+/// The lower-level settings of a fit: the scenario's, converged much tighter,
+/// since the sensitivity differentiates the optimality conditions and needs
+/// them met. Gauss-Newton iLQR converges linearly on the chair rise: at a
+/// relative cost change of 1e-10 it stops with `|∇_u L|` near 10⁴, the
+/// costates are then wrong, the exact `Q_uu` of the seated knots comes out
+/// indefinite (regularised by up to 10⁸) and the implicit Jacobian is off by
+/// 10 to 1000× (docs/ioc.md); at 1e-14 it is near 10², the Newton polish takes
+/// it to 10⁻², and the Jacobian agrees with finite differences of whole solves
+/// to 10⁻⁴.
 pub fn lower_settings(base: &DdpSettings) -> DdpSettings {
     DdpSettings {
-        cost_tolerance: 1e-10,
-        gradient_tolerance: 1e-6,
+        cost_tolerance: 1e-14,
+        gradient_tolerance: 1e-9,
+        max_iterations: base.max_iterations.max(3000),
         ..base.clone()
     }
+}
+
+/// Newton steps after a lower-level solve, and the stationarity they aim at.
+pub const POLISH_STEPS: usize = 8;
+pub const POLISH_TOLERANCE: f64 = 1e-9;
+
+/// The standard deviation of the noise on each upper-level residual of a
+/// trial (in the residual's weighted units) when the CoM samples carry noise
+/// `sd[0]` (m) and the angles `sd[1]` (rad), the start excepted: the row order
+/// of [`outputs`].
+pub fn row_noise(trial: &Trial, data: DataWeights, sd: [f64; 2]) -> Vec<f64> {
+    let nq = trial.setup.problem.nq();
+    let mut out = vec![];
+    for j in 0..trial.target.s.len() {
+        let on = if j == 0 { 0.0 } else { 1.0 };
+        if trial.target.com.is_some() {
+            out.extend([on * data.com.sqrt() * sd[0]; 2]);
+        }
+        if trial.target.angles.is_some() {
+            out.extend(std::iter::repeat_n(on * data.angles.sqrt() * sd[1], nq));
+        }
+    }
+    out
 }
 
 /// Whether a solve ended at an optimum the sensitivity can use: converged, or
@@ -366,7 +397,7 @@ fn solve_trial(
     let p = &trial.setup.problem;
     // iLQR converges linearly where residuals are large: Newton steps with the
     // exact Hessian make the optimum stationary enough to differentiate
-    newton_polish(p, &trial.setup.x0, &mut sol, 6, 1e-8)
+    newton_polish(p, &trial.setup.x0, &mut sol, POLISH_STEPS, POLISH_TOLERANCE)
         .map_err(|e| format!("{}: {e}", trial.name))?;
     let dirs = lower
         .names

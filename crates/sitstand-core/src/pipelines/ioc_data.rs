@@ -265,7 +265,7 @@ pub fn synthetic_trial(
     }
     t.setup.problem.build_cost().map_err(Error::Numerical)?;
     let settings = super::ioc::lower_settings(&super::ddp::settings(sc.ddp().expect("ddp")));
-    let sol = Ddp::new(&t.setup.problem, settings).solve(&t.setup.x0, &t.setup.u0);
+    let mut sol = Ddp::new(&t.setup.problem, settings).solve(&t.setup.x0, &t.setup.u0);
     if !super::ioc::usable(&sol.status) {
         return Err(Error::Numerical(format!(
             "the synthetic recording's solve failed: {:?}",
@@ -273,6 +273,16 @@ pub fn synthetic_trial(
         )));
     }
     let p = &t.setup.problem;
+    // the recording is the optimum the fit's lower level reaches (solve, then
+    // polish), so that the true weights give a zero residual without noise
+    crate::solvers::sensitivity::newton_polish(
+        p,
+        &t.setup.x0,
+        &mut sol,
+        super::ioc::POLISH_STEPS,
+        super::ioc::POLISH_TOLERANCE,
+    )
+    .map_err(Error::Numerical)?;
     let (nx, nq, n) = (p.state_dim(), p.nq(), p.knots());
     let mut s = p.scratch::<f64>();
     let time: Vec<f64> = (0..=n).map(|k| k as f64 * p.dt).collect();

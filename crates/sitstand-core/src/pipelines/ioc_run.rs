@@ -3,6 +3,7 @@
 //! `summary.json`, `fit_errors.csv`, one `fit_<trial>.csv` per trial and
 //! `report.svg` overlaying fit and recording.
 
+use super::checks::Check;
 use super::ioc::Trial;
 use super::ioc_fit::{FitOutcome, fit, metrics, run_status};
 use super::{Progress, Status, Summary};
@@ -63,70 +64,288 @@ pub fn run_fit(sc: &Scenario, recorded: &[PathBuf], progress: &dyn Progress) -> 
     })
 }
 
-/// The synthetic check of `[fit.synthetic]`: for every true weight set, a
-/// recording made by the model (with the seeded noise), then the fit from the
-/// template; the relative error of every identified weight.
-pub fn run_synthetic(sc: &Scenario, progress: &dyn Progress) -> Result<FitRun> {
-    let spec = spec_of(sc)?;
-    let syn = spec.synthetic.as_ref().ok_or_else(|| {
-        Error::input(
-            sc.path.display().to_string(),
-            "no recordings (--recorded) and no [fit.synthetic]",
-        )
-    })?;
-    let mut truths = vec![];
-    let mut fitted = vec![];
-    let mut worst = 0.0f64;
-    let mut last = None;
-    let mut statuses = vec![];
-    for (i, set) in syn.truth.iter().enumerate() {
-        let truth: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.clone(), *v)).collect();
-        let mut t = super::ioc_data::synthetic_trial(
-            sc,
-            spec,
-            &truth,
-            [syn.noise_com, syn.noise_angle],
-            syn.seed + i as u64,
-        )?;
-        if let Some(f) = syn.start_factor {
-            for (n, v) in &truth {
-                super::ioc::set_weight(&mut t.setup.problem, n, v * f, t.w_body);
-            }
-            t.setup.problem.build_cost().map_err(Error::Numerical)?;
+/// A weight counts as identifiable in the synthetic check when the standard
+/// error of its `ln w` that the stated noise predicts at the truth is below
+/// this: the 15 % bar with noise is then three standard errors. Decided before
+/// any fit is run (docs/ioc.md); without noise the same set is held to 5 %.
+pub const IDENTIFIABLE_SE: f64 = 0.05;
+
+/// The synthetic check's bars: without noise and with the stated noise.
+pub const BAR_NOISE_FREE: f64 = 0.05;
+pub const BAR_NOISY: f64 = 0.15;
+
+/// The standard errors of `ln w` that the stated noise predicts for a fit at
+/// the truth: the noise-free trial solved at the true weights gives the
+/// Jacobian, the noise its rows' deviations ([`super::ioc::row_noise`]).
+fn predicted_errors(
+    sc: &Scenario,
+    spec: &FitSpec,
+    trial: &mut Trial,
+    truth: &[(String, f64)],
+    noise: [f64; 2],
+) -> Result<Vec<f64>> {
+    use crate::solvers::bounded_lm::Residuals;
+    let ddp = sc
+        .ddp()
+        .ok_or_else(|| Error::input(sc.path.display().to_string(), "no [ddp] table"))?;
+    let settings = super::ioc::lower_settings(&super::ddp::settings(ddp));
+    let data = super::ioc::DataWeights {
+        com: spec.com_weight,
+        angles: spec.angle_weight,
+    };
+    let logw: Vec<f64> = spec
+        .identify
+        .iter()
+        .map(|n| {
+            truth.iter().find(|(k, _)| k == n).map_or_else(
+                || super::ioc::get_weight(&trial.setup.problem, n, trial.w_body).unwrap_or(1.0),
+                |(_, v)| *v,
+            )
+        })
+        .map(f64::ln)
+        .collect();
+    let sd = super::ioc::row_noise(trial, data, noise);
+    let tick = || {};
+    let mut fp = super::ioc::FitProblem::new(
+        std::slice::from_mut(trial),
+        spec.identify.clone(),
+        data,
+        settings,
+        &tick,
+    );
+    let (_, jac) = fp.evaluate(&logw).map_err(Error::Numerical)?;
+    drop(fp);
+    let n = spec.identify.len();
+    Ok(crate::solvers::bounded_lm::predicted_standard_errors(
+        &jac, n, &sd,
+    ))
+}
+
+/// One synthetic fit: the recording of `truth` with `noise`, fitted from the
+/// template (or `start_factor` × truth).
+fn synthetic_fit(
+    sc: &Scenario,
+    spec: &FitSpec,
+    truth: &[(String, f64)],
+    noise: [f64; 2],
+    seed: u64,
+    progress: &dyn Progress,
+) -> Result<(FitOutcome, Vec<Trial>)> {
+    let syn = spec.synthetic.as_ref().expect("a synthetic spec");
+    let mut t = super::ioc_data::synthetic_trial(sc, spec, truth, noise, seed)?;
+    if let Some(f) = syn.start_factor {
+        for (n, v) in truth {
+            super::ioc::set_weight(&mut t.setup.problem, n, v * f, t.w_body);
         }
-        let mut trials = vec![t];
-        let o = fit(sc, &mut trials, spec, progress)?;
-        let mut fw = serde_json::Map::new();
-        for w in &o.weights {
-            fw.insert(w.name.clone(), json!(w.fitted));
-            if let Some(v) = set.get(&w.name)
-                && w.identified
-            {
-                worst = worst.max((w.fitted - v).abs() / v);
-            }
-        }
-        statuses.push(run_status(&o.status, &o.lower).0);
-        truths.push(json!(set));
-        fitted.push(serde_json::Value::Object(fw));
-        last = Some((o, trials));
+        t.setup.problem.build_cost().map_err(Error::Numerical)?;
     }
-    let (outcome, trials) = last.ok_or_else(|| {
-        Error::input(
-            sc.path.display().to_string(),
-            "fit.synthetic.truth is empty",
-        )
-    })?;
+    let mut trials = vec![t];
+    let o = fit(sc, &mut trials, spec, progress)?;
+    Ok((o, trials))
+}
+
+/// Forwards a fit's ticks to the check's one progress bar and keeps the
+/// parallel fits from restarting it.
+struct Ticks<'a>(&'a dyn Progress);
+impl Progress for Ticks<'_> {
+    fn advance(&self) {
+        self.0.advance();
+    }
+}
+
+/// What the synthetic check knows of one true weight set before fitting it.
+struct SetPlan {
+    set: std::collections::BTreeMap<String, f64>,
+    truth: Vec<(String, f64)>,
+    seed: u64,
+    /// Standard errors of `ln w` the stated noise predicts at the truth.
+    se: Vec<f64>,
+    /// Whether each identified weight counts: without noise when the data
+    /// determine it at all (a finite predicted error), with noise when its
+    /// predicted error is below [`IDENTIFIABLE_SE`].
+    identifiable: [Vec<bool>; 2],
+}
+
+fn plan_set(
+    sc: &Scenario,
+    spec: &FitSpec,
+    set: &std::collections::BTreeMap<String, f64>,
+    seed: u64,
+    noise: [f64; 2],
+) -> Result<SetPlan> {
+    let truth: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.clone(), *v)).collect();
+    let mut clean = super::ioc_data::synthetic_trial(sc, spec, &truth, [0.0; 2], seed)?;
+    // the deviations only scale the errors: a unit noise where none is stated
+    let sd = if noise.iter().any(|v| *v > 0.0) {
+        noise
+    } else {
+        [1e-3, 1e-3]
+    };
+    let se = predicted_errors(sc, spec, &mut clean, &truth, sd)?;
+    let known = |n: &String| set.contains_key(n);
+    let free = spec
+        .identify
+        .iter()
+        .zip(&se)
+        .map(|(n, s)| known(n) && s.is_finite())
+        .collect();
+    let noisy = spec
+        .identify
+        .iter()
+        .zip(&se)
+        .map(|(n, s)| known(n) && *s < IDENTIFIABLE_SE)
+        .collect();
+    Ok(SetPlan {
+        set: set.clone(),
+        truth,
+        seed,
+        se,
+        identifiable: [free, noisy],
+    })
+}
+
+/// The named values of the identified weights as a JSON object.
+fn named(spec: &FitSpec, f: &dyn Fn(usize) -> serde_json::Value) -> serde_json::Value {
+    serde_json::Value::Object(
+        spec.identify
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.clone(), f(k)))
+            .collect(),
+    )
+}
+
+/// The synthetic check of `[fit.synthetic]`: for every true weight set, the
+/// weights the data identify (predicted at the truth), then a fit of a
+/// noise-free recording and, when noise is given, of a noisy one, all in
+/// parallel; the relative error of every identifiable weight against the bars
+/// (5 % without noise, 15 % with), as checks.
+pub fn run_synthetic(sc: &Scenario, progress: &dyn Progress) -> Result<FitRun> {
+    use rayon::prelude::*;
+    let spec = spec_of(sc)?;
+    let file = sc.path.display().to_string();
+    let syn = spec
+        .synthetic
+        .as_ref()
+        .ok_or_else(|| Error::input(&file, "no recordings (--recorded) and no [fit.synthetic]"))?;
+    if syn.truth.is_empty() {
+        return Err(Error::input(&file, "fit.synthetic.truth is empty"));
+    }
+    let noise = [syn.noise_com, syn.noise_angle];
+    let noisy = noise.iter().any(|v| *v > 0.0);
+    let runs: Vec<[f64; 2]> = if noisy {
+        vec![[0.0; 2], noise]
+    } else {
+        vec![[0.0; 2]]
+    };
+    let plans = syn
+        .truth
+        .par_iter()
+        .enumerate()
+        .map(|(i, set)| plan_set(sc, spec, set, syn.seed + i as u64, noise))
+        .collect::<Result<Vec<_>>>()?;
+    let jobs: Vec<(usize, usize)> = (0..plans.len())
+        .flat_map(|i| (0..runs.len()).map(move |r| (i, r)))
+        .collect();
+    progress.start(
+        (jobs.len() * (spec.max_iterations + 1)) as u64,
+        "lower-level solves",
+    );
+    let ticks = Ticks(progress);
+    let fits = jobs
+        .par_iter()
+        .map(|&(i, r)| synthetic_fit(sc, spec, &plans[i].truth, runs[r], plans[i].seed, &ticks))
+        .collect::<Result<Vec<_>>>()?;
+    progress.finish();
+    let labels = ["noise_free", "noisy"];
+    let mut worst = [0.0f64; 2];
+    let mut rows: Vec<serde_json::Map<String, serde_json::Value>> = plans
+        .iter()
+        .map(|p| {
+            let mut row = serde_json::Map::new();
+            row.insert("weights_true".into(), json!(p.set));
+            row.insert(
+                "predicted_std_error_log".into(),
+                named(spec, &|k| json!(p.se[k])),
+            );
+            for (r, l) in labels.iter().enumerate().take(runs.len()) {
+                let id = &p.identifiable[r];
+                row.insert(format!("identifiable_{l}"), named(spec, &|k| json!(id[k])));
+            }
+            row
+        })
+        .collect();
+    let mut statuses = vec![];
+    for (&(i, r), (o, _)) in jobs.iter().zip(&fits) {
+        let p = &plans[i];
+        let rel: Vec<f64> = o
+            .weights
+            .iter()
+            .map(|w| {
+                p.set
+                    .get(&w.name)
+                    .map_or(f64::NAN, |v| (w.fitted - v).abs() / v)
+            })
+            .collect();
+        let set_worst = rel
+            .iter()
+            .zip(&p.identifiable[r])
+            .filter(|(_, id)| **id)
+            .map(|(e, _)| *e)
+            .fold(0.0f64, f64::max);
+        worst[r] = worst[r].max(set_worst);
+        let (st, _) = run_status(&o.status, &o.lower);
+        statuses.push(st);
+        let l = labels[r];
+        let row = &mut rows[i];
+        row.insert(
+            format!("fitted_{l}"),
+            named(spec, &|k| json!(o.weights[k].fitted)),
+        );
+        row.insert(
+            format!("relative_error_{l}"),
+            named(spec, &|k| json!(rel[k])),
+        );
+        row.insert(format!("max_relative_error_{l}"), json!(set_worst));
+        row.insert(format!("status_{l}"), json!(st));
+        row.insert(format!("upper_iterations_{l}"), json!(o.iterations));
+    }
+    let (outcome, trials) = fits.into_iter().last().expect("at least one fit");
     let mut summary = summary(sc, &outcome);
-    summary.metrics.insert("weights_true".into(), json!(truths));
-    summary
-        .metrics
-        .insert("weights_fitted".into(), json!(fitted));
-    summary
-        .metrics
-        .insert("max_relative_error".into(), json!(worst));
+    let pick = |key: &str| -> Vec<serde_json::Value> {
+        rows.iter()
+            .map(|s| s.get(key).cloned().unwrap_or_default())
+            .collect()
+    };
+    let m = &mut summary.metrics;
+    m.insert("weights_true".into(), json!(pick("weights_true")));
+    m.insert("weights_fitted".into(), json!(pick("fitted_noise_free")));
+    m.insert("max_relative_error".into(), json!(worst[0]));
+    if noisy {
+        m.insert("weights_fitted_noisy".into(), json!(pick("fitted_noisy")));
+        m.insert("max_relative_error_noisy".into(), json!(worst[1]));
+    }
+    m.insert("synthetic_sets".into(), json!(rows));
     if let Some(s) = statuses.iter().find(|s| **s != Status::Converged) {
         summary.status = *s;
     }
+    let mut checks = vec![Check::at_most(
+        "synthetic_recovery_noise_free",
+        "largest relative error of an identifiable weight, noise-free recordings",
+        worst[0],
+        BAR_NOISE_FREE,
+        "",
+    )];
+    if noisy {
+        checks.push(Check::at_most(
+            "synthetic_recovery_noisy",
+            "largest relative error of an identifiable weight, recordings with the stated noise",
+            worst[1],
+            BAR_NOISY,
+            "",
+        ));
+    }
+    super::checks::apply(&mut summary, checks);
     Ok(FitRun {
         outcome,
         trials,

@@ -306,6 +306,34 @@ pub fn identifiability(r: &[f64], j: &[f64], n: usize) -> Identifiability {
     }
 }
 
+/// Standard errors of the parameters that measurement noise of known standard
+/// deviation `row_sd` (one per residual, independent) would give a
+/// least-squares fit at `J`: the sandwich `(JᵀJ)⁻¹ Jᵀ Σ J (JᵀJ)⁻¹`, `Σ =
+/// diag(row_sd²)`, which is `σ² (JᵀJ)⁻¹` for equal deviations. Unlike
+/// [`identifiability`] it needs no residuals, so it can be computed before a
+/// fit, at the truth of a synthetic check. Infinite where `JᵀJ` is singular
+/// (an eigenvalue below `1e-12 ×` the largest).
+pub fn predicted_standard_errors(j: &[f64], n: usize, row_sd: &[f64]) -> Vec<f64> {
+    let m = row_sd.len();
+    let jm = DMatrix::from_row_slice(m, n, j);
+    let a = jm.transpose() * &jm;
+    let eig = SymmetricEigen::new(a.clone());
+    let top = eig.eigenvalues.iter().copied().fold(0.0f64, f64::max);
+    if eig.eigenvalues.iter().any(|l| !(*l > 1e-12 * top)) {
+        return vec![f64::INFINITY; n];
+    }
+    let Some(inv) = a.try_inverse() else {
+        return vec![f64::INFINITY; n];
+    };
+    let mut js = jm.clone();
+    for (r, sd) in row_sd.iter().enumerate() {
+        js.row_mut(r).scale_mut(*sd);
+    }
+    let meat = js.transpose() * js;
+    let cov = &inv * meat * &inv;
+    (0..n).map(|i| cov[(i, i)].max(0.0).sqrt()).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -373,5 +401,27 @@ mod tests {
         let id = identifiability(&r, &j0, 3);
         assert!(id.standard_errors[2].is_infinite() && id.condition.is_infinite());
         assert!(id.standard_errors[0].is_finite());
+        // the noise-predicted errors: σ √[(XᵀX)⁻¹]_ii for equal deviations σ
+        let sd = vec![0.3; t.len()];
+        let pse = predicted_standard_errors(&j, 2, &sd);
+        assert!((pse[0] - 0.3 * (stt / det).sqrt()).abs() < 1e-12, "{pse:?}");
+        assert!((pse[1] - 0.3 * (n / det).sqrt()).abs() < 1e-12, "{pse:?}");
+        // noise on the first half only: the intercept's error from the
+        // estimator's weights c = (XᵀX)⁻¹ Xᵀ, Var = Σ c_i² σ_i²
+        let half: Vec<f64> = (0..t.len())
+            .map(|i| if i < 10 { 0.3 } else { 0.0 })
+            .collect();
+        let var_a: f64 = t
+            .iter()
+            .zip(&half)
+            .map(|(ti, s)| ((stt - st * ti) / det * s).powi(2))
+            .sum();
+        let pse = predicted_standard_errors(&j, 2, &half);
+        assert!(
+            (pse[0] - var_a.sqrt()).abs() < 1e-12,
+            "{pse:?} {}",
+            var_a.sqrt()
+        );
+        assert!(predicted_standard_errors(&j0, 3, &sd)[2].is_infinite());
     }
 }

@@ -62,6 +62,9 @@ pub struct Sensitivity {
     /// regularisation.
     pub regularised_knots: usize,
     pub max_regularisation: f64,
+    /// The regularised knots, ascending, and the knot of the largest `|∇_u L|`.
+    pub regularised_at: Vec<usize>,
+    pub worst_knot: usize,
 }
 
 /// The exact second-order data at one knot.
@@ -269,9 +272,9 @@ struct Expansion {
     costates: Vec<f64>,
     held: Vec<bool>,
     factors: Vec<Factor>,
-    stationarity: f64,
+    stationarity: (f64, usize),
     /// Knots whose `Q_uu` needed regularisation, and the largest one added.
-    regularised: (usize, f64),
+    regularised: (Vec<usize>, f64),
 }
 
 /// The expansion at `(x, u)` with multipliers `lambda` and penalty `mu`.
@@ -376,10 +379,12 @@ pub fn weight_sensitivity<P: OptimalControlProblem>(
         dx,
         du,
         costates: e.costates,
-        stationarity: e.stationarity,
+        stationarity: e.stationarity.0,
         active_bounds: e.held.iter().filter(|h| **h).count(),
-        regularised_knots: e.regularised.0,
+        regularised_knots: e.regularised.0.len(),
         max_regularisation: e.regularised.1,
+        regularised_at: e.regularised.0,
+        worst_knot: e.stationarity.1,
     })
 }
 
@@ -465,7 +470,7 @@ pub fn newton_polish<P: OptimalControlProblem>(
             mu: sol.penalty,
         };
         let e = expand(p, &at)?;
-        let stat = e.stationarity;
+        let stat = e.stationarity.0;
         if best.as_ref().is_none_or(|b| stat < b.0) {
             best = Some((stat, sol.x.clone(), sol.u.clone()));
         }
@@ -580,10 +585,16 @@ fn first_and_costates<P: OptimalControlProblem>(
     Ok((data, lam))
 }
 
-/// Largest `|∇_u ℓ_k + f_uᵀ λ_{k+1}|` over the free controls.
-fn stationarity(data: &[KnotSecond], lam: &[f64], held: &[bool], nx: usize, nu: usize) -> f64 {
+/// Largest `|∇_u ℓ_k + f_uᵀ λ_{k+1}|` over the free controls, and its knot.
+fn stationarity(
+    data: &[KnotSecond],
+    lam: &[f64],
+    held: &[bool],
+    nx: usize,
+    nu: usize,
+) -> (f64, usize) {
     let n = data.len() - 1;
-    let mut worst = 0.0f64;
+    let mut worst = (0.0f64, 0);
     for k in 0..n {
         for a in 0..nu {
             if held[k * nu + a] {
@@ -593,7 +604,9 @@ fn stationarity(data: &[KnotSecond], lam: &[f64], held: &[bool], nx: usize, nu: 
             for j in 0..nx {
                 s += data[k].fu[j * nu + a] * lam[(k + 1) * nx + j];
             }
-            worst = worst.max(s.abs());
+            if s.abs() > worst.0 {
+                worst = (s.abs(), k);
+            }
         }
     }
     worst
@@ -648,9 +661,9 @@ fn factorise(
     held: &[bool],
     nx: usize,
     nu: usize,
-) -> Result<(Vec<Factor>, (usize, f64)), String> {
+) -> Result<(Vec<Factor>, (Vec<usize>, f64)), String> {
     let n = data.len() - 1;
-    let mut reg = (0usize, 0.0f64);
+    let mut reg = (vec![], 0.0f64);
     let mut pm = data[n].hess.clone();
     let mut out: Vec<Factor> = Vec::with_capacity(n);
     for k in (0..n).rev() {
@@ -690,7 +703,7 @@ fn factorise(
                     ));
                 }
             }
-            reg.0 += 1;
+            reg.0.push(k);
             reg.1 = reg.1.max(rho);
         }
         let mut gain = vec![0.0; nu * nx];
@@ -724,6 +737,7 @@ fn factorise(
         out.push(Factor { free, chol, gain });
     }
     out.reverse();
+    reg.0.reverse();
     Ok((out, reg))
 }
 

@@ -1,0 +1,171 @@
+//! Diagnosis of the synthetic fit (ignored: run by hand with --nocapture).
+
+use sitstand_core::io::scenario::Scenario;
+use sitstand_core::pipelines::ioc::{DataWeights, FitProblem, lower_settings, weight_direction};
+use sitstand_core::pipelines::ioc_data::synthetic_trial;
+use sitstand_core::solvers::bounded_lm::Residuals;
+use sitstand_core::solvers::ddp::Ddp;
+use sitstand_core::solvers::sensitivity::{newton_polish, weight_sensitivity};
+use std::path::Path;
+
+fn half(r: &[f64]) -> f64 {
+    0.5 * r.iter().map(|v| v * v).sum::<f64>()
+}
+
+#[test]
+#[ignore]
+fn diagnose() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/ioc_synthetic.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let spec = sc.fit.clone().unwrap();
+    let set: usize = std::env::var("SET")
+        .map(|s| s.parse().unwrap())
+        .unwrap_or(0);
+    let syn = spec.synthetic.clone().unwrap();
+    let truth: Vec<(String, f64)> = syn.truth[set]
+        .iter()
+        .map(|(k, v)| (k.clone(), *v))
+        .collect();
+    let t = synthetic_trial(&sc, &spec, &truth, [0.0, 0.0], 7).unwrap();
+    let names: Vec<String> = spec.identify.clone();
+    let mut settings = lower_settings(&sitstand_core::pipelines::ddp::settings(sc.ddp().unwrap()));
+    let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().unwrap());
+    if let Some(v) = env("COST_TOL") {
+        settings.cost_tolerance = v;
+    }
+    if let Some(v) = env("GRAD_TOL") {
+        settings.gradient_tolerance = v;
+    }
+    if let Some(v) = env("MAX_IT") {
+        settings.max_iterations = v as usize;
+    }
+    let data = DataWeights {
+        com: spec.com_weight,
+        angles: spec.angle_weight,
+    };
+    let tick = || {};
+    let start: Vec<f64> = names
+        .iter()
+        .map(|n| {
+            sitstand_core::pipelines::ioc::get_weight(&t.setup.problem, n, t.w_body)
+                .unwrap()
+                .ln()
+        })
+        .collect();
+    let tru: Vec<f64> = names
+        .iter()
+        .map(|n| truth.iter().find(|(k, _)| k == n).unwrap().1.ln())
+        .collect();
+    let mut trials = vec![t];
+    // lower-level stats at a point: status, stationarity, regularised knots
+    let stats = |trials: &mut Vec<sitstand_core::pipelines::ioc::Trial>, lw: &[f64]| {
+        let tr = &mut trials[0];
+        for (n, v) in names.iter().zip(lw) {
+            sitstand_core::pipelines::ioc::set_weight(&mut tr.setup.problem, n, v.exp(), tr.w_body);
+        }
+        tr.setup.problem.build_cost().unwrap();
+        let p = &tr.setup.problem;
+        let mut sol = Ddp::new(p, settings.clone()).solve(&tr.setup.x0, &tr.setup.u0);
+        let st = format!(
+            "{:?} its {} viol {:.1e}",
+            sol.status, sol.iterations, sol.constraint_violation
+        );
+        let pre = weight_sensitivity(p, &sol, &[]).unwrap().stationarity;
+        let st = format!("{st} pre-polish stat {pre:.1e}");
+        let stat = newton_polish(p, &tr.setup.x0, &mut sol, 6, 1e-8).unwrap();
+        let dirs: Vec<_> = names
+            .iter()
+            .map(|n| weight_direction(p, n, tr.w_body).unwrap())
+            .collect();
+        let s = weight_sensitivity(p, &sol, &dirs).unwrap();
+        // the seat force at every knot, to place the kinks
+        let (nx, nq) = (
+            {
+                use sitstand_core::solvers::ddp::OptimalControlProblem;
+                p.state_dim()
+            },
+            p.nq(),
+        );
+        let mut d = sitstand_core::dynamics::Data::<f64>::new(&p.model);
+        let fy: Vec<String> = (0..=p.knots)
+            .map(|k| {
+                let x = &sol.x[k * nx..(k + 1) * nx];
+                let f = p
+                    .seat_force(&mut d, &x[..nq], &x[nq..2 * nq])
+                    .map_or(0.0, |e| e.force[1]);
+                format!("{k}:{f:.0}")
+            })
+            .collect();
+        format!(
+            "{st}; polish stat {stat:.1e}; sens stat {:.1e} at knot {} active {} regularised {:?} (max {:.1e})\n   seat {}",
+            s.stationarity,
+            s.worst_knot,
+            s.active_bounds,
+            s.regularised_at,
+            s.max_regularisation,
+            fy.join(" ")
+        )
+    };
+    let np = names.len();
+    let eval = |trials: &mut Vec<sitstand_core::pipelines::ioc::Trial>, lw: &[f64]| {
+        let mut fp = FitProblem::new(trials, names.clone(), data, settings.clone(), &tick);
+        fp.evaluate(lw).unwrap()
+    };
+    let (rt, jt) = eval(&mut trials, &tru);
+    let gt: Vec<f64> = (0..np)
+        .map(|i| (0..rt.len()).map(|r| jt[r * np + i] * rt[r]).sum())
+        .collect();
+    println!("at truth: cost {:.3e} gradient {:?}", half(&rt), gt);
+    let fd_on = std::env::var("FD").is_ok();
+    for (label, p0) in [("start", start.clone()), ("truth", tru.clone())] {
+        if !fd_on {
+            break;
+        }
+        let (r0, j0) = eval(&mut trials, &p0);
+        println!("{label}: cost {:.4e}", half(&r0));
+        for h in [1e-2, 1e-3] {
+            for i in 0..np {
+                let mut a = p0.clone();
+                a[i] += h;
+                let mut b = p0.clone();
+                b[i] -= h;
+                let (ra, _) = eval(&mut trials, &a);
+                let (rb, _) = eval(&mut trials, &b);
+                let fd: Vec<f64> = ra
+                    .iter()
+                    .zip(&rb)
+                    .map(|(x, y)| (x - y) / (2.0 * h))
+                    .collect();
+                let col: Vec<f64> = (0..r0.len()).map(|r| j0[r * np + i]).collect();
+                let nfd = fd.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let diff = fd
+                    .iter()
+                    .zip(&col)
+                    .map(|(x, y)| (x - y).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let gfd: f64 = fd.iter().zip(&r0).map(|(x, y)| x * y).sum();
+                let gim: f64 = col.iter().zip(&r0).map(|(x, y)| x * y).sum();
+                println!(
+                    "  h {h:.0e} param {i}: |fd| {nfd:.3e} |fd-imp|/|fd| {:.3e}; grad fd {gfd:.4e} implicit {gim:.4e}",
+                    diff / nfd
+                );
+            }
+        }
+    }
+    // the cost along the segment start -> truth
+    for k in [0, 5, 10] {
+        let s = k as f64 / 10.0;
+        let p: Vec<f64> = start
+            .iter()
+            .zip(&tru)
+            .map(|(a, b)| a + s * (b - a))
+            .collect();
+        let (r, _) = eval(&mut trials, &p);
+        println!(
+            "s {s:.1}: cost {:.5e}  [{}]",
+            half(&r),
+            stats(&mut trials, &p)
+        );
+    }
+}
