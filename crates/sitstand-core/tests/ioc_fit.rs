@@ -1,6 +1,5 @@
 //! `sitstand fit` (pipelines::ioc*): bad input gives one line naming the place;
-//! the bounded Levenberg-Marquardt upper level recovers known weights from
-//! noiseless synthetic recordings.
+//! the synthetic check of examples/ioc_synthetic.toml meets the bar.
 
 use sitstand_core::io::scenario::Scenario;
 use std::path::{Path, PathBuf};
@@ -121,4 +120,74 @@ fn a_nan_in_a_recording_is_an_error_naming_its_line_and_column() {
     assert!(e.contains(&format!("{}:6", f.display())), "{e}");
     assert!(e.contains("com_x"), "{e}");
     assert_eq!(e.lines().count(), 1);
+}
+
+/// The synthetic bar on `examples/ioc_synthetic.toml` as shipped:
+/// three weight sets, each fitted from a noise-free recording and from one
+/// with 5 mm CoM and 1° angle noise; every identifiable weight within 5 %
+/// without noise and 15 % with. Identifiability is decided from the stated
+/// noise at the truth (predicted standard error of ln w below 0.05), not from
+/// the errors; at least one weight must count with noise, or the noisy bar
+/// would hold vacuously.
+#[test]
+fn the_synthetic_check_recovers_the_identifiable_weights_of_every_set() {
+    use sitstand_core::pipelines::ioc_run::{
+        BAR_NOISE_FREE, BAR_NOISY, IDENTIFIABLE_SE, run_synthetic,
+    };
+    let (_, path) = example_src();
+    let sc = Scenario::load(&path).unwrap();
+    let t = std::time::Instant::now();
+    let run = run_synthetic(&sc, &sitstand_core::pipelines::Silent).unwrap();
+    println!("synthetic check: {:.1} s", t.elapsed().as_secs_f64());
+    let m = &run.summary.metrics;
+    let sets = m["synthetic_sets"].as_array().unwrap();
+    assert!(sets.len() >= 3, "several distinct weight sets");
+    let mut counted_noisy = 0;
+    for (i, s) in sets.iter().enumerate() {
+        println!("set {i}: {s}");
+        let truth = s["weights_true"].as_object().unwrap();
+        for (name, v) in truth {
+            let v = v.as_f64().unwrap();
+            let se = s["predicted_std_error_log"][name].as_f64().unwrap();
+            let free = s["relative_error_noise_free"][name].as_f64().unwrap();
+            let noisy = s["relative_error_noisy"][name].as_f64().unwrap();
+            let fitted = s["fitted_noise_free"][name].as_f64().unwrap();
+            // the errors are recomputed here from the fitted values
+            assert!(((fitted - v).abs() / v - free).abs() < 1e-12);
+            if s["identifiable_noise_free"][name].as_bool().unwrap() {
+                assert!(
+                    free <= BAR_NOISE_FREE,
+                    "set {i} {name}: {free:.3} without noise"
+                );
+            }
+            if se < IDENTIFIABLE_SE {
+                counted_noisy += 1;
+                assert!(s["identifiable_noisy"][name].as_bool().unwrap());
+                assert!(noisy <= BAR_NOISY, "set {i} {name}: {noisy:.3} with noise");
+            }
+        }
+        // without noise every weight the data determine at all is identifiable
+        assert!(
+            truth
+                .keys()
+                .all(|n| s["identifiable_noise_free"][n].as_bool().unwrap()),
+            "set {i}"
+        );
+    }
+    assert!(
+        counted_noisy >= 1,
+        "no weight identifiable with the stated noise"
+    );
+    let worst = m["max_relative_error"].as_f64().unwrap();
+    let worst_noisy = m["max_relative_error_noisy"].as_f64().unwrap();
+    assert!(
+        worst <= BAR_NOISE_FREE && worst_noisy <= BAR_NOISY,
+        "{worst} {worst_noisy}"
+    );
+    assert!(
+        run.summary.checks.iter().all(|c| c.passed),
+        "{:?}",
+        run.summary.checks
+    );
+    assert!(m.contains_key("weights_true") && m.contains_key("weights_fitted"));
 }

@@ -242,6 +242,38 @@ pub fn synthetic_trial(
     noise: [f64; 2],
     seed: u64,
 ) -> Result<Trial> {
+    let (mut t, _) = synthetic_trials(sc, spec, truth, &[noise], seed)?;
+    Ok(t.remove(0))
+}
+
+/// Copies a trial (the setup has no `Clone`: its fields are copied).
+pub fn copy_trial(t: &Trial) -> Trial {
+    let s = &t.setup;
+    Trial {
+        name: t.name.clone(),
+        setup: super::ddp::Setup {
+            problem: s.problem.clone(),
+            x0: s.x0.clone(),
+            u0: s.u0.clone(),
+            q0: s.q0.clone(),
+            stand: s.stand.clone(),
+            body_weight: s.body_weight,
+        },
+        target: t.target.clone(),
+        w_body: t.w_body,
+    }
+}
+
+/// Synthetic trials of one true weight set from one solve: one per noise
+/// level (`[CoM m, angle rad]`, the same seed for each), and the optimal
+/// controls at the truth (a warm start that is already the optimum there).
+pub fn synthetic_trials(
+    sc: &Scenario,
+    spec: &FitSpec,
+    truth: &[(String, f64)],
+    noises: &[[f64; 2]],
+    seed: u64,
+) -> Result<(Vec<Trial>, Vec<f64>)> {
     let mut t = trial(
         format!("synthetic_{seed}"),
         sc,
@@ -286,13 +318,6 @@ pub fn synthetic_trial(
     let (nx, nq, n) = (p.state_dim(), p.nq(), p.knots());
     let mut s = p.scratch::<f64>();
     let time: Vec<f64> = (0..=n).map(|k| k as f64 * p.dt).collect();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    // Box-Muller: two uniforms, one standard normal
-    let mut gauss = |sd: f64| {
-        let u1: f64 = 1.0 - rng.random::<f64>();
-        let u2: f64 = rng.random::<f64>();
-        sd * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    };
     let rec = Recording {
         source: t.name.clone(),
         com: Some(
@@ -308,9 +333,34 @@ pub fn synthetic_trial(
         time,
     };
     let duration = n as f64 * p.dt;
-    let mut target = rec.target(duration, spec.samples);
-    // noise on the samples the fit sees, the start excepted (the start is an
-    // input of the problem, not data)
+    let clean = rec.target(duration, spec.samples);
+    for (n, v) in &template {
+        set_weight(&mut t.setup.problem, n, *v, t.w_body);
+    }
+    t.setup.problem.build_cost().map_err(Error::Numerical)?;
+    let trials = noises
+        .iter()
+        .map(|noise| {
+            let mut c = copy_trial(&t);
+            c.target = noisy_target(&clean, spec, *noise, seed);
+            c
+        })
+        .collect();
+    Ok((trials, sol.u))
+}
+
+/// `clean` with seeded Gaussian noise (m on the CoM, rad on the angles) on
+/// every sample but the start (an input of the problem, not data), the kinds
+/// of data the fit does not weigh dropped.
+fn noisy_target(clean: &Target, spec: &FitSpec, noise: [f64; 2], seed: u64) -> Target {
+    let mut target = clean.clone();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    // Box-Muller: two uniforms, one standard normal
+    let mut gauss = |sd: f64| {
+        let u1: f64 = 1.0 - rng.random::<f64>();
+        let u2: f64 = rng.random::<f64>();
+        sd * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
     if let Some(c) = &mut target.com {
         for v in c.iter_mut().skip(1) {
             v[0] += gauss(noise[0]);
@@ -328,10 +378,5 @@ pub fn synthetic_trial(
     if spec.angle_weight == 0.0 {
         target.angles = None;
     }
-    t.target = target;
-    for (n, v) in &template {
-        set_weight(&mut t.setup.problem, n, *v, t.w_body);
-    }
-    t.setup.problem.build_cost().map_err(Error::Numerical)?;
-    Ok(t)
+    target
 }

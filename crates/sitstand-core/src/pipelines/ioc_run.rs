@@ -121,18 +121,16 @@ fn predicted_errors(
     ))
 }
 
-/// One synthetic fit: the recording of `truth` with `noise`, fitted from the
-/// template (or `start_factor` × truth).
+/// One synthetic fit of trial `t`, from the template (or `start_factor` ×
+/// truth).
 fn synthetic_fit(
     sc: &Scenario,
     spec: &FitSpec,
     truth: &[(String, f64)],
-    noise: [f64; 2],
-    seed: u64,
+    mut t: Trial,
     progress: &dyn Progress,
 ) -> Result<(FitOutcome, Vec<Trial>)> {
     let syn = spec.synthetic.as_ref().expect("a synthetic spec");
-    let mut t = super::ioc_data::synthetic_trial(sc, spec, truth, noise, seed)?;
     if let Some(f) = syn.start_factor {
         for (n, v) in truth {
             super::ioc::set_weight(&mut t.setup.problem, n, v * f, t.w_body);
@@ -157,7 +155,8 @@ impl Progress for Ticks<'_> {
 struct SetPlan {
     set: std::collections::BTreeMap<String, f64>,
     truth: Vec<(String, f64)>,
-    seed: u64,
+    /// The recordings to fit: noise-free, then with the stated noise.
+    trials: Vec<Trial>,
     /// Standard errors of `ln w` the stated noise predicts at the truth.
     se: Vec<f64>,
     /// Whether each identified weight counts: without noise when the data
@@ -171,10 +170,14 @@ fn plan_set(
     spec: &FitSpec,
     set: &std::collections::BTreeMap<String, f64>,
     seed: u64,
+    runs: &[[f64; 2]],
     noise: [f64; 2],
 ) -> Result<SetPlan> {
     let truth: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.clone(), *v)).collect();
-    let mut clean = super::ioc_data::synthetic_trial(sc, spec, &truth, [0.0; 2], seed)?;
+    let (trials, u_truth) = super::ioc_data::synthetic_trials(sc, spec, &truth, runs, seed)?;
+    // the noise-free recording, warm-started at the truth's optimum
+    let mut clean = super::ioc_data::copy_trial(&trials[0]);
+    clean.setup.u0 = u_truth;
     // the deviations only scale the errors: a unit noise where none is stated
     let sd = if noise.iter().any(|v| *v > 0.0) {
         noise
@@ -198,7 +201,7 @@ fn plan_set(
     Ok(SetPlan {
         set: set.clone(),
         truth,
-        seed,
+        trials,
         se,
         identifiable: [free, noisy],
     })
@@ -238,23 +241,27 @@ pub fn run_synthetic(sc: &Scenario, progress: &dyn Progress) -> Result<FitRun> {
     } else {
         vec![[0.0; 2]]
     };
-    let plans = syn
+    let mut plans = syn
         .truth
         .par_iter()
         .enumerate()
-        .map(|(i, set)| plan_set(sc, spec, set, syn.seed + i as u64, noise))
+        .map(|(i, set)| plan_set(sc, spec, set, syn.seed + i as u64, &runs, noise))
         .collect::<Result<Vec<_>>>()?;
-    let jobs: Vec<(usize, usize)> = (0..plans.len())
-        .flat_map(|i| (0..runs.len()).map(move |r| (i, r)))
-        .collect();
+    let mut jobs: Vec<(usize, usize, Trial)> = vec![];
+    for (i, p) in plans.iter_mut().enumerate() {
+        for (r, t) in std::mem::take(&mut p.trials).into_iter().enumerate() {
+            jobs.push((i, r, t));
+        }
+    }
     progress.start(
         (jobs.len() * (spec.max_iterations + 1)) as u64,
         "lower-level solves",
     );
     let ticks = Ticks(progress);
+    let index: Vec<(usize, usize)> = jobs.iter().map(|(i, r, _)| (*i, *r)).collect();
     let fits = jobs
-        .par_iter()
-        .map(|&(i, r)| synthetic_fit(sc, spec, &plans[i].truth, runs[r], plans[i].seed, &ticks))
+        .into_par_iter()
+        .map(|(i, _, t)| synthetic_fit(sc, spec, &plans[i].truth, t, &ticks))
         .collect::<Result<Vec<_>>>()?;
     progress.finish();
     let labels = ["noise_free", "noisy"];
@@ -276,7 +283,7 @@ pub fn run_synthetic(sc: &Scenario, progress: &dyn Progress) -> Result<FitRun> {
         })
         .collect();
     let mut statuses = vec![];
-    for (&(i, r), (o, _)) in jobs.iter().zip(&fits) {
+    for (&(i, r), (o, _)) in index.iter().zip(&fits) {
         let p = &plans[i];
         let rel: Vec<f64> = o
             .weights
