@@ -274,8 +274,11 @@ struct Expansion {
     factors: Vec<Factor>,
     stationarity: (f64, usize),
     /// Knots whose `Q_uu` needed regularisation, and the largest one added.
-    regularised: (Vec<usize>, f64),
+    regularised: Regularised,
 }
+
+/// The knots whose `Q_uu` was regularised, and the largest regularisation.
+type Regularised = (Vec<usize>, f64);
 
 /// The expansion at `(x, u)` with multipliers `lambda` and penalty `mu`.
 fn expand<P: OptimalControlProblem>(p: &P, at: &At<'_>) -> Result<Expansion, String> {
@@ -661,7 +664,7 @@ fn factorise(
     held: &[bool],
     nx: usize,
     nu: usize,
-) -> Result<(Vec<Factor>, (Vec<usize>, f64)), String> {
+) -> Result<(Vec<Factor>, Regularised), String> {
     let n = data.len() - 1;
     let mut reg = (vec![], 0.0f64);
     let mut pm = data[n].hess.clone();
