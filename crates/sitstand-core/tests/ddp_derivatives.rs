@@ -50,7 +50,7 @@ fn by_duals<P: OptimalControlProblem>(
 }
 
 /// The same by the problem's own path (`hook`: `knot_derivatives` or the
-/// problem's `knot_derivatives_by_fd`); None when it declines.
+/// problem's `knot_derivatives_exact_dynamics`); None when it declines.
 fn by_hook<P: OptimalControlProblem>(
     p: &P,
     k: usize,
@@ -72,9 +72,14 @@ fn by_hook<P: OptimalControlProblem>(
 }
 
 /// The problem's analytic path, also where its trait hook keeps the dual one.
-fn sts_by_fd(p: &StsProblem, k: usize, z: &[f64], with_g: bool) -> Option<(Vec<f64>, Vec<f64>)> {
+fn sts_exact_dynamics(
+    p: &StsProblem,
+    k: usize,
+    z: &[f64],
+    with_g: bool,
+) -> Option<(Vec<f64>, Vec<f64>)> {
     by_hook(p, k, z, with_g, |s, k, z, v, j| {
-        p.knot_derivatives_by_fd(s, k, z, v, j)
+        p.knot_derivatives_exact_dynamics(s, k, z, v, j)
     })
 }
 
@@ -166,7 +171,7 @@ fn the_analytic_knot_derivatives_equal_the_dual_ones_in_every_shipped_ddp_exampl
     ] {
         let st = example(name);
         let p = &st.problem;
-        check(name, p, p.nq(), &st.x0, &st.u0, sts_by_fd);
+        check(name, p, p.nq(), &st.x0, &st.u0, sts_exact_dynamics);
         // the solver's hook takes this path, except on a seat or for a free
         // design (the dual path)
         let mut z = st.x0.clone();
@@ -174,7 +179,11 @@ fn the_analytic_knot_derivatives_equal_the_dual_ones_in_every_shipped_ddp_exampl
         let hooked = by_hook(p, 0, &z, false, |s, k, z, v, j| {
             p.knot_derivatives(s, k, z, v, j)
         });
-        assert_eq!(hooked.is_some(), p.keeps_its_results_with_fd(), "{name}");
+        assert_eq!(
+            hooked.is_some(),
+            p.uses_exact_dynamics_jacobians(),
+            "{name}"
+        );
         assert_eq!(hooked.is_some(), p.seat.is_none(), "{name}");
     }
 }
@@ -186,12 +195,19 @@ fn the_two_legs_knot_derivatives_equal_the_dual_ones() {
     let n = p.nq();
     let lim = |s: f64| -> Vec<f64> { (0..n).map(|j| s * (100.0 + 20.0 * j as f64)).collect() };
     let legs = TwoLegs::new(p, [lim(-1.0), lim(-0.8)], [lim(1.0), lim(0.8)]).unwrap();
-    let by_fd = |p: &TwoLegs, k, z: &[f64], g| {
+    let exact_dynamics = |p: &TwoLegs, k, z: &[f64], g| {
         by_hook(p, k, z, g, |s, k, z, v, j| {
-            p.knot_derivatives_by_fd(s, k, z, v, j)
+            p.knot_derivatives_exact_dynamics(s, k, z, v, j)
         })
     };
-    check("two legs", &legs, n, &st.x0, &legs.split(&st.u0), by_fd);
+    check(
+        "two legs",
+        &legs,
+        n,
+        &st.x0,
+        &legs.split(&st.u0),
+        exact_dynamics,
+    );
 }
 
 #[test]
@@ -205,7 +221,7 @@ fn a_design_with_springs_keeps_the_dual_path() {
     let p = &st.problem;
     let mut z = st.x0.clone();
     z.extend_from_slice(&st.u0[..p.control_dim()]);
-    assert!(sts_by_fd(p, 0, &z, false).is_none());
+    assert!(sts_exact_dynamics(p, 0, &z, false).is_none());
     let hooked = by_hook(p, 0, &z, false, |s, k, z, v, j| {
         p.knot_derivatives(s, k, z, v, j)
     });
@@ -227,7 +243,7 @@ fn the_dynamics_jacobian_matches_central_differences() {
         let (nx, nu) = (p.state_dim(), p.control_dim());
         let nz = nx + nu;
         let (k, z) = knots(p, p.nq(), &st.x0, &st.u0, 7).swap_remove(2);
-        let (_, jac) = sts_by_fd(p, k, &z, false).unwrap();
+        let (_, jac) = sts_exact_dynamics(p, k, &z, false).unwrap();
         let mut s = p.scratch::<f64>();
         let mut f = |z: &[f64]| {
             let mut next = vec![0.0; nx];
@@ -277,7 +293,7 @@ proptest! {
             z[nx..nx + n].copy_from_slice(&tau[..n]);
             z[nx + n..nx + n + 3].copy_from_slice(&f);
             let with_g = p.constraint_dim() > 0;
-            let hook = sts_by_fd(p, k, &z, with_g).unwrap();
+            let hook = sts_exact_dynamics(p, k, &z, with_g).unwrap();
             let dual = by_duals(p, k, &z, with_g);
             assert_same("random state", nx + nu, &hook, &dual, 1e-10);
         });
@@ -498,6 +514,13 @@ fn a_free_design_keeps_the_dual_path_and_the_analytic_one_equals_it() {
         u0.extend_from_slice(&st.u0[k * nu_fixed..(k + 1) * nu_fixed]);
         u0.extend(std::iter::repeat_n(0.0, m));
     }
-    assert!(!pr.keeps_its_results_with_fd());
-    check("handle robot co-design", &pr, pr.nq(), &x0, &u0, sts_by_fd);
+    assert!(!pr.uses_exact_dynamics_jacobians());
+    check(
+        "handle robot co-design",
+        &pr,
+        pr.nq(),
+        &x0,
+        &u0,
+        sts_exact_dynamics,
+    );
 }

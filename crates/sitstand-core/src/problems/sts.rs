@@ -235,7 +235,7 @@ pub struct StsScratch<T> {
     /// RK4 stages (the shared integrator's, allocated once).
     rk4: Rk4Stages<T>,
     /// The forward dynamics' exact Jacobians for a knot's dual pass
-    /// ([`StsProblem::jacobian_with_fd`]); created on first use.
+    /// ([`StsProblem::jacobian_with_exact_dynamics`]); created on first use.
     fd: Option<Box<FdJacobians>>,
 }
 
@@ -505,7 +505,7 @@ impl StsProblem {
 
     /// `q̈` into `out`; NaN where the mass matrix is singular, so that the
     /// solver's line search rejects the step instead of the problem panicking.
-    /// (During a knot's dual pass with [`StsProblem::jacobian_with_fd`] the
+    /// (During a knot's dual pass with [`StsProblem::jacobian_with_exact_dynamics`] the
     /// callers take `accel_by_jacobian` instead.)
     fn accel_into<T: Scalar>(
         &self,
@@ -917,8 +917,8 @@ impl OptimalControlProblem for StsProblem {
     }
 
     /// The dual pass with the forward dynamics from their exact Jacobians
-    /// ([`StsProblem::knot_derivatives_by_fd`]) where
-    /// [`StsProblem::keeps_its_results_with_fd`]; the dual path elsewhere.
+    /// ([`StsProblem::knot_derivatives_exact_dynamics`]) where
+    /// [`StsProblem::uses_exact_dynamics_jacobians`]; the dual path elsewhere.
     fn knot_derivatives(
         &self,
         s: &mut StsScratch<D>,
@@ -927,7 +927,8 @@ impl OptimalControlProblem for StsProblem {
         val: &mut [f64],
         jac: &mut [f64],
     ) -> bool {
-        self.keeps_its_results_with_fd() && self.knot_derivatives_by_fd(s, k, z, val, jac)
+        self.uses_exact_dynamics_jacobians()
+            && self.knot_derivatives_exact_dynamics(s, k, z, val, jac)
     }
 
     fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
@@ -977,7 +978,7 @@ struct StageJacobian {
 /// forward dynamics replaced by `q̈ + (∂q̈/∂y) dy`: the chain rule, exact, at a
 /// fraction of the cost of differentiating through CRBA and the factorisation.
 struct FdJacobians {
-    /// Switched on only for the dual pass of [`StsProblem::jacobian_with_fd`].
+    /// Switched on only for the dual pass of [`StsProblem::jacobian_with_exact_dynamics`].
     on: bool,
     data: Data<f64>,
     dual: Data<D>,
@@ -1032,7 +1033,7 @@ impl StsProblem {
     /// and nothing written, where this path does not apply: springs in the
     /// torque balance (their design parameters enter the dynamics, which the
     /// Jacobian does not cover).
-    pub fn jacobian_with_fd<S>(
+    pub fn jacobian_with_exact_dynamics<S>(
         &self,
         s: &mut S,
         inner: fn(&mut S) -> &mut StsScratch<D>,
@@ -1059,7 +1060,7 @@ impl StsProblem {
         true
     }
 
-    /// Whether the solver's hook takes [`StsProblem::knot_derivatives_by_fd`].
+    /// Whether the solver's hook takes [`StsProblem::knot_derivatives_exact_dynamics`].
     /// Not on a seat, nor with device parts (a design, fixed or free): those
     /// solves amplify round-off (a seated rise runs 1,000 to 1,700 iterations
     /// through the contact's switch; the handle robot's augmented-Lagrangian
@@ -1069,14 +1070,14 @@ impl StsProblem {
     /// handle robot's co-design ended infeasible instead of converged. They
     /// keep the results they had; every other shipped DDP example moved by
     /// less than 1e-11.
-    pub fn keeps_its_results_with_fd(&self) -> bool {
+    pub fn uses_exact_dynamics_jacobians(&self) -> bool {
         self.seat.is_none() && self.design.is_empty()
     }
 
     /// The knot derivatives of [`OptimalControlProblem::knot_derivatives`] by
-    /// [`StsProblem::jacobian_with_fd`], also where the trait's hook keeps the
+    /// [`StsProblem::jacobian_with_exact_dynamics`], also where the trait's hook keeps the
     /// dual path (a seat); false where the path does not apply (springs).
-    pub fn knot_derivatives_by_fd(
+    pub fn knot_derivatives_exact_dynamics(
         &self,
         s: &mut StsScratch<D>,
         k: usize,
@@ -1086,7 +1087,7 @@ impl StsProblem {
     ) -> bool {
         let (nx, nr) = (self.state_dim(), self.running_dim());
         let with_g = val.len() > nx + nr;
-        self.jacobian_with_fd(
+        self.jacobian_with_exact_dynamics(
             s,
             |s| s,
             z,

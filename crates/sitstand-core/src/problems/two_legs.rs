@@ -79,9 +79,9 @@ impl<'a> TwoLegs<'a> {
     }
 
     /// The lumped problem's forward dynamics from their exact Jacobians
-    /// ([`StsProblem::jacobian_with_fd`]), the leg split in dual numbers
+    /// ([`StsProblem::jacobian_with_exact_dynamics`]), the leg split in dual numbers
     /// around them; false where that path does not apply.
-    pub fn knot_derivatives_by_fd(
+    pub fn knot_derivatives_exact_dynamics(
         &self,
         s: &mut TwoLegsScratch<D>,
         k: usize,
@@ -91,7 +91,7 @@ impl<'a> TwoLegs<'a> {
     ) -> bool {
         let (nx, nr) = (self.state_dim(), self.running_dim());
         let with_g = val.len() > nx + nr;
-        self.inner.jacobian_with_fd(
+        self.inner.jacobian_with_exact_dynamics(
             s,
             |s| &mut s.inner,
             z,
@@ -277,7 +277,7 @@ impl OptimalControlProblem for TwoLegs<'_> {
         self.inner.constraints(&mut s.inner, k, x, g);
     }
     /// The lumped problem's path, where it takes it
-    /// ([`StsProblem::keeps_its_results_with_fd`]).
+    /// ([`StsProblem::uses_exact_dynamics_jacobians`]).
     fn knot_derivatives(
         &self,
         s: &mut TwoLegsScratch<D>,
@@ -286,7 +286,8 @@ impl OptimalControlProblem for TwoLegs<'_> {
         val: &mut [f64],
         jac: &mut [f64],
     ) -> bool {
-        self.inner.keeps_its_results_with_fd() && self.knot_derivatives_by_fd(s, k, z, val, jac)
+        self.inner.uses_exact_dynamics_jacobians()
+            && self.knot_derivatives_exact_dynamics(s, k, z, val, jac)
     }
     fn control_bounds(&self, k: usize, lower: &mut [f64], upper: &mut [f64]) {
         let (l, nu) = (self.legs, self.inner.control_dim());

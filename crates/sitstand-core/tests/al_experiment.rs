@@ -1,0 +1,42 @@
+//! Experiment (ignored): polishing maximal assist b's AL solution.
+use sitstand_core::io::scenario::Scenario;
+use sitstand_core::pipelines::ddp::{settings, setup};
+use sitstand_core::solvers::ddp::{Ddp, DdpSettings};
+use std::path::Path;
+
+#[test]
+#[ignore]
+fn polish_maximal_assist_b() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let sc = Scenario::load(&root.join("ddp_maximal_assist_b.toml")).unwrap();
+    let s = setup(&sc).unwrap();
+    let base = settings(sc.ddp().unwrap());
+    let sol = Ddp::new(&s.problem, base.clone()).solve(&s.x0, &s.u0);
+    println!(
+        "shipped {:?} {} it {} viol {:e}",
+        sol.status, sol.cost, sol.iterations, sol.constraint_violation
+    );
+    for (mu0, fac, tol, kkt) in [
+        (1e3, 1.0, 1e-6, 0.0),
+        (1e4, 1.0, 1e-6, 0.0),
+        (3e4, 1.0, 1e-6, 0.0),
+        (1e3, 2.0, 1e-6, 0.0),
+        (1e2, 2.0, 1e-6, 0.0),
+        (1e3, 1.5, 1e-6, 0.0),
+    ] {
+        let set = DdpSettings {
+            penalty_init: mu0,
+            penalty_factor: fac,
+            constraint_tolerance: tol,
+            kkt_tolerance: kkt,
+            max_iterations: 3000,
+            max_outer_iterations: 80,
+            ..base.clone()
+        };
+        let p = Ddp::new(&s.problem, set).solve(&s.x0, &sol.u);
+        println!(
+            "mu0 {mu0:e} fac {fac} tol {tol:e} kkt {kkt:e}: {:?} {:.4} it {} viol {:e}",
+            p.status, p.cost, p.iterations, p.constraint_violation
+        );
+    }
+}
