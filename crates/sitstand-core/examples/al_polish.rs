@@ -1,12 +1,15 @@
-//! Experiment (ignored): polishing maximal assist b's AL solution.
+//! Ledger experiment (docs/reproduction.md, "Maximal assist b against IPOPT"):
+//! the augmented-Lagrangian DDP restarted from maximal assist b's shipped
+//! solution with other penalty schedules, to see whether a polish reaches
+//! IPOPT's 698 888.04. Prints one line per schedule.
+//!
+//!     cargo run --profile fast -p sitstand-core --example al_polish
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::pipelines::ddp::{settings, setup};
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings};
 use std::path::Path;
 
-#[test]
-#[ignore]
-fn polish_maximal_assist_b() {
+fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let sc = Scenario::load(&root.join("ddp_maximal_assist_b.toml")).unwrap();
     let s = setup(&sc).unwrap();
@@ -17,6 +20,12 @@ fn polish_maximal_assist_b() {
         sol.status, sol.cost, sol.iterations, sol.constraint_violation
     );
     for (mu0, fac, tol, kkt) in [
+        (1e2, 10.0, 1e-6, 0.0),
+        (1e3, 10.0, 1e-6, 0.0),
+        (1e4, 10.0, 1e-6, 0.0),
+        (1e5, 10.0, 1e-6, 0.0),
+        (1e3, 10.0, 1e-6, 1e-12),
+        (1e4, 3.0, 1e-6, 1e-12),
         (1e3, 1.0, 1e-6, 0.0),
         (1e4, 1.0, 1e-6, 0.0),
         (3e4, 1.0, 1e-6, 0.0),
