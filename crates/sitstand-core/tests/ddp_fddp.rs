@@ -392,3 +392,35 @@ fn the_new_keys_are_checked() {
         "{e}"
     );
 }
+
+#[test]
+fn a_multiple_shooting_solve_stopped_with_gaps_open_returns_its_controls_rollout() {
+    let n = 60;
+    let problem = Integrator { n };
+    let x0 = [1.0, -0.5];
+    let x_guess: Vec<f64> = (0..=n)
+        .flat_map(|k| {
+            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+            [0.3 * s, -2.0 * s]
+        })
+        .collect();
+    let u = vec![0.3; n];
+    assert!(largest_gap(&x_guess, &u) > 1.0);
+    // no iteration allowed: the solve ends at its guess, gaps and all
+    let set = DdpSettings {
+        max_iterations: 0,
+        ..multiple()
+    };
+    let ddp = Ddp::new(&problem, set);
+    let sol = ddp.solve_from(&x0, &x_guess, &u);
+    assert_eq!(sol.status, DdpStatus::IterationLimit);
+    // the states reported are what the controls do from x0, and the cost is theirs
+    assert!(
+        largest_gap(&sol.x, &sol.u) < 1e-12,
+        "gap {}",
+        largest_gap(&sol.x, &sol.u)
+    );
+    assert_eq!(&sol.x[..2], &x0);
+    let rollout_cost = ddp.trajectory_cost(&x0, &sol.u).unwrap();
+    assert!((sol.cost - rollout_cost).abs() <= 1e-12 * rollout_cost.abs());
+}

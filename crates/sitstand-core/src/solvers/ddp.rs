@@ -1457,7 +1457,15 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
     }
 
     /// The solution from the last iterate, its cost without the AL terms.
-    fn finish(&self, st: SolveState<P>, status: DdpStatus, start: Instant) -> DdpSolution {
+    fn finish(&self, mut st: SolveState<P>, status: DdpStatus, start: Instant) -> DdpSolution {
+        // multiple shooting that stopped with gaps still open (iteration limit,
+        // failure): its states are not what its controls do, so report the
+        // controls' own rollout, and the cost and violation of that
+        if !st.feasible
+            && let Ok(x) = self.rollout(&st.x[..self.nx], &st.u)
+        {
+            st.x = x;
+        }
         let plain = Lagrangian {
             lambda: vec![0.0; (self.n + 1) * self.ng],
             mu: 1.0,
