@@ -47,7 +47,8 @@ pub enum LmStatus {
 #[derive(Clone, Debug)]
 pub struct LmSettings {
     pub max_iterations: usize,
-    /// Converged when the relative decrease of an accepted step is below this...
+    /// Converged when the relative decrease of an accepted step, or the one the
+    /// Gauss-Newton model predicts for the next step, is below this...
     pub cost_tolerance: f64,
     /// ...or the largest step component is below this...
     pub step_tolerance: f64,
@@ -143,6 +144,16 @@ fn damped_step(a: &DMatrix<f64>, g: &DVector<f64>, free: &[usize], lambda: f64) 
     step
 }
 
+/// `−(gᵀs + ½ sᵀAs)` for the Gauss-Newton step `s` on the free set with a
+/// negligible damping (so that a parameter the data do not see keeps the
+/// system definite). Not clipped into the box: a clipped Gauss-Newton step can
+/// raise the model while a shorter one lowers it, and the unclipped decrease
+/// bounds what any step on the free set can promise.
+fn predicted_decrease(a: &DMatrix<f64>, g: &DVector<f64>, free: &[usize]) -> f64 {
+    let s = DVector::from_vec(damped_step(a, g, free, 1e-6));
+    -(g.dot(&s) + 0.5 * s.dot(&(a * &s)))
+}
+
 /// Minimise `½ |r(p)|²` in the box from `p0` (clamped into it).
 pub fn minimise<R: Residuals>(
     res: &mut R,
@@ -191,6 +202,18 @@ pub fn minimise<R: Residuals>(
         let pg = free.iter().map(|&i| g[i].abs()).fold(0.0f64, f64::max);
         if pg <= settings.gradient_tolerance * cost.max(1e-300) || free.is_empty() {
             status = LmStatus::Converged(format!("projected gradient {pg:.2e}"));
+            break;
+        }
+        // the decrease the Gauss-Newton model promises for its (nearly) undamped
+        // step: when that is below the cost tolerance no
+        // step can be told apart from the noise of the evaluations, and trying
+        // (λ rising until it passes its cap) costs an evaluation per try
+        let promised = predicted_decrease(&a, &g, &free);
+        if promised <= settings.cost_tolerance * cost {
+            status = LmStatus::Converged(format!(
+                "predicted decrease {:.2e} of the cost",
+                promised / cost.max(1e-300)
+            ));
             break;
         }
         loop {
@@ -372,6 +395,49 @@ mod tests {
         );
         assert!((r.p[0] - 0.5).abs() < 1e-9, "{:?}", r.p);
         assert!((r.p[1] - 0.25).abs() < 1e-5, "{:?}", r.p);
+    }
+
+    /// A linear fit `r = (p0 + p1 t − y)` whose evaluations carry a noise of
+    /// 1e-7 in the residuals and the Jacobian (a lower level solved to a
+    /// tolerance): at the optimum the gradient is that noise, far above the
+    /// gradient tolerance, and no step lowers the cost reliably.
+    struct NoisyLine {
+        calls: u64,
+    }
+    impl Residuals for NoisyLine {
+        fn evaluate(&mut self, p: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String> {
+            self.calls += 1;
+            let noise = |i: u64| {
+                let h = (self.calls * 7919 + i * 104_729) % 1000;
+                1e-7 * (h as f64 / 500.0 - 1.0)
+            };
+            let mut r = vec![];
+            let mut j = vec![];
+            for i in 0..10u64 {
+                let t = i as f64 / 3.0;
+                let y = 1.0 + 2.0 * t + if i % 2 == 0 { 0.1 } else { -0.1 };
+                r.push(p[0] + p[1] * t - y + noise(i));
+                j.extend([1.0 + noise(i + 20), t + noise(i + 40)]);
+            }
+            Ok((r, j))
+        }
+    }
+
+    #[test]
+    fn stops_when_the_model_promises_less_than_the_cost_tolerance() {
+        let mut f = NoisyLine { calls: 0 };
+        let s = LmSettings {
+            step_tolerance: 0.0,
+            ..LmSettings::default()
+        };
+        let r = minimise(&mut f, &[0.0, 0.0], &[-5.0; 2], &[5.0; 2], &s, &|_| {});
+        // one step reaches the optimum of a linear problem; the next is not tried
+        let LmStatus::Converged(why) = &r.status else {
+            panic!("{:?}", r.status);
+        };
+        assert!(why.contains("predicted decrease"), "{why}");
+        assert!(r.evaluations <= 3, "{} evaluations", r.evaluations);
+        assert!((r.p[0] - 1.0).abs() < 0.1 && (r.p[1] - 2.0).abs() < 0.05, "{:?}", r.p);
     }
 
     #[test]
