@@ -169,3 +169,90 @@ fn diagnose() {
         );
     }
 }
+
+/// The six-subject natural fit's stall (docs/validation.md): at the stalled
+/// point (`SMOOTH`, `ANKLE`; default the 2026-12-18 rerun's 13.42 and 1.5) one
+/// subject's (`SUBJECT`, default subject5) implicit Jacobian in each weight
+/// against central differences of whole solves (each cold, as the fit's
+/// warm-started solves are not reproducible alone), and the sensitivity's
+/// regularised knots. Ignored: run by hand with the data and --nocapture.
+#[test]
+#[ignore]
+fn diagnose_measured() {
+    use sitstand_core::pipelines::ioc::{Trial, get_weight, set_weight};
+    use sitstand_core::pipelines::ioc_data::subject_trial;
+    use sitstand_core::pipelines::validate::{read_path, read_subjects};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/ioc_sts_sb.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let spec = sc.fit.clone().unwrap();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared/data/sts_sb"))
+        .find(|d| d.join("subjects.csv").exists())
+        .expect("the STS_SB data");
+    let id = std::env::var("SUBJECT").unwrap_or("subject5".into());
+    let sub = read_subjects(&dir)
+        .unwrap()
+        .into_iter()
+        .find(|s| s.id == id)
+        .unwrap();
+    let rec = read_path(&dir, &id, &spec.strategy).unwrap().unwrap();
+    let mut t: Trial = subject_trial(&sc, &sub, &rec, &spec).unwrap();
+    let env = |k: &str, d: f64| std::env::var(k).map_or(d, |v| v.parse().unwrap());
+    let at = [env("SMOOTH", 13.4207).ln(), env("ANKLE", 1.5).ln()];
+    let names = spec.identify.clone();
+    let settings = lower_settings(&sitstand_core::pipelines::ddp::settings(sc.ddp().unwrap()));
+    let data = DataWeights {
+        com: spec.com_weight,
+        angles: spec.angle_weight,
+    };
+    let tick = || {};
+    let mut eval = |lw: &[f64]| {
+        // a fresh FitProblem: cold from the template's controls every time
+        let mut one = [sitstand_core::pipelines::ioc_data::copy_trial(&t)];
+        let mut fp = FitProblem::new(&mut one, names.clone(), data, settings.clone(), &tick);
+        fp.evaluate(lw).unwrap()
+    };
+    let (r0, j0) = eval(&at);
+    let np = names.len();
+    println!("{id} at {:?}: cost {:.6e}", at.map(f64::exp), half(&r0));
+    for h in [3e-2, 1e-2] {
+        for i in 0..np {
+            let (mut a, mut b) = (at, at);
+            a[i] += h;
+            b[i] -= h;
+            let (ra, _) = eval(&a);
+            let (rb, _) = eval(&b);
+            let gfd = (half(&ra) - half(&rb)) / (2.0 * h);
+            let gim: f64 = (0..r0.len()).map(|r| j0[r * np + i] * r0[r]).sum();
+            println!(
+                "  h {h:.0e} {}: cost + {:.6e} − {:.6e}; gradient fd {gfd:.4e} implicit {gim:.4e}",
+                names[i],
+                half(&ra),
+                half(&rb)
+            );
+        }
+    }
+    for (n, v) in names.iter().zip(&at) {
+        set_weight(&mut t.setup.problem, n, v.exp(), t.w_body);
+    }
+    t.setup.problem.build_cost().unwrap();
+    let p = &t.setup.problem;
+    let mut sol = Ddp::new(p, settings.clone()).solve(&t.setup.x0, &t.setup.u0);
+    let pre = weight_sensitivity(p, &sol, &[]).unwrap().stationarity;
+    let stat = newton_polish(p, &t.setup.x0, &mut sol, 8, 1e-9).unwrap();
+    let dirs: Vec<_> = names
+        .iter()
+        .map(|n| weight_direction(p, n, t.w_body).unwrap())
+        .collect();
+    let s = weight_sensitivity(p, &sol, &dirs).unwrap();
+    println!(
+        "  {:?}, {} DDP its, stationarity {pre:.1e} → polish {stat:.1e}; active bounds {}, regularised {:?} (max {:.1e}); effort_ankle {}",
+        sol.status,
+        sol.iterations,
+        s.active_bounds,
+        s.regularised_at,
+        s.max_regularisation,
+        get_weight(p, "effort_ankle", t.w_body).unwrap()
+    );
+}
