@@ -197,6 +197,10 @@ pub fn fit(
     };
     let lm = LmSettings {
         max_iterations: spec.max_iterations,
+        // each rejected step is a solve of every trial; eight in a row shorten
+        // the step 4⁸ ≈ 6·10⁴ times: on the measured rises the stall took 20
+        // (docs/validation.md), 120 of the fit's 132 solves
+        max_rejections: 8,
         ..LmSettings::default()
     };
     progress.start(

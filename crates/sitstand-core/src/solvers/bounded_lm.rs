@@ -56,6 +56,10 @@ pub struct LmSettings {
     pub gradient_tolerance: f64,
     pub lambda_init: f64,
     pub lambda_max: f64,
+    /// Stalled after this many rejected steps in a row (each an evaluation):
+    /// after `k` of them the damping is `4^k` times larger and the step that
+    /// much shorter, below what noisy evaluations can tell apart.
+    pub max_rejections: usize,
 }
 
 impl Default for LmSettings {
@@ -67,6 +71,7 @@ impl Default for LmSettings {
             gradient_tolerance: 1e-8,
             lambda_init: 1e-3,
             lambda_max: 1e8,
+            max_rejections: usize::MAX,
         }
     }
 }
@@ -216,6 +221,7 @@ pub fn minimise<R: Residuals>(
             ));
             break;
         }
+        let mut rejected = 0;
         loop {
             let step = damped_step(&a, &g, &free, lambda);
             let trial: Vec<f64> = (0..n)
@@ -258,7 +264,9 @@ pub fn minimise<R: Residuals>(
                 break;
             }
             lambda *= 4.0;
-            if lambda > settings.lambda_max || moved < 1e-12 {
+            rejected += 1;
+            if lambda > settings.lambda_max || moved < 1e-12 || rejected >= settings.max_rejections
+            {
                 status = LmStatus::Stalled;
                 break 'outer;
             }
@@ -437,7 +445,11 @@ mod tests {
         };
         assert!(why.contains("predicted decrease"), "{why}");
         assert!(r.evaluations <= 3, "{} evaluations", r.evaluations);
-        assert!((r.p[0] - 1.0).abs() < 0.1 && (r.p[1] - 2.0).abs() < 0.05, "{:?}", r.p);
+        assert!(
+            (r.p[0] - 1.0).abs() < 0.1 && (r.p[1] - 2.0).abs() < 0.05,
+            "{:?}",
+            r.p
+        );
     }
 
     #[test]
