@@ -207,7 +207,7 @@ fn diagnose_measured() {
         angles: spec.angle_weight,
     };
     let tick = || {};
-    let mut eval = |lw: &[f64]| {
+    let eval = |lw: &[f64]| {
         // a fresh FitProblem: cold from the template's controls every time
         let mut one = [sitstand_core::pipelines::ioc_data::copy_trial(&t)];
         let mut fp = FitProblem::new(&mut one, names.clone(), data, settings.clone(), &tick);
