@@ -1,4 +1,8 @@
-//! Diagnosis of the synthetic fit (ignored: run by hand with --nocapture).
+//! Diagnosis of the fit (docs/ioc.md, docs/validation.md): the synthetic fit's
+//! lower level and implicit gradient, and the measured natural fit's stall.
+//! Prints what it finds; run by hand:
+//!
+//!     cargo run --profile fast -p sitstand-core --example ioc_diagnose [measured]
 
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::pipelines::ioc::{DataWeights, FitProblem, lower_settings, weight_direction};
@@ -12,8 +16,6 @@ fn half(r: &[f64]) -> f64 {
     0.5 * r.iter().map(|v| v * v).sum::<f64>()
 }
 
-#[test]
-#[ignore]
 fn diagnose() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/ioc_synthetic.toml");
     let sc = Scenario::load(&path).unwrap();
@@ -175,9 +177,7 @@ fn diagnose() {
 /// subject's (`SUBJECT`, default subject5) implicit Jacobian in each weight
 /// against central differences of whole solves (each cold, as the fit's
 /// warm-started solves are not reproducible alone), and the sensitivity's
-/// regularised knots. Ignored: run by hand with the data and --nocapture.
-#[test]
-#[ignore]
+/// regularised knots. Needs ../shared/data/sts_sb.
 fn diagnose_measured() {
     use sitstand_core::pipelines::ioc::{Trial, get_weight, set_weight};
     use sitstand_core::pipelines::ioc_data::subject_trial;
@@ -255,4 +255,12 @@ fn diagnose_measured() {
         s.max_regularisation,
         get_weight(p, "effort_ankle", t.w_body).unwrap()
     );
+}
+
+fn main() {
+    if std::env::args().nth(1).as_deref() == Some("measured") {
+        diagnose_measured();
+    } else {
+        diagnose();
+    }
 }
