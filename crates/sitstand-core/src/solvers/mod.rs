@@ -1,6 +1,7 @@
 //! Numerical solvers. They know nothing of people: matrices and functions in,
 //! solutions and a status out.
 
+pub mod al_newton;
 pub mod autodiff;
 pub mod bounded_lm;
 pub mod box_qp;

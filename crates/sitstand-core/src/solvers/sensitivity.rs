@@ -68,14 +68,14 @@ pub struct Sensitivity {
 }
 
 /// The exact second-order data at one knot.
-struct KnotSecond {
+pub(crate) struct KnotSecond {
     /// `∂f/∂x` (`nx × nx`) and `∂f/∂u` (`nx × nu`), row-major.
-    fx: Vec<f64>,
-    fu: Vec<f64>,
+    pub fx: Vec<f64>,
+    pub fu: Vec<f64>,
     /// `∇_z ℓ` (`nz`), `z = [x, u]`.
-    grad: Vec<f64>,
+    pub grad: Vec<f64>,
     /// `∇²_z (ℓ + λᵀ f)` (`nz × nz`).
-    hess: Vec<f64>,
+    pub hess: Vec<f64>,
     /// Residual values and Jacobian (`nres × nz`), for the mixed derivatives.
     r: Vec<f64>,
     jr: Vec<f64>,
@@ -83,11 +83,11 @@ struct KnotSecond {
 
 /// What the sensitivity needs of the solve besides the problem: the solution's
 /// trajectory and its augmented-Lagrangian multipliers and penalty.
-struct At<'a> {
-    x: &'a [f64],
-    u: &'a [f64],
-    lambda: &'a [f64],
-    mu: f64,
+pub(crate) struct At<'a> {
+    pub x: &'a [f64],
+    pub u: &'a [f64],
+    pub lambda: &'a [f64],
+    pub mu: f64,
 }
 
 /// The knot, the costate `λ_{k+1}` that multiplies its dynamics (empty at the
@@ -256,32 +256,52 @@ fn knot_first<P: OptimalControlProblem>(
 
 /// The Riccati factorisation of the sensitivity LQ problem, per knot: the
 /// feedback on the free controls and what the linear recursion needs.
-struct Factor {
+pub(crate) struct Factor {
     free: Vec<usize>,
     /// Cholesky factor of `Q_uu` on the free set (`m × m`).
     chol: Vec<f64>,
     /// `K` (`nu × nx`), zero on held rows.
-    gain: Vec<f64>,
+    pub gain: Vec<f64>,
 }
 
 /// The KKT expansion at a trajectory: per-knot first and exact second
 /// derivatives, the costates, the controls held at a bound and the Riccati
 /// factorisation of the LQ problem.
-struct Expansion {
-    data: Vec<KnotSecond>,
-    costates: Vec<f64>,
-    held: Vec<bool>,
-    factors: Vec<Factor>,
-    stationarity: (f64, usize),
+pub(crate) struct Expansion {
+    pub data: Vec<KnotSecond>,
+    pub costates: Vec<f64>,
+    pub held: Vec<bool>,
+    pub factors: Vec<Factor>,
+    pub stationarity: (f64, usize),
     /// Knots whose `Q_uu` needed regularisation, and the largest one added.
-    regularised: Regularised,
+    pub regularised: Regularised,
 }
 
 /// The knots whose `Q_uu` was regularised, and the largest regularisation.
-type Regularised = (Vec<usize>, f64);
+pub(crate) type Regularised = (Vec<usize>, f64);
 
 /// The expansion at `(x, u)` with multipliers `lambda` and penalty `mu`.
 fn expand<P: OptimalControlProblem>(p: &P, at: &At<'_>) -> Result<Expansion, String> {
+    expand_with(p, at, Hold::AtBound)
+}
+
+/// Which controls at a bound the LQ problem holds there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Hold {
+    /// Every control at a bound (the sensitivity's strict complementarity).
+    AtBound,
+    /// Those whose gradient pushes them out of the box (a projected Newton step,
+    /// Bertsekas 1982: a control at its bound whose gradient points inside is
+    /// free to leave it).
+    PushedOut,
+}
+
+/// The expansion at `(x, u)`, the controls held by `hold`.
+pub(crate) fn expand_with<P: OptimalControlProblem>(
+    p: &P,
+    at: &At<'_>,
+    hold: Hold,
+) -> Result<Expansion, String> {
     let (nx, nu, n) = (p.state_dim(), p.control_dim(), p.knots());
     let (nr, nt) = (p.running_dim(), p.terminal_dim());
     let (mut data, costates) = first_and_costates(p, at)?;
@@ -312,7 +332,14 @@ fn expand<P: OptimalControlProblem>(p: &P, at: &At<'_>) -> Result<Expansion, Str
         .map(|i| {
             let u = at.u[i];
             let tol = 1e-10 * (1.0 + u.abs());
-            u <= lo[i] + tol || u >= hi[i] - tol
+            let (at_lo, at_hi) = (u <= lo[i] + tol, u >= hi[i] - tol);
+            match hold {
+                Hold::AtBound => at_lo || at_hi,
+                Hold::PushedOut => {
+                    let g = control_gradient(&data, &costates, i, nx, nu);
+                    (at_lo && g >= 0.0) || (at_hi && g <= 0.0)
+                }
+            }
         })
         .collect();
     let stationarity = stationarity(&data, &costates, &held, nx, nu);
@@ -328,7 +355,7 @@ fn expand<P: OptimalControlProblem>(p: &P, at: &At<'_>) -> Result<Expansion, Str
 }
 
 /// The multipliers of a solution, zeros when it carries none.
-fn multipliers<P: OptimalControlProblem>(p: &P, sol: &DdpSolution) -> Vec<f64> {
+pub(crate) fn multipliers<P: OptimalControlProblem>(p: &P, sol: &DdpSolution) -> Vec<f64> {
     let len = (p.knots() + 1) * p.constraint_dim();
     if sol.multipliers.len() == len {
         sol.multipliers.clone()
@@ -394,10 +421,25 @@ pub fn weight_sensitivity<P: OptimalControlProblem>(
 /// The cost with the augmented-Lagrangian terms at fixed multipliers (none for
 /// empty `lambda`), of rolling `u` out from `x0`: `(x, cost)`, none when the
 /// state became non-finite.
-fn rollout_cost<P: OptimalControlProblem>(
+pub(crate) fn rollout_cost<P: OptimalControlProblem>(
     p: &P,
     x0: &[f64],
     u: &[f64],
+    lambda: &[f64],
+    mu: f64,
+) -> Option<(Vec<f64>, f64)> {
+    let mut u = u.to_vec();
+    rollout_policy_cost(p, x0, &mut u, |_, _, _| {}, lambda, mu)
+}
+
+/// [`rollout_cost`] under a policy: `policy(k, x_k, u_k)` sets the control of
+/// knot `k` from the state reached (a feedback law), `u` holds the controls
+/// applied afterwards.
+pub(crate) fn rollout_policy_cost<P: OptimalControlProblem>(
+    p: &P,
+    x0: &[f64],
+    u: &mut [f64],
+    mut policy: impl FnMut(usize, &[f64], &mut [f64]),
     lambda: &[f64],
     mu: f64,
 ) -> Option<(Vec<f64>, f64)> {
@@ -413,6 +455,7 @@ fn rollout_cost<P: OptimalControlProblem>(
     for k in 0..=n {
         if k < n {
             let (cur, rest) = x.split_at_mut((k + 1) * nx);
+            policy(k, &cur[k * nx..], &mut u[k * nu..(k + 1) * nu]);
             p.dynamics_and_running(
                 &mut s,
                 k,
@@ -523,7 +566,7 @@ fn weights_at<P: OptimalControlProblem>(p: &P, k: usize, w: &mut [f64]) {
     }
 }
 
-fn bounds<P: OptimalControlProblem>(p: &P) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn bounds<P: OptimalControlProblem>(p: &P) -> (Vec<f64>, Vec<f64>) {
     let (nu, n) = (p.control_dim(), p.knots());
     let mut lo = vec![0.0; n * nu];
     let mut hi = vec![0.0; n * nu];
@@ -586,6 +629,16 @@ fn first_and_costates<P: OptimalControlProblem>(
         }
     }
     Ok((data, lam))
+}
+
+/// `dJ/du` of control `i` (knot-major): `∇_u ℓ_k + f_uᵀ λ_{k+1}`.
+pub(crate) fn control_gradient(data: &[KnotSecond], lam: &[f64], i: usize, nx: usize, nu: usize) -> f64 {
+    let (k, a) = (i / nu, i % nu);
+    let mut s = data[k].grad[nx + a];
+    for j in 0..nx {
+        s += data[k].fu[j * nu + a] * lam[(k + 1) * nx + j];
+    }
+    s
 }
 
 /// Largest `|∇_u ℓ_k + f_uᵀ λ_{k+1}|` over the free controls, and its knot.
@@ -665,6 +718,18 @@ fn factorise(
     nx: usize,
     nu: usize,
 ) -> Result<(Vec<Factor>, Regularised), String> {
+    factorise_shifted(data, held, nx, nu, 0.0)
+}
+
+/// [`factorise`] with `shift` added to every `Q_uu`'s diagonal first (a
+/// Levenberg-Marquardt step); the knots listed as regularised needed more.
+pub(crate) fn factorise_shifted(
+    data: &[KnotSecond],
+    held: &[bool],
+    nx: usize,
+    nu: usize,
+    shift: f64,
+) -> Result<(Vec<Factor>, Regularised), String> {
     let n = data.len() - 1;
     let mut reg = (vec![], 0.0f64);
     let mut pm = data[n].hess.clone();
@@ -683,7 +748,7 @@ fn factorise(
             }
             c
         };
-        let mut chol = fill(0.0);
+        let mut chol = fill(shift);
         if !cholesky_in_place(&mut chol, m) {
             // not a strict local minimum in the exact Hessian here (a kink of the
             // seat contact or a hinge, or a saddle of the true Lagrangian that
@@ -694,7 +759,7 @@ fn factorise(
                 .fold(0.0, f64::max);
             let mut rho = 1e-6 * scale.max(1e-12);
             loop {
-                chol = fill(rho);
+                chol = fill(shift + rho);
                 if cholesky_in_place(&mut chol, m) {
                     break;
                 }
@@ -766,7 +831,7 @@ fn mixed(d: &KnotSecond, dw: &[f64], nz: usize) -> Vec<f64> {
 /// The LQ problem's solution for one linear term (terminal `g_N`, running
 /// `g_k(k)`): the linear backward recursion on the shared factorisation, then
 /// the forward rollout from `δx_0 = 0`.
-fn lq_solve(
+pub(crate) fn lq_solve(
     data: &[KnotSecond],
     factors: &[Factor],
     terminal: Vec<f64>,
