@@ -8,10 +8,16 @@ cd "$(dirname "$0")/.."
 declare -A ref=(
   [ddp_healthy]=632.6509820911926
   [ddp_elderly]=247.1390416982908
-  [ddp_maximal_assist_a]=557061.6005887272
-  [ddp_maximal_assist_b]=700219.5286807948
-  [ddp_moderate_assist_a]=254765.48531606162
-  [ddp_moderate_assist_b]=532282.5227263
+  # issue 15 added the Newton refinement to a KKT point (solvers/al_newton.rs)
+  # where the hard limits were active: before, 557061.6005887272,
+  # 700219.5286807948, 254765.48531606162 (violation 5.8e-5 rad) and
+  # 532282.5227263 (violation 6.0e-4 rad); IPOPT on the identical problems
+  # 557048.505, 698888.04, 254766.316, 532363.19 (the moderate ones rise: their
+  # limits now hold to 1e-7 rad)
+  [ddp_maximal_assist_a]=557048.5094582444
+  [ddp_maximal_assist_b]=698888.0499463808
+  [ddp_moderate_assist_a]=254766.3267714785
+  [ddp_moderate_assist_b]=532363.2001145664
   [ddp_healthy_paper_start]=825.0114424423647
   # issue 15 changed the device SQP (sparse derivatives, active-set QP, structured
   # Hessian, global search) and the knee bound: device_d 97857.89692665052 before

@@ -69,6 +69,22 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // the Newton refinement to the KKT point (solvers/al_newton.rs) from the
+    // DDP's end, on the case whose DDP stops 0.19 % above IPOPT's optimum
+    {
+        let st = setup(&scenario("ddp_maximal_assist_b")).unwrap();
+        let set = DdpSettings {
+            constraint_tolerance: 1e-3,
+            ..DdpSettings::default()
+        };
+        let start = Ddp::new(&st.problem, set).solve(&st.x0, &st.u0);
+        let rs = sitstand_core::solvers::al_newton::AlNewtonSettings::default();
+        g.bench_function("ddp_maximal_assist_b/refine", |b| {
+            b.iter(|| {
+                sitstand_core::solvers::al_newton::refine(&st.problem, &st.x0, &start, &rs).unwrap()
+            })
+        });
+    }
     // the whole chair rise, free time included (several warm-started solves)
     let chair = scenario("chair_rise");
     g.bench_function("chair_rise/run", |b| {

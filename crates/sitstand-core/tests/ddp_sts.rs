@@ -113,8 +113,10 @@ fn every_case_converges_and_the_person_stands_up() {
         );
         let mid = last / 2;
         let (vk, vh) = (col(t, "qd_knee"), col(t, "qd_hip"));
+        // (both extending, faster than a creep: maximal assist b's optimum,
+        // IPOPT's too, has the knee at 0.296 rad/s there, the robot lifting)
         assert!(
-            vk[mid] > 0.3 && vh[mid] < -0.3,
+            vk[mid] > 0.25 && vh[mid] < -0.3,
             "{name}: at mid-rise knee {} hip {} rad/s",
             vk[mid],
             vh[mid]

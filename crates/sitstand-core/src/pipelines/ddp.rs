@@ -16,11 +16,12 @@ pub use crate::devices::handle_robot::{
     HandleReport, ROBOT_BOX, ROBOT_THETA_MAX, handle_report, robot_arm_ik,
 };
 use crate::io::scenario::{
-    AssistPoint, DdpSpec, FirstTorque, Horizon, JointLimits, Scenario, WeightPreset,
+    AssistPoint, DdpSpec, FirstTorque, Horizon, JointLimits, Refine, Scenario, WeightPreset,
 };
 use crate::model::Model;
 use crate::ocp::{CostTerm, Stage, parse_cost_term};
 use crate::problems::sts::{Assist, StsProblem, StsScratch, Workspace};
+use crate::solvers::al_newton::{self, AlNewtonSettings};
 use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
 use serde_json::{Map, Value, json};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -816,6 +817,60 @@ fn not_achieved(rep: &Report, seat: Option<SeatPhase>) -> String {
     }
 }
 
+/// The Newton refinement of a DDP solution (`solvers::al_newton`), when the
+/// scenario's `refine` asks for it: the refined solution replaces the DDP's
+/// only when it converged (the KKT tests held) and is no costlier at no larger
+/// violation beyond the refinement's tolerance; otherwise the DDP's stands and
+/// the metrics say why. Returns the solution and the `refinement` metrics.
+fn refine_solution(
+    setup: &Setup,
+    when: Refine,
+    sol: DdpSolution,
+    progress: &dyn Progress,
+) -> (DdpSolution, Option<serde_json::Value>) {
+    // the augmented Lagrangian raised its penalty: the limits were active
+    let active = sol.outer_iterations > 1;
+    let wanted = match when {
+        Refine::Never => false,
+        Refine::Always => true,
+        Refine::Auto => active,
+    };
+    if !wanted || sol.x.is_empty() || !matches!(sol.status, DdpStatus::Converged) {
+        return (sol, None);
+    }
+    progress.message("Newton refinement of the DDP solution to its KKT conditions");
+    let set = AlNewtonSettings::default();
+    let p = &setup.problem;
+    match al_newton::refine(p, &setup.x0, &sol, &set) {
+        Ok((r, rep)) => {
+            // a costlier refined point is better only when it buys feasibility
+            // the DDP's point lacked (its hard limits hold to 1e-3 rad, the
+            // refinement's to 1e-7)
+            let cheaper = r.cost <= sol.cost * (1.0 + 1e-9);
+            let feasible = sol.constraint_violation > set.constraint_tolerance;
+            let accepted = r.status == DdpStatus::Converged && (cheaper || feasible);
+            let meta = json!({
+                "status": format!("{:?}", r.status),
+                "accepted": accepted,
+                "ddp_objective": sol.cost,
+                "ddp_constraint_violation": sol.constraint_violation,
+                "objective": r.cost,
+                "constraint_violation": rep.violation,
+                "newton_decrement": rep.stationarity,
+                "complementarity": rep.complementarity,
+                "outer_iterations": rep.outer_iterations,
+                "newton_steps": rep.newton_steps,
+                "seconds": rep.seconds,
+            });
+            (if accepted { r } else { sol }, Some(meta))
+        }
+        Err(why) => {
+            let meta = json!({"status": "failed", "accepted": false, "message": why});
+            (sol, Some(meta))
+        }
+    }
+}
+
 /// The DDP settings of a scenario.
 pub fn settings(spec: &DdpSpec) -> DdpSettings {
     DdpSettings {
@@ -858,6 +913,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let mut setup = setup(scenario)?;
     let settings = settings(spec);
     let mut per_leg = None;
+    let mut refinement = None;
     let (sol, free) = match free_time(spec, &setup) {
         Some(ft) => {
             let line = |m: &str| progress.message(m);
@@ -902,7 +958,10 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
                 None => {
                     let mut ddp = Ddp::new(&setup.problem, settings);
                     ddp.observer = Some(&report_line);
-                    (ddp.solve(&setup.x0, &setup.u0), None)
+                    let sol = ddp.solve(&setup.x0, &setup.u0);
+                    let (sol, meta) = refine_solution(&setup, spec.refine, sol, progress);
+                    refinement = meta;
+                    (sol, None)
                 }
             }
         }
@@ -946,6 +1005,9 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let duration = p.knots as f64 * p.dt;
     let time_term = free_time(spec, &setup).map_or(0.0, |f| f.weight * duration);
     seat_and_time_metrics(&mut rep.metrics, seat, duration, free);
+    if let Some(r) = refinement {
+        rep.metrics.insert("refinement".into(), r);
+    }
     let checks = ddp_checks(&DdpCheckInputs {
         table: &rep.table,
         metrics: &rep.metrics,

@@ -3,39 +3,48 @@
 //! state-constrained problem to a KKT point.
 //!
 //! Why: the augmented-Lagrangian DDP (ALTRO's scheme) stops its inner solves on
-//! a relative cost change, and its Gauss-Newton iLQR converges only linearly
-//! where residuals are large, so it updates the multipliers at points that are
-//! not stationary and stops when the violation is small, wherever that is
-//! (maximal assist b: 0.19 % above IPOPT's optimum, docs/reproduction.md). Here
-//! every inner solve ends on the projected gradient of the augmented Lagrangian
-//! (Bertsekas 1982: the controls at a bound whose gradient pushes them out are
-//! held, the rest take a Newton step), and the method ends on the KKT conditions
-//! of the constrained problem: stationarity of the free controls, the
-//! violation, and complementarity `λ·|g| ` small where `λ > 0`. The multipliers
-//! follow the method of multipliers, `λ ← max(0, λ + μ g)`; the penalty grows
-//! only when the violation did not fall by a quarter (LANCELOT's rule, Conn,
-//! Gould & Toint 1991).
-//!
-//! The Newton steps are the sensitivity module's LQ problem (exact stagewise
-//! Hessians from hyper-dual numbers, one Riccati pass), so this costs a few
-//! dozen DDP iterations' worth of derivatives, not a dense factorisation.
+//! a relative cost change, its Gauss-Newton iLQR converges only linearly where
+//! residuals are large, and it raises the penalty until the violation is small
+//! (10⁹ on maximal assist b), so it ends at a feasible point that is not
+//! stationary: maximal assist b 0.19 % above IPOPT's optimum
+//! (docs/reproduction.md). Here:
+//! - the multipliers restart at zero with a moderate penalty `μ₀ = ratio ×
+//!   max(1, |J|)` (the DDP's own are estimates at a penalty so stiff that a
+//!   step crossing a constraint's kink is useless);
+//! - every inner solve is Newton on the augmented Lagrangian at fixed `(λ, μ)`
+//!   with the exact stagewise Hessians (the sensitivity module's LQ problem:
+//!   hyper-dual second derivatives, one Riccati pass per step), a
+//!   Levenberg-Marquardt shift where it is indefinite, and the step applied as
+//!   the feedback policy it is (an open-loop change of the first torques grows
+//!   along an unstable rise: the cost's curvature in `u_0` is ~10¹³);
+//! - the controls at a bound are held when their gradient pushes them out, or
+//!   when their Newton step does (Bertsekas 1982's projected Newton: a released
+//!   control whose step leaves the box would be clamped, and the model would say
+//!   nothing of the clamped step; without this the inner solves stall);
+//! - the multipliers follow the method of multipliers `λ ← max(0, λ + μ g)`,
+//!   the penalty grows ×10 only when the violation did not fall by 4×
+//!   (LANCELOT's rule, Conn, Gould & Toint 1991);
+//! - it ends on the KKT conditions: the Newton decrement `½ gᵀH⁻¹g` of the
+//!   free controls (scale-free, unlike `max |∂J/∂u|`, which the stiff first
+//!   knots keep at the cost's rounding floor), the violation, and
+//!   complementarity `max λᵢ|gᵢ|` (what moving off the constraints could gain).
 
 use super::ddp::{DdpSolution, DdpStatus, OptimalControlProblem};
 use super::sensitivity::{
-    At, Expansion, Hold, bounds, expand_with, factorise_shifted, lq_solve, multipliers,
+    At, Expansion, Hold, bounds, control_gradient, expand_with, factorise_shifted, lq_solve,
     rollout_cost, rollout_policy_cost,
 };
 use std::time::Instant;
 
-/// When the refinement stops.
+/// When the refinement stops, and how it starts.
 #[derive(Clone, Debug)]
 pub struct AlNewtonSettings {
-    /// Converged when the largest `|dL/du|` over the free controls is at most
-    /// this × max(1, |J|) ...
+    /// Converged when the Newton decrement of the free controls is at most this
+    /// × max(1, |J|) ...
     pub stationarity_tolerance: f64,
     /// ... the largest constraint value at most this ...
     pub constraint_tolerance: f64,
-    /// ... and the largest `λ_i · |g_i|` at most this × max(1, |J|).
+    /// ... and the largest `λᵢ |gᵢ|` at most this × max(1, |J|).
     pub complementarity_tolerance: f64,
     pub max_outer_iterations: usize,
     /// Newton steps per inner solve.
@@ -43,9 +52,9 @@ pub struct AlNewtonSettings {
     /// Penalty growth when the violation did not fall enough, and its cap.
     pub penalty_factor: f64,
     pub penalty_max: f64,
-    /// The starting penalty, with the multipliers at zero; 0: the start's own
-    /// penalty and multipliers.
-    pub penalty_init: f64,
+    /// The starting penalty relative to the start's cost, `μ₀ = this × max(1,
+    /// |J|)`, with the multipliers at zero.
+    pub penalty_ratio: f64,
 }
 
 impl Default for AlNewtonSettings {
@@ -53,12 +62,12 @@ impl Default for AlNewtonSettings {
         AlNewtonSettings {
             stationarity_tolerance: 1e-9,
             constraint_tolerance: 1e-7,
-            complementarity_tolerance: 1e-9,
+            complementarity_tolerance: 1e-8,
             max_outer_iterations: 30,
             max_inner_steps: 40,
             penalty_factor: 10.0,
             penalty_max: 1e12,
-            penalty_init: 0.0,
+            penalty_ratio: 1.0,
         }
     }
 }
@@ -68,17 +77,40 @@ impl Default for AlNewtonSettings {
 pub struct AlNewtonReport {
     pub outer_iterations: usize,
     pub newton_steps: usize,
-    /// Largest `|dL/du|` over the free controls at the end.
+    /// The Newton decrement of the free controls at the end.
     pub stationarity: f64,
     pub complementarity: f64,
     pub violation: f64,
+    pub seconds: f64,
 }
 
-/// Refine `start` (a DDP solution of `problem` from `x0`) to a KKT point of the
-/// constrained problem. Returns the refined solution (its status `Converged`
-/// only when the three KKT tests hold; `IterationLimit` at the outer cap;
-/// `ConstraintsUnmet` at the penalty cap) and a report. An error when a
-/// derivative is not finite.
+/// How an inner solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum InnerEnd {
+    /// The Newton decrement met its tolerance.
+    Stationary,
+    /// No shift lowered the cost: the gradient is at the cost's rounding floor
+    /// or the model is wrong.
+    Stalled,
+    StepCap,
+}
+
+/// The iterate of the refinement: trajectory, multipliers, penalty.
+struct Iterate {
+    x: Vec<f64>,
+    u: Vec<f64>,
+    lambda: Vec<f64>,
+    mu: f64,
+}
+
+/// Refine `start` (a DDP solution of `problem` from `x0`) to a KKT point.
+///
+/// The status is `Converged` only when the three KKT tests hold;
+/// `IterationLimit` at the outer cap; `ConstraintsUnmet` at the penalty cap;
+/// `NumericalFailure` when an unconstrained problem's Newton steps stall above
+/// the tolerance. The solution's gains and feedforward are those of the last
+/// Newton step's Riccati pass (exact Hessian). An error when a derivative or
+/// the start's rollout is not finite.
 pub fn refine<P: OptimalControlProblem>(
     problem: &P,
     x0: &[f64],
@@ -87,191 +119,286 @@ pub fn refine<P: OptimalControlProblem>(
 ) -> Result<(DdpSolution, AlNewtonReport), String> {
     let t0 = Instant::now();
     let p = problem;
-    let (nx, ng, n) = (p.state_dim(), p.constraint_dim(), p.knots());
-    let (mut lambda, mut mu) = if set.penalty_init > 0.0 {
-        (vec![0.0; (n + 1) * ng], set.penalty_init)
-    } else {
-        (multipliers(p, start), start.penalty.max(1.0))
+    let (ng, n) = (p.constraint_dim(), p.knots());
+    let lambda = vec![0.0; (n + 1) * ng];
+    let mu = set.penalty_ratio * start.cost.abs().max(1.0);
+    let (x, _) =
+        rollout_cost(p, x0, &start.u, &lambda, mu).ok_or("the start's rollout is not finite")?;
+    let mut it = Iterate {
+        x,
+        u: start.u.clone(),
+        lambda,
+        mu,
     };
-    let mut u = start.u.clone();
-    let (mut x, _) = rollout_cost(p, x0, &u, &lambda, mu).ok_or("the start's rollout is not finite")?;
     let mut rep = AlNewtonReport::default();
     let mut prev_violation = f64::INFINITY;
     let mut status = DdpStatus::IterationLimit;
-    let mut g = vec![0.0; ng];
-    let mut s = p.scratch::<f64>();
     while rep.outer_iterations < set.max_outer_iterations {
         rep.outer_iterations += 1;
-        let (xs, us, stat, steps) = inner(p, x0, x, u, &lambda, mu, set)?;
-        (x, u) = (xs, us);
+        let (stat, steps, end) = inner(p, x0, &mut it, set)?;
         rep.newton_steps += steps;
         rep.stationarity = stat;
-        let plain = rollout_cost(p, x0, &u, &[], 1.0).map_or(f64::NAN, |r| r.1);
+        let plain = rollout_cost(p, x0, &it.u, &[], 1.0).map_or(f64::NAN, |r| r.1);
         let scale = plain.abs().max(1.0);
-        // the KKT tests at the multipliers this inner solve's optimum implies
-        let mut viol = 0.0f64;
-        let mut compl = 0.0f64;
-        let mut next = lambda.clone();
-        for k in 1..=n {
-            p.constraints(&mut s, k, &x[k * nx..(k + 1) * nx], &mut g);
-            for i in 0..ng {
-                let l = (lambda[k * ng + i] + mu * g[i]).max(0.0);
-                next[k * ng + i] = l;
-                viol = viol.max(g[i]);
-                compl = compl.max(l * g[i].abs());
-            }
-        }
-        rep.violation = viol.max(0.0);
+        let (viol, compl) = update_multipliers(p, &mut it);
+        rep.violation = viol;
         rep.complementarity = compl;
-        lambda = next;
-        if stat <= set.stationarity_tolerance * scale
-            && rep.violation <= set.constraint_tolerance
+        let stationary = stat <= set.stationarity_tolerance * scale;
+        if stationary
+            && viol <= set.constraint_tolerance
             && compl <= set.complementarity_tolerance * scale
         {
             status = DdpStatus::Converged;
             break;
         }
-        if rep.violation > 0.25 * prev_violation && rep.violation > set.constraint_tolerance {
-            if mu >= set.penalty_max {
-                status = DdpStatus::ConstraintsUnmet {
-                    violation: rep.violation,
-                };
+        if ng == 0 {
+            // nothing for an outer loop to change
+            status = DdpStatus::NumericalFailure(format!(
+                "the Newton steps {} with a decrement of {stat:.1e} (tolerance {:.1e})",
+                if end == InnerEnd::Stalled {
+                    "stalled"
+                } else {
+                    "reached their cap"
+                },
+                set.stationarity_tolerance * scale
+            ));
+            break;
+        }
+        if viol > 0.25 * prev_violation && viol > set.constraint_tolerance {
+            if it.mu >= set.penalty_max {
+                status = DdpStatus::ConstraintsUnmet { violation: viol };
                 break;
             }
-            mu = (mu * set.penalty_factor).min(set.penalty_max);
+            it.mu = (it.mu * set.penalty_factor).min(set.penalty_max);
         }
-        prev_violation = rep.violation;
+        prev_violation = viol;
     }
-    let cost = rollout_cost(p, x0, &u, &[], 1.0).map_or(f64::NAN, |r| r.1);
-    let iterations = start.iterations + rep.newton_steps;
+    let (feedforward, gains) = policy_at(p, &it)?;
+    let cost = rollout_cost(p, x0, &it.u, &[], 1.0).map_or(f64::NAN, |r| r.1);
+    rep.seconds = t0.elapsed().as_secs_f64();
     let sol = DdpSolution {
         status,
-        x,
-        u,
-        feedforward: vec![],
-        gains: vec![],
+        x: it.x,
+        u: it.u,
+        feedforward,
+        gains,
         cost,
-        iterations,
+        iterations: start.iterations + rep.newton_steps,
         outer_iterations: start.outer_iterations + rep.outer_iterations,
         cost_history: start.cost_history.clone(),
         step_history: start.step_history.clone(),
         constraint_violation: rep.violation,
         gradient: rep.stationarity,
         regularization: 0.0,
-        seconds: start.seconds + t0.elapsed().as_secs_f64(),
+        seconds: start.seconds + rep.seconds,
         phase_seconds: start.phase_seconds,
-        multipliers: lambda,
-        penalty: mu,
+        multipliers: it.lambda,
+        penalty: it.mu,
     };
     Ok((sol, rep))
 }
 
+/// The multiplier update `λ ← max(0, λ + μ g)` at the iterate, and the KKT
+/// measures there: the largest violation and `max λᵢ |gᵢ|` (new multipliers).
+fn update_multipliers<P: OptimalControlProblem>(p: &P, it: &mut Iterate) -> (f64, f64) {
+    let (nx, ng, n) = (p.state_dim(), p.constraint_dim(), p.knots());
+    let mut s = p.scratch::<f64>();
+    let mut g = vec![0.0; ng];
+    let (mut viol, mut compl) = (0.0f64, 0.0f64);
+    for k in 1..=n {
+        p.constraints(&mut s, k, &it.x[k * nx..(k + 1) * nx], &mut g);
+        for i in 0..ng {
+            let l = &mut it.lambda[k * ng + i];
+            *l = (*l + it.mu * g[i]).max(0.0);
+            viol = viol.max(g[i]);
+            compl = compl.max(*l * g[i].abs());
+        }
+    }
+    (viol.max(0.0), compl)
+}
+
+/// The feedforward and gains of a Newton step at the iterate (exact Hessian,
+/// controls held as the step holds them), `N × nu` and `N × nu × nx`.
+fn policy_at<P: OptimalControlProblem>(
+    p: &P,
+    it: &Iterate,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let (nx, nu) = (p.state_dim(), p.control_dim());
+    let at = At {
+        x: &it.x,
+        u: &it.u,
+        lambda: &it.lambda,
+        mu: it.mu,
+    };
+    let e = expand_with(p, &at, Hold::PushedOut)?;
+    let n = e.data.len() - 1;
+    let term = e.data[n].grad.clone();
+    let (dx, du) = lq_solve(
+        &e.data,
+        &e.factors,
+        term,
+        &|k| e.data[k].grad.clone(),
+        nx,
+        nu,
+    );
+    let kff = feedforward(&e, &dx, &du, nx, nu);
+    let gains = e
+        .factors
+        .iter()
+        .flat_map(|f| f.gain.iter().copied())
+        .collect();
+    Ok((kff, gains))
+}
+
 /// Projected Newton on the augmented Lagrangian at fixed `(λ, μ)`, with a
-/// Levenberg-Marquardt shift of every `Q_uu`: the exact Hessian is indefinite
-/// at knots where the costates weigh the dynamics' curvature, and a step there
-/// is only as good as its shift. Steps until the stationarity is a tenth of the
-/// outer tolerance (relative to the cost), no shift gives a lower cost, or the
-/// step cap. Returns the iterate, its stationarity and the steps taken.
+/// Levenberg-Marquardt shift of every `Q_uu` (the exact Hessian is indefinite
+/// at knots where the costates weigh the dynamics' curvature). Steps until the
+/// Newton decrement is a tenth of the outer tolerance (relative to the cost),
+/// no shift lowers the cost, or the step cap. Returns the decrement, the steps
+/// taken and how it ended.
 fn inner<P: OptimalControlProblem>(
     p: &P,
     x0: &[f64],
-    mut x: Vec<f64>,
-    mut u: Vec<f64>,
-    lambda: &[f64],
-    mu: f64,
+    it: &mut Iterate,
     set: &AlNewtonSettings,
-) -> Result<(Vec<f64>, Vec<f64>, f64, usize), String> {
+) -> Result<(f64, usize, InnerEnd), String> {
     let (nx, nu) = (p.state_dim(), p.control_dim());
-    let (lo, hi) = bounds(p);
-    let mut cost = rollout_cost(p, x0, &u, lambda, mu)
+    let mut cost = rollout_cost(p, x0, &it.u, &it.lambda, it.mu)
         .map(|r| r.1)
         .ok_or("the rollout is not finite")?;
-    let dbg = std::env::var("ALN_DEBUG").is_ok();
     let mut steps = 0;
-    let mut stat;
     let mut shift = 0.0f64;
     loop {
         let at = At {
-            x: &x,
-            u: &u,
-            lambda,
-            mu,
+            x: &it.x,
+            u: &it.u,
+            lambda: &it.lambda,
+            mu: it.mu,
         };
         let mut e = expand_with(p, &at, Hold::PushedOut)?;
-        stat = e.stationarity.0;
-        if stat <= 0.1 * set.stationarity_tolerance * cost.abs().max(1.0)
-            || steps >= set.max_inner_steps
-        {
-            break;
-        }
         let n = e.data.len() - 1;
-        if std::env::var("ALN_FD").is_ok() && shift > 1e8 {
-            let k = e.stationarity.1;
-            for a in 0..nu {
-                let i = k * nu + a;
-                let g = grad_u(&e, i, nx, nu);
-                for h in [1e-4, 1e-6, 1e-8] {
-                    let mut up = u.clone();
-                    up[i] += h;
-                    let mut dn = u.clone();
-                    dn[i] -= h;
-                    let cp = rollout_cost(p, x0, &up, lambda, mu).unwrap().1;
-                    let cm = rollout_cost(p, x0, &dn, lambda, mu).unwrap().1;
-                    eprintln!("FD k {k} a {a} u {:.6} [{:.3},{:.3}] held {} g {g:e} h {h:e}: fwd {:e} bwd {:e}", u[i], lo[i], hi[i], e.held[i], (cp - cost) / h, (cost - cm) / h);
-                }
-            }
+        let (_, du0) = lq_solve(
+            &e.data,
+            &e.factors,
+            e.data[n].grad.clone(),
+            &|k| e.data[k].grad.clone(),
+            nx,
+            nu,
+        );
+        let dec = -0.5
+            * (0..it.u.len())
+                .map(|i| du0[i] * control_gradient(&e.data, &e.costates, i, nx, nu))
+                .sum::<f64>();
+        if dec <= 0.1 * set.stationarity_tolerance * cost.abs().max(1.0) {
+            return Ok((dec, steps, InnerEnd::Stationary));
         }
-        let diag = diagonal_scale(&e, nx, nu);
-        let mut accepted = false;
-        for _ in 0..20 {
-            let (factors, reg) = factorise_shifted(&e.data, &e.held, nx, nu, shift)?;
-            if !reg.0.is_empty() {
-                shift = (shift * 10.0).max(1e-8 * diag);
-                continue;
-            }
-            e.factors = factors;
-            let term = e.data[n].grad.clone();
-            let run = |k: usize| e.data[k].grad.clone();
-            let (dx, du) = lq_solve(&e.data, &e.factors, term, &run, nx, nu);
-            // applied as the policy it is, not open loop: a sit-to-stand is
-            // unstable, and an open-loop change of the first torques grows along
-            // the rise (the cost's curvature in u_0 is ~10¹³ here)
-            let kff = feedforward(&e, &dx, &du, nx, nu);
-            let mut trial = u.clone();
-            let policy = |k: usize, xk: &[f64], uk: &mut [f64]| {
-                let g = &e.factors[k].gain;
-                for a in 0..nu {
-                    let mut v = u[k * nu + a] + kff[k * nu + a];
-                    for j in 0..nx {
-                        v += g[a * nx + j] * (xk[j] - x[k * nx + j]);
-                    }
-                    uk[a] = v.clamp(lo[k * nu + a], hi[k * nu + a]);
-                }
-            };
-            let rc = rollout_policy_cost(p, x0, &mut trial, policy, lambda, mu);
-            if dbg {
-                let dmax = du.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-                eprintln!(
-                    "  step {steps} cost {cost:.6} stat {stat:e} shift {shift:e} |du| {dmax:e} -> {:?}",
-                    rc.as_ref().map(|r| r.1 - cost)
-                );
-            }
-            if let Some((xt, c)) = rc
-                && c < cost
-            {
-                (x, u, cost) = (xt, trial, c);
-                accepted = true;
-                shift /= 3.0;
-                break;
-            }
-            shift = (shift * 10.0).max(1e-8 * diag);
+        if steps >= set.max_inner_steps {
+            return Ok((dec, steps, InnerEnd::StepCap));
         }
         steps += 1;
-        if !accepted {
+        match shifted_step(p, x0, it, &mut e, &mut shift, cost)? {
+            Some(c) => cost = c,
+            None => return Ok((dec, steps, InnerEnd::Stalled)),
+        }
+    }
+}
+
+/// One Levenberg-Marquardt step from the expansion `e`: the shift raised ×10
+/// until the shifted `Q_uu` are positive definite and the policy's rollout
+/// lowers the augmented Lagrangian, then lowered ÷3. The new cost, or none
+/// when twenty shifts gave no decrease (the iterate is left as it was).
+fn shifted_step<P: OptimalControlProblem>(
+    p: &P,
+    x0: &[f64],
+    it: &mut Iterate,
+    e: &mut Expansion,
+    shift: &mut f64,
+    cost: f64,
+) -> Result<Option<f64>, String> {
+    let (nx, nu) = (p.state_dim(), p.control_dim());
+    let (lo, hi) = bounds(p);
+    let diag = diagonal_scale(e, nx, nu);
+    let base_held = e.held.clone();
+    for _ in 0..20 {
+        e.held.clone_from(&base_held);
+        let (dx, du) = match held_step(e, &it.u, &lo, &hi, *shift, nx, nu)? {
+            Some(step) => step,
+            None => {
+                *shift = (*shift * 10.0).max(1e-8 * diag);
+                continue;
+            }
+        };
+        let kff = feedforward(e, &dx, &du, nx, nu);
+        let mut trial = it.u.clone();
+        let (u, x) = (&it.u, &it.x);
+        let policy = |k: usize, xk: &[f64], uk: &mut [f64]| {
+            let g = &e.factors[k].gain;
+            for a in 0..nu {
+                let mut v = u[k * nu + a] + kff[k * nu + a];
+                for j in 0..nx {
+                    v += g[a * nx + j] * (xk[j] - x[k * nx + j]);
+                }
+                uk[a] = v.clamp(lo[k * nu + a], hi[k * nu + a]);
+            }
+        };
+        if let Some((xt, c)) = rollout_policy_cost(p, x0, &mut trial, policy, &it.lambda, it.mu)
+            && c < cost
+        {
+            (it.x, it.u) = (xt, trial);
+            *shift /= 3.0;
+            return Ok(Some(c));
+        }
+        *shift = (*shift * 10.0).max(1e-8 * diag);
+    }
+    Ok(None)
+}
+
+/// An LQ step: the states' and the controls' changes, `(δx, δu)`.
+type Step = (Vec<f64>, Vec<f64>);
+
+/// The LQ step at `shift`, its held set grown by the released controls whose
+/// step leaves the box (up to three rounds); none when a shifted `Q_uu` is not
+/// positive definite.
+fn held_step(
+    e: &mut Expansion,
+    u: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    shift: f64,
+    nx: usize,
+    nu: usize,
+) -> Result<Option<Step>, String> {
+    let n = e.data.len() - 1;
+    let mut step = None;
+    for round in 0..4 {
+        let (factors, reg) = factorise_shifted(&e.data, &e.held, nx, nu, shift)?;
+        if !reg.0.is_empty() {
+            return Ok(None);
+        }
+        e.factors = factors;
+        let (dx, du) = lq_solve(
+            &e.data,
+            &e.factors,
+            e.data[n].grad.clone(),
+            &|k| e.data[k].grad.clone(),
+            nx,
+            nu,
+        );
+        let mut changed = false;
+        for i in 0..u.len() {
+            let tol = 1e-10 * (1.0 + u[i].abs());
+            let out = (u[i] <= lo[i] + tol && du[i] < 0.0) || (u[i] >= hi[i] - tol && du[i] > 0.0);
+            if out && !e.held[i] {
+                e.held[i] = true;
+                changed = true;
+            }
+        }
+        step = Some((dx, du));
+        if !changed || round == 3 {
             break;
         }
     }
-    Ok((x, u, stat, steps))
+    Ok(step)
 }
 
 /// The feedforward of the LQ step, `k = δu − K δx` knot by knot.
@@ -295,8 +422,4 @@ fn diagonal_scale(e: &Expansion, nx: usize, nu: usize) -> f64 {
         .flat_map(|k| (nx..nz).map(move |a| (k, a)))
         .map(|(k, a)| e.data[k].hess[a * nz + a].abs())
         .fold(1e-12, f64::max)
-}
-
-fn grad_u(e: &super::sensitivity::Expansion, i: usize, nx: usize, nu: usize) -> f64 {
-    super::sensitivity::control_gradient(&e.data, &e.costates, i, nx, nu)
 }

@@ -632,7 +632,13 @@ fn first_and_costates<P: OptimalControlProblem>(
 }
 
 /// `dJ/du` of control `i` (knot-major): `∇_u ℓ_k + f_uᵀ λ_{k+1}`.
-pub(crate) fn control_gradient(data: &[KnotSecond], lam: &[f64], i: usize, nx: usize, nu: usize) -> f64 {
+pub(crate) fn control_gradient(
+    data: &[KnotSecond],
+    lam: &[f64],
+    i: usize,
+    nx: usize,
+    nu: usize,
+) -> f64 {
     let (k, a) = (i / nu, i % nu);
     let mut s = data[k].grad[nx + a];
     for j in 0..nx {

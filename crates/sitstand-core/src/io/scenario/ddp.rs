@@ -123,6 +123,19 @@ fn default_time_tolerance() -> f64 {
     2e-3
 }
 
+/// When a DDP solve is refined by Newton steps on its KKT conditions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Refine {
+    /// When the hard limits were active (the augmented Lagrangian raised its
+    /// penalty): then the DDP ends feasible but not stationary.
+    #[default]
+    Auto,
+    /// After every solve.
+    Always,
+    Never,
+}
+
 /// Settings of the `ddp` method (seed 003): sit-to-stand as optimal feedback
 /// control, solved by control-limited DDP.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -194,6 +207,10 @@ pub struct DdpSpec {
     /// The KKT stopping rule's tolerance (relative model decrease of the full
     /// step); 0 for the cost-change rule alone.
     pub kkt_tolerance: Option<f64>,
+    /// The Newton refinement to a KKT point after the DDP
+    /// (`solvers::al_newton`).
+    #[serde(default)]
+    pub refine: Refine,
     pub assist: Option<AssistSpec>,
     pub handles: Option<HandleSpec>,
     /// Two legs with their own torque limits (`problems::two_legs`).

@@ -85,7 +85,7 @@ pub use chair::ChairSpec;
 pub use codesign::{CodesignSpec, CodesignSubject, CohortObjective, DesignPart, Formulation};
 pub use ddp::{
     AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon, JointLimits,
-    LegsSpec, WeightOverrides, WeightPreset,
+    LegsSpec, Refine, WeightOverrides, WeightPreset,
 };
 pub use device::{DeviceKind, DeviceSpec, LiftGuide};
 pub use fit::{FitSpec, SyntheticSpec};
