@@ -821,13 +821,14 @@ fn not_achieved(rep: &Report, seat: Option<SeatPhase>) -> String {
 /// scenario's `refine` asks for it: the refined solution replaces the DDP's
 /// only when it converged (the KKT tests held) and is no costlier at no larger
 /// violation beyond the refinement's tolerance; otherwise the DDP's stands and
-/// the metrics say why. Returns the solution and the `refinement` metrics.
+/// the metrics say why. Returns the solution, and the `refinement` metrics with
+/// the refinement's time.
 fn refine_solution(
     setup: &Setup,
     when: Refine,
     sol: DdpSolution,
     progress: &dyn Progress,
-) -> (DdpSolution, Option<serde_json::Value>) {
+) -> (DdpSolution, Option<(serde_json::Value, f64)>) {
     // the augmented Lagrangian raised its penalty: the limits were active
     let active = sol.outer_iterations > 1;
     let wanted = match when {
@@ -860,13 +861,12 @@ fn refine_solution(
                 "complementarity": rep.complementarity,
                 "outer_iterations": rep.outer_iterations,
                 "newton_steps": rep.newton_steps,
-                "seconds": rep.seconds,
             });
-            (if accepted { r } else { sol }, Some(meta))
+            (if accepted { r } else { sol }, Some((meta, rep.seconds)))
         }
         Err(why) => {
             let meta = json!({"status": "failed", "accepted": false, "message": why});
-            (sol, Some(meta))
+            (sol, Some((meta, 0.0)))
         }
     }
 }
@@ -1005,7 +1005,9 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let duration = p.knots as f64 * p.dt;
     let time_term = free_time(spec, &setup).map_or(0.0, |f| f.weight * duration);
     seat_and_time_metrics(&mut rep.metrics, seat, duration, free);
-    if let Some(r) = refinement {
+    if let Some((r, seconds)) = refinement {
+        // the time in timing.json: summary.json is the same bytes on any machine
+        timing.insert("refinement_seconds".into(), json!(seconds));
         rep.metrics.insert("refinement".into(), r);
     }
     let checks = ddp_checks(&DdpCheckInputs {
