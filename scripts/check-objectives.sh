@@ -14,10 +14,10 @@ declare -A ref=(
   # 532282.5227263 (violation 6.0e-4 rad); IPOPT on the identical problems
   # 557048.505, 698888.04, 254766.316, 532363.19 (the moderate ones rise: their
   # limits now hold to 1e-7 rad)
-  [ddp_maximal_assist_a]=557048.5094582444
-  [ddp_maximal_assist_b]=698888.0499463808
-  [ddp_moderate_assist_a]=254766.3267714785
-  [ddp_moderate_assist_b]=532363.2001145664
+  [ddp_maximal_assist_a]=557048.5107290823
+  [ddp_maximal_assist_b]=698888.0495983409
+  [ddp_moderate_assist_a]=254766.326707051
+  [ddp_moderate_assist_b]=532363.2012837892
   [ddp_healthy_paper_start]=825.0114424423647
   # issue 15 changed the device SQP (sparse derivatives, active-set QP, structured
   # Hessian, global search) and the knee bound: device_d 97857.89692665052 before
