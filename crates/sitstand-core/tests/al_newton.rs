@@ -149,17 +149,20 @@ fn on_a_wall_constrained_lq_problem_the_refinement_lands_on_the_qp_optimum() {
     };
     let sol = Ddp::new(&p, set).solve(&x0, &vec![0.0; N]);
     assert_eq!(sol.status, DdpStatus::Converged, "{:?}", sol.status);
-    let (r, rep) = refine(&p, &x0, &sol, &AlNewtonSettings::default()).unwrap();
+    // held to 1e-10 m here, so that the controls can be compared tightly
+    let set = AlNewtonSettings {
+        constraint_tolerance: 1e-10,
+        ..AlNewtonSettings::default()
+    };
+    let (r, rep) = refine(&p, &x0, &sol, &set).unwrap();
     assert_eq!(r.status, DdpStatus::Converged, "{rep:?}");
     // the wall is active: a problem whose constraint never bites tests nothing
     let pressed = (1..=N).filter(|k| r.x[k * 2] > P_MAX - 1e-6).count();
     assert!(pressed >= 3, "only {pressed} knots at the wall");
-    assert!(rep.violation <= 1e-7, "{rep:?}");
-    // the refinement may sit up to its tolerance (1e-7) beyond the wall, which
-    // its multipliers price at ~1e-9 of the cost
+    assert!(rep.violation <= 1e-10, "{rep:?}");
     let rel = (r.cost - cost_qp) / cost_qp;
     assert!(
-        rel.abs() < 1e-8,
+        rel.abs() < 1e-9,
         "refined {} against the QP's {cost_qp} ({rel:e})",
         r.cost
     );
@@ -167,8 +170,7 @@ fn on_a_wall_constrained_lq_problem_the_refinement_lands_on_the_qp_optimum() {
         r.u.iter()
             .zip(&u_qp)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-    // a 1e-7 m slip through the wall is 1e-7 / h² ≈ 4e-5 in one control
-    assert!(du < 1e-4, "controls differ from the QP's by {du:e}");
+    assert!(du < 1e-5, "controls differ from the QP's by {du:e}");
     // the DDP alone stops short of it (its cost-change rule), which is why the
     // refinement exists; the refinement must never be worse
     assert!(r.cost <= sol.cost * (1.0 + 1e-12) || sol.constraint_violation > 1e-7);
