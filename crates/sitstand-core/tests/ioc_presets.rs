@@ -6,12 +6,11 @@
 //! `SITSTAND_STS_SB`); without them only the loading is checked.
 
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ioc::{POLISH_STEPS, POLISH_TOLERANCE, get_weight, lower_settings};
+use sitstand_core::pipelines::ioc::{get_weight, lower_settings, lower_solve};
 use sitstand_core::pipelines::ioc_data::subject_trial;
 use sitstand_core::pipelines::validate::{read_path, read_subjects};
 use sitstand_core::problems::sts::StsProblem;
-use sitstand_core::solvers::ddp::{Ddp, OptimalControlProblem};
-use sitstand_core::solvers::sensitivity::newton_polish;
+use sitstand_core::solvers::ddp::OptimalControlProblem;
 use std::path::{Path, PathBuf};
 
 const PRESETS: &str = include_str!("../data/ioc_presets.toml");
@@ -95,8 +94,7 @@ fn check(preset: &str, example: &str, subject: &str) {
         );
     }
     let settings = lower_settings(&sitstand_core::pipelines::ddp::settings(sc.ddp().unwrap()));
-    let mut sol = Ddp::new(p, settings).solve(&trial.setup.x0, &trial.setup.u0);
-    newton_polish(p, &trial.setup.x0, &mut sol, POLISH_STEPS, POLISH_TOLERANCE).unwrap();
+    let (sol, _) = lower_solve(p, &trial.setup.x0, &trial.setup.u0, &settings).unwrap();
     let target = trial.target.com.as_ref().unwrap();
     let rms = com_rms(p, &sol.x, &trial.target.s, target);
     let documented = t["com_rms_m"][subject].as_float().unwrap();

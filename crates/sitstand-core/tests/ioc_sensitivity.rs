@@ -4,7 +4,7 @@
 
 use sitstand_core::scalar::Scalar;
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, DdpStatus, OptimalControlProblem};
-use sitstand_core::solvers::sensitivity::{WeightDirection, newton_polish, weight_sensitivity};
+use sitstand_core::solvers::sensitivity::{WeightDirection, weight_sensitivity};
 
 /// A damped pendulum swung up, its five weights the parameters: effort, a
 /// posture-speed mix, a speed hinge above 3 rad/s, and the terminal angle and
@@ -236,25 +236,51 @@ fn chair_scenario() -> sitstand_core::io::scenario::Scenario {
 
 #[test]
 fn the_implicit_gradient_equals_finite_differences_on_the_chair_rise() {
-    use sitstand_core::pipelines::ioc::{get_weight, set_weight, weight_direction};
+    use sitstand_core::pipelines::ioc::{
+        POLISH_TOLERANCE, get_weight, lower_settings, lower_solve, set_weight, weight_direction,
+    };
+    use sitstand_core::solvers::sensitivity::polish;
     let sc = chair_scenario();
     let st = sitstand_core::pipelines::ddp::setup(&sc).unwrap();
     let wb = st.body_weight;
-    let settings = DdpSettings {
-        max_iterations: 3000,
-        cost_tolerance: 1e-14,
-        gradient_tolerance: 1e-9,
-        ..DdpSettings::default()
-    };
+    // the fit's lower level: the DDP stopped early (relative cost change 1e-8),
+    // then Newton steps applied as a feedback policy
+    let settings = lower_settings(&DdpSettings::default());
     let p = &st.problem;
     let mut base = Ddp::new(p, settings.clone()).solve(&st.x0, &st.u0);
     assert!(at_optimum(&base.status), "{:?}", base.status);
     let before = sitstand_core::solvers::sensitivity::weight_sensitivity(p, &base, &[])
         .unwrap()
         .stationarity;
-    let after = newton_polish(p, &st.x0, &mut base, 8, 1e-9).unwrap();
-    println!("Newton polish: stationarity {before:.2e} -> {after:.2e}");
-    assert!(after < 1e-4 * before, "{before:.2e} -> {after:.2e}");
+    let pol = polish(p, &st.x0, &mut base, 8, POLISH_TOLERANCE).unwrap();
+    println!(
+        "Newton polish: stationarity {before:.2e} -> {:.2e}, decrement {:.1e} in {} steps",
+        pol.stationarity, pol.decrement, pol.steps
+    );
+    assert!(pol.decrement <= POLISH_TOLERANCE, "{pol:?}");
+    assert!(pol.stationarity < 1e-6 * before, "{before:.2e} -> {pol:?}");
+    // the same optimum as the former lower level's (the DDP run to a relative
+    // cost change of 1e-14, itself still at |∇_u L| ~ 40, then polished): a
+    // different path to it, so agreement is not built in
+    let tight = DdpSettings {
+        cost_tolerance: 1e-14,
+        ..settings.clone()
+    };
+    let mut reference = Ddp::new(p, tight).solve(&st.x0, &st.u0);
+    let unpolished = reference.cost;
+    polish(p, &st.x0, &mut reference, 8, POLISH_TOLERANCE).unwrap();
+    let dq = base
+        .x
+        .iter()
+        .zip(&reference.x)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    println!(
+        "cost {:.13e} polished from 1e-8, {:.13e} from 1e-14 ({unpolished:.13e} before); max |dx| {dq:.1e}",
+        base.cost, reference.cost
+    );
+    assert!(base.cost <= unpolished, "{} {unpolished}", base.cost);
+    assert!((base.cost - reference.cost).abs() < 1e-13 * base.cost);
+    assert!(dq < 1e-6, "{dq:.2e}");
     let names = ["smoothness", "effort_knee", "final_velocity", "zmp"];
     let dirs: Vec<_> = names
         .iter()
@@ -274,9 +300,8 @@ fn the_implicit_gradient_equals_finite_differences_on_the_chair_rise() {
             let w = get_weight(&q, name, wb).unwrap();
             set_weight(&mut q, name, w * s.exp(), wb);
             q.build_cost().unwrap();
-            let mut sol = Ddp::new(&q, settings.clone()).solve(&st.x0, &base.u);
-            assert!(at_optimum(&sol.status), "{name}: {:?}", sol.status);
-            newton_polish(&q, &st.x0, &mut sol, 8, 1e-9).unwrap();
+            let (sol, pol) = lower_solve(&q, &st.x0, &base.u, &settings).unwrap();
+            assert!(pol.decrement <= POLISH_TOLERANCE, "{name}: {pol:?}");
             sol
         };
         let (plus, minus) = (solve_at(h), solve_at(-h));
@@ -297,9 +322,9 @@ fn the_implicit_gradient_equals_finite_differences_on_the_chair_rise() {
             continue;
         }
         assert!(scale > 1e-4, "{name} should move the motion");
-        // the weights that move the motion least carry the finite differences'
-        // convergence noise (a few % for W_f2); the largest agrees to 1e-5
-        let tol = if *name == "smoothness" { 1e-3 } else { 5e-2 };
+        // O(h²) truncation and the solves' rounding: 1.5e-5 of the largest
+        // change seen with the policy polish (a few % with the DDP alone at 1e-14)
+        let tol = 1e-3;
         assert!(worst < tol * scale, "{name}: {worst:.3e} vs {scale:.3e}");
     }
 }

@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::problems::sts::{StsProblem, StsScratch};
 use crate::solvers::bounded_lm::Residuals;
 use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
-use crate::solvers::sensitivity::{WeightDirection, newton_polish, weight_sensitivity};
+use crate::solvers::sensitivity::{Polish, WeightDirection, polish, weight_sensitivity};
 use num_dual::Dual64;
 use rayon::prelude::*;
 use std::sync::Mutex;
@@ -253,31 +253,78 @@ pub struct LowerStats {
     pub solves: usize,
     pub failures: usize,
     pub iterations: usize,
+    /// Newton steps of the polish after the DDP, over every solve.
+    pub newton_steps: usize,
     /// The last failure's message.
     pub last_failure: Option<String>,
 }
 
-/// The lower-level settings of a fit: the scenario's, converged much tighter,
-/// since the sensitivity differentiates the optimality conditions and needs
-/// them met. Gauss-Newton iLQR converges linearly on the chair rise: at a
-/// relative cost change of 1e-10 it stops with `|∇_u L|` near 10⁴, the
-/// costates are then wrong, the exact `Q_uu` of the seated knots comes out
-/// indefinite (regularised by up to 10⁸) and the implicit Jacobian is off by
-/// 10 to 1000× (docs/ioc.md); at 1e-14 it is near 10², the Newton polish takes
-/// it to 10⁻², and the Jacobian agrees with finite differences of whole solves
-/// to 10⁻⁴.
+/// The lower-level settings of a fit: the scenario's, with the DDP stopped
+/// at a relative cost change of 1e-8 and the rest left to [`lower_solve`]'s
+/// Newton polish. Gauss-Newton iLQR converges linearly on the chair rise: at
+/// 1e-8 it stops with `|∇_u L|` near 10⁵, where the costates are wrong and the
+/// implicit Jacobian would be off by 10 to 1000× (docs/ioc.md); five Newton
+/// steps applied as a feedback policy take the Newton decrement from there to
+/// 10⁻²⁰ of the cost, and the Jacobian agrees with finite differences of whole
+/// solves to 10⁻⁵. Until 2026-12-18 the DDP ran to 1e-14 (about 280
+/// iterations per warm-started solve instead of about 20) because the polish
+/// stepped open loop and failed from farther away.
 pub fn lower_settings(base: &DdpSettings) -> DdpSettings {
     DdpSettings {
-        cost_tolerance: 1e-14,
+        cost_tolerance: 1e-8,
         gradient_tolerance: 1e-9,
         max_iterations: base.max_iterations.max(3000),
         ..base.clone()
     }
 }
 
-/// Newton steps after a lower-level solve, and the stationarity they aim at.
+/// Newton steps after a lower-level solve, and the Newton decrement (relative
+/// to the cost) they aim at: near rounding, so that the optimality conditions
+/// the sensitivity differentiates hold. The steps converge quadratically
+/// (10⁻¹² to 10⁻²⁰ in one step on the chair rise), so the tolerance rarely
+/// costs a step.
 pub const POLISH_STEPS: usize = 8;
-pub const POLISH_TOLERANCE: f64 = 1e-9;
+pub const POLISH_TOLERANCE: f64 = 1e-14;
+
+/// The relative cost change the DDP resumes to when the polish does not reach
+/// [`POLISH_TOLERANCE`] from its first stop (the former lower level).
+const FALLBACK_COST_TOLERANCE: f64 = 1e-14;
+
+/// One lower-level solve as the fit does it: the DDP at `settings` (see
+/// [`lower_settings`]) from the controls `warm`, then the Newton polish; when
+/// the polish stops short of its tolerance (the DDP stopped too far from the
+/// optimum for Newton steps), the DDP resumes from the polished controls at a
+/// relative cost change of 1e-14 and the polish runs again. Returns the
+/// solution (its `iterations` the DDP's over both runs) and the last polish;
+/// an error when a DDP run ends unusable ([`usable`]) or a derivative is not
+/// finite.
+pub fn lower_solve(
+    p: &StsProblem,
+    x0: &[f64],
+    warm: &[f64],
+    settings: &DdpSettings,
+) -> std::result::Result<(DdpSolution, Polish), String> {
+    let mut sol = Ddp::new(p, settings.clone()).solve(x0, warm);
+    if !usable(&sol.status) {
+        return Err(format!("lower level {:?}", sol.status));
+    }
+    let mut pol = polish(p, x0, &mut sol, POLISH_STEPS, POLISH_TOLERANCE)?;
+    if pol.decrement > POLISH_TOLERANCE && settings.cost_tolerance > FALLBACK_COST_TOLERANCE {
+        let tight = DdpSettings {
+            cost_tolerance: FALLBACK_COST_TOLERANCE,
+            ..settings.clone()
+        };
+        let first = sol.iterations;
+        let mut again = Ddp::new(p, tight).solve(x0, &sol.u);
+        if !usable(&again.status) {
+            return Err(format!("lower level (resumed) {:?}", again.status));
+        }
+        pol = polish(p, x0, &mut again, POLISH_STEPS, POLISH_TOLERANCE)?;
+        again.iterations += first;
+        sol = again;
+    }
+    Ok((sol, pol))
+}
 
 /// The standard deviation of the noise on each upper-level residual of a
 /// trial (in the residual's weighted units) when the CoM samples carry noise
@@ -375,30 +422,23 @@ struct Lower<'a> {
 }
 
 /// Solve one trial at log-weights `logw`, warm-started from its last accepted
-/// solve: residuals, Jacobian and DDP iterations.
+/// solve: residuals, Jacobian, DDP iterations and Newton steps.
 fn solve_trial(
     lower: &Lower<'_>,
     trial: &mut Trial,
     state: &Mutex<TrialState>,
     logw: &[f64],
-) -> std::result::Result<(Vec<f64>, Vec<f64>, usize), String> {
+) -> std::result::Result<(Vec<f64>, Vec<f64>, usize, usize), String> {
     for (name, lw) in lower.names.iter().zip(logw) {
         set_weight(&mut trial.setup.problem, name, lw.exp(), trial.w_body);
     }
     trial.setup.problem.build_cost()?;
     let warm = state.lock().map_err(|e| e.to_string())?.u_accepted.clone();
-    let mut sol =
-        Ddp::new(&trial.setup.problem, lower.settings.clone()).solve(&trial.setup.x0, &warm);
-    (lower.tick)();
-    let its = sol.iterations;
-    if !usable(&sol.status) {
-        return Err(format!("{}: lower level {:?}", trial.name, sol.status));
-    }
     let p = &trial.setup.problem;
-    // iLQR converges linearly where residuals are large: Newton steps with the
-    // exact Hessian make the optimum stationary enough to differentiate
-    newton_polish(p, &trial.setup.x0, &mut sol, POLISH_STEPS, POLISH_TOLERANCE)
-        .map_err(|e| format!("{}: {e}", trial.name))?;
+    let solved = lower_solve(p, &trial.setup.x0, &warm, lower.settings);
+    (lower.tick)();
+    let (sol, pol) = solved.map_err(|e| format!("{}: {e}", trial.name))?;
+    let its = sol.iterations;
     let dirs = lower
         .names
         .iter()
@@ -408,7 +448,7 @@ fn solve_trial(
     let out = outputs(trial, &sol, lower.data);
     let jac = output_jacobian(trial, &out, &sens.dx, lower.data);
     state.lock().map_err(|e| e.to_string())?.last = Some(sol);
-    Ok((out.values, jac, its))
+    Ok((out.values, jac, its, pol.steps))
 }
 
 impl Residuals for FitProblem<'_> {
@@ -433,8 +473,9 @@ impl Residuals for FitProblem<'_> {
         for o in outs {
             self.stats.solves += 1;
             match o {
-                Ok((rv, jv, its)) => {
+                Ok((rv, jv, its, steps)) => {
                     self.stats.iterations += its;
+                    self.stats.newton_steps += steps;
                     r.extend(rv);
                     j.extend(jv);
                 }

@@ -6,7 +6,7 @@
 use super::ioc::{Target, Trial, get_weight, set_weight};
 use crate::error::{Error, Result};
 use crate::io::scenario::{FitSpec, Horizon, Method, Scenario};
-use crate::solvers::ddp::{Ddp, OptimalControlProblem};
+use crate::solvers::ddp::OptimalControlProblem;
 use rand::{RngExt, SeedableRng};
 use std::path::{Path, PathBuf};
 
@@ -297,24 +297,11 @@ pub fn synthetic_trials(
     }
     t.setup.problem.build_cost().map_err(Error::Numerical)?;
     let settings = super::ioc::lower_settings(&super::ddp::settings(sc.ddp().expect("ddp")));
-    let mut sol = Ddp::new(&t.setup.problem, settings).solve(&t.setup.x0, &t.setup.u0);
-    if !super::ioc::usable(&sol.status) {
-        return Err(Error::Numerical(format!(
-            "the synthetic recording's solve failed: {:?}",
-            sol.status
-        )));
-    }
-    let p = &t.setup.problem;
     // the recording is the optimum the fit's lower level reaches (solve, then
     // polish), so that the true weights give a zero residual without noise
-    crate::solvers::sensitivity::newton_polish(
-        p,
-        &t.setup.x0,
-        &mut sol,
-        super::ioc::POLISH_STEPS,
-        super::ioc::POLISH_TOLERANCE,
-    )
-    .map_err(Error::Numerical)?;
+    let (sol, _) = super::ioc::lower_solve(&t.setup.problem, &t.setup.x0, &t.setup.u0, &settings)
+        .map_err(|e| Error::Numerical(format!("the synthetic recording's solve failed: {e}")))?;
+    let p = &t.setup.problem;
     let (nx, nq, n) = (p.state_dim(), p.nq(), p.knots());
     let mut s = p.scratch::<f64>();
     let time: Vec<f64> = (0..=n).map(|k| k as f64 * p.dt).collect();

@@ -319,6 +319,7 @@ pub fn metrics(o: &FitOutcome) -> serde_json::Map<String, serde_json::Value> {
     m.insert("lower_solves".into(), json!(o.lower.solves));
     m.insert("lower_failures".into(), json!(o.lower.failures));
     m.insert("lower_ddp_iterations".into(), json!(o.lower.iterations));
+    m.insert("lower_newton_steps".into(), json!(o.lower.newton_steps));
     let rms: Vec<f64> = o.trials.iter().map(|t| t.com_rms_m).collect();
     m.insert("com_rms_m".into(), json!(rms));
     let ok: Vec<f64> = rms.iter().copied().filter(|v| v.is_finite()).collect();

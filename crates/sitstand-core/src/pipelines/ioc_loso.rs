@@ -4,11 +4,11 @@
 //! subjects' measured paths (docs/validation.md).
 
 use super::Progress;
-use super::ioc::{Trial, set_weight, usable};
+use super::ioc::{Trial, set_weight};
 use super::ioc_fit::fit;
 use crate::error::{Error, Result};
 use crate::io::scenario::Scenario;
-use crate::solvers::ddp::{Ddp, OptimalControlProblem};
+use crate::solvers::ddp::OptimalControlProblem;
 use std::path::Path;
 
 /// One subject predicted with the weights of the others.
@@ -90,12 +90,10 @@ pub fn leave_one_out(sc: &Scenario, dir: &Path, progress: &dyn Progress) -> Resu
             sc.ddp()
                 .ok_or_else(|| Error::input(sc.path.display().to_string(), "no [ddp]"))?,
         ));
-        let sol = Ddp::new(&me.setup.problem, settings).solve(&me.setup.x0, &me.setup.u0);
-        let predicted_rms_m = if usable(&sol.status) {
-            rms_of(&me, &sol.x)
-        } else {
-            f64::NAN
-        };
+        // solved and polished as the fit's lower level is
+        let solved =
+            super::ioc::lower_solve(&me.setup.problem, &me.setup.x0, &me.setup.u0, &settings);
+        let predicted_rms_m = solved.map_or(f64::NAN, |(sol, _)| rms_of(&me, &sol.x));
         // the baseline in the data frame: the mean of the others' measured paths
         let others: Vec<_> = (0..cases.len())
             .filter(|j| *j != i)
@@ -118,7 +116,7 @@ pub fn leave_one_out(sc: &Scenario, dir: &Path, progress: &dyn Progress) -> Resu
                     .ok()
                     .and_then(|v| v.as_str().map(String::from))
                     .unwrap_or_default(),
-                if usable(&sol.status) {
+                if predicted_rms_m.is_finite() {
                     ""
                 } else {
                     " (prediction failed)"

@@ -470,6 +470,7 @@ pub fn write_fit(dir: &Path, run: &FitRun) -> Result<()> {
             "solves": o.lower.solves,
             "failures": o.lower.failures,
             "ddp_iterations": o.lower.iterations,
+            "newton_steps": o.lower.newton_steps,
             "last_failure": o.lower.last_failure,
         },
         "trials": o.trials,

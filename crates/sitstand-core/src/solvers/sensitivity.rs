@@ -482,14 +482,93 @@ pub(crate) fn rollout_policy_cost<P: OptimalControlProblem>(
     (cost.is_finite() && x.iter().all(|v| v.is_finite())).then_some((x, cost))
 }
 
+/// What [`polish`] did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Polish {
+    /// Newton steps accepted.
+    pub steps: usize,
+    /// The Newton decrement `½ gᵀH⁻¹g = −½ Σ g·δu` of the iterate kept,
+    /// relative to `max(1, |J|)`: the cost still to gain by the quadratic model.
+    pub decrement: f64,
+    /// Largest `|∇_u L|` over the free controls of the iterate kept.
+    pub stationarity: f64,
+}
+
 /// Newton steps on the solution's controls with the exact Hessian of the
-/// Lagrangian (the same LQ problem, its linear term the cost gradient), controls
-/// at a bound held and the multipliers fixed, each along a backtracking line
-/// search on the cost; stops when the stationarity falls below `tolerance`, no
-/// step lowers the cost, or after `max_steps`. Gauss-Newton iLQR converges
-/// linearly where the residuals are large: a few of these steps make the
-/// solution stationary enough to differentiate. Returns the stationarity
-/// reached; `sol` keeps its last accepted iterate (its `cost` updated).
+/// Lagrangian (the same LQ problem, its linear term the cost gradient),
+/// controls at a bound whose gradient pushes outward held, the multipliers
+/// fixed. Each step is applied as the policy it is, `u_k = ū_k + α k_k +
+/// K_k (x_k − x̄_k)` with `k_k = δu_k − K_k δx_k`, along a backtracking line
+/// search on the cost, then with a Levenberg-Marquardt shift of every `Q_uu`
+/// when no length lowers it. Stops when the Newton decrement is at most
+/// `tolerance` × max(1, |J|), no step lowers the cost, or after `max_steps`.
+///
+/// Why a policy: a sit-to-stand is unstable, so an open-loop change of the
+/// first torques grows along the rise (the cost's curvature in `u_0` is ~10¹³
+/// on the chair rise) and open-loop Newton steps fail or are tiny. Why the
+/// decrement: the largest `|∇_u L|` is dominated by those stiff first knots,
+/// where a large gradient is worth almost nothing; the decrement weighs each
+/// direction by its curvature (the KKT residual in the `H⁻¹` metric, the DDP's
+/// own KKT rule with the exact Hessian). Gauss-Newton iLQR converges linearly
+/// where the residuals are large: a few of these quadratic steps replace
+/// hundreds of its iterations. `sol` keeps the iterate of smallest decrement
+/// (its `x`, `u`, `cost`, `gradient` updated).
+pub fn polish<P: OptimalControlProblem>(
+    problem: &P,
+    x0: &[f64],
+    sol: &mut DdpSolution,
+    max_steps: usize,
+    tolerance: f64,
+) -> Result<Polish, String> {
+    let p = problem;
+    let lambda = multipliers(p, sol);
+    let mut cost = rollout_cost(p, x0, &sol.u, &lambda, sol.penalty)
+        .map(|(_, c)| c)
+        .ok_or("the solution's rollout is not finite")?;
+    // the iterate of smallest decrement: near the optimum the cost is flat to
+    // rounding, and a step it accepts can cross a hinge's kink
+    let mut best: Option<(Polish, Vec<f64>, Vec<f64>)> = None;
+    let mut steps = 0;
+    loop {
+        let at = At {
+            x: &sol.x,
+            u: &sol.u,
+            lambda: &lambda,
+            mu: sol.penalty,
+        };
+        let mut e = expand_with(p, &at, Hold::PushedOut)?;
+        let (du, kff) = newton_step(&e, p.state_dim(), p.control_dim());
+        let dec = decrement(&e, &du, p.state_dim(), p.control_dim()) / cost.abs().max(1.0);
+        let here = Polish {
+            steps,
+            decrement: dec,
+            stationarity: e.stationarity.0,
+        };
+        if best.as_ref().is_none_or(|b| dec < b.0.decrement) {
+            best = Some((here, sol.x.clone(), sol.u.clone()));
+        }
+        if dec <= tolerance || steps >= max_steps {
+            break;
+        }
+        match policy_step(p, x0, sol, &mut e, kff, &lambda, cost)? {
+            Some(c) => cost = c,
+            None => break,
+        }
+        steps += 1;
+    }
+    let (mut rep, x, u) = best.ok_or("no iterate")?;
+    rep.steps = steps;
+    (sol.x, sol.u) = (x, u);
+    sol.gradient = rep.stationarity;
+    // the plain cost, as the solver reports it (no multipliers: no AL terms)
+    if let Some((_, c)) = rollout_cost(p, x0, &sol.u, &[], 1.0) {
+        sol.cost = c;
+    }
+    Ok(rep)
+}
+
+/// [`polish`], returning the stationarity reached; `tolerance` is on the
+/// relative Newton decrement.
 pub fn newton_polish<P: OptimalControlProblem>(
     problem: &P,
     x0: &[f64],
@@ -497,65 +576,86 @@ pub fn newton_polish<P: OptimalControlProblem>(
     max_steps: usize,
     tolerance: f64,
 ) -> Result<f64, String> {
-    let p = problem;
-    let (nx, nu) = (p.state_dim(), p.control_dim());
-    let lambda = multipliers(p, sol);
-    let (lo, hi) = bounds(p);
-    let mut cost = rollout_cost(p, x0, &sol.u, &lambda, sol.penalty)
-        .map(|(_, c)| c)
-        .ok_or("the solution's rollout is not finite")?;
-    // the most stationary iterate: near the optimum the cost is flat to
-    // rounding, and a step it accepts can cross a hinge's kink and undo the
-    // progress
-    let mut best: Option<(f64, Vec<f64>, Vec<f64>)> = None;
-    for _ in 0..=max_steps {
-        let at = At {
-            x: &sol.x,
-            u: &sol.u,
-            lambda: &lambda,
-            mu: sol.penalty,
-        };
-        let e = expand(p, &at)?;
-        let stat = e.stationarity.0;
-        if best.as_ref().is_none_or(|b| stat < b.0) {
-            best = Some((stat, sol.x.clone(), sol.u.clone()));
-        }
-        if stat <= tolerance {
-            break;
-        }
-        let n = e.data.len() - 1;
-        let term = e.data[n].grad.clone();
-        let run = |k: usize| e.data[k].grad.clone();
-        let (_, du) = lq_solve(&e.data, &e.factors, term, &run, nx, nu);
-        let mut accepted = false;
-        for alpha in [1.0, 0.5, 0.25, 0.1, 0.03] {
-            let u: Vec<f64> = (0..sol.u.len())
-                .map(|i| (sol.u[i] + alpha * du[i]).clamp(lo[i], hi[i]))
-                .collect();
-            if let Some((x, c)) = rollout_cost(p, x0, &u, &lambda, sol.penalty)
-                && c < cost
-            {
-                (sol.x, sol.u, cost) = (x, u, c);
-                accepted = true;
-                break;
+    polish(problem, x0, sol, max_steps, tolerance).map(|r| r.stationarity)
+}
+
+/// The Newton step of an expansion: `δu` (with the feedback's response to
+/// `δx`) and the feedforward `k = δu − K δx`.
+fn newton_step(e: &Expansion, nx: usize, nu: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = e.data.len() - 1;
+    let term = e.data[n].grad.clone();
+    let run = |k: usize| e.data[k].grad.clone();
+    let (dx, du) = lq_solve(&e.data, &e.factors, term, &run, nx, nu);
+    let mut kff = du.clone();
+    for (k, f) in e.factors.iter().enumerate() {
+        for a in 0..nu {
+            for j in 0..nx {
+                kff[k * nu + a] -= f.gain[a * nx + j] * dx[k * nx + j];
             }
         }
-        if !accepted {
-            break;
-        }
     }
-    let stat = match best {
-        Some((stat, x, u)) => {
-            (sol.x, sol.u) = (x, u);
-            stat
+    (du, kff)
+}
+
+/// `−½ Σ g·δu` over the free controls, `g` the reduced gradient `dJ/du`: the
+/// decrease the quadratic model promises for the full step, `½ gᵀH⁻¹g`.
+fn decrement(e: &Expansion, du: &[f64], nx: usize, nu: usize) -> f64 {
+    let s: f64 = (0..du.len())
+        .filter(|&i| !e.held[i])
+        .map(|i| control_gradient(&e.data, &e.costates, i, nx, nu) * du[i])
+        .sum();
+    (-0.5 * s).abs()
+}
+
+/// One polish step applied as a feedback policy from `sol`: full length, then
+/// shorter, then with a growing Levenberg-Marquardt shift of every `Q_uu`
+/// (refactorised). Updates `sol.x`, `sol.u` and returns the new augmented cost
+/// when one lowers `cost`; none when none does.
+fn policy_step<P: OptimalControlProblem>(
+    p: &P,
+    x0: &[f64],
+    sol: &mut DdpSolution,
+    e: &mut Expansion,
+    mut kff: Vec<f64>,
+    lambda: &[f64],
+    cost: f64,
+) -> Result<Option<f64>, String> {
+    let (nx, nu) = (p.state_dim(), p.control_dim());
+    let (lo, hi) = bounds(p);
+    let scale = (0..e.data.len() - 1)
+        .flat_map(|k| (nx..nx + nu).map(move |a| (k, a)))
+        .map(|(k, a)| e.data[k].hess[a * (nx + nu) + a].abs())
+        .fold(1e-12, f64::max);
+    let mut shift = 0.0;
+    for _ in 0..6 {
+        for alpha in [1.0, 0.5, 0.25, 0.1] {
+            let mut trial = sol.u.clone();
+            let policy = |k: usize, xk: &[f64], uk: &mut [f64]| {
+                let g = &e.factors[k].gain;
+                for a in 0..nu {
+                    let i = k * nu + a;
+                    let mut v = sol.u[i] + alpha * kff[i];
+                    for j in 0..nx {
+                        v += g[a * nx + j] * (xk[j] - sol.x[k * nx + j]);
+                    }
+                    uk[a] = v.clamp(lo[i], hi[i]);
+                }
+            };
+            if let Some((x, c)) = rollout_policy_cost(p, x0, &mut trial, policy, lambda, sol.penalty)
+                && c < cost
+            {
+                (sol.x, sol.u) = (x, trial);
+                return Ok(Some(c));
+            }
         }
-        None => f64::INFINITY,
-    };
-    // the plain cost, as the solver reports it (no multipliers: no AL terms)
-    if let Some((_, c)) = rollout_cost(p, x0, &sol.u, &[], 1.0) {
-        sol.cost = c;
+        // no length lowered the cost: shift the curvature (a shorter, more
+        // gradient-like step) and refactorise
+        shift = (shift * 100.0f64).max(1e-8 * scale);
+        let (factors, _) = factorise_shifted(&e.data, &e.held, nx, nu, shift)?;
+        e.factors = factors;
+        kff = newton_step(e, nx, nu).1;
     }
-    Ok(stat)
+    Ok(None)
 }
 
 fn weights_at<P: OptimalControlProblem>(p: &P, k: usize, w: &mut [f64]) {
