@@ -201,6 +201,10 @@ pub fn fit(
         // the step 4⁸ ≈ 6·10⁴ times: on the measured rises the stall took 20
         // (docs/validation.md), 120 of the fit's 132 solves
         max_rejections: 8,
+        // a factor of e^0.5 ≈ 1.65 per weight and step: the Gauss-Newton steps
+        // of the measured fits ran into the box's corners (Δ ln w ≈ 4.6), where
+        // the warm-started solves took thousands of iterations and were rejected
+        max_step: 0.5,
         ..LmSettings::default()
     };
     progress.start(

@@ -60,6 +60,13 @@ pub struct LmSettings {
     /// after `k` of them the damping is `4^k` times larger and the step that
     /// much shorter, below what noisy evaluations can tell apart.
     pub max_rejections: usize,
+    /// Largest step component (a trust radius in the parameters; infinite:
+    /// none). A longer damped step is scaled down to it; a rejected step halves
+    /// the radius below the step's length, an accepted one doubles it back
+    /// towards this. Where each evaluation is warm-started from the last
+    /// accepted point, a far step is both likelier to be rejected and dearer to
+    /// evaluate.
+    pub max_step: f64,
 }
 
 impl Default for LmSettings {
@@ -72,6 +79,7 @@ impl Default for LmSettings {
             lambda_init: 1e-3,
             lambda_max: 1e8,
             max_rejections: usize::MAX,
+            max_step: f64::INFINITY,
         }
     }
 }
@@ -200,6 +208,7 @@ pub fn minimise<R: Residuals>(
     observer(&history[0]);
     let mut status = LmStatus::IterationLimit;
     let mut it = 0;
+    let mut radius = settings.max_step;
     'outer: while it < settings.max_iterations {
         it += 1;
         let (a, g) = normal_equations(&j, &r, n);
@@ -223,7 +232,11 @@ pub fn minimise<R: Residuals>(
         }
         let mut rejected = 0;
         loop {
-            let step = damped_step(&a, &g, &free, lambda);
+            let mut step = damped_step(&a, &g, &free, lambda);
+            let longest = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if longest > radius {
+                step.iter_mut().for_each(|v| *v *= radius / longest);
+            }
             let trial: Vec<f64> = (0..n)
                 .map(|i| (p[i] + step[i]).clamp(lo[i], hi[i]))
                 .collect();
@@ -245,6 +258,7 @@ pub fn minimise<R: Residuals>(
                 let decrease = (cost - new_cost) / cost.max(1e-300);
                 (p, r, j, cost) = (trial, rn, jn, new_cost);
                 lambda = (lambda / 3.0).max(1e-12);
+                radius = (2.0 * radius).min(settings.max_step);
                 let rec = LmIterate {
                     iteration: it,
                     cost,
@@ -264,6 +278,9 @@ pub fn minimise<R: Residuals>(
                 break;
             }
             lambda *= 4.0;
+            if settings.max_step.is_finite() {
+                radius = 0.5 * moved;
+            }
             rejected += 1;
             if lambda > settings.lambda_max || moved < 1e-12 || rejected >= settings.max_rejections
             {
@@ -403,6 +420,34 @@ mod tests {
         );
         assert!((r.p[0] - 0.5).abs() < 1e-9, "{:?}", r.p);
         assert!((r.p[1] - 0.25).abs() < 1e-5, "{:?}", r.p);
+    }
+
+    #[test]
+    fn a_trust_radius_bounds_every_step_and_still_reaches_the_minimum() {
+        let s = LmSettings {
+            max_iterations: 400,
+            cost_tolerance: 1e-14,
+            step_tolerance: 1e-10,
+            max_step: 0.1,
+            ..LmSettings::default()
+        };
+        let r = minimise(&mut Rosen, &[-1.2, 1.0], &[-5.0; 2], &[5.0; 2], &s, &|_| {});
+        assert!(matches!(r.status, LmStatus::Converged(_)), "{:?}", r.status);
+        assert!((r.p[0] - 1.0).abs() < 1e-5 && (r.p[1] - 1.0).abs() < 1e-5);
+        for w in r.history.windows(2) {
+            let d = (0..2).map(|i| (w[1].p[i] - w[0].p[i]).abs()).fold(0.0, f64::max);
+            assert!(d <= 0.1 + 1e-12, "step {d} from {:?}", w[0].p);
+        }
+        // the unbounded fit takes a longer first step than the radius allows
+        let free = LmSettings {
+            max_step: f64::INFINITY,
+            ..s
+        };
+        let u = minimise(&mut Rosen, &[-1.2, 1.0], &[-5.0; 2], &[5.0; 2], &free, &|_| {});
+        let first = (0..2)
+            .map(|i| (u.history[1].p[i] - u.history[0].p[i]).abs())
+            .fold(0.0, f64::max);
+        assert!(first > 0.1, "{first}");
     }
 
     /// A linear fit `r = (p0 + p1 t − y)` whose evaluations carry a noise of

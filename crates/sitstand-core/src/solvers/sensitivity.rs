@@ -525,9 +525,10 @@ pub fn polish<P: OptimalControlProblem>(
     let mut cost = rollout_cost(p, x0, &sol.u, &lambda, sol.penalty)
         .map(|(_, c)| c)
         .ok_or("the solution's rollout is not finite")?;
-    // the iterate of smallest decrement: near the optimum the cost is flat to
-    // rounding, and a step it accepts can cross a hinge's kink
-    let mut best: Option<(Polish, Vec<f64>, Vec<f64>)> = None;
+    // the iterate of lowest cost, and among those within rounding of it the one
+    // of smallest decrement: near the optimum the cost is flat to rounding, and
+    // a step it accepts can cross a hinge's kink
+    let mut best: Option<(Polish, Vec<f64>, Vec<f64>, f64)> = None;
     let mut steps = 0;
     loop {
         let at = At {
@@ -544,8 +545,16 @@ pub fn polish<P: OptimalControlProblem>(
             decrement: dec,
             stationarity: e.stationarity.0,
         };
-        if best.as_ref().is_none_or(|b| dec < b.0.decrement) {
-            best = Some((here, sol.x.clone(), sol.u.clone()));
+        if std::env::var("POLISH_DEBUG").is_ok() {
+            eprintln!("polish {steps}: cost {cost:.15e} dec {dec:.2e} stat {:.2e} reg {}", e.stationarity.0, e.regularised.0.len());
+        }
+        // lower cost first; within rounding of it, the smaller decrement
+        let better = best.as_ref().is_none_or(|b| {
+            let flat = (b.3 - cost).abs() <= 1e-13 * cost.abs().max(1.0);
+            if flat { dec < b.0.decrement } else { cost < b.3 }
+        });
+        if better {
+            best = Some((here, sol.x.clone(), sol.u.clone(), cost));
         }
         if dec <= tolerance || steps >= max_steps {
             break;
@@ -556,7 +565,7 @@ pub fn polish<P: OptimalControlProblem>(
         }
         steps += 1;
     }
-    let (mut rep, x, u) = best.ok_or("no iterate")?;
+    let (mut rep, x, u, _) = best.ok_or("no iterate")?;
     rep.steps = steps;
     (sol.x, sol.u) = (x, u);
     sol.gradient = rep.stationarity;
