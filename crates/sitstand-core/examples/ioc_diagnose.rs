@@ -74,7 +74,14 @@ fn diagnose() {
         );
         let pre = weight_sensitivity(p, &sol, &[]).unwrap().stationarity;
         let st = format!("{st} pre-polish stat {pre:.1e}");
-        let stat = newton_polish(p, &tr.setup.x0, &mut sol, 6, sitstand_core::pipelines::ioc::POLISH_TOLERANCE).unwrap();
+        let stat = newton_polish(
+            p,
+            &tr.setup.x0,
+            &mut sol,
+            6,
+            sitstand_core::pipelines::ioc::POLISH_TOLERANCE,
+        )
+        .unwrap();
         let dirs: Vec<_> = names
             .iter()
             .map(|n| weight_direction(p, n, tr.w_body).unwrap())
@@ -240,7 +247,14 @@ fn diagnose_measured() {
     let p = &t.setup.problem;
     let mut sol = Ddp::new(p, settings.clone()).solve(&t.setup.x0, &t.setup.u0);
     let pre = weight_sensitivity(p, &sol, &[]).unwrap().stationarity;
-    let stat = newton_polish(p, &t.setup.x0, &mut sol, 8, sitstand_core::pipelines::ioc::POLISH_TOLERANCE).unwrap();
+    let stat = newton_polish(
+        p,
+        &t.setup.x0,
+        &mut sol,
+        8,
+        sitstand_core::pipelines::ioc::POLISH_TOLERANCE,
+    )
+    .unwrap();
     let dirs: Vec<_> = names
         .iter()
         .map(|n| weight_direction(p, n, t.w_body).unwrap())

@@ -109,4 +109,5 @@ fn check(preset: &str, example: &str, subject: &str) {
 #[test]
 fn the_natural_preset_reproduces_its_fit() {
     check("sts_sb_natural", "ioc_sts_sb.toml", "subject5");
+    check("sts_sb_natural", "ioc_sts_sb.toml", "subject2");
 }

@@ -309,9 +309,6 @@ pub fn lower_solve(
         return Err(format!("lower level {:?}", sol.status));
     }
     let mut pol = polish(p, x0, &mut sol, POLISH_STEPS, POLISH_TOLERANCE)?;
-    if std::env::var("IOC_DEBUG").is_ok() {
-        eprintln!("   first: {} its {:.1}s {pol:?}", sol.iterations, sol.seconds);
-    }
     if pol.decrement > POLISH_TOLERANCE && settings.cost_tolerance > FALLBACK_COST_TOLERANCE {
         let tight = DdpSettings {
             cost_tolerance: FALLBACK_COST_TOLERANCE,
@@ -442,9 +439,6 @@ fn solve_trial(
     (lower.tick)();
     let (sol, pol) = solved.map_err(|e| format!("{}: {e}", trial.name))?;
     let its = sol.iterations;
-    if std::env::var("IOC_DEBUG").is_ok() {
-        eprintln!("{} at {logw:?}: {} its, {pol:?}, {:.1}s", trial.name, its, sol.seconds);
-    }
     let dirs = lower
         .names
         .iter()

@@ -300,7 +300,9 @@ pub fn synthetic_trials(
     // the recording is the optimum the fit's lower level reaches (solve, then
     // polish), so that the true weights give a zero residual without noise
     let (sol, _) = super::ioc::lower_solve(&t.setup.problem, &t.setup.x0, &t.setup.u0, &settings)
-        .map_err(|e| Error::Numerical(format!("the synthetic recording's solve failed: {e}")))?;
+        .map_err(|e| {
+        Error::Numerical(format!("the synthetic recording's solve failed: {e}"))
+    })?;
     let p = &t.setup.problem;
     let (nx, nq, n) = (p.state_dim(), p.nq(), p.knots());
     let mut s = p.scratch::<f64>();

@@ -435,7 +435,9 @@ mod tests {
         assert!(matches!(r.status, LmStatus::Converged(_)), "{:?}", r.status);
         assert!((r.p[0] - 1.0).abs() < 1e-5 && (r.p[1] - 1.0).abs() < 1e-5);
         for w in r.history.windows(2) {
-            let d = (0..2).map(|i| (w[1].p[i] - w[0].p[i]).abs()).fold(0.0, f64::max);
+            let d = (0..2)
+                .map(|i| (w[1].p[i] - w[0].p[i]).abs())
+                .fold(0.0, f64::max);
             assert!(d <= 0.1 + 1e-12, "step {d} from {:?}", w[0].p);
         }
         // the unbounded fit takes a longer first step than the radius allows
@@ -443,7 +445,14 @@ mod tests {
             max_step: f64::INFINITY,
             ..s
         };
-        let u = minimise(&mut Rosen, &[-1.2, 1.0], &[-5.0; 2], &[5.0; 2], &free, &|_| {});
+        let u = minimise(
+            &mut Rosen,
+            &[-1.2, 1.0],
+            &[-5.0; 2],
+            &[5.0; 2],
+            &free,
+            &|_| {},
+        );
         let first = (0..2)
             .map(|i| (u.history[1].p[i] - u.history[0].p[i]).abs())
             .fold(0.0, f64::max);

@@ -545,13 +545,14 @@ pub fn polish<P: OptimalControlProblem>(
             decrement: dec,
             stationarity: e.stationarity.0,
         };
-        if std::env::var("POLISH_DEBUG").is_ok() {
-            eprintln!("polish {steps}: cost {cost:.15e} dec {dec:.2e} stat {:.2e} reg {}", e.stationarity.0, e.regularised.0.len());
-        }
         // lower cost first; within rounding of it, the smaller decrement
         let better = best.as_ref().is_none_or(|b| {
             let flat = (b.3 - cost).abs() <= 1e-13 * cost.abs().max(1.0);
-            if flat { dec < b.0.decrement } else { cost < b.3 }
+            if flat {
+                dec < b.0.decrement
+            } else {
+                cost < b.3
+            }
         });
         if better {
             best = Some((here, sol.x.clone(), sol.u.clone(), cost));
@@ -650,7 +651,8 @@ fn policy_step<P: OptimalControlProblem>(
                     uk[a] = v.clamp(lo[i], hi[i]);
                 }
             };
-            if let Some((x, c)) = rollout_policy_cost(p, x0, &mut trial, policy, lambda, sol.penalty)
+            if let Some((x, c)) =
+                rollout_policy_cost(p, x0, &mut trial, policy, lambda, sol.penalty)
                 && c < cost
             {
                 (sol.x, sol.u) = (x, trial);
@@ -741,7 +743,13 @@ fn first_and_costates<P: OptimalControlProblem>(
 }
 
 /// `dJ/du` of control `i` (knot-major): `∇_u ℓ_k + f_uᵀ λ_{k+1}`.
-pub(crate) fn control_gradient(data: &[KnotSecond], lam: &[f64], i: usize, nx: usize, nu: usize) -> f64 {
+pub(crate) fn control_gradient(
+    data: &[KnotSecond],
+    lam: &[f64],
+    i: usize,
+    nx: usize,
+    nu: usize,
+) -> f64 {
     let (k, a) = (i / nu, i % nu);
     let mut s = data[k].grad[nx + a];
     for j in 0..nx {
