@@ -511,8 +511,10 @@ pub struct Polish {
 /// direction by its curvature (the KKT residual in the `H⁻¹` metric, the DDP's
 /// own KKT rule with the exact Hessian). Gauss-Newton iLQR converges linearly
 /// where the residuals are large: a few of these quadratic steps replace
-/// hundreds of its iterations. `sol` keeps the iterate of smallest decrement
-/// (its `x`, `u`, `cost`, `gradient` updated).
+/// hundreds of its iterations. `sol` keeps the iterate of lowest cost, or among
+/// those within rounding of it the one of smallest decrement (its `x`, `u`,
+/// `cost` updated, and `gradient` set to the stationarity, as
+/// `al_newton::refine` does).
 pub fn polish<P: OptimalControlProblem>(
     problem: &P,
     x0: &[f64],
