@@ -201,6 +201,10 @@ pub fn fit(
         // the step 4⁸ ≈ 6·10⁴ times: on the measured rises the stall took 20
         // (docs/validation.md), 120 of the fit's 132 solves
         max_rejections: 8,
+        // a factor of e^0.5 ≈ 1.65 per weight and step: the Gauss-Newton steps
+        // of the measured fits ran into the box's corners (Δ ln w ≈ 4.6), where
+        // the warm-started solves took thousands of iterations and were rejected
+        max_step: 0.5,
         ..LmSettings::default()
     };
     progress.start(
@@ -319,6 +323,7 @@ pub fn metrics(o: &FitOutcome) -> serde_json::Map<String, serde_json::Value> {
     m.insert("lower_solves".into(), json!(o.lower.solves));
     m.insert("lower_failures".into(), json!(o.lower.failures));
     m.insert("lower_ddp_iterations".into(), json!(o.lower.iterations));
+    m.insert("lower_newton_steps".into(), json!(o.lower.newton_steps));
     let rms: Vec<f64> = o.trials.iter().map(|t| t.com_rms_m).collect();
     m.insert("com_rms_m".into(), json!(rms));
     let ok: Vec<f64> = rms.iter().copied().filter(|v| v.is_finite()).collect();
