@@ -871,6 +871,21 @@ fn refine_solution(
     }
 }
 
+/// timing.json of a solve: its time, per iteration and per phase.
+fn timing_of(sol: &DdpSolution) -> Map<String, Value> {
+    let mut timing = Map::new();
+    timing.insert("solve_seconds".into(), json!(sol.seconds));
+    timing.insert(
+        "seconds_per_iteration".into(),
+        json!(sol.seconds / sol.iterations.max(1) as f64),
+    );
+    timing.insert(
+        "phase_seconds".into(),
+        json!({"expansions": sol.phase_seconds[0], "backward_passes": sol.phase_seconds[1], "line_searches": sol.phase_seconds[2]}),
+    );
+    timing
+}
+
 /// The DDP settings of a scenario.
 pub fn settings(spec: &DdpSpec) -> DdpSettings {
     DdpSettings {
@@ -968,16 +983,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     };
     progress.finish();
     let (mut status, mut message) = status_of(&sol.status);
-    let mut timing = Map::new();
-    timing.insert("solve_seconds".into(), json!(sol.seconds));
-    timing.insert(
-        "seconds_per_iteration".into(),
-        json!(sol.seconds / sol.iterations.max(1) as f64),
-    );
-    timing.insert(
-        "phase_seconds".into(),
-        json!({"expansions": sol.phase_seconds[0], "backward_passes": sol.phase_seconds[1], "line_searches": sol.phase_seconds[2]}),
-    );
+    let mut timing = timing_of(&sol);
     if sol.x.is_empty() {
         return Ok(RunResult {
             summary: Summary {
