@@ -265,9 +265,9 @@ fn policy_at<P: OptimalControlProblem>(
 /// Projected Newton on the augmented Lagrangian at fixed `(λ, μ)`, with a
 /// Levenberg-Marquardt shift of every `Q_uu` (the exact Hessian is indefinite
 /// at knots where the costates weigh the dynamics' curvature). Steps until the
-/// Newton decrement is a tenth of the outer tolerance (relative to the cost),
-/// no shift lowers the cost, or the step cap. Returns the decrement, the steps
-/// taken and how it ended.
+/// Newton decrement is at most `tolerance` × max(1, |L|), no shift lowers the
+/// cost, or the step cap. Returns the decrement, the steps taken and how it
+/// ended.
 fn inner<P: OptimalControlProblem>(
     p: &P,
     x0: &[f64],
