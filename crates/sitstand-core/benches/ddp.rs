@@ -2,7 +2,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ddp::setup;
+use sitstand_core::pipelines::ddp::{settings, setup};
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, DualPath, OptimalControlProblem};
 use std::hint::black_box;
 use std::path::Path;
@@ -55,29 +55,22 @@ fn benches(c: &mut Criterion) {
         "ddp_moderate_assist_a",
         "ddp_moderate_assist_b",
     ] {
-        let st = setup(&scenario(name)).unwrap();
+        // the shipped run's settings: maximal assist b needs 236 iterations,
+        // above the solver's default cap of 200
+        let sc = scenario(name);
+        let st = setup(&sc).unwrap();
+        let set = settings(sc.ddp().unwrap());
         g.bench_function(format!("{name}/solve"), |b| {
-            b.iter(|| {
-                Ddp::new(
-                    &st.problem,
-                    DdpSettings {
-                        constraint_tolerance: 1e-3,
-                        ..DdpSettings::default()
-                    },
-                )
-                .solve(&st.x0, &st.u0)
-            })
+            b.iter(|| Ddp::new(&st.problem, set.clone()).solve(&st.x0, &st.u0))
         });
     }
     // the Newton refinement to the KKT point (solvers/al_newton.rs) from the
     // DDP's end, on the case whose DDP stops 0.19 % above IPOPT's optimum
     {
-        let st = setup(&scenario("ddp_maximal_assist_b")).unwrap();
-        let set = DdpSettings {
-            constraint_tolerance: 1e-3,
-            ..DdpSettings::default()
-        };
-        let start = Ddp::new(&st.problem, set).solve(&st.x0, &st.u0);
+        let sc = scenario("ddp_maximal_assist_b");
+        let st = setup(&sc).unwrap();
+        let start = Ddp::new(&st.problem, settings(sc.ddp().unwrap())).solve(&st.x0, &st.u0);
+        assert!(start.status == sitstand_core::solvers::ddp::DdpStatus::Converged);
         let rs = sitstand_core::solvers::al_newton::AlNewtonSettings::default();
         g.bench_function("ddp_maximal_assist_b/refine", |b| {
             b.iter(|| {
