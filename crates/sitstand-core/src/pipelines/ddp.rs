@@ -819,9 +819,10 @@ fn not_achieved(rep: &Report, seat: Option<SeatPhase>) -> String {
 
 /// The Newton refinement of a DDP solution (`solvers::al_newton`), when the
 /// scenario's `refine` asks for it: the refined solution replaces the DDP's
-/// only when it converged (the KKT tests held) and is no costlier at no larger
-/// violation beyond the refinement's tolerance; otherwise the DDP's stands and
-/// the metrics say why. Returns the solution, and the `refinement` metrics with
+/// only when it converged (the KKT tests held) and is no costlier, or when the
+/// DDP's point violated the limits beyond the refinement's tolerance (then the
+/// higher cost is the price of feasibility); otherwise the DDP's stands and the
+/// metrics say why. Returns the solution, and the `refinement` metrics with
 /// the refinement's time.
 fn refine_solution(
     setup: &Setup,
