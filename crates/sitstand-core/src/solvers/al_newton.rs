@@ -34,8 +34,8 @@
 
 use super::ddp::{DdpSolution, DdpStatus, OptimalControlProblem};
 use super::sensitivity::{
-    At, Expansion, Hold, bounds, control_gradient, expand_with, factorise_shifted, lq_solve,
-    rollout_cost, rollout_policy_cost,
+    At, Expansion, Hold, PolicyStep, bounds, decrement, diagonal_scale, expand_with,
+    factorise_shifted, newton_step, policy_trial, rollout_cost,
 };
 use std::time::Instant;
 
@@ -243,17 +243,7 @@ fn policy_at<P: OptimalControlProblem>(
         mu: it.mu,
     };
     let e = expand_with(p, &at, Hold::PushedOut)?;
-    let n = e.data.len() - 1;
-    let term = e.data[n].grad.clone();
-    let (dx, du) = lq_solve(
-        &e.data,
-        &e.factors,
-        term,
-        &|k| e.data[k].grad.clone(),
-        nx,
-        nu,
-    );
-    let kff = feedforward(&e, &dx, &du, nx, nu);
+    let (_, kff) = newton_step(&e, nx, nu);
     let gains = e
         .factors
         .iter()
@@ -289,19 +279,8 @@ fn inner<P: OptimalControlProblem>(
             mu: it.mu,
         };
         let mut e = expand_with(p, &at, Hold::PushedOut)?;
-        let n = e.data.len() - 1;
-        let (_, du0) = lq_solve(
-            &e.data,
-            &e.factors,
-            e.data[n].grad.clone(),
-            &|k| e.data[k].grad.clone(),
-            nx,
-            nu,
-        );
-        let dec = -0.5
-            * (0..it.u.len())
-                .map(|i| du0[i] * control_gradient(&e.data, &e.costates, i, nx, nu))
-                .sum::<f64>();
+        let (du0, _) = newton_step(&e, nx, nu);
+        let dec = decrement(&e, &du0, nx, nu);
         if dec <= tolerance * cost.abs().max(1.0) {
             return Ok((dec, steps, InnerEnd::Stationary));
         }
@@ -334,30 +313,20 @@ fn shifted_step<P: OptimalControlProblem>(
     let base_held = e.held.clone();
     for _ in 0..20 {
         e.held.clone_from(&base_held);
-        let (dx, du) = match held_step(e, &it.u, &lo, &hi, *shift, nx, nu)? {
-            Some(step) => step,
-            None => {
-                *shift = (*shift * 10.0).max(1e-8 * diag);
-                continue;
-            }
+        let Some(kff) = held_step(e, &it.u, (&lo, &hi), *shift, nx, nu)? else {
+            *shift = (*shift * 10.0).max(1e-8 * diag);
+            continue;
         };
-        let kff = feedforward(e, &dx, &du, nx, nu);
-        let mut trial = it.u.clone();
-        let (u, x) = (&it.u, &it.x);
-        let policy = |k: usize, xk: &[f64], uk: &mut [f64]| {
-            let g = &e.factors[k].gain;
-            for a in 0..nu {
-                let mut v = u[k * nu + a] + kff[k * nu + a];
-                for j in 0..nx {
-                    v += g[a * nx + j] * (xk[j] - x[k * nx + j]);
-                }
-                uk[a] = v.clamp(lo[k * nu + a], hi[k * nu + a]);
-            }
+        let step = PolicyStep {
+            factors: &e.factors,
+            kff: &kff,
+            alpha: 1.0,
+            bounds: (&lo, &hi),
         };
-        if let Some((xt, c)) = rollout_policy_cost(p, x0, &mut trial, policy, &it.lambda, it.mu)
+        if let Some((xt, ut, c)) = policy_trial(p, x0, (&it.x, &it.u), &step, &it.lambda, it.mu)
             && c < cost
         {
-            (it.x, it.u) = (xt, trial);
+            (it.x, it.u) = (xt, ut);
             *shift /= 3.0;
             return Ok(Some(c));
         }
@@ -366,22 +335,17 @@ fn shifted_step<P: OptimalControlProblem>(
     Ok(None)
 }
 
-/// An LQ step: the states' and the controls' changes, `(δx, δu)`.
-type Step = (Vec<f64>, Vec<f64>);
-
-/// The LQ step at `shift`, its held set grown by the released controls whose
-/// step leaves the box (up to three rounds); none when a shifted `Q_uu` is not
-/// positive definite.
+/// The feedforward of the LQ step at `shift`, its held set grown by the
+/// released controls whose step leaves the box (up to three rounds); none when
+/// a shifted `Q_uu` is not positive definite.
 fn held_step(
     e: &mut Expansion,
     u: &[f64],
-    lo: &[f64],
-    hi: &[f64],
+    (lo, hi): (&[f64], &[f64]),
     shift: f64,
     nx: usize,
     nu: usize,
-) -> Result<Option<Step>, String> {
-    let n = e.data.len() - 1;
+) -> Result<Option<Vec<f64>>, String> {
     let mut step = None;
     for round in 0..4 {
         let (factors, reg) = factorise_shifted(&e.data, &e.held, nx, nu, shift)?;
@@ -389,14 +353,7 @@ fn held_step(
             return Ok(None);
         }
         e.factors = factors;
-        let (dx, du) = lq_solve(
-            &e.data,
-            &e.factors,
-            e.data[n].grad.clone(),
-            &|k| e.data[k].grad.clone(),
-            nx,
-            nu,
-        );
+        let (du, kff) = newton_step(e, nx, nu);
         let mut changed = false;
         for i in 0..u.len() {
             let tol = 1e-10 * (1.0 + u[i].abs());
@@ -406,33 +363,10 @@ fn held_step(
                 changed = true;
             }
         }
-        step = Some((dx, du));
+        step = Some(kff);
         if !changed || round == 3 {
             break;
         }
     }
     Ok(step)
-}
-
-/// The feedforward of the LQ step, `k = δu − K δx` knot by knot.
-fn feedforward(e: &Expansion, dx: &[f64], du: &[f64], nx: usize, nu: usize) -> Vec<f64> {
-    let mut kff = du.to_vec();
-    for (k, f) in e.factors.iter().enumerate() {
-        for a in 0..nu {
-            for j in 0..nx {
-                kff[k * nu + a] -= f.gain[a * nx + j] * dx[k * nx + j];
-            }
-        }
-    }
-    kff
-}
-
-/// The largest `|∂²ℓ/∂u²|` on the knots' diagonals: the scale of the shift.
-fn diagonal_scale(e: &Expansion, nx: usize, nu: usize) -> f64 {
-    let nz = nx + nu;
-    let n = e.data.len() - 1;
-    (0..n)
-        .flat_map(|k| (nx..nz).map(move |a| (k, a)))
-        .map(|(k, a)| e.data[k].hess[a * nz + a].abs())
-        .fold(1e-12, f64::max)
 }

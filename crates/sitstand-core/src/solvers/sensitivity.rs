@@ -593,7 +593,7 @@ pub fn newton_polish<P: OptimalControlProblem>(
 
 /// The Newton step of an expansion: `δu` (with the feedback's response to
 /// `δx`) and the feedforward `k = δu − K δx`.
-fn newton_step(e: &Expansion, nx: usize, nu: usize) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn newton_step(e: &Expansion, nx: usize, nu: usize) -> (Vec<f64>, Vec<f64>) {
     let n = e.data.len() - 1;
     let term = e.data[n].grad.clone();
     let run = |k: usize| e.data[k].grad.clone();
@@ -611,7 +611,7 @@ fn newton_step(e: &Expansion, nx: usize, nu: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// `−½ Σ g·δu` over the free controls, `g` the reduced gradient `dJ/du`: the
 /// decrease the quadratic model promises for the full step, `½ gᵀH⁻¹g`.
-fn decrement(e: &Expansion, du: &[f64], nx: usize, nu: usize) -> f64 {
+pub(crate) fn decrement(e: &Expansion, du: &[f64], nx: usize, nu: usize) -> f64 {
     let s: f64 = (0..du.len())
         .filter(|&i| !e.held[i])
         .map(|i| control_gradient(&e.data, &e.costates, i, nx, nu) * du[i])
@@ -633,31 +633,22 @@ fn policy_step<P: OptimalControlProblem>(
     cost: f64,
 ) -> Result<Option<f64>, String> {
     let (nx, nu) = (p.state_dim(), p.control_dim());
-    let (lo, hi) = bounds(p);
-    let scale = (0..e.data.len() - 1)
-        .flat_map(|k| (nx..nx + nu).map(move |a| (k, a)))
-        .map(|(k, a)| e.data[k].hess[a * (nx + nu) + a].abs())
-        .fold(1e-12, f64::max);
+    let bounds = bounds(p);
+    let scale = diagonal_scale(e, nx, nu);
     let mut shift = 0.0;
     for _ in 0..6 {
         for alpha in [1.0, 0.5, 0.25, 0.1] {
-            let mut trial = sol.u.clone();
-            let policy = |k: usize, xk: &[f64], uk: &mut [f64]| {
-                let g = &e.factors[k].gain;
-                for a in 0..nu {
-                    let i = k * nu + a;
-                    let mut v = sol.u[i] + alpha * kff[i];
-                    for j in 0..nx {
-                        v += g[a * nx + j] * (xk[j] - sol.x[k * nx + j]);
-                    }
-                    uk[a] = v.clamp(lo[i], hi[i]);
-                }
+            let step = PolicyStep {
+                factors: &e.factors,
+                kff: &kff,
+                alpha,
+                bounds: (&bounds.0, &bounds.1),
             };
-            if let Some((x, c)) =
-                rollout_policy_cost(p, x0, &mut trial, policy, lambda, sol.penalty)
+            if let Some((x, u, c)) =
+                policy_trial(p, x0, (&sol.x, &sol.u), &step, lambda, sol.penalty)
                 && c < cost
             {
-                (sol.x, sol.u) = (x, trial);
+                (sol.x, sol.u) = (x, u);
                 return Ok(Some(c));
             }
         }
@@ -669,6 +660,54 @@ fn policy_step<P: OptimalControlProblem>(
         kff = newton_step(e, nx, nu).1;
     }
     Ok(None)
+}
+
+/// A Newton step as a feedback policy about a nominal trajectory: the Riccati
+/// factors (their gains `K`), the feedforward `k`, its length and the box.
+pub(crate) struct PolicyStep<'a> {
+    pub factors: &'a [Factor],
+    pub kff: &'a [f64],
+    pub alpha: f64,
+    pub bounds: (&'a [f64], &'a [f64]),
+}
+
+/// The rollout of `u_k = ū_k + α k_k + K_k (x_k − x̄_k)`, clamped to the box,
+/// from the nominal `(x̄, ū)`: its states, controls and augmented cost; none
+/// when it is not finite.
+pub(crate) fn policy_trial<P: OptimalControlProblem>(
+    p: &P,
+    x0: &[f64],
+    (x, u): (&[f64], &[f64]),
+    step: &PolicyStep<'_>,
+    lambda: &[f64],
+    mu: f64,
+) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+    let (nx, nu) = (p.state_dim(), p.control_dim());
+    let (lo, hi) = step.bounds;
+    let mut trial = u.to_vec();
+    let policy = |k: usize, xk: &[f64], uk: &mut [f64]| {
+        let g = &step.factors[k].gain;
+        for a in 0..nu {
+            let i = k * nu + a;
+            let mut v = u[i] + step.alpha * step.kff[i];
+            for j in 0..nx {
+                v += g[a * nx + j] * (xk[j] - x[k * nx + j]);
+            }
+            uk[a] = v.clamp(lo[i], hi[i]);
+        }
+    };
+    let (xt, c) = rollout_policy_cost(p, x0, &mut trial, policy, lambda, mu)?;
+    Some((xt, trial, c))
+}
+
+/// The largest `|∂²ℓ/∂u²|` on the knots' diagonals: the scale of a
+/// Levenberg-Marquardt shift.
+pub(crate) fn diagonal_scale(e: &Expansion, nx: usize, nu: usize) -> f64 {
+    let nz = nx + nu;
+    (0..e.data.len() - 1)
+        .flat_map(|k| (nx..nz).map(move |a| (k, a)))
+        .map(|(k, a)| e.data[k].hess[a * nz + a].abs())
+        .fold(1e-12, f64::max)
 }
 
 fn weights_at<P: OptimalControlProblem>(p: &P, k: usize, w: &mut [f64]) {
