@@ -189,7 +189,11 @@ fn diagnose_measured() {
     use sitstand_core::pipelines::ioc::{Trial, get_weight, set_weight};
     use sitstand_core::pipelines::ioc_data::subject_trial;
     use sitstand_core::pipelines::validate::{read_path, read_subjects};
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/ioc_sts_sb.toml");
+    // EXAMPLE: ioc_sts_sb.toml (natural), ioc_sts_sb_mt.toml, ioc_sts_sb_qs.toml
+    let example = std::env::var("EXAMPLE").unwrap_or("ioc_sts_sb.toml".into());
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(example);
     let sc = Scenario::load(&path).unwrap();
     let spec = sc.fit.clone().unwrap();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))

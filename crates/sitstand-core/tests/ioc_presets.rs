@@ -6,7 +6,7 @@
 //! `SITSTAND_STS_SB`); without them only the loading is checked.
 
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ioc::{get_weight, lower_settings, lower_solve};
+use sitstand_core::pipelines::ioc::{get_weight, lower_settings, solve_by_continuation};
 use sitstand_core::pipelines::ioc_data::subject_trial;
 use sitstand_core::pipelines::validate::{read_path, read_subjects};
 use sitstand_core::problems::sts::StsProblem;
@@ -94,7 +94,22 @@ fn check(preset: &str, example: &str, subject: &str) {
         );
     }
     let settings = lower_settings(&sitstand_core::pipelines::ddp::settings(sc.ddp().unwrap()));
-    let (sol, _) = lower_solve(p, &trial.setup.x0, &trial.setup.u0, &settings).unwrap();
+    // reached as the fit reaches its weights: from the template's (Table 2's
+    // healthy column) by short steps; a cold solve at a box corner can fail
+    // (docs/ioc.md)
+    let template = Scenario::load(&sc.path).unwrap();
+    let mut trial = subject_trial(&template, &sub, &path, &spec).unwrap();
+    let target: Vec<(String, f64)> = spec
+        .identify
+        .iter()
+        .map(|n| (n.clone(), t[n.as_str()].as_float().unwrap()))
+        .collect();
+    let (sol, pol, steps) = solve_by_continuation(&mut trial, &target, &settings).unwrap();
+    println!(
+        "{preset} on {subject}: {steps} continuation steps, decrement {:.1e}",
+        pol.decrement
+    );
+    let p = &trial.setup.problem;
     let target = trial.target.com.as_ref().unwrap();
     let rms = com_rms(p, &sol.x, &trial.target.s, target);
     let documented = t["com_rms_m"][subject].as_float().unwrap();
@@ -108,6 +123,7 @@ fn check(preset: &str, example: &str, subject: &str) {
 
 #[test]
 fn the_natural_preset_reproduces_its_fit() {
+    // subject4: a cold solve at these weights fails (the DDP at its cap)
     check("sts_sb_natural", "ioc_sts_sb.toml", "subject5");
-    check("sts_sb_natural", "ioc_sts_sb.toml", "subject2");
+    check("sts_sb_natural", "ioc_sts_sb.toml", "subject4");
 }

@@ -328,3 +328,79 @@ fn the_implicit_gradient_equals_finite_differences_on_the_chair_rise() {
         assert!(worst < tol * scale, "{name}: {worst:.3e} vs {scale:.3e}");
     }
 }
+
+#[test]
+fn the_predicted_warm_start_is_second_order_and_the_near_solve_finds_the_same_optimum() {
+    use sitstand_core::pipelines::ioc::{
+        POLISH_TOLERANCE, Predictor, get_weight, lower_settings, lower_solve, lower_solve_near,
+        predicted_warm_start, set_weight, weight_direction,
+    };
+    let sc = chair_scenario();
+    let st = sitstand_core::pipelines::ddp::setup(&sc).unwrap();
+    let wb = st.body_weight;
+    let settings = lower_settings(&DdpSettings::default());
+    let p = &st.problem;
+    let names = ["smoothness", "effort_ankle"];
+    let logw0: Vec<f64> = names
+        .iter()
+        .map(|n| get_weight(p, n, wb).unwrap().ln())
+        .collect();
+    let (base, _) = lower_solve(p, &st.x0, &st.u0, &settings).unwrap();
+    let dirs: Vec<_> = names
+        .iter()
+        .map(|n| weight_direction(p, n, wb).unwrap())
+        .collect();
+    let sens = weight_sensitivity(p, &base, &dirs).unwrap();
+    let near = Predictor {
+        logw: logw0.clone(),
+        sol: base.clone(),
+        dx: sens.dx,
+        du: sens.du,
+    };
+    let (nx, nq) = (p.state_dim(), p.nq());
+    let angles_apart = |a: &[f64], b: &[f64]| {
+        (0..=p.knots())
+            .flat_map(|k| (0..nq).map(move |j| k * nx + j))
+            .fold(0.0f64, |m, i| m.max((a[i] - b[i]).abs()))
+    };
+    // a step in both weights at once, at two lengths
+    let mut errors = vec![];
+    for step in [0.2, 0.1] {
+        let logw: Vec<f64> = logw0
+            .iter()
+            .zip([1.0, -0.7])
+            .map(|(w, d)| w + d * step)
+            .collect();
+        let mut q = p.clone();
+        for (n, lw) in names.iter().zip(&logw) {
+            set_weight(&mut q, n, lw.exp(), wb);
+        }
+        q.build_cost().unwrap();
+        let (truth, pol) = lower_solve(&q, &st.x0, &base.u, &settings).unwrap();
+        assert!(pol.decrement <= POLISH_TOLERANCE, "{pol:?}");
+        let (xp, _, cost_pred) = predicted_warm_start(&q, &st.x0, &near, &logw).unwrap();
+        let zero = angles_apart(&base.x, &truth.x);
+        let first = angles_apart(&xp, &truth.x);
+        let (near_sol, near_pol) = lower_solve_near(&q, &st.x0, &near, &logw, &settings).unwrap();
+        println!(
+            "step {step}: max |q − q*| {zero:.3e} from the old optimum, {first:.3e} predicted; \
+             cost {cost_pred:.10e} predicted, {:.10e} optimum; near solve {} DDP iterations, {} Newton steps",
+            truth.cost, near_sol.iterations, near_pol.steps
+        );
+        assert!(cost_pred >= truth.cost * (1.0 - 1e-12));
+        // the near solve lands on the same optimum
+        assert!(near_pol.decrement <= POLISH_TOLERANCE, "{near_pol:?}");
+        assert!((near_sol.cost - truth.cost).abs() <= 1e-11 * truth.cost);
+        assert!(angles_apart(&near_sol.x, &truth.x) < 1e-6);
+        errors.push((zero, first));
+    }
+    let (z2, f2) = errors[0];
+    let (z1, f1) = errors[1];
+    // the old optimum is off by O(step), the prediction by O(step²): halving
+    // the step halves the one and quarters the other
+    assert!(f1 < 0.2 * z1, "prediction {f1:.2e} vs old optimum {z1:.2e}");
+    let (r0, r1) = (z2 / z1, f2 / f1);
+    println!("ratios at half the step: old optimum {r0:.2}, prediction {r1:.2}");
+    assert!((1.6..2.5).contains(&r0), "{r0}");
+    assert!((3.0..5.5).contains(&r1), "{r1}");
+}

@@ -289,15 +289,25 @@ pub const POLISH_TOLERANCE: f64 = 1e-14;
 /// The relative cost change the DDP resumes to when the polish does not reach
 /// [`POLISH_TOLERANCE`] from its first stop (the former lower level).
 const FALLBACK_COST_TOLERANCE: f64 = 1e-14;
+/// The largest Newton decrement (relative to the cost) a solve may end with
+/// and still count: above it the optimality conditions the sensitivity
+/// differentiates do not hold. On the quasi-static rise of STS_SB subject1
+/// (3.3 s) the DDP "converges" on its relative cost change with `|∇_u L|`
+/// near 10¹⁵ and the polish cannot recover it: the implicit gradient there
+/// was −19.9 against 0.012 by central differences (docs/validation.md).
+const STATIONARY_DECREMENT: f64 = 1e-10;
+/// Each resumed DDP stops at this factor of the last one's tolerance.
+const FALLBACK_FACTOR: f64 = 1e-2;
 
 /// One lower-level solve as the fit does it: the DDP at `settings` (see
 /// [`lower_settings`]) from the controls `warm`, then the Newton polish; when
 /// the polish stops short of its tolerance (the DDP stopped too far from the
 /// optimum for Newton steps), the DDP resumes from the polished controls at a
-/// relative cost change of 1e-14 and the polish runs again. Returns the
-/// solution (its `iterations` the DDP's over both runs) and the last polish;
-/// an error when a DDP run ends unusable ([`usable`]) or a derivative is not
-/// finite.
+/// relative cost change 100× smaller (down to 1e-14), and the polish runs
+/// again. Returns the solution (its `iterations` the DDP's over every run)
+/// and the last polish; an error when a DDP run ends unusable ([`usable`]),
+/// a derivative is not finite, or the last polish ends above
+/// `STATIONARY_DECREMENT` (1e-10).
 pub fn lower_solve(
     p: &StsProblem,
     x0: &[f64],
@@ -309,19 +319,32 @@ pub fn lower_solve(
         return Err(format!("lower level {:?}", sol.status));
     }
     let mut pol = polish(p, x0, &mut sol, POLISH_STEPS, POLISH_TOLERANCE)?;
-    if pol.decrement > POLISH_TOLERANCE && settings.cost_tolerance > FALLBACK_COST_TOLERANCE {
+    let mut tolerance = settings.cost_tolerance;
+    while pol.decrement > POLISH_TOLERANCE && tolerance > FALLBACK_COST_TOLERANCE {
+        tolerance = (tolerance * FALLBACK_FACTOR).max(FALLBACK_COST_TOLERANCE);
         let tight = DdpSettings {
-            cost_tolerance: FALLBACK_COST_TOLERANCE,
+            cost_tolerance: tolerance,
             ..settings.clone()
         };
         let first = sol.iterations;
+        let steps = pol.steps;
         let mut again = Ddp::new(p, tight).solve(x0, &sol.u);
         if !usable(&again.status) {
             return Err(format!("lower level (resumed) {:?}", again.status));
         }
         pol = polish(p, x0, &mut again, POLISH_STEPS, POLISH_TOLERANCE)?;
+        pol.steps += steps;
         again.iterations += first;
         sol = again;
+    }
+    if pol.decrement > STATIONARY_DECREMENT {
+        // the DDP's stop (a relative cost change) was met far from a stationary
+        // point: the sensitivity of such a point is not the optimum's
+        return Err(format!(
+            "lower level not stationary: Newton decrement {:.1e} of the cost \
+             after the DDP to {FALLBACK_COST_TOLERANCE:.0e} and {} Newton steps",
+            pol.decrement, pol.steps
+        ));
     }
     Ok((sol, pol))
 }
@@ -355,12 +378,194 @@ pub fn usable(status: &DdpStatus) -> bool {
     }
 }
 
+/// A solve and its sensitivity in the weights: what predicts the optimum at
+/// nearby weights to first order.
+#[derive(Clone, Debug)]
+pub struct Predictor {
+    /// The log-weights solved at.
+    pub logw: Vec<f64>,
+    pub sol: DdpSolution,
+    /// `∂x*/∂ ln θ_p` and `∂u*/∂ ln θ_p` per identified weight.
+    pub dx: Vec<Vec<f64>>,
+    pub du: Vec<Vec<f64>>,
+}
+
+/// The warm start of a solve at `logw` from a solve near it: the first-order
+/// prediction `x̂ = x* + Σ ∂x*/∂ ln θ_p Δ_p`, `û` likewise, rolled out on `p`
+/// as the policy `u_k = û_k + K_k (x_k − x̂_k)` (`K` the solve's DDP gains),
+/// clamped to the box; its states, controls and cost. None when that rollout is not
+/// finite. Why: a step of the upper level moves every knot of the rise, and
+/// from the previous optimum (the prediction of order zero) the DDP converged
+/// linearly over hundreds of iterations; the prediction's error is of second
+/// order in the step. Why a policy: the rise is unstable, so the predicted
+/// controls applied open loop drift from the predicted states.
+pub fn predicted_warm_start(
+    p: &StsProblem,
+    x0: &[f64],
+    pred: &Predictor,
+    logw: &[f64],
+) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+    let (nx, nu) = (p.state_dim(), p.control_dim());
+    let sol = &pred.sol;
+    if sol.gains.len() != sol.u.len() * nx || logw.len() != pred.du.len() {
+        return None;
+    }
+    let delta: Vec<f64> = logw.iter().zip(&pred.logw).map(|(a, b)| a - b).collect();
+    let shift = |base: &[f64], d: &[Vec<f64>]| -> Vec<f64> {
+        let mut v = base.to_vec();
+        for (dp, step) in d.iter().zip(&delta) {
+            v.iter_mut().zip(dp).for_each(|(a, b)| *a += b * step);
+        }
+        v
+    };
+    let (xh, uh) = (shift(&sol.x, &pred.dx), shift(&sol.u, &pred.du));
+    let (lo, hi) = crate::solvers::sensitivity::bounds(p);
+    let mut u = uh.clone();
+    let policy = |k: usize, xk: &[f64], uk: &mut [f64]| {
+        let g = &sol.gains[k * nu * nx..(k + 1) * nu * nx];
+        for a in 0..nu {
+            let i = k * nu + a;
+            let mut v = uh[i];
+            for j in 0..nx {
+                v += g[a * nx + j] * (xk[j] - xh[k * nx + j]);
+            }
+            uk[a] = v.clamp(lo[i], hi[i]);
+        }
+    };
+    let (x, cost) =
+        crate::solvers::sensitivity::rollout_policy_cost(p, x0, &mut u, policy, &[], 1.0)?;
+    Some((x, u, cost))
+}
+
+/// [`lower_solve`] at log-weights `logw` near a solve `near`: from the
+/// [`predicted_warm_start`] when it rolls out to a lower cost than the
+/// previous optimum does at these weights (it should, by second order); and,
+/// for a problem without hard constraints (whose multipliers would move with
+/// the weights), the Newton polish first, straight from the prediction, the
+/// DDP only when that stops short of [`POLISH_TOLERANCE`]. On the measured
+/// rises the prediction lands within about 0.05 % of the new optimum's cost,
+/// where the DDP still took 30-600 iterations to reach its 10⁻⁸ stop and the
+/// Newton steps take two to five.
+pub fn lower_solve_near(
+    p: &StsProblem,
+    x0: &[f64],
+    near: &Predictor,
+    logw: &[f64],
+    settings: &DdpSettings,
+) -> std::result::Result<(DdpSolution, Polish), String> {
+    use crate::solvers::sensitivity::rollout_cost;
+    let plain = rollout_cost(p, x0, &near.sol.u, &[], 1.0).map_or(f64::INFINITY, |(_, c)| c);
+    let warm = match predicted_warm_start(p, x0, near, logw) {
+        Some((_, u, c)) if c < plain => u,
+        _ => near.sol.u.clone(),
+    };
+    if p.constraint_dim() > 0 {
+        return lower_solve(p, x0, &warm, settings);
+    }
+    let Some((x, cost)) = rollout_cost(p, x0, &warm, &[], 1.0) else {
+        return lower_solve(p, x0, &near.sol.u, settings);
+    };
+    let mut sol = DdpSolution {
+        status: DdpStatus::Converged,
+        x,
+        u: warm,
+        cost,
+        iterations: 0,
+        outer_iterations: 0,
+        cost_history: vec![],
+        step_history: vec![],
+        constraint_violation: 0.0,
+        multipliers: vec![],
+        penalty: 1.0,
+        ..near.sol.clone()
+    };
+    let first = polish(p, x0, &mut sol, POLISH_STEPS, POLISH_TOLERANCE)?;
+    if first.decrement <= POLISH_TOLERANCE {
+        return Ok((sol, first));
+    }
+    // short of it: the DDP from where the steps got to (the polish keeps its
+    // iterate of lowest cost, so never worse than the prediction)
+    let (s2, mut p2) = lower_solve(p, x0, &sol.u, settings)?;
+    p2.steps += first.steps;
+    Ok((s2, p2))
+}
+
+/// The longest step in any `ln w` of [`solve_by_continuation`]: the upper
+/// level's trust radius, where the predicted warm starts are known to work.
+pub const CONTINUATION_STEP: f64 = 0.5;
+
+/// A trial solved at the weights `target` (Table 2 units) by continuation:
+/// cold at the problem's own weights (the template's), then along the straight
+/// line in `ln w` in steps of at most [`CONTINUATION_STEP`], each solve
+/// started from the prediction of the last ([`lower_solve_near`]). This is
+/// how the fit itself reaches its weights (from the template, by short
+/// steps); a cold solve far from the template can fail or land on another
+/// optimum (STS_SB subject4 at the natural fit's weights: the DDP at its
+/// 3000-iteration cap). `trial`'s problem is left at `target`. Returns the
+/// solution, the last polish and the number of steps.
+pub fn solve_by_continuation(
+    trial: &mut Trial,
+    target: &[(String, f64)],
+    settings: &DdpSettings,
+) -> std::result::Result<(DdpSolution, Polish, usize), String> {
+    let names: Vec<String> = target.iter().map(|(n, _)| n.clone()).collect();
+    let start: Vec<f64> = names
+        .iter()
+        .map(|n| {
+            get_weight(&trial.setup.problem, n, trial.w_body)
+                .filter(|w| *w > 0.0)
+                .map(f64::ln)
+                .ok_or_else(|| format!("no positive weight `{n}` in the template"))
+        })
+        .collect::<std::result::Result<_, _>>()?;
+    let end: Vec<f64> = target.iter().map(|(_, v)| v.ln()).collect();
+    if end.iter().any(|v| !v.is_finite()) {
+        return Err("a target weight is not positive".into());
+    }
+    let span = start
+        .iter()
+        .zip(&end)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let steps = (span / CONTINUATION_STEP).ceil() as usize;
+    let x0 = trial.setup.x0.clone();
+    let (mut sol, mut pol) = lower_solve(&trial.setup.problem, &x0, &trial.setup.u0, settings)?;
+    let mut at = start.clone();
+    for i in 1..=steps {
+        let p = &trial.setup.problem;
+        let dirs = names
+            .iter()
+            .map(|n| weight_direction(p, n, trial.w_body).map_err(|e| e.to_string()))
+            .collect::<std::result::Result<Vec<_>, String>>()?;
+        let sens = weight_sensitivity(p, &sol, &dirs)?;
+        let near = Predictor {
+            logw: at.clone(),
+            sol,
+            dx: sens.dx,
+            du: sens.du,
+        };
+        let f = i as f64 / steps as f64;
+        at = start
+            .iter()
+            .zip(&end)
+            .map(|(a, b)| a + f * (b - a))
+            .collect();
+        for (n, lw) in names.iter().zip(&at) {
+            set_weight(&mut trial.setup.problem, n, lw.exp(), trial.w_body);
+        }
+        trial.setup.problem.build_cost()?;
+        (sol, pol) = lower_solve_near(&trial.setup.problem, &x0, &near, &at, settings)?;
+    }
+    Ok((sol, pol, steps))
+}
+
 /// One trial's state across upper-level evaluations.
 struct TrialState {
-    /// Controls of the last accepted solve (the warm start) and of the last one.
+    /// Controls of the last accepted solve (the warm start when there is no
+    /// prediction), and the last and the accepted solves with their
+    /// sensitivities.
     u_accepted: Vec<f64>,
-    last: Option<DdpSolution>,
-    accepted: Option<DdpSolution>,
+    last: Option<Predictor>,
+    accepted: Option<Predictor>,
 }
 
 /// The upper level's residuals: every trial solved at the weights, in parallel.
@@ -408,7 +613,11 @@ impl<'a> FitProblem<'a> {
     pub fn solutions(&self) -> Vec<Option<DdpSolution>> {
         self.states
             .iter()
-            .map(|s| s.lock().map(|s| s.accepted.clone()).unwrap_or(None))
+            .map(|s| {
+                s.lock()
+                    .map(|s| s.accepted.as_ref().map(|a| a.sol.clone()))
+                    .unwrap_or(None)
+            })
             .collect()
     }
 }
@@ -433,9 +642,16 @@ fn solve_trial(
         set_weight(&mut trial.setup.problem, name, lw.exp(), trial.w_body);
     }
     trial.setup.problem.build_cost()?;
-    let warm = state.lock().map_err(|e| e.to_string())?.u_accepted.clone();
     let p = &trial.setup.problem;
-    let solved = lower_solve(p, &trial.setup.x0, &warm, lower.settings);
+    let x0 = &trial.setup.x0;
+    let (u_accepted, accepted) = {
+        let st = state.lock().map_err(|e| e.to_string())?;
+        (st.u_accepted.clone(), st.accepted.clone())
+    };
+    let solved = match &accepted {
+        Some(a) => lower_solve_near(p, x0, a, logw, lower.settings),
+        None => lower_solve(p, x0, &u_accepted, lower.settings),
+    };
     (lower.tick)();
     let (sol, pol) = solved.map_err(|e| format!("{}: {e}", trial.name))?;
     let its = sol.iterations;
@@ -447,7 +663,12 @@ fn solve_trial(
     let sens = weight_sensitivity(p, &sol, &dirs).map_err(|e| format!("{}: {e}", trial.name))?;
     let out = outputs(trial, &sol, lower.data);
     let jac = output_jacobian(trial, &out, &sens.dx, lower.data);
-    state.lock().map_err(|e| e.to_string())?.last = Some(sol);
+    state.lock().map_err(|e| e.to_string())?.last = Some(Predictor {
+        logw: logw.to_vec(),
+        sol,
+        dx: sens.dx,
+        du: sens.du,
+    });
     Ok((out.values, jac, its, pol.steps))
 }
 
@@ -495,10 +716,10 @@ impl Residuals for FitProblem<'_> {
     fn accept(&mut self) {
         for s in &self.states {
             if let Ok(mut s) = s.lock()
-                && let Some(sol) = s.last.take()
+                && let Some(pred) = s.last.take()
             {
-                s.u_accepted = sol.u.clone();
-                s.accepted = Some(sol);
+                s.u_accepted = pred.sol.u.clone();
+                s.accepted = Some(pred);
             }
         }
     }

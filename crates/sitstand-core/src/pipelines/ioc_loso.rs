@@ -4,7 +4,7 @@
 //! subjects' measured paths (docs/validation.md).
 
 use super::Progress;
-use super::ioc::{Trial, set_weight};
+use super::ioc::Trial;
 use super::ioc_fit::fit;
 use crate::error::{Error, Result};
 use crate::io::scenario::Scenario;
@@ -82,17 +82,15 @@ pub fn leave_one_out(sc: &Scenario, dir: &Path, progress: &dyn Progress) -> Resu
             .iter()
             .map(|w| (w.name.clone(), w.fitted))
             .collect();
-        for (n, v) in &weights {
-            set_weight(&mut me.setup.problem, n, *v, me.w_body);
-        }
-        me.setup.problem.build_cost().map_err(Error::Numerical)?;
         let settings = super::ioc::lower_settings(&super::ddp::settings(
             sc.ddp()
                 .ok_or_else(|| Error::input(sc.path.display().to_string(), "no [ddp]"))?,
         ));
-        // solved and polished as the fit's lower level is
-        let solved =
-            super::ioc::lower_solve(&me.setup.problem, &me.setup.x0, &me.setup.u0, &settings);
+        // solved and polished as the fit's lower level is, and reached as the
+        // fit reaches its weights: from the template's by short steps
+        let solved = super::ioc::solve_by_continuation(&mut me, &weights, &settings)
+            .map(|(sol, pol, _)| (sol, pol));
+        let why = solved.as_ref().err().cloned();
         let predicted_rms_m = solved.map_or(f64::NAN, |(sol, _)| rms_of(&me, &sol.x));
         // the baseline in the data frame: the mean of the others' measured paths
         let others: Vec<_> = (0..cases.len())
@@ -116,10 +114,9 @@ pub fn leave_one_out(sc: &Scenario, dir: &Path, progress: &dyn Progress) -> Resu
                     .ok()
                     .and_then(|v| v.as_str().map(String::from))
                     .unwrap_or_default(),
-                if predicted_rms_m.is_finite() {
-                    ""
-                } else {
-                    " (prediction failed)"
+                match &why {
+                    None => String::new(),
+                    Some(e) => format!(" (prediction failed: {e})"),
                 }
             ),
             predicted_rms_m,

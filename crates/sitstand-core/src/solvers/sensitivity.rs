@@ -34,7 +34,7 @@ use num_dual::HyperDualVec;
 use rayon::prelude::*;
 
 /// Width of a hyper-dual block: one pass gives a `B × B` block of a Hessian.
-const B: usize = 8;
+const B: usize = 6;
 type H = HyperDualVec<f64, nalgebra::Const<B>, nalgebra::Const<B>>;
 
 /// A direction in the weights: `∂wᵢ/∂θ` of every running residual (`N × nr`,
