@@ -127,3 +127,8 @@ fn the_natural_preset_reproduces_its_fit() {
     check("sts_sb_natural", "ioc_sts_sb.toml", "subject5");
     check("sts_sb_natural", "ioc_sts_sb.toml", "subject4");
 }
+
+#[test]
+fn the_momentum_transfer_preset_reproduces_its_fit() {
+    check("sts_sb_momentum_transfer", "ioc_sts_sb_mt.toml", "subject5");
+}

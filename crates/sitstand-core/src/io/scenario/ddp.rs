@@ -14,6 +14,8 @@ choice! {
         AssistedElderly = "assisted_elderly",
         /// Fitted by `sitstand fit` on STS_SB's natural rises (data/ioc_presets.toml).
         StsSbNatural = "sts_sb_natural",
+        /// Fitted on STS_SB's momentum-transfer rises.
+        StsSbMomentumTransfer = "sts_sb_momentum_transfer",
     }
 }
 

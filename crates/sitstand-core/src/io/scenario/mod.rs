@@ -115,11 +115,12 @@ choice! {
 pub const METHODS: [&str; 5] = ["simulate", "orthosis", "ddp", "device", "standing3d"];
 
 /// Weight presets of seed 003, Table 2.
-pub const DDP_WEIGHT_PRESETS: [&str; 4] = [
+pub const DDP_WEIGHT_PRESETS: [&str; 5] = [
     "healthy",
     "unassisted_elderly",
     "assisted_elderly",
     "sts_sb_natural",
+    "sts_sb_momentum_transfer",
 ];
 
 #[derive(Clone, Debug, Deserialize)]
