@@ -104,7 +104,15 @@ fn check(preset: &str, example: &str, subject: &str) {
         .iter()
         .map(|n| (n.clone(), t[n.as_str()].as_float().unwrap()))
         .collect();
-    let (sol, pol, steps) = solve_by_continuation(&mut trial, &target, &settings).unwrap();
+    let (x0, u0) = (trial.setup.x0.clone(), trial.setup.u0.clone());
+    let (sol, pol, steps) = solve_by_continuation(
+        &mut trial.setup.problem,
+        (&x0, &u0),
+        trial.w_body,
+        &target,
+        &settings,
+    )
+    .unwrap();
     println!(
         "{preset} on {subject}: {steps} continuation steps, decrement {:.1e}",
         pol.decrement
@@ -131,4 +139,23 @@ fn the_natural_preset_reproduces_its_fit() {
 #[test]
 fn the_momentum_transfer_preset_reproduces_its_fit() {
     check("sts_sb_momentum_transfer", "ioc_sts_sb_mt.toml", "subject5");
+}
+
+/// A run with a fitted preset starts from the optimum reached by continuation
+/// from the Table 2 column it was fitted from (no measured data needed): ten
+/// steps of 0.5 in ln w from Table 2's smoothness to 10⁻² of it, then the
+/// run's own free-time solve, which converges.
+#[test]
+fn a_run_with_a_fitted_preset_starts_from_its_continuation() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/chair_rise_natural.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let res = sitstand_core::pipelines::run(&sc).unwrap();
+    let s = &res.summary;
+    assert_eq!(
+        s.metrics["preset_continuation"]["steps"].as_u64(),
+        Some(10),
+        "{:?}",
+        s.metrics.get("preset_continuation")
+    );
+    assert!(s.status.is_success(), "{:?}: {:?}", s.status, s.message);
 }

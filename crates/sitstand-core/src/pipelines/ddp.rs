@@ -922,12 +922,76 @@ pub fn free_time(spec: &DdpSpec, setup: &Setup) -> Option<FreeTime> {
     }
 }
 
+/// For a weight preset fitted by `sitstand fit`, the controls of its optimum
+/// reached by continuation from the Table 2 column it was fitted from
+/// ([`super::ioc::solve_by_continuation`], the fit's lower level), at the
+/// horizon of the first solve (the free time's guess): the start of the run's
+/// own solve. Why: the fitted presets lie far from Table 2 (the natural one at
+/// 10⁻² × two of its weights), where a cold solve from the seated controls
+/// reached the DDP's iteration limit for two of the six STS_SB subjects
+/// (docs/validation.md), while the fit had reached the same weights by short
+/// steps. None for a Table 2 column; the continuation's steps, or why it failed.
+fn fitted_preset_start(
+    spec: &DdpSpec,
+    setup: &Setup,
+    settings: &DdpSettings,
+) -> Option<std::result::Result<(Vec<f64>, usize), String>> {
+    use super::ioc::{WEIGHT_NAMES, get_weight, set_weight};
+    let base = super::ioc_presets::base(spec.weights.name())?;
+    let mut p = setup.problem.clone();
+    if let Some(ft) = free_time(spec, setup) {
+        p.dt = ft.guess / p.knots as f64;
+    }
+    let wb = setup.body_weight;
+    let mut target = vec![];
+    for name in WEIGHT_NAMES {
+        let (Some(now), Some(from)) = (
+            get_weight(&p, name, wb),
+            super::ioc_presets::table2_weight(&base, name),
+        ) else {
+            continue;
+        };
+        if (now - from).abs() > 1e-12 * from.abs() && now > 0.0 && from > 0.0 {
+            target.push((name.to_string(), now));
+            set_weight(&mut p, name, from, wb);
+        }
+    }
+    if target.is_empty() {
+        return None;
+    }
+    Some((|| {
+        p.build_cost()?;
+        let lower = super::ioc::lower_settings(settings);
+        let (x0, u0) = (&setup.x0, &setup.u0);
+        let (sol, _, steps) =
+            super::ioc::solve_by_continuation(&mut p, (x0, u0), wb, &target, &lower)?;
+        Ok((sol.u, steps))
+    })())
+}
+
+/// [`fitted_preset_start`] as the run's start: `setup.u0` replaced, and what
+/// `metrics.preset_continuation` says.
+fn start_fitted_preset(
+    spec: &DdpSpec,
+    setup: &mut Setup,
+    settings: &DdpSettings,
+) -> Option<serde_json::Value> {
+    match fitted_preset_start(spec, setup, settings)? {
+        Ok((u, steps)) => {
+            setup.u0 = u;
+            Some(json!({ "from": "table2", "steps": steps }))
+        }
+        Err(why) => Some(json!({ "failed": why })),
+    }
+}
+
 pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let spec = scenario
         .ddp()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
     let mut setup = setup(scenario)?;
     let settings = settings(spec);
+    let continuation = start_fitted_preset(spec, &mut setup, &settings);
     let mut per_leg = None;
     let mut refinement = None;
     let (sol, free) = match free_time(spec, &setup) {
@@ -1012,6 +1076,9 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let duration = p.knots as f64 * p.dt;
     let time_term = free_time(spec, &setup).map_or(0.0, |f| f.weight * duration);
     seat_and_time_metrics(&mut rep.metrics, seat, duration, free);
+    if let Some(c) = continuation {
+        rep.metrics.insert("preset_continuation".into(), c);
+    }
     if let Some((r, seconds)) = refinement {
         // the time in timing.json: summary.json is the same bytes on any machine
         timing.insert("refinement_seconds".into(), json!(seconds));

@@ -494,17 +494,19 @@ pub fn lower_solve_near(
 /// level's trust radius, where the predicted warm starts are known to work.
 pub const CONTINUATION_STEP: f64 = 0.5;
 
-/// A trial solved at the weights `target` (Table 2 units) by continuation:
-/// cold at the problem's own weights (the template's), then along the straight
-/// line in `ln w` in steps of at most [`CONTINUATION_STEP`], each solve
-/// started from the prediction of the last ([`lower_solve_near`]). This is
-/// how the fit itself reaches its weights (from the template, by short
+/// A problem solved at the weights `target` (Table 2 units) by continuation:
+/// cold from `u0` at the problem's own weights (the template's), then along
+/// the straight line in `ln w` in steps of at most [`CONTINUATION_STEP`], each
+/// solve started from the prediction of the last ([`lower_solve_near`]). This
+/// is how the fit itself reaches its weights (from the template, by short
 /// steps); a cold solve far from the template can fail or land on another
 /// optimum (STS_SB subject4 at the natural fit's weights: the DDP at its
-/// 3000-iteration cap). `trial`'s problem is left at `target`. Returns the
-/// solution, the last polish and the number of steps.
+/// 3000-iteration cap). `p` is left at `target`. Returns the solution, the
+/// last polish and the number of steps.
 pub fn solve_by_continuation(
-    trial: &mut Trial,
+    p: &mut StsProblem,
+    (x0, u0): (&[f64], &[f64]),
+    w_body: f64,
     target: &[(String, f64)],
     settings: &DdpSettings,
 ) -> std::result::Result<(DdpSolution, Polish, usize), String> {
@@ -512,7 +514,7 @@ pub fn solve_by_continuation(
     let start: Vec<f64> = names
         .iter()
         .map(|n| {
-            get_weight(&trial.setup.problem, n, trial.w_body)
+            get_weight(p, n, w_body)
                 .filter(|w| *w > 0.0)
                 .map(f64::ln)
                 .ok_or_else(|| format!("no positive weight `{n}` in the template"))
@@ -527,14 +529,12 @@ pub fn solve_by_continuation(
         .zip(&end)
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     let steps = (span / CONTINUATION_STEP).ceil() as usize;
-    let x0 = trial.setup.x0.clone();
-    let (mut sol, mut pol) = lower_solve(&trial.setup.problem, &x0, &trial.setup.u0, settings)?;
+    let (mut sol, mut pol) = lower_solve(p, x0, u0, settings)?;
     let mut at = start.clone();
     for i in 1..=steps {
-        let p = &trial.setup.problem;
         let dirs = names
             .iter()
-            .map(|n| weight_direction(p, n, trial.w_body).map_err(|e| e.to_string()))
+            .map(|n| weight_direction(p, n, w_body).map_err(|e| e.to_string()))
             .collect::<std::result::Result<Vec<_>, String>>()?;
         let sens = weight_sensitivity(p, &sol, &dirs)?;
         let near = Predictor {
@@ -550,10 +550,10 @@ pub fn solve_by_continuation(
             .map(|(a, b)| a + f * (b - a))
             .collect();
         for (n, lw) in names.iter().zip(&at) {
-            set_weight(&mut trial.setup.problem, n, lw.exp(), trial.w_body);
+            set_weight(p, n, lw.exp(), w_body);
         }
-        trial.setup.problem.build_cost()?;
-        (sol, pol) = lower_solve_near(&trial.setup.problem, &x0, &near, &at, settings)?;
+        p.build_cost()?;
+        (sol, pol) = lower_solve_near(p, x0, &near, &at, settings)?;
     }
     Ok((sol, pol, steps))
 }

@@ -88,8 +88,15 @@ pub fn leave_one_out(sc: &Scenario, dir: &Path, progress: &dyn Progress) -> Resu
         ));
         // solved and polished as the fit's lower level is, and reached as the
         // fit reaches its weights: from the template's by short steps
-        let solved = super::ioc::solve_by_continuation(&mut me, &weights, &settings)
-            .map(|(sol, pol, _)| (sol, pol));
+        let (x0, u0) = (me.setup.x0.clone(), me.setup.u0.clone());
+        let solved = super::ioc::solve_by_continuation(
+            &mut me.setup.problem,
+            (&x0, &u0),
+            me.w_body,
+            &weights,
+            &settings,
+        )
+        .map(|(sol, pol, _)| (sol, pol));
         let why = solved.as_ref().err().cloned();
         let predicted_rms_m = solved.map_or(f64::NAN, |(sol, _)| rms_of(&me, &sol.x));
         // the baseline in the data frame: the mean of the others' measured paths

@@ -6,17 +6,45 @@ use crate::papers::geravand2016::{Column, Table2, table2};
 
 const PRESETS: &str = include_str!("../../data/ioc_presets.toml");
 
+/// Table 2's column a fitted preset was fitted from (its `base`); none for a
+/// name the data file does not hold.
+pub fn base(name: &str) -> Option<Table2> {
+    let doc: toml::Table = PRESETS.parse().ok()?;
+    let t = doc.get(name)?.as_table()?;
+    Some(table2(column_of(t)))
+}
+
+fn column_of(t: &toml::Table) -> Column {
+    match t.get("base").and_then(|v| v.as_str()) {
+        Some("unassisted_elderly") => Column::UnassistedElderly,
+        Some("assisted_elderly") => Column::AssistedElderly,
+        _ => Column::Healthy,
+    }
+}
+
+/// The weight `name` (`pipelines::ioc::WEIGHT_NAMES`, Table 2 units) of a
+/// Table 2 column; none for another name.
+pub fn table2_weight(w: &Table2, name: &str) -> Option<f64> {
+    Some(match name {
+        "zmp" => w.zmp,
+        "smoothness" => w.smoothness,
+        "torque_change" => w.torque_change,
+        "effort_ankle" => w.effort[0],
+        "effort_knee" => w.effort[1],
+        "effort_hip" => w.effort[2],
+        "limits" => w.limits,
+        "final_com" => w.final_com_per_newton,
+        "final_velocity" => w.final_velocity_per_newton,
+        _ => return None,
+    })
+}
+
 /// The preset `name` of the data file: its `base` column of Table 2 with the
 /// fitted weights (Table 2 units); none for a name the file does not hold.
 pub fn preset(name: &str) -> Option<Table2> {
     let doc: toml::Table = PRESETS.parse().ok()?;
     let t = doc.get(name)?.as_table()?;
-    let base = match t.get("base").and_then(|v| v.as_str()) {
-        Some("unassisted_elderly") => Column::UnassistedElderly,
-        Some("assisted_elderly") => Column::AssistedElderly,
-        _ => Column::Healthy,
-    };
-    let mut w = table2(base);
+    let mut w = table2(column_of(t));
     let get = |k: &str| t.get(k).and_then(|v| v.as_float());
     if let Some(v) = get("zmp") {
         w.zmp = v;
