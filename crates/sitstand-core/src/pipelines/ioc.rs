@@ -392,8 +392,10 @@ pub struct Predictor {
 
 /// The warm start of a solve at `logw` from a solve near it: the first-order
 /// prediction `x̂ = x* + Σ ∂x*/∂ ln θ_p Δ_p`, `û` likewise, rolled out on `p`
-/// as the policy `u_k = û_k + K_k (x_k − x̂_k)` (`K` the solve's DDP gains),
-/// clamped to the box; its states, controls and cost. None when that rollout is not
+/// as the policy `u_k = û_k + K_k (x_k − x̂_k)` (`K` the DDP gains the solve
+/// carries: its last DDP run's, possibly a few solves back when Newton steps
+/// alone finished the later ones; any stabilising gain serves), clamped to the
+/// box; its states, controls and cost. None when that rollout is not
 /// finite. Why: a step of the upper level moves every knot of the rise, and
 /// from the previous optimum (the prediction of order zero) the DDP converged
 /// linearly over hundreds of iterations; the prediction's error is of second
