@@ -23,13 +23,21 @@ fn scenario(edit: impl Fn(String) -> String) -> Scenario {
 
 /// Prints dJ*/dT at the population's mean natural duration, the calibration of
 /// the example's time weight (docs/validation.md). Run by hand:
-/// `cargo test --release --test chair calibrate -- --ignored --nocapture`.
+/// `cargo test --release --test chair calibrate -- --ignored --nocapture`;
+/// `EXAMPLE=chair_rise_natural.toml` tries it on that example, its fitted
+/// preset's solve started from its continuation as a run starts it (the
+/// attempt of docs/validation.md: at 1.32 s that solve does not rise).
 #[test]
 #[ignore]
 fn calibrate_time_weight() {
-    let sc = scenario(|s| s);
+    let name = std::env::var("EXAMPLE").unwrap_or("chair_rise.toml".into());
+    let sc = Scenario::load(&example_path().with_file_name(name)).unwrap();
     let mut st: Setup = setup(&sc).unwrap();
     let set = settings(sc.ddp().unwrap());
+    let spec = sc.ddp().unwrap();
+    if let Some(start) = sitstand_core::pipelines::ddp::fitted_preset_start(spec, &st, &set) {
+        st.u0 = start.unwrap().0;
+    }
     let (x0, u0) = (st.x0.clone(), st.u0.clone());
     let mid = solve_at(&mut st.problem, &set, &x0, &u0, 1.32).unwrap_or_else(|_| panic!("solve"));
     let mut j = vec![];

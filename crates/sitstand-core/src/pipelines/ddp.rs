@@ -931,7 +931,7 @@ pub fn free_time(spec: &DdpSpec, setup: &Setup) -> Option<FreeTime> {
 /// reached the DDP's iteration limit for two of the six STS_SB subjects
 /// (docs/validation.md), while the fit had reached the same weights by short
 /// steps. None for a Table 2 column; the continuation's steps, or why it failed.
-fn fitted_preset_start(
+pub fn fitted_preset_start(
     spec: &DdpSpec,
     setup: &Setup,
     settings: &DdpSettings,
