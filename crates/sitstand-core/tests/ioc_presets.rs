@@ -39,8 +39,12 @@ fn scenario(example: &str, preset: &str) -> Scenario {
         .join("../../examples")
         .join(example);
     let src = std::fs::read_to_string(&path).unwrap();
-    let with = src.replace("weights = \"healthy\"", &format!("weights = \"{preset}\""));
-    assert_ne!(src, with, "{example} names no healthy weights");
+    let named = ["healthy", "sts_sb_natural"]
+        .iter()
+        .map(|w| format!("weights = \"{w}\""))
+        .find(|line| src.contains(line.as_str()))
+        .unwrap_or_else(|| panic!("{example} names no healthy or natural weights"));
+    let with = src.replace(&named, &format!("weights = \"{preset}\""));
     Scenario::parse(&with, &path).unwrap()
 }
 
@@ -158,4 +162,10 @@ fn a_run_with_a_fitted_preset_starts_from_its_continuation() {
         s.metrics.get("preset_continuation")
     );
     assert!(s.status.is_success(), "{:?}: {:?}", s.status, s.message);
+}
+
+#[test]
+fn the_four_weight_natural_preset_reproduces_its_fit() {
+    // reached from its template's weights (sts_sb_natural) by continuation
+    check("sts_sb_natural_four", "ioc_sts_sb_four.toml", "subject4");
 }

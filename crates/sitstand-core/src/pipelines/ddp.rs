@@ -41,7 +41,9 @@ pub fn table2_column(preset: WeightPreset) -> Table2 {
         WeightPreset::UnassistedElderly => Column::UnassistedElderly,
         WeightPreset::AssistedElderly => Column::AssistedElderly,
         // fitted presets are data (data/ioc_presets.toml), not Table 2 columns
-        WeightPreset::StsSbNatural | WeightPreset::StsSbMomentumTransfer => {
+        WeightPreset::StsSbNatural
+        | WeightPreset::StsSbMomentumTransfer
+        | WeightPreset::StsSbNaturalFour => {
             return super::ioc_presets::preset(preset.name())
                 .expect("data/ioc_presets.toml holds every fitted preset");
         }

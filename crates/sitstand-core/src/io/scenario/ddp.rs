@@ -16,6 +16,8 @@ choice! {
         StsSbNatural = "sts_sb_natural",
         /// Fitted on STS_SB's momentum-transfer rises.
         StsSbMomentumTransfer = "sts_sb_momentum_transfer",
+        /// Four weights fitted on STS_SB's natural rises, from `sts_sb_natural`.
+        StsSbNaturalFour = "sts_sb_natural_four",
     }
 }
 

@@ -115,12 +115,13 @@ choice! {
 pub const METHODS: [&str; 5] = ["simulate", "orthosis", "ddp", "device", "standing3d"];
 
 /// Weight presets of seed 003, Table 2.
-pub const DDP_WEIGHT_PRESETS: [&str; 5] = [
+pub const DDP_WEIGHT_PRESETS: [&str; 6] = [
     "healthy",
     "unassisted_elderly",
     "assisted_elderly",
     "sts_sb_natural",
     "sts_sb_momentum_transfer",
+    "sts_sb_natural_four",
 ];
 
 #[derive(Clone, Debug, Deserialize)]
