@@ -390,6 +390,29 @@ pub struct Predictor {
     pub du: Vec<Vec<f64>>,
 }
 
+impl Predictor {
+    /// `sol`, solved at `logw` in the named weights, with its sensitivity.
+    pub fn at(
+        p: &StsProblem,
+        sol: DdpSolution,
+        names: &[String],
+        logw: &[f64],
+        w_body: f64,
+    ) -> std::result::Result<Self, String> {
+        let dirs = names
+            .iter()
+            .map(|n| weight_direction(p, n, w_body).map_err(|e| e.to_string()))
+            .collect::<std::result::Result<Vec<_>, String>>()?;
+        let sens = weight_sensitivity(p, &sol, &dirs)?;
+        Ok(Predictor {
+            logw: logw.to_vec(),
+            sol,
+            dx: sens.dx,
+            du: sens.du,
+        })
+    }
+}
+
 /// The warm start of a solve at `logw` from a solve near it: the first-order
 /// prediction `x̂ = x* + Σ ∂x*/∂ ln θ_p Δ_p`, `û` likewise, rolled out on `p`
 /// as the policy `u_k = û_k + K_k (x_k − x̂_k)` (`K` the DDP gains the solve
@@ -456,17 +479,16 @@ pub fn lower_solve_near(
     settings: &DdpSettings,
 ) -> std::result::Result<(DdpSolution, Polish), String> {
     use crate::solvers::sensitivity::rollout_cost;
-    let plain = rollout_cost(p, x0, &near.sol.u, &[], 1.0).map_or(f64::INFINITY, |(_, c)| c);
-    let warm = match predicted_warm_start(p, x0, near, logw) {
-        Some((_, u, c)) if c < plain => u,
-        _ => near.sol.u.clone(),
+    let plain = rollout_cost(p, x0, &near.sol.u, &[], 1.0);
+    let plain_cost = plain.as_ref().map_or(f64::INFINITY, |(_, c)| *c);
+    let (x, warm, cost) = match (predicted_warm_start(p, x0, near, logw), plain) {
+        (Some((x, u, c)), _) if c < plain_cost => (x, u, c),
+        (_, Some((x, c))) => (x, near.sol.u.clone(), c),
+        (_, None) => return lower_solve(p, x0, &near.sol.u, settings),
     };
     if p.constraint_dim() > 0 {
         return lower_solve(p, x0, &warm, settings);
     }
-    let Some((x, cost)) = rollout_cost(p, x0, &warm, &[], 1.0) else {
-        return lower_solve(p, x0, &near.sol.u, settings);
-    };
     let mut sol = DdpSolution {
         status: DdpStatus::Converged,
         x,
@@ -534,17 +556,7 @@ pub fn solve_by_continuation(
     let (mut sol, mut pol) = lower_solve(p, x0, u0, settings)?;
     let mut at = start.clone();
     for i in 1..=steps {
-        let dirs = names
-            .iter()
-            .map(|n| weight_direction(p, n, w_body).map_err(|e| e.to_string()))
-            .collect::<std::result::Result<Vec<_>, String>>()?;
-        let sens = weight_sensitivity(p, &sol, &dirs)?;
-        let near = Predictor {
-            logw: at.clone(),
-            sol,
-            dx: sens.dx,
-            du: sens.du,
-        };
+        let near = Predictor::at(p, sol, &names, &at, w_body)?;
         let f = i as f64 / steps as f64;
         at = start
             .iter()
@@ -562,10 +574,8 @@ pub fn solve_by_continuation(
 
 /// One trial's state across upper-level evaluations.
 struct TrialState {
-    /// Controls of the last accepted solve (the warm start when there is no
-    /// prediction), and the last and the accepted solves with their
-    /// sensitivities.
-    u_accepted: Vec<f64>,
+    /// The last and the accepted solves with their sensitivities (the next
+    /// solve's start; before the first is accepted, the template's controls).
     last: Option<Predictor>,
     accepted: Option<Predictor>,
 }
@@ -592,9 +602,8 @@ impl<'a> FitProblem<'a> {
     ) -> Self {
         let states = trials
             .iter()
-            .map(|t| {
+            .map(|_| {
                 Mutex::new(TrialState {
-                    u_accepted: t.setup.u0.clone(),
                     last: None,
                     accepted: None,
                 })
@@ -646,31 +655,19 @@ fn solve_trial(
     trial.setup.problem.build_cost()?;
     let p = &trial.setup.problem;
     let x0 = &trial.setup.x0;
-    let (u_accepted, accepted) = {
-        let st = state.lock().map_err(|e| e.to_string())?;
-        (st.u_accepted.clone(), st.accepted.clone())
-    };
+    let accepted = state.lock().map_err(|e| e.to_string())?.accepted.clone();
     let solved = match &accepted {
         Some(a) => lower_solve_near(p, x0, a, logw, lower.settings),
-        None => lower_solve(p, x0, &u_accepted, lower.settings),
+        None => lower_solve(p, x0, &trial.setup.u0, lower.settings),
     };
     (lower.tick)();
     let (sol, pol) = solved.map_err(|e| format!("{}: {e}", trial.name))?;
     let its = sol.iterations;
-    let dirs = lower
-        .names
-        .iter()
-        .map(|n| weight_direction(p, n, trial.w_body).map_err(|e| e.to_string()))
-        .collect::<std::result::Result<Vec<_>, String>>()?;
-    let sens = weight_sensitivity(p, &sol, &dirs).map_err(|e| format!("{}: {e}", trial.name))?;
     let out = outputs(trial, &sol, lower.data);
-    let jac = output_jacobian(trial, &out, &sens.dx, lower.data);
-    state.lock().map_err(|e| e.to_string())?.last = Some(Predictor {
-        logw: logw.to_vec(),
-        sol,
-        dx: sens.dx,
-        du: sens.du,
-    });
+    let pred = Predictor::at(p, sol, lower.names, logw, trial.w_body)
+        .map_err(|e| format!("{}: {e}", trial.name))?;
+    let jac = output_jacobian(trial, &out, &pred.dx, lower.data);
+    state.lock().map_err(|e| e.to_string())?.last = Some(pred);
     Ok((out.values, jac, its, pol.steps))
 }
 
@@ -720,7 +717,6 @@ impl Residuals for FitProblem<'_> {
             if let Ok(mut s) = s.lock()
                 && let Some(pred) = s.last.take()
             {
-                s.u_accepted = pred.sol.u.clone();
                 s.accepted = Some(pred);
             }
         }

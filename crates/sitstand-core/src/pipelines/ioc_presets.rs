@@ -25,16 +25,22 @@ fn column_of(t: &toml::Table) -> Column {
 /// The weight `name` (`pipelines::ioc::WEIGHT_NAMES`, Table 2 units) of a
 /// Table 2 column; none for another name.
 pub fn table2_weight(w: &Table2, name: &str) -> Option<f64> {
+    weight_mut(&mut w.clone(), name).map(|v| *v)
+}
+
+/// The field of `w` that holds the weight `name`: one map from the names to
+/// Table 2 for reading a column and for writing a preset.
+fn weight_mut<'a>(w: &'a mut Table2, name: &str) -> Option<&'a mut f64> {
     Some(match name {
-        "zmp" => w.zmp,
-        "smoothness" => w.smoothness,
-        "torque_change" => w.torque_change,
-        "effort_ankle" => w.effort[0],
-        "effort_knee" => w.effort[1],
-        "effort_hip" => w.effort[2],
-        "limits" => w.limits,
-        "final_com" => w.final_com_per_newton,
-        "final_velocity" => w.final_velocity_per_newton,
+        "zmp" => &mut w.zmp,
+        "smoothness" => &mut w.smoothness,
+        "torque_change" => &mut w.torque_change,
+        "effort_ankle" => &mut w.effort[0],
+        "effort_knee" => &mut w.effort[1],
+        "effort_hip" => &mut w.effort[2],
+        "limits" => &mut w.limits,
+        "final_com" => &mut w.final_com_per_newton,
+        "final_velocity" => &mut w.final_velocity_per_newton,
         _ => return None,
     })
 }
@@ -45,32 +51,11 @@ pub fn preset(name: &str) -> Option<Table2> {
     let doc: toml::Table = PRESETS.parse().ok()?;
     let t = doc.get(name)?.as_table()?;
     let mut w = table2(column_of(t));
-    let get = |k: &str| t.get(k).and_then(|v| v.as_float());
-    if let Some(v) = get("zmp") {
-        w.zmp = v;
-    }
-    if let Some(v) = get("smoothness") {
-        w.smoothness = v;
-    }
-    if let Some(v) = get("torque_change") {
-        w.torque_change = v;
-    }
-    for (i, k) in ["effort_ankle", "effort_knee", "effort_hip"]
-        .iter()
-        .enumerate()
-    {
-        if let Some(v) = get(k) {
-            w.effort[i] = v;
+    for k in super::ioc::WEIGHT_NAMES {
+        if let (Some(v), Some(field)) = (t.get(k).and_then(|v| v.as_float()), weight_mut(&mut w, k))
+        {
+            *field = v;
         }
-    }
-    if let Some(v) = get("limits") {
-        w.limits = v;
-    }
-    if let Some(v) = get("final_com") {
-        w.final_com_per_newton = v;
-    }
-    if let Some(v) = get("final_velocity") {
-        w.final_velocity_per_newton = v;
     }
     Some(w)
 }
