@@ -31,20 +31,78 @@ declare -A ref=(
   [device_d_injured_knee]=101526.02608239285
   [standing3d_intact]=799.6746560007749
   [standing3d_amputee]=19973.10799033643
+  # issue 27 (one scene, any method) added these from 87818d5, the commit before
+  # the redesign: the chair, the two legs, the co-design, the weak-knee cases of
+  # every method and the fits (`fit:` runs `sitstand fit`; its objective is the
+  # upper-level cost)
+  [chair_rise]=15328.710425195102
+  [chair_rise_natural]=10253.211915224443
+  [elderly_weak_knee_two_legs]=461.9535149781476
+  [elderly_weak_knee_ddp]=465.99693702153286
+  [elderly_weak_knee_device]=38051.0802610756
+  [elderly_weak_knee_standing3d]=16246.391935189478
+  [ddp_custom_cost]=821.1422748749626
+  [ddp_crocoddyl_three_link]=68.9141894681264
+  [codesign_knee_spring]=103.8549749530087
+  [codesign_knee_spring_cohort]=120.88345274049284
+  [codesign_handle_robot]=251930.70386302212
+  [codesign_device_d]=97421.05414324575
+  [sweep_elderly]=288903.53621424787
+  [fit:ioc_synthetic]=0.004298993551940382
+  [fit:ioc_sts_sb]=0.32492459037918126
+)
+# the status each run ends with (issue 27: status and objective unchanged)
+declare -A want=(
+  [ddp_healthy]=converged
+  [ddp_elderly]=converged
+  [ddp_maximal_assist_a]=converged_with_warnings
+  [ddp_maximal_assist_b]=converged_with_warnings
+  [ddp_moderate_assist_a]=converged_with_warnings
+  [ddp_moderate_assist_b]=converged_with_warnings
+  [ddp_healthy_paper_start]=converged_with_warnings
+  [device_d]=converged
+  [vertical_lift]=converged
+  [device_d_injured_knee]=converged
+  [standing3d_intact]=converged_with_warnings
+  [standing3d_amputee]=converged_with_warnings
+  [chair_rise]=converged
+  [chair_rise_natural]=converged
+  [elderly_weak_knee_two_legs]=converged
+  [elderly_weak_knee_ddp]=converged
+  [elderly_weak_knee_device]=converged
+  [elderly_weak_knee_standing3d]=converged_with_warnings
+  [ddp_custom_cost]=converged
+  [ddp_crocoddyl_three_link]=converged_with_warnings
+  [codesign_knee_spring]=converged
+  [codesign_knee_spring_cohort]=converged
+  [codesign_handle_robot]=converged_with_warnings
+  [codesign_device_d]=converged
+  [sweep_elderly]=converged_with_warnings
+  [fit:ioc_synthetic]=converged
+  [fit:ioc_sts_sb]=converged
 )
 names=("$@")
-[ ${#names[@]} -eq 0 ] && names=(ddp_healthy ddp_elderly ddp_maximal_assist_a ddp_maximal_assist_b ddp_moderate_assist_a ddp_moderate_assist_b ddp_healthy_paper_start device_d vertical_lift device_d_injured_knee standing3d_intact standing3d_amputee)
+[ ${#names[@]} -eq 0 ] && names=(ddp_healthy ddp_elderly ddp_maximal_assist_a ddp_maximal_assist_b ddp_moderate_assist_a ddp_moderate_assist_b ddp_healthy_paper_start device_d vertical_lift device_d_injured_knee standing3d_intact standing3d_amputee
+  chair_rise chair_rise_natural elderly_weak_knee_two_legs elderly_weak_knee_ddp elderly_weak_knee_device elderly_weak_knee_standing3d
+  ddp_custom_cost ddp_crocoddyl_three_link codesign_knee_spring codesign_knee_spring_cohort codesign_handle_robot codesign_device_d sweep_elderly
+  fit:ioc_synthetic fit:ioc_sts_sb)
+# the measured recordings `fit:ioc_sts_sb` is fitted to
+data=${SITSTAND_DATA:-../shared/data/sts_sb}
 bin=${SITSTAND_BIN:-target/release/sitstand}
 out=$(mktemp -d)
 bad=0
 for n in "${names[@]}"; do
-  "$bin" run "examples/$n.toml" --out "$out/$n" >/dev/null 2>&1
-  python3 - "$out/$n/summary.json" "$n" "${ref[$n]}" <<'PY' || bad=1
+  case $n in
+    fit:ioc_sts_sb) "$bin" fit "examples/${n#fit:}.toml" --recorded "$data" --out "$out/$n" >/dev/null 2>&1 ;;
+    fit:*) "$bin" fit "examples/${n#fit:}.toml" --out "$out/$n" >/dev/null 2>&1 ;;
+    *) "$bin" run "examples/$n.toml" --out "$out/$n" >/dev/null 2>&1 ;;
+  esac
+  python3 - "$out/$n/summary.json" "$n" "${ref[$n]}" "${want[$n]}" <<'PY' || bad=1
 import json, sys
 s = json.load(open(sys.argv[1])); r = float(sys.argv[3])
 o = s["objective"]; rel = abs(o - r) / abs(r)
-ok = rel <= 1e-9
-print(f"{'ok ' if ok else 'BAD'} {sys.argv[2]:26s} {s['status']:12s} {o:.16g}  rel {rel:.1e}")
+ok = rel <= 1e-9 and s["status"] == sys.argv[4]
+print(f"{'ok ' if ok else 'BAD'} {sys.argv[2]:28s} {s['status']:24s} {o:.16g}  rel {rel:.1e}")
 sys.exit(0 if ok else 1)
 PY
 done

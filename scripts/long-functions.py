@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Lists every function in crates/*/src longer than a limit (default 150 lines).
+"""Lists every function in crates/*/src longer than a limit (default 100 lines),
+and every file longer than 800 lines (issue 27).
 
 A function is counted as the whole `fn` item, from the line holding `fn` to the
 line holding its closing brace, both included. Comments, strings and character
@@ -7,7 +8,7 @@ literals are blanked before braces are matched, so a `{` in a doc comment or a
 format string does not shift the count. Functions inside an `impl` are named
 `Type::name`. Exits 1 when any function is over the limit, so CI can run it.
 
-Usage: scripts/long-functions.py [--limit N] [--all] [path ...]
+Usage: scripts/long-functions.py [--limit N] [--file-limit N] [--all] [path ...]
 (default paths: crates/*/src; --all lists every function, longest first).
 """
 
@@ -146,7 +147,10 @@ def functions(path: pathlib.Path):
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--limit", type=int, default=150)
+    ap.add_argument("--limit", type=int, default=100)
+    ap.add_argument(
+        "--file-limit", type=int, default=800, help="longest file allowed (lines)"
+    )
     ap.add_argument("--all", action="store_true", help="list every function")
     ap.add_argument("paths", nargs="*")
     args = ap.parse_args()
@@ -164,9 +168,18 @@ def main() -> int:
     over = [r for r in rows if r[0] > args.limit]
     for length, where, name in rows if args.all else over:
         print(f"{length:5d}  {where}  {name}")
+    long_files = []
+    for f in files:
+        n = len(f.read_text(encoding="utf-8").splitlines())
+        if n > args.file_limit:
+            rel = f.resolve().relative_to(root) if f.resolve().is_relative_to(root) else f
+            long_files.append((n, rel))
+    for n, rel in sorted(long_files, reverse=True):
+        print(f"{n:5d}  {rel}  (file)")
     if not args.all:
-        print(f"{len(over)} function(s) over {args.limit} lines in {len(files)} files")
-    return 1 if over else 0
+        print(f"{len(over)} function(s) over {args.limit} lines and "
+              f"{len(long_files)} file(s) over {args.file_limit} lines in {len(files)} files")
+    return 1 if over or long_files else 0
 
 
 if __name__ == "__main__":

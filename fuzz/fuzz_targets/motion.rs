@@ -17,7 +17,7 @@ fuzz_target!(|data: &[u8]| {
     } else {
         ("fuzz.csv", Some("csv"))
     };
-    if let Err(finding) = sitstand_core::io::fuzz::motion(text, origin, ext) {
+    if let Err(finding) = sitstand_core::fuzz::motion(text, origin, ext) {
         panic!("{finding}");
     }
 });

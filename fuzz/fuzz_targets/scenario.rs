@@ -11,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(src) = std::str::from_utf8(data) else {
         return;
     };
-    if let Err(finding) = sitstand_core::io::fuzz::scenario(src, false) {
+    if let Err(finding) = sitstand_core::fuzz::scenario(src, false) {
         panic!("{finding}");
     }
 });

@@ -308,7 +308,10 @@ fn example(name: &str) -> Scenario {
 #[test]
 fn the_crocoddyl_problem_takes_crocoddyls_iterations_with_multiple_shooting() {
     let sc = example("ddp_crocoddyl_three_link");
-    assert_eq!(sc.ddp().unwrap().shooting, Shooting::Multiple);
+    assert_eq!(
+        sc.ddp().unwrap().shooting,
+        sitstand_core::io::scenario::ShootingName::Multiple
+    );
     let r = pipelines::run(&sc).unwrap();
     let j = r.summary.objective.unwrap();
     let it = r.summary.iterations;

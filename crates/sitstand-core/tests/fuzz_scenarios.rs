@@ -1,7 +1,7 @@
 //! Mutation fuzzing of every shipped example and of the sample motions
 //! (issue 19): numbers scaled, negated, made NaN, infinite, huge or tiny, keys
 //! dropped, types changed, lines deleted or doubled. Every case must keep the
-//! properties of `sitstand_core::io::fuzz`: a located error or a load, no panic,
+//! properties of `sitstand_core::fuzz`: a located error or a load, no panic,
 //! no case past the time budget, a success only with finite numbers.
 //!
 //! `mutated_examples_keep_the_input_properties` is the bounded proptest run of the
@@ -11,7 +11,7 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use sitstand_core::io::fuzz::{self, Outcome};
+use sitstand_core::fuzz::{self, Outcome};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -12,7 +12,7 @@ fn run_into(name: &str, dir: &Path) -> Scenario {
         .join(name);
     let sc = Scenario::load(&p).unwrap();
     let r = pipelines::run(&sc).unwrap();
-    pipelines::write_outputs(dir, &sc, &r).unwrap();
+    sitstand_core::output::write_outputs(dir, &sc, &r).unwrap();
     sc
 }
 
@@ -84,7 +84,7 @@ fn a_failed_run_gets_a_banner() {
     let sc = Scenario::parse(&src, &p).unwrap();
     let r = pipelines::run(&sc).unwrap();
     assert!(!r.summary.status.is_success());
-    pipelines::write_outputs(dir.path(), &sc, &r).unwrap();
+    sitstand_core::output::write_outputs(dir.path(), &sc, &r).unwrap();
     let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     assert!(html.contains("class=\"banner fail\"") && html.contains("did not succeed"));
     assert!(html.contains("data-status=\"failed\""));
@@ -214,7 +214,7 @@ fn several_runs_overlay_in_one_report() {
         RunView::load(a.path()).unwrap(),
         RunView::load(b.path()).unwrap(),
     ];
-    pipelines::write_report(out.path(), &views).unwrap();
+    sitstand_core::output::write_report(out.path(), &views).unwrap();
     let html = std::fs::read_to_string(out.path().join("report.html")).unwrap();
     let data = embedded(&html);
     assert_eq!(data["runs"].as_array().unwrap().len(), 2);

@@ -375,7 +375,7 @@ impl PyRunResult {
     /// model.json, model.osim, motion.mot, forces.sto, report.html, ...) into ``dir``.
     fn write(&self, py: Python<'_>, dir: &Bound<'_, PyAny>) -> PyResult<()> {
         let dir = as_path(dir)?.ok_or_else(|| value_err("dir", "expected a path"))?;
-        py.detach(|| pipelines::write_outputs(&dir, &self.scenario, &self.result))
+        py.detach(|| sitstand_core::output::write_outputs(&dir, &self.scenario, &self.result))
             .map_err(py_err)
     }
     fn __repr__(&self) -> String {

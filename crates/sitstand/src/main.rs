@@ -313,7 +313,7 @@ fn run_command(
         spinning: false.into(),
     };
     let result = pipelines::run_with_progress(&sc, &bar)?;
-    pipelines::write_outputs(&dir, &sc, &result)?;
+    sitstand_core::output::write_outputs(&dir, &sc, &result)?;
     let s = &result.summary;
     if !quiet {
         let obj = s
@@ -390,7 +390,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
                 }
             });
             std::fs::create_dir_all(&out).map_err(|e| sitstand_core::Error::io(&out, e))?;
-            pipelines::write_report(&out, &views)?;
+            sitstand_core::output::write_report(&out, &views)?;
             eprintln!("wrote {}", out.join("report.html").display());
             Ok(ExitCode::SUCCESS)
         }

@@ -8,7 +8,7 @@ use std::path::Path;
 
 /// Read a motion or a trajectory: an OpenSim storage file (`.mot`, `.sto`, or any
 /// file with an `endheader` line; angles per its `inDegrees`, OpenSim coordinate
-/// names turned into sitstand's `q_<joint>`, see [`crate::report::read_storage`])
+/// names turned into sitstand's `q_<joint>`, see [`crate::io::opensim::read_storage`])
 /// or a CSV file.
 pub fn read_motion(path: &Path) -> Result<Table> {
     read_motion_lines(path).map(|(t, _)| t)
@@ -48,7 +48,7 @@ pub fn parse_motion(text: &str, origin: &str, ext: Option<&str>) -> Result<(Tabl
             .take(50)
             .any(|l| l.trim().eq_ignore_ascii_case("endheader"));
     if storage {
-        let table = crate::report::read_storage(text, origin)?;
+        let table = crate::io::opensim::read_storage(text, origin)?;
         Ok((table, storage_lines(text)))
     } else {
         Table::parse_with(text, origin, false)
@@ -56,7 +56,7 @@ pub fn parse_motion(text: &str, origin: &str, ext: Option<&str>) -> Result<(Tabl
 }
 
 /// The lines of a storage file's rows: the non-blank lines after the column
-/// labels that follow `endheader` (as [`crate::report::read_storage`] reads them).
+/// labels that follow `endheader` (as [`crate::io::opensim::read_storage`] reads them).
 fn storage_lines(text: &str) -> Vec<usize> {
     let mut it = text
         .lines()

@@ -4,7 +4,7 @@
 
 pub mod cohort;
 pub mod csv;
-pub mod fuzz;
+pub mod opensim;
 pub mod scenario;
 
 use crate::error::{Error, Result};

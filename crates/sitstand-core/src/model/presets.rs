@@ -203,3 +203,11 @@ fn geravand_s1() -> Result<Human> {
         source: "seed 003 (Geravand et al.), Table 1 subject S1, half-body values doubled".into(),
     })
 }
+
+/// Whether `human` is one of seed 002's presets exactly (`narvaez2017…`, its
+/// Table 1 parameters unchanged): its Monte Carlo then samples Table 1's absolute
+/// half-widths about l_i/2, as the report does.
+pub fn is_seed002(human: &Human) -> bool {
+    human.model.name.starts_with("narvaez2017")
+        && by_name(&human.model.name).is_ok_and(|p| p == *human)
+}

@@ -4,6 +4,21 @@
 //! (§2.5) for three groups. Subject S1's body parameters (Table 1) are a preset
 //! (`model::presets::GERAVAND_S1`), since they build a model.
 
+/// The names of Table 2's weights as scenarios, presets and the fit address
+/// them, in the table's order: the effort weight per joint of the leg, the
+/// terminal weights per newton of body weight as the table gives them.
+pub const WEIGHT_NAMES: [&str; 9] = [
+    "zmp",
+    "smoothness",
+    "torque_change",
+    "effort_ankle",
+    "effort_knee",
+    "effort_hip",
+    "limits",
+    "final_com",
+    "final_velocity",
+];
+
 /// One column of Table 2: W1 (ZMP), W2 (smoothness), W3 (torque change), W4 per
 /// leg joint (ankle, knee, hip), W5 (limits), and the terminal weights.
 #[derive(Clone, Debug, PartialEq)]

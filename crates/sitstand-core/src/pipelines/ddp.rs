@@ -16,13 +16,16 @@ pub use crate::devices::handle_robot::{
     HandleReport, ROBOT_BOX, ROBOT_THETA_MAX, handle_report, robot_arm_ik,
 };
 use crate::io::scenario::{
-    AssistPoint, DdpSpec, FirstTorque, Horizon, JointLimits, Refine, Scenario, WeightPreset,
+    AssistPoint, DdpSpec, FirstTorque, Horizon, IntegratorName, JointLimits, Refine, Scenario,
+    ShootingName, SmoothnessName, WeightPreset,
 };
 use crate::model::Model;
 use crate::ocp::{CostTerm, Stage, parse_cost_term};
-use crate::problems::sts::{Assist, StsProblem, StsScratch, Workspace};
+use crate::problems::sts::{Assist, Integrator, SmoothnessTerm, StsProblem, StsScratch, Workspace};
 use crate::solvers::al_newton::{self, AlNewtonSettings};
-use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem};
+use crate::solvers::ddp::{
+    Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem, Shooting,
+};
 use serde_json::{Map, Value, json};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -150,12 +153,9 @@ fn joint_ranges(
             continue;
         }
         let (lo, hi) = joint_range(name, restricted).ok_or_else(|| {
-            Error::input(
-                scenario.path.display().to_string(),
-                format!(
-                    "ddp: no anatomical range for joint `{name}`: give ddp.q_min and ddp.q_max"
-                ),
-            )
+            scenario.method_error(format!(
+                "no anatomical range for joint `{name}`: give ddp.q_min and ddp.q_max"
+            ))
         })?;
         q_min[j] = spec.q_min.as_ref().map_or(lo, |v| v[j]);
         q_max[j] = spec.q_max.as_ref().map_or(hi, |v| v[j]);
@@ -241,9 +241,8 @@ fn seat(scenario: &Scenario) -> Result<Option<SeatContact>> {
 /// the load it carries there: the pose for a compression, the load of the pose,
 /// repeated until the compression settles (a few micrometres after three rounds).
 fn seated_start(scenario: &Scenario, problem: &StsProblem) -> Result<Vec<f64>> {
-    let file = scenario.path.display().to_string();
     let (Some(c), Some(seat)) = (&scenario.chair, &problem.seat) else {
-        return Err(Error::input(file, "ddp.q0: no start pose and no [chair]"));
+        return Err(scenario.error_at("ddp", "q0", "no start pose and no [chair]"));
     };
     let human = &scenario.human;
     let chair = c.chair(human)?;
@@ -252,7 +251,7 @@ fn seated_start(scenario: &Scenario, problem: &StsProblem) -> Result<Vec<f64>> {
     for _ in 0..6 {
         q = chair
             .seated_pose(&human.model, human.foot.ankle_height, compression)
-            .map_err(|(key, msg)| Error::input(format!("{file}: chair.{key}"), msg))?
+            .map_err(|(key, msg)| scenario.error_at("chair", key, msg))?
             .q;
         let (_, fy) = problem.rest_torques(&q);
         let next = seat.penetration_for(fy);
@@ -319,8 +318,8 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
         model,
         dt,
         knots,
-        integrator: spec.integrator,
-        smoothness: spec.smoothness,
+        integrator: integrator(spec.integrator),
+        smoothness: smoothness(spec.smoothness),
         ground_y: -foot.ankle_height,
         zmp_window,
         com_target: [0.0, 0.0],
@@ -376,7 +375,7 @@ pub fn setup(scenario: &Scenario) -> Result<Setup> {
     };
     problem
         .build_cost()
-        .map_err(|e| Error::input(scenario.path.display().to_string(), format!("cost: {e}")))?;
+        .map_err(|e| scenario.cost_error(e.to_string()))?;
     let q0 = match &spec.q0 {
         Some(q0) => q0.clone(),
         None => seated_start(scenario, &problem)?,
@@ -895,7 +894,10 @@ pub fn settings(spec: &DdpSpec) -> DdpSettings {
         max_iterations: spec.max_iterations,
         // hard joint limits to 1e-3 rad (0.06°), well inside the task's 1°
         constraint_tolerance: 1e-3,
-        shooting: spec.shooting,
+        shooting: match spec.shooting {
+            ShootingName::Single => Shooting::Single,
+            ShootingName::Multiple => Shooting::Multiple,
+        },
         kkt_tolerance: spec
             .kkt_tolerance
             .unwrap_or(DdpSettings::default().kkt_tolerance),
@@ -1133,4 +1135,21 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
             vec![]
         },
     })
+}
+
+/// The problem's integrator that `ddp.integrator` names.
+fn integrator(name: IntegratorName) -> Integrator {
+    match name {
+        IntegratorName::Euler => Integrator::Euler,
+        IntegratorName::SemiImplicitEuler => Integrator::SemiImplicitEuler,
+        IntegratorName::Rk4 => Integrator::Rk4,
+    }
+}
+
+/// The problem's C2 that `ddp.smoothness` names.
+fn smoothness(name: SmoothnessName) -> SmoothnessTerm {
+    match name {
+        SmoothnessName::Acceleration => SmoothnessTerm::Acceleration,
+        SmoothnessName::Jerk => SmoothnessTerm::Jerk,
+    }
 }

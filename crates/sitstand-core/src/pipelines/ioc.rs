@@ -26,19 +26,9 @@ use num_dual::Dual64;
 use rayon::prelude::*;
 use std::sync::Mutex;
 
-/// The weights a fit can identify, as `[fit]` names them: Table 2's, the
-/// terminal ones per newton of body weight as the table gives them.
-pub const WEIGHT_NAMES: [&str; 9] = [
-    "zmp",
-    "smoothness",
-    "torque_change",
-    "effort_ankle",
-    "effort_knee",
-    "effort_hip",
-    "limits",
-    "final_com",
-    "final_velocity",
-];
+/// The weights a fit can identify, as `[fit]` names them: Table 2's
+/// ([`crate::papers::geravand2016::WEIGHT_NAMES`]).
+pub use crate::papers::geravand2016::WEIGHT_NAMES;
 
 /// The value of a named weight in `p` (Table 2 units), `w_body` the body weight (N).
 pub fn get_weight(p: &StsProblem, name: &str, w_body: f64) -> Option<f64> {

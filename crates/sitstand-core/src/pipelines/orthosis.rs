@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{LcCenter, MonteCarloSpec, OrthosisSpec, Scenario};
 use crate::model::human::Human;
-use crate::model::presets::{self, NARVAEZ_2017, NARVAEZ_2017_UNCERTAINTY, ThreeLinkParams};
+use crate::model::presets::{NARVAEZ_2017, NARVAEZ_2017_UNCERTAINTY, ThreeLinkParams};
 use crate::planning::com_space::{ComReference, ComSpaceMap, JointState};
 use crate::sampling::latin_hypercube;
 use crate::solvers::qp::QpStatus;
@@ -346,8 +346,7 @@ pub fn closed_loop(
 /// Whether the subject is one of seed 002's presets, unchanged: Table 1's
 /// absolute half-widths and its l_i/2 centring were written for that body.
 pub fn is_seed002_preset(human: &Human) -> bool {
-    human.model.name.starts_with("narvaez2017")
-        && presets::by_name(&human.model.name).is_ok_and(|p| p == *human)
+    crate::model::presets::is_seed002(human)
 }
 
 /// The half-widths and the l_c centring a Monte Carlo study uses: the given

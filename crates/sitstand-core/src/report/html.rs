@@ -404,7 +404,7 @@ fn views3d(v: &RunView) -> String {
 /// A number of a check as the card prints it.
 fn fmt_check_number(v: &Value) -> String {
     match v.as_f64() {
-        Some(x) => crate::pipelines::checks::fmt_number(x),
+        Some(x) => crate::outcome::checks::fmt_number(x),
         // a non-finite value is written to JSON as null
         None => "not finite".into(),
     }

@@ -8,14 +8,13 @@
 
 pub mod cohort;
 mod html;
-mod opensim;
 mod osim;
 mod plots;
 
-pub use html::{Criterion, ensemble_verdict, html};
-pub use opensim::{
+pub use crate::io::opensim::{
     COORDINATES, forces_sto, motion_mot, osim_coordinate, read_storage, sitstand_joint,
 };
+pub use html::{Criterion, ensemble_verdict, html};
 pub use osim::{Chair, model_osim};
 pub use plots::{Plot, plots};
 

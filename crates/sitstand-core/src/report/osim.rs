@@ -7,14 +7,14 @@
 //! OpenSim frame is its sitstand frame turned the same way, so a body-fixed point
 //! `(x, y)` is `(−x, y, 0)` in OpenSim and a rotation `θ` about sitstand's z is a
 //! rotation `−θ` about OpenSim's. Every moving joint is a `CustomJoint` whose one
-//! coordinate is the standard one of [`super::opensim::COORDINATES`]
+//! coordinate is the standard one of [`crate::io::opensim::COORDINATES`]
 //! (`q_osim = sign · q + offset`): the rotation axis `(0, 0, −sign)` and the parent
 //! frame's orientation `−placement + sign · offset` make the joint's motion exactly
 //! sitstand's, the models thus have the same mass matrix and the generalised forces
 //! are `sign · tau`. Inertias are the sagittal ones, put on all three axes (only
 //! z matters for a planar motion).
 
-use super::opensim::osim_coordinate;
+use crate::io::opensim::osim_coordinate;
 use crate::model::JointType;
 use crate::model::human::Human;
 use std::fmt::Write;

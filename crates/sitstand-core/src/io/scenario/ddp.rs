@@ -153,7 +153,7 @@ pub struct DdpSpec {
     #[serde(default = "default_ddp_dt")]
     pub dt: f64,
     #[serde(default = "default_integrator")]
-    pub integrator: crate::problems::sts::Integrator,
+    pub integrator: IntegratorName,
     /// Start pose (rad), one angle per joint; solved from `[chair]` if absent.
     pub q0: Option<Vec<f64>>,
     /// Start joint rates (rad/s); at rest if absent.
@@ -174,7 +174,7 @@ pub struct DdpSpec {
     #[serde(default)]
     pub weight: WeightOverrides,
     #[serde(default = "default_smoothness")]
-    pub smoothness: crate::problems::sts::SmoothnessTerm,
+    pub smoothness: SmoothnessName,
     /// Penalise the torque change at the first knot against gravity compensation
     /// (`gravity_compensation`) or not (`free`).
     #[serde(default = "default_first_torque")]
@@ -207,7 +207,7 @@ pub struct DdpSpec {
     /// `single` (every iterate a rollout) or `multiple` (feasibility-driven
     /// multiple shooting, Crocoddyl's FDDP).
     #[serde(default)]
-    pub shooting: crate::solvers::ddp::Shooting,
+    pub shooting: ShootingName,
     /// The KKT stopping rule's tolerance (relative model decrease of the full
     /// step); 0 for the cost-change rule alone.
     pub kkt_tolerance: Option<f64>,
@@ -225,20 +225,51 @@ pub struct DdpSpec {
     pub replace_default_cost: bool,
 }
 
+choice! {
+    /// How `ddp.integrator` discretises the dynamics over one knot (the problem's
+    /// `Integrator`): explicit Euler as seed 003 does, its symplectic variant, or
+    /// classical Runge-Kutta.
+    pub enum IntegratorName ("integrator") {
+        Euler = "euler",
+        SemiImplicitEuler = "semi_implicit_euler",
+        Rk4 = "rk4",
+    }
+}
+
+choice! {
+    /// What `ddp.smoothness` penalises as C2: `|q̈|²` as seed 003 prints it, or the
+    /// true jerk.
+    pub enum SmoothnessName ("smoothness term") {
+        Acceleration = "acceleration",
+        Jerk = "jerk",
+    }
+}
+
+choice! {
+    /// `ddp.shooting`: every iterate a rollout of its controls (`single`), or
+    /// feasibility-driven multiple shooting (`multiple`, Crocoddyl's FDDP).
+    #[derive(Default)]
+    pub enum ShootingName ("shooting") {
+        #[default]
+        Single = "single",
+        Multiple = "multiple",
+    }
+}
+
 fn default_horizon() -> Horizon {
     Horizon::Fixed(1.5)
 }
 fn default_ddp_dt() -> f64 {
     0.01
 }
-fn default_integrator() -> crate::problems::sts::Integrator {
-    crate::problems::sts::Integrator::Euler
+fn default_integrator() -> IntegratorName {
+    IntegratorName::Euler
 }
 fn default_weight_preset() -> WeightPreset {
     WeightPreset::Healthy
 }
-fn default_smoothness() -> crate::problems::sts::SmoothnessTerm {
-    crate::problems::sts::SmoothnessTerm::Acceleration
+fn default_smoothness() -> SmoothnessName {
+    SmoothnessName::Acceleration
 }
 fn default_first_torque() -> FirstTorque {
     FirstTorque::Free

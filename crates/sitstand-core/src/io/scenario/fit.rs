@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FitSpec {
-    /// The weights to identify, by name (`pipelines::ioc::WEIGHT_NAMES`).
+    /// The weights to identify, by name (`papers::geravand2016::WEIGHT_NAMES`).
     pub identify: Vec<String>,
     /// The weight held at the template's value: the optimum is invariant to
     /// scaling every weight, so one fixes the scale.
@@ -80,11 +80,11 @@ fn default_seed() -> u64 {
 
 /// The names a weight may have, for messages.
 fn names() -> String {
-    crate::pipelines::ioc::WEIGHT_NAMES.join(", ")
+    crate::papers::geravand2016::WEIGHT_NAMES.join(", ")
 }
 
 fn known(name: &str) -> bool {
-    crate::pipelines::ioc::WEIGHT_NAMES.contains(&name)
+    crate::papers::geravand2016::WEIGHT_NAMES.contains(&name)
 }
 
 /// Checks a `[fit]` table: known names, the reference not identified, boxes

@@ -84,8 +84,9 @@ mod subject;
 pub use chair::ChairSpec;
 pub use codesign::{CodesignSpec, CodesignSubject, CohortObjective, DesignPart, Formulation};
 pub use ddp::{
-    AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon, JointLimits,
-    LegsSpec, Refine, WeightOverrides, WeightPreset,
+    AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon,
+    IntegratorName, JointLimits, LegsSpec, Refine, ShootingName, SmoothnessName, WeightOverrides,
+    WeightPreset,
 };
 pub use device::{DeviceKind, DeviceSpec, LiftGuide};
 pub use fit::{FitSpec, SyntheticSpec};
@@ -201,9 +202,49 @@ pub struct Scenario {
     pub codesign: Option<CodesignSpec>,
     /// What `sitstand fit` identifies (`[fit]`, `ddp` only).
     pub fit: Option<fit::FitSpec>,
+    /// The file's text, kept so that a method building its problem can name the
+    /// line of the field it refuses ([`Scenario::error_at`]): the place travels
+    /// as data (section and key), never as a prefix of the message.
+    source: std::sync::Arc<str>,
 }
 
 impl Scenario {
+    /// A bad-input error at `section.key` of this scenario, as
+    /// `file:line: section.key: msg`: for what only the method can check, when it
+    /// builds its problem from the scenario (a joint without an anatomical range,
+    /// LQR weights whose Riccati equation has no solution).
+    pub fn error_at(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
+        self.ctx().err(section, key, msg)
+    }
+
+    /// A bad-input error in the `[[cost]]` terms as a whole (two terms of one
+    /// name): on the first entry's line, else on the method's table.
+    pub fn cost_error(&self, msg: impl Into<String>) -> Error {
+        match self.cost.first() {
+            Some(first) => {
+                Error::input(format!("{}:{}: cost", self.path.display(), first.line), msg)
+            }
+            None => {
+                let m = self.method.name();
+                self.ctx().err_field(m, "", m, msg)
+            }
+        }
+    }
+
+    /// An error of the method's own table (`[ddp]`, `[orthosis]`, …) as a
+    /// whole: on the table's line.
+    pub fn method_error(&self, msg: impl Into<String>) -> Error {
+        let m = self.method.name();
+        self.ctx().err_field(m, "", m, msg)
+    }
+
+    fn ctx(&self) -> OwnedCtx {
+        OwnedCtx {
+            file: self.path.display().to_string(),
+            src: self.source.clone(),
+        }
+    }
+
     pub fn simulate(&self) -> Option<&SimulateSpec> {
         match &self.method {
             Method::Simulate(s) => Some(s),
@@ -265,6 +306,30 @@ pub fn locate(src: &str, section: &str, key: &str) -> Option<usize> {
 struct Ctx<'a> {
     file: &'a str,
     src: &'a str,
+}
+
+/// A [`Ctx`] that owns its file name and shares the scenario's text.
+struct OwnedCtx {
+    file: String,
+    src: std::sync::Arc<str>,
+}
+
+impl OwnedCtx {
+    fn err(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
+        Ctx {
+            file: &self.file,
+            src: &self.src,
+        }
+        .err(section, key, msg)
+    }
+
+    fn err_field(&self, section: &str, key: &str, field: &str, msg: impl Into<String>) -> Error {
+        Ctx {
+            file: &self.file,
+            src: &self.src,
+        }
+        .err_field(section, key, field, msg)
+    }
 }
 
 impl Ctx<'_> {
@@ -529,6 +594,7 @@ impl Scenario {
             chair: raw.chair,
             codesign,
             fit: raw.fit,
+            source: src.into(),
         };
         if let Some(f) = &sc.fit {
             if sc.ddp().is_none() {
@@ -536,37 +602,7 @@ impl Scenario {
             }
             fit::check(&cx, f)?;
         }
-        if sc.ddp().is_some() {
-            check_ddp_problem(&cx, &sc)?;
-        }
-        if let Some(cs) = &sc.codesign {
-            // every subject's scenario, built now: its errors are load errors
-            crate::pipelines::codesign::subjects(&sc, cs)
-                .map_err(|e| cx.err("codesign", "subject", e.to_string()))?;
-        }
         Ok(sc)
-    }
-}
-
-/// Builds the DDP problem (cheap: no solve) so that what only the problem can
-/// tell, a `[[cost]]` term's keys or two terms of one name, is an error at load
-/// with its line, not after `run` has started (issue 19).
-fn check_ddp_problem(cx: &Ctx, sc: &Scenario) -> Result<()> {
-    match crate::pipelines::ddp::setup(sc) {
-        Ok(_) => Ok(()),
-        Err(Error::Input { place, msg }) if !place.starts_with(&format!("{}:", cx.file)) => {
-            // the problem's own errors name the file only: put them on the first
-            // `[[cost]]` entry (a cost error) or on `[ddp]`
-            let msg = msg.strip_prefix("ddp: ").unwrap_or(&msg).to_string();
-            match (msg.strip_prefix("cost: "), sc.cost.first()) {
-                (Some(m), Some(first)) => {
-                    Err(Error::input(format!("{}:{}: cost", cx.file, first.line), m))
-                }
-                _ => Err(cx.err_field("ddp", "", "ddp", msg)),
-            }
-        }
-        Err(Error::Input { place, msg }) => Err(Error::Input { place, msg }),
-        Err(e) => Err(cx.err_field("ddp", "", "ddp", e.to_string())),
     }
 }
 

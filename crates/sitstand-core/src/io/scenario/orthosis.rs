@@ -210,13 +210,13 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
     check_lqr_and_allocation(cx, s)?;
     if let Some(mc) = &s.monte_carlo {
         // the centre the run will use (its default depends on the subject)
-        let centre =
-            mc.lc_center
-                .unwrap_or(if crate::pipelines::orthosis::is_seed002_preset(human) {
-                    LcCenter::SampledHalfLength
-                } else {
-                    LcCenter::Nominal
-                });
+        let centre = mc
+            .lc_center
+            .unwrap_or(if crate::model::presets::is_seed002(human) {
+                LcCenter::SampledHalfLength
+            } else {
+                LcCenter::Nominal
+            });
         check_monte_carlo(cx, mc, &nominal, centre)?;
     }
     Ok(())
@@ -237,19 +237,8 @@ fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
             ));
         }
     }
-    // the Riccati equation is solved here, not after the plan: a pair it cannot
-    // solve is bad input, reported at its line (issue 19: CARE failures came
-    // back as errors after the solve)
-    if let Err(e) = crate::solvers::riccati::double_integrator_lqr(3, s.lqr.q, s.lqr.r) {
-        return Err(cx.err(
-            l,
-            "q",
-            format!(
-                "the LQR gains of q = {}, r = {} cannot be computed ({e}): bring q / r nearer 1",
-                s.lqr.q, s.lqr.r
-            ),
-        ));
-    }
+    // whether the Riccati equation has a solution is the method's to say, when
+    // it computes the gains (`pipelines::check`): io solves nothing
     let a = "orthosis.allocation";
     let al = &s.allocation;
     check_n(

@@ -310,7 +310,7 @@ mod tests {
     fn every_weight_name_has_a_table2_row() {
         for name in Standing3dWeights::NAMES {
             assert!(
-                crate::problems::standing3d::table2(name).is_some(),
+                crate::papers::kuzelicki2005::table2(name).is_some(),
                 "{name}"
             );
         }

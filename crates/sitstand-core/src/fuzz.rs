@@ -52,7 +52,11 @@ pub fn located(e: &Error, file: &str) -> bool {
 /// Load `src` as a scenario; with `solve`, run it when that is cheap (a short
 /// simulation, a small DDP with its iterations capped), and check the result.
 pub fn scenario(src: &str, solve: bool) -> Result<Outcome, String> {
-    let sc = match Scenario::parse(src, Path::new(SCENARIO_FILE)) {
+    // what only a built problem can refuse is refused by the method's check,
+    // before any solve, located like a parse error
+    let parsed = Scenario::parse(src, Path::new(SCENARIO_FILE))
+        .and_then(|sc| crate::pipelines::check(&sc).map(|_| sc));
+    let sc = match parsed {
         Ok(sc) => sc,
         Err(e) if located(&e, SCENARIO_FILE) => return Ok(Outcome::Refused),
         Err(e) => {
