@@ -15,7 +15,7 @@
 //! ankle is the chain's free end, at (0, 0, −w).
 
 use super::anthropometry::{Anthropometry, Sex};
-use crate::dynamics::spatial3d::{Body3, Joint3, Model3};
+use super::model3::{Body3, Joint3, Model3};
 use crate::error::Result;
 
 /// The five-segment chain and the points that matter.

@@ -1,5 +1,7 @@
-//! Models: descriptions of bodies and joints, kept apart from scratch space
-//! ([`crate::dynamics::Data`]), as Pinocchio keeps `Model` apart from `Data`.
+//! Models: descriptions of bodies and joints, kept apart from the scratch space
+//! of the algorithms (`Data`, in the `dynamics` module), as Pinocchio keeps
+//! `Model` apart from `Data`. Nothing here depends on the algorithms: `dynamics`
+//! reads models, never the other way round.
 //!
 //! Conventions (SI units and radians everywhere in sitstand):
 //! * the sagittal plane is x (forward) - y (up); angles are counter-clockwise about z;
@@ -13,6 +15,7 @@ pub mod anthropometry;
 pub mod chair;
 pub mod human;
 pub mod human3d;
+pub mod model3;
 pub mod presets;
 
 use crate::error::{Error, Result};

@@ -25,88 +25,10 @@ pub use kinematics::{
 };
 pub use rnea::{base_wrench, bias_forces, forward_dynamics, gravity_torques, rnea, rnea_with_fext};
 
-use crate::error::{Error, Result};
+pub use crate::model::model3::{Body3, Joint3, Model3};
+
 use crate::scalar::Scalar;
-use algebra::{M3, V3, dot};
-
-/// How a body hangs on its parent.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Joint3 {
-    /// Rotation about a unit axis of the joint frame.
-    Revolute {
-        axis: [f64; 3],
-    },
-    Fixed,
-}
-
-/// A body of a spatial tree.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Body3 {
-    pub name: String,
-    pub parent: Option<usize>,
-    pub joint: Joint3,
-    /// Joint frame in the parent's frame: rotation and origin.
-    pub placement_rotation: [[f64; 3]; 3],
-    pub placement: [f64; 3],
-    pub mass: f64,
-    /// Centre of mass in the body frame.
-    pub com: [f64; 3],
-    /// Inertia about the centre of mass, body axes.
-    pub inertia: [[f64; 3]; 3],
-}
-
-/// A spatial tree, bodies ordered parents first.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Model3 {
-    pub bodies: Vec<Body3>,
-    pub gravity: [f64; 3],
-    pub nq: usize,
-    q_index: Vec<Option<usize>>,
-}
-
-impl Model3 {
-    pub fn new(bodies: Vec<Body3>, gravity: [f64; 3]) -> Result<Self> {
-        let mut q_index = vec![];
-        let mut nq = 0;
-        for (i, b) in bodies.iter().enumerate() {
-            if b.parent.is_some_and(|p| p >= i) {
-                return Err(Error::Model(format!(
-                    "body {i} `{}`: its parent must come before it",
-                    b.name
-                )));
-            }
-            if !(b.mass >= 0.0 && b.mass.is_finite()) {
-                return Err(Error::Model(format!(
-                    "body `{}`: mass must be >= 0",
-                    b.name
-                )));
-            }
-            match b.joint {
-                Joint3::Revolute { axis } => {
-                    let n = dot(&axis, &axis).sqrt();
-                    if (n - 1.0).abs() > 1e-9 {
-                        return Err(Error::Model(format!(
-                            "body `{}`: joint axis must be a unit vector",
-                            b.name
-                        )));
-                    }
-                    q_index.push(Some(nq));
-                    nq += 1;
-                }
-                Joint3::Fixed => q_index.push(None),
-            }
-        }
-        Ok(Model3 {
-            bodies,
-            gravity,
-            nq,
-            q_index,
-        })
-    }
-    pub fn total_mass(&self) -> f64 {
-        self.bodies.iter().map(|b| b.mass).sum()
-    }
-}
+use algebra::{M3, V3};
 
 /// Scratch space for the algorithms, sized once from a [`Model3`]: the hot paths
 /// (`rnea`, `crba`, `forward_dynamics`) write into it and never allocate.
