@@ -78,6 +78,32 @@ fn lump(parts: &[(f64, f64, f64)]) -> (f64, f64, f64) {
 
 /// Build a human from mass (kg), height (m) and sex with de Leva (1996) parameters.
 pub fn build(mass: f64, height: f64, sex: Sex, set: SegmentSet) -> Result<Human> {
+    check_subject(mass, height)?;
+    let a = Anthropometry::new(mass, height, sex);
+    let with_arms = matches!(set, SegmentSet::ThreeLink | SegmentSet::ThreeLinkFoot);
+    let mut links = Vec::from(leg_links(&a));
+    links.push(trunk_link(&a, with_arms));
+    if matches!(set, SegmentSet::FiveLink | SegmentSet::SixBody) {
+        links.extend(arm_links(&a));
+    }
+    let foot_geom = foot_geometry(&a);
+    let name = format!("{:?}_{:?}_{mass}kg_{height}m", set, sex).to_lowercase();
+    let chain = serial_chain(&name, Placement::ORIGIN, &links)?;
+    let model = if matches!(set, SegmentSet::ThreeLinkFoot | SegmentSet::SixBody) {
+        with_root(&name, foot_body(&a, &foot_geom), chain)?
+    } else {
+        chain
+    };
+    Ok(Human {
+        model,
+        foot: foot_geom,
+        source: format!("de Leva (1996) Table 4, {sex:?}, {mass} kg, {height} m").to_lowercase(),
+    })
+}
+
+/// The subject's mass (kg, > 0) and height (m, within 0.5–2.6, the range the
+/// regressions make sense for) as the builders accept them.
+fn check_subject(mass: f64, height: f64) -> Result<()> {
     if !(mass.is_finite() && mass > 0.0) {
         return Err(Error::Model(format!(
             "subject mass must be a positive number of kg, got {mass}"
@@ -88,18 +114,40 @@ pub fn build(mass: f64, height: f64, sex: Sex, set: SegmentSet) -> Result<Human>
             "subject height must be between 0.5 and 2.6 m, got {height}"
         )));
     }
-    let a = Anthropometry::new(mass, height, sex);
+    Ok(())
+}
+
+/// Shank (ankle) and thigh (knee), both legs lumped.
+fn leg_links(a: &Anthropometry) -> [ChainLink<'static>; 2] {
     let shank = a.segment("shank");
     let thigh = a.segment("thigh");
+    [
+        ChainLink {
+            name: "shank",
+            joint: "ankle",
+            length: shank.length,
+            mass: 2.0 * shank.mass,
+            com: shank.length - shank.com, // de Leva measures from the knee
+            inertia: 2.0 * shank.i_sagittal,
+        },
+        ChainLink {
+            name: "thigh",
+            joint: "knee",
+            length: thigh.length,
+            mass: 2.0 * thigh.mass,
+            com: thigh.length - thigh.com, // de Leva measures from the hip
+            inertia: 2.0 * thigh.i_sagittal,
+        },
+    ]
+}
+
+/// The trunk link on the hip, from the hip (MIDH) towards the shoulder (SUPR
+/// level): trunk and head, and with `with_arms` both arms hanging along the
+/// trunk (the head-arms-trunk of seeds 002 and 003).
+fn trunk_link(a: &Anthropometry, with_arms: bool) -> ChainLink<'static> {
     let trunk = a.segment("trunk");
     let head = a.segment("head");
-    let ua = a.segment("upper_arm");
-    let fa = a.segment("forearm");
-    let hand = a.segment("hand");
-    let foot = a.segment("foot");
     let neck = a.neck_length();
-
-    // Along the HAT axis from the hip (MIDH) towards the shoulder (SUPR level).
     let l_hat = trunk.length;
     let trunk_part = (trunk.mass, l_hat - trunk.com, trunk.i_sagittal);
     let head_part = (
@@ -107,8 +155,12 @@ pub fn build(mass: f64, height: f64, sex: Sex, set: SegmentSet) -> Result<Human>
         l_hat + neck + head.length - head.com,
         head.i_sagittal,
     );
-    let with_arms = matches!(set, SegmentSet::ThreeLink | SegmentSet::ThreeLinkFoot);
     let hat = if with_arms {
+        let (ua, fa, hand) = (
+            a.segment("upper_arm"),
+            a.segment("forearm"),
+            a.segment("hand"),
+        );
         // arms hanging along the trunk, both sides
         lump(&[
             trunk_part,
@@ -128,87 +180,74 @@ pub fn build(mass: f64, height: f64, sex: Sex, set: SegmentSet) -> Result<Human>
     } else {
         lump(&[trunk_part, head_part])
     };
-    // forearm link ends at the grip, taken at the hand's centre of mass
+    ChainLink {
+        name: if with_arms { "hat" } else { "head_trunk" },
+        joint: "hip",
+        length: l_hat,
+        mass: hat.0,
+        com: hat.1,
+        inertia: hat.2,
+    }
+}
+
+/// Upper arm (shoulder) and forearm with hand (elbow), both arms lumped; the
+/// forearm link ends at the grip, taken at the hand's centre of mass.
+fn arm_links(a: &Anthropometry) -> [ChainLink<'static>; 2] {
+    let ua = a.segment("upper_arm");
+    let fa = a.segment("forearm");
+    let hand = a.segment("hand");
     let grip = fa.length + hand.com;
     let forearm = lump(&[
         (2.0 * fa.mass, fa.com, 2.0 * fa.i_sagittal),
         (2.0 * hand.mass, grip, 2.0 * hand.i_sagittal),
     ]);
-
-    let mut links = vec![
+    [
         ChainLink {
-            name: "shank",
-            joint: "ankle",
-            length: shank.length,
-            mass: 2.0 * shank.mass,
-            com: shank.length - shank.com, // de Leva measures from the knee
-            inertia: 2.0 * shank.i_sagittal,
-        },
-        ChainLink {
-            name: "thigh",
-            joint: "knee",
-            length: thigh.length,
-            mass: 2.0 * thigh.mass,
-            com: thigh.length - thigh.com, // de Leva measures from the hip
-            inertia: 2.0 * thigh.i_sagittal,
-        },
-        ChainLink {
-            name: if with_arms { "hat" } else { "head_trunk" },
-            joint: "hip",
-            length: l_hat,
-            mass: hat.0,
-            com: hat.1,
-            inertia: hat.2,
-        },
-    ];
-    if matches!(set, SegmentSet::FiveLink | SegmentSet::SixBody) {
-        links.push(ChainLink {
             name: "upper_arm",
             joint: "shoulder",
             length: ua.length,
             mass: 2.0 * ua.mass,
             com: ua.com,
             inertia: 2.0 * ua.i_sagittal,
-        });
-        links.push(ChainLink {
+        },
+        ChainLink {
             name: "forearm",
             joint: "elbow",
             length: grip,
             mass: forearm.0,
             com: forearm.1,
             inertia: forearm.2,
-        });
-    }
-    let h_a = a.ankle_height();
-    let foot_geom = FootGeometry {
-        ankle_height: h_a,
+        },
+    ]
+}
+
+/// The foot's base of support about the ankle: de Leva's ankle height, the heel
+/// [`HEEL_FRACTION`] of the foot length behind the ankle.
+fn foot_geometry(a: &Anthropometry) -> FootGeometry {
+    let foot = a.segment("foot");
+    FootGeometry {
+        ankle_height: a.ankle_height(),
         heel_x: HEEL_FRACTION * foot.length,
         toe_x: -(1.0 - HEEL_FRACTION) * foot.length,
-    };
-    let name = format!("{:?}_{:?}_{mass}kg_{height}m", set, sex).to_lowercase();
-    let chain = serial_chain(&name, Placement::ORIGIN, &links)?;
-    let model = if matches!(set, SegmentSet::ThreeLinkFoot | SegmentSet::SixBody) {
-        let foot_body = Body {
-            name: "foot".into(),
-            joint_name: "ground".into(),
-            parent: None,
-            joint: JointType::Fixed,
-            placement: Placement::ORIGIN,
-            length: foot.length,
-            mass: 2.0 * foot.mass,
-            // centre of mass 44 % (male) of heel-to-toe from the heel, half-way down to the floor
-            com: [foot_geom.heel_x - foot.com, -0.5 * h_a],
-            inertia: 2.0 * foot.i_sagittal,
-        };
-        with_root(&name, foot_body, chain)?
-    } else {
-        chain
-    };
-    Ok(Human {
-        model,
-        foot: foot_geom,
-        source: format!("de Leva (1996) Table 4, {sex:?}, {mass} kg, {height} m").to_lowercase(),
-    })
+    }
+}
+
+/// Both feet as one body welded to the floor, the root of the models that have it.
+fn foot_body(a: &Anthropometry, geom: &FootGeometry) -> Body {
+    let foot = a.segment("foot");
+    let h_a = geom.ankle_height;
+    Body {
+        name: "foot".into(),
+        joint_name: "ground".into(),
+        parent: None,
+        joint: JointType::Fixed,
+        placement: Placement::ORIGIN,
+        length: foot.length,
+        mass: 2.0 * foot.mass,
+        // centre of mass 44 % (male) of heel-to-toe from the heel, half-way down to the floor
+        com: [geom.heel_x - foot.com, -0.5 * h_a],
+        inertia: 2.0 * foot.i_sagittal,
+    }
 }
 
 /// Put `root` under an existing model: the old roots become its children.

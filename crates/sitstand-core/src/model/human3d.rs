@@ -14,7 +14,7 @@
 //! is ±90°. At q = 0 the subject stands upright with the feet under the hips; the left
 //! ankle is the chain's free end, at (0, 0, −w).
 
-use super::anthropometry::{Anthropometry, Sex};
+use super::anthropometry::{Anthropometry, Segment, Sex};
 use super::model3::{Body3, Joint3, Model3};
 use crate::error::Result;
 
@@ -83,11 +83,11 @@ fn diag(x: f64, y: f64, z: f64) -> [[f64; 3]; 3] {
     [[x, 0.0, 0.0], [0.0, y, 0.0], [0.0, 0.0, z]]
 }
 
-/// Lump point-offset parts `(mass, position, inertia about own CoM)` into one
-/// body: total mass, CoM, inertia about that CoM (parallel axes).
-/// Mass, centre of mass, inertia about it.
+/// A rigid part: mass (kg), centre of mass (m), inertia about it (kg m²).
 type Part = (f64, [f64; 3], [[f64; 3]; 3]);
 
+/// Lump point-offset parts `(mass, position, inertia about own CoM)` into one
+/// body: total mass, CoM, inertia about that CoM (parallel axes).
 fn lump(parts: &[Part]) -> Part {
     let m: f64 = parts.iter().map(|p| p.0).sum();
     let mut c = [0.0; 3];
@@ -114,112 +114,11 @@ fn lump(parts: &[Part]) -> Part {
 /// 0.18 m at 1.75 m; de Leva gives none).
 pub fn five_segment(mass: f64, height: f64, sex: Sex) -> Result<FiveSegment3d> {
     let a = Anthropometry::new(mass, height, sex);
-    let (shank, thigh) = (a.segment("shank"), a.segment("thigh"));
-    let (trunk, head) = (a.segment("trunk"), a.segment("head"));
-    let upper = a.segment("upper_trunk");
-    let (ua, fa, hand) = (
-        a.segment("upper_arm"),
-        a.segment("forearm"),
-        a.segment("hand"),
-    );
+    let shank = a.segment("shank");
     let w = 0.5 * 0.103 * height;
-    // segment inertias: flexion axis z = de Leva's sagittal column, x the transverse, y the long axis
-    let inertia =
-        |s: &super::anthropometry::Segment| diag(s.i_transverse, s.i_longitudinal, s.i_sagittal);
-    // head-arms-trunk in a frame at the mid-hip, y up; the arms crossed over the chest
-    let trunk_c = [0.0, trunk.length - trunk.com, 0.0];
-    let neck = a.neck_length();
-    let head_c = [0.0, trunk.length + neck + (head.length - head.com), 0.0];
-    let arms_m = 2.0 * (ua.mass + fa.mass + hand.mass);
-    let chest = [-0.1 * height / 1.75, trunk.length - upper.com, 0.0];
-    let (hat_m, hat_c, hat_i) = lump(&[
-        (trunk.mass, trunk_c, inertia(&trunk)),
-        (head.mass, head_c, inertia(&head)),
-        (arms_m, chest, [[0.0; 3]; 3]),
-    ]);
-    let massless =
-        |name: &str, parent: usize, axis: [f64; 3], rot: [[f64; 3]; 3], at: [f64; 3]| Body3 {
-            name: name.into(),
-            parent: Some(parent),
-            joint: Joint3::Revolute { axis },
-            placement_rotation: rot,
-            placement: at,
-            mass: 0.0,
-            com: [0.0; 3],
-            inertia: [[0.0; 3]; 3],
-        };
-    let z = [0.0, 0.0, 1.0];
-    let x = [1.0, 0.0, 0.0];
-    let y = [0.0, 1.0, 0.0];
-    let mut b = vec![Body3 {
-        name: "r_ankle_z".into(),
-        parent: None,
-        joint: Joint3::Revolute { axis: z },
-        placement_rotation: I3,
-        placement: [0.0, 0.0, w],
-        mass: 0.0,
-        com: [0.0; 3],
-        inertia: [[0.0; 3]; 3],
-    }];
-    b.push(massless("r_ankle_x", 0, x, I3, [0.0; 3]));
-    // the right shank: de Leva measures its CoM from the knee
-    b.push(Body3 {
-        name: "r_shank".into(),
-        parent: Some(1),
-        joint: Joint3::Revolute { axis: y },
-        placement_rotation: I3,
-        placement: [0.0; 3],
-        mass: shank.mass,
-        com: [0.0, shank.length - shank.com, 0.0],
-        inertia: inertia(&shank),
-    });
-    b.push(Body3 {
-        name: "r_thigh".into(),
-        parent: Some(2),
-        joint: Joint3::Revolute { axis: z },
-        placement_rotation: I3,
-        placement: [0.0, shank.length, 0.0],
-        mass: thigh.mass,
-        com: [0.0, thigh.length - thigh.com, 0.0],
-        inertia: inertia(&thigh),
-    });
-    b.push(massless("r_hip_z", 3, z, I3, [0.0, thigh.length, 0.0]));
-    b.push(massless("r_hip_x", 4, x, I3, [0.0; 3]));
-    // the HAT's frame sits at the right hip: its mid-hip is w towards −z
-    b.push(Body3 {
-        name: "hat".into(),
-        parent: Some(5),
-        joint: Joint3::Revolute { axis: y },
-        placement_rotation: I3,
-        placement: [0.0; 3],
-        mass: hat_m,
-        com: [hat_c[0], hat_c[1], hat_c[2] - w],
-        inertia: hat_i,
-    });
-    // the left hip, numbered as seed 001 numbers it along the chain: rotation (8),
-    // adduction (9), flexion (10)
-    b.push(massless("l_hip_y", 6, y, FLIP_X, [0.0, 0.0, -2.0 * w]));
-    b.push(massless("l_hip_x", 7, x, I3, [0.0; 3]));
-    b.push(Body3 {
-        name: "l_thigh".into(),
-        parent: Some(8),
-        joint: Joint3::Revolute { axis: z },
-        placement_rotation: I3,
-        placement: [0.0; 3],
-        mass: thigh.mass,
-        com: [0.0, thigh.com, 0.0],
-        inertia: inertia(&thigh),
-    });
-    b.push(Body3 {
-        name: "l_shank".into(),
-        parent: Some(9),
-        joint: Joint3::Revolute { axis: z },
-        placement_rotation: I3,
-        placement: [0.0, thigh.length, 0.0],
-        mass: shank.mass,
-        com: [0.0, shank.com, 0.0],
-        inertia: inertia(&shank),
-    });
+    let mut b = right_leg(&a, w);
+    b.push(trunk_body(&a, height, w));
+    b.extend(left_leg(&a, w));
     let coordinates = COORDINATES.map(String::from).to_vec();
     let left_shank = b.len() - 1;
     // the feet are not modelled: the chain carries the rest of the body
@@ -231,4 +130,136 @@ pub fn five_segment(mass: f64, height: f64, sex: Sex) -> Result<FiveSegment3d> {
         left_ankle: [0.0, shank.length, 0.0],
         coordinates,
     })
+}
+
+const X: [f64; 3] = [1.0, 0.0, 0.0];
+const Y: [f64; 3] = [0.0, 1.0, 0.0];
+const Z: [f64; 3] = [0.0, 0.0, 1.0];
+
+/// A segment's inertia in its frame: the flexion axis z is de Leva's sagittal
+/// column, x the transverse, y the long axis.
+fn segment_inertia(s: &Segment) -> [[f64; 3]; 3] {
+    diag(s.i_transverse, s.i_longitudinal, s.i_sagittal)
+}
+
+/// A massless body that only carries one revolute of a multi-axis joint.
+fn massless(name: &str, parent: usize, axis: [f64; 3], rot: [[f64; 3]; 3], at: [f64; 3]) -> Body3 {
+    Body3 {
+        name: name.into(),
+        parent: Some(parent),
+        joint: Joint3::Revolute { axis },
+        placement_rotation: rot,
+        placement: at,
+        mass: 0.0,
+        com: [0.0; 3],
+        inertia: [[0.0; 3]; 3],
+    }
+}
+
+/// Bodies 0–5, up the right leg: the right ankle's flexion (z, hung on the world
+/// at z = w) and adduction (x), the right shank on the ankle's axial rotation (y),
+/// the right thigh on the knee (z), the right hip's flexion (z) and adduction (x).
+fn right_leg(a: &Anthropometry, w: f64) -> Vec<Body3> {
+    let (shank, thigh) = (a.segment("shank"), a.segment("thigh"));
+    let mut b = vec![Body3 {
+        name: "r_ankle_z".into(),
+        parent: None,
+        joint: Joint3::Revolute { axis: Z },
+        placement_rotation: I3,
+        placement: [0.0, 0.0, w],
+        mass: 0.0,
+        com: [0.0; 3],
+        inertia: [[0.0; 3]; 3],
+    }];
+    b.push(massless("r_ankle_x", 0, X, I3, [0.0; 3]));
+    // the right shank: de Leva measures its CoM from the knee
+    b.push(Body3 {
+        name: "r_shank".into(),
+        parent: Some(1),
+        joint: Joint3::Revolute { axis: Y },
+        placement_rotation: I3,
+        placement: [0.0; 3],
+        mass: shank.mass,
+        com: [0.0, shank.length - shank.com, 0.0],
+        inertia: segment_inertia(&shank),
+    });
+    b.push(Body3 {
+        name: "r_thigh".into(),
+        parent: Some(2),
+        joint: Joint3::Revolute { axis: Z },
+        placement_rotation: I3,
+        placement: [0.0, shank.length, 0.0],
+        mass: thigh.mass,
+        com: [0.0, thigh.length - thigh.com, 0.0],
+        inertia: segment_inertia(&thigh),
+    });
+    b.push(massless("r_hip_z", 3, Z, I3, [0.0, thigh.length, 0.0]));
+    b.push(massless("r_hip_x", 4, X, I3, [0.0; 3]));
+    b
+}
+
+/// Body 6, head-arms-trunk on the right hip's axial rotation (y): trunk, head and
+/// both arms crossed over the chest, lumped in a frame at the mid-hip, y up. Its
+/// frame sits at the right hip, so the mid-hip is w towards −z.
+fn trunk_body(a: &Anthropometry, height: f64, w: f64) -> Body3 {
+    let (trunk, head) = (a.segment("trunk"), a.segment("head"));
+    let upper = a.segment("upper_trunk");
+    let (ua, fa, hand) = (
+        a.segment("upper_arm"),
+        a.segment("forearm"),
+        a.segment("hand"),
+    );
+    let trunk_c = [0.0, trunk.length - trunk.com, 0.0];
+    let neck = a.neck_length();
+    let head_c = [0.0, trunk.length + neck + (head.length - head.com), 0.0];
+    let arms_m = 2.0 * (ua.mass + fa.mass + hand.mass);
+    let chest = [-0.1 * height / 1.75, trunk.length - upper.com, 0.0];
+    let (hat_m, hat_c, hat_i) = lump(&[
+        (trunk.mass, trunk_c, segment_inertia(&trunk)),
+        (head.mass, head_c, segment_inertia(&head)),
+        (arms_m, chest, [[0.0; 3]; 3]),
+    ]);
+    Body3 {
+        name: "hat".into(),
+        parent: Some(5),
+        joint: Joint3::Revolute { axis: Y },
+        placement_rotation: I3,
+        placement: [0.0; 3],
+        mass: hat_m,
+        com: [hat_c[0], hat_c[1], hat_c[2] - w],
+        inertia: hat_i,
+    }
+}
+
+/// Bodies 7–10, down the left leg, numbered as seed 001 numbers them along the
+/// chain: the left hip's rotation (y, its frame turned by π about x, at the left
+/// hip 2w towards −z), adduction (x) and flexion (z, carrying the left thigh),
+/// then the left shank on the knee (z). Their long axes point down, so their
+/// centres of mass are measured from the proximal joint as de Leva gives them.
+fn left_leg(a: &Anthropometry, w: f64) -> [Body3; 4] {
+    let (shank, thigh) = (a.segment("shank"), a.segment("thigh"));
+    [
+        massless("l_hip_y", 6, Y, FLIP_X, [0.0, 0.0, -2.0 * w]),
+        massless("l_hip_x", 7, X, I3, [0.0; 3]),
+        Body3 {
+            name: "l_thigh".into(),
+            parent: Some(8),
+            joint: Joint3::Revolute { axis: Z },
+            placement_rotation: I3,
+            placement: [0.0; 3],
+            mass: thigh.mass,
+            com: [0.0, thigh.com, 0.0],
+            inertia: segment_inertia(&thigh),
+        },
+        Body3 {
+            name: "l_shank".into(),
+            parent: Some(9),
+            joint: Joint3::Revolute { axis: Z },
+            placement_rotation: I3,
+            placement: [0.0, thigh.length, 0.0],
+            mass: shank.mass,
+            com: [0.0, shank.com, 0.0],
+            inertia: segment_inertia(&shank),
+        },
+    ]
 }
