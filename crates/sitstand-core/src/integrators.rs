@@ -92,6 +92,7 @@ impl<T> Default for Rk4Stages<T> {
 }
 
 impl<T: Scalar> Rk4Stages<T> {
+    /// Scratch for `n` coordinates, allocated once: steps reuse it.
     pub fn new(n: usize) -> Self {
         let z = vec![T::c(0.0); n];
         Rk4Stages {

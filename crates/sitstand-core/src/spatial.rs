@@ -16,24 +16,33 @@ use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 /// A planar spatial motion vector (twist or spatial acceleration), world frame at the origin.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Motion<T> {
+    /// Angular velocity about z (rad/s; rad/s² for an acceleration),
+    /// counter-clockwise positive.
     pub w: T,
+    /// x velocity (m/s) of the body-fixed point at the world origin.
     pub vx: T,
+    /// y velocity (m/s) of that point.
     pub vy: T,
 }
 
 /// A planar spatial force vector (wrench), world frame at the origin.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Force<T> {
+    /// Moment about the world origin, about z (N m), counter-clockwise positive.
     pub n: T,
+    /// Force along x (N).
     pub fx: T,
+    /// Force along y (N).
     pub fy: T,
 }
 
 impl<T: Scalar> Motion<T> {
+    /// The twist `(w, vx, vy)`, see the fields.
     #[inline(always)]
     pub fn new(w: T, vx: T, vy: T) -> Self {
         Self { w, vx, vy }
     }
+    /// No motion.
     #[inline(always)]
     pub fn zero() -> Self {
         Self::new(T::zero(), T::zero(), T::zero())
@@ -68,16 +77,19 @@ impl<T: Scalar> Motion<T> {
     pub fn point_velocity(&self, p: [T; 2]) -> [T; 2] {
         [self.vx - self.w * p[1], self.vy + self.w * p[0]]
     }
+    /// Every component times `s`.
     pub fn scale(&self, s: T) -> Motion<T> {
         Motion::new(self.w * s, self.vx * s, self.vy * s)
     }
 }
 
 impl<T: Scalar> Force<T> {
+    /// The wrench `(n, fx, fy)`, see the fields.
     #[inline(always)]
     pub fn new(n: T, fx: T, fy: T) -> Self {
         Self { n, fx, fy }
     }
+    /// No force.
     #[inline(always)]
     pub fn zero() -> Self {
         Self::new(T::zero(), T::zero(), T::zero())
@@ -156,16 +168,18 @@ impl_vec_ops!(Force, n, fx, fy);
 /// Planar spatial inertia about the world origin.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Inertia<T> {
-    /// Mass.
+    /// Mass (kg).
     pub m: T,
-    /// First moment of mass `m c` (c: centre of mass, world).
+    /// First moment of mass `m c_x` (kg m; c: centre of mass, world).
     pub hx: T,
+    /// First moment of mass `m c_y` (kg m).
     pub hy: T,
     /// Rotational inertia about the world origin, `I_c + m |c|²`.
     pub io: T,
 }
 
 impl<T: Scalar> Inertia<T> {
+    /// No mass: the neutral element of the composite-inertia sums.
     pub fn zero() -> Self {
         Self {
             m: T::zero(),
@@ -221,15 +235,20 @@ impl<T: Scalar> AddAssign for Inertia<T> {
 /// Maps local coordinates to the frame it is expressed in: `p = R p_local + t`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose<T> {
+    /// `cos` of the rotation angle.
     pub c: T,
+    /// `sin` of the rotation angle.
     pub s: T,
+    /// Translation along x (m): the local origin in the outer frame.
     pub x: T,
+    /// Translation along y (m).
     pub y: T,
     /// The rotation angle itself (kept so that absolute segment angles are exact).
     pub angle: T,
 }
 
 impl<T: Scalar> Pose<T> {
+    /// No rotation, no translation.
     pub fn identity() -> Self {
         Self {
             c: T::one(),
@@ -239,6 +258,7 @@ impl<T: Scalar> Pose<T> {
             angle: T::zero(),
         }
     }
+    /// Rotation by `angle` (rad, counter-clockwise), then translation `(x, y)` (m).
     pub fn new(angle: T, x: T, y: T) -> Self {
         let (s, c) = angle.sin_cos();
         Self { c, s, x, y, angle }

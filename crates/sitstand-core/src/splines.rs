@@ -13,14 +13,22 @@ use crate::scalar::Scalar;
 /// An open uniform B-spline basis: degree `p`, `n` control points, on `[t0, t1]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BSpline {
+    /// Polynomial degree `p` of every piece (3 for cubic).
     pub degree: usize,
+    /// Number of control points `n` (at least `p + 1`).
     pub n_ctrl: usize,
+    /// The clamped knot vector, `n + p + 1` knots: `t0` and `t1` repeated `p + 1`
+    /// times, uniform between.
     pub knots: Vec<f64>,
+    /// Start of the interval (s, or whatever the parameter is).
     pub t0: f64,
+    /// End of the interval, `> t0`.
     pub t1: f64,
 }
 
 impl BSpline {
+    /// The basis of degree `degree` with `n_ctrl` control points on `[t0, t1]`;
+    /// fails if there are fewer than `degree + 1` points or the interval is empty.
     pub fn new(degree: usize, n_ctrl: usize, t0: f64, t1: f64) -> Result<Self> {
         if n_ctrl < degree + 1 {
             return Err(Error::Numerical(format!(

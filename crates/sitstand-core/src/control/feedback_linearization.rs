@@ -19,7 +19,10 @@ pub struct TrackingSettings {
     pub lqr_r: f64,
     /// Diagonal of W in `½‖W ξ‖²`, for `[τ₁, τ₂, F_x, F_y]`.
     pub weights: [f64; 4],
+    /// Lower bounds of the allocation `[τ₁ (N m), τ₂ (N m), F_x (N), F_y (N)]`
+    /// (`-∞` where free).
     pub lower: [f64; 4],
+    /// Upper bounds of the allocation, same order and units (`+∞` where free).
     pub upper: [f64; 4],
 }
 
@@ -41,6 +44,8 @@ impl Default for TrackingSettings {
 /// One evaluation of the controller.
 #[derive(Clone, Copy, Debug)]
 pub struct Allocation {
+    /// How the allocation QP ended; anything but `Optimal` means the bounds
+    /// cannot deliver the generalised force `b`.
     pub status: QpStatus,
     /// `[τ₁, τ₂, F_x, F_y]`; meaningful only when `status` is `Optimal`.
     pub u: [f64; 4],
@@ -51,14 +56,22 @@ pub struct Allocation {
 /// The controller, on a nominal model.
 #[derive(Clone, Debug)]
 pub struct TrackingController {
+    /// The nominal model the law linearises (its `M`, `F` and `A_τ`).
     pub model: ThreeLink,
+    /// LQR position gain (1/s²): the commanded acceleration is
+    /// `θ̄̈ − K_p (θ − θ̄) − K_d (θ̇ − θ̄̇)`.
     pub kp: [[f64; 3]; 3],
+    /// LQR velocity gain (1/s), see [`Self::kp`].
     pub kd: [[f64; 3]; 3],
+    /// The settings the gains and the allocation were made from.
     pub settings: TrackingSettings,
     qp: DenseQp<4>,
 }
 
 impl TrackingController {
+    /// The controller on `model`: LQR gains of the error double integrator for
+    /// `Q = q I₆`, `R = r I₃`, and the allocation QP for the weights; fails if the
+    /// Riccati equation has no solution or a weight is not positive.
     pub fn new(model: ThreeLink, settings: TrackingSettings) -> Result<Self> {
         let (kp_m, kd_m, _) = riccati::double_integrator_lqr(3, settings.lqr_q, settings.lqr_r)?;
         let mut kp = [[0.0; 3]; 3];

@@ -17,23 +17,36 @@ pub enum Constraint {
     /// A body point held at a world point (2 rows: x, y). A hand on a fixed grab
     /// bar, an ankle pinned to the ground.
     PointToWorld {
+        /// The constrained body.
         body: usize,
+        /// The point in the body's frame (m).
         point: [f64; 2],
+        /// The world point it is held at (m).
         target: [f64; 2],
     },
     /// A point of body `a` coincides with a point of body `b` (2 rows). A hand
     /// holding a device's arm rest. `λ` acts on `a`; `−λ` on `b`.
     PointToPoint {
+        /// The body `λ` acts on.
         body_a: usize,
+        /// The point in `body_a`'s frame (m).
         point_a: [f64; 2],
+        /// The partner body, which receives `−λ`.
         body_b: usize,
+        /// The point in `body_b`'s frame (m).
         point_b: [f64; 2],
     },
     /// The absolute angle of a body held fixed (1 row). The forearm kept horizontal.
-    Angle { body: usize, angle: f64 },
+    Angle {
+        /// The constrained body.
+        body: usize,
+        /// Its absolute angle from the world x axis (rad, counter-clockwise).
+        angle: f64,
+    },
 }
 
 impl Constraint {
+    /// Number of scalar equations (rows of `φ` and `J`): 2 for a point, 1 for an angle.
     pub fn rows(&self) -> usize {
         match self {
             Constraint::Angle { .. } => 1,
@@ -45,11 +58,14 @@ impl Constraint {
 /// A validated list of constraints on a model.
 #[derive(Clone, Debug)]
 pub struct ConstraintSet {
+    /// The constraints, stacked in this order in `φ`, `J` and `λ`.
     pub constraints: Vec<Constraint>,
+    /// Total number of rows.
     pub nc: usize,
 }
 
 impl ConstraintSet {
+    /// The constraints on `model`; fails if one refers to a body the model lacks.
     pub fn new(model: &Model, constraints: Vec<Constraint>) -> Result<Self> {
         let nb = model.nbodies();
         for c in &constraints {
@@ -81,6 +97,7 @@ pub struct ConstraintData<T> {
     pub gamma: Vec<T>,
     /// Multipliers `λ`.
     pub lambda: Vec<T>,
+    /// Constrained joint accelerations `q̈`.
     pub qdd: Vec<T>,
     kkt: Vec<T>,
     rhs: Vec<T>,
@@ -88,6 +105,7 @@ pub struct ConstraintData<T> {
 }
 
 impl<T: Scalar> ConstraintData<T> {
+    /// Scratch sized for `model` and `set`, allocated once.
     pub fn new(model: &Model, set: &ConstraintSet) -> Self {
         let (n, nc) = (model.nq, set.nc);
         ConstraintData {
@@ -218,9 +236,13 @@ impl ConstraintSet {
 /// configuration `q`, velocity `v`, joint torques `τ` and external forces `fₑ`.
 #[derive(Clone, Copy, Debug)]
 pub struct DynamicsInputs<'a, T> {
+    /// Configuration (rad, or m for prismatic joints), `nq` values.
     pub q: &'a [T],
+    /// Velocity (rad/s, m/s), `nq` values.
     pub v: &'a [T],
+    /// Joint torques (N m) or forces (N), `nq` values.
     pub tau: &'a [T],
+    /// External forces on the bodies.
     pub fext: &'a [ExternalForce<T>],
 }
 

@@ -19,8 +19,9 @@ use crate::scalar::Scalar;
 /// A horizontal seat surface touching one point of one body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SeatContact {
-    /// The body the seat pushes on and the contact point in its frame (m).
+    /// The body the seat pushes on.
     pub body: usize,
+    /// The contact point in that body's frame (m).
     pub point: [f64; 2],
     /// World height (m) of the contact point when the seat is just touched.
     pub surface_y: f64,

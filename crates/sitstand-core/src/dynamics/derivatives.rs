@@ -25,6 +25,7 @@ pub struct DynamicsDerivatives {
 }
 
 impl DynamicsDerivatives {
+    /// Scratch (dual-number data and the output matrices) sized for `model`.
     pub fn new(model: &Model) -> Self {
         let n = model.nq;
         DynamicsDerivatives {

@@ -67,6 +67,7 @@ pub struct Data<T> {
 }
 
 impl<T: Scalar> Data<T> {
+    /// Scratch sized once for `model`; the algorithms then never allocate.
     pub fn new(model: &Model) -> Self {
         let nb = model.nbodies();
         let n = model.nq;
@@ -91,9 +92,13 @@ impl<T: Scalar> Data<T> {
 /// the body frame, plus a pure moment.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExternalForce<T> {
+    /// The body it acts on.
     pub body: usize,
+    /// Point of application in the body frame (m).
     pub point: [f64; 2],
+    /// Force in world axes (N).
     pub force: [T; 2],
+    /// Pure moment about z (N m, counter-clockwise positive).
     pub moment: T,
 }
 

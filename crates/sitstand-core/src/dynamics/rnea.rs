@@ -104,7 +104,9 @@ pub fn forward_dynamics<'d, T: Scalar>(
 /// with the moment taken about the joint centre. World axes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointWrench<T> {
+    /// Force along world x (N).
     pub fx: T,
+    /// Force along world y (N).
     pub fy: T,
     /// Moment about the joint centre (for a revolute joint: the joint torque).
     pub moment: T,

@@ -14,15 +14,22 @@ use crate::model::presets::ThreeLinkParams;
 /// `M`, `F` and `A_τ` at one state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ThreeLinkTerms {
+    /// Mass matrix `M(θ)` (kg m²).
     pub m: [[f64; 3]; 3],
+    /// `F(θ, θ̇)`: Coriolis, centrifugal and gravity terms (N m), on the left of
+    /// `M θ̈ + F = A_τ u`.
     pub f: [f64; 3],
+    /// Input matrix `A_τ(θ)`: generalised force per unit of
+    /// `u = [τ₁, τ₂, F_x, F_y]` (1 for torques, m for forces).
     pub a_tau: [[f64; 4]; 3],
 }
 
 /// The three-link model with its constants `k₁, k₂, k₃` precomputed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ThreeLink {
+    /// Masses, inertias, lengths and centre-of-mass distances of the links.
     pub params: ThreeLinkParams,
+    /// Gravitational acceleration (m/s²), along −y.
     pub gravity: f64,
     k: [f64; 3],
 }
@@ -63,6 +70,7 @@ impl ThreeLink {
         })
     }
 
+    /// Sum of the link masses (kg).
     pub fn total_mass(&self) -> f64 {
         self.params.m.iter().sum()
     }
@@ -182,21 +190,34 @@ impl ThreeLink {
 /// Sines and cosines of the link angles and their sums, for one joint pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Trig {
+    /// `sin θ₁`.
     pub s1: f64,
+    /// `cos θ₁`.
     pub c1: f64,
+    /// `sin θ₂`.
     pub s2: f64,
+    /// `cos θ₂`.
     pub c2: f64,
+    /// `sin θ₃`.
     pub s3: f64,
+    /// `cos θ₃`.
     pub c3: f64,
+    /// `sin(θ₁ + θ₂)`, the thigh's absolute angle.
     pub s12: f64,
+    /// `cos(θ₁ + θ₂)`.
     pub c12: f64,
+    /// `sin(θ₂ + θ₃)`.
     pub s23: f64,
+    /// `cos(θ₂ + θ₃)`.
     pub c23: f64,
+    /// `sin(θ₁ + θ₂ + θ₃)`, the trunk's absolute angle.
     pub s123: f64,
+    /// `cos(θ₁ + θ₂ + θ₃)`.
     pub c123: f64,
 }
 
 impl Trig {
+    /// The sines and cosines at `q = θ` (rad), the sums by the addition formulas.
     #[inline]
     pub fn new(q: &[f64; 3]) -> Self {
         let (s1, c1) = q[0].sin_cos();

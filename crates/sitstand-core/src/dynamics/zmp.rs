@@ -12,12 +12,16 @@ use crate::spatial::Force;
 /// force, e.g. an assistive wrench, passed to it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GroundReaction<T> {
+    /// Horizontal force on the model (N).
     pub fx: T,
+    /// Vertical force on the model (N), positive upward (pushing the feet up).
     pub fy: T,
-    /// Moment about the world origin.
+    /// Moment about the world origin (N m, counter-clockwise).
     pub n: T,
 }
 
+/// The ground reaction: the sum of the wrenches the roots receive through their
+/// joints, from `data` after `rnea_with_fext`.
 pub fn ground_reaction<T: Scalar>(model: &Model, data: &Data<T>) -> GroundReaction<T> {
     let mut f = Force::zero();
     for (i, b) in model.bodies.iter().enumerate() {

@@ -19,13 +19,16 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Sex {
+    /// de Leva's male column (reference subject [`REF_MALE`]).
     Male,
+    /// de Leva's female column (reference subject [`REF_FEMALE`]).
     Female,
 }
 
 /// One row of de Leva (1996) Table 4 for one sex.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SegmentRow {
+    /// Segment name as [`Anthropometry::segment`] takes it (`thigh`, `upper_trunk`).
     pub name: &'static str,
     /// Endpoints, first (CoM origin) to second.
     pub endpoints: (&'static str, &'static str),
@@ -35,14 +38,19 @@ pub struct SegmentRow {
     pub mass: f64,
     /// Centre of mass from the first endpoint, fraction of length.
     pub com: f64,
-    /// Radii of gyration about the centre of mass, fractions of length.
+    /// Radius of gyration about the centre of mass, sagittal axis (the one normal
+    /// to the sagittal plane, the flexion axis), fraction of length.
     pub r_sagittal: f64,
+    /// Radius of gyration about the transverse (ab/adduction) axis, fraction of length.
     pub r_transverse: f64,
+    /// Radius of gyration about the segment's long axis, fraction of length.
     pub r_longitudinal: f64,
 }
 
-/// Reference subjects of de Leva (1996).
+/// de Leva's (1996) male reference subject, `(mass kg, stature m)`: segment
+/// lengths scale by stature over this one's.
 pub const REF_MALE: (f64, f64) = (73.0, 1.741);
+/// de Leva's (1996) female reference subject, `(mass kg, stature m)`.
 pub const REF_FEMALE: (f64, f64) = (61.9, 1.735);
 
 macro_rules! row {
@@ -184,6 +192,7 @@ pub const ANKLE_HEIGHT_RATIO: f64 = 0.039;
 /// A segment's absolute parameters for one subject.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Segment {
+    /// Segment name, as in the table.
     pub name: &'static str,
     /// Length (m).
     pub length: f64,
@@ -191,25 +200,33 @@ pub struct Segment {
     pub mass: f64,
     /// Centre of mass from the first endpoint (m).
     pub com: f64,
-    /// Moments of inertia about the centre of mass (kg m²), per de Leva axis.
+    /// Moment of inertia about the centre of mass (kg m²), sagittal axis (flexion).
     pub i_sagittal: f64,
+    /// Moment of inertia about the centre of mass (kg m²), transverse axis.
     pub i_transverse: f64,
+    /// Moment of inertia about the centre of mass (kg m²), long axis.
     pub i_longitudinal: f64,
 }
 
 /// de Leva segments scaled to a subject: lengths by stature, masses by body mass.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Anthropometry {
+    /// Body mass (kg).
     pub mass: f64,
+    /// Stature (m).
     pub height: f64,
+    /// Which column of de Leva's table.
     pub sex: Sex,
 }
 
 impl Anthropometry {
+    /// A subject of `mass` (kg), `height` (m) and `sex`; nothing is checked here
+    /// (the model builders check the subject).
     pub fn new(mass: f64, height: f64, sex: Sex) -> Self {
         Anthropometry { mass, height, sex }
     }
 
+    /// de Leva's Table 4 column for the subject's sex, relative values.
     pub fn table(&self) -> &'static [SegmentRow; 11] {
         match self.sex {
             Sex::Male => &MALE,

@@ -33,8 +33,9 @@ pub struct Chair {
     pub height: f64,
     /// Horizontal distance from the ankle joint back to the seat's front edge.
     pub front: f64,
-    /// The hip joint centre behind the front edge and above the seat surface.
+    /// The hip joint centre behind the front edge (m).
     pub hip_behind_edge: f64,
+    /// The hip joint centre above the uncompressed seat surface (m).
     pub hip_above_seat: f64,
     /// The trunk's forward lean from vertical when seated (rad).
     pub trunk_lean: f64,
@@ -43,9 +44,12 @@ pub struct Chair {
 /// The seated pose and where it puts the hip.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SeatedPose {
+    /// The model's coordinates when seated (rad), in joint order: the ankle's
+    /// absolute shank angle, then relative angles.
     pub q: Vec<f64>,
     /// World position of the hip joint centre (m).
     pub hip: [f64; 2],
+    /// World position of the knee joint centre (m).
     pub knee: [f64; 2],
 }
 

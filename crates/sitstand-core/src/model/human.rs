@@ -29,6 +29,7 @@ pub enum SegmentSet {
 }
 
 impl SegmentSet {
+    /// Every set with the name scenarios give it (`[subject] segments = ...`).
     pub const ALL: [(&'static str, SegmentSet); 4] = [
         ("three_link", SegmentSet::ThreeLink),
         ("three_link_foot", SegmentSet::ThreeLinkFoot),
@@ -43,8 +44,9 @@ impl SegmentSet {
 pub struct FootGeometry {
     /// Height of the ankle above the floor (the floor is `y = −ankle_height`).
     pub ankle_height: f64,
-    /// Heel (behind the ankle, x > 0) and toe tip (in front, x < 0): the base of support.
+    /// Heel, behind the ankle (x > 0, m): the back of the base of support.
     pub heel_x: f64,
+    /// Toe tip, in front of the ankle (x < 0, m): the front of the base of support.
     pub toe_x: f64,
 }
 
@@ -58,7 +60,10 @@ impl FootGeometry {
 /// A human model with its foot geometry.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Human {
+    /// The rigid-body model.
     pub model: Model,
+    /// The foot's base of support and ankle height (whether or not the model has
+    /// a foot body).
     pub foot: FootGeometry,
     /// Where the parameters came from.
     pub source: String,

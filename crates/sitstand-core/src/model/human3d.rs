@@ -21,11 +21,13 @@ use crate::error::Result;
 /// The five-segment chain and the points that matter.
 #[derive(Clone, Debug)]
 pub struct FiveSegment3d {
+    /// The chain, rooted at the right ankle.
     pub model: Model3,
     /// Half the distance between the hip joint centres (m): the ankles are at z = ±w.
     pub half_hip_width: f64,
-    /// The body holding the left ankle, and the ankle in its frame.
+    /// Index of the body holding the left ankle (the left shank, the free end).
     pub left_shank: usize,
+    /// The left ankle in the left shank's frame (m).
     pub left_ankle: [f64; 3],
     /// Indices of the eleven coordinates, by name.
     pub coordinates: Vec<String>,
@@ -53,8 +55,9 @@ pub const COORDINATES: [&str; 11] = [
 pub struct Foot3d {
     /// Height of the ankle above the sole (m).
     pub ankle_height: f64,
-    /// Heel (x > 0, behind the ankle: the person faces −x) and toe tip (x < 0).
+    /// Heel, behind the ankle (x > 0, m: the person faces −x).
     pub heel_x: f64,
+    /// Toe tip, in front of the ankle (x < 0, m).
     pub toe_x: f64,
     /// Half the foot's breadth (m), about the ankle in z.
     pub half_width: f64,

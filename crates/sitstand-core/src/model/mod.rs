@@ -36,17 +36,22 @@ pub enum JointType {
 /// Where a joint frame sits in its parent's body frame (or the world, for a root).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Placement {
+    /// Joint frame origin along the parent's x axis (m).
     pub x: f64,
+    /// Joint frame origin along the parent's y axis (m).
     pub y: f64,
+    /// Rotation of the joint frame from the parent's (rad, counter-clockwise).
     pub angle: f64,
 }
 
 impl Placement {
+    /// The parent's own frame: no offset, no rotation.
     pub const ORIGIN: Placement = Placement {
         x: 0.0,
         y: 0.0,
         angle: 0.0,
     };
+    /// A joint frame at `(x, y)` (m) in the parent's frame, not rotated.
     pub fn at(x: f64, y: f64) -> Self {
         Placement { x, y, angle: 0.0 }
     }
@@ -61,11 +66,13 @@ pub struct Body {
     pub joint_name: String,
     /// Index of the parent body; `None` for a body attached to the world.
     pub parent: Option<usize>,
+    /// How the body moves relative to its joint frame.
     pub joint: JointType,
     /// Joint frame in the parent's body frame.
     pub placement: Placement,
     /// Segment length: the distal end is at `(length, 0)` in the body frame.
     pub length: f64,
+    /// Mass (kg), >= 0.
     pub mass: f64,
     /// Centre of mass in the body frame.
     pub com: [f64; 2],
@@ -76,7 +83,9 @@ pub struct Body {
 /// A tree of rigid bodies in the sagittal plane.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Model {
+    /// Model name (a preset's, or built from the subject: `threelink_male_70kg_1.75m`).
     pub name: String,
+    /// The bodies, every parent before its children.
     pub bodies: Vec<Body>,
     /// Gravitational acceleration (m/s²), acting along -y.
     pub gravity: f64,
@@ -186,10 +195,12 @@ impl Model {
         })
     }
 
+    /// Number of bodies, moving or welded.
     pub fn nbodies(&self) -> usize {
         self.bodies.len()
     }
 
+    /// Sum of the body masses (kg).
     pub fn total_mass(&self) -> f64 {
         self.bodies.iter().map(|b| b.mass).sum()
     }
@@ -377,12 +388,17 @@ impl Model {
 
 /// Convenience for building serial chains: each body attached at the distal end of the previous one.
 pub struct ChainLink<'a> {
+    /// Body (segment) name.
     pub name: &'a str,
+    /// Name of the revolute joint at its proximal end.
     pub joint: &'a str,
+    /// Length (m), proximal to distal joint.
     pub length: f64,
+    /// Mass (kg).
     pub mass: f64,
     /// Distance of the centre of mass from the proximal joint, along the segment.
     pub com: f64,
+    /// Moment of inertia about the centre of mass, about z (kg m²).
     pub inertia: f64,
 }
 

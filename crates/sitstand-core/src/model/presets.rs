@@ -72,6 +72,8 @@ impl ThreeLinkParams {
         })
     }
 
+    /// The chain as a [`Model`] named `name`: shank, thigh and trunk on the
+    /// ankle, knee and hip, links end to end, centres of mass on the link axes.
     pub fn model(&self, name: &str) -> Result<Model> {
         let names = [("shank", "ankle"), ("thigh", "knee"), ("hat", "hip")];
         let links: Vec<ChainLink> = (0..3)
@@ -88,10 +90,13 @@ impl ThreeLinkParams {
     }
 }
 
-/// Seed 000, Table I (Huston 2009), for an 80.42 kg subject: masses and sagittal
-/// inertias of both sides together. The seed gives no lengths; these come from
-/// de Leva (1996), male, for the stated height [`RAKSHIT_2017_HEIGHT`].
+/// Seed 000, Table I (Huston 2009), for an 80.42 kg subject: masses (kg) of the
+/// shank, thigh, head-trunk, upper arm and forearm with hand, both sides together.
+/// The seed gives no lengths; these come from de Leva (1996), male, for the
+/// stated height [`RAKSHIT_2017_HEIGHT`].
 pub const RAKSHIT_2017_MASS: [f64; 5] = [8.96, 16.9, 46.28, 4.46, 3.82];
+/// Seed 000, Table I: sagittal inertias (kg m²) about the centres of mass of the
+/// same five links, both sides together.
 pub const RAKSHIT_2017_INERTIA: [f64; 5] = [0.828, 0.83, 2.564, 0.268, 0.317];
 /// Height assumed for the seed-000 subject (m): 80.42 kg at 1.75 m (BMI 26).
 pub const RAKSHIT_2017_HEIGHT: f64 = 1.75;

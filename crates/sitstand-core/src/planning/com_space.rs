@@ -23,8 +23,12 @@ use crate::model::presets::ThreeLinkParams;
 /// Joint angles, rates and accelerations of the three-link chain.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointState {
+    /// Angles `θ = [θ₁, θ₂, θ₃]` (rad): the shank's absolute angle, then the
+    /// knee and hip relative to their parents.
     pub q: [f64; 3],
+    /// Rates `θ̇` (rad/s).
     pub v: [f64; 3],
+    /// Accelerations `θ̈` (rad/s²).
     pub a: [f64; 3],
 }
 
@@ -209,6 +213,8 @@ pub enum Profile {
 }
 
 impl Profile {
+    /// `(Φ, Φ̇, Φ̈)` at time `t` (s) of a motion lasting `tf` (s): 0 before the
+    /// start, 1 after the end, with its first and second time derivatives.
     pub fn eval(self, t: f64, tf: f64) -> (f64, f64, f64) {
         match self {
             Profile::Cubic => rest_to_rest_cubic(t, tf),
@@ -220,13 +226,18 @@ impl Profile {
 /// `z̄(t) = z₀ + Φ(t, t_f) (z_f − z₀)` and its derivatives (the report's eq. for z̄).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ComReference {
+    /// Start `z₀ = [θ₂ (rad), x_CoM (m), y_CoM (m)]`.
     pub z0: [f64; 3],
+    /// End `z_f`, same coordinates.
     pub zf: [f64; 3],
+    /// Duration `t_f` (s).
     pub tf: f64,
+    /// The time law `Φ`.
     pub profile: Profile,
 }
 
 impl ComReference {
+    /// `(z̄, z̄̇, z̄̈)` at time `t` (s), held at the ends outside `[0, t_f]`.
     pub fn at(&self, t: f64) -> ([f64; 3], [f64; 3], [f64; 3]) {
         let (p, pd, pdd) = self.profile.eval(t, self.tf);
         let mut z = [0.0; 3];

@@ -62,11 +62,15 @@ pub fn axis_angle<T: Scalar>(axis: [f64; 3], angle: T) -> M3<T> {
 /// A twist `(ω, v_O)` or a wrench `(n_O, f)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Spatial<T> {
+    /// Angular part: `ω` (rad/s) of a twist, `n_O` (N m, about the world origin)
+    /// of a wrench.
     pub top: V3<T>,
+    /// Linear part: `v_O` (m/s) of a twist, `f` (N) of a wrench.
     pub bottom: V3<T>,
 }
 
 impl<T: Scalar> Spatial<T> {
+    /// The zero twist or wrench.
     pub fn zero() -> Self {
         Spatial {
             top: [T::c(0.0); 3],
@@ -112,12 +116,16 @@ impl<T: Scalar> Spatial<T> {
 /// rigid-body algorithm needs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Inertia3<T> {
+    /// Mass `m` (kg).
     pub mass: T,
+    /// First moment `h = m c` (kg m), world axes.
     pub h: V3<T>,
+    /// Rotational inertia about the world origin `I_O` (kg m²), world axes.
     pub i: M3<T>,
 }
 
 impl<T: Scalar> Inertia3<T> {
+    /// No mass: the neutral element of the composite sums.
     pub fn zero() -> Self {
         Inertia3 {
             mass: T::c(0.0),

@@ -34,14 +34,16 @@ use algebra::{M3, V3};
 /// (`rnea`, `crba`, `forward_dynamics`) write into it and never allocate.
 #[derive(Clone, Debug)]
 pub struct Data3<T> {
-    /// World rotation and origin (m) of every body frame.
+    /// World rotation of every body frame (maps body to world axes).
     pub rotation: Vec<M3<T>>,
+    /// World position of every body frame's origin (m).
     pub origin: Vec<V3<T>>,
     /// World motion subspace of every joint (zero for fixed joints).
     pub s: Vec<Spatial<T>>,
-    /// Body twists and spatial accelerations (gravity as an upward acceleration of
-    /// the base after `rnea`).
+    /// Body twists.
     pub v: Vec<Spatial<T>>,
+    /// Body spatial accelerations (gravity as an upward acceleration of the base
+    /// after `rnea`).
     pub a: Vec<Spatial<T>>,
     /// Spatial force each body receives from its parent through its joint.
     pub f: Vec<Spatial<T>>,
@@ -59,6 +61,7 @@ pub struct Data3<T> {
 }
 
 impl<T: Scalar> Data3<T> {
+    /// Scratch sized once for `model`.
     pub fn new(model: &Model3) -> Self {
         let nb = model.bodies.len();
         let n = model.nq;
@@ -83,8 +86,12 @@ impl<T: Scalar> Data3<T> {
 /// frame (m), and a moment (N m, world axes).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Wrench3<T> {
+    /// The body it acts on.
     pub body: usize,
+    /// Point of application in the body frame (m).
     pub point: [f64; 3],
+    /// Force in world axes (N).
     pub force: [T; 3],
+    /// Pure moment in world axes (N m).
     pub moment: [T; 3],
 }
