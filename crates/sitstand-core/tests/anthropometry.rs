@@ -100,7 +100,7 @@ fn built_humans_keep_body_mass_and_stand_as_tall_as_the_subject() {
 fn subject_s1_of_seed_003_agrees_with_de_leva_within_ten_percent() {
     let h = human::build(74.0, 1.72, Sex::Male, SegmentSet::ThreeLinkFoot).unwrap();
     let m = &h.model;
-    for (name, body) in [("shank", "shank"), ("thigh", "thigh"), ("trunk", "hat")] {
+    for (name, body) in [("shank", "shank"), ("thigh", "thigh"), ("trunk", "trunk")] {
         let paper = GERAVAND_S1.iter().find(|r| r.0 == name).unwrap();
         let ours = m.bodies[m.body(body).unwrap()].mass;
         let rel = (ours - 2.0 * paper.3).abs() / (2.0 * paper.3);

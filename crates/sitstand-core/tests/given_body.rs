@@ -17,7 +17,7 @@ fn example() -> (String, PathBuf) {
 fn given(src: &str) -> String {
     let p = NARVAEZ_2017;
     let mut t = String::new();
-    for (k, (name, joint)) in [("shank", "ankle"), ("thigh", "knee"), ("hat", "hip")]
+    for (k, (name, joint)) in [("shank", "ankle"), ("thigh", "knee"), ("trunk", "hip")]
         .iter()
         .enumerate()
     {
@@ -100,7 +100,7 @@ fn bad_given_bodies_are_located_errors() {
             "subject.segment[1].com",
         ),
         (
-            text.replacen("name = \"hat\"", "name = \"thigh\"", 1),
+            text.replacen("name = \"trunk\"", "name = \"thigh\"", 1),
             "subject.segment[2].name",
         ),
         (

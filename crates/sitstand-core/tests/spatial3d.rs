@@ -573,7 +573,7 @@ fn symmetric_sagittal_motion_equals_the_planar_model_with_lumped_legs() {
         leg(rs, "shank", "ankle", None, 0.0),
         leg(rt, "thigh", "knee", Some(0), l_shank),
         Body {
-            name: "hat".into(),
+            name: "trunk".into(),
             joint_name: "hip".into(),
             parent: Some(1),
             joint: JointType::Revolute,

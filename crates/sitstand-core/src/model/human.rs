@@ -146,9 +146,10 @@ fn leg_links(a: &Anthropometry) -> [ChainLink<'static>; 2] {
     ]
 }
 
-/// The trunk link on the hip, from the hip (MIDH) towards the shoulder (SUPR
+/// The `trunk` body on the hip, from the hip (MIDH) towards the shoulder (SUPR
 /// level): trunk and head, and with `with_arms` both arms hanging along the
-/// trunk (the head-arms-trunk of seeds 002 and 003).
+/// trunk (the head-arms-trunk, HAT, of seeds 002 and 003). Every model calls it
+/// `trunk`, whatever it lumps.
 fn trunk_link(a: &Anthropometry, with_arms: bool) -> ChainLink<'static> {
     let trunk = a.segment("trunk");
     let head = a.segment("head");
@@ -186,7 +187,7 @@ fn trunk_link(a: &Anthropometry, with_arms: bool) -> ChainLink<'static> {
         lump(&[trunk_part, head_part])
     };
     ChainLink {
-        name: if with_arms { "hat" } else { "head_trunk" },
+        name: "trunk",
         joint: "hip",
         length: l_hat,
         mass: hat.0,

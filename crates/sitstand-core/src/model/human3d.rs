@@ -1,7 +1,8 @@
 //! Seed 001's five-segment human in three dimensions: an open chain from the right
-//! ankle through the right shank, right thigh, head-arms-trunk, left thigh to the
-//! left shank, 11 degrees of freedom (3-DOF ankles and hips as three revolutes on
-//! massless bodies, 1-DOF knees), de Leva (1996) inertias about all three axes.
+//! ankle through the right shank, right thigh, head-arms-trunk (the body `trunk`,
+//! as in every model), left thigh to the left shank, 11 degrees of freedom (3-DOF
+//! ankles and hips as three revolutes on massless bodies, 1-DOF knees), de Leva
+//! (1996) inertias about all three axes.
 //!
 //! Frames: world y up, the person faces −x, z lateral (the right leg at +z). Every
 //! segment's long axis is its local y, from the joint nearer the right ankle to the
@@ -201,7 +202,7 @@ fn right_leg(a: &Anthropometry, w: f64) -> Vec<Body3> {
     b
 }
 
-/// Body 6, head-arms-trunk on the right hip's axial rotation (y): trunk, head and
+/// Body 6, `trunk`, on the right hip's axial rotation (y): trunk, head and
 /// both arms crossed over the chest, lumped in a frame at the mid-hip, y up. Its
 /// frame sits at the right hip, so the mid-hip is w towards −z.
 fn trunk_body(a: &Anthropometry, height: f64, w: f64) -> Body3 {
@@ -223,7 +224,7 @@ fn trunk_body(a: &Anthropometry, height: f64, w: f64) -> Body3 {
         (arms_m, chest, [[0.0; 3]; 3]),
     ]);
     Body3 {
-        name: "hat".into(),
+        name: "trunk".into(),
         parent: Some(5),
         joint: Joint3::Revolute { axis: Y },
         placement_rotation: I3,

@@ -75,7 +75,7 @@ impl ThreeLinkParams {
     /// The chain as a [`Model`] named `name`: shank, thigh and trunk on the
     /// ankle, knee and hip, links end to end, centres of mass on the link axes.
     pub fn model(&self, name: &str) -> Result<Model> {
-        let names = [("shank", "ankle"), ("thigh", "knee"), ("hat", "hip")];
+        let names = [("shank", "ankle"), ("thigh", "knee"), ("trunk", "hip")];
         let links: Vec<ChainLink> = (0..3)
             .map(|k| ChainLink {
                 name: names[k].0,
