@@ -10,7 +10,7 @@ fn colour(body: &str) -> &'static str {
     match body {
         "shank" => "#1f77b4",
         "thigh" => "#ff7f0e",
-        "hat" | "trunk" | "head_trunk" => "#2ca02c",
+        "trunk" => "#2ca02c",
         "upper_arm" => "#d62728",
         "forearm" => "#9467bd",
         "foot" => "#8c564b",

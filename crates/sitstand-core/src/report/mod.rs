@@ -348,7 +348,7 @@ pub fn frames3d(view: &RunView) -> Vec<Frame3> {
         c.map(|c| c.map(|j| row[j]))
             .filter(|f| f.iter().all(|v| v.is_finite()))
     };
-    let hat = chain.model.bodies.iter().position(|b| b.name == "hat");
+    let hat = chain.model.bodies.iter().position(|b| b.name == "trunk");
     let mut d = Data3::<f64>::new(&chain.model);
     let mut q = vec![0.0; cols.len()];
     let mut out = Vec::with_capacity(view.table.rows.len());

@@ -33,7 +33,7 @@ fn body_name(segment: &str) -> String {
         "foot" => "foot",
         "shank" => "tibia",
         "thigh" => "femur",
-        "hat" | "head_trunk" => "torso",
+        "trunk" => "torso",
         "upper_arm" => "humerus",
         "forearm" => "forearm_hand",
         s => s,
