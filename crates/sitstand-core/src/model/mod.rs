@@ -17,6 +17,7 @@ pub mod human;
 pub mod human3d;
 pub mod model3;
 pub mod presets;
+pub mod ranges;
 
 use crate::error::{Error, Result};
 use serde::Serialize;
