@@ -49,11 +49,13 @@ pub struct AlNewtonSettings {
     pub constraint_tolerance: f64,
     /// ... and the largest `λᵢ |gᵢ|` at most this × max(1, |J|).
     pub complementarity_tolerance: f64,
+    /// Cap on the augmented-Lagrangian outer iterations (multiplier and penalty updates).
     pub max_outer_iterations: usize,
     /// Newton steps per inner solve.
     pub max_inner_steps: usize,
-    /// Penalty growth when the violation did not fall enough, and its cap.
+    /// Penalty growth when the violation did not fall enough.
     pub penalty_factor: f64,
+    /// Cap on the penalty `μ`.
     pub penalty_max: f64,
     /// The starting penalty relative to the start's cost, `μ₀ = this × max(1,
     /// |J|)`, with the multipliers at zero.
@@ -78,12 +80,17 @@ impl Default for AlNewtonSettings {
 /// What one refinement did, besides the solution it returns.
 #[derive(Clone, Debug, Default)]
 pub struct AlNewtonReport {
+    /// Outer iterations made (multiplier and penalty updates).
     pub outer_iterations: usize,
+    /// Newton steps accepted, over all inner solves.
     pub newton_steps: usize,
     /// The Newton decrement of the free controls at the end.
     pub stationarity: f64,
+    /// The largest `λᵢ |gᵢ|` at the end, relative to max(1, |J|).
     pub complementarity: f64,
+    /// The largest constraint value `max(0, g)` at the end.
     pub violation: f64,
+    /// Wall-clock time of the refinement (s).
     pub seconds: f64,
 }
 

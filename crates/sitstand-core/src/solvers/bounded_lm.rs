@@ -45,7 +45,9 @@ pub enum LmStatus {
 }
 
 #[derive(Clone, Debug)]
+/// Stopping rules, damping and trust radius of [`minimise`].
 pub struct LmSettings {
+    /// Cap on iterations (each one Gauss-Newton model and one or more evaluations).
     pub max_iterations: usize,
     /// Converged when the relative decrease of an accepted step, or the one the
     /// Gauss-Newton model predicts for the next step, is below this...
@@ -54,7 +56,9 @@ pub struct LmSettings {
     pub step_tolerance: f64,
     /// ...or the largest projected gradient component relative to the cost is.
     pub gradient_tolerance: f64,
+    /// Starting Marquardt damping `λ`: ÷3 after an accepted step, ×4 after a rejected one.
     pub lambda_init: f64,
+    /// Stalled once `λ` passes this.
     pub lambda_max: f64,
     /// Stalled after this many rejected steps in a row (each an evaluation):
     /// after `k` of them the damping is `4^k` times larger and the step that
@@ -87,24 +91,36 @@ impl Default for LmSettings {
 /// One accepted iterate.
 #[derive(Clone, Debug)]
 pub struct LmIterate {
+    /// The iteration that accepted it (0: the start).
     pub iteration: usize,
+    /// `½ |r|²` there.
     pub cost: f64,
+    /// The damping `λ` after the step.
     pub lambda: f64,
+    /// The parameters.
     pub p: Vec<f64>,
 }
 
 #[derive(Clone, Debug)]
+/// What [`minimise`] returns: the iterate, its residuals and Jacobian, and the counts.
 pub struct LmResult {
+    /// How the minimisation ended.
     pub status: LmStatus,
+    /// The iterate: the last accepted point (the start clamped into the box when none was).
     pub p: Vec<f64>,
     /// `½ |r|²` at `p`.
     pub cost: f64,
+    /// `r(p)`.
     pub residuals: Vec<f64>,
+    /// `∂r/∂p` at `p`, `m × n` row-major.
     pub jacobian: Vec<f64>,
+    /// Iterations made.
     pub iterations: usize,
+    /// Evaluations of the residuals, the failed ones included.
     pub evaluations: usize,
     /// Evaluations that failed (treated as an infinite cost).
     pub failed_evaluations: Vec<String>,
+    /// Every accepted iterate, the start first.
     pub history: Vec<LmIterate>,
 }
 
@@ -177,129 +193,271 @@ pub fn minimise<R: Residuals>(
     observer: &dyn Fn(&LmIterate),
 ) -> LmResult {
     let n = p0.len();
-    let mut p: Vec<f64> = (0..n).map(|i| p0[i].clamp(lo[i], hi[i])).collect();
-    let mut failed = vec![];
-    let (mut r, mut j) = match res.evaluate(&p) {
-        Ok(v) => v,
-        Err(e) => {
-            return LmResult {
-                status: LmStatus::EvaluationFailed(e),
-                p,
-                cost: f64::NAN,
-                residuals: vec![],
-                jacobian: vec![],
-                iterations: 0,
-                evaluations: 1,
-                failed_evaluations: failed,
-                history: vec![],
-            };
-        }
+    let p: Vec<f64> = (0..n).map(|i| p0[i].clamp(lo[i], hi[i])).collect();
+    let ctx = Search {
+        lo,
+        hi,
+        settings,
+        observer,
     };
-    res.accept();
-    let mut cost = half_sq(&r);
-    let mut lambda = settings.lambda_init;
-    let mut evaluations = 1;
-    let mut history = vec![LmIterate {
-        iteration: 0,
-        cost,
-        lambda,
-        p: p.clone(),
-    }];
-    observer(&history[0]);
+    let mut st = match LmState::start(res, p, &ctx) {
+        Ok(st) => st,
+        Err((p, e)) => return evaluation_failed(p, e),
+    };
     let mut status = LmStatus::IterationLimit;
     let mut it = 0;
-    let mut radius = settings.max_step;
-    'outer: while it < settings.max_iterations {
+    while it < settings.max_iterations {
         it += 1;
-        let (a, g) = normal_equations(&j, &r, n);
-        let free = free_set(&p, &g, lo, hi);
-        let pg = free.iter().map(|&i| g[i].abs()).fold(0.0f64, f64::max);
-        if pg <= settings.gradient_tolerance * cost.max(1e-300) || free.is_empty() {
-            status = LmStatus::Converged(format!("projected gradient {pg:.2e}"));
+        let (a, g) = normal_equations(&st.j, &st.r, n);
+        let free = free_set(&st.p, &g, lo, hi);
+        let model = Model { a, g, free };
+        if let Some(s) = stationary(settings, &model, st.cost) {
+            status = s;
             break;
         }
-        // the decrease the Gauss-Newton model promises for its (nearly) undamped
-        // step: when that is below the cost tolerance no
-        // step can be told apart from the noise of the evaluations, and trying
-        // (λ rising until it passes its cap) costs an evaluation per try
-        let promised = predicted_decrease(&a, &g, &free);
-        if promised <= settings.cost_tolerance * cost {
-            status = LmStatus::Converged(format!(
-                "predicted decrease {:.2e} of the cost",
-                promised / cost.max(1e-300)
-            ));
+        if let Some(s) = damped_search(res, &mut st, &ctx, &model, it) {
+            status = s;
             break;
-        }
-        let mut rejected = 0;
-        loop {
-            let mut step = damped_step(&a, &g, &free, lambda);
-            let longest = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            if longest > radius {
-                step.iter_mut().for_each(|v| *v *= radius / longest);
-            }
-            let trial: Vec<f64> = (0..n)
-                .map(|i| (p[i] + step[i]).clamp(lo[i], hi[i]))
-                .collect();
-            let moved = (0..n)
-                .map(|i| (trial[i] - p[i]).abs())
-                .fold(0.0f64, f64::max);
-            evaluations += 1;
-            let out = res.evaluate(&trial);
-            let new_cost = match &out {
-                Ok((rn, _)) => half_sq(rn),
-                Err(e) => {
-                    failed.push(e.clone());
-                    f64::INFINITY
-                }
-            };
-            if new_cost < cost {
-                res.accept();
-                let (rn, jn) = out.expect("a finite cost comes from an evaluation");
-                let decrease = (cost - new_cost) / cost.max(1e-300);
-                (p, r, j, cost) = (trial, rn, jn, new_cost);
-                lambda = (lambda / 3.0).max(1e-12);
-                radius = (2.0 * radius).min(settings.max_step);
-                let rec = LmIterate {
-                    iteration: it,
-                    cost,
-                    lambda,
-                    p: p.clone(),
-                };
-                observer(&rec);
-                history.push(rec);
-                if decrease < settings.cost_tolerance {
-                    status = LmStatus::Converged(format!("relative decrease {decrease:.2e}"));
-                    break 'outer;
-                }
-                if moved < settings.step_tolerance {
-                    status = LmStatus::Converged(format!("step {moved:.2e}"));
-                    break 'outer;
-                }
-                break;
-            }
-            lambda *= 4.0;
-            if settings.max_step.is_finite() {
-                radius = 0.5 * moved;
-            }
-            rejected += 1;
-            if lambda > settings.lambda_max || moved < 1e-12 || rejected >= settings.max_rejections
-            {
-                status = LmStatus::Stalled;
-                break 'outer;
-            }
         }
     }
+    st.result(status, it)
+}
+
+/// The fixed inputs of a minimisation: the box, the settings and the observer
+/// of accepted iterates.
+struct Search<'a> {
+    lo: &'a [f64],
+    hi: &'a [f64],
+    settings: &'a LmSettings,
+    observer: &'a dyn Fn(&LmIterate),
+}
+
+/// The Gauss-Newton model at the iterate: `JᵀJ`, `Jᵀr` and the free set.
+struct Model {
+    a: DMatrix<f64>,
+    g: DVector<f64>,
+    free: Vec<usize>,
+}
+
+/// The iterate `p` with its residuals, Jacobian and cost, the damping `λ` and
+/// trust radius, and the bookkeeping of the minimisation.
+struct LmState {
+    p: Vec<f64>,
+    r: Vec<f64>,
+    j: Vec<f64>,
+    cost: f64,
+    lambda: f64,
+    radius: f64,
+    evaluations: usize,
+    failed: Vec<String>,
+    history: Vec<LmIterate>,
+}
+
+/// An evaluated trial point: how far it moved from the iterate (largest
+/// component), the evaluation and its cost (infinite when it failed).
+struct Trial {
+    p: Vec<f64>,
+    moved: f64,
+    out: Result<(Vec<f64>, Vec<f64>), String>,
+    cost: f64,
+}
+
+impl LmState {
+    /// The first evaluation, at `p`, accepted and observed as iterate 0; `p`
+    /// and why when it failed.
+    fn start<R: Residuals>(
+        res: &mut R,
+        p: Vec<f64>,
+        ctx: &Search<'_>,
+    ) -> Result<Self, (Vec<f64>, String)> {
+        let failed = vec![];
+        let (r, j) = match res.evaluate(&p) {
+            Ok(v) => v,
+            Err(e) => return Err((p, e)),
+        };
+        res.accept();
+        let cost = half_sq(&r);
+        let lambda = ctx.settings.lambda_init;
+        let evaluations = 1;
+        let history = vec![LmIterate {
+            iteration: 0,
+            cost,
+            lambda,
+            p: p.clone(),
+        }];
+        (ctx.observer)(&history[0]);
+        Ok(LmState {
+            p,
+            r,
+            j,
+            cost,
+            lambda,
+            radius: ctx.settings.max_step,
+            evaluations,
+            failed,
+            history,
+        })
+    }
+
+    /// The result of the minimisation, after `it` iterations.
+    fn result(self, status: LmStatus, it: usize) -> LmResult {
+        LmResult {
+            status,
+            p: self.p,
+            cost: self.cost,
+            residuals: self.r,
+            jacobian: self.j,
+            iterations: it,
+            evaluations: self.evaluations,
+            failed_evaluations: self.failed,
+            history: self.history,
+        }
+    }
+}
+
+/// The result when the first evaluation, at `p`, failed: nothing was minimised.
+fn evaluation_failed(p: Vec<f64>, e: String) -> LmResult {
     LmResult {
-        status,
+        status: LmStatus::EvaluationFailed(e),
         p,
-        cost,
-        residuals: r,
-        jacobian: j,
-        iterations: it,
-        evaluations,
-        failed_evaluations: failed,
-        history,
+        cost: f64::NAN,
+        residuals: vec![],
+        jacobian: vec![],
+        iterations: 0,
+        evaluations: 1,
+        failed_evaluations: vec![],
+        history: vec![],
     }
+}
+
+/// Converged when the projected gradient is small relative to the cost (or
+/// nothing is free), or when the decrease the Gauss-Newton model promises for
+/// its (nearly) undamped step is below the cost tolerance: then no step can be
+/// told apart from the noise of the evaluations, and trying (λ rising until it
+/// passes its cap) costs an evaluation per try.
+fn stationary(settings: &LmSettings, m: &Model, cost: f64) -> Option<LmStatus> {
+    let pg = m.free.iter().map(|&i| m.g[i].abs()).fold(0.0f64, f64::max);
+    if pg <= settings.gradient_tolerance * cost.max(1e-300) || m.free.is_empty() {
+        return Some(LmStatus::Converged(format!("projected gradient {pg:.2e}")));
+    }
+    let promised = predicted_decrease(&m.a, &m.g, &m.free);
+    if promised <= settings.cost_tolerance * cost {
+        return Some(LmStatus::Converged(format!(
+            "predicted decrease {:.2e} of the cost",
+            promised / cost.max(1e-300)
+        )));
+    }
+    None
+}
+
+/// Damped steps from the iterate until one lowers the cost (`λ ×4` and the
+/// radius halved below the step after each rejection). None once a step is
+/// accepted and the minimisation goes on; the status when it ends (converged
+/// on the accepted step, or stalled).
+fn damped_search<R: Residuals>(
+    res: &mut R,
+    st: &mut LmState,
+    ctx: &Search<'_>,
+    m: &Model,
+    it: usize,
+) -> Option<LmStatus> {
+    let settings = ctx.settings;
+    let mut rejected = 0;
+    loop {
+        let trial = evaluate_step(res, st, ctx, m);
+        if trial.cost < st.cost {
+            return accept_trial(res, st, ctx, it, trial);
+        }
+        let moved = trial.moved;
+        st.lambda *= 4.0;
+        if settings.max_step.is_finite() {
+            st.radius = 0.5 * moved;
+        }
+        rejected += 1;
+        if st.lambda > settings.lambda_max || moved < 1e-12 || rejected >= settings.max_rejections {
+            return Some(LmStatus::Stalled);
+        }
+    }
+}
+
+/// The damped step at the current `λ`, shortened to the trust radius and
+/// clipped into the box, and its evaluation (a failure recorded, its cost
+/// infinite).
+fn evaluate_step<R: Residuals>(
+    res: &mut R,
+    st: &mut LmState,
+    ctx: &Search<'_>,
+    m: &Model,
+) -> Trial {
+    let (n, lo, hi, p) = (st.p.len(), ctx.lo, ctx.hi, &st.p);
+    let mut step = damped_step(&m.a, &m.g, &m.free, st.lambda);
+    let longest = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if longest > st.radius {
+        step.iter_mut().for_each(|v| *v *= st.radius / longest);
+    }
+    let trial: Vec<f64> = (0..n)
+        .map(|i| (p[i] + step[i]).clamp(lo[i], hi[i]))
+        .collect();
+    let moved = (0..n)
+        .map(|i| (trial[i] - p[i]).abs())
+        .fold(0.0f64, f64::max);
+    st.evaluations += 1;
+    let out = res.evaluate(&trial);
+    let new_cost = match &out {
+        Ok((rn, _)) => half_sq(rn),
+        Err(e) => {
+            st.failed.push(e.clone());
+            f64::INFINITY
+        }
+    };
+    Trial {
+        p: trial,
+        moved,
+        out,
+        cost: new_cost,
+    }
+}
+
+/// The trial becomes the iterate: `λ ÷3`, the radius doubled back towards
+/// `max_step`, the iterate observed; converged when its relative decrease or
+/// its step met the tolerance.
+fn accept_trial<R: Residuals>(
+    res: &mut R,
+    st: &mut LmState,
+    ctx: &Search<'_>,
+    it: usize,
+    trial: Trial,
+) -> Option<LmStatus> {
+    let settings = ctx.settings;
+    let Trial {
+        p: trial,
+        moved,
+        out,
+        cost: new_cost,
+    } = trial;
+    res.accept();
+    let (rn, jn) = out.expect("a finite cost comes from an evaluation");
+    let decrease = (st.cost - new_cost) / st.cost.max(1e-300);
+    (st.p, st.r, st.j, st.cost) = (trial, rn, jn, new_cost);
+    st.lambda = (st.lambda / 3.0).max(1e-12);
+    st.radius = (2.0 * st.radius).min(settings.max_step);
+    let rec = LmIterate {
+        iteration: it,
+        cost: st.cost,
+        lambda: st.lambda,
+        p: st.p.clone(),
+    };
+    (ctx.observer)(&rec);
+    st.history.push(rec);
+    if decrease < settings.cost_tolerance {
+        return Some(LmStatus::Converged(format!(
+            "relative decrease {decrease:.2e}"
+        )));
+    }
+    if moved < settings.step_tolerance {
+        return Some(LmStatus::Converged(format!("step {moved:.2e}")));
+    }
+    None
 }
 
 /// What the Gauss-Newton Hessian at an optimum says of each parameter.

@@ -37,8 +37,11 @@ pub enum DenseQpFailure {
 /// The minimiser and its multipliers: `B d + g + Eᵀ λ_E + Aᵀ λ_I = 0`, `λ_I ≥ 0`.
 #[derive(Clone, Debug)]
 pub struct DenseQpSolution {
+    /// The minimiser `d`.
     pub d: Vec<f64>,
+    /// Multipliers `λ_E` of `E d = e` (either sign).
     pub lam_e: Vec<f64>,
+    /// Multipliers `λ_I ≥ 0` of `A d ≤ b`, zero on the inactive rows.
     pub lam_i: Vec<f64>,
     /// Constraints added or dropped.
     pub iterations: usize,
@@ -75,18 +78,34 @@ fn backward(l: &[f64], n: usize, r: &mut [f64]) {
     }
 }
 
+/// The working state of the dual active-set method: the primal iterate, the
+/// active constraints and the constraints added or dropped so far.
+struct DualState {
+    d: Vec<f64>,
+    active: Vec<Active>,
+    iterations: usize,
+}
+
+/// `aᵀ b`.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// The QP's data, row-major: `b` (`n × n`), `je` (`me × n`), `ai` (`mi × n`).
 pub struct DenseQp<'a> {
+    /// The number of variables.
     pub n: usize,
+    /// `B`, `n × n`, symmetric positive definite.
     pub b: &'a [f64],
+    /// `g`, `n`.
     pub g: &'a [f64],
+    /// `E`, `me × n`.
     pub je: &'a [f64],
+    /// `e`, `me`.
     pub e: &'a [f64],
+    /// `A`, `mi × n`.
     pub ai: &'a [f64],
+    /// `b`, `mi`.
     pub bi: &'a [f64],
 }
 
@@ -152,29 +171,59 @@ impl DenseQp<'_> {
 
     /// Solve. At most `max_iterations` constraints are added or dropped.
     pub fn solve(&self, max_iterations: usize) -> Result<DenseQpSolution, DenseQpFailure> {
-        let (n, me, mi) = (self.n, self.e.len(), self.bi.len());
+        let n = self.n;
         let mut l = self.b.to_vec();
         if !linalg::cholesky_in_place(&mut l, n) {
             return Err(DenseQpFailure::Singular);
         }
+        let mut st = DualState {
+            d: self.unconstrained_minimum(&l),
+            active: vec![],
+            iterations: 0,
+        };
+        self.add_equalities(&l, &mut st)?;
+        while let Some(p) = self.most_violated(&st) {
+            self.add_inequality(&l, p, &mut st, max_iterations)?;
+        }
+        let (lam_e, lam_i) = self.multipliers(&st.active);
+        Ok(DenseQpSolution {
+            d: st.d,
+            lam_e,
+            lam_i,
+            iterations: st.iterations,
+        })
+    }
+
+    /// The unconstrained minimum `−B⁻¹ g`, from the Cholesky factor `l` of `B`.
+    fn unconstrained_minimum(&self, l: &[f64]) -> Vec<f64> {
+        let n = self.n;
         // the unconstrained minimum
         let mut d: Vec<f64> = self.g.iter().map(|v| -v).collect();
-        forward(&l, n, &mut d);
-        backward(&l, n, &mut d);
-        let mut active: Vec<Active> = vec![];
-        let mut iterations = 0;
+        forward(l, n, &mut d);
+        backward(l, n, &mut d);
+        d
+    }
+
+    /// The equalities, one at a time by full steps (never dropped, either sign).
+    fn add_equalities(&self, l: &[f64], st: &mut DualState) -> Result<(), DenseQpFailure> {
+        let (n, me) = (self.n, self.e.len());
+        let DualState {
+            d,
+            active,
+            iterations,
+        } = st;
         // the equalities, one at a time by full steps (never dropped, either sign)
         for k in 0..me {
-            let vp = self.transformed(&l, k);
+            let vp = self.transformed(l, k);
             let (z, r, zn) = self
-                .directions(&l, &active, &vp)
+                .directions(l, active, &vp)
                 .ok_or(DenseQpFailure::Singular)?;
             let (row, rhs) = self.row(k);
             if zn == 0.0 {
                 return Err(DenseQpFailure::Singular);
             }
             // nᵀ(d + t z) = −rhs with n = −row
-            let t = (dot(row, &d) - rhs) / zn;
+            let t = (dot(row, d) - rhs) / zn;
             for i in 0..n {
                 d[i] += t * z[i];
             }
@@ -186,89 +235,113 @@ impl DenseQp<'_> {
                 v: vp,
                 u: t,
             });
-            iterations += 1;
+            *iterations += 1;
         }
+        Ok(())
+    }
+
+    /// The most violated inactive inequality at `st.d`, its violation scaled by
+    /// its row's norm; none when every inequality holds (to 1e-10 relative).
+    fn most_violated(&self, st: &DualState) -> Option<usize> {
+        let (me, mi) = (self.e.len(), self.bi.len());
+        let (d, active) = (&st.d, &st.active);
+        // the most violated inequality, scaled by its row's norm
+        let mut worst: Option<(usize, f64)> = None;
+        for i in 0..mi {
+            let (row, rhs) = self.row(me + i);
+            let v = dot(row, d) - rhs;
+            let norm = dot(row, row).sqrt();
+            if v > 1e-10 * (1.0 + rhs.abs())
+                && norm > 0.0
+                && !active.iter().any(|a| a.index == me + i)
+            {
+                let s = v / norm;
+                if worst.is_none_or(|(_, w)| s > w) {
+                    worst = Some((me + i, s));
+                }
+            }
+        }
+        worst.map(|(p, _)| p)
+    }
+
+    /// Adds the violated inequality `p` (Goldfarb & Idnani's step): partial
+    /// steps that drop the active inequality whose multiplier would turn
+    /// negative first, until a full step makes `p` active. Infeasible when no
+    /// step can satisfy it.
+    fn add_inequality(
+        &self,
+        l: &[f64],
+        p: usize,
+        st: &mut DualState,
+        max_iterations: usize,
+    ) -> Result<(), DenseQpFailure> {
+        let (n, me) = (self.n, self.e.len());
+        let DualState {
+            d,
+            active,
+            iterations,
+        } = st;
+        let vp = self.transformed(l, p);
+        let mut up = 0.0;
         loop {
-            // the most violated inequality, scaled by its row's norm
-            let mut worst: Option<(usize, f64)> = None;
-            for i in 0..mi {
-                let (row, rhs) = self.row(me + i);
-                let v = dot(row, &d) - rhs;
-                let norm = dot(row, row).sqrt();
-                if v > 1e-10 * (1.0 + rhs.abs())
-                    && norm > 0.0
-                    && !active.iter().any(|a| a.index == me + i)
-                {
-                    let s = v / norm;
-                    if worst.is_none_or(|(_, w)| s > w) {
-                        worst = Some((me + i, s));
-                    }
+            *iterations += 1;
+            if *iterations > max_iterations {
+                return Err(DenseQpFailure::IterationLimit);
+            }
+            let (z, r, zn) = self
+                .directions(l, active, &vp)
+                .ok_or(DenseQpFailure::Singular)?;
+            // the dual step that keeps the inequality multipliers ≥ 0
+            let mut t1 = f64::INFINITY;
+            let mut drop = None;
+            for (a, act) in active.iter().enumerate() {
+                if act.index >= me && r[a] > 1e-14 && act.u / r[a] < t1 {
+                    t1 = act.u / r[a];
+                    drop = Some(a);
                 }
             }
-            let Some((p, _)) = worst else {
-                break;
-            };
-            let vp = self.transformed(&l, p);
-            let mut up = 0.0;
-            loop {
-                iterations += 1;
-                if iterations > max_iterations {
-                    return Err(DenseQpFailure::IterationLimit);
-                }
-                let (z, r, zn) = self
-                    .directions(&l, &active, &vp)
-                    .ok_or(DenseQpFailure::Singular)?;
-                // the dual step that keeps the inequality multipliers ≥ 0
-                let mut t1 = f64::INFINITY;
-                let mut drop = None;
-                for (a, act) in active.iter().enumerate() {
-                    if act.index >= me && r[a] > 1e-14 && act.u / r[a] < t1 {
-                        t1 = act.u / r[a];
-                        drop = Some(a);
-                    }
-                }
-                let (row, rhs) = self.row(p);
-                let viol = dot(row, &d) - rhs;
-                let full = zn > 0.0;
-                if !full && drop.is_none() {
-                    return Err(DenseQpFailure::Infeasible);
-                }
-                let t2 = if full { viol / zn } else { f64::INFINITY };
-                let t = t1.min(t2);
-                if full {
-                    for i in 0..n {
-                        d[i] += t * z[i];
-                    }
-                }
-                for (a, act) in active.iter_mut().enumerate() {
-                    act.u -= t * r[a];
-                }
-                up += t;
-                if t2 <= t1 {
-                    active.push(Active {
-                        index: p,
-                        v: vp,
-                        u: up,
-                    });
-                    break;
-                }
-                active.remove(drop.expect("a constraint to drop"));
+            let (row, rhs) = self.row(p);
+            let viol = dot(row, d) - rhs;
+            let full = zn > 0.0;
+            if !full && drop.is_none() {
+                return Err(DenseQpFailure::Infeasible);
             }
+            let t2 = if full { viol / zn } else { f64::INFINITY };
+            let t = t1.min(t2);
+            if full {
+                for i in 0..n {
+                    d[i] += t * z[i];
+                }
+            }
+            for (a, act) in active.iter_mut().enumerate() {
+                act.u -= t * r[a];
+            }
+            up += t;
+            if t2 <= t1 {
+                active.push(Active {
+                    index: p,
+                    v: vp,
+                    u: up,
+                });
+                return Ok(());
+            }
+            active.remove(drop.expect("a constraint to drop"));
         }
+    }
+
+    /// The multipliers of the equalities and inequalities from the active set
+    /// (zero for the inactive ones, the inequalities' clipped at 0).
+    fn multipliers(&self, active: &[Active]) -> (Vec<f64>, Vec<f64>) {
+        let (me, mi) = (self.e.len(), self.bi.len());
         let mut lam_e = vec![0.0; me];
         let mut lam_i = vec![0.0; mi];
-        for a in &active {
+        for a in active {
             if a.index < me {
                 lam_e[a.index] = a.u;
             } else {
                 lam_i[a.index - me] = a.u.max(0.0);
             }
         }
-        Ok(DenseQpSolution {
-            d,
-            lam_e,
-            lam_i,
-            iterations,
-        })
+        (lam_e, lam_i)
     }
 }

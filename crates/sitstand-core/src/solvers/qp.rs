@@ -43,7 +43,9 @@ pub enum ActiveConstraint {
 /// The result of a solve.
 #[derive(Clone, Copy, Debug)]
 pub struct QpSolution<const N: usize> {
+    /// How the solve ended.
     pub status: QpStatus,
+    /// The minimiser (the last iterate unless `Optimal`).
     pub x: [f64; N],
     /// `½ xᵀ H x + cᵀ x` at `x`.
     pub objective: f64,

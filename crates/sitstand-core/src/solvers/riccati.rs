@@ -42,6 +42,39 @@ pub fn care(
     r: &DMatrix<f64>,
 ) -> Result<CareSolution> {
     let n = a.nrows();
+    check_inputs(a, b, q, r)?;
+    let r_chol = r
+        .clone()
+        .cholesky()
+        .ok_or_else(|| Error::Numerical("CARE: R is not positive definite".into()))?;
+    let rinv_bt = r_chol.solve(&b.transpose());
+    let g = b * &rinv_bt;
+    let (z, mut iterations) = hamiltonian_sign(a, &g, q)?;
+    let mut x = stable_subspace_solution(&z, n)?;
+    iterations += newton_kleinman(a, &g, q, &mut x);
+    let residual = (a.transpose() * &x + &x * a - &x * &g * &x + q).abs().max();
+    let k = &rinv_bt * &x;
+    if !(x.iter().chain(k.iter()).all(|v| v.is_finite())) {
+        return Err(no_solution("the solution is not finite"));
+    }
+    let closed_loop_abscissa = closed_loop_abscissa(a, b, &k)?;
+    Ok(CareSolution {
+        x,
+        k,
+        residual,
+        iterations,
+        closed_loop_abscissa,
+    })
+}
+
+/// Errors unless `A` is `n × n`, `B` `n × m`, `Q` `n × n`, `R` `m × m`, all finite.
+fn check_inputs(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<()> {
+    let n = a.nrows();
     let m = b.ncols();
     if a.ncols() != n || b.nrows() != n || q.shape() != (n, n) || r.shape() != (m, m) {
         return Err(Error::Numerical(format!(
@@ -58,17 +91,22 @@ pub fn care(
             "CARE: a matrix has a non-finite entry".into(),
         ));
     }
-    let r_chol = r
-        .clone()
-        .cholesky()
-        .ok_or_else(|| Error::Numerical("CARE: R is not positive definite".into()))?;
-    let rinv_bt = r_chol.solve(&b.transpose());
-    let g = b * &rinv_bt;
+    Ok(())
+}
 
+/// The sign of the Hamiltonian `[A, −G; −Q, −Aᵀ]`, `G = B R⁻¹ Bᵀ`, by the
+/// Newton iteration `Z ← (Z / c + c Z⁻¹) / 2` with Byers' determinant scaling
+/// `c = |det Z|^{1/2n}`, at most 100 steps; and the steps taken.
+fn hamiltonian_sign(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, usize)> {
+    let n = a.nrows();
     // Hamiltonian and its sign
     let mut z = DMatrix::zeros(2 * n, 2 * n);
     z.view_mut((0, 0), (n, n)).copy_from(a);
-    z.view_mut((0, n), (n, n)).copy_from(&(-&g));
+    z.view_mut((0, n), (n, n)).copy_from(&(-g));
     z.view_mut((n, 0), (n, n)).copy_from(&(-q));
     z.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
     let mut iterations = 0;
@@ -100,6 +138,12 @@ pub fn care(
     if !converged {
         return Err(no_solution("the sign iteration did not converge"));
     }
+    Ok((z, iterations))
+}
+
+/// The symmetric `X` of the stable invariant subspace of the sign `W = sign(H)`:
+/// `[W12; W22 + I] X = −[W11 + I; W21]`, in the least-squares sense (SVD).
+fn stable_subspace_solution(z: &DMatrix<f64>, n: usize) -> Result<DMatrix<f64>> {
     // [W12; W22 + I] X = −[W11 + I; W21], in the least-squares sense
     let eye = DMatrix::<f64>::identity(n, n);
     let mut lhs = DMatrix::zeros(2 * n, n);
@@ -119,28 +163,39 @@ pub fn care(
     if !x.iter().all(|v| v.is_finite()) {
         return Err(no_solution("the stable-subspace solution is not finite"));
     }
-    let mut x = (&x + x.transpose()) * 0.5;
+    Ok((&x + x.transpose()) * 0.5)
+}
 
-    // Newton-Kleinman: (A − G X)ᵀ X⁺ + X⁺ (A − G X) = −(Q + X G X)
+/// At most three Newton-Kleinman refinements of `x` in place, each the
+/// Lyapunov equation `(A − G X)ᵀ X⁺ + X⁺ (A − G X) = −(Q + X G X)`, stopping
+/// when the change is at rounding; the refinements made.
+fn newton_kleinman(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: &mut DMatrix<f64>,
+) -> usize {
+    let mut iterations = 0;
     for _ in 0..3 {
-        let ac = a - &g * &x;
-        let rhs = -(q + &x * &g * &x);
+        let ac = a - g * &*x;
+        let rhs = -(q + &*x * g * &*x);
         let Some(xn) = lyapunov(&ac, &rhs) else { break };
         iterations += 1;
         let xn = (&xn + xn.transpose()) * 0.5;
-        let done = (&xn - &x).abs().max() <= 1e-15 * xn.abs().max().max(1.0);
-        x = xn;
+        let done = (&xn - &*x).abs().max() <= 1e-15 * xn.abs().max().max(1.0);
+        *x = xn;
         if done {
             break;
         }
     }
-    let residual = (a.transpose() * &x + &x * a - &x * &g * &x + q).abs().max();
-    let k = &rinv_bt * &x;
-    if !(x.iter().chain(k.iter()).all(|v| v.is_finite())) {
-        return Err(no_solution("the solution is not finite"));
-    }
+    iterations
+}
+
+/// The largest real part of the eigenvalues of `A − B K`; an error unless it is
+/// negative (the solution is not stabilising).
+fn closed_loop_abscissa(a: &DMatrix<f64>, b: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<f64> {
     let closed_loop_abscissa =
-        nalgebra::Schur::try_new(a - b * &k, f64::EPSILON, MAX_DECOMPOSITION_ITERATIONS)
+        nalgebra::Schur::try_new(a - b * k, f64::EPSILON, MAX_DECOMPOSITION_ITERATIONS)
             .ok_or_else(|| no_solution("the closed-loop eigenvalues did not converge"))?
             .complex_eigenvalues()
             .iter()
@@ -151,13 +206,7 @@ pub fn care(
             "the solution is not stabilising (closed-loop abscissa {closed_loop_abscissa:.3e})"
         )));
     }
-    Ok(CareSolution {
-        x,
-        k,
-        residual,
-        iterations,
-        closed_loop_abscissa,
-    })
+    Ok(closed_loop_abscissa)
 }
 
 /// `Aᵀ X + X A = C` through `(I ⊗ Aᵀ + Aᵀ ⊗ I) vec X = vec C`.

@@ -9,8 +9,9 @@
 pub enum ScalarStatus {
     /// The minimum is bracketed to the tolerance inside the bounds.
     Converged,
-    /// The minimum lies at a bound.
+    /// The minimum lies at the lower bound (within 1e-3 of the interval's width).
     AtLowerBound,
+    /// The minimum lies at the upper bound (likewise).
     AtUpperBound,
     /// The evaluation budget ran out first.
     EvaluationLimit,
@@ -21,12 +22,16 @@ pub enum ScalarStatus {
 /// One evaluation: the point and the value there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScalarSample {
+    /// The point.
     pub x: f64,
+    /// The function's value there.
     pub value: f64,
 }
 
 #[derive(Clone, Debug)]
+/// What [`minimise_brent`] returns.
 pub struct ScalarMinimum {
+    /// How the minimisation ended.
     pub status: ScalarStatus,
     /// The best point evaluated.
     pub best: ScalarSample,
@@ -38,10 +43,15 @@ pub struct ScalarMinimum {
 /// and the evaluation budget.
 #[derive(Clone, Copy, Debug)]
 pub struct ScalarSettings {
+    /// The interval's lower bound.
     pub lower: f64,
+    /// The interval's upper bound.
     pub upper: f64,
+    /// The first point evaluated (clamped into the interval).
     pub start: f64,
+    /// Stop when the minimum is bracketed to this width (in the variable's units).
     pub tolerance: f64,
+    /// The evaluation budget.
     pub max_evaluations: usize,
 }
 
@@ -56,46 +66,89 @@ where
     F: FnMut(f64) -> Result<f64, String>,
 {
     let golden = 0.5 * (3.0 - 5f64.sqrt());
-    let (mut a, mut b) = (settings.lower, settings.upper);
     let mut samples: Vec<ScalarSample> = vec![];
     let mut eval = |x: f64, samples: &mut Vec<ScalarSample>| -> Result<f64, String> {
         let value = f(x)?;
         samples.push(ScalarSample { x, value });
         Ok(value)
     };
-    let finish = |status: ScalarStatus, samples: Vec<ScalarSample>| {
-        let best = samples
-            .iter()
-            .copied()
-            .filter(|s| s.value.is_finite())
-            .min_by(|p, q| p.value.total_cmp(&q.value))
-            .unwrap_or(ScalarSample {
-                x: f64::NAN,
-                value: f64::NAN,
-            });
-        ScalarMinimum {
-            status,
-            best,
-            samples,
-        }
-    };
-    let mut x = settings.start.clamp(a, b);
-    let mut fx = match eval(x, &mut samples) {
+    let x = settings.start.clamp(settings.lower, settings.upper);
+    let fx = match eval(x, &mut samples) {
         Ok(v) => v,
         Err(why) => return finish(ScalarStatus::EvaluationFailed(why), samples),
     };
-    let (mut w, mut v, mut fw, mut fv) = (x, x, fx, fx);
-    let (mut d, mut e) = (0.0f64, 0.0f64);
+    let mut br = Brent::new(settings.lower, settings.upper, x, fx);
     loop {
-        let m = 0.5 * (a + b);
-        let tol1 = 1e-10 * x.abs() + 0.25 * settings.tolerance;
+        let m = 0.5 * (br.a + br.b);
+        let tol1 = 1e-10 * br.x.abs() + 0.25 * settings.tolerance;
         let tol2 = 2.0 * tol1;
-        if (x - m).abs() <= tol2 - 0.5 * (b - a) {
+        if (br.x - m).abs() <= tol2 - 0.5 * (br.b - br.a) {
             break;
         }
         if samples.len() >= settings.max_evaluations {
             return finish(ScalarStatus::EvaluationLimit, samples);
         }
+        let u = br.trial(m, tol1, tol2, golden);
+        let fu = match eval(u, &mut samples) {
+            Ok(v) => v,
+            Err(why) => return finish(ScalarStatus::EvaluationFailed(why), samples),
+        };
+        br.update(u, fu);
+    }
+    finish(bound_status(&settings, br.x), samples)
+}
+
+/// The state of Brent's method: the bracket `[a, b]`, the best point `x`, the
+/// second best `w` and the previous `w`, `v`, with their values, and the last
+/// step `d` and the one before, `e`.
+struct Brent {
+    a: f64,
+    b: f64,
+    x: f64,
+    w: f64,
+    v: f64,
+    fx: f64,
+    fw: f64,
+    fv: f64,
+    d: f64,
+    e: f64,
+}
+
+impl Brent {
+    /// The start: the bracket and the one point evaluated.
+    fn new(a: f64, b: f64, x: f64, fx: f64) -> Self {
+        let (w, v, fw, fv) = (x, x, fx, fx);
+        let (d, e) = (0.0f64, 0.0f64);
+        Brent {
+            a,
+            b,
+            x,
+            w,
+            v,
+            fx,
+            fw,
+            fv,
+            d,
+            e,
+        }
+    }
+
+    /// The next point to evaluate: the minimum of the parabola through `x`,
+    /// `w`, `v` when it falls inside the bracket and the step shrinks, else a
+    /// golden-section step into the larger part; at least `tol1` from `x`.
+    fn trial(&mut self, m: f64, tol1: f64, tol2: f64, golden: f64) -> f64 {
+        let Brent {
+            a,
+            b,
+            x,
+            w,
+            v,
+            fx,
+            fw,
+            fv,
+            ..
+        } = *self;
+        let (mut d, mut e) = (self.d, self.e);
         let mut golden_step = true;
         if e.abs() > tol1 {
             // a parabola through x, w, v
@@ -122,46 +175,71 @@ where
             e = if x < m { b - x } else { a - x };
             d = golden * e;
         }
-        let u = if d.abs() >= tol1 {
+        (self.d, self.e) = (d, e);
+        if d.abs() >= tol1 {
             x + d
         } else if d > 0.0 {
             x + tol1
         } else {
             x - tol1
-        };
-        let fu = match eval(u, &mut samples) {
-            Ok(v) => v,
-            Err(why) => return finish(ScalarStatus::EvaluationFailed(why), samples),
-        };
-        if fu <= fx {
+        }
+    }
+
+    /// The bracket and the three best points after evaluating `f(u) = fu`.
+    fn update(&mut self, u: f64, fu: f64) {
+        let x = self.x;
+        if fu <= self.fx {
             if u < x {
-                b = x;
+                self.b = x;
             } else {
-                a = x;
+                self.a = x;
             }
-            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+            (self.v, self.fv, self.w, self.fw, self.x, self.fx) =
+                (self.w, self.fw, x, self.fx, u, fu);
         } else {
             if u < x {
-                a = u;
+                self.a = u;
             } else {
-                b = u;
+                self.b = u;
             }
-            if fu <= fw || w == x {
-                (v, fv, w, fw) = (w, fw, u, fu);
-            } else if fu <= fv || v == x || v == w {
-                (v, fv) = (u, fu);
+            if fu <= self.fw || self.w == x {
+                (self.v, self.fv, self.w, self.fw) = (self.w, self.fw, u, fu);
+            } else if fu <= self.fv || self.v == x || self.v == self.w {
+                (self.v, self.fv) = (u, fu);
             }
         }
     }
+}
+
+/// Where the minimum was found: within 1e-3 of the interval's width from a
+/// bound, or inside.
+fn bound_status(settings: &ScalarSettings, x: f64) -> ScalarStatus {
     let span = settings.upper - settings.lower;
-    let status = if x - settings.lower < 1e-3 * span {
+    if x - settings.lower < 1e-3 * span {
         ScalarStatus::AtLowerBound
     } else if settings.upper - x < 1e-3 * span {
         ScalarStatus::AtUpperBound
     } else {
         ScalarStatus::Converged
-    };
-    finish(status, samples)
+    }
+}
+
+/// The result: the best finite sample (NaN when none) and every evaluation.
+fn finish(status: ScalarStatus, samples: Vec<ScalarSample>) -> ScalarMinimum {
+    let best = samples
+        .iter()
+        .copied()
+        .filter(|s| s.value.is_finite())
+        .min_by(|p, q| p.value.total_cmp(&q.value))
+        .unwrap_or(ScalarSample {
+            x: f64::NAN,
+            value: f64::NAN,
+        });
+    ScalarMinimum {
+        status,
+        best,
+        samples,
+    }
 }
 
 #[cfg(test)]

@@ -108,7 +108,9 @@ enum Step {
 
 /// The solver.
 pub struct Ddp<'a, P: OptimalControlProblem> {
+    /// The problem solved.
     pub problem: &'a P,
+    /// The settings of every solve.
     pub settings: DdpSettings,
     /// Called after every accepted iteration (a progress line, a log).
     pub observer: Option<&'a (dyn Fn(&IterationLog) + Sync)>,
@@ -121,6 +123,7 @@ pub struct Ddp<'a, P: OptimalControlProblem> {
 }
 
 impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
+    /// A solver for `problem`, its dimensions read once, without an observer.
     pub fn new(problem: &'a P, settings: DdpSettings) -> Self {
         Ddp {
             problem,
@@ -139,8 +142,9 @@ impl<'a, P: OptimalControlProblem> Ddp<'a, P> {
     ///
     /// The outer loop is the augmented Lagrangian (multipliers and penalty of the
     /// state constraints); the inner one is iLQR at fixed multipliers, one
-    /// [`Self::iteration`] at a time. Inputs of the wrong size, or a non-finite `x0`,
-    /// give [`DdpStatus::InvalidInput`] without a solve.
+    /// iteration (expansion, backward pass, line search) at a time. Inputs of
+    /// the wrong size, or a non-finite `x0`, give [`DdpStatus::InvalidInput`]
+    /// without a solve.
     pub fn solve(&self, x0: &[f64], u_init: &[f64]) -> DdpSolution {
         self.solve_guess(x0, None, u_init)
     }

@@ -8,18 +8,23 @@ use crate::scalar::Scalar;
 pub trait OptimalControlProblem: Sync {
     /// Scratch space of the problem's functions, one per thread and scalar type.
     type Scratch<T: Scalar>;
+    /// A fresh scratch for scalar `T` (the solver makes one per thread: `f64` for rollouts, dual numbers for derivatives).
     fn scratch<T: Scalar>(&self) -> Self::Scratch<T>;
+    /// `nx`, the length of a state `x_k`.
     fn state_dim(&self) -> usize;
+    /// `nu`, the length of a control `u_k`.
     fn control_dim(&self) -> usize;
     /// N, the number of controls.
     fn knots(&self) -> usize;
-    /// Residuals of the running cost at a knot, and of the terminal cost.
+    /// `nr`, the residuals of the running cost `Σ wᵢ rᵢ(x_k, u_k)²` at a knot.
     fn running_dim(&self) -> usize;
+    /// `nt`, the residuals of the terminal cost `Σ wᵢ rᵢ(x_N)²`.
     fn terminal_dim(&self) -> usize;
     /// State constraints `g_k(x_k) ≤ 0` per knot (`k = 1..=N`); 0 for none.
     fn constraint_dim(&self) -> usize {
         0
     }
+    /// The next state `x_{k+1} = f_k(x_k, u_k)` into `next`, at knot `k < N`.
     fn dynamics<T: Scalar>(
         &self,
         s: &mut Self::Scratch<T>,
@@ -30,6 +35,7 @@ pub trait OptimalControlProblem: Sync {
     );
     /// Running residuals at knot `k < N`: the cost there is `Σ wᵢ rᵢ²`.
     fn running<T: Scalar>(&self, s: &mut Self::Scratch<T>, k: usize, x: &[T], u: &[T], r: &mut [T]);
+    /// The weights `wᵢ` of the running residuals at knot `k < N` (a zero weight switches its residual off: the solver skips the row).
     fn running_weights(&self, k: usize, w: &mut [f64]);
     /// `dynamics` then `running` at the same knot; a problem may override it to share
     /// work between the two (a forward dynamics, say).
@@ -45,8 +51,11 @@ pub trait OptimalControlProblem: Sync {
         self.dynamics(s, k, x, u, next);
         self.running(s, k, x, u, r);
     }
+    /// Terminal residuals at `x_N`: the cost there is `Σ wᵢ rᵢ²`.
     fn terminal<T: Scalar>(&self, s: &mut Self::Scratch<T>, x: &[T], r: &mut [T]);
+    /// The weights of the terminal residuals.
     fn terminal_weights(&self, w: &mut [f64]);
+    /// The state constraints `g_k(x_k)` at knot `k = 1..=N` into `g` (`constraint_dim` entries), feasible when `≤ 0`; the default has none.
     fn constraints<T: Scalar>(&self, _s: &mut Self::Scratch<T>, _k: usize, _x: &[T], _g: &mut [T]) {
     }
     /// Control bounds at knot `k` (infinite for none).

@@ -4,25 +4,34 @@
 /// Settings, with Tassa's defaults where he gives them.
 #[derive(Clone, Debug)]
 pub struct DdpSettings {
+    /// Cap on DDP iterations (a backward and a forward pass each), over all outer loops.
     pub max_iterations: usize,
     /// Converged when an accepted step changes the cost by less than this, relatively.
     pub cost_tolerance: f64,
     /// Converged when the mean over knots of max_i |kᵢ| / (|uᵢ| + 1) is below this.
     pub gradient_tolerance: f64,
+    /// Starting `ρ`, the Levenberg-Marquardt term on `Q_uu`'s diagonal (and its value after every penalty update).
     pub regularization_init: f64,
+    /// Smallest non-zero `ρ`: a decrease below it sets `ρ = 0`, an increase starts from it.
     pub regularization_min: f64,
+    /// Largest `ρ`: past it no descent direction was found (`NumericalFailure`).
     pub regularization_max: f64,
+    /// Tassa's `β`, the factor of `ρ`'s multiplicative step `Δ`.
     pub regularization_factor: f64,
     /// Line-search step lengths, tried in order.
     pub line_search: Vec<f64>,
     /// Accept a step when actual / expected reduction exceeds this.
     pub armijo: f64,
-    /// Augmented Lagrangian: initial penalty, growth factor, cap, outer iterations
-    /// and the constraint tolerance.
+    /// Augmented Lagrangian: the initial penalty `μ₀` of the constraint terms
+    /// `½ μ max(0, g + λ/μ)²`.
     pub penalty_init: f64,
+    /// Growth factor `φ` of the penalty `μ` after an inner solve that left the constraints violated.
     pub penalty_factor: f64,
+    /// Cap on `μ`: reached with the constraints violated, the solve ends in `ConstraintsUnmet`.
     pub penalty_max: f64,
+    /// Cap on the outer (augmented-Lagrangian) iterations, each one inner solve.
     pub max_outer_iterations: usize,
+    /// The constraints hold when every `g_k(x_k)` is at most this (in the constraints' own units).
     pub constraint_tolerance: f64,
     /// Cost tolerance of the inner solves while the constraints are still violated
     /// (ALTRO's looser intermediate tolerance).

@@ -47,7 +47,9 @@ use second_order::{control_gradient, exact_hessians, first_and_costates, mixed, 
 /// knot-major, as `running_weights` writes them) and terminal residual (`nt`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct WeightDirection {
+    /// `∂wᵢ/∂θ` of the running residuals, `N × nr`, knot-major.
     pub running: Vec<f64>,
+    /// `∂wᵢ/∂θ` of the terminal residuals, `nt`.
     pub terminal: Vec<f64>,
 }
 
@@ -55,7 +57,9 @@ pub struct WeightDirection {
 /// `(N + 1) × nx` and controls `N × nu` per direction, and the costates.
 #[derive(Clone, Debug)]
 pub struct Sensitivity {
+    /// `dx/dθ` per direction, `(N + 1) × nx` each (`dx_0 = 0`: the initial state is given).
     pub dx: Vec<Vec<f64>>,
+    /// `du/dθ` per direction, `N × nu` each (zero on the controls held at a bound).
     pub du: Vec<Vec<f64>>,
     /// `λ_1..λ_N` (index 0 unused, zeros), `(N + 1) × nx`.
     pub costates: Vec<f64>,
@@ -63,13 +67,14 @@ pub struct Sensitivity {
     pub stationarity: f64,
     /// Controls held at a bound.
     pub active_bounds: usize,
-    /// Knots where the exact `Q_uu` was not positive definite and was
-    /// regularised (the sensitivity there is approximate), and the largest
-    /// regularisation.
+    /// How many knots had an exact `Q_uu` that was not positive definite and was
+    /// regularised (the sensitivity there is approximate).
     pub regularised_knots: usize,
+    /// The largest regularisation added to a `Q_uu` diagonal (0 when none was needed).
     pub max_regularisation: f64,
-    /// The regularised knots, ascending, and the knot of the largest `|∇_u L|`.
+    /// The regularised knots, ascending.
     pub regularised_at: Vec<usize>,
+    /// The knot of the largest `|∇_u L|` over the free controls.
     pub worst_knot: usize,
 }
 

@@ -29,7 +29,9 @@ use super::autodiff::{self, D};
 use hessian::{
     bfgs_update, gauss_newton_hessian, lagrangian_gradient, reset_hessian, structured_update,
 };
+use std::ops::ControlFlow;
 use std::time::Instant;
+use subproblem::QpStep;
 
 type Point = Derivatives;
 
@@ -62,8 +64,11 @@ struct SqpState<P: NlpProblem> {
     sf: P::Scratch<f64>,
 }
 
+/// The SQP solver of an [`NlpProblem`]: [`Sqp::solve`] runs it from a start.
 pub struct Sqp<'a, P: NlpProblem> {
+    /// The problem solved.
     pub problem: &'a P,
+    /// The settings of every solve.
     pub settings: SqpSettings,
     /// Set after a failed line search with the active-set subproblem: the next
     /// subproblems are the elastic QP's until a step is accepted (its slacks are
@@ -72,6 +77,7 @@ pub struct Sqp<'a, P: NlpProblem> {
 }
 
 impl<'a, P: NlpProblem> Sqp<'a, P> {
+    /// A solver for `problem`.
     pub fn new(problem: &'a P, settings: SqpSettings) -> Self {
         Sqp {
             problem,
@@ -269,53 +275,19 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
     /// convergence tests, the elastic and merit penalties, the line search and the
     /// quasi-Newton update (Nocedal & Wright 2006, Alg. 18.3). A status ends the solve.
     fn iteration(&self, st: &mut SqpState<P>) -> Option<SqpStatus> {
-        let set = &self.settings;
-        let n = st.x.len();
-        let iterations = st.iterations;
-        let pt = &st.pt;
-        if !pt.f.is_finite()
-            || pt
-                .g
-                .iter()
-                .chain(&pt.ce)
-                .chain(&pt.ci)
-                .any(|v| !v.is_finite())
-        {
-            return Some(SqpStatus::NumericalFailure(format!(
-                "non-finite function or derivative at iteration {iterations}"
-            )));
+        if let Some(failure) = non_finite_point(st) {
+            return Some(failure);
         }
         let nr = self.problem.n_residuals();
         if nr > 0 {
-            gauss_newton_hessian(&st.pt, nr, n, &mut st.b);
-            if st.s_term.len() == n * n {
-                let mut b = st.b.clone();
-                for k in 0..n * n {
-                    b[k] += st.s_term[k];
-                }
-                // kept only while the sum stays positive definite (the QP needs it)
-                if crate::dynamics::linalg::cholesky_in_place(&mut b.clone(), n) {
-                    st.b = b;
-                } else {
-                    st.s_term.iter_mut().for_each(|v| *v = 0.0);
-                }
-            }
+            structured_hessian_model(st, nr);
         }
         let Some(qp) = self.subproblem(&st.pt, &st.b, &st.x, &st.lo, &st.hi, st.rho) else {
             return Some(SqpStatus::NumericalFailure(
                 "the QP subproblem failed".into(),
             ));
         };
-        st.lam_e.copy_from_slice(&qp.lam_e);
-        st.lam_i.copy_from_slice(&qp.lam_i);
-        // KKT residual of the NLP at x with the QP's multipliers (bounds: their own)
-        st.kkt = {
-            let mut r = lagrangian_gradient(&st.pt, &st.lam_e, &st.lam_i);
-            for j in 0..n {
-                r[j] += qp.lam_bound[j];
-            }
-            r.iter().fold(0.0f64, |a, v| a.max(v.abs()))
-        };
+        take_multipliers(st, &qp);
         let viol = self.violation(&st.pt.ce, &st.pt.ci, &st.x, &st.lo, &st.hi);
         let gscale = 1.0 + st.pt.g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let dnorm = qp.d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -323,6 +295,30 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         if let Some(s) = self.convergence_test(st, viol, gscale, dnorm, xnorm) {
             return Some(s);
         }
+        if let ControlFlow::Break(end) = self.elastic_penalty(st, &qp, viol, dnorm, xnorm) {
+            return end;
+        }
+        let Some(xn) = self.line_search(st, &qp) else {
+            return self.line_search_failed(st, viol, gscale);
+        };
+        self.accept(st, xn, nr);
+        None
+    }
+
+    /// The elastic penalty must beat the objective's pull: raised ×10 (and the
+    /// iteration ended, `Break(None)`) while the QP keeps the whole violation in
+    /// its slacks or a multiplier sits at the penalty (then `ρ` is no exact
+    /// penalty); `Break(Some(Infeasible))` when the linearised constraints cannot
+    /// be met, no step reduces their violation and `ρ` is at its cap of 1e10.
+    fn elastic_penalty(
+        &self,
+        st: &mut SqpState<P>,
+        qp: &QpStep,
+        viol: f64,
+        dnorm: f64,
+        xnorm: f64,
+    ) -> ControlFlow<Option<SqpStatus>> {
+        let set = &self.settings;
         // the elastic penalty must beat the objective's pull: raise it while the QP
         // keeps the whole violation in its slacks
         // (or while a multiplier sits at the penalty: then ρ is no exact penalty)
@@ -337,38 +333,57 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
             && dnorm > 1e-9 * (1.0 + xnorm)
         {
             st.rho *= 10.0;
-            return None;
+            return ControlFlow::Break(None);
         }
         if qp.slack > set.feasibility_tolerance && dnorm <= 1e-9 * (1.0 + xnorm) {
             // the linearised constraints cannot be met and no step reduces their violation
             if st.rho < 1e10 {
                 st.rho *= 10.0;
-                return None;
+                return ControlFlow::Break(None);
             }
-            return Some(SqpStatus::Infeasible { violation: viol });
+            return ControlFlow::Break(Some(SqpStatus::Infeasible { violation: viol }));
         }
-        let Some(xn) = self.line_search(st, &qp) else {
-            if self.settings.active_set_qp && !self.elastic_only.get() {
-                self.elastic_only.set(true);
-                return None;
-            }
-            // a stale quasi-Newton model: start it again once before giving up
-            if !st.reset_done {
-                st.reset_done = true;
-                reset_hessian(&mut st.b, n);
-                return None;
-            }
-            return Some(
-                if viol <= set.feasibility_tolerance && st.kkt <= 1e3 * set.kkt_tolerance * gscale {
-                    // stalled at a point that is KKT to a looser tolerance
-                    SqpStatus::Acceptable {
-                        kkt_residual: st.kkt / st.scale,
-                    }
-                } else {
-                    SqpStatus::LineSearchFailure
-                },
-            );
-        };
+        ControlFlow::Continue(())
+    }
+
+    /// After a failed line search: retry with the elastic subproblem (after the
+    /// active-set one), then once with the quasi-Newton model reset; then the
+    /// solve ends, acceptable when feasible and KKT to 1000 × the tolerance.
+    fn line_search_failed(
+        &self,
+        st: &mut SqpState<P>,
+        viol: f64,
+        gscale: f64,
+    ) -> Option<SqpStatus> {
+        let set = &self.settings;
+        let n = st.x.len();
+        if self.settings.active_set_qp && !self.elastic_only.get() {
+            self.elastic_only.set(true);
+            return None;
+        }
+        // a stale quasi-Newton model: start it again once before giving up
+        if !st.reset_done {
+            st.reset_done = true;
+            reset_hessian(&mut st.b, n);
+            return None;
+        }
+        Some(
+            if viol <= set.feasibility_tolerance && st.kkt <= 1e3 * set.kkt_tolerance * gscale {
+                // stalled at a point that is KKT to a looser tolerance
+                SqpStatus::Acceptable {
+                    kkt_residual: st.kkt / st.scale,
+                }
+            } else {
+                SqpStatus::LineSearchFailure
+            },
+        )
+    }
+
+    /// Moves the iterate to the accepted point `xn`: its values and derivatives,
+    /// the structured secant term (least squares with
+    /// [`SqpSettings::structured_hessian`]) and the damped BFGS update.
+    fn accept(&self, st: &mut SqpState<P>, xn: Vec<f64>, nr: usize) {
+        let n = st.x.len();
         let new = self.point(&mut st.sd, &xn, st.scale);
         if nr > 0 && self.settings.structured_hessian && new.r.len() == nr && st.pt.r.len() == nr {
             if st.s_term.is_empty() {
@@ -389,7 +404,6 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         st.pt = new;
         st.reset_done = false;
         self.elastic_only.set(false);
-        None
     }
 
     /// The convergence tests on the KKT conditions (Nocedal & Wright 2006, eq. 12.34)
@@ -429,4 +443,60 @@ impl<'a, P: NlpProblem> Sqp<'a, P> {
         }
         None
     }
+}
+
+/// A numerical failure when the objective, its gradient or a constraint at the
+/// iterate is not finite.
+fn non_finite_point<P: NlpProblem>(st: &SqpState<P>) -> Option<SqpStatus> {
+    let iterations = st.iterations;
+    let pt = &st.pt;
+    if !pt.f.is_finite()
+        || pt
+            .g
+            .iter()
+            .chain(&pt.ce)
+            .chain(&pt.ci)
+            .any(|v| !v.is_finite())
+    {
+        return Some(SqpStatus::NumericalFailure(format!(
+            "non-finite function or derivative at iteration {iterations}"
+        )));
+    }
+    None
+}
+
+/// The Hessian model of a least-squares objective: Gauss-Newton, plus the
+/// structured secant term while the sum stays positive definite (the QP needs
+/// it; otherwise the term is dropped).
+fn structured_hessian_model<P: NlpProblem>(st: &mut SqpState<P>, nr: usize) {
+    let n = st.x.len();
+    gauss_newton_hessian(&st.pt, nr, n, &mut st.b);
+    if st.s_term.len() == n * n {
+        let mut b = st.b.clone();
+        for k in 0..n * n {
+            b[k] += st.s_term[k];
+        }
+        // kept only while the sum stays positive definite (the QP needs it)
+        if crate::dynamics::linalg::cholesky_in_place(&mut b.clone(), n) {
+            st.b = b;
+        } else {
+            st.s_term.iter_mut().for_each(|v| *v = 0.0);
+        }
+    }
+}
+
+/// The QP's multipliers as the iterate's, and the KKT residual of the NLP at
+/// `x` with them (the bounds with their own).
+fn take_multipliers<P: NlpProblem>(st: &mut SqpState<P>, qp: &QpStep) {
+    let n = st.x.len();
+    st.lam_e.copy_from_slice(&qp.lam_e);
+    st.lam_i.copy_from_slice(&qp.lam_i);
+    // KKT residual of the NLP at x with the QP's multipliers (bounds: their own)
+    st.kkt = {
+        let mut r = lagrangian_gradient(&st.pt, &st.lam_e, &st.lam_i);
+        for j in 0..n {
+            r[j] += qp.lam_bound[j];
+        }
+        r.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    };
 }

@@ -4,10 +4,15 @@ use crate::scalar::Scalar;
 
 /// A nonlinear program.
 pub trait NlpProblem {
+    /// Scratch space of the problem's functions, one per scalar type.
     type Scratch<T: Scalar>;
+    /// A fresh scratch for scalar `T` (`f64` for values, dual numbers for derivatives).
     fn scratch<T: Scalar>(&self) -> Self::Scratch<T>;
+    /// The number of variables `n`.
     fn n(&self) -> usize;
+    /// The number of equality constraints `c_E(x) = 0`.
     fn n_eq(&self) -> usize;
+    /// The number of inequality constraints `c_I(x) ≤ 0`.
     fn n_ineq(&self) -> usize;
     /// Variable bounds (infinite for none).
     fn bounds(&self, lower: &mut [f64], upper: &mut [f64]);
@@ -24,6 +29,7 @@ pub trait NlpProblem {
     fn n_residuals(&self) -> usize {
         0
     }
+    /// The residuals `rᵢ(x)` of a least-squares objective (`n_residuals` of them); unused when that is 0.
     fn residuals<T: Scalar>(&self, _s: &mut Self::Scratch<T>, _x: &[T], _r: &mut [T]) {}
     /// `c_E(x)`, `c_I(x)` alone; a least-squares problem may give it to spare the
     /// solver an objective it gets from the residuals. Defaults to `evaluate`.
@@ -45,7 +51,7 @@ pub trait NlpProblem {
     }
     /// Largest `|d_j|` of a step (a box trust region), per variable; infinite
     /// (the default) for none. Honoured by the active-set subproblem
-    /// ([`SqpSettings::active_set_qp`]): a start then stays in its own basin
+    /// ([`super::SqpSettings::active_set_qp`]): a start then stays in its own basin
     /// instead of leaping by a first Gauss-Newton step into another one, which
     /// is what a multi-start search wants.
     fn step_limits(&self, limits: &mut [f64]) {
@@ -59,14 +65,19 @@ pub trait NlpProblem {
 /// `g = 2 J_rᵀ r`.
 #[derive(Clone, Debug)]
 pub struct Derivatives {
+    /// The objective `f(x)`.
     pub f: f64,
+    /// Its gradient `∇f`, `n`.
     pub g: Vec<f64>,
+    /// `c_E(x)`, `n_eq`.
     pub ce: Vec<f64>,
+    /// `c_I(x)`, `n_ineq`.
     pub ci: Vec<f64>,
     /// `n_eq × n`
     pub je: Vec<f64>,
     /// `n_ineq × n`
     pub ji: Vec<f64>,
+    /// The residuals of a least-squares objective, `n_residuals` (empty otherwise).
     pub r: Vec<f64>,
     /// `n_residuals × n`
     pub jr: Vec<f64>,

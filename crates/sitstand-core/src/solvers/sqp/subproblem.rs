@@ -62,78 +62,15 @@ impl<P: NlpProblem> Sqp<'_, P> {
             return Some(step);
         }
         let nz = n + 2 * me + mi;
-        // P: B (upper triangle) and a tiny weight on the slacks
-        let mut trip = vec![];
-        for j in 0..n {
-            for i in 0..=j {
-                let v = 0.5 * (b[i * n + j] + b[j * n + i]);
-                if v != 0.0 {
-                    trip.push((i, j, v));
-                }
-            }
-        }
-        for k in n..nz {
-            trip.push((k, k, 1e-10));
-        }
-        let pm = csc(nz, nz, trip);
-        let mut q = vec![0.0; nz];
-        q[..n].copy_from_slice(&pt.g);
-        for v in &mut q[n..] {
-            *v = rho;
-        }
-        // rows: equalities (zero cone), then inequalities and bounds (nonnegative cone: b − A z ≥ 0)
-        let mut a = vec![];
-        let mut rhs = vec![];
-        for k in 0..me {
-            for j in 0..n {
-                let v = pt.je[k * n + j];
-                if v != 0.0 {
-                    a.push((k, j, v));
-                }
-            }
-            a.push((k, n + k, -1.0));
-            a.push((k, n + me + k, 1.0));
-            rhs.push(-pt.ce[k]);
-        }
-        let mut row = me;
-        for k in 0..mi {
-            for j in 0..n {
-                let v = pt.ji[k * n + j];
-                if v != 0.0 {
-                    a.push((row, j, v));
-                }
-            }
-            a.push((row, n + 2 * me + k, -1.0));
-            rhs.push(-pt.ci[k]);
-            row += 1;
-        }
-        let mut bound_rows = vec![];
-        for j in 0..n {
-            if hi[j].is_finite() {
-                a.push((row, j, 1.0));
-                rhs.push(hi[j] - x[j]);
-                bound_rows.push((row, j, 1.0));
-                row += 1;
-            }
-            if lo[j].is_finite() {
-                a.push((row, j, -1.0));
-                rhs.push(x[j] - lo[j]);
-                bound_rows.push((row, j, -1.0));
-                row += 1;
-            }
-        }
-        for k in n..nz {
-            a.push((row, k, -1.0));
-            rhs.push(0.0);
-            row += 1;
-        }
-        let am = csc(row, nz, a);
+        let (pm, q) = elastic_objective(pt, b, nz, rho);
+        let rows = elastic_rows(pt, x, lo, hi, nz);
+        let am = csc(rows.count, nz, rows.a);
         let mut cones: Vec<SupportedConeT<f64>> = vec![];
         if me > 0 {
             cones.push(ZeroConeT(me));
         }
-        if row > me {
-            cones.push(NonnegativeConeT(row - me));
+        if rows.count > me {
+            cones.push(NonnegativeConeT(rows.count - me));
         }
         let settings = DefaultSettings {
             verbose: false,
@@ -143,27 +80,129 @@ impl<P: NlpProblem> Sqp<'_, P> {
             max_iter: 200,
             ..DefaultSettings::default()
         };
-        let mut s = DefaultSolver::new(&pm, &q, &am, &rhs, &cones, settings).ok()?;
+        let mut s = DefaultSolver::new(&pm, &q, &am, &rows.rhs, &cones, settings).ok()?;
         s.solve();
         if !matches!(s.solution.status, QpStatus::Solved | QpStatus::AlmostSolved) {
             return None;
         }
-        let z = &s.solution.x;
-        let slack: f64 = z[n..].iter().map(|v| v.max(0.0)).sum();
-        let l1 = pt.ce.iter().map(|c| c.abs()).sum::<f64>()
-            + pt.ci.iter().map(|c| c.max(0.0)).sum::<f64>();
-        let mut lam_bound = vec![0.0; n];
-        for (r, j, sign) in bound_rows {
-            lam_bound[j] += sign * s.solution.z[r];
+        Some(elastic_step(pt, &s.solution.x, &s.solution.z, rows.bounds))
+    }
+}
+
+/// The elastic QP's objective over `z = [d (n), v (me), w (me), t (mi)]`: `P`
+/// the upper triangle of the symmetrised `B` and a tiny weight 1e-10 on the
+/// slacks, `q = [g, ρ, …, ρ]`.
+fn elastic_objective(pt: &Point, b: &[f64], nz: usize, rho: f64) -> (CscMatrix<f64>, Vec<f64>) {
+    let n = pt.g.len();
+    // P: B (upper triangle) and a tiny weight on the slacks
+    let mut trip = vec![];
+    for j in 0..n {
+        for i in 0..=j {
+            let v = 0.5 * (b[i * n + j] + b[j * n + i]);
+            if v != 0.0 {
+                trip.push((i, j, v));
+            }
         }
-        Some(QpStep {
-            d: z[..n].to_vec(),
-            lam_e: s.solution.z[..me].to_vec(),
-            lam_i: s.solution.z[me..me + mi].to_vec(),
-            lam_bound,
-            slack,
-            slack_ratio: if l1 > 0.0 { (slack / l1).min(1.0) } else { 0.0 },
-        })
+    }
+    for k in n..nz {
+        trip.push((k, k, 1e-10));
+    }
+    let pm = csc(nz, nz, trip);
+    let mut q = vec![0.0; nz];
+    q[..n].copy_from_slice(&pt.g);
+    for v in &mut q[n..] {
+        *v = rho;
+    }
+    (pm, q)
+}
+
+/// The constraint rows of the elastic QP in clarabel's form `A z + s = b`.
+struct ElasticRows {
+    /// Triplets of `A`, its row count and `b`.
+    a: Vec<(usize, usize, f64)>,
+    count: usize,
+    rhs: Vec<f64>,
+    /// The bound rows `(row, variable, ±1)` (+1 upper, −1 lower), whose duals are
+    /// the bound multipliers.
+    bounds: Vec<(usize, usize, f64)>,
+}
+
+/// Rows: the equalities (zero cone), then the inequalities, the finite bounds
+/// on `x + d` and the slacks' signs (nonnegative cone: `b − A z ≥ 0`).
+fn elastic_rows(pt: &Point, x: &[f64], lo: &[f64], hi: &[f64], nz: usize) -> ElasticRows {
+    let (n, me, mi) = (pt.g.len(), pt.ce.len(), pt.ci.len());
+    // rows: equalities (zero cone), then inequalities and bounds (nonnegative cone: b − A z ≥ 0)
+    let mut a = vec![];
+    let mut rhs = vec![];
+    for k in 0..me {
+        for j in 0..n {
+            let v = pt.je[k * n + j];
+            if v != 0.0 {
+                a.push((k, j, v));
+            }
+        }
+        a.push((k, n + k, -1.0));
+        a.push((k, n + me + k, 1.0));
+        rhs.push(-pt.ce[k]);
+    }
+    let mut row = me;
+    for k in 0..mi {
+        for j in 0..n {
+            let v = pt.ji[k * n + j];
+            if v != 0.0 {
+                a.push((row, j, v));
+            }
+        }
+        a.push((row, n + 2 * me + k, -1.0));
+        rhs.push(-pt.ci[k]);
+        row += 1;
+    }
+    let mut bound_rows = vec![];
+    for j in 0..n {
+        if hi[j].is_finite() {
+            a.push((row, j, 1.0));
+            rhs.push(hi[j] - x[j]);
+            bound_rows.push((row, j, 1.0));
+            row += 1;
+        }
+        if lo[j].is_finite() {
+            a.push((row, j, -1.0));
+            rhs.push(x[j] - lo[j]);
+            bound_rows.push((row, j, -1.0));
+            row += 1;
+        }
+    }
+    for k in n..nz {
+        a.push((row, k, -1.0));
+        rhs.push(0.0);
+        row += 1;
+    }
+    ElasticRows {
+        a,
+        count: row,
+        rhs,
+        bounds: bound_rows,
+    }
+}
+
+/// The step of a solved elastic QP from its primal `z` and dual `y`: `d`, the
+/// multipliers, the slack left and its ratio to the ℓ₁ violation at `x`.
+fn elastic_step(pt: &Point, z: &[f64], y: &[f64], bound_rows: Vec<(usize, usize, f64)>) -> QpStep {
+    let (n, me, mi) = (pt.g.len(), pt.ce.len(), pt.ci.len());
+    let slack: f64 = z[n..].iter().map(|v| v.max(0.0)).sum();
+    let l1 =
+        pt.ce.iter().map(|c| c.abs()).sum::<f64>() + pt.ci.iter().map(|c| c.max(0.0)).sum::<f64>();
+    let mut lam_bound = vec![0.0; n];
+    for (r, j, sign) in bound_rows {
+        lam_bound[j] += sign * y[r];
+    }
+    QpStep {
+        d: z[..n].to_vec(),
+        lam_e: y[..me].to_vec(),
+        lam_i: y[me..me + mi].to_vec(),
+        lam_bound,
+        slack,
+        slack_ratio: if l1 > 0.0 { (slack / l1).min(1.0) } else { 0.0 },
     }
 }
 
