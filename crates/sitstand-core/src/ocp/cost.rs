@@ -4,8 +4,7 @@
 //! residuals.
 
 use super::activation::Activation;
-use super::knot::Knot;
-use super::residual::{Needs, Residual};
+use super::residual::{AtKnot, Needs, TermLibrary};
 use super::terms::{Args, Term};
 use crate::model::Model;
 use crate::scalar::Scalar;
@@ -20,11 +19,17 @@ pub enum Stage {
     Terminal,
 }
 
-/// One named term of a cost.
+/// One named term of a cost: `weight · Σᵢ wᵢ a(r)ᵢ²` with `r` the residual of a
+/// term of library `R` (the planar [`Term`] by default), `a` its activation and
+/// `wᵢ` the element weights.
 #[derive(Clone, Debug)]
-pub struct CostTerm {
+pub struct CostTerm<R = Term> {
+    /// The term's name in its cost, unique there (`name = ...`, the term's kind by
+    /// default): what reweighting, switching and the summary's shares refer to.
     pub name: String,
-    pub residual: Term,
+    /// The residual function of one knot.
+    pub residual: R,
+    /// How the residual becomes what is squared: identity, hinge or box.
     pub activation: Activation,
     /// Weight of the whole term.
     pub weight: f64,
@@ -33,12 +38,14 @@ pub struct CostTerm {
     pub element_weights: Vec<f64>,
     /// Knots before this one carry no weight (a jerk needs a previous knot).
     pub from_knot: usize,
+    /// Whether the term counts: an inactive term keeps its place in the cost but
+    /// adds no residual rows.
     pub active: bool,
 }
 
-impl CostTerm {
+impl<R: TermLibrary> CostTerm<R> {
     /// A quadratic term with unit element weights.
-    pub fn new(name: impl Into<String>, residual: Term, weight: f64) -> Self {
+    pub fn new(name: impl Into<String>, residual: R, weight: f64) -> Self {
         let n = residual.dim();
         CostTerm {
             name: name.into(),
@@ -50,14 +57,18 @@ impl CostTerm {
             active: true,
         }
     }
+    /// The same term with activation `a` (a hinge or a box instead of the square).
     pub fn with_activation(mut self, a: Activation) -> Self {
         self.activation = a;
         self
     }
+    /// The same term with per-element weights `w` (one per residual element).
     pub fn with_element_weights(mut self, w: Vec<f64>) -> Self {
         self.element_weights = w;
         self
     }
+    /// The same term weighted zero before knot `k` (a difference needs a previous
+    /// knot).
     pub fn from_knot(mut self, k: usize) -> Self {
         self.from_knot = k;
         self
@@ -100,18 +111,25 @@ impl CostTerm {
 
 /// An ordered sum of named terms. The residual vector stacks the active terms'
 /// activated residuals in the order they were added.
-#[derive(Clone, Debug, Default)]
-pub struct CostSum {
-    terms: Vec<CostTerm>,
+#[derive(Clone, Debug)]
+pub struct CostSum<R = Term> {
+    terms: Vec<CostTerm<R>>,
 }
 
-impl CostSum {
+impl<R> Default for CostSum<R> {
+    fn default() -> Self {
+        CostSum { terms: Vec::new() }
+    }
+}
+
+impl<R: TermLibrary> CostSum<R> {
+    /// An empty cost (zero, no residual rows).
     pub fn new() -> Self {
         CostSum::default()
     }
 
     /// Adds a term; its name must be new in this sum.
-    pub fn add(&mut self, term: CostTerm) -> Result<(), String> {
+    pub fn add(&mut self, term: CostTerm<R>) -> Result<(), String> {
         term.check().map_err(|e| format!("{}: {e}", term.name))?;
         if self.terms.iter().any(|t| t.name == term.name) {
             return Err(format!(
@@ -123,19 +141,23 @@ impl CostSum {
         Ok(())
     }
 
-    pub fn terms(&self) -> &[CostTerm] {
+    /// Every term, active or not, in the order added (the residual order).
+    pub fn terms(&self) -> &[CostTerm<R>] {
         &self.terms
     }
-    pub fn get(&self, name: &str) -> Option<&CostTerm> {
+    /// The term named `name`, if any.
+    pub fn get(&self, name: &str) -> Option<&CostTerm<R>> {
         self.terms.iter().find(|t| t.name == name)
     }
-    pub fn get_mut(&mut self, name: &str) -> Option<&mut CostTerm> {
+    /// The term named `name`, to reweight or reshape in place.
+    pub fn get_mut(&mut self, name: &str) -> Option<&mut CostTerm<R>> {
         self.terms.iter_mut().find(|t| t.name == name)
     }
     /// Switches a term on or off; false if there is none by that name.
     pub fn set_active(&mut self, name: &str, active: bool) -> bool {
         self.get_mut(name).map(|t| t.active = active).is_some()
     }
+    /// Sets a term's overall weight; false if there is none by that name.
     pub fn set_weight(&mut self, name: &str, weight: f64) -> bool {
         self.get_mut(name).map(|t| t.weight = weight).is_some()
     }
@@ -144,10 +166,11 @@ impl CostSum {
         self.terms.clear();
     }
 
-    fn active(&self) -> impl Iterator<Item = &CostTerm> {
+    fn active(&self) -> impl Iterator<Item = &CostTerm<R>> {
         self.terms.iter().filter(|t| t.active)
     }
 
+    /// Length of the stacked residual vector: the active terms' activated rows.
     pub fn dim(&self) -> usize {
         self.active().map(|t| t.dim()).sum()
     }
@@ -167,7 +190,7 @@ impl CostSum {
     }
 
     /// The stacked activated residuals at `knot`.
-    pub fn residuals<T: Scalar>(&self, knot: &mut Knot<T>, r: &mut [T]) {
+    pub fn residuals<T: Scalar>(&self, knot: &mut R::Knot<'_, T>, r: &mut [T]) {
         let mut o = 0;
         for t in self.active() {
             let n = t.residual.dim();
@@ -181,8 +204,13 @@ impl CostSum {
     /// The residuals in least-squares form, `√wᵢ a(r)ᵢ` with the weights of
     /// [`CostSum::weights`], so that the sum of their squares is the cost (what a
     /// Gauss-Newton SQP takes).
-    pub fn weighted_residuals<T: Scalar>(&self, knot: &mut Knot<T>, scale: f64, r: &mut [T]) {
-        let k = knot.k;
+    pub fn weighted_residuals<T: Scalar>(
+        &self,
+        knot: &mut R::Knot<'_, T>,
+        scale: f64,
+        r: &mut [T],
+    ) {
+        let k = knot.knot_index();
         self.residuals(knot, r);
         let mut o = 0;
         for t in self.active() {
@@ -223,12 +251,25 @@ impl CostSum {
 /// Inequality constraints `g(x) ≤ 0` from the same residuals: a bound above is
 /// `r − upper ≤ 0`, below `lower − r ≤ 0`, a box both (Crocoddyl's
 /// `ConstraintModelManager`). A shooting problem imposes them on the states.
-#[derive(Clone, Debug, Default)]
-pub struct ConstraintManager {
-    entries: Vec<(String, Term, Activation)>,
+/// Equalities `r = 0` (seed 001's closure of the chain) are kept apart, in the
+/// order added.
+#[derive(Clone, Debug)]
+pub struct ConstraintManager<R = Term> {
+    entries: Vec<(String, R, Activation)>,
+    equalities: Vec<(String, R)>,
 }
 
-impl ConstraintManager {
+impl<R> Default for ConstraintManager<R> {
+    fn default() -> Self {
+        ConstraintManager {
+            entries: Vec::new(),
+            equalities: Vec::new(),
+        }
+    }
+}
+
+impl<R: TermLibrary> ConstraintManager<R> {
+    /// No constraint.
     pub fn new() -> Self {
         ConstraintManager::default()
     }
@@ -236,7 +277,7 @@ impl ConstraintManager {
     pub fn add(
         &mut self,
         name: impl Into<String>,
-        residual: Term,
+        residual: R,
         bound: Activation,
     ) -> Result<(), String> {
         let name = name.into();
@@ -251,11 +292,34 @@ impl ConstraintManager {
         self.entries.push((name, residual, bound));
         Ok(())
     }
+    /// Adds an equality `r = 0`; its name must be new among the equalities.
+    pub fn add_equality(&mut self, name: impl Into<String>, residual: R) -> Result<(), String> {
+        let name = name.into();
+        if self.equalities.iter().any(|e| e.0 == name) {
+            return Err(format!("an equality named `{name}` is already there"));
+        }
+        self.equalities.push((name, residual));
+        Ok(())
+    }
+    /// Number of inequality rows `g ≤ 0` at one knot.
     pub fn dim(&self) -> usize {
         self.entries.iter().map(|e| e.2.dim(e.1.dim())).sum()
     }
+    /// Number of equality rows `c = 0` at one knot.
+    pub fn eq_dim(&self) -> usize {
+        self.equalities.iter().map(|e| e.1.dim()).sum()
+    }
+    /// The equalities' residuals `c` at `knot`, stacked.
+    pub fn equality_values<T: Scalar>(&self, knot: &mut R::Knot<'_, T>, c: &mut [T]) {
+        let mut o = 0;
+        for (_, residual) in &self.equalities {
+            let n = residual.dim();
+            residual.eval(knot, &mut c[o..o + n]);
+            o += n;
+        }
+    }
     /// `g` at `knot`, stacked.
-    pub fn values<T: Scalar>(&self, knot: &mut Knot<T>, g: &mut [T]) {
+    pub fn values<T: Scalar>(&self, knot: &mut R::Knot<'_, T>, g: &mut [T]) {
         let mut o = 0;
         for (_, residual, bound) in &self.entries {
             let n = residual.dim();

@@ -13,15 +13,22 @@
 //! constraint manager, without hand-written `calcDiff`s.
 //!
 //! The library of terms is [`terms`]; docs/extending.md shows how to add one.
+//! Seed 001's 3D chain has its own small library, [`Term3d`] over a [`Knot3d`],
+//! stacked by the same [`CostSum`] and [`ConstraintManager`]: a cost is generic
+//! over its [`TermLibrary`], the planar [`Term`] by default.
 
 mod activation;
 mod cost;
 mod knot;
+mod knot3d;
 mod residual;
 pub mod terms;
+mod terms3d;
 
 pub use activation::Activation;
 pub use cost::{ConstraintManager, CostSum, CostTerm, Stage, parse_cost_term};
 pub use knot::Knot;
-pub use residual::{Needs, Residual};
+pub use knot3d::Knot3d;
+pub use residual::{AtKnot, Needs, Residual, TermLibrary};
 pub use terms::{TERMS, Term};
+pub use terms3d::Term3d;

@@ -1,5 +1,8 @@
-//! The residual trait every cost and constraint term implements, and what a
-//! residual may read from a knot.
+//! The residual trait every cost and constraint term implements, what a
+//! residual may read from a knot, and [`TermLibrary`], what a cost sum needs of
+//! the terms it stacks (so that one [`CostSum`](super::CostSum) serves the planar
+//! library over a [`Knot`] and seed 001's 3D chain over a
+//! [`Knot3d`](super::Knot3d)).
 
 use super::knot::Knot;
 use crate::scalar::Scalar;
@@ -22,6 +25,7 @@ pub struct Needs {
 }
 
 impl Needs {
+    /// Nothing beyond the state `(q, q̇)`: what every knot provides.
     pub const STATE: Needs = Needs {
         acceleration: false,
         torque: false,
@@ -58,9 +62,44 @@ impl Needs {
 pub trait Residual {
     /// Length of the residual.
     fn dim(&self) -> usize;
+    /// What the residual reads beyond `q` and `q̇`; a problem that lacks it
+    /// refuses the term by name.
     fn needs(&self) -> Needs {
         Needs::STATE
     }
     /// Writes the residual at `knot` into `r[..dim()]`.
     fn eval<T: Scalar>(&self, knot: &mut Knot<T>, r: &mut [T]);
+}
+
+/// Where a knot sits on the horizon: the index a term's `from_knot` compares with.
+pub trait AtKnot {
+    /// Index of the knot (grid point) from the start of the horizon.
+    fn knot_index(&self) -> usize;
+}
+
+impl<T> AtKnot for Knot<'_, T> {
+    #[inline]
+    fn knot_index(&self) -> usize {
+        self.k
+    }
+}
+
+/// A closed set of residuals over one kind of knot: what a
+/// [`CostSum`](super::CostSum) and a [`ConstraintManager`](super::ConstraintManager)
+/// stack. The planar library [`Term`](super::Term) reads a [`Knot`] (seeds 000 and
+/// 003); [`Term3d`](super::Term3d) reads a [`Knot3d`](super::Knot3d), seed 001's 3D
+/// chain with the left ankle's wrench. The cost layer (names, weights,
+/// activations, stacking) is the same for both; only the knot differs, so the knot
+/// is the associated type rather than a generic parameter of every term.
+pub trait TermLibrary: Clone + std::fmt::Debug {
+    /// What a term of this library reads at one point of a trajectory.
+    type Knot<'a, T: 'a>: AtKnot;
+    /// Length of the residual.
+    fn dim(&self) -> usize;
+    /// What the residual reads beyond the state.
+    fn needs(&self) -> Needs;
+    /// The term's name in its library (`term = "..."` for the planar one).
+    fn kind(&self) -> &'static str;
+    /// Writes the residual at `knot` into `r[..dim()]`.
+    fn eval<T: Scalar>(&self, knot: &mut Self::Knot<'_, T>, r: &mut [T]);
 }

@@ -25,7 +25,7 @@ pub use smoothness::{Acceleration, Jerk};
 pub use state::{JointAngles, JointPath, JointSpeeds};
 
 use super::knot::Knot;
-use super::residual::{Needs, Residual};
+use super::residual::{Needs, Residual, TermLibrary};
 use crate::model::Model;
 use crate::scalar::Scalar;
 
@@ -55,6 +55,23 @@ macro_rules! library {
                         TERMS.iter().map(|t| t.0).collect::<Vec<_>>().join(", ")
                     )),
                 }
+            }
+        }
+
+        impl TermLibrary for Term {
+            type Knot<'a, T: 'a> = Knot<'a, T>;
+            fn dim(&self) -> usize {
+                Residual::dim(self)
+            }
+            fn needs(&self) -> Needs {
+                Residual::needs(self)
+            }
+            fn kind(&self) -> &'static str {
+                Term::kind(self)
+            }
+            #[inline]
+            fn eval<T: Scalar>(&self, knot: &mut Knot<T>, r: &mut [T]) {
+                Residual::eval(self, knot, r)
             }
         }
 
