@@ -1,20 +1,30 @@
 //! Seed 001 (Kuželički et al. 2005, 3D standing-up of intact subjects and
 //! trans-femoral amputees): its Table 1 (the subjects) and Table 2 (the cost
-//! weightings), as printed. The weight matrices built from Table 2 (eqs. 4-11) are
-//! in [`crate::problems::standing3d`].
+//! weightings), as printed. The weight matrices built from Table 2 (eqs. 4-11)
+//! belong to the problem (`problems::standing3d`), which reads this module; data
+//! here imports nothing.
 
 /// Table 2's parameters of one subject group or amputee (dimensionless ratios of
 /// the cost weights; see eqs. 5-6 and 10-11).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Table2Row {
+    /// D_HP: the hips' torque-rate weight relative to E₀ (intact) or D₀ (amputee).
     pub d_hp: f64,
+    /// D_KN: the knees' torque-rate weight relative to the hips'.
     pub d_kn: f64,
+    /// D_AK: the ankles' torque-rate weight (and the λ_L moment's, m_z) relative
+    /// to the hips'.
     pub d_ak: f64,
+    /// E_HP: the hips' effort weight relative to their torque-rate weight.
     pub e_hp: f64,
+    /// E_KN: the knees' effort weight relative to their torque-rate weight.
     pub e_kn: f64,
+    /// E_AK: the ankles' effort weight relative to their torque-rate weight.
     pub e_ak: f64,
-    /// Amputees only.
+    /// D_GND: the prosthetic ankle's force-rate weight relative to D₀ (amputees
+    /// only, eq. 11; zero for intact).
     pub d_gnd: f64,
+    /// E_GND: its force weight relative to D_GND (amputees only, eq. 11).
     pub e_gnd: f64,
 }
 
