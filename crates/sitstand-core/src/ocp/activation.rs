@@ -6,6 +6,8 @@
 
 use crate::scalar::Scalar;
 
+/// How a term's residual `r` is shaped before it is weighted and squared; the
+/// bounds have one value per residual element, in the residual's units.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Activation {
     /// `r` itself: the cost is `w r²`.
@@ -16,7 +18,12 @@ pub enum Activation {
     HingeBelow(Vec<f64>),
     /// Both hinges, `[max(0, r − upper) for every element, max(0, lower − r) for
     /// every element]`: zero inside the box. Twice the residual's length.
-    Box { lower: Vec<f64>, upper: Vec<f64> },
+    Box {
+        /// Lower bound of each element.
+        lower: Vec<f64>,
+        /// Upper bound of each element, at least the lower one.
+        upper: Vec<f64>,
+    },
 }
 
 #[inline(always)]

@@ -15,17 +15,23 @@ use crate::scalar::Scalar;
 /// torque memory); a term that needs one says so in [`Needs`](super::Needs) and the
 /// cost refuses to be built where it is missing.
 pub struct Knot<'a, T> {
+    /// The planar chain the knot belongs to.
     pub model: &'a Model,
+    /// The model's scratch: body poses and joint wrenches once computed.
     pub data: &'a mut Data<T>,
     /// Knot index and time from the start of the horizon (s).
     pub k: usize,
+    /// See `k`.
     pub time: f64,
     /// Joint angles, rates and accelerations (rad, rad/s, rad/s²).
     pub q: &'a [T],
+    /// See `q`.
     pub v: &'a [T],
+    /// See `q`; empty at the terminal knot.
     pub qdd: &'a [T],
     /// Joint torques (N·m) and, in a shooting problem, those of the previous knot.
     pub tau: &'a [T],
+    /// See `tau`; empty outside a shooting problem with torque memory.
     pub tau_prev: &'a [T],
     /// Joint accelerations at the previous knot (for the true jerk).
     pub qdd_prev: &'a [T],
@@ -97,6 +103,7 @@ impl<'a, T: Scalar> Knot<'a, T> {
         self.data
     }
 
+    /// Whole-body centre of mass (world x, y; m).
     pub fn com(&mut self) -> [T; 2] {
         let model = self.model;
         dynamics::center_of_mass(model, self.kinematics())

@@ -8,26 +8,36 @@
 /// leg joint (ankle, knee, hip), W5 (limits), and the terminal weights.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table2 {
+    /// W1: the ZMP outside the base of support.
     pub zmp: f64,
+    /// W2: the smoothness term C2 (printed as |q̈|²), every joint alike.
     pub smoothness: f64,
+    /// W3: the torque change C3, every joint alike.
     pub torque_change: f64,
+    /// W4 per leg joint: ankle, knee, hip (C4, effort).
     pub effort: [f64; 3],
+    /// W5: the joint-limit hinges.
     pub limits: f64,
     /// W_f1 / w and W_f2 / w, with w the body weight in newtons: the table gives
     /// the terminal weights per newton of body weight.
     pub final_com_per_newton: f64,
+    /// See `final_com_per_newton`.
     pub final_velocity_per_newton: f64,
 }
 
 /// Table 2's columns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Column {
+    /// Healthy young adults.
     Healthy,
+    /// Elderly subjects rising without help.
     UnassistedElderly,
+    /// Elderly subjects rising with the assistive robot.
     AssistedElderly,
 }
 
 impl Column {
+    /// The three columns in the table's order.
     pub const ALL: [Column; 3] = [
         Column::Healthy,
         Column::UnassistedElderly,

@@ -15,10 +15,13 @@ pub use crate::papers::kuzelicki2005::{SUBJECTS, Table2Row, table2};
 /// The diagonal weight matrices.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Weights3d {
+    /// E_τ: the effort weights of the eleven joint torques (C₁), per (N·m)².
     pub e_tau: [f64; 11],
+    /// D_τ: the torque-rate weights (C₂), per (N·m/s)².
     pub d_tau: [f64; 11],
     /// Over the six components of λ_L (intact) or its two optimised ones (amputee: x₁₁, z₁₁).
     pub e_lambda: Vec<f64>,
+    /// D_λ: the rate weights of the same components (C₂).
     pub d_lambda: Vec<f64>,
     /// Over λ_L − λ_R (intact only).
     pub s: [f64; 6],
@@ -107,8 +110,14 @@ pub enum LeftAnkle {
     /// local y, from knee to ankle: seed 001's x₁₁) and along the knee axis (local
     /// z, pointing laterally: z₁₁). The third, across the shank in the sagittal
     /// plane (local x: y₁₁), is found by inverse dynamics as the one that makes the
-    /// prosthetic knee torque zero. `start` and `end` are `[along, lateral]` (N).
-    Prosthesis { start: [f64; 2], end: [f64; 2] },
+    /// prosthetic knee torque zero.
+    Prosthesis {
+        /// The two spline components `[along, lateral]` at seat-off (N), measured
+        /// in seed 001 (eq. 9).
+        start: [f64; 2],
+        /// The same standing (N).
+        end: [f64; 2],
+    },
 }
 
 impl LeftAnkle {
@@ -174,6 +183,7 @@ pub struct Sample3<T> {
     /// The ground's wrench on the right and the left ankle: force, then moment
     /// about the ankle, ground axes.
     pub lambda_r: [T; 6],
+    /// See `lambda_r`.
     pub lambda_l: [T; 6],
     /// Where the left ankle is.
     pub left_ankle: [T; 3],
@@ -189,20 +199,30 @@ pub struct Sample3<T> {
 /// weight counts as zero.
 #[derive(Clone, Debug)]
 pub struct Standing3dProblem {
+    /// The five-segment 3D chain from the right ankle to the left ankle.
     pub chain: FiveSegment3d,
+    /// The quintic B-spline basis of every coordinate and λ_L component; its span is the rise [t₀, t_F].
     pub spline: BSpline,
     /// Where the cost is sampled (equal weights, τ̇ between neighbours).
     pub grid: Vec<f64>,
     /// Where the closure c(q) = 0 is imposed with [`Closure::Collocation`] (the
     /// scenario's `collocation_points`, the grid by default); unused when exact.
     pub collocation: Vec<f64>,
+    /// The seated pose at seat-off (rad), at rest.
     pub q0: [f64; 11],
+    /// The standing pose (rad), at rest.
     pub qf: [f64; 11],
+    /// Table 2's diagonal weights, built by [`intact`] or [`amputee`].
     pub weights: Weights3d,
+    /// What acts at the left ankle: an intact ankle's six splines or the prosthesis.
     pub left_ankle: LeftAnkle,
+    /// How the left ankle is held at its place.
     pub closure: Closure,
+    /// Where the left ankle stands (world, m): c(q) = 0 holds it there.
     pub left_ankle_world: [f64; 3],
+    /// Lower joint bounds (rad), imposed on the control points.
     pub q_min: [f64; 11],
+    /// Upper joint bounds (rad).
     pub q_max: [f64; 11],
     /// `|τ_j| ≤ tau_max[j]` (N·m) on the grid, for the finite entries: a subject's
     /// strength as bounds, not as a cost; `None` for no limit.
@@ -242,6 +262,7 @@ impl Standing3dProblem {
     fn free(&self) -> usize {
         self.spline.n_ctrl - 4
     }
+    /// Index of the first λ_L control point in the variables (after the coordinates').
     pub fn lambda_offset(&self) -> usize {
         self.splined().len() * self.free()
     }
@@ -699,6 +720,7 @@ pub fn centre_of_mass(m: &Model3, d: &Data3<f64>) -> [f64; 3] {
 pub struct Unreachable {
     /// What was still wrong at the end: the largest constraint error (m).
     pub residual: f64,
+    /// Gauss-Newton steps taken.
     pub iterations: usize,
 }
 

@@ -25,16 +25,19 @@ use std::ops::Range;
 
 /// The lumped problem with the leg torques split into a left and a right leg.
 pub struct TwoLegs<'a> {
+    /// The lumped (one-leg) problem whose leg torques are split.
     pub inner: &'a StsProblem,
     /// Leg joints: the first `legs` joints (ankle, knee, hip).
     pub legs: usize,
     /// Torque limits (N·m) of the leg joints, `[left, right]`.
     pub lower: [Vec<f64>; 2],
+    /// See `lower`.
     pub upper: [Vec<f64>; 2],
     /// The lumped cost's residuals on the leg torques that the per-leg ones replace.
     replaced: Vec<Range<usize>>,
 }
 
+/// Per-thread scratch: the lumped problem's, and the lumped control the two legs sum to.
 pub struct TwoLegsScratch<T> {
     inner: StsScratch<T>,
     u: Vec<T>,
@@ -44,6 +47,8 @@ pub struct TwoLegsScratch<T> {
 const SHARED: [&str; 2] = ["effort", "torque_regularisation"];
 
 impl<'a> TwoLegs<'a> {
+    /// The split problem with per-leg torque limits `lower`, `upper` (N·m, one per
+    /// leg joint, the first joints of the chain); errors when their lengths disagree.
     pub fn new(
         inner: &'a StsProblem,
         lower: [Vec<f64>; 2],

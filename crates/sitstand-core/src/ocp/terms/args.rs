@@ -11,6 +11,8 @@ pub struct Args {
 
 /// A term that can be built from its scenario keys.
 pub trait FromArgs: Sized {
+    /// Builds the term from its keys (each read removes it), resolving body and
+    /// joint names on `model`; the error names the key.
     fn from_args(args: &mut Args, model: &Model) -> Result<Self, String>;
 }
 
@@ -42,10 +44,12 @@ fn numbers(key: &str, v: &toml::Value) -> Result<Vec<f64>, String> {
 }
 
 impl Args {
+    /// The keys of a `[[cost]]` table, none read yet.
     pub fn new(table: toml::Table) -> Self {
         Args { table }
     }
 
+    /// A number (integer or float), `None` when the key is absent.
     pub fn f64(&mut self, key: &str) -> Result<Option<f64>, String> {
         match self.table.remove(key) {
             None => Ok(None),
@@ -59,14 +63,17 @@ impl Args {
         }
     }
 
+    /// A number that must be there.
     pub fn required_f64(&mut self, key: &str) -> Result<f64, String> {
         self.f64(key)?.ok_or_else(|| format!("{key}: missing"))
     }
 
+    /// An array of numbers (none NaN), `None` when absent.
     pub fn vec(&mut self, key: &str) -> Result<Option<Vec<f64>>, String> {
         self.table.remove(key).map(|v| numbers(key, &v)).transpose()
     }
 
+    /// An array of numbers that must be there.
     pub fn required_vec(&mut self, key: &str) -> Result<Vec<f64>, String> {
         self.vec(key)?.ok_or_else(|| format!("{key}: missing"))
     }
@@ -102,6 +109,7 @@ impl Args {
         }
     }
 
+    /// A string, `None` when absent.
     pub fn string(&mut self, key: &str) -> Result<Option<String>, String> {
         match self.table.remove(key) {
             None => Ok(None),
@@ -113,6 +121,7 @@ impl Args {
         }
     }
 
+    /// A boolean, `None` when absent.
     pub fn bool(&mut self, key: &str) -> Result<Option<bool>, String> {
         match self.table.remove(key) {
             None => Ok(None),

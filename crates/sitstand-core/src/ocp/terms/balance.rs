@@ -13,7 +13,9 @@ use crate::scalar::Scalar;
 /// finite and smooth where the ZMP is meaningless anyway.
 #[derive(Clone, Debug)]
 pub struct Zmp {
+    /// Floor height y (m): the ZMP is taken on this line.
     pub ground_y: f64,
+    /// Smallest vertical force (N) the quotient divides by.
     pub min_vertical_force: f64,
 }
 
@@ -56,7 +58,9 @@ impl FromArgs for Zmp {
 /// assist, how much of the weight the person still carries).
 #[derive(Clone, Debug)]
 pub struct GroundForce {
+    /// The share of body weight wanted (dimensionless, 1 = all of it).
     pub share: f64,
+    /// Body weight m g (N) the force is divided by.
     pub body_weight: f64,
 }
 

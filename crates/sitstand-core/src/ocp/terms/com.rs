@@ -9,6 +9,7 @@ use crate::scalar::Scalar;
 /// `p_CoM − target` (m).
 #[derive(Clone, Debug)]
 pub struct Com {
+    /// Where the centre of mass should be (world x, y; m).
     pub target: [f64; 2],
 }
 
@@ -39,8 +40,11 @@ impl FromArgs for Com {
 /// them.
 #[derive(Clone, Debug)]
 pub struct ComPath {
+    /// Sample times (s from the start of the horizon), increasing.
     pub time: Vec<f64>,
+    /// Recorded CoM x at those times (m).
     pub x: Vec<f64>,
+    /// Recorded CoM y at those times (m).
     pub y: Vec<f64>,
 }
 

@@ -8,6 +8,7 @@ use crate::scalar::Scalar;
 /// `τ`: the joint torques (N·m).
 #[derive(Clone, Debug)]
 pub struct Effort {
+    /// Number of joint coordinates (the residual's length).
     pub nq: usize,
 }
 
@@ -36,6 +37,7 @@ impl FromArgs for Effort {
 /// previous knot's torques, which seed 003's shooting problem keeps in its state.
 #[derive(Clone, Debug)]
 pub struct TorqueChange {
+    /// Number of joint coordinates (the residual's length).
     pub nq: usize,
 }
 

@@ -10,9 +10,13 @@ use crate::scalar::Scalar;
 /// coordinates, or only `axis` (0 = x, 1 = y).
 #[derive(Clone, Debug)]
 pub struct Point {
+    /// The body holding the point (index in the model).
     pub body: usize,
+    /// The point in the body's frame (m).
     pub point: [f64; 2],
+    /// Where it should be (world x, y; m).
     pub target: [f64; 2],
+    /// Only this coordinate (0 = x, 1 = y), or both when `None`.
     pub axis: Option<usize>,
 }
 

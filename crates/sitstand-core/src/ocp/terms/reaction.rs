@@ -10,6 +10,7 @@ use crate::scalar::Scalar;
 /// joint, by inverse dynamics with the assist.
 #[derive(Clone, Debug)]
 pub struct JointReaction {
+    /// The body whose joint reaction is taken (index in the model): the reaction at the joint to its parent.
     pub body: usize,
 }
 

@@ -9,6 +9,7 @@ use crate::scalar::Scalar;
 /// `q̈` (rad/s²).
 #[derive(Clone, Debug)]
 pub struct Acceleration {
+    /// Number of joint coordinates (the residual's length).
     pub nq: usize,
 }
 
@@ -37,6 +38,7 @@ impl FromArgs for Acceleration {
 /// a term of this kind should start at knot 1 (`from_knot = 1`, the default).
 #[derive(Clone, Debug)]
 pub struct Jerk {
+    /// Number of joint coordinates (the residual's length).
     pub nq: usize,
 }
 

@@ -10,6 +10,7 @@ use crate::scalar::Scalar;
 /// `q − reference` (rad). With `reference = 0` and bounds, the joint limits.
 #[derive(Clone, Debug)]
 pub struct JointAngles {
+    /// The reference angle of each coordinate (rad).
     pub reference: Vec<f64>,
 }
 
@@ -37,6 +38,7 @@ impl FromArgs for JointAngles {
 /// angle per coordinate at increasing times (s), linear between them.
 #[derive(Clone, Debug)]
 pub struct JointPath {
+    /// Sample times (s from the start of the horizon), increasing.
     pub time: Vec<f64>,
     /// Per coordinate, the recorded angles.
     pub angles: Vec<Vec<f64>>,
@@ -75,6 +77,7 @@ impl FromArgs for JointPath {
 /// `q̇` (rad/s).
 #[derive(Clone, Debug)]
 pub struct JointSpeeds {
+    /// Number of joint coordinates (the residual's length).
     pub nq: usize,
 }
 

@@ -10,6 +10,7 @@ pub struct DeviceDesign {
     /// Bounds of the parameters, in the device's [`crate::devices::Parametric`]
     /// order (SI units; equal bounds hold a parameter).
     pub lower: Vec<f64>,
+    /// See `lower`.
     pub upper: Vec<f64>,
     /// The fixed design the regularisation pulls towards.
     pub reference: Vec<f64>,
@@ -37,7 +38,9 @@ impl DeviceDesign {
 /// (the closure's multiplier), so the human's dynamics do not depend on it.
 #[derive(Clone, Debug)]
 pub struct DesignedDeviceSts {
+    /// The motion's problem, unchanged (its variables first).
     pub motion: DeviceStsProblem,
+    /// The device parameters' bounds and regularisation.
     pub design: DeviceDesign,
 }
 

@@ -56,24 +56,39 @@ type Dp = DualSVec64<DESIGN>;
 
 /// The human at one time of the transcription.
 pub struct PointState<T> {
+    /// Human joint torques by inverse dynamics with the wrench on the hand (N·m).
     pub tau: [T; 5],
+    /// The reaction force at the knee (world x, y; N): what an injured knee bounds.
     pub knee: [T; 2],
+    /// Where the hand (the device's attachment) is (world, m).
     pub hand: [T; 2],
+    /// Relative joint angles (rad), rates (rad/s) and accelerations (rad/s²).
     pub q: [T; 5],
+    /// See `q`.
     pub v: [T; 5],
+    /// See `q`.
     pub a: [T; 5],
+    /// The closure's reach residual from [`Device::close`]: `≤ 0` where the arm can
+    /// meet the device's closure (the lift's guide), `> 0` where it cannot (m).
     pub reach: T,
+    /// The wrench the device applies to the hand, `(F_x, F_y, T_c)` (N, N, N·m).
     pub wrench: [T; 3],
 }
 
 #[derive(Clone, Debug)]
+/// Seed 000's transcription: cubic B-splines of the free absolute angles and
+/// of the hand's wrench, the human's torques by inverse dynamics, Σ τ² on a grid,
+/// the device's constraints on the hand (see the module doc).
 pub struct DeviceStsProblem {
+    /// The five-link human chain hinged at the ankle.
     pub model: Model,
+    /// The cubic B-spline basis shared by every angle and wrench component.
     pub spline: BSpline,
     /// Times at which the dynamics, objective and path constraints are evaluated.
     pub grid: Vec<f64>,
     /// Absolute angles θ₁…θ₄ (rad) sitting and standing; θ₅ = π throughout.
     pub sit: [f64; 4],
+    /// See `sit`.
     pub stand: [f64; 4],
     /// The device the hand holds.
     pub device: AnyDevice,
@@ -81,6 +96,7 @@ pub struct DeviceStsProblem {
     pub seat_y: f64,
     /// Relative joint ranges (rad) for the five coordinates.
     pub q_min: [f64; 5],
+    /// See `q_min`.
     pub q_max: [f64; 5],
     /// Weight of Σ |F|² of the interaction wrench control points.
     pub wrench_regularisation: f64,

@@ -76,7 +76,7 @@ impl FdJacobians {
 impl StsProblem {
     /// Values and Jacobian (row-major, `out.len() × z.len()`) of `f(z)`, as
     /// [`autodiff::jacobian`] gives them, with every forward dynamics inside `f`
-    /// taken from its exact Jacobian ([`FdJacobians`]). `inner` finds this
+    /// taken from its exact Jacobian (`FdJacobians`). `inner` finds this
     /// problem's scratch in `s` (a wrapping problem's scratch holds it). False,
     /// and nothing written, where this path does not apply: springs in the
     /// torque balance (their design parameters enter the dynamics, which the

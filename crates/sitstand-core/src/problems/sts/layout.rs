@@ -5,6 +5,7 @@
 use super::*;
 
 impl StsProblem {
+    /// Number of joint coordinates of the model.
     pub fn nq(&self) -> usize {
         self.model.nq
     }

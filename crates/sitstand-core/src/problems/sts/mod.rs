@@ -62,12 +62,15 @@ pub enum SmoothnessTerm {
 /// An assistive wrench applied to one body at one point, world axes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Assist {
+    /// The body the wrench acts on (index in the model).
     pub body: usize,
     /// Point of application in the body frame (m).
     pub point: [f64; 2],
     /// W6 for `(F_x, F_y, M_z)`.
     pub weights: [f64; 3],
+    /// Bounds of `(F_x, F_y, M_z)` (N, N, N·m): box limits on the control.
     pub lower: [f64; 3],
+    /// See `lower`.
     pub upper: [f64; 3],
 }
 
@@ -75,9 +78,13 @@ pub struct Assist {
 /// positions of an assistive robot, for the hands that hold its handles.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Workspace {
+    /// The body holding the point (index in the model).
     pub body: usize,
+    /// The point in that body's frame (m).
     pub point: [f64; 2],
+    /// Lower corner of the box (world x, y, m).
     pub lower: [f64; 2],
+    /// Upper corner of the box (world x, y, m).
     pub upper: [f64; 2],
 }
 
@@ -85,9 +92,13 @@ pub struct Workspace {
 /// body (the hands that hold its handles), `margin` (rad) inside each range.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RobotWorkspace {
+    /// The body holding the handle (index in the model).
     pub body: usize,
+    /// The handle point in that body's frame (m).
     pub point: [f64; 2],
+    /// The robot: its two links and base, whose reach bounds the point.
     pub robot: HandleRobot,
+    /// How far inside each joint range the constraint holds (rad).
     pub margin: f64,
 }
 
@@ -99,6 +110,7 @@ pub struct RobotWorkspace {
 pub struct StsDesign {
     /// Passive springs in the torque balance: `M q̈ + h = τ_human + τ_spring`.
     pub springs: Vec<JointSpring>,
+    /// The handle robot whose workspace constrains the hands, if any.
     pub robot: Option<RobotWorkspace>,
     /// When given, the parameters are decision variables of the same DDP as the
     /// motion (see [`FreeDesign`]).
@@ -115,8 +127,11 @@ pub struct StsDesign {
 /// `lower == upper` is held.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FreeDesign {
+    /// Lower bound of each parameter (physical units, the vector's order).
     pub lower: Vec<f64>,
+    /// Upper bound of each parameter; equal to `lower` holds it.
     pub upper: Vec<f64>,
+    /// Weight of the quadratic cost on the knot-0 step `Δs₀`.
     pub weight: f64,
 }
 
@@ -125,6 +140,7 @@ impl StsDesign {
     pub fn len(&self) -> usize {
         2 * self.springs.len() + if self.robot.is_some() { 4 } else { 0 }
     }
+    /// True when there are no parts: seed 003's problem as printed.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -170,41 +186,62 @@ impl StsDesign {
 /// Every setting of the problem.
 #[derive(Clone, Debug)]
 pub struct StsProblem {
+    /// The planar human (and device) chain rooted at the ankle.
     pub model: Model,
+    /// Time step between knots Δt (s).
     pub dt: f64,
+    /// Number of running knots N; the horizon is N Δt.
     pub knots: usize,
+    /// How the dynamics are integrated over one knot.
     pub integrator: Integrator,
+    /// What C2 penalises: the printed `|q̈|²` or the true jerk.
     pub smoothness: SmoothnessTerm,
     /// Floor height `y` (m) and the ZMP window `[p_min, p_max]` along x (m).
     pub ground_y: f64,
+    /// See `ground_y`.
     pub zmp_window: [f64; 2],
     /// CoM target `p_com^tar` (m).
     pub com_target: [f64; 2],
     /// W1 (ZMP), W2, W3, W4 (per joint), W5 (limits), W_f1, W_f2.
     pub w_zmp: f64,
+    /// W2, per joint: C2's weights.
     pub w_smooth: Vec<f64>,
+    /// W3, per joint: C3's torque-change weights.
     pub w_torque_rate: Vec<f64>,
+    /// W4, per joint: C4's effort weights.
     pub w_effort: Vec<f64>,
+    /// W5: the joint-angle and joint-speed limit hinges.
     pub w_limits: f64,
+    /// W_f1: the final centre of mass at `com_target`.
     pub w_final_com: f64,
+    /// W_f2: the final joint rates at zero (at rest standing).
     pub w_final_velocity: f64,
     /// Quadratic regularisation of `q` toward `q_ref` (running and terminal) and of `τ`.
     pub q_ref: Vec<f64>,
+    /// Running weight of the posture term (`q − q_ref`).
     pub w_q_ref: f64,
+    /// Terminal weight of the posture term.
     pub w_q_ref_final: f64,
+    /// Weight of the torque regularisation `|τ|²`, on top of W4.
     pub w_tau_reg: f64,
     /// Joint limits (rad, rad/s).
     pub q_min: Vec<f64>,
+    /// Upper joint-angle limits (rad); `q_min` the lower.
     pub q_max: Vec<f64>,
+    /// Lower joint-rate limits (rad/s).
     pub v_min: Vec<f64>,
+    /// Upper joint-rate limits (rad/s).
     pub v_max: Vec<f64>,
     /// Also impose the joint limits as hard constraints (augmented Lagrangian).
     pub hard_limits: bool,
+    /// Lower torque limits (N·m): box bounds on the control, exact in DDP.
     pub tau_min: Vec<f64>,
+    /// Upper torque limits (N·m).
     pub tau_max: Vec<f64>,
     /// Whether the torque change at the first knot is penalised (τ(0) fixed to the
     /// `τ₋` of the initial state) or free.
     pub penalise_first_torque_change: bool,
+    /// The assistive wrench in the control, when assisted (seed 003 C6).
     pub assist: Option<Assist>,
     /// Hard constraint (augmented Lagrangian) keeping a point inside a box.
     pub workspace: Option<Workspace>,
@@ -218,6 +255,7 @@ pub struct StsProblem {
     /// Terms a user adds to (or, with `replace_default_cost`, puts in place of)
     /// the seed's cost, running or terminal.
     pub extra_terms: Vec<(Stage, CostTerm)>,
+    /// Drop the seed's eq. 6 and keep only `extra_terms`.
     pub replace_default_cost: bool,
     /// The cost and constraints the settings above describe, composed by
     /// [`StsProblem::build_cost`]: call it again after changing a setting.
@@ -231,8 +269,11 @@ pub struct StsProblem {
 /// hard constraints on the states.
 #[derive(Clone, Debug, Default)]
 pub struct StsCost {
+    /// Running terms, evaluated at knots `0..N` and weighted by Δt.
     pub running: CostSum,
+    /// Terminal terms, at the final state only.
     pub terminal: CostSum,
+    /// Hard inequalities on the states (hard limits, workspace), for the augmented Lagrangian.
     pub constraints: ConstraintManager,
 }
 
