@@ -347,6 +347,7 @@ fn run_command(
     Ok(exit_code(s.status, strict))
 }
 
+/// Hands each subcommand to its function.
 fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
     match cmd {
         Command::Run {
@@ -355,45 +356,9 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             quiet,
             strict,
         } => run_command(scenario, out, quiet, strict),
-        Command::Model { spec, json } => {
-            let h = load_human(&spec)?;
-            if json {
-                let mut v = h.model.to_json();
-                v["source"] = serde_json::json!(h.source);
-                v["foot"] = serde_json::json!({
-                    "ankle_height_m": h.foot.ankle_height, "heel_x_m": h.foot.heel_x, "toe_x_m": h.foot.toe_x
-                });
-                outln!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
-            } else {
-                out!("{}", h.model.table());
-                outln!("source: {}", h.source);
-                outln!(
-                    "foot: ankle {:.3} m above the floor, heel {:+.3} m, toe {:+.3} m",
-                    h.foot.ankle_height,
-                    h.foot.heel_x,
-                    h.foot.toe_x
-                );
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Model { spec, json } => model_command(&spec, json),
         Command::Id { model, motion, out } => id(&model, &motion, &out),
-        Command::Report { dirs, out } => {
-            let views = dirs
-                .iter()
-                .map(|d| sitstand_core::report::RunView::load(d))
-                .collect::<Result<Vec<_>, _>>()?;
-            let out = out.unwrap_or_else(|| {
-                if dirs.len() == 1 {
-                    dirs[0].clone()
-                } else {
-                    PathBuf::from("results/comparison")
-                }
-            });
-            std::fs::create_dir_all(&out).map_err(|e| sitstand_core::Error::io(&out, e))?;
-            pipelines::write_report(&out, &views)?;
-            eprintln!("wrote {}", out.join("report.html").display());
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Report { dirs, out } => report_command(&dirs, out),
         Command::Compare {
             recorded,
             simulated,
@@ -405,22 +370,7 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             shift_y,
             align,
         } => {
-            let align_start = match align.as_deref() {
-                None => false,
-                Some("start") => true,
-                Some(other) => {
-                    return Err(sitstand_core::Error::input(
-                        "--align",
-                        format!("`{other}` is not an alignment mode (known: start)"),
-                    ));
-                }
-            };
-            let alignment = sitstand_core::analysis::Alignment {
-                normalise_time,
-                mirror_x,
-                shift: [shift_x, shift_y],
-                align_start,
-            };
+            let alignment = alignment(normalise_time, mirror_x, [shift_x, shift_y], align)?;
             compare(&recorded, &simulated, columns.as_deref(), json, &alignment)
         }
         Command::Validate {
@@ -444,19 +394,95 @@ fn dispatch(cmd: Command) -> Result<ExitCode, sitstand_core::Error> {
             out,
             quiet,
         } => sweep(&template, &cohort, variants.as_deref(), &out, quiet),
-        Command::Presets => {
-            for name in presets::NAMES {
-                let h = presets::by_name(name)?;
-                outln!(
-                    "{name:<22} {} joints, {:.2} kg  {}",
-                    h.model.nq,
-                    h.model.total_mass(),
-                    h.source
-                );
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Presets => presets_command(),
     }
+}
+
+/// `sitstand model`: the model of a preset or scenario, as a table (with its
+/// source and foot) or as the JSON of `model.json`.
+fn model_command(spec: &str, json: bool) -> Result<ExitCode, sitstand_core::Error> {
+    let h = load_human(spec)?;
+    if json {
+        let mut v = h.model.to_json();
+        v["source"] = serde_json::json!(h.source);
+        v["foot"] = serde_json::json!({
+            "ankle_height_m": h.foot.ankle_height, "heel_x_m": h.foot.heel_x, "toe_x_m": h.foot.toe_x
+        });
+        outln!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
+    } else {
+        out!("{}", h.model.table());
+        outln!("source: {}", h.source);
+        outln!(
+            "foot: ankle {:.3} m above the floor, heel {:+.3} m, toe {:+.3} m",
+            h.foot.ankle_height,
+            h.foot.heel_x,
+            h.foot.toe_x
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `sitstand report`: the report of one results folder (written into it unless
+/// `--out`) or of several overlaid (into results/comparison unless `--out`).
+fn report_command(
+    dirs: &[PathBuf],
+    out: Option<PathBuf>,
+) -> Result<ExitCode, sitstand_core::Error> {
+    let views = dirs
+        .iter()
+        .map(|d| sitstand_core::report::RunView::load(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let out = out.unwrap_or_else(|| {
+        if dirs.len() == 1 {
+            dirs[0].clone()
+        } else {
+            PathBuf::from("results/comparison")
+        }
+    });
+    std::fs::create_dir_all(&out).map_err(|e| sitstand_core::Error::io(&out, e))?;
+    pipelines::write_report(&out, &views)?;
+    eprintln!("wrote {}", out.join("report.html").display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// How `sitstand compare` lines the simulation up with the recording; `align`
+/// is `--align` (`start` or absent).
+fn alignment(
+    normalise_time: bool,
+    mirror_x: bool,
+    shift: [f64; 2],
+    align: Option<String>,
+) -> Result<sitstand_core::analysis::Alignment, sitstand_core::Error> {
+    let align_start = match align.as_deref() {
+        None => false,
+        Some("start") => true,
+        Some(other) => {
+            return Err(sitstand_core::Error::input(
+                "--align",
+                format!("`{other}` is not an alignment mode (known: start)"),
+            ));
+        }
+    };
+    Ok(sitstand_core::analysis::Alignment {
+        normalise_time,
+        mirror_x,
+        shift,
+        align_start,
+    })
+}
+
+/// `sitstand presets`: each preset's name, joints, total mass and source.
+fn presets_command() -> Result<ExitCode, sitstand_core::Error> {
+    for name in presets::NAMES {
+        let h = presets::by_name(name)?;
+        outln!(
+            "{name:<22} {} joints, {:.2} kg  {}",
+            h.model.nq,
+            h.model.total_mass(),
+            h.source
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// `sitstand id`: the motion checked and its inverse dynamics written.
@@ -470,7 +496,6 @@ fn id(model: &str, motion: &Path, out: &Path) -> Result<ExitCode, sitstand_core:
     Ok(ExitCode::SUCCESS)
 }
 
-/// `sitstand compare`: e_v of every compared column.
 /// `sitstand validate`: a template over a dataset of measured people.
 fn validate(
     template: &Path,
@@ -499,6 +524,7 @@ fn validate(
     Ok(ExitCode::SUCCESS)
 }
 
+/// `sitstand compare`: e_v of every compared column.
 fn compare(
     recorded: &Path,
     simulated: &Path,

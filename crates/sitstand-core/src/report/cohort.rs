@@ -45,77 +45,78 @@ fn ticks(lo: f64, hi: f64, log: bool) -> Vec<(f64, String)> {
         .collect()
 }
 
-/// A strip plot: one column of dots per group; with `connect`, a line joins each
-/// subject's dots in adjacent groups (the effect of a variant per subject).
-fn strip(title: &str, unit: &str, groups: &[Group], connect: bool) -> String {
-    let (w, h, left, right, top, bottom) = (720.0, 300.0, 80.0, 20.0, 30.0, 60.0);
-    let all: Vec<f64> = groups
-        .iter()
-        .flat_map(|g| g.points.iter().map(|p| p.1))
-        .filter(|v| v.is_finite())
-        .collect();
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"11\">\
-         <text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{}</text>",
-        w / 2.0,
-        esc(title)
-    );
-    if all.is_empty() || groups.is_empty() {
-        svg.push_str(
-            "<text x=\"360\" y=\"150\" text-anchor=\"middle\">no answered case</text></svg>",
-        );
-        return svg;
+/// Size of a strip plot and its margins (px): the plotting area is
+/// `[LEFT, W − RIGHT] × [TOP, H − BOTTOM]`.
+const W: f64 = 720.0;
+const H: f64 = 300.0;
+const LEFT: f64 = 80.0;
+const RIGHT: f64 = 20.0;
+const TOP: f64 = 30.0;
+const BOTTOM: f64 = 60.0;
+
+/// Where a strip plot puts a value and a group: the value axis `[lo, hi]`
+/// (logarithmic or linear) and the width `gw` of a group's column (px).
+struct Layout {
+    lo: f64,
+    hi: f64,
+    log: bool,
+    gw: f64,
+}
+
+impl Layout {
+    /// The axis over the finite values `all` (not empty) and `n_groups` columns:
+    /// a log axis of whole decades when the values are positive and spread over
+    /// more than 20×, else their range padded by 5 %.
+    fn new(all: &[f64], n_groups: usize) -> Layout {
+        let (mut lo, mut hi) = all
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        let log = lo > 0.0 && hi / lo > 20.0;
+        if log {
+            (lo, hi) = (
+                10f64.powf(lo.log10().floor()),
+                10f64.powf(hi.log10().ceil()),
+            );
+        } else {
+            let pad = ((hi - lo) * 0.05).max(hi.abs() * 1e-3).max(1e-9);
+            (lo, hi) = (lo - pad, hi + pad);
+        }
+        let gw = (W - LEFT - RIGHT) / n_groups as f64;
+        Layout { lo, hi, log, gw }
     }
-    let (mut lo, mut hi) = all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
-    // a log axis when the values are positive and spread over more than 20×
-    let log = lo > 0.0 && hi / lo > 20.0;
-    if log {
-        (lo, hi) = (
-            10f64.powf(lo.log10().floor()),
-            10f64.powf(hi.log10().ceil()),
-        );
-    } else {
-        let pad = ((hi - lo) * 0.05).max(hi.abs() * 1e-3).max(1e-9);
-        (lo, hi) = (lo - pad, hi + pad);
-    }
-    let y = |v: f64| {
-        let s = if log {
+
+    /// The pixel row of value `v` (down from the top).
+    fn y(&self, v: f64) -> f64 {
+        let (lo, hi) = (self.lo, self.hi);
+        let s = if self.log {
             (v.log10() - lo.log10()) / (hi.log10() - lo.log10())
         } else {
             (v - lo) / (hi - lo)
         };
-        top + (1.0 - s) * (h - top - bottom)
-    };
-    let gw = (w - left - right) / groups.len() as f64;
-    let x = |g: usize, k: usize, n: usize| {
+        TOP + (1.0 - s) * (H - TOP - BOTTOM)
+    }
+
+    /// The pixel column of the centre of group `g`.
+    fn centre(&self, g: usize) -> f64 {
+        LEFT + self.gw * (g as f64 + 0.5)
+    }
+
+    /// The pixel column of the `k`-th of `n` subjects in group `g`: spread over
+    /// the middle 40 % of the group's column, so a subject keeps its place.
+    fn x(&self, g: usize, k: usize, n: usize) -> f64 {
         let off = if n > 1 {
             k as f64 / (n - 1) as f64 - 0.5
         } else {
             0.0
         };
-        left + gw * (g as f64 + 0.5) + off * gw * 0.4
-    };
-    for (v, label) in ticks(lo, hi, log) {
-        let yy = y(v);
-        svg.push_str(&format!(
-            "<line x1=\"{left}\" x2=\"{}\" y1=\"{yy:.1}\" y2=\"{yy:.1}\" stroke=\"#ddd\"/>\
-             <text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{label}</text>",
-            w - right,
-            left - 6.0,
-            yy + 4.0
-        ));
+        self.centre(g) + off * self.gw * 0.4
     }
-    svg.push_str(&format!(
-        "<text x=\"16\" y=\"{:.1}\" transform=\"rotate(-90 16 {:.1})\" text-anchor=\"middle\">{}</text>",
-        (top + h - bottom) / 2.0,
-        (top + h - bottom) / 2.0,
-        esc(unit)
-    ));
-    // every subject of the plot, in order of first appearance: its place in a group
+}
+
+/// Every subject of the groups, in order of first appearance: its place in a group.
+fn subjects_in_order(groups: &[Group]) -> Vec<&str> {
     let mut subjects: Vec<&str> = vec![];
     for g in groups {
         for (s, _) in &g.points {
@@ -124,23 +125,69 @@ fn strip(title: &str, unit: &str, groups: &[Group], connect: bool) -> String {
             }
         }
     }
-    let n = subjects.len();
-    let at = |gi: usize, s: &str| {
-        let g = &groups[gi];
-        g.points
+    subjects
+}
+
+/// The median of finite values (sorted in place); `None` for none.
+fn median(vals: &mut [f64]) -> Option<f64> {
+    if vals.is_empty() {
+        return None;
+    }
+    vals.sort_by(f64::total_cmp);
+    let m = vals.len();
+    Some(if m % 2 == 1 {
+        vals[m / 2]
+    } else {
+        0.5 * (vals[m / 2 - 1] + vals[m / 2])
+    })
+}
+
+/// The horizontal grid lines and their labels, and the unit along the value axis.
+fn push_axis(svg: &mut String, layout: &Layout, unit: &str) {
+    for (v, label) in ticks(layout.lo, layout.hi, layout.log) {
+        let yy = layout.y(v);
+        svg.push_str(&format!(
+            "<line x1=\"{LEFT}\" x2=\"{}\" y1=\"{yy:.1}\" y2=\"{yy:.1}\" stroke=\"#ddd\"/>\
+             <text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{label}</text>",
+            W - RIGHT,
+            LEFT - 6.0,
+            yy + 4.0
+        ));
+    }
+    svg.push_str(&format!(
+        "<text x=\"16\" y=\"{:.1}\" transform=\"rotate(-90 16 {:.1})\" text-anchor=\"middle\">{}</text>",
+        (TOP + H - BOTTOM) / 2.0,
+        (TOP + H - BOTTOM) / 2.0,
+        esc(unit)
+    ));
+}
+
+/// The dots of a plot, each subject at its own place in every group.
+struct Dots<'a> {
+    layout: Layout,
+    groups: &'a [Group],
+    subjects: Vec<&'a str>,
+}
+
+impl Dots<'_> {
+    /// Where subject `s`'s dot in group `gi` is drawn (px), if it has a finite value there.
+    fn at(&self, gi: usize, s: &str) -> Option<(f64, f64)> {
+        let n = self.subjects.len();
+        self.groups[gi]
+            .points
             .iter()
             .find(|p| p.0 == s && p.1.is_finite())
             .map(|p| {
-                (
-                    x(gi, subjects.iter().position(|t| *t == s).unwrap_or(0), n),
-                    y(p.1),
-                )
+                let k = self.subjects.iter().position(|t| *t == s).unwrap_or(0);
+                (self.layout.x(gi, k, n), self.layout.y(p.1))
             })
-    };
-    if connect {
-        for s in &subjects {
-            for gi in 1..groups.len() {
-                if let (Some(a), Some(b)) = (at(gi - 1, s), at(gi, s)) {
+    }
+
+    /// A line from each subject's dot to its dot in the next group.
+    fn push_connections(&self, svg: &mut String) {
+        for s in &self.subjects {
+            for gi in 1..self.groups.len() {
+                if let (Some(a), Some(b)) = (self.at(gi - 1, s), self.at(gi, s)) {
                     svg.push_str(&format!(
                         "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#9ab\" stroke-width=\"1\"/>",
                         a.0, a.1, b.0, b.1
@@ -149,15 +196,19 @@ fn strip(title: &str, unit: &str, groups: &[Group], connect: bool) -> String {
             }
         }
     }
-    for (gi, g) in groups.iter().enumerate() {
+
+    /// Group `gi`: its label under the axis, its dots (the subject and value on
+    /// hover) and a red bar at its median.
+    fn push_group(&self, svg: &mut String, gi: usize) {
+        let (g, layout) = (&self.groups[gi], &self.layout);
         svg.push_str(&format!(
             "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>",
-            left + gw * (gi as f64 + 0.5),
-            h - bottom + 18.0,
+            layout.centre(gi),
+            H - BOTTOM + 18.0,
             esc(&g.label)
         ));
         for (s, v) in &g.points {
-            if let Some((px, py)) = at(gi, s) {
+            if let Some((px, py)) = self.at(gi, s) {
                 svg.push_str(&format!(
                     "<circle cx=\"{px:.1}\" cy=\"{py:.1}\" r=\"3.5\" fill=\"#1f77b4\"><title>{}: {}</title></circle>",
                     esc(s),
@@ -171,23 +222,51 @@ fn strip(title: &str, unit: &str, groups: &[Group], connect: bool) -> String {
             .map(|p| p.1)
             .filter(|v| v.is_finite())
             .collect();
-        if !vals.is_empty() {
-            vals.sort_by(f64::total_cmp);
-            let m = vals.len();
-            let med = if m % 2 == 1 {
-                vals[m / 2]
-            } else {
-                0.5 * (vals[m / 2 - 1] + vals[m / 2])
-            };
-            let cx = left + gw * (gi as f64 + 0.5);
+        if let Some(med) = median(&mut vals) {
+            let (cx, gw) = (layout.centre(gi), layout.gw);
             svg.push_str(&format!(
                 "<line x1=\"{:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#d62728\" stroke-width=\"2\"><title>median {med}</title></line>",
                 cx - gw * 0.3,
                 cx + gw * 0.3,
-                y(med),
-                y(med)
+                layout.y(med),
+                layout.y(med)
             ));
         }
+    }
+}
+
+/// A strip plot: one column of dots per group; with `connect`, a line joins each
+/// subject's dots in adjacent groups (the effect of a variant per subject).
+fn strip(title: &str, unit: &str, groups: &[Group], connect: bool) -> String {
+    let all: Vec<f64> = groups
+        .iter()
+        .flat_map(|g| g.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .collect();
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{H}\" viewBox=\"0 0 {W} {H}\" font-family=\"sans-serif\" font-size=\"11\">\
+         <text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{}</text>",
+        W / 2.0,
+        esc(title)
+    );
+    if all.is_empty() || groups.is_empty() {
+        svg.push_str(
+            "<text x=\"360\" y=\"150\" text-anchor=\"middle\">no answered case</text></svg>",
+        );
+        return svg;
+    }
+    let layout = Layout::new(&all, groups.len());
+    push_axis(&mut svg, &layout, unit);
+    let dots = Dots {
+        layout,
+        groups,
+        subjects: subjects_in_order(groups),
+    };
+    if connect {
+        dots.push_connections(&mut svg);
+    }
+    for gi in 0..groups.len() {
+        dots.push_group(&mut svg, gi);
     }
     svg.push_str("</svg>");
     svg

@@ -175,21 +175,145 @@ pub struct FigureGeometry {
     pub chair: Option<[f64; 3]>,
 }
 
-/// The stick figure of every trajectory row.
-pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
-    let m = &view.model;
-    let names = m.joint_names();
-    let cols: Option<Vec<usize>> = names
+/// Where a trajectory holds what a stick figure draws: the joint angles in the
+/// model's joint order, the ZMP (x on the floor), the interaction force with its
+/// point of application (none: the end of the last body) and the ground reaction.
+struct FrameColumns {
+    q: Vec<usize>,
+    zmp: Option<usize>,
+    force: Option<ForceColumns>,
+    grf: Option<(usize, usize)>,
+}
+
+/// The columns of an interaction force: its components `fx`, `fy` (N) and,
+/// where the run writes it, its point of application `(x, y)` (m).
+#[derive(Clone, Copy)]
+struct ForceColumns {
+    fx: usize,
+    fy: usize,
+    at: Option<(usize, usize)>,
+}
+
+impl FrameColumns {
+    /// The columns of `view`'s trajectory; `None` when it lacks a `q_<joint>` of
+    /// the model (a trajectory of another model, e.g. a 3D run).
+    fn find(view: &RunView) -> Option<FrameColumns> {
+        let find = |name: &str| view.table.columns.iter().position(|c| c == name);
+        let q: Vec<usize> = view
+            .model
+            .joint_names()
+            .iter()
+            .map(|j| find(&format!("q_{j}")))
+            .collect::<Option<_>>()?;
+        let force = match (
+            find("assist_fx"),
+            find("assist_fy"),
+            find("assist_point_x"),
+            find("assist_point_y"),
+        ) {
+            (Some(fx), Some(fy), Some(x), Some(y)) => Some(ForceColumns {
+                fx,
+                fy,
+                at: Some((x, y)),
+            }),
+            _ => match (find("f_x"), find("f_y")) {
+                // the orthosis's crutch force acts at the shoulder: the last body's end
+                (Some(fx), Some(fy)) => Some(ForceColumns { fx, fy, at: None }),
+                _ => None,
+            },
+        };
+        Some(FrameColumns {
+            q,
+            zmp: find("zmp_x"),
+            force,
+            grf: find("grf_x").zip(find("grf_y")),
+        })
+    }
+}
+
+/// The stick figure of one trajectory row whose joint angles `q` are finite: the
+/// drawn bodies from the forward kinematics (`data`, updated), the CoM, and the
+/// ZMP, ground reaction and interaction force where the row has them.
+fn frame_at(
+    m: &Model,
+    data: &mut Data<f64>,
+    drawn: &[usize],
+    cols: &FrameColumns,
+    floor_y: f64,
+    row: &[f64],
+    q: &[f64],
+) -> Frame {
+    dynamics::forward_kinematics(m, data, q);
+    let data = &*data;
+    let segments = drawn
         .iter()
-        .map(|j| {
-            view.table
-                .columns
-                .iter()
-                .position(|c| *c == format!("q_{j}"))
+        .map(|&b| {
+            let o = dynamics::point_position(data, b, [0.0, 0.0]);
+            let e = dynamics::point_position(data, b, [m.bodies[b].length, 0.0]);
+            [o[0], o[1], e[0], e[1]]
         })
         .collect();
+    let com = dynamics::center_of_mass(m, data);
+    let zmp = cols.zmp.map(|c| row[c]).filter(|z| z.is_finite());
+    let grf = match (zmp, cols.grf) {
+        (Some(z), Some((a, b))) if row[a].is_finite() && row[b].is_finite() => {
+            Some([z, floor_y, row[a], row[b]])
+        }
+        _ => None,
+    };
+    let last = m.bodies.len() - 1;
+    let force = cols.force.map(|f| {
+        let p = match f.at {
+            Some((x, y)) => [row[x], row[y]],
+            None => dynamics::point_position(data, last, [m.bodies[last].length, 0.0]),
+        };
+        [p[0], p[1], row[f.fx], row[f.fy]]
+    });
+    Frame {
+        t: row[0],
+        segments,
+        com,
+        zmp,
+        force,
+        grf,
+    }
+}
+
+/// A chair under the start pose when the hips start low (below 80 % of the
+/// standing height of the first two moving segments above the floor): seat
+/// `[x_front, x_back, y_top]` from the first frame's thigh.
+fn chair_under(
+    m: &Model,
+    drawn: &[usize],
+    first: Option<&Frame>,
+    floor_y: f64,
+) -> Option<[f64; 3]> {
+    let thigh = m.body("thigh")?;
+    let first = first?;
+    let k = drawn.iter().position(|&b| b == thigh)?;
+    let s = first.segments[k];
+    let (hip_x, hip_y) = (s[2], s[3]);
+    let knee_x = s[0];
+    let standing = m
+        .bodies
+        .iter()
+        .filter(|b| b.joint != crate::model::JointType::Fixed)
+        .map(|b| b.length)
+        .take(2)
+        .sum::<f64>();
+    (hip_y - floor_y < 0.8 * standing).then_some([
+        knee_x.min(hip_x) + 0.05,
+        hip_x.max(knee_x) + 0.15,
+        hip_y - 0.06,
+    ])
+}
+
+/// The stick figure of every trajectory row (rows with an undefined joint angle
+/// skipped; no frame at all for a trajectory of another model).
+pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
+    let m = &view.model;
     // a trajectory of another model (a 3D run): plots, but no planar stick figure
-    let Some(cols) = cols else {
+    let Some(cols) = FrameColumns::find(view) else {
         let geometry = FigureGeometry {
             bodies: vec![],
             floor_y: 0.0,
@@ -201,87 +325,20 @@ pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
     let drawn: Vec<usize> = (0..m.bodies.len())
         .filter(|&b| m.bodies[b].joint != crate::model::JointType::Fixed || view.foot.is_none())
         .collect();
-    let find = |name: &str| view.table.columns.iter().position(|c| c == name);
-    let zmp_col = find("zmp_x");
-    let force_cols = match (
-        find("assist_fx"),
-        find("assist_fy"),
-        find("assist_point_x"),
-        find("assist_point_y"),
-    ) {
-        (Some(a), Some(b), Some(c), Some(d)) => Some((a, b, Some((c, d)))),
-        _ => match (find("f_x"), find("f_y")) {
-            // the orthosis's crutch force acts at the shoulder: the last body's end
-            (Some(a), Some(b)) => Some((a, b, None)),
-            _ => None,
-        },
-    };
-    let grf_cols = find("grf_x").zip(find("grf_y"));
     let floor_y = -view.foot.map_or(0.0, |f| f.ankle_height);
-    let last = m.bodies.len() - 1;
     let mut data = Data::new(m);
     let mut out = Vec::with_capacity(view.table.rows.len());
     let mut q = vec![0.0; m.nq];
     for row in &view.table.rows {
-        for (k, c) in cols.iter().enumerate() {
+        for (k, c) in cols.q.iter().enumerate() {
             q[k] = row[*c];
         }
         if q.iter().any(|v| !v.is_finite()) {
             continue;
         }
-        dynamics::forward_kinematics(m, &mut data, &q);
-        let segments = drawn
-            .iter()
-            .map(|&b| {
-                let o = dynamics::point_position(&data, b, [0.0, 0.0]);
-                let e = dynamics::point_position(&data, b, [m.bodies[b].length, 0.0]);
-                [o[0], o[1], e[0], e[1]]
-            })
-            .collect();
-        let com = dynamics::center_of_mass(m, &data);
-        let zmp = zmp_col.map(|c| row[c]).filter(|z| z.is_finite());
-        let grf = match (zmp, grf_cols) {
-            (Some(z), Some((a, b))) if row[a].is_finite() && row[b].is_finite() => {
-                Some([z, floor_y, row[a], row[b]])
-            }
-            _ => None,
-        };
-        let force = force_cols.map(|(a, b, at)| {
-            let p = match at {
-                Some((c, d)) => [row[c], row[d]],
-                None => dynamics::point_position(&data, last, [m.bodies[last].length, 0.0]),
-            };
-            [p[0], p[1], row[a], row[b]]
-        });
-        out.push(Frame {
-            t: row[0],
-            segments,
-            com,
-            zmp,
-            force,
-            grf,
-        });
+        out.push(frame_at(m, &mut data, &drawn, &cols, floor_y, row, &q));
     }
-    // a chair under the start pose when the hips start low
-    let chair = m.body("thigh").and_then(|thigh| {
-        let first = out.first()?;
-        let k = drawn.iter().position(|&b| b == thigh)?;
-        let s = first.segments[k];
-        let (hip_x, hip_y) = (s[2], s[3]);
-        let knee_x = s[0];
-        let standing = m
-            .bodies
-            .iter()
-            .filter(|b| b.joint != crate::model::JointType::Fixed)
-            .map(|b| b.length)
-            .take(2)
-            .sum::<f64>();
-        (hip_y - floor_y < 0.8 * standing).then_some([
-            knee_x.min(hip_x) + 0.05,
-            hip_x.max(knee_x) + 0.15,
-            hip_y - 0.06,
-        ])
-    });
+    let chair = chair_under(m, &drawn, out.first(), floor_y);
     Ok((
         FigureGeometry {
             bodies: drawn.iter().map(|&b| m.bodies[b].name.clone()).collect(),

@@ -52,21 +52,17 @@ fn is_angle(c: &str) -> bool {
             .any(|p| c.starts_with(p)))
 }
 
-/// Read an OpenSim storage file (`.mot`, `.sto`, version 1 with `endheader`): the
-/// table with angles in radians (converted when the header says `inDegrees=yes`),
-/// OpenSim coordinate names turned back into sitstand's (`knee_angle_r` → `q_knee`,
-/// `knee_angle_r_moment` → `tau_knee`, with their signs and offsets); other columns
-/// keep their names.
-pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text.lines().enumerate();
+/// The numbered lines of a storage file (0-based line numbers).
+type NumberedLines<'a> = std::iter::Enumerate<std::str::Lines<'a>>;
+
+/// Reads the header through its `endheader` line: whether the file's angles are
+/// in degrees (`inDegrees=yes`).
+fn read_header(lines: &mut NumberedLines, origin: &str) -> Result<bool> {
     let mut in_degrees = false;
-    let mut ended = false;
     for (_, l) in lines.by_ref() {
         let l = l.trim();
         if l.eq_ignore_ascii_case("endheader") {
-            ended = true;
-            break;
+            return Ok(in_degrees);
         }
         if let Some((k, v)) = l.split_once('=')
             && k.trim().eq_ignore_ascii_case("inDegrees")
@@ -74,30 +70,20 @@ pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
             in_degrees = v.trim().eq_ignore_ascii_case("yes");
         }
     }
-    if !ended {
-        return Err(Error::input(
-            origin,
-            "not an OpenSim storage file: no `endheader` line",
-        ));
-    }
-    let (hl, header) = lines
-        .by_ref()
-        .find(|(_, l)| !l.trim().is_empty())
-        .ok_or_else(|| Error::input(origin, "no column labels after `endheader`"))?;
-    let labels: Vec<&str> = header.split('\t').map(str::trim).collect();
-    if labels.first() != Some(&"time") {
-        return Err(Error::input(
-            format!("{origin}:{}", hl + 1),
-            format!(
-                "the first column must be `time`, found `{}`",
-                labels.first().copied().unwrap_or("")
-            ),
-        ));
-    }
-    // (name, scale, offset): value_sitstand = scale · (value − offset)
+    Err(Error::input(
+        origin,
+        "not an OpenSim storage file: no `endheader` line",
+    ))
+}
+
+/// sitstand's name of each storage column and the map `(scale, offset)` to its
+/// value, `value_sitstand = scale · (value − offset)`: OpenSim coordinates become
+/// `q_<joint>` (with their sign, offset and the degree conversion), their
+/// `_moment`s `tau_<joint>`; other angles are converted, the rest kept.
+fn sitstand_columns(labels: &[&str], in_degrees: bool) -> (Vec<String>, Vec<(f64, f64)>) {
     let mut columns = Vec::with_capacity(labels.len());
     let mut maps = Vec::with_capacity(labels.len());
-    for &c in &labels {
+    for &c in labels {
         let deg = if in_degrees && is_angle(c) {
             PI / 180.0
         } else {
@@ -114,6 +100,71 @@ pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
             maps.push((deg, 0.0));
         }
     }
+    (columns, maps)
+}
+
+/// One data line (`ln`, 0-based) in sitstand's units: as many finite numbers as
+/// the header has labels, each mapped by its column's `(scale, offset)`.
+fn read_row(
+    l: &str,
+    ln: usize,
+    labels: &[&str],
+    maps: &[(f64, f64)],
+    origin: &str,
+) -> Result<Vec<f64>> {
+    let fields: Vec<&str> = l.split('\t').map(str::trim).collect();
+    if fields.len() != labels.len() {
+        return Err(Error::input(
+            format!("{origin}:{}", ln + 1),
+            format!(
+                "{} values, the header has {} columns",
+                fields.len(),
+                labels.len()
+            ),
+        ));
+    }
+    let mut row = Vec::with_capacity(fields.len());
+    for (k, f) in fields.iter().enumerate() {
+        let v: f64 = f
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| {
+                Error::input(
+                    format!("{origin}:{}", ln + 1),
+                    format!("column `{}`: `{f}` is not a finite number", labels[k]),
+                )
+            })?;
+        let (scale, off) = maps[k];
+        row.push(scale * (v - off));
+    }
+    Ok(row)
+}
+
+/// Read an OpenSim storage file (`.mot`, `.sto`, version 1 with `endheader`): the
+/// table with angles in radians (converted when the header says `inDegrees=yes`),
+/// OpenSim coordinate names turned back into sitstand's (`knee_angle_r` → `q_knee`,
+/// `knee_angle_r_moment` → `tau_knee`, with their signs and offsets); other columns
+/// keep their names.
+pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut lines = text.lines().enumerate();
+    let in_degrees = read_header(&mut lines, origin)?;
+    let (hl, header) = lines
+        .by_ref()
+        .find(|(_, l)| !l.trim().is_empty())
+        .ok_or_else(|| Error::input(origin, "no column labels after `endheader`"))?;
+    let labels: Vec<&str> = header.split('\t').map(str::trim).collect();
+    if labels.first() != Some(&"time") {
+        return Err(Error::input(
+            format!("{origin}:{}", hl + 1),
+            format!(
+                "the first column must be `time`, found `{}`",
+                labels.first().copied().unwrap_or("")
+            ),
+        ));
+    }
+    let (columns, maps) = sitstand_columns(&labels, in_degrees);
     if let Some((k, dup)) = columns
         .iter()
         .enumerate()
@@ -124,39 +175,10 @@ pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
             format!("duplicate column `{dup}` (column {})", k + 1),
         ));
     }
-    let mut rows = Vec::new();
-    for (ln, l) in lines {
-        if l.trim().is_empty() {
-            continue;
-        }
-        let fields: Vec<&str> = l.split('\t').map(str::trim).collect();
-        if fields.len() != labels.len() {
-            return Err(Error::input(
-                format!("{origin}:{}", ln + 1),
-                format!(
-                    "{} values, the header has {} columns",
-                    fields.len(),
-                    labels.len()
-                ),
-            ));
-        }
-        let mut row = Vec::with_capacity(fields.len());
-        for (k, f) in fields.iter().enumerate() {
-            let v: f64 = f
-                .parse()
-                .ok()
-                .filter(|v: &f64| v.is_finite())
-                .ok_or_else(|| {
-                    Error::input(
-                        format!("{origin}:{}", ln + 1),
-                        format!("column `{}`: `{f}` is not a finite number", labels[k]),
-                    )
-                })?;
-            let (scale, off) = maps[k];
-            row.push(scale * (v - off));
-        }
-        rows.push(row);
-    }
+    let rows = lines
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(ln, l)| read_row(l, ln, &labels, &maps, origin))
+        .collect::<Result<Vec<_>>>()?;
     Ok(Table { columns, rows })
 }
 

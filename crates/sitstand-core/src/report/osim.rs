@@ -15,8 +15,8 @@
 //! z matters for a planar motion).
 
 use super::opensim::osim_coordinate;
-use crate::model::JointType;
 use crate::model::human::Human;
+use crate::model::{Body, JointType};
 use std::fmt::Write;
 
 /// A chair seat to draw (it takes no part in the dynamics): the top of the seat
@@ -82,7 +82,6 @@ fn axis(s: &mut String, name: &str, dir: [f64; 3], coordinate: Option<&str>) {
 /// The OpenSim 4 model (`.osim` XML) of a human, with a chair if given.
 pub fn model_osim(human: &Human, chair: Option<Chair>) -> String {
     let model = &human.model;
-    let h = human.foot.ankle_height;
     let mut s = String::new();
     let _ = write!(
         s,
@@ -100,130 +99,158 @@ pub fn model_osim(human: &Human, chair: Option<Chair>) -> String {
     );
     let names: Vec<String> = model.bodies.iter().map(|b| body_name(&b.name)).collect();
     for (b, name) in model.bodies.iter().zip(&names) {
-        let i = b.inertia;
-        let _ = write!(
-            s,
-            "\t\t\t\t<Body name=\"{name}\">\n\
-             \t\t\t\t\t<mass>{:?}</mass>\n\
-             \t\t\t\t\t<mass_center>{}</mass_center>\n\
-             \t\t\t\t\t<inertia>{} 0 0 0</inertia>\n\
-             \t\t\t\t</Body>\n",
-            b.mass,
-            v3([-b.com[0], b.com[1], 0.0]),
-            v3([i, i, i])
-        );
+        push_body(&mut s, b, name);
     }
     if let Some(c) = chair {
-        let _ = write!(
-            s,
-            "\t\t\t\t<Body name=\"chair\">\n\
-             \t\t\t\t\t<mass>1</mass>\n\
-             \t\t\t\t\t<mass_center>0 0 0</mass_center>\n\
-             \t\t\t\t\t<inertia>0.01 0.01 0.01 0 0 0</inertia>\n\
-             \t\t\t\t\t<attached_geometry>\n\
-             \t\t\t\t\t\t<Brick name=\"seat\"><half_lengths>0.2 {:?} 0.2</half_lengths></Brick>\n\
-             \t\t\t\t\t</attached_geometry>\n\
-             \t\t\t\t</Body>\n",
-            0.5 * c.height.max(0.02)
-        );
+        push_chair_body(&mut s, c);
     }
     s += "\t\t\t</objects>\n\t\t</BodySet>\n\t\t<JointSet name=\"jointset\">\n\t\t\t<objects>\n";
     for (k, b) in model.bodies.iter().enumerate() {
-        let (parent_path, base) = match b.parent {
-            Some(p) => (format!("/bodyset/{}", names[p]), [0.0, 0.0, 0.0]),
-            None => ("/ground".to_string(), [0.0, h, 0.0]),
-        };
-        let translation = [base[0] - b.placement.x, base[1] + b.placement.y, 0.0];
-        let parent_frame = format!(
-            "{}_offset",
-            b.parent.map_or("ground", |p| names[p].as_str())
-        );
-        let child_frame = format!("{}_offset", names[k]);
-        let child_path = format!("/bodyset/{}", names[k]);
-        let (kind, coordinate) = match b.joint {
-            JointType::Fixed => ("WeldJoint", None),
-            JointType::Revolute | JointType::Prismatic => {
-                ("CustomJoint", Some(osim_coordinate(&b.joint_name)))
-            }
-        };
-        let (sign, offset) = match (&coordinate, b.joint) {
-            (Some((_, sign, off)), JointType::Revolute) => (*sign, *off),
-            _ => (1.0, 0.0),
-        };
-        let _ = write!(
-            s,
-            "\t\t\t\t<{kind} name=\"{}\">\n\
-             \t\t\t\t\t<socket_parent_frame>{parent_frame}</socket_parent_frame>\n\
-             \t\t\t\t\t<socket_child_frame>{child_frame}</socket_child_frame>\n",
-            xml(&b.joint_name)
-        );
-        if let Some((cname, _, _)) = &coordinate {
-            let (motion, range) = match b.joint {
-                JointType::Prismatic => ("translational", "-10 10"),
-                _ => ("rotational", "-6.2831853071795862 6.2831853071795862"),
-            };
-            let _ = write!(
-                s,
-                "\t\t\t\t\t<coordinates>\n\
-                 \t\t\t\t\t\t<Coordinate name=\"{}\">\n\
-                 \t\t\t\t\t\t\t<!-- {motion} -->\n\
-                 \t\t\t\t\t\t\t<default_value>0</default_value>\n\
-                 \t\t\t\t\t\t\t<range>{range}</range>\n\
-                 \t\t\t\t\t\t\t<clamped>false</clamped>\n\
-                 \t\t\t\t\t\t\t<locked>false</locked>\n\
-                 \t\t\t\t\t\t</Coordinate>\n\
-                 \t\t\t\t\t</coordinates>\n",
-                xml(cname)
-            );
-            s += "\t\t\t\t\t<SpatialTransform>\n";
-            let c = Some(cname.as_str());
-            let prismatic = b.joint == JointType::Prismatic;
-            axis(
-                &mut s,
-                "rotation1",
-                [0.0, 0.0, -sign],
-                c.filter(|_| !prismatic),
-            );
-            axis(&mut s, "rotation2", [1.0, 0.0, 0.0], None);
-            axis(&mut s, "rotation3", [0.0, 1.0, 0.0], None);
-            axis(
-                &mut s,
-                "translation1",
-                [-1.0, 0.0, 0.0],
-                c.filter(|_| prismatic),
-            );
-            axis(&mut s, "translation2", [0.0, 1.0, 0.0], None);
-            axis(&mut s, "translation3", [0.0, 0.0, 1.0], None);
-            s += "\t\t\t\t\t</SpatialTransform>\n";
-        }
-        s += "\t\t\t\t\t<frames>\n";
-        offset_frame(
-            &mut s,
-            &parent_frame,
-            &parent_path,
-            translation,
-            -b.placement.angle + sign * offset,
-        );
-        offset_frame(&mut s, &child_frame, &child_path, [0.0; 3], 0.0);
-        let _ = write!(s, "\t\t\t\t\t</frames>\n\t\t\t\t</{kind}>\n");
+        push_joint(&mut s, b, &names, k, human.foot.ankle_height);
     }
     if let Some(c) = chair {
-        s += "\t\t\t\t<WeldJoint name=\"ground_chair\">\n\
-              \t\t\t\t\t<socket_parent_frame>ground_chair_offset</socket_parent_frame>\n\
-              \t\t\t\t\t<socket_child_frame>chair_offset</socket_child_frame>\n\
-              \t\t\t\t\t<frames>\n";
-        offset_frame(
-            &mut s,
-            "ground_chair_offset",
-            "/ground",
-            [-c.x, 0.5 * c.height.max(0.02), 0.0],
-            0.0,
-        );
-        offset_frame(&mut s, "chair_offset", "/bodyset/chair", [0.0; 3], 0.0);
-        s += "\t\t\t\t\t</frames>\n\t\t\t\t</WeldJoint>\n";
+        push_chair_joint(&mut s, c);
     }
     s += "\t\t\t</objects>\n\t\t</JointSet>\n\t</Model>\n</OpenSimDocument>\n";
     s
+}
+
+/// A segment as an OpenSim `Body`: mass (kg), centre of mass in the body's
+/// OpenSim frame (x mirrored) and the sagittal inertia (kg·m², about the CoM) on
+/// all three axes.
+fn push_body(s: &mut String, b: &Body, name: &str) {
+    let i = b.inertia;
+    let _ = write!(
+        s,
+        "\t\t\t\t<Body name=\"{name}\">\n\
+         \t\t\t\t\t<mass>{:?}</mass>\n\
+         \t\t\t\t\t<mass_center>{}</mass_center>\n\
+         \t\t\t\t\t<inertia>{} 0 0 0</inertia>\n\
+         \t\t\t\t</Body>\n",
+        b.mass,
+        v3([-b.com[0], b.com[1], 0.0]),
+        v3([i, i, i])
+    );
+}
+
+/// The chair as a nominal body (1 kg, drawn as a brick the height of the seat).
+fn push_chair_body(s: &mut String, c: Chair) {
+    let _ = write!(
+        s,
+        "\t\t\t\t<Body name=\"chair\">\n\
+         \t\t\t\t\t<mass>1</mass>\n\
+         \t\t\t\t\t<mass_center>0 0 0</mass_center>\n\
+         \t\t\t\t\t<inertia>0.01 0.01 0.01 0 0 0</inertia>\n\
+         \t\t\t\t\t<attached_geometry>\n\
+         \t\t\t\t\t\t<Brick name=\"seat\"><half_lengths>0.2 {:?} 0.2</half_lengths></Brick>\n\
+         \t\t\t\t\t</attached_geometry>\n\
+         \t\t\t\t</Body>\n",
+        0.5 * c.height.max(0.02)
+    );
+}
+
+/// The joint of body `k` to its parent (or, for the root, to the ground, lifted
+/// by the ankle height `h` (m)): a `WeldJoint` for a fixed joint, else a
+/// `CustomJoint` with the standard OpenSim coordinate, its axis and the parent
+/// frame turned so that the joint's motion is sitstand's (see the module docs).
+fn push_joint(s: &mut String, b: &Body, names: &[String], k: usize, h: f64) {
+    let (parent_path, base) = match b.parent {
+        Some(p) => (format!("/bodyset/{}", names[p]), [0.0, 0.0, 0.0]),
+        None => ("/ground".to_string(), [0.0, h, 0.0]),
+    };
+    let translation = [base[0] - b.placement.x, base[1] + b.placement.y, 0.0];
+    let parent_frame = format!(
+        "{}_offset",
+        b.parent.map_or("ground", |p| names[p].as_str())
+    );
+    let child_frame = format!("{}_offset", names[k]);
+    let child_path = format!("/bodyset/{}", names[k]);
+    let (kind, coordinate) = match b.joint {
+        JointType::Fixed => ("WeldJoint", None),
+        JointType::Revolute | JointType::Prismatic => {
+            ("CustomJoint", Some(osim_coordinate(&b.joint_name)))
+        }
+    };
+    let (sign, offset) = match (&coordinate, b.joint) {
+        (Some((_, sign, off)), JointType::Revolute) => (*sign, *off),
+        _ => (1.0, 0.0),
+    };
+    let _ = write!(
+        s,
+        "\t\t\t\t<{kind} name=\"{}\">\n\
+         \t\t\t\t\t<socket_parent_frame>{parent_frame}</socket_parent_frame>\n\
+         \t\t\t\t\t<socket_child_frame>{child_frame}</socket_child_frame>\n",
+        xml(&b.joint_name)
+    );
+    if let Some((cname, _, _)) = &coordinate {
+        push_coordinate(s, cname, b.joint);
+        push_spatial_transform(s, cname, b.joint == JointType::Prismatic, sign);
+    }
+    *s += "\t\t\t\t\t<frames>\n";
+    offset_frame(
+        s,
+        &parent_frame,
+        &parent_path,
+        translation,
+        -b.placement.angle + sign * offset,
+    );
+    offset_frame(s, &child_frame, &child_path, [0.0; 3], 0.0);
+    let _ = write!(s, "\t\t\t\t\t</frames>\n\t\t\t\t</{kind}>\n");
+}
+
+/// The joint's one `Coordinate`: a translation within ±10 m or a rotation within
+/// ±2π, free (neither clamped nor locked), 0 by default.
+fn push_coordinate(s: &mut String, cname: &str, joint: JointType) {
+    let (motion, range) = match joint {
+        JointType::Prismatic => ("translational", "-10 10"),
+        _ => ("rotational", "-6.2831853071795862 6.2831853071795862"),
+    };
+    let _ = write!(
+        s,
+        "\t\t\t\t\t<coordinates>\n\
+         \t\t\t\t\t\t<Coordinate name=\"{}\">\n\
+         \t\t\t\t\t\t\t<!-- {motion} -->\n\
+         \t\t\t\t\t\t\t<default_value>0</default_value>\n\
+         \t\t\t\t\t\t\t<range>{range}</range>\n\
+         \t\t\t\t\t\t\t<clamped>false</clamped>\n\
+         \t\t\t\t\t\t\t<locked>false</locked>\n\
+         \t\t\t\t\t\t</Coordinate>\n\
+         \t\t\t\t\t</coordinates>\n",
+        xml(cname)
+    );
+}
+
+/// The `SpatialTransform` of a one-coordinate joint: a revolute turns about
+/// `(0, 0, −sign)`, a prismatic slides along OpenSim's −x (sitstand's +x); the
+/// other four axes are constant zero.
+fn push_spatial_transform(s: &mut String, cname: &str, prismatic: bool, sign: f64) {
+    *s += "\t\t\t\t\t<SpatialTransform>\n";
+    let c = Some(cname);
+    axis(s, "rotation1", [0.0, 0.0, -sign], c.filter(|_| !prismatic));
+    axis(s, "rotation2", [1.0, 0.0, 0.0], None);
+    axis(s, "rotation3", [0.0, 1.0, 0.0], None);
+    axis(s, "translation1", [-1.0, 0.0, 0.0], c.filter(|_| prismatic));
+    axis(s, "translation2", [0.0, 1.0, 0.0], None);
+    axis(s, "translation3", [0.0, 0.0, 1.0], None);
+    *s += "\t\t\t\t\t</SpatialTransform>\n";
+}
+
+/// The chair welded to the ground, the centre of its brick half the seat height
+/// up, at sitstand's `x`.
+fn push_chair_joint(s: &mut String, c: Chair) {
+    *s += "\t\t\t\t<WeldJoint name=\"ground_chair\">\n\
+          \t\t\t\t\t<socket_parent_frame>ground_chair_offset</socket_parent_frame>\n\
+          \t\t\t\t\t<socket_child_frame>chair_offset</socket_child_frame>\n\
+          \t\t\t\t\t<frames>\n";
+    offset_frame(
+        s,
+        "ground_chair_offset",
+        "/ground",
+        [-c.x, 0.5 * c.height.max(0.02), 0.0],
+        0.0,
+    );
+    offset_frame(s, "chair_offset", "/bodyset/chair", [0.0; 3], 0.0);
+    *s += "\t\t\t\t\t</frames>\n\t\t\t\t</WeldJoint>\n";
 }
 
 fn xml(t: &str) -> String {

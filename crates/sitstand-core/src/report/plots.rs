@@ -329,14 +329,6 @@ fn family(view: &RunView, pick: &dyn Fn(&str) -> bool) -> Vec<String> {
 /// Every plot of the runs (several runs: overlaid, dashed from the second on).
 pub fn plots(views: &[RunView]) -> Vec<Plot> {
     let first = &views[0];
-    let multi = views.len() > 1;
-    let label = |v: &RunView, c: &str| {
-        if multi {
-            format!("{}: {c}", v.label)
-        } else {
-            c.to_string()
-        }
-    };
     // the orthosis's shoulder torque is an input from the crutches, not a joint's
     let crutch_torque =
         first.column("tau_shoulder").is_some() && first.column("q_shoulder").is_none();
@@ -387,81 +379,106 @@ pub fn plots(views: &[RunView]) -> Vec<Plot> {
     let mut out = vec![];
     for (id, title, unit, pick) in families {
         let cols = family(first, pick);
-        if cols.is_empty() {
-            continue;
+        if !cols.is_empty() {
+            out.push(time_plot(views, id, title, unit, &cols));
         }
-        let mut series = vec![];
-        let mut bands = vec![];
-        let mut hlines: Vec<(f64, String)> = vec![];
-        for (vi, v) in views.iter().enumerate() {
-            let t = v.column("time").unwrap_or_default();
-            for (ci, c) in cols.iter().enumerate() {
-                let Some(y) = v.column(c) else { continue };
-                let color = if multi { vi * cols.len() + ci } else { ci };
-                if let Some(e) = &v.ensemble {
-                    let get = |suffix: &str| {
-                        let j = e
-                            .columns
-                            .iter()
-                            .position(|x| *x == format!("{c}_{suffix}"))?;
-                        Some(e.rows.iter().map(|r| (r[0], r[j])).collect::<Vec<_>>())
-                    };
-                    if let (Some(lo), Some(hi)) = (get("min"), get("max")) {
-                        bands.push(Band { lo, hi, color });
-                    }
-                }
-                series.push(Series {
-                    label: label(v, c),
-                    points: t.iter().copied().zip(y).collect(),
-                    color,
-                    dashed: vi > 0,
-                    run: vi,
-                });
-            }
-            // torque limits, where the run has them
-            if id == "torques"
-                && let Some(ht) = v.summary["metrics"]["human_torques"].as_object()
-            {
-                for (j, h) in ht {
-                    if let Some(l) = h["limit_Nm"].as_f64()
-                        && l < 1e6
-                    {
-                        hlines.push((l, format!("±limit {j}")));
-                        hlines.push((-l, String::new()));
-                    }
-                }
-            }
-            if id == "device" && v.column("f_y").is_some() {
-                hlines.push((0.0, "F_y ≥ 0".into()));
-            }
-        }
-        hlines.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
-        let deg = match id {
-            "angles" => Some("angle (°)".to_string()),
-            "velocities" => Some("angular velocity (°/s)".to_string()),
-            _ => None,
-        };
-        let (svg, spec) = draw(Spec {
-            title: title.into(),
-            x_desc: "time (s)".into(),
-            y_desc: unit.into(),
-            series,
-            bands,
-            hlines,
-            equal_aspect: false,
-            y_desc_deg: deg,
-            xy: false,
-        });
-        out.push(Plot {
-            id: id.into(),
-            title: title.into(),
-            svg,
-            spec,
-        });
     }
     out.extend(com_path(views));
     out.extend(zmp_plot(views));
     out
+}
+
+/// Plot `id`: the columns `cols` (those of the first run) of every run against
+/// time, a curve per column and run (its own colour; dashed from the second run
+/// on), the min–max band of a run's ensemble, and the run's reference lines.
+fn time_plot(views: &[RunView], id: &str, title: &str, unit: &str, cols: &[String]) -> Plot {
+    let multi = views.len() > 1;
+    let mut series = vec![];
+    let mut bands = vec![];
+    let mut hlines: Vec<(f64, String)> = vec![];
+    for (vi, v) in views.iter().enumerate() {
+        let t = v.column("time").unwrap_or_default();
+        for (ci, c) in cols.iter().enumerate() {
+            let Some(y) = v.column(c) else { continue };
+            let color = if multi { vi * cols.len() + ci } else { ci };
+            bands.extend(ensemble_band(v, c, color));
+            series.push(Series {
+                label: if multi {
+                    format!("{}: {c}", v.label)
+                } else {
+                    c.to_string()
+                },
+                points: t.iter().copied().zip(y).collect(),
+                color,
+                dashed: vi > 0,
+                run: vi,
+            });
+        }
+        hlines.extend(reference_lines(v, id));
+    }
+    hlines.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
+    let deg = match id {
+        "angles" => Some("angle (°)".to_string()),
+        "velocities" => Some("angular velocity (°/s)".to_string()),
+        _ => None,
+    };
+    let (svg, spec) = draw(Spec {
+        title: title.into(),
+        x_desc: "time (s)".into(),
+        y_desc: unit.into(),
+        series,
+        bands,
+        hlines,
+        equal_aspect: false,
+        y_desc_deg: deg,
+        xy: false,
+    });
+    Plot {
+        id: id.into(),
+        title: title.into(),
+        svg,
+        spec,
+    }
+}
+
+/// The band between an ensemble's `<c>_min` and `<c>_max` over time, where the
+/// run has an ensemble with both.
+fn ensemble_band(v: &RunView, c: &str, color: usize) -> Option<Band> {
+    let e = v.ensemble.as_ref()?;
+    let get = |suffix: &str| {
+        let j = e
+            .columns
+            .iter()
+            .position(|x| *x == format!("{c}_{suffix}"))?;
+        Some(e.rows.iter().map(|r| (r[0], r[j])).collect::<Vec<_>>())
+    };
+    match (get("min"), get("max")) {
+        (Some(lo), Some(hi)) => Some(Band { lo, hi, color }),
+        _ => None,
+    }
+}
+
+/// The horizontal lines of plot `id` for run `v`, as (value, legend; empty for
+/// none): the torque limits ±|τ|max (N·m) where the run has them (below 10⁶),
+/// and the orthosis's `F_y ≥ 0` on the device plot.
+fn reference_lines(v: &RunView, id: &str) -> Vec<(f64, String)> {
+    let mut hlines = vec![];
+    if id == "torques"
+        && let Some(ht) = v.summary["metrics"]["human_torques"].as_object()
+    {
+        for (j, h) in ht {
+            if let Some(l) = h["limit_Nm"].as_f64()
+                && l < 1e6
+            {
+                hlines.push((l, format!("±limit {j}")));
+                hlines.push((-l, String::new()));
+            }
+        }
+    }
+    if id == "device" && v.column("f_y").is_some() {
+        hlines.push((0.0, "F_y ≥ 0".into()));
+    }
+    hlines
 }
 
 /// The CoM path in the sagittal plane, where the runs have one.
