@@ -142,9 +142,13 @@ const CRITERIA: [(&str, &str, &str); 6] = [
 /// One criterion of an ensemble verdict.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Criterion {
+    /// Its count key in `metrics.ensemble.failures` (`sit_back`, `step`, …).
     pub key: String,
+    /// How many of the ensemble's runs meet it.
     pub met: u64,
+    /// How many fail it (`met + failed = runs`).
     pub failed: u64,
+    /// The ensemble's size.
     pub runs: u64,
     /// What meeting it means ("end near the final pose").
     pub meaning: String,

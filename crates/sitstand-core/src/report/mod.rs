@@ -13,9 +13,7 @@ mod osim;
 mod plots;
 
 pub use html::{Criterion, ensemble_verdict, html};
-pub use opensim::{
-    COORDINATES, forces_sto, motion_mot, osim_coordinate, read_storage, sitstand_joint,
-};
+pub use opensim::{forces_sto, motion_mot, read_storage};
 pub use osim::{Chair, model_osim};
 pub use plots::{Plot, plots};
 
@@ -48,15 +46,26 @@ use std::path::Path;
 /// One run, as a report sees it.
 #[derive(Clone, Debug)]
 pub struct RunView {
+    /// The run's name in legends and titles: the scenario name of `summary.json`.
     pub label: String,
+    /// `summary.json`: status, method, metrics, physics checks.
     pub summary: Value,
     /// Wall-clock times (`timing.json`), if known.
     pub timing: Option<Value>,
+    /// The planar model of `model.json` (for a 3D run, the model written there;
+    /// the report rebuilds its 3D chain from the subject in `summary.json`).
     pub model: Model,
+    /// The foot under the ankle (m; the ankle above the floor, heel and toe x), if
+    /// `model.json` has one; without it the floor is at the model's origin.
     pub foot: Option<FootGeometry>,
+    /// The trajectory (`trajectory.csv`, or `trajectory.failed.csv`): `time` (s)
+    /// first, then `q_<joint>` (rad or m), `qd_`, `tau_` and the run's other
+    /// signals, SI units; `nan` where a value is undefined.
     pub table: Table,
     /// True when the trajectory is that of a run that did not succeed.
     pub failed: bool,
+    /// A Monte Carlo study's `ensemble.csv`: `time` first, the number of `runs`
+    /// defined there, then `<signal>_min`, `_median`, `_max` over the runs.
     pub ensemble: Option<Table>,
 }
 
@@ -112,10 +121,14 @@ impl RunView {
         })
     }
 
+    /// The run's status as `summary.json` writes it (`converged`,
+    /// `completed_with_warnings`, `failed`, …); `unknown` if it has none.
     pub fn status(&self) -> &str {
         self.summary["status"].as_str().unwrap_or("unknown")
     }
 
+    /// Whether the run gave an answer: converged or completed (with or without
+    /// failed physics checks), its trajectory not that of a failed run.
     pub fn succeeded(&self) -> bool {
         matches!(
             self.status(),
@@ -130,6 +143,8 @@ impl RunView {
             .map_or(&[], |a| a.as_slice())
     }
 
+    /// A trajectory column by name (`q_knee`, `com_x`, …), one value per row;
+    /// `None` if the run has no such column.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let j = self.table.columns.iter().position(|c| c == name)?;
         Some(self.table.rows.iter().map(|r| r[j]).collect())
@@ -152,11 +167,15 @@ fn foot_from_json(v: &Value) -> Option<FootGeometry> {
 /// The stick figure of one frame: a segment per moving body (joint to distal end),
 /// the CoM, and the ZMP and the interaction force where the run has them.
 #[derive(Clone, Debug, serde::Serialize)]
-pub struct Frame {
+pub(crate) struct Frame {
+    /// Time (s).
     pub t: f64,
     /// `[x0, y0, x1, y1]` per drawn body, in [`FigureGeometry::bodies`] order.
     pub segments: Vec<[f64; 4]>,
+    /// The whole-body centre of mass `[x, y]` (m, world frame: the origin at the
+    /// root joint, the ankle; y up; the person facing −x).
     pub com: [f64; 2],
+    /// The zero-moment point's x on the floor (m), where the run has it.
     pub zmp: Option<f64>,
     /// `[x, y, fx, fy]`: where and what force acts.
     pub force: Option<[f64; 4]>,
@@ -166,8 +185,12 @@ pub struct Frame {
 
 /// What does not move: names of the drawn bodies, floor, foot, chair.
 #[derive(Clone, Debug, serde::Serialize)]
-pub struct FigureGeometry {
+pub(crate) struct FigureGeometry {
+    /// The drawn bodies' names, in the order of [`Frame::segments`]: the moving
+    /// ones (the fixed foot is drawn from [`FigureGeometry::foot`] instead).
     pub bodies: Vec<String>,
+    /// The floor's height in the world frame (m): minus the ankle height, 0
+    /// without a foot.
     pub floor_y: f64,
     /// Heel, toe (x) of the base of support.
     pub foot: Option<[f64; 2]>,
@@ -310,7 +333,7 @@ fn chair_under(
 
 /// The stick figure of every trajectory row (rows with an undefined joint angle
 /// skipped; no frame at all for a trajectory of another model).
-pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
+pub(crate) fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
     let m = &view.model;
     // a trajectory of another model (a 3D run): plots, but no planar stick figure
     let Some(cols) = FrameColumns::find(view) else {
@@ -356,18 +379,25 @@ pub fn frames(view: &RunView) -> Result<(FigureGeometry, Vec<Frame>)> {
 /// end), the top of the head-arms-trunk, and the forces at both ankles.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Frame3 {
+    /// Time (s).
     pub t: f64,
+    /// The origin of each coordinate's body `[x, y, z]` (m, world frame: y up,
+    /// the person facing −x, the right leg at +z), in the trajectory's order.
     pub joints: Vec<[f64; 3]>,
+    /// The left ankle, the chain's free end (m, world frame).
     pub left_ankle: [f64; 3],
+    /// The top of the head-arms-trunk above the mid-hip (m, world frame; NaN if
+    /// the chain has no `hat` body).
     pub head: [f64; 3],
     /// `[fx, fy, fz]` on the body at the right and the left ankle, where the run has them.
     pub right_force: Option<[f64; 3]>,
+    /// `[fx, fy, fz]` (N) on the body at the left ankle, where the run has it.
     pub left_force: Option<[f64; 3]>,
 }
 
 /// The five-segment chain of a 3D run, rebuilt from its subject (the mass and
 /// stature `summary.json` records; seed 001's chain is male).
-pub fn chain3d(view: &RunView) -> Option<FiveSegment3d> {
+pub(crate) fn chain3d(view: &RunView) -> Option<FiveSegment3d> {
     let s = &view.summary["metrics"]["subject"];
     let (mass, height) = (s["mass_kg"].as_f64()?, s["height_m"].as_f64()?);
     five_segment(mass, height, crate::model::anthropometry::Sex::Male).ok()

@@ -15,7 +15,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 /// sitstand joint → OpenSim coordinate: `q_osim = sign · q + offset` (rad), and
 /// the generalised force `tau_osim = sign · tau`. Joints not listed keep their name.
-pub const COORDINATES: [(&str, &str, f64, f64); 5] = [
+pub(crate) const COORDINATES: [(&str, &str, f64, f64); 5] = [
     ("ankle", "ankle_angle_r", 1.0, -FRAC_PI_2),
     ("knee", "knee_angle_r", 1.0, 0.0),
     ("hip", "hip_flexion_r", 1.0, 0.0),
@@ -24,7 +24,7 @@ pub const COORDINATES: [(&str, &str, f64, f64); 5] = [
 ];
 
 /// The OpenSim coordinate of a sitstand joint: its name, sign and offset.
-pub fn osim_coordinate(joint: &str) -> (String, f64, f64) {
+pub(crate) fn osim_coordinate(joint: &str) -> (String, f64, f64) {
     COORDINATES
         .iter()
         .find(|c| c.0 == joint)
@@ -33,7 +33,7 @@ pub fn osim_coordinate(joint: &str) -> (String, f64, f64) {
 }
 
 /// The sitstand joint of an OpenSim coordinate name, with its sign and offset.
-pub fn sitstand_joint(osim: &str) -> Option<(&'static str, f64, f64)> {
+pub(crate) fn sitstand_joint(osim: &str) -> Option<(&'static str, f64, f64)> {
     COORDINATES
         .iter()
         .find(|c| c.1 == osim)
@@ -212,7 +212,7 @@ fn pick(t: &Table, keep: impl Fn(&str) -> bool) -> (Vec<String>, Vec<usize>) {
 }
 
 /// `motion.mot`: the joint angles (degrees) as OpenSim coordinates
-/// (`q_knee` → `knee_angle_r`, [`COORDINATES`]).
+/// (`q_knee` → `knee_angle_r`, with the signs and offsets of docs/models.md).
 pub fn motion_mot(t: &Table, name: &str) -> Option<String> {
     let (names, idx) = pick(t, |c| c.starts_with("q_"));
     if names.len() < 2 {

@@ -23,7 +23,10 @@ use std::fmt::Write;
 /// at `height` above the floor, centred at `x` (sitstand's world x).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Chair {
+    /// The seat's centre along sitstand's world x (m; the person faces −x, so a
+    /// seat behind the person is at x > 0).
     pub x: f64,
+    /// The top of the seat above the floor (m); drawn at least 2 cm high.
     pub height: f64,
 }
 

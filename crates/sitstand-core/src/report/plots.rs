@@ -9,7 +9,10 @@ use plotters::prelude::*;
 pub struct Plot {
     /// File stem and HTML id.
     pub id: String,
+    /// The caption over the figure ("Joint angles").
     pub title: String,
+    /// The figure as SVG text (720 × 380 px, text as SVG text), without the
+    /// namespace attribute so that it can be inlined in HTML.
     pub svg: String,
     spec: Spec,
 }
