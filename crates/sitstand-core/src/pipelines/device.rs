@@ -109,7 +109,7 @@ fn starts_of(
 /// `margin` on both sides. Not clipped to the joint ranges: those bound the
 /// curve, and a control point lies outside the curve's range (the vertical lift's
 /// best optimum has a shank control point at 136°, the ankle's range ending at 120°).
-pub fn search_box(p: &DeviceStsProblem, margin: f64) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn search_box(p: &DeviceStsProblem, margin: f64) -> (Vec<f64>, Vec<f64>) {
     let f = p.free_per_angle();
     let (mut lo, mut hi) = (vec![], vec![]);
     for j in 0..p.free_angles() {
@@ -191,6 +191,8 @@ fn local_optima(p: &DeviceStsProblem, all: &[SqpSolution]) -> Vec<Value> {
         .collect()
 }
 
+/// Runs a `[device]` scenario: the motion and the device's wrench solved by SQP
+/// from every start (or the co-design of device D), then sampled and checked.
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
         .device()
@@ -355,26 +357,24 @@ pub(crate) fn prepare(
 
 /// Running peaks and sums over the output grid.
 struct Tally {
+    /// Per human joint, the peak |τ| (N·m).
     peak_tau: Vec<f64>,
+    /// The device's peak linear actuator force (N).
     peak_fd: f64,
+    /// The device's peak actuator moment (N·m).
     peak_td: f64,
+    /// The largest loop-closure residual of the device's inverse dynamics (m).
     closure: f64,
+    /// `∫ Σ τ² dt` by the trapezoidal rule (N²·m²·s).
     integral: f64,
+    /// The largest differences between the printed and the derived actuator
+    /// equations (torque, force), where the device has printed ones.
     max_printed_diff: Option<[f64; 2]>,
 }
 
-/// The trajectory on the output grid (every `dt` s): the human's angles, rates,
-/// torques, CoM and knee reaction, the wrench, and the device's actuators by its
-/// own inverse dynamics along the hand's path.
-fn sample(
-    p: &DeviceStsProblem,
-    device: &AnyDevice,
-    x: &[f64],
-    spec: &DeviceSpec,
-    dt: f64,
-) -> (Table, Tally) {
-    let rows = (spec.duration / dt).round() as usize + 1;
-    let names = p.model.joint_names();
+/// The trajectory table's columns: time, per joint `q`, `qd`, `tau`, then the
+/// centre of mass, the wrench and its point, the knee reaction and the device.
+fn sample_columns(names: &[&str]) -> Vec<String> {
     let mut cols = vec!["time".to_string()];
     for pre in ["q", "qd", "tau"] {
         cols.extend(names.iter().map(|j| format!("{pre}_{j}")));
@@ -399,12 +399,31 @@ fn sample(
         ]
         .map(String::from),
     );
-    let mut table = Table::new(cols);
+    cols
+}
+
+/// The trajectory on the output grid (every `dt` s): the human's angles, rates,
+/// torques, CoM and knee reaction, the wrench, and the device's actuators by its
+/// own inverse dynamics along the hand's path.
+fn sample(
+    p: &DeviceStsProblem,
+    device: &AnyDevice,
+    x: &[f64],
+    spec: &DeviceSpec,
+    dt: f64,
+) -> (Table, Tally) {
+    let rows = (spec.duration / dt).round() as usize + 1;
+    let names = p.model.joint_names();
+    let mut table = Table::new(sample_columns(&names));
     let mut data = Data::new(&p.model);
-    let (mut peak_tau, mut peak_fd, mut peak_td) = (vec![0.0f64; 5], 0.0f64, 0.0f64);
-    let mut closure = 0.0f64;
-    let mut integral = 0.0;
-    let mut max_printed_diff: Option<[f64; 2]> = None;
+    let mut tally = Tally {
+        peak_tau: vec![0.0f64; 5],
+        peak_fd: 0.0,
+        peak_td: 0.0,
+        closure: 0.0,
+        integral: 0.0,
+        max_printed_diff: None,
+    };
     for k in 0..rows {
         let t = (k as f64 * dt).min(spec.duration);
         let (tau, knee, hand, q, _) = p.dynamics_at(&mut data, x, t);
@@ -422,9 +441,9 @@ fn sample(
         let com = dynamics::center_of_mass(&p.model, &data);
         let w = p.wrench(x, t);
         for j in 0..5 {
-            peak_tau[j] = peak_tau[j].max(tau[j].abs());
+            tally.peak_tau[j] = tally.peak_tau[j].max(tau[j].abs());
         }
-        integral += dt
+        tally.integral += dt
             * tau.iter().map(|v| v * v).sum::<f64>()
             * if k == 0 || k == rows - 1 { 0.5 } else { 1.0 };
         let mut row = vec![t];
@@ -440,53 +459,54 @@ fn sample(
             v: hv,
             a: ha,
         };
-        let act = device.actuator_wrenches(&path, w);
-        let (rot, lin) = (
-            act.first(JointType::Revolute),
-            act.first(JointType::Prismatic),
-        );
-        closure = closure.max(act.closure);
-        peak_td = peak_td.max(act.moment.abs());
-        peak_fd = peak_fd.max(lin[1].abs());
-        let printed = act.printed.unwrap_or([f64::NAN; 2]);
-        if let Some([pt, pf]) = act.printed {
-            let d = max_printed_diff.get_or_insert([0.0; 2]);
-            d[0] = d[0].max((pt - rot[1]).abs());
-            d[1] = d[1].max((pf - lin[1]).abs());
-        }
-        row.extend_from_slice(&[rot[0], lin[0], rot[1], lin[1], printed[0], printed[1]]);
+        row.extend_from_slice(&actuators(device, &path, w, &mut tally));
         table.rows.push(row);
     }
-    let tally = Tally {
-        peak_tau,
-        peak_fd,
-        peak_td,
-        closure,
-        integral,
-        max_printed_diff,
-    };
     (table, tally)
+}
+
+/// The device's actuators along the hand's path under wrench `w`: its rotary
+/// and linear joints' positions and efforts, and the printed equations' efforts
+/// (NaN without them); the peaks and differences kept in `tally`.
+fn actuators(device: &AnyDevice, path: &PointMotion, w: [f64; 3], tally: &mut Tally) -> [f64; 6] {
+    let act = device.actuator_wrenches(path, w);
+    let (rot, lin) = (
+        act.first(JointType::Revolute),
+        act.first(JointType::Prismatic),
+    );
+    tally.closure = tally.closure.max(act.closure);
+    tally.peak_td = tally.peak_td.max(act.moment.abs());
+    tally.peak_fd = tally.peak_fd.max(lin[1].abs());
+    let printed = act.printed.unwrap_or([f64::NAN; 2]);
+    if let Some([pt, pf]) = act.printed {
+        let d = tally.max_printed_diff.get_or_insert([0.0; 2]);
+        d[0] = d[0].max((pt - rot[1]).abs());
+        d[1] = d[1].max((pf - lin[1]).abs());
+    }
+    [rot[0], lin[0], rot[1], lin[1], printed[0], printed[1]]
 }
 
 /// The summary's metrics of a solved device scenario.
 fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Value> {
-    let (p, device, sol, starts) = (
-        &solved.problem,
-        &solved.device,
-        &solved.solution,
-        &solved.starts,
-    );
+    let mut m = Map::new();
+    objective_metrics(solved, spec, tally, &mut m);
+    peak_metrics(solved, spec, tally, &mut m);
+    starts_metrics(solved, &mut m);
+    m
+}
+
+/// The objective as solved (less the wrench's regularisation), at the spline's
+/// knots (as the paper reports it) and as a time integral; the solver's
+/// residuals, and the device's own entries.
+fn objective_metrics(
+    solved: &Solved,
+    spec: &DeviceSpec,
+    tally: &Tally,
+    m: &mut Map<String, Value>,
+) {
+    let (p, device, sol) = (&solved.problem, &solved.device, &solved.solution);
     let x = &sol.x;
-    let names = p.model.joint_names();
     let mut data = Data::new(&p.model);
-    let Tally {
-        ref peak_tau,
-        peak_fd,
-        peak_td,
-        closure,
-        integral,
-        max_printed_diff,
-    } = *tally;
     // the objective at the six knots of an 8-point cubic, for comparison with the paper
     let mut at_knots = 0.0;
     for &t in &p.spline.breakpoints() {
@@ -499,12 +519,11 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Val
             .iter()
             .map(|v| v * v)
             .sum::<f64>();
-    let mut m = Map::new();
     m.insert("device".into(), json!(spec.kind));
     m.insert("objective_on_grid_N2m2".into(), json!(sol.objective - reg));
     m.insert("grid_points".into(), json!(p.grid.len()));
     m.insert("objective_at_knots_N2m2".into(), json!(at_knots));
-    m.insert("objective_integral_N2m2s".into(), json!(integral));
+    m.insert("objective_integral_N2m2s".into(), json!(tally.integral));
     m.insert(
         "wrench_regularisation_share".into(),
         json!(reg / sol.objective),
@@ -514,35 +533,29 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Val
         "constraint_violation".into(),
         json!(sol.constraint_violation),
     );
-    m.insert("closure_residual_m".into(), json!(closure));
+    m.insert("closure_residual_m".into(), json!(tally.closure));
     // the device's own entries (the lift: the hand's largest departure from its guide)
-    device.summary(closure, &mut m);
-    m.insert(
-        "starts_objectives".into(),
-        json!(
-            starts
-                .iter()
-                .map(|s| if s.status.is_solution() {
-                    json!(s.objective)
-                } else {
-                    Value::Null
-                })
-                .collect::<Vec<_>>()
-        ),
-    );
+    device.summary(tally.closure, m);
+}
+
+/// The peak torques and device efforts, the printed equations' differences,
+/// and the knee bound and torque limits against their peaks on both grids.
+fn peak_metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally, m: &mut Map<String, Value>) {
+    let p = &solved.problem;
+    let names = p.model.joint_names();
     m.insert(
         "peak_abs_tau_Nm".into(),
         json!(
             names
                 .iter()
-                .zip(peak_tau)
+                .zip(&tally.peak_tau)
                 .map(|(j, v)| (j.to_string(), json!(v)))
                 .collect::<Map<_, _>>()
         ),
     );
-    m.insert("peak_device_force_N".into(), json!(peak_fd));
-    m.insert("peak_device_torque_Nm".into(), json!(peak_td));
-    if let Some(d) = max_printed_diff {
+    m.insert("peak_device_force_N".into(), json!(tally.peak_fd));
+    m.insert("peak_device_torque_Nm".into(), json!(tally.peak_td));
+    if let Some(d) = tally.max_printed_diff {
         m.insert("max_difference_printed_eq15_Nm".into(), json!(d[0]));
         m.insert("max_difference_printed_eq14_N".into(), json!(d[1]));
     }
@@ -562,6 +575,25 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Val
             .collect();
         m.insert("torque_limits".into(), Value::Object(lim));
     }
+}
+
+/// Every start's objective (null where it found no solution), status and
+/// iterations, how many converged, and the distinct local optima they reached.
+fn starts_metrics(solved: &Solved, m: &mut Map<String, Value>) {
+    let (p, starts) = (&solved.problem, &solved.starts);
+    m.insert(
+        "starts_objectives".into(),
+        json!(
+            starts
+                .iter()
+                .map(|s| if s.status.is_solution() {
+                    json!(s.objective)
+                } else {
+                    Value::Null
+                })
+                .collect::<Vec<_>>()
+        ),
+    );
     m.insert("local_optima".into(), json!(local_optima(p, starts)));
     m.insert(
         "starts_status".into(),
@@ -585,17 +617,21 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Val
                 .count()
         ),
     );
-    m
 }
 
 /// The largest excursions of a solution, over a set of times: the knee reaction
 /// component, each joint's |τ|, the joint ranges' excess (rad), the seat's
 /// (hip below it, m) and the device's path inequalities (m, its reach).
-pub struct Excursions {
+pub(crate) struct Excursions {
+    /// The largest knee reaction component (N).
     pub knee: f64,
+    /// Per joint, the largest |τ| (N·m).
     pub tau: [f64; 5],
+    /// The largest excess past a joint range (rad).
     pub range: f64,
+    /// The largest depth of the hip below the seat (m).
     pub seat: f64,
+    /// The largest violation of the device's path inequalities (m).
     pub device: f64,
     /// Spacing of the times (s).
     pub dt: f64,
@@ -603,7 +639,7 @@ pub struct Excursions {
 
 /// [`Excursions`] at `points` evenly spaced times over the movement (both ends
 /// included): a check between the grid points where the constraints are imposed.
-pub fn excursions(p: &DeviceStsProblem, x: &[f64], points: usize) -> Excursions {
+pub(crate) fn excursions(p: &DeviceStsProblem, x: &[f64], points: usize) -> Excursions {
     let t1 = *p.grid.last().expect("a grid");
     let mut e = Excursions {
         knee: 0.0,

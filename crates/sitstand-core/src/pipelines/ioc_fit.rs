@@ -12,15 +12,20 @@ use serde::Serialize;
 /// One identified weight.
 #[derive(Clone, Debug, Serialize)]
 pub struct FittedWeight {
+    /// The weight's name ([`super::ioc::WEIGHT_NAMES`]).
     pub name: String,
     /// The template's value, where the fit started unless told otherwise.
     pub start: f64,
+    /// The value the fit ended at.
     pub fitted: f64,
+    /// The box's lower end.
     pub lower: f64,
+    /// The box's upper end.
     pub upper: f64,
     /// Standard error of `ln w` (≈ the relative standard error of `w`);
     /// infinite where the data do not determine it.
     pub std_error_log: f64,
+    /// The fitted value lies on the box (within 10⁻⁶ in `ln w`).
     pub at_bound: bool,
     /// Relative standard error below 0.3, finite, and not at a bound.
     pub identified: bool,
@@ -29,16 +34,21 @@ pub struct FittedWeight {
 /// One trial's fit error.
 #[derive(Clone, Debug, Serialize)]
 pub struct TrialFit {
+    /// The trial's name.
     pub trial: String,
+    /// Whether the lower level solved it at the fitted weights.
     pub solved: bool,
     /// RMS of the CoM distance (m) and of the joint angles (deg) at the samples,
     /// NaN where the trial has none.
     pub com_rms_m: f64,
+    /// RMS of the joint angles' errors (deg), NaN without recorded angles.
     pub angle_rms_deg: f64,
+    /// DDP iterations of its last solve.
     pub ddp_iterations: usize,
     /// Predicted CoM and angles at the samples (model frame).
     #[serde(skip)]
     pub predicted_com: Vec<[f64; 2]>,
+    /// Predicted joint angles at the samples (rad), one row per sample.
     #[serde(skip)]
     pub predicted_angles: Vec<Vec<f64>>,
 }
@@ -46,15 +56,25 @@ pub struct TrialFit {
 /// What a fit found.
 #[derive(Clone, Debug)]
 pub struct FitOutcome {
+    /// How the upper level (bounded Levenberg-Marquardt) ended.
     pub status: LmStatus,
+    /// Every identified weight, in `identify`'s order.
     pub weights: Vec<FittedWeight>,
+    /// The weight held fixed to set the scale, and its value.
     pub reference: (String, f64),
+    /// Condition number of the residuals' Jacobian at the end (NaN without one).
     pub condition: f64,
+    /// The upper level's cost at the end: half the weighted sum of squares.
     pub cost: f64,
+    /// Accepted upper-level steps.
     pub iterations: usize,
+    /// Evaluations of every trial's residuals (each a lower-level solve per trial).
     pub evaluations: usize,
+    /// Each trial's fit error at the end.
     pub trials: Vec<TrialFit>,
+    /// The lower level's solves over the whole fit.
     pub lower: LowerStats,
+    /// Wall-clock time of the fit (s).
     pub seconds: f64,
 }
 
@@ -171,7 +191,7 @@ fn trial_fits(trials: &[Trial], sols: &[Option<DdpSolution>]) -> Vec<TrialFit> {
 /// Fits the weights `spec.identify` to the trials (which share the template's
 /// weights). `progress` counts the lower-level solves and shows each accepted
 /// upper-level iterate.
-pub fn fit(
+pub(crate) fn fit(
     scenario: &Scenario,
     trials: &mut [Trial],
     spec: &FitSpec,
@@ -195,18 +215,7 @@ pub fn fit(
         com: spec.com_weight,
         angles: spec.angle_weight,
     };
-    let lm = LmSettings {
-        max_iterations: spec.max_iterations,
-        // each rejected step is a solve of every trial; eight in a row shorten
-        // the step 4⁸ ≈ 6·10⁴ times: on the measured rises the stall took 20
-        // (docs/validation.md), 120 of the fit's 132 solves
-        max_rejections: 8,
-        // a factor of e^0.5 ≈ 1.65 per weight and step: the Gauss-Newton steps
-        // of the measured fits ran into the box's corners (Δ ln w ≈ 4.6), where
-        // the warm-started solves took thousands of iterations and were rejected
-        max_step: 0.5,
-        ..LmSettings::default()
-    };
+    let lm = lm_settings(spec);
     progress.start(
         (trials.len() * (spec.max_iterations + 1)) as u64,
         "lower-level solves",
@@ -242,24 +251,10 @@ pub fn fit(
             names.len(),
         ))
     };
-    let weights = names
-        .iter()
-        .enumerate()
-        .map(|(i, n)| {
-            let se = id.as_ref().map_or(f64::INFINITY, |d| d.standard_errors[i]);
-            let at_bound = (res.p[i] - lo[i]).abs() < 1e-6 || (hi[i] - res.p[i]).abs() < 1e-6;
-            FittedWeight {
-                name: n.clone(),
-                start: x0[i].exp(),
-                fitted: res.p[i].exp(),
-                lower: lo[i].exp(),
-                upper: hi[i].exp(),
-                std_error_log: se,
-                at_bound,
-                identified: se.is_finite() && se < 0.3 && !at_bound,
-            }
-        })
+    let se: Vec<f64> = (0..names.len())
+        .map(|i| id.as_ref().map_or(f64::INFINITY, |d| d.standard_errors[i]))
         .collect();
+    let weights = fitted_weights(&names, &res.p, (&x0, &lo, &hi), &se);
     Ok(FitOutcome {
         status: res.status,
         weights,
@@ -274,8 +269,55 @@ pub fn fit(
     })
 }
 
+/// The upper level's Levenberg-Marquardt settings: the scenario's iteration
+/// limit, at most eight rejections in a row, steps of at most 0.5 in `ln w`.
+fn lm_settings(spec: &FitSpec) -> LmSettings {
+    LmSettings {
+        max_iterations: spec.max_iterations,
+        // each rejected step is a solve of every trial; eight in a row shorten
+        // the step 4⁸ ≈ 6·10⁴ times: on the measured rises the stall took 20
+        // (docs/validation.md), 120 of the fit's 132 solves
+        max_rejections: 8,
+        // a factor of e^0.5 ≈ 1.65 per weight and step: the Gauss-Newton steps
+        // of the measured fits ran into the box's corners (Δ ln w ≈ 4.6), where
+        // the warm-started solves took thousands of iterations and were rejected
+        max_step: 0.5,
+        ..LmSettings::default()
+    }
+}
+
+/// Each identified weight at the fit's end `p` (in `ln w`), with its start and
+/// box `(x0, lo, hi)` (in `ln w`) and its standard error `se` of `ln w`: at a
+/// bound within 10⁻⁶, identified when the error is finite, below 0.3 and the
+/// weight is not at a bound.
+fn fitted_weights(
+    names: &[String],
+    p: &[f64],
+    (x0, lo, hi): (&[f64], &[f64], &[f64]),
+    se: &[f64],
+) -> Vec<FittedWeight> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let se = se[i];
+            let at_bound = (p[i] - lo[i]).abs() < 1e-6 || (hi[i] - p[i]).abs() < 1e-6;
+            FittedWeight {
+                name: n.clone(),
+                start: x0[i].exp(),
+                fitted: p[i].exp(),
+                lower: lo[i].exp(),
+                upper: hi[i].exp(),
+                std_error_log: se,
+                at_bound,
+                identified: se.is_finite() && se < 0.3 && !at_bound,
+            }
+        })
+        .collect()
+}
+
 /// A status of the upper level as a run's status, with why.
-pub fn run_status(s: &LmStatus, lower: &LowerStats) -> (super::Status, Option<String>) {
+pub(crate) fn run_status(s: &LmStatus, lower: &LowerStats) -> (super::Status, Option<String>) {
     use super::Status;
     let lower_note = (lower.failures > 0).then(|| {
         format!(
@@ -304,7 +346,7 @@ pub fn run_status(s: &LmStatus, lower: &LowerStats) -> (super::Status, Option<St
 }
 
 /// The fit's metrics for `summary.json`.
-pub fn metrics(o: &FitOutcome) -> serde_json::Map<String, serde_json::Value> {
+pub(crate) fn metrics(o: &FitOutcome) -> serde_json::Map<String, serde_json::Value> {
     use serde_json::json;
     let mut m = serde_json::Map::new();
     let obj = |f: &dyn Fn(&FittedWeight) -> serde_json::Value| {

@@ -15,8 +15,11 @@ use std::path::{Path, PathBuf};
 
 /// A finished fit: the outcome, its trials and the summary.
 pub struct FitRun {
+    /// What the fit found.
     pub outcome: FitOutcome,
+    /// The trials fitted, their problems at the fitted weights.
     pub trials: Vec<Trial>,
+    /// The run's `summary.json`.
     pub summary: Summary,
 }
 
@@ -70,8 +73,10 @@ pub fn run_fit(sc: &Scenario, recorded: &[PathBuf], progress: &dyn Progress) -> 
 /// any fit is run (docs/ioc.md); without noise the same set is held to 5 %.
 pub const IDENTIFIABLE_SE: f64 = 0.05;
 
-/// The synthetic check's bars: without noise and with the stated noise.
+/// The synthetic check's bar without noise: the largest relative error of an
+/// identifiable weight.
 pub const BAR_NOISE_FREE: f64 = 0.05;
+/// The synthetic check's bar with the stated noise.
 pub const BAR_NOISY: f64 = 0.15;
 
 /// The standard errors of `ln w` that the stated noise predicts for a fit at
@@ -218,13 +223,18 @@ fn named(spec: &FitSpec, f: &dyn Fn(usize) -> serde_json::Value) -> serde_json::
     )
 }
 
+/// One row of `metrics.synthetic_sets`, by key.
+type SetRow = serde_json::Map<String, serde_json::Value>;
+
+/// The labels of the synthetic check's two recordings, noise-free and noisy.
+const RUN_LABELS: [&str; 2] = ["noise_free", "noisy"];
+
 /// The synthetic check of `[fit.synthetic]`: for every true weight set, the
 /// weights the data identify (predicted at the truth), then a fit of a
 /// noise-free recording and, when noise is given, of a noisy one, all in
 /// parallel; the relative error of every identifiable weight against the bars
 /// (5 % without noise, 15 % with), as checks.
 pub fn run_synthetic(sc: &Scenario, progress: &dyn Progress) -> Result<FitRun> {
-    use rayon::prelude::*;
     let spec = spec_of(sc)?;
     let file = sc.path.display().to_string();
     let syn = spec
@@ -241,98 +251,12 @@ pub fn run_synthetic(sc: &Scenario, progress: &dyn Progress) -> Result<FitRun> {
     } else {
         vec![[0.0; 2]]
     };
-    let mut plans = syn
-        .truth
-        .par_iter()
-        .enumerate()
-        .map(|(i, set)| plan_set(sc, spec, set, syn.seed + i as u64, &runs, noise))
-        .collect::<Result<Vec<_>>>()?;
-    let mut jobs: Vec<(usize, usize, Trial)> = vec![];
-    for (i, p) in plans.iter_mut().enumerate() {
-        for (r, t) in std::mem::take(&mut p.trials).into_iter().enumerate() {
-            jobs.push((i, r, t));
-        }
-    }
-    progress.start(
-        (jobs.len() * (spec.max_iterations + 1)) as u64,
-        "lower-level solves",
-    );
-    let ticks = Ticks(progress);
-    let index: Vec<(usize, usize)> = jobs.iter().map(|(i, r, _)| (*i, *r)).collect();
-    let fits = jobs
-        .into_par_iter()
-        .map(|(i, _, t)| synthetic_fit(sc, spec, &plans[i].truth, t, &ticks))
-        .collect::<Result<Vec<_>>>()?;
-    progress.finish();
-    let labels = ["noise_free", "noisy"];
-    let mut worst = [0.0f64; 2];
-    let mut rows: Vec<serde_json::Map<String, serde_json::Value>> = plans
-        .iter()
-        .map(|p| {
-            let mut row = serde_json::Map::new();
-            row.insert("weights_true".into(), json!(p.set));
-            row.insert(
-                "predicted_std_error_log".into(),
-                named(spec, &|k| json!(p.se[k])),
-            );
-            for (r, l) in labels.iter().enumerate().take(runs.len()) {
-                let id = &p.identifiable[r];
-                row.insert(format!("identifiable_{l}"), named(spec, &|k| json!(id[k])));
-            }
-            row
-        })
-        .collect();
-    let mut statuses = vec![];
-    for (&(i, r), (o, _)) in index.iter().zip(&fits) {
-        let p = &plans[i];
-        let rel: Vec<f64> = o
-            .weights
-            .iter()
-            .map(|w| {
-                p.set
-                    .get(&w.name)
-                    .map_or(f64::NAN, |v| (w.fitted - v).abs() / v)
-            })
-            .collect();
-        let set_worst = rel
-            .iter()
-            .zip(&p.identifiable[r])
-            .filter(|(_, id)| **id)
-            .map(|(e, _)| *e)
-            .fold(0.0f64, f64::max);
-        worst[r] = worst[r].max(set_worst);
-        let (st, _) = run_status(&o.status, &o.lower);
-        statuses.push(st);
-        let l = labels[r];
-        let row = &mut rows[i];
-        row.insert(
-            format!("fitted_{l}"),
-            named(spec, &|k| json!(o.weights[k].fitted)),
-        );
-        row.insert(
-            format!("relative_error_{l}"),
-            named(spec, &|k| json!(rel[k])),
-        );
-        row.insert(format!("max_relative_error_{l}"), json!(set_worst));
-        row.insert(format!("status_{l}"), json!(st));
-        row.insert(format!("upper_iterations_{l}"), json!(o.iterations));
-    }
+    let (plans, index, fits) = synthetic_fits(sc, spec, &runs, noise, progress)?;
+    let mut rows = set_rows(spec, &plans, runs.len());
+    let (worst, statuses) = score_fits(spec, &plans, &index, &fits, &mut rows);
     let (outcome, trials) = fits.into_iter().last().expect("at least one fit");
     let mut summary = summary(sc, &outcome);
-    let pick = |key: &str| -> Vec<serde_json::Value> {
-        rows.iter()
-            .map(|s| s.get(key).cloned().unwrap_or_default())
-            .collect()
-    };
-    let m = &mut summary.metrics;
-    m.insert("weights_true".into(), json!(pick("weights_true")));
-    m.insert("weights_fitted".into(), json!(pick("fitted_noise_free")));
-    m.insert("max_relative_error".into(), json!(worst[0]));
-    if noisy {
-        m.insert("weights_fitted_noisy".into(), json!(pick("fitted_noisy")));
-        m.insert("max_relative_error_noisy".into(), json!(worst[1]));
-    }
-    m.insert("synthetic_sets".into(), json!(rows));
+    synthetic_metrics(&mut summary.metrics, &rows, worst, noisy);
     if let Some(s) = statuses.iter().find(|s| **s != Status::Converged) {
         summary.status = *s;
     }
@@ -358,6 +282,141 @@ pub fn run_synthetic(sc: &Scenario, progress: &dyn Progress) -> Result<FitRun> {
         trials,
         summary,
     })
+}
+
+/// Every true set's plan, and every recording's fit (all in parallel, in the
+/// plans' order), with each fit's `(set, recording)` index.
+#[allow(clippy::type_complexity)]
+fn synthetic_fits(
+    sc: &Scenario,
+    spec: &FitSpec,
+    runs: &[[f64; 2]],
+    noise: [f64; 2],
+    progress: &dyn Progress,
+) -> Result<(
+    Vec<SetPlan>,
+    Vec<(usize, usize)>,
+    Vec<(FitOutcome, Vec<Trial>)>,
+)> {
+    use rayon::prelude::*;
+    let syn = spec.synthetic.as_ref().expect("a synthetic spec");
+    let mut plans = syn
+        .truth
+        .par_iter()
+        .enumerate()
+        .map(|(i, set)| plan_set(sc, spec, set, syn.seed + i as u64, runs, noise))
+        .collect::<Result<Vec<_>>>()?;
+    let mut jobs: Vec<(usize, usize, Trial)> = vec![];
+    for (i, p) in plans.iter_mut().enumerate() {
+        for (r, t) in std::mem::take(&mut p.trials).into_iter().enumerate() {
+            jobs.push((i, r, t));
+        }
+    }
+    progress.start(
+        (jobs.len() * (spec.max_iterations + 1)) as u64,
+        "lower-level solves",
+    );
+    let ticks = Ticks(progress);
+    let index: Vec<(usize, usize)> = jobs.iter().map(|(i, r, _)| (*i, *r)).collect();
+    let fits = jobs
+        .into_par_iter()
+        .map(|(i, _, t)| synthetic_fit(sc, spec, &plans[i].truth, t, &ticks))
+        .collect::<Result<Vec<_>>>()?;
+    progress.finish();
+    Ok((plans, index, fits))
+}
+
+/// Each true set's row before its fits: the truth, the predicted standard
+/// errors and which weights count, per recording.
+fn set_rows(spec: &FitSpec, plans: &[SetPlan], runs: usize) -> Vec<SetRow> {
+    plans
+        .iter()
+        .map(|p| {
+            let mut row = serde_json::Map::new();
+            row.insert("weights_true".into(), json!(p.set));
+            row.insert(
+                "predicted_std_error_log".into(),
+                named(spec, &|k| json!(p.se[k])),
+            );
+            for (r, l) in RUN_LABELS.iter().enumerate().take(runs) {
+                let id = &p.identifiable[r];
+                row.insert(format!("identifiable_{l}"), named(spec, &|k| json!(id[k])));
+            }
+            row
+        })
+        .collect()
+}
+
+/// Each fit's weights, relative errors, status and iterations put into its
+/// set's row; returns the largest relative error of an identifiable weight per
+/// recording (noise-free, noisy) and every fit's status.
+fn score_fits(
+    spec: &FitSpec,
+    plans: &[SetPlan],
+    index: &[(usize, usize)],
+    fits: &[(FitOutcome, Vec<Trial>)],
+    rows: &mut [SetRow],
+) -> ([f64; 2], Vec<Status>) {
+    let mut worst = [0.0f64; 2];
+    let mut statuses = vec![];
+    for (&(i, r), (o, _)) in index.iter().zip(fits) {
+        let p = &plans[i];
+        let rel: Vec<f64> = o
+            .weights
+            .iter()
+            .map(|w| {
+                p.set
+                    .get(&w.name)
+                    .map_or(f64::NAN, |v| (w.fitted - v).abs() / v)
+            })
+            .collect();
+        let set_worst = rel
+            .iter()
+            .zip(&p.identifiable[r])
+            .filter(|(_, id)| **id)
+            .map(|(e, _)| *e)
+            .fold(0.0f64, f64::max);
+        worst[r] = worst[r].max(set_worst);
+        let (st, _) = run_status(&o.status, &o.lower);
+        statuses.push(st);
+        let l = RUN_LABELS[r];
+        let row = &mut rows[i];
+        row.insert(
+            format!("fitted_{l}"),
+            named(spec, &|k| json!(o.weights[k].fitted)),
+        );
+        row.insert(
+            format!("relative_error_{l}"),
+            named(spec, &|k| json!(rel[k])),
+        );
+        row.insert(format!("max_relative_error_{l}"), json!(set_worst));
+        row.insert(format!("status_{l}"), json!(st));
+        row.insert(format!("upper_iterations_{l}"), json!(o.iterations));
+    }
+    (worst, statuses)
+}
+
+/// The synthetic check's metrics: the true and fitted weights of every set,
+/// the largest relative errors, and the sets' rows.
+fn synthetic_metrics(
+    m: &mut serde_json::Map<String, serde_json::Value>,
+    rows: &[SetRow],
+    worst: [f64; 2],
+    noisy: bool,
+) {
+    let pick = |key: &str| -> Vec<serde_json::Value> {
+        rows.iter()
+            .map(|s| s.get(key).cloned().unwrap_or_default())
+            .collect()
+    };
+    m.insert("weights_true".into(), json!(pick("weights_true")));
+    m.insert("weights_fitted".into(), json!(pick("fitted_noise_free")));
+    m.insert("max_relative_error".into(), json!(worst[0]));
+    if noisy {
+        m.insert("weights_fitted_noisy".into(), json!(pick("fitted_noisy")));
+        m.insert("max_relative_error_noisy".into(), json!(worst[1]));
+    }
+    m.insert("synthetic_sets".into(), json!(rows));
 }
 
 /// One trial's fit and recording at the samples.

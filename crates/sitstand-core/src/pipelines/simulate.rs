@@ -13,7 +13,7 @@ use serde_json::json;
 use std::time::Instant;
 
 /// Joint torques of the law at state `(q, v)`, into `tau`.
-pub fn torque_law(
+pub(crate) fn torque_law(
     model: &Model,
     data: &mut Data<f64>,
     law: &ControllerSpec,
@@ -35,7 +35,7 @@ pub fn torque_law(
 
 /// Clamp every torque to `±limits[j]` (a muscle, or a motor, gives no more than
 /// its strength whatever the law asks); returns which joints were clamped.
-pub fn saturate(tau: &mut [f64], limits: Option<&[f64]>, clamped: &mut [bool]) {
+pub(crate) fn saturate(tau: &mut [f64], limits: Option<&[f64]>, clamped: &mut [bool]) {
     let Some(l) = limits else { return };
     for j in 0..tau.len() {
         clamped[j] = tau[j].abs() > l[j];
@@ -43,6 +43,8 @@ pub fn saturate(tau: &mut [f64], limits: Option<&[f64]>, clamped: &mut [bool]) {
     }
 }
 
+/// Runs a `[simulate]` scenario: the model integrated from its start state
+/// under the torque law, sampled every `output.sample_dt`.
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
         .simulate()
@@ -50,6 +52,9 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     simulate(scenario, spec)
 }
 
+/// The integration: at each step the law's (saturated) torques, the
+/// accelerations, the ground reaction and ZMP, a sampled row; then one RK4
+/// step with the law at every stage. A failure stops it with what it was.
 fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
     let human = &scenario.human;
     let model = &human.model;
@@ -97,37 +102,14 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
             tally.effort += spec.dt * tau.iter().map(|t| t * t).sum::<f64>();
         }
         tally.record(q, &tau, &clamped);
-        // ground reaction from inverse dynamics at the realised accelerations
-        dynamics::rnea(model, &mut data, q, v, &qdd);
-        let grf = dynamics::ground_reaction(model, &data);
-        let zmp = dynamics::zmp(model, &data, ground_y).ok();
-        match zmp {
-            Some(p) => {
-                tally.zmp_lo = tally.zmp_lo.min(p);
-                tally.zmp_hi = tally.zmp_hi.max(p);
-            }
-            None => tally.zmp_undefined += 1,
-        }
+        let (grf, zmp) = ground_reaction(model, &mut data, (q, v, &qdd), ground_y, &mut tally);
         if k % every == 0 || k == steps {
-            dynamics::update_kinematics(model, &mut data, q, v, &qdd);
-            let c = dynamics::center_of_mass(model, &data);
-            let cv = dynamics::com_velocity(model, &data);
-            let e = dynamics::mechanical_energy(model, &data);
             let mut row = vec![t];
             row.extend_from_slice(q);
             row.extend_from_slice(v);
             row.extend_from_slice(&qdd);
             row.extend_from_slice(&tau);
-            row.extend([
-                c[0],
-                c[1],
-                cv[0],
-                cv[1],
-                grf.fx,
-                grf.fy,
-                zmp.unwrap_or(f64::NAN),
-                e,
-            ]);
+            row.extend(body_columns(model, &mut data, (q, v, &qdd), grf, zmp));
             table.rows.push(row);
         }
         if k == steps {
@@ -151,30 +133,105 @@ fn simulate(scenario: &Scenario, spec: &SimulateSpec) -> Result<RunResult> {
         done = k + 1;
     }
     let seconds = start.elapsed().as_secs_f64();
-    let (status, message) = match failure {
+    let end = End {
+        q: &x[..n],
+        done,
+        failure,
+        seconds,
+    };
+    Ok(result(scenario, spec, end, &tally, table))
+}
+
+/// The ground reaction from inverse dynamics at the realised accelerations
+/// `(q, q̇, q̈)`, and the ZMP on the floor at `ground_y` (none without a
+/// positive vertical reaction), its range kept in `tally`.
+#[inline]
+fn ground_reaction(
+    model: &Model,
+    data: &mut Data<f64>,
+    (q, v, qdd): (&[f64], &[f64], &[f64]),
+    ground_y: f64,
+    tally: &mut Tally,
+) -> (dynamics::GroundReaction<f64>, Option<f64>) {
+    dynamics::rnea(model, data, q, v, qdd);
+    let grf = dynamics::ground_reaction(model, data);
+    let zmp = dynamics::zmp(model, data, ground_y).ok();
+    match zmp {
+        Some(p) => {
+            tally.zmp_lo = tally.zmp_lo.min(p);
+            tally.zmp_hi = tally.zmp_hi.max(p);
+        }
+        None => tally.zmp_undefined += 1,
+    }
+    (grf, zmp)
+}
+
+/// A sampled row's whole-body columns: the centre of mass and its velocity,
+/// the ground reaction, the ZMP (NaN where undefined) and the mechanical energy.
+fn body_columns(
+    model: &Model,
+    data: &mut Data<f64>,
+    (q, v, qdd): (&[f64], &[f64], &[f64]),
+    grf: dynamics::GroundReaction<f64>,
+    zmp: Option<f64>,
+) -> [f64; 8] {
+    dynamics::update_kinematics(model, data, q, v, qdd);
+    let c = dynamics::center_of_mass(model, data);
+    let cv = dynamics::com_velocity(model, data);
+    let e = dynamics::mechanical_energy(model, data);
+    [
+        c[0],
+        c[1],
+        cv[0],
+        cv[1],
+        grf.fx,
+        grf.fy,
+        zmp.unwrap_or(f64::NAN),
+        e,
+    ]
+}
+
+/// Where the integration stopped: the last pose (rad), the steps done, the
+/// failure that stopped it early, and its wall-clock time (s).
+struct End<'a> {
+    q: &'a [f64],
+    done: usize,
+    failure: Option<String>,
+    seconds: f64,
+}
+
+/// The run's result: status, the effort as objective, the metrics and checks.
+fn result(
+    scenario: &Scenario,
+    spec: &SimulateSpec,
+    end: End<'_>,
+    tally: &Tally,
+    table: Table,
+) -> RunResult {
+    let (status, message) = match end.failure {
         None => (Status::Completed, None),
         Some(m) => (Status::NumericalFailure, Some(m)),
     };
-    let (q, _) = x.split_at(n);
-    let metrics = metrics(spec, scenario, q, done, &tally);
+    let q = end.q;
+    let metrics = metrics(spec, scenario, q, end.done, tally);
     let mut summary = Summary {
         scenario: scenario.name.clone(),
         method: "simulate".into(),
         status,
         objective: Some(tally.effort),
-        iterations: done,
-        solve_seconds: seconds,
+        iterations: end.done,
+        solve_seconds: end.seconds,
         message,
         metrics,
         timing: serde_json::Map::new(),
         checks: vec![],
     };
-    checks::apply(&mut summary, physics_checks(spec, scenario, q, &tally));
-    Ok(RunResult {
+    checks::apply(&mut summary, physics_checks(spec, scenario, q, tally));
+    RunResult {
         summary,
         trajectory: Some(table),
         extra: vec![],
-    })
+    }
 }
 
 /// The run's physics checks: the ZMP inside the foot (with a positive vertical
