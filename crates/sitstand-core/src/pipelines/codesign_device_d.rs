@@ -21,12 +21,12 @@ use crate::solvers::sqp::SqpSolution;
 use serde_json::{Map, Value, json};
 
 /// The fixed design: `[device]`'s `[l_i, l_ii, base_x, base_y]`.
-pub fn fixed_design(spec: &DeviceSpec) -> Vec<f64> {
+pub(crate) fn fixed_design(spec: &DeviceSpec) -> Vec<f64> {
     vec![spec.l_i, spec.l_ii, spec.base[0], spec.base[1]]
 }
 
 /// The one problem built on the fixed design's motion problem `motion`.
-pub fn designed_problem(
+pub(crate) fn designed_problem(
     motion: &DeviceStsProblem,
     cs: &CodesignSpec,
     fixed: &[f64],
@@ -67,9 +67,13 @@ fn device_spec(scenario: &Scenario) -> Result<&DeviceSpec> {
 /// The co-design's outcome: the fixed design's solve, the one problem's
 /// (its best start and every start) and the chosen design.
 pub struct Codesigned {
+    /// The motion's SQP solve with the device at its fixed design.
     pub fixed: SqpSolution,
+    /// The one problem's best solve: the motion's variables, then the design's.
     pub one_problem: SqpSolution,
+    /// Every start's solve of the one problem.
     pub one_problem_starts: Vec<SqpSolution>,
+    /// The chosen design, in the part's parameter order and units.
     pub design: Vec<f64>,
     /// The one problem's regularisation at its optimum (N²·m²).
     pub penalty: f64,
@@ -78,9 +82,13 @@ pub struct Codesigned {
 /// The fixed design's problem and its starts, and the one problem built on
 /// it with the same starts (each with the fixed design appended).
 pub struct Problems {
+    /// The motion's problem with the device at its fixed design.
     pub motion: DeviceStsProblem,
+    /// Its starts (the motion's variables).
     pub starts: Vec<Vec<f64>>,
+    /// The one problem: the motion with the design as variables.
     pub designed: DesignedDeviceSts,
+    /// Its starts: each of `starts` with the fixed design appended.
     pub designed_starts: Vec<Vec<f64>>,
 }
 
@@ -117,6 +125,8 @@ pub fn codesign(scenario: &Scenario, cs: &CodesignSpec) -> Result<Codesigned> {
     })
 }
 
+/// Runs a `[device]` scenario with `[codesign] part = "device_d"`: the fixed
+/// design solved, the design chosen in one SQP with the motion, and both reported.
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = device_spec(scenario)?;
     let cs = scenario

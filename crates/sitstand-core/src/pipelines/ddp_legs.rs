@@ -14,7 +14,7 @@ const SIDES: [&str; 2] = ["left", "right"];
 
 /// Solve with two legs; the solution in the lumped problem's controls, and the
 /// per-leg torques (`N × [left legs, right legs]`).
-pub fn solve(
+pub(crate) fn solve(
     setup: &Setup,
     legs: &LegsSpec,
     settings: DdpSettings,
@@ -31,7 +31,7 @@ pub fn solve(
 
 /// Each leg's torque columns (`tau_<joint>_left`, `..._right`; the last knot
 /// repeats the last control, as the lumped columns do) and peaks.
-pub fn add_to_report(
+pub(crate) fn add_to_report(
     table: &mut Table,
     metrics: &mut Map<String, serde_json::Value>,
     p: &StsProblem,

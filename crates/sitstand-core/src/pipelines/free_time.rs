@@ -22,7 +22,9 @@ use crate::solvers::scalar::{self, ScalarSettings, ScalarStatus};
 
 /// The optimum at one movement time.
 pub struct TimedSolve {
+    /// The movement time `T` (s).
     pub horizon: f64,
+    /// The DDP's solution on that horizon.
     pub solution: DdpSolution,
 }
 
@@ -71,7 +73,11 @@ pub fn cost_derivative(
 /// to the bounds) rolled out on the problem's current grid: a warm start that
 /// stays near the old motion where the open-loop controls, on a stretched grid,
 /// would drift away from it (the standing person is an inverted pendulum).
-pub fn closed_loop_controls(problem: &StsProblem, x0: &[f64], sol: &DdpSolution) -> Vec<f64> {
+pub(crate) fn closed_loop_controls(
+    problem: &StsProblem,
+    x0: &[f64],
+    sol: &DdpSolution,
+) -> Vec<f64> {
     let (nx, nu, n) = (problem.state_dim(), problem.control_dim(), problem.knots);
     let mut s = problem.scratch::<f64>();
     let mut x = x0.to_vec();
@@ -101,30 +107,35 @@ pub fn closed_loop_controls(problem: &StsProblem, x0: &[f64], sol: &DdpSolution)
 }
 
 /// What the free-time search found.
-pub struct FreeTimeResult {
+pub(crate) struct FreeTimeResult {
     /// The best solve, with `problem.dt` set to its grid.
     pub best: TimedSolve,
+    /// How the scalar search over `T` ended.
     pub status: ScalarStatus,
     /// Every evaluation: `(T, J* + w T)`.
     pub samples: Vec<[f64; 2]>,
     /// DDP iterations over every solve.
     pub iterations: usize,
+    /// Wall-clock time of the search (s).
     pub seconds: f64,
 }
 
 /// The outer search's settings.
-pub struct FreeTime {
+pub(crate) struct FreeTime {
+    /// The range of movement times searched (s).
     pub bounds: [f64; 2],
+    /// The first movement time tried (s).
     pub guess: f64,
     /// `w_T` in cost per second (already scaled to the subject).
     pub weight: f64,
+    /// The search stops when `T` is known to within this (s).
     pub tolerance: f64,
 }
 
 /// Minimises `J*(T) + w_T T` over the bounds. `Err` is the first solve that did
 /// not converge (an honest failure of the run: the cost of a failed solve says
 /// nothing about T).
-pub fn solve_free_time(
+pub(crate) fn solve_free_time(
     problem: &mut StsProblem,
     settings: &DdpSettings,
     x0: &[f64],

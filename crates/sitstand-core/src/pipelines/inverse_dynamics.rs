@@ -42,8 +42,9 @@ pub fn differentiate(f: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
     (d1, d2)
 }
 
-/// Fewest and most samples a motion may have.
+/// Fewest samples a motion may have: the five-point differences need five.
 pub const MIN_ROWS: usize = 5;
+/// Most samples a motion may have: a bound on the memory a file can ask for.
 pub const MAX_ROWS: usize = 1_000_000;
 
 /// Shortest time step (s): 1 MHz, far past any motion capture. Below it the
@@ -57,8 +58,11 @@ pub const MAX_TIME: f64 = 1e6;
 /// Largest |q| of a revolute joint (rad), |q̇| (rad/s) and |q̈| (rad/s²) given in
 /// the file; a prismatic joint's position is bounded by [`MAX_SLIDE`] (m).
 pub const MAX_ANGLE: f64 = std::f64::consts::TAU;
+/// Largest |q̇| given in the file (rad/s, or m/s for a prismatic joint).
 pub const MAX_SPEED: f64 = 1e3;
+/// Largest |q̈| given in the file (rad/s², or m/s² for a prismatic joint).
 pub const MAX_ACCELERATION: f64 = 1e6;
+/// Largest |q| of a prismatic joint (m).
 pub const MAX_SLIDE: f64 = 10.0;
 
 /// Inverse dynamics of every row of `motion`; `origin` names the file in errors,

@@ -119,6 +119,7 @@ pub fn weight_direction(p: &StsProblem, name: &str, w_body: f64) -> Result<Weigh
 /// frame: origin at the ankle, the person facing −x).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Target {
+    /// The samples' normalised times, in `[0, 1]`.
     pub s: Vec<f64>,
     /// CoM `(x, y)` per sample (m).
     pub com: Option<Vec<[f64; 2]>>,
@@ -128,16 +129,22 @@ pub struct Target {
 
 /// One recorded trial and the problem that predicts it.
 pub struct Trial {
+    /// The trial's name (its file stem, or `<subject>_<strategy>`).
     pub name: String,
+    /// The DDP problem that predicts it, at the current weights.
     pub setup: Setup,
+    /// The recorded samples it is fitted to.
     pub target: Target,
+    /// The subject's weight `m g` (N), which scales the final-state weights.
     pub w_body: f64,
 }
 
 /// Weights of the upper level's residuals: per m of CoM, per rad of angle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DataWeights {
+    /// Weight of a CoM residual, per m.
     pub com: f64,
+    /// Weight of a joint-angle residual, per rad.
     pub angles: f64,
 }
 
@@ -250,8 +257,11 @@ fn output_jacobian(trial: &Trial, out: &Outputs, dx: &[Vec<f64>], dw: DataWeight
 /// How one lower-level solve ended, for the report.
 #[derive(Clone, Debug, Default)]
 pub struct LowerStats {
+    /// Lower-level solves.
     pub solves: usize,
+    /// Solves that ended without a usable optimum.
     pub failures: usize,
+    /// DDP iterations over every solve.
     pub iterations: usize,
     /// Newton steps of the polish after the DDP, over every solve.
     pub newton_steps: usize,
@@ -283,7 +293,8 @@ pub fn lower_settings(base: &DdpSettings) -> DdpSettings {
 /// the sensitivity differentiates hold. The steps converge quadratically
 /// (10⁻¹² to 10⁻²⁰ in one step on the chair rise), so the tolerance rarely
 /// costs a step.
-pub const POLISH_STEPS: usize = 8;
+pub(crate) const POLISH_STEPS: usize = 8;
+/// The relative cost change the polish's Newton steps stop at: near rounding.
 pub const POLISH_TOLERANCE: f64 = 1e-14;
 
 /// The relative cost change the DDP resumes to when the polish does not reach
@@ -353,7 +364,7 @@ pub fn lower_solve(
 /// trial (in the residual's weighted units) when the CoM samples carry noise
 /// `sd[0]` (m) and the angles `sd[1]` (rad), the start excepted: the row order
 /// of [`outputs`].
-pub fn row_noise(trial: &Trial, data: DataWeights, sd: [f64; 2]) -> Vec<f64> {
+pub(crate) fn row_noise(trial: &Trial, data: DataWeights, sd: [f64; 2]) -> Vec<f64> {
     let nq = trial.setup.problem.nq();
     let mut out = vec![];
     for j in 0..trial.target.s.len() {
@@ -370,7 +381,7 @@ pub fn row_noise(trial: &Trial, data: DataWeights, sd: [f64; 2]) -> Vec<f64> {
 
 /// Whether a solve ended at an optimum the sensitivity can use: converged, or
 /// stopped at the noise floor of its cost.
-pub fn usable(status: &DdpStatus) -> bool {
+pub(crate) fn usable(status: &DdpStatus) -> bool {
     match status {
         DdpStatus::Converged => true,
         DdpStatus::NumericalFailure(why) => why.starts_with("no step decreases the cost"),
@@ -384,9 +395,11 @@ pub fn usable(status: &DdpStatus) -> bool {
 pub struct Predictor {
     /// The log-weights solved at.
     pub logw: Vec<f64>,
+    /// The lower level's optimum there.
     pub sol: DdpSolution,
     /// `∂x*/∂ ln θ_p` and `∂u*/∂ ln θ_p` per identified weight.
     pub dx: Vec<Vec<f64>>,
+    /// `∂u*/∂ ln θ_p` per identified weight.
     pub du: Vec<Vec<f64>>,
 }
 
@@ -516,7 +529,7 @@ pub fn lower_solve_near(
 
 /// The longest step in any `ln w` of [`solve_by_continuation`]: the upper
 /// level's trust radius, where the predicted warm starts are known to work.
-pub const CONTINUATION_STEP: f64 = 0.5;
+pub(crate) const CONTINUATION_STEP: f64 = 0.5;
 
 /// A problem solved at the weights `target` (Table 2 units) by continuation:
 /// cold from `u0` at the problem's own weights (the template's), then along
@@ -582,17 +595,24 @@ struct TrialState {
 
 /// The upper level's residuals: every trial solved at the weights, in parallel.
 pub struct FitProblem<'a> {
+    /// The trials, their problems set to the weights last evaluated.
     pub trials: &'a mut [Trial],
+    /// The identified weights, by name, in the parameters' order (`ln w`).
     pub names: Vec<String>,
+    /// The residuals' weights.
     pub data: DataWeights,
+    /// The lower level's DDP settings ([`lower_settings`]).
     pub settings: DdpSettings,
     states: Vec<Mutex<TrialState>>,
+    /// The lower level's solves so far.
     pub stats: LowerStats,
     /// Called after every trial solve (a progress bar).
     pub tick: &'a (dyn Fn() + Sync),
 }
 
 impl<'a> FitProblem<'a> {
+    /// The upper level over `trials` in the weights `names`, no solve yet;
+    /// `tick` is called after every trial solve.
     pub fn new(
         trials: &'a mut [Trial],
         names: Vec<String>,

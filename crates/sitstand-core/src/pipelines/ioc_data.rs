@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 /// A recording on its own time axis (model frame).
 #[derive(Clone, Debug)]
-pub struct Recording {
+pub(crate) struct Recording {
     pub source: String,
     pub time: Vec<f64>,
     pub com: Option<Vec<[f64; 2]>>,
@@ -54,7 +54,7 @@ impl Recording {
 /// Reads a recording: a CSV with `time` (or `t`), and `com_x, com_y` and/or
 /// `q_<joint>` columns (radians) in the model's frame (what `sitstand run`
 /// writes). A NaN or a missing value is an error naming its line and column.
-pub fn read_recording(path: &Path, joints: &[&str], spec: &FitSpec) -> Result<Recording> {
+pub(crate) fn read_recording(path: &Path, joints: &[&str], spec: &FitSpec) -> Result<Recording> {
     let name = path.display().to_string();
     let text = crate::io::read_text(path)?;
     let (t, lines) = crate::io::csv::parse_motion(&text, &name, Some("csv"))?;
@@ -138,7 +138,7 @@ fn trial(name: String, sc: &Scenario, target: Target) -> Result<Trial> {
 /// The trials of recording files: each predicted by the scenario over the
 /// scenario's fixed horizon (the recording must cover it) or, for
 /// `horizon = "free"`, over the recording's duration.
-pub fn file_trials(sc: &Scenario, files: &[PathBuf], spec: &FitSpec) -> Result<Vec<Trial>> {
+pub(crate) fn file_trials(sc: &Scenario, files: &[PathBuf], spec: &FitSpec) -> Result<Vec<Trial>> {
     let joints = sc.human.model.joint_names();
     let d = sc
         .ddp()
@@ -215,7 +215,7 @@ pub fn subject_trial(
 }
 
 /// The trials of an STS_SB-layout directory for the fit's strategy.
-pub fn directory_trials(sc: &Scenario, dir: &Path, spec: &FitSpec) -> Result<Vec<Trial>> {
+pub(crate) fn directory_trials(sc: &Scenario, dir: &Path, spec: &FitSpec) -> Result<Vec<Trial>> {
     let subjects = super::validate::read_subjects(dir)?;
     let mut out = vec![];
     for sub in &subjects {
@@ -267,7 +267,7 @@ pub fn copy_trial(t: &Trial) -> Trial {
 /// Synthetic trials of one true weight set from one solve: one per noise
 /// level (`[CoM m, angle rad]`, the same seed for each), and the optimal
 /// controls at the truth (a warm start that is already the optimum there).
-pub fn synthetic_trials(
+pub(crate) fn synthetic_trials(
     sc: &Scenario,
     spec: &FitSpec,
     truth: &[(String, f64)],

@@ -14,11 +14,16 @@ use std::path::Path;
 /// One subject predicted with the weights of the others.
 #[derive(Clone, Debug)]
 pub struct LosoRow {
+    /// The subject left out and predicted.
     pub subject: String,
+    /// The rising strategy of the trial (`natural`, `momentum_transfer`, …).
     pub strategy: String,
     /// Whether the fit on the others converged and the prediction solved.
     pub fit_status: String,
+    /// RMS distance of the predicted CoM path from the measured one (m).
     pub predicted_rms_m: f64,
+    /// The same distance of the baseline, the mean of the other subjects'
+    /// measured paths (m).
     pub baseline_rms_m: f64,
     /// The weights fitted on the others.
     pub weights: Vec<(String, f64)>,

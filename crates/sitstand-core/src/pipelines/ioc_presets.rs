@@ -8,7 +8,7 @@ const PRESETS: &str = include_str!("../../data/ioc_presets.toml");
 
 /// Table 2's column a fitted preset was fitted from (its `base`); none for a
 /// name the data file does not hold.
-pub fn base(name: &str) -> Option<Table2> {
+pub(crate) fn base(name: &str) -> Option<Table2> {
     let doc: toml::Table = PRESETS.parse().ok()?;
     let t = doc.get(name)?.as_table()?;
     Some(table2(column_of(t)))
@@ -24,7 +24,7 @@ fn column_of(t: &toml::Table) -> Column {
 
 /// The weight `name` (`pipelines::ioc::WEIGHT_NAMES`, Table 2 units) of a
 /// Table 2 column; none for another name.
-pub fn table2_weight(w: &Table2, name: &str) -> Option<f64> {
+pub(crate) fn table2_weight(w: &Table2, name: &str) -> Option<f64> {
     weight_mut(&mut w.clone(), name).map(|v| *v)
 }
 
@@ -47,7 +47,7 @@ fn weight_mut<'a>(w: &'a mut Table2, name: &str) -> Option<&'a mut f64> {
 
 /// The preset `name` of the data file: its `base` column of Table 2 with the
 /// fitted weights (Table 2 units); none for a name the file does not hold.
-pub fn preset(name: &str) -> Option<Table2> {
+pub(crate) fn preset(name: &str) -> Option<Table2> {
     let doc: toml::Table = PRESETS.parse().ok()?;
     let t = doc.get(name)?.as_table()?;
     let mut w = table2(column_of(t));

@@ -25,20 +25,30 @@ use std::path::Path;
 /// One measured subject.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Subject {
+    /// The subject's id in the data set.
     pub id: String,
+    /// Body height (m).
     pub height: f64,
+    /// Body mass (kg).
     pub mass: f64,
+    /// Sex, which selects the anthropometric table.
     pub sex: Sex,
 }
 
 /// A measured CoM path on normalised time (data frame).
 #[derive(Clone, Debug)]
 pub struct Path2 {
+    /// Normalised time of each sample, from 0 (start) to 1 (end of the rise).
     pub s: Vec<f64>,
+    /// CoM x per sample (m).
     pub x: Vec<f64>,
+    /// CoM y per sample (m).
     pub y: Vec<f64>,
+    /// CoM x velocity per sample (m/s).
     pub vx: Vec<f64>,
+    /// CoM y velocity per sample (m/s).
     pub vy: Vec<f64>,
+    /// The movement's duration (s).
     pub duration: f64,
 }
 
@@ -206,7 +216,7 @@ fn rms(a: &Path2, b: &Path2) -> f64 {
 /// Jacobian, clamped to a plausible chair (0.3-0.7 m high, front 0.01-0.4 m),
 /// then on (seat height, seated trunk lean within -0.2..0.6 rad) for what the
 /// foot placement could not reach.
-pub fn subject_scenario(
+pub(crate) fn subject_scenario(
     template: &Scenario,
     sub: &Subject,
     start: [f64; 2],
@@ -279,20 +289,37 @@ pub fn subject_scenario(
 /// One subject and strategy, predicted and measured.
 #[derive(Clone, Debug)]
 pub struct Row {
+    /// The subject's id.
     pub subject: String,
+    /// The rising strategy of the measured trial.
     pub strategy: String,
+    /// The prediction's run status.
     pub status: Status,
+    /// RMS distance of the predicted CoM path from the measured one, on
+    /// normalised time (m); NaN without a prediction.
     pub rms_m: f64,
+    /// The same distance of the baseline, the mean of the other subjects'
+    /// measured paths (m): what a prediction must beat.
     pub baseline_rms_m: f64,
+    /// The validation error `e_v` of the CoM path, the mean of its x and y parts.
     pub e_v: f64,
+    /// Forward CoM travel (m): predicted, measured.
     pub excursion: [f64; 2],
+    /// Normalised time of half the rise: predicted, measured.
     pub half_rise: [f64; 2],
+    /// Share of the forward travel done at 10 % of the rise: predicted, measured.
     pub lean_first: [f64; 2],
+    /// Movement time (s): predicted, measured.
     pub duration: [f64; 2],
+    /// The prediction's seat-off time (s), NaN without a seat.
     pub seat_off_s: f64,
+    /// Time of the measured peak forward CoM speed (s), the data's seat-off proxy.
     pub peak_forward_speed_s: f64,
+    /// The chair: seat height (m), front edge (m), seated trunk lean (rad).
     pub chair: [f64; 3],
+    /// The predicted CoM path, resampled on 200 steps; none without a trajectory.
     pub predicted: Option<Path2>,
+    /// The measured CoM path.
     pub measured: Path2,
 }
 
