@@ -39,7 +39,7 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
         }
     }
     let mut model_json = scenario.human.model.to_json();
-    model_json["foot"] = crate::report::foot_to_json(&scenario.human.foot);
+    model_json["foot"] = crate::io::foot_to_json(&scenario.human.foot);
     let model = serde_json::to_string_pretty(&model_json).expect("model JSON");
     write_atomic(&dir.join("model.json"), model.as_bytes())?;
     if !matches!(scenario.method, crate::io::scenario::Method::Standing3d(_)) {

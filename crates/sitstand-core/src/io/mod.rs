@@ -78,3 +78,18 @@ pub fn show(v: f64) -> String {
 pub fn read_text(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
 }
+
+/// The `foot` object `model.json` carries.
+pub fn foot_to_json(f: &crate::model::human::FootGeometry) -> serde_json::Value {
+    serde_json::json!({"ankle_height_m": f.ankle_height, "heel_x_m": f.heel_x, "toe_x_m": f.toe_x})
+}
+
+/// The foot geometry a `model.json` holds (as [`foot_to_json`] writes it);
+/// `None` where a key is missing.
+pub fn foot_from_json(v: &serde_json::Value) -> Option<crate::model::human::FootGeometry> {
+    Some(crate::model::human::FootGeometry {
+        ankle_height: v["ankle_height_m"].as_f64()?,
+        heel_x: v["heel_x_m"].as_f64()?,
+        toe_x: v["toe_x_m"].as_f64()?,
+    })
+}

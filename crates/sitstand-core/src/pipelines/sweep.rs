@@ -22,6 +22,7 @@
 //! threads.
 
 mod cases;
+mod cohort_report;
 mod overrides;
 mod summary;
 mod variants;

@@ -6,7 +6,6 @@
 //! and (for Monte Carlo) ensemble, either in memory after a run or read back from a
 //! results folder, so `sitstand report DIR...` can overlay several runs.
 
-pub mod cohort;
 mod html;
 mod osim;
 mod plots;
@@ -35,6 +34,8 @@ pub(crate) fn round5(x: f64) -> f64 {
 use crate::dynamics::{self, Data};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
+use crate::io::foot_from_json;
+pub use crate::io::foot_to_json;
 use crate::io::read_text;
 use crate::model::Model;
 use crate::model::human::FootGeometry;
@@ -148,19 +149,6 @@ impl RunView {
         let j = self.table.columns.iter().position(|c| c == name)?;
         Some(self.table.rows.iter().map(|r| r[j]).collect())
     }
-}
-
-/// The `foot` object `model.json` carries.
-pub fn foot_to_json(f: &FootGeometry) -> Value {
-    serde_json::json!({"ankle_height_m": f.ankle_height, "heel_x_m": f.heel_x, "toe_x_m": f.toe_x})
-}
-
-fn foot_from_json(v: &Value) -> Option<FootGeometry> {
-    Some(FootGeometry {
-        ankle_height: v["ankle_height_m"].as_f64()?,
-        heel_x: v["heel_x_m"].as_f64()?,
-        toe_x: v["toe_x_m"].as_f64()?,
-    })
 }
 
 /// The stick figure of one frame: a segment per moving body (joint to distal end),

@@ -194,7 +194,7 @@ pub fn run_case(case: &Case, out: &Path) -> Result<CaseOutcome> {
 /// 10⁵ cases need no 10⁵ reports.
 fn write_case(dir: &Path, sc: &Scenario, r: &RunResult) -> Result<()> {
     let mut model = sc.human.model.to_json();
-    model["foot"] = crate::report::foot_to_json(&sc.human.foot);
+    model["foot"] = crate::io::foot_to_json(&sc.human.foot);
     let model = serde_json::to_string_pretty(&model).expect("model JSON");
     write_atomic(&dir.join("model.json"), model.as_bytes())?;
     if let Some(t) = &r.trajectory {

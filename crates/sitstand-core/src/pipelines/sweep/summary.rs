@@ -165,7 +165,7 @@ pub fn write_cohort(out: &Path, plan: &Plan, rows: &[CaseRow]) -> Result<()> {
     write_atomic(&out.join("cohort.csv"), cohort_csv(rows).as_bytes())?;
     let json = serde_json::to_string_pretty(&json).expect("cohort JSON");
     write_atomic(&out.join("cohort.json"), json.as_bytes())?;
-    let html = crate::report::cohort::html(rows);
+    let html = super::cohort_report::html(rows);
     write_atomic(&out.join("report.html"), html.as_bytes())
 }
 

@@ -6,7 +6,7 @@
 //! Hand-written SVG (strip plots, text left to the browser): a few hundred dots
 //! per figure need no plotting library, and the bytes depend on the rows alone.
 
-use crate::pipelines::sweep::{CaseRow, answered};
+use super::{CaseRow, answered};
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
