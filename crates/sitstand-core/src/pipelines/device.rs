@@ -229,19 +229,13 @@ pub(crate) fn result(
     let seconds = solved.seconds;
     let mut checks = physics_checks(solved, tally.closure);
     checks.extend(extra.checks);
-    let mut summary = Summary {
-        scenario: scenario.name.clone(),
-        method: extra.method.unwrap_or("device").into(),
-        status,
-        objective: Some(sol.objective),
-        iterations: sol.iterations,
-        solve_seconds: seconds,
-        message,
-        metrics: m,
-        timing: Map::new(),
-        checks: vec![],
-    };
-    crate::pipelines::checks::apply(&mut summary, checks);
+    let summary = Summary::new(&scenario.name, extra.method.unwrap_or("device"), status)
+        .with_objective(Some(sol.objective))
+        .with_iterations(sol.iterations)
+        .with_seconds(seconds)
+        .with_message(message)
+        .with_metrics(m)
+        .checked(checks);
     RunResult {
         summary,
         trajectory: Some(table),

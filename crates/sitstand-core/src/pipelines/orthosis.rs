@@ -156,18 +156,11 @@ fn summary(
     iterations: usize,
     secs: f64,
 ) -> Summary {
-    Summary {
-        scenario: scenario.name.clone(),
-        method: "orthosis".into(),
-        status,
-        objective: None,
-        iterations,
-        solve_seconds: secs,
-        message,
-        metrics,
-        timing: Map::new(),
-        checks: vec![],
-    }
+    Summary::new(&scenario.name, "orthosis", status)
+        .with_iterations(iterations)
+        .with_seconds(secs)
+        .with_message(message)
+        .with_metrics(metrics)
 }
 
 /// `trajectory.csv`: the nominal run's recorded [`SIGNALS`] every `every`

@@ -214,19 +214,13 @@ fn result(
     };
     let q = end.q;
     let metrics = metrics(spec, scenario, q, end.done, tally);
-    let mut summary = Summary {
-        scenario: scenario.name.clone(),
-        method: "simulate".into(),
-        status,
-        objective: Some(tally.effort),
-        iterations: end.done,
-        solve_seconds: end.seconds,
-        message,
-        metrics,
-        timing: serde_json::Map::new(),
-        checks: vec![],
-    };
-    checks::apply(&mut summary, physics_checks(spec, scenario, q, tally));
+    let summary = Summary::new(&scenario.name, "simulate", status)
+        .with_objective(Some(tally.effort))
+        .with_iterations(end.done)
+        .with_seconds(end.seconds)
+        .with_message(message)
+        .with_metrics(metrics)
+        .checked(physics_checks(spec, scenario, q, tally));
     RunResult {
         summary,
         trajectory: Some(table),

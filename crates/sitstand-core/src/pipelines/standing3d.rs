@@ -22,18 +22,8 @@ use serde_json::{Map, Value, json};
 
 fn ended_before_solving(scenario: &Scenario, message: String) -> RunResult {
     RunResult {
-        summary: Summary {
-            scenario: scenario.name.clone(),
-            method: "standing3d".into(),
-            status: Status::Infeasible,
-            objective: None,
-            iterations: 0,
-            solve_seconds: 0.0,
-            message: Some(message),
-            metrics: Map::new(),
-            timing: Map::new(),
-            checks: vec![],
-        },
+        summary: Summary::new(&scenario.name, "standing3d", Status::Infeasible)
+            .with_message(Some(message)),
         trajectory: None,
         extra: vec![],
     }
@@ -445,19 +435,13 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let foot = feet(spec.mass, spec.height, sex);
     let (found, cop) = physics_checks(&p, &table, &foot);
     m.insert("centre_of_pressure".into(), cop);
-    let mut summary = Summary {
-        scenario: scenario.name.clone(),
-        method: "standing3d".into(),
-        status,
-        objective: Some(s.objective),
-        iterations: s.iterations,
-        solve_seconds: s.seconds,
-        message,
-        metrics: m,
-        timing: Map::new(),
-        checks: vec![],
-    };
-    checks::apply(&mut summary, found);
+    let summary = Summary::new(&scenario.name, "standing3d", status)
+        .with_objective(Some(s.objective))
+        .with_iterations(s.iterations)
+        .with_seconds(s.seconds)
+        .with_message(message)
+        .with_metrics(m)
+        .checked(found);
     Ok(RunResult {
         summary,
         trajectory: Some(table),
