@@ -599,7 +599,7 @@ fn unknown_choices_name_file_line_and_field() {
         &o,
         "ddp_healthy.toml:21: ddp.joint_limits: unknown limits `loose`",
     );
-    // the enums that were serde's own gain the field too
+    // the enums that were serde's own gain the field and the known names too
     let o = variant(
         "ddp_healthy",
         "integrator = \"euler\"",
@@ -607,7 +607,7 @@ fn unknown_choices_name_file_line_and_field() {
     );
     assert_clean_error(
         &o,
-        "ddp_healthy.toml:14: ddp.integrator: unknown variant `leapfrog`",
+        "ddp_healthy.toml:14: ddp.integrator: unknown integrator `leapfrog` (known: euler, semi_implicit_euler, rk4)",
     );
     let o = variant("ddp_moderate_assist_a", "at = \"hands\"", "at = \"feet\"");
     assert_clean_error(
