@@ -60,26 +60,7 @@ fn is_angle(c: &str) -> bool {
 pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text.lines().enumerate();
-    let mut in_degrees = false;
-    let mut ended = false;
-    for (_, l) in lines.by_ref() {
-        let l = l.trim();
-        if l.eq_ignore_ascii_case("endheader") {
-            ended = true;
-            break;
-        }
-        if let Some((k, v)) = l.split_once('=')
-            && k.trim().eq_ignore_ascii_case("inDegrees")
-        {
-            in_degrees = v.trim().eq_ignore_ascii_case("yes");
-        }
-    }
-    if !ended {
-        return Err(Error::input(
-            origin,
-            "not an OpenSim storage file: no `endheader` line",
-        ));
-    }
+    let in_degrees = storage_header(&mut lines, origin)?;
     let (hl, header) = lines
         .by_ref()
         .find(|(_, l)| !l.trim().is_empty())
@@ -94,10 +75,51 @@ pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
             ),
         ));
     }
-    // (name, scale, offset): value_sitstand = scale · (value − offset)
+    let (columns, maps) = storage_columns(&labels, in_degrees);
+    if let Some((k, dup)) = columns
+        .iter()
+        .enumerate()
+        .find(|(i, c)| columns[..*i].contains(c))
+    {
+        return Err(Error::input(
+            format!("{origin}:{}", hl + 1),
+            format!("duplicate column `{dup}` (column {})", k + 1),
+        ));
+    }
+    let rows = storage_rows(lines, origin, &labels, &maps)?;
+    Ok(Table { columns, rows })
+}
+
+/// Reads a storage file's header up to its `endheader` line: whether the
+/// angles are in degrees (`inDegrees=yes`).
+fn storage_header<'a>(
+    lines: &mut impl Iterator<Item = (usize, &'a str)>,
+    origin: &str,
+) -> Result<bool> {
+    let mut in_degrees = false;
+    for (_, l) in lines {
+        let l = l.trim();
+        if l.eq_ignore_ascii_case("endheader") {
+            return Ok(in_degrees);
+        }
+        if let Some((k, v)) = l.split_once('=')
+            && k.trim().eq_ignore_ascii_case("inDegrees")
+        {
+            in_degrees = v.trim().eq_ignore_ascii_case("yes");
+        }
+    }
+    Err(Error::input(
+        origin,
+        "not an OpenSim storage file: no `endheader` line",
+    ))
+}
+
+/// sitstand's names of the storage columns `labels`, and for each its
+/// `(scale, offset)`: value_sitstand = scale · (value − offset).
+fn storage_columns(labels: &[&str], in_degrees: bool) -> (Vec<String>, Vec<(f64, f64)>) {
     let mut columns = Vec::with_capacity(labels.len());
     let mut maps = Vec::with_capacity(labels.len());
-    for &c in &labels {
+    for &c in labels {
         let deg = if in_degrees && is_angle(c) {
             PI / 180.0
         } else {
@@ -114,16 +136,17 @@ pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
             maps.push((deg, 0.0));
         }
     }
-    if let Some((k, dup)) = columns
-        .iter()
-        .enumerate()
-        .find(|(i, c)| columns[..*i].contains(c))
-    {
-        return Err(Error::input(
-            format!("{origin}:{}", hl + 1),
-            format!("duplicate column `{dup}` (column {})", k + 1),
-        ));
-    }
+    (columns, maps)
+}
+
+/// The data rows after the column labels, each value mapped by its column's
+/// `(scale, offset)`; blank lines skipped.
+fn storage_rows<'a>(
+    lines: impl Iterator<Item = (usize, &'a str)>,
+    origin: &str,
+    labels: &[&str],
+    maps: &[(f64, f64)],
+) -> Result<Vec<Vec<f64>>> {
     let mut rows = Vec::new();
     for (ln, l) in lines {
         if l.trim().is_empty() {
@@ -157,7 +180,7 @@ pub fn read_storage(text: &str, origin: &str) -> Result<Table> {
         }
         rows.push(row);
     }
-    Ok(Table { columns, rows })
+    Ok(rows)
 }
 
 fn storage(name: &str, in_degrees: bool, columns: &[String], rows: &[Vec<f64>]) -> String {

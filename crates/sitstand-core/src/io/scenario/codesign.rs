@@ -255,6 +255,20 @@ fn check_device_d(
             ));
         }
     };
+    check_device_d_bounds(cx, s)?;
+    let fixed = [d.l_i, d.l_ii, d.base[0], d.base[1]];
+    check_fixed_design(cx, s, &fixed)?;
+    for (pose, angles) in [("sitting", &d.sit), ("standing", &d.stand)] {
+        check_loop_closes(cx, s, &fixed, pose, end_hand(human, angles))?;
+    }
+    Ok(())
+}
+
+/// Device D's `lower`/`upper` bounds of `[l_i, l_ii, base_x, base_y]` (m) in
+/// order and the link lengths positive; the keys of a bilevel co-design refused
+/// (device D's is one problem); `regularisation` and `max_step`.
+fn check_device_d_bounds(cx: &Ctx, s: &CodesignSpec) -> Result<()> {
+    let sec = "codesign";
     let what = "one value per parameter: [l_i, l_ii, base_x, base_y] (m)";
     check_n(cx, sec, "lower", &s.lower, 4, what)?;
     check_n(cx, sec, "upper", &s.upper, 4, what)?;
@@ -287,7 +301,13 @@ fn check_device_d(
     if !(s.max_step > 0.0) {
         return Err(cx.err(sec, "max_step", "must be > 0 m (inf for no limit)"));
     }
-    let fixed = [d.l_i, d.l_ii, d.base[0], d.base[1]];
+    Ok(())
+}
+
+/// The fixed design of `[device]` (`fixed` = `[l_i, l_ii, base_x, base_y]`, m)
+/// inside `[lower, upper]`: the co-design starts from it.
+fn check_fixed_design(cx: &Ctx, s: &CodesignSpec, fixed: &[f64; 4]) -> Result<()> {
+    let sec = "codesign";
     if let Some(i) = (0..4).find(|&i| !(fixed[i] >= s.lower[i] && fixed[i] <= s.upper[i])) {
         let names = ["l_i", "l_ii", "base[0]", "base[1]"];
         return Err(cx.err_at(
@@ -300,46 +320,58 @@ fn check_device_d(
             ),
         ));
     }
-    for (pose, angles) in [("sitting", &d.sit), ("standing", &d.stand)] {
-        let hand = end_hand(human, angles);
-        // the nearest and farthest base of the box from the hand
-        let (mut near, mut far) = (0.0f64, 0.0f64);
-        for k in 0..2 {
-            let (lo, hi) = (hand[k] - s.upper[k + 2], hand[k] - s.lower[k + 2]);
-            let n = if lo > 0.0 {
-                lo
-            } else if hi < 0.0 {
-                -hi
-            } else {
-                0.0
-            };
-            near += n * n;
-            far += lo.abs().max(hi.abs()).powi(2);
-        }
-        let (near, far) = (near.sqrt(), far.sqrt());
-        let longest = s.upper[0] + s.upper[1];
-        if near > longest || far < s.lower[1] {
-            return Err(cx.err(
-                sec,
-                "upper",
-                format!(
-                    "no design in the bounds closes the loop at the {pose} pose: the hand is {near:.3}-{far:.3} m from the bases, the device reaches {:.3}-{longest:.3} m",
-                    s.lower[1]
-                ),
-            ));
-        }
-        let r = ((hand[0] - fixed[2]).powi(2) + (hand[1] - fixed[3]).powi(2)).sqrt();
-        if r > fixed[0] + fixed[1] || r < fixed[1] {
-            return Err(cx.err(
-                "device",
-                "l_i",
-                format!(
-                    "the fixed design cannot close the loop at the {pose} pose: the hand is {r:.3} m from the base, the device reaches {:.3}-{:.3} m",
-                    fixed[1],
-                    fixed[0] + fixed[1]
-                ),
-            ));
-        }
+    Ok(())
+}
+
+/// The loop closable at the end pose `pose`, whose hand is at `hand` (m): some
+/// design in the bounds reaches it (the hand between the shaft's shortest and
+/// the device's longest reach from some base in the box), and so does the fixed
+/// design `fixed`.
+fn check_loop_closes(
+    cx: &Ctx,
+    s: &CodesignSpec,
+    fixed: &[f64; 4],
+    pose: &str,
+    hand: [f64; 2],
+) -> Result<()> {
+    let sec = "codesign";
+    // the nearest and farthest base of the box from the hand
+    let (mut near, mut far) = (0.0f64, 0.0f64);
+    for k in 0..2 {
+        let (lo, hi) = (hand[k] - s.upper[k + 2], hand[k] - s.lower[k + 2]);
+        let n = if lo > 0.0 {
+            lo
+        } else if hi < 0.0 {
+            -hi
+        } else {
+            0.0
+        };
+        near += n * n;
+        far += lo.abs().max(hi.abs()).powi(2);
+    }
+    let (near, far) = (near.sqrt(), far.sqrt());
+    let longest = s.upper[0] + s.upper[1];
+    if near > longest || far < s.lower[1] {
+        return Err(cx.err(
+            sec,
+            "upper",
+            format!(
+                "no design in the bounds closes the loop at the {pose} pose: the hand is {near:.3}-{far:.3} m from the bases, the device reaches {:.3}-{longest:.3} m",
+                s.lower[1]
+            ),
+        ));
+    }
+    let r = ((hand[0] - fixed[2]).powi(2) + (hand[1] - fixed[3]).powi(2)).sqrt();
+    if r > fixed[0] + fixed[1] || r < fixed[1] {
+        return Err(cx.err(
+            "device",
+            "l_i",
+            format!(
+                "the fixed design cannot close the loop at the {pose} pose: the hand is {r:.3} m from the base, the device reaches {:.3}-{:.3} m",
+                fixed[1],
+                fixed[0] + fixed[1]
+            ),
+        ));
     }
     Ok(())
 }

@@ -344,7 +344,36 @@ pub struct HandleSpec {
 pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result<()> {
     let sec = "ddp";
     let n = human.model.nq;
-    let pos = |v: f64| v.is_finite() && v > 0.0;
+    check_foot(cx, s, human, chair)?;
+    check_horizon(cx, s)?;
+    check_start(cx, s, n, chair)?;
+    if let Some(v) = s.kkt_tolerance {
+        // a relative model decrease: beyond 1e-2 it would stop far from an optimum
+        cx.range(sec, "kkt_tolerance", v, 0.0, 1e-2, "")?;
+    }
+    check_target(cx, s, n)?;
+    check_limits(cx, s, n)?;
+    if let Some(legs) = &s.legs {
+        check_legs(cx, s, legs, n)?;
+    }
+    check_torque_limits(cx, s, n)?;
+    check_regularisation(cx, s)?;
+    if s.max_iterations == 0 || s.max_iterations > 100_000 {
+        return Err(cx.err(sec, "max_iterations", "must be between 1 and 100000"));
+    }
+    check_weights(cx, &s.weight)?;
+    if let Some(a) = &s.assist {
+        check_assist(cx, a, human)?;
+    }
+    if let Some(h) = &s.handles {
+        check_handles(cx, h, s.assist.as_ref())?;
+    }
+    Ok(())
+}
+
+/// The welded foot that seed 003's default cost (its ZMP window) and a
+/// `[chair]` (its seated balance limits) need.
+fn check_foot(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result<()> {
     let welded = human.model.welded_root();
     // seed 003's cost needs the welded foot for its ZMP; a cost of the user's own
     // (`replace_default_cost`) may do without one
@@ -364,24 +393,30 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
             "a [chair] needs a foot welded to the floor (the seated balance limits use its ZMP)",
         ));
     }
+    Ok(())
+}
+
+/// `horizon` and `dt`, or `horizon = "free"` with its `[ddp.free_time]`.
+fn check_horizon(cx: &Ctx, s: &DdpSpec) -> Result<()> {
     match (s.horizon, &s.free_time) {
-        (Horizon::Fixed(t), None) => check_fixed_horizon(cx, t, s.dt)?,
-        (Horizon::Fixed(_), Some(_)) => {
-            return Err(cx.err(
-                "ddp.free_time",
-                "weight",
-                "[ddp.free_time] needs `horizon = \"free\"`",
-            ));
-        }
-        (Horizon::Free, None) => {
-            return Err(cx.err(
-                sec,
-                "horizon",
-                "`horizon = \"free\"` needs a [ddp.free_time] table with the time term's `weight`",
-            ));
-        }
-        (Horizon::Free, Some(f)) => check_free_time(cx, f)?,
+        (Horizon::Fixed(t), None) => check_fixed_horizon(cx, t, s.dt),
+        (Horizon::Fixed(_), Some(_)) => Err(cx.err(
+            "ddp.free_time",
+            "weight",
+            "[ddp.free_time] needs `horizon = \"free\"`",
+        )),
+        (Horizon::Free, None) => Err(cx.err(
+            "ddp",
+            "horizon",
+            "`horizon = \"free\"` needs a [ddp.free_time] table with the time term's `weight`",
+        )),
+        (Horizon::Free, Some(f)) => check_free_time(cx, f),
     }
+}
+
+/// The start state: `q0` (or a `[chair]` to start seated on) and `v0`.
+fn check_start(cx: &Ctx, s: &DdpSpec, n: usize, chair: bool) -> Result<()> {
+    let sec = "ddp";
     match &s.q0 {
         Some(q0) => check_n(cx, sec, "q0", q0, n, "one angle per joint")?,
         None if !chair => {
@@ -402,10 +437,12 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
     if let Some(q0) = &s.q0 {
         cx.angles(sec, "q0", q0)?;
     }
-    if let Some(v) = s.kkt_tolerance {
-        // a relative model decrease: beyond 1e-2 it would stop far from an optimum
-        cx.range(sec, "kkt_tolerance", v, 0.0, 1e-2, "")?;
-    }
+    Ok(())
+}
+
+/// The standing target: `stand`, `com_target` and `stand_com_forward`.
+fn check_target(cx: &Ctx, s: &DdpSpec, n: usize) -> Result<()> {
+    let sec = "ddp";
     if let Some(v) = &s.stand {
         check_n(cx, sec, "stand", v, n, "one angle per joint")?;
         cx.angles(sec, "stand", v)?;
@@ -417,6 +454,12 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
     if !(s.stand_com_forward.is_finite() && s.stand_com_forward.abs() <= 0.2) {
         return Err(cx.err(sec, "stand_com_forward", "must be between -0.2 and 0.2 m"));
     }
+    Ok(())
+}
+
+/// The bounds on the state: `q_min`/`q_max`, the ZMP window and the speed limit.
+fn check_limits(cx: &Ctx, s: &DdpSpec, n: usize) -> Result<()> {
+    let sec = "ddp";
     for (key, v) in [("q_min", &s.q_min), ("q_max", &s.q_max)] {
         if let Some(v) = v {
             check_n(cx, sec, key, v, n, "one angle per joint")?;
@@ -439,13 +482,15 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
             return Err(cx.err(sec, "zmp_window", "p_min must be below p_max"));
         }
     }
-    if !pos(s.speed_limit) {
+    if !(s.speed_limit.is_finite() && s.speed_limit > 0.0) {
         return Err(cx.err(sec, "speed_limit", "must be a positive speed (rad/s)"));
     }
-    cx.range(sec, "speed_limit", s.speed_limit, 0.0, 100.0, " rad/s")?;
-    if let Some(legs) = &s.legs {
-        check_legs(cx, s, legs, n)?;
-    }
+    cx.range(sec, "speed_limit", s.speed_limit, 0.0, 100.0, " rad/s")
+}
+
+/// The lumped `torque_limits`, one per joint.
+fn check_torque_limits(cx: &Ctx, s: &DdpSpec, n: usize) -> Result<()> {
+    let sec = "ddp";
     if let Some(t) = &s.torque_limits {
         check_n(cx, sec, "torque_limits", t, n, "one limit per joint (N m)")?;
         if t.iter().any(|v| !(*v >= 0.0)) {
@@ -454,25 +499,20 @@ pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result
         // 1e9 is the shipped examples' "no limit" for the arm joints
         cx.range_all(sec, "torque_limits", t, 0.0, 1e10, " N m")?;
     }
+    Ok(())
+}
+
+/// The weights of the quadratic regularisation toward `stand`.
+fn check_regularisation(cx: &Ctx, s: &DdpSpec) -> Result<()> {
     for (key, v) in [
         ("regularise_q", s.regularise_q),
         ("regularise_q_final", s.regularise_q_final),
         ("regularise_tau", s.regularise_tau),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(cx.err(sec, key, "must be >= 0"));
+            return Err(cx.err("ddp", key, "must be >= 0"));
         }
-        cx.range(sec, key, v, 0.0, MAX_WEIGHT, "")?;
-    }
-    if s.max_iterations == 0 || s.max_iterations > 100_000 {
-        return Err(cx.err(sec, "max_iterations", "must be between 1 and 100000"));
-    }
-    check_weights(cx, &s.weight)?;
-    if let Some(a) = &s.assist {
-        check_assist(cx, a, human)?;
-    }
-    if let Some(h) = &s.handles {
-        check_handles(cx, h, s.assist.as_ref())?;
+        cx.range("ddp", key, v, 0.0, MAX_WEIGHT, "")?;
     }
     Ok(())
 }

@@ -138,7 +138,6 @@ fn default_sqp_iterations() -> usize {
 }
 
 pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
-    let sec = "device";
     let b = &human.model.bodies;
     let chain = b.len() == 5
         && b.iter().enumerate().all(|(i, x)| {
@@ -147,6 +146,16 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     if !chain {
         return Err(cx.err("subject", "preset", "the device method needs the five-link chain hinged at the ankle: `rakshit2017` or segments `five_link`"));
     }
+    check_dimensions(cx, s)?;
+    check_grid(cx, s)?;
+    check_poses(cx, s)?;
+    check_loads(cx, s)?;
+    check_search(cx, s)
+}
+
+/// The device's base, links and masses, and the movement time.
+fn check_dimensions(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
     let pos = |v: f64| v.is_finite() && v > 0.0;
     check_n(cx, sec, "base", &s.base, 2, "[x, y] in m")?;
     cx.range_all(sec, "base", &s.base, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
@@ -162,6 +171,12 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
         }
         cx.range(sec, k, v, 0.0, hi, unit)?;
     }
+    Ok(())
+}
+
+/// The spline's control points and the evaluation grid.
+fn check_grid(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
     if s.control_points < 7 || s.control_points > 60 {
         return Err(cx.err(
             sec,
@@ -172,6 +187,12 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     if s.grid_points < 2 || s.grid_points > 2000 {
         return Err(cx.err(sec, "grid_points", "between 2 and 2000"));
     }
+    Ok(())
+}
+
+/// The end poses `sit` and `stand` and the seat height.
+fn check_poses(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
     for (k, v) in [("sit", &s.sit), ("stand", &s.stand)] {
         if v.len() == 4 {
             cx.angles(sec, k, v)?;
@@ -196,6 +217,14 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     if let Some(h) = s.seat_height {
         cx.range(sec, "seat_height", h, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
     }
+    Ok(())
+}
+
+/// The wrench regularisation and the bounds on the human's loads: the knee
+/// reaction and the joint torques.
+fn check_loads(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
+    let pos = |v: f64| v.is_finite() && v > 0.0;
     if !(s.wrench_regularisation.is_finite() && s.wrench_regularisation >= 0.0) {
         return Err(cx.err(sec, "wrench_regularisation", "must be >= 0"));
     }
@@ -235,6 +264,12 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// The SQP's starts, the global search's box and the iteration limits.
+fn check_search(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
     if s.global_starts > 1000 {
         return Err(cx.err(sec, "global_starts", "between 0 and 1000"));
     }

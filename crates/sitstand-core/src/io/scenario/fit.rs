@@ -90,6 +90,17 @@ fn known(name: &str) -> bool {
 /// Checks a `[fit]` table: known names, the reference not identified, boxes
 /// with `0 < lower ≤ upper`, non-negative data weights.
 pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
+    check_names(cx, f)?;
+    check_bounds(cx, f)?;
+    check_data(cx, f)?;
+    if let Some(s) = &f.synthetic {
+        check_synthetic(cx, f, s)?;
+    }
+    Ok(())
+}
+
+/// `identify`: known weights, none twice; `reference`: known and not identified.
+fn check_names(cx: &Ctx, f: &FitSpec) -> Result<()> {
     if f.identify.is_empty() {
         return Err(cx.err("fit", "identify", "lists no weight to identify"));
     }
@@ -123,6 +134,11 @@ pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// `[fit.bounds]`: a box `0 < lower ≤ upper` for identified weights only.
+fn check_bounds(cx: &Ctx, f: &FitSpec) -> Result<()> {
     for (name, b) in &f.bounds {
         if !f.identify.contains(name) {
             return Err(cx.err(
@@ -146,6 +162,11 @@ pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// The data weights (not both 0) and the samples per trial.
+fn check_data(cx: &Ctx, f: &FitSpec) -> Result<()> {
     cx.range("fit", "com_weight", f.com_weight, 0.0, 1e12, "")?;
     cx.range("fit", "angle_weight", f.angle_weight, 0.0, 1e12, "")?;
     if f.com_weight == 0.0 && f.angle_weight == 0.0 {
@@ -158,36 +179,40 @@ pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
     if !(3..=2000).contains(&f.samples) {
         return Err(cx.err("fit", "samples", "must be between 3 and 2000"));
     }
-    if let Some(s) = &f.synthetic {
-        for (i, t) in s.truth.iter().enumerate() {
-            for (name, v) in t {
-                if !f.identify.contains(name) {
-                    return Err(cx.err_at(
-                        "fit.synthetic",
-                        "truth",
-                        &format!("truth[{i}].{name}"),
-                        "not an identified weight",
-                    ));
-                }
-                if !(*v > 0.0 && v.is_finite()) {
-                    return Err(cx.err_at(
-                        "fit.synthetic",
-                        "truth",
-                        &format!("truth[{i}].{name}"),
-                        "must be a positive number",
-                    ));
-                }
+    Ok(())
+}
+
+/// `[fit.synthetic]`: true values, positive, of identified weights only, and
+/// the noise levels.
+fn check_synthetic(cx: &Ctx, f: &FitSpec, s: &SyntheticSpec) -> Result<()> {
+    for (i, t) in s.truth.iter().enumerate() {
+        for (name, v) in t {
+            if !f.identify.contains(name) {
+                return Err(cx.err_at(
+                    "fit.synthetic",
+                    "truth",
+                    &format!("truth[{i}].{name}"),
+                    "not an identified weight",
+                ));
+            }
+            if !(*v > 0.0 && v.is_finite()) {
+                return Err(cx.err_at(
+                    "fit.synthetic",
+                    "truth",
+                    &format!("truth[{i}].{name}"),
+                    "must be a positive number",
+                ));
             }
         }
-        cx.range("fit.synthetic", "noise_com", s.noise_com, 0.0, 0.1, " m")?;
-        cx.range(
-            "fit.synthetic",
-            "noise_angle",
-            s.noise_angle,
-            0.0,
-            0.5,
-            " rad",
-        )?;
     }
+    cx.range("fit.synthetic", "noise_com", s.noise_com, 0.0, 0.1, " m")?;
+    cx.range(
+        "fit.synthetic",
+        "noise_angle",
+        s.noise_angle,
+        0.0,
+        0.5,
+        " rad",
+    )?;
     Ok(())
 }

@@ -137,6 +137,36 @@ fn given(cx: &Ctx, s: &RawSubject, segs: &[RawSegment]) -> Result<Human> {
             "give either `[[subject.segment]]` tables or preset/mass/height/segments, not both",
         ));
     }
+    check_segments(cx, segs)?;
+    let foot = check_foot(cx, s.foot)?;
+    let links: Vec<ChainLink> = segs
+        .iter()
+        .map(|g| ChainLink {
+            name: &g.name,
+            joint: &g.joint,
+            length: g.length,
+            mass: g.mass,
+            com: g.com,
+            inertia: g.inertia,
+        })
+        .collect();
+    let model = serial_chain("given", Placement::ORIGIN, &links)
+        .map_err(|e| cx.err("subject", "segment", e.to_string()))?;
+    Ok(Human {
+        model,
+        foot: FootGeometry {
+            ankle_height: foot.ankle_height,
+            heel_x: foot.heel_x,
+            toe_x: foot.toe_x,
+        },
+        source: "given in the scenario ([[subject.segment]])".into(),
+    })
+}
+
+/// The `[[subject.segment]]` tables: 1 to 8 links, each with positive length,
+/// mass and inertia, its centre of mass on the link, names and joints distinct,
+/// and together a body's mass.
+fn check_segments(cx: &Ctx, segs: &[RawSegment]) -> Result<()> {
     if !(1..=8).contains(&segs.len()) {
         return Err(cx.err(
             "subject",
@@ -145,39 +175,7 @@ fn given(cx: &Ctx, s: &RawSubject, segs: &[RawSegment]) -> Result<Human> {
         ));
     }
     for (i, g) in segs.iter().enumerate() {
-        let at = |key: &str, msg: String| {
-            cx.err_at("subject", "segment", &format!("segment[{i}].{key}"), msg)
-        };
-        let positive = [
-            ("length", g.length),
-            ("mass", g.mass),
-            ("inertia", g.inertia),
-        ];
-        for (key, v) in positive {
-            if !(v.is_finite() && v > 0.0 && v < 1e3) {
-                return Err(at(key, format!("must be positive and below 1000, got {v}")));
-            }
-        }
-        if !(g.com.is_finite() && (0.0..=g.length).contains(&g.com)) {
-            return Err(at(
-                "com",
-                format!(
-                    "must lie on the link, 0 to its length {} m, got {}",
-                    g.length, g.com
-                ),
-            ));
-        }
-        if g.name.is_empty()
-            || g.joint.is_empty()
-            || segs[..i]
-                .iter()
-                .any(|o| o.name == g.name || o.joint == g.joint)
-        {
-            return Err(at(
-                "name",
-                "names and joints must be non-empty and distinct".into(),
-            ));
-        }
+        check_segment(cx, segs, i, g)?;
     }
     let total: f64 = segs.iter().map(|g| g.mass).sum();
     if !(MIN_MASS..=MAX_MASS).contains(&total) {
@@ -187,7 +185,52 @@ fn given(cx: &Ctx, s: &RawSubject, segs: &[RawSegment]) -> Result<Human> {
             format!("the segments weigh {total} kg together; a body is {MIN_MASS}-{MAX_MASS} kg"),
         ));
     }
-    let foot = s.foot.ok_or_else(|| {
+    Ok(())
+}
+
+/// Segment `i` (`g`) of `segs`: its sizes, its centre of mass, its names
+/// distinct from the segments below it.
+fn check_segment(cx: &Ctx, segs: &[RawSegment], i: usize, g: &RawSegment) -> Result<()> {
+    let at = |key: &str, msg: String| {
+        cx.err_at("subject", "segment", &format!("segment[{i}].{key}"), msg)
+    };
+    let positive = [
+        ("length", g.length),
+        ("mass", g.mass),
+        ("inertia", g.inertia),
+    ];
+    for (key, v) in positive {
+        if !(v.is_finite() && v > 0.0 && v < 1e3) {
+            return Err(at(key, format!("must be positive and below 1000, got {v}")));
+        }
+    }
+    if !(g.com.is_finite() && (0.0..=g.length).contains(&g.com)) {
+        return Err(at(
+            "com",
+            format!(
+                "must lie on the link, 0 to its length {} m, got {}",
+                g.length, g.com
+            ),
+        ));
+    }
+    if g.name.is_empty()
+        || g.joint.is_empty()
+        || segs[..i]
+            .iter()
+            .any(|o| o.name == g.name || o.joint == g.joint)
+    {
+        return Err(at(
+            "name",
+            "names and joints must be non-empty and distinct".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The `[subject.foot]` of a given body: present, the ankle above the floor,
+/// the heel behind the ankle and the toes in front of it.
+fn check_foot(cx: &Ctx, foot: Option<RawFoot>) -> Result<RawFoot> {
+    let foot = foot.ok_or_else(|| {
         cx.err(
             "subject",
             "foot",
@@ -219,26 +262,5 @@ fn given(cx: &Ctx, s: &RawSubject, segs: &[RawSegment]) -> Result<Human> {
             ),
         ));
     }
-    let links: Vec<ChainLink> = segs
-        .iter()
-        .map(|g| ChainLink {
-            name: &g.name,
-            joint: &g.joint,
-            length: g.length,
-            mass: g.mass,
-            com: g.com,
-            inertia: g.inertia,
-        })
-        .collect();
-    let model = serial_chain("given", Placement::ORIGIN, &links)
-        .map_err(|e| cx.err("subject", "segment", e.to_string()))?;
-    Ok(Human {
-        model,
-        foot: FootGeometry {
-            ankle_height: foot.ankle_height,
-            heel_x: foot.heel_x,
-            toe_x: foot.toe_x,
-        },
-        source: "given in the scenario ([[subject.segment]])".into(),
-    })
+    Ok(foot)
 }
