@@ -16,14 +16,23 @@ use crate::scalar::Scalar;
 pub struct DeviceD {
     /// The rotary joint (m, world frame).
     pub base: [f64; 2],
+    /// Mass of link I, the hollow cylinder turning about the base (kg).
     pub m_i: f64,
+    /// Length of link I (m): x_D, link II's proximal end from the base, runs
+    /// along it.
     pub l_i: f64,
+    /// Mass of link II, the solid cylinder sliding along link I (kg).
     pub m_ii: f64,
+    /// Length of link II (m): the grab bar is its distal end, `x_D + l_ii`
+    /// from the base.
     pub l_ii: f64,
     model: Model,
 }
 
 impl DeviceD {
+    /// Device D with its rotary base at `base` (m, world) and links I and II of
+    /// masses `m_i`, `m_ii` (kg) and lengths `l_i`, `l_ii` (m); an error where
+    /// its model is not valid.
     pub fn new(base: [f64; 2], m_i: f64, l_i: f64, m_ii: f64, l_ii: f64) -> Result<DeviceD> {
         Ok(DeviceD {
             base,

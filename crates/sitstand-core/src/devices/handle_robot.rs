@@ -22,7 +22,10 @@ pub const ROBOT_LINKS: [f64; 2] = [0.285, 0.285];
 /// position, world frame, m) and its two links' lengths (m).
 #[derive(Clone, Debug, PartialEq)]
 pub struct HandleRobot {
+    /// The robot frame's origin: the handles with the arm stretched upright
+    /// (world frame, m).
     pub origin: [f64; 2],
+    /// Lengths l₁, l₂ of the arm's two links (m), from its base up.
     pub links: [f64; 2],
 }
 
@@ -184,8 +187,11 @@ pub fn robot_arm_ik(x: f64, y: f64, l1: f64, l2: f64) -> Option<(f64, f64)> {
 pub struct HandleReport {
     /// Per knot: handle position and velocity in the robot frame, arm angles (NaN if unreachable).
     pub rows: Vec<[f64; 6]>,
+    /// Knots where the handle is outside seed 003's box [`ROBOT_BOX`].
     pub outside_box: usize,
+    /// Knots where the handle is beyond the arm's reach (no inverse kinematics).
     pub unreachable: usize,
+    /// Reachable knots whose arm angles leave [`ROBOT_THETA_MAX`]'s ranges.
     pub joint_limit: usize,
 }
 

@@ -39,12 +39,17 @@ use serde_json::{Map, Value};
 /// One design parameter of a device: what co-design may change (SI units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameter {
+    /// The parameter's name in `[codesign]` and `metrics.codesign` (`l_i`,
+    /// `base_x`, `stiffness`…).
     pub name: &'static str,
+    /// Its current value, in `unit`.
     pub value: f64,
+    /// Its SI unit as written in the summary (`m`, `N·m/rad`, `rad`).
     pub unit: &'static str,
 }
 
 impl Parameter {
+    /// The parameter `name` at `value` (in `unit`).
     pub fn new(name: &'static str, value: f64, unit: &'static str) -> Parameter {
         Parameter { name, value, unit }
     }
@@ -54,6 +59,7 @@ impl Parameter {
 /// parameters (names, values, units, in a fixed order) and takes new values in
 /// the same order, so that the co-design pipeline needs no device-specific code.
 pub trait Parametric {
+    /// The design parameters with their current values, in a fixed order.
     fn parameters(&self) -> Vec<Parameter>;
     /// Sets the parameters, `p` in the order of [`Parametric::parameters`].
     fn set_parameters(&mut self, p: &[f64]);
@@ -76,6 +82,7 @@ pub struct Attachment {
     pub body: usize,
     /// The point on that body, in the body's frame (m).
     pub point: [f64; 2],
+    /// Which wrench components the grip transmits.
     pub closure: Closure,
 }
 
@@ -95,15 +102,20 @@ impl Attachment {
 /// The attachment point's motion in the world frame (m, m/s, m/s²).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointMotion {
+    /// Position (m).
     pub p: [f64; 2],
+    /// Velocity (m/s).
     pub v: [f64; 2],
+    /// Acceleration (m/s²).
     pub a: [f64; 2],
 }
 
 /// One actuated joint of the device at one instant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ActuatedJoint {
+    /// The joint's name in the device's model (`device_rotation`, …).
     pub name: &'static str,
+    /// Revolute (coordinate in rad, a torque) or prismatic (m, a force).
     pub joint: JointType,
     /// Coordinate (rad or m).
     pub q: f64,
@@ -114,6 +126,7 @@ pub struct ActuatedJoint {
 /// The device's actuation at one instant.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Actuation {
+    /// Every actuated joint, in the device model's order.
     pub joints: Vec<ActuatedJoint>,
     /// The moment about z the device bears (N·m): its rotary actuator's torque or,
     /// where it has none, the grip's moment its structure carries.
@@ -170,6 +183,8 @@ pub trait Device {
     fn n_knot(&self) -> usize {
         0
     }
+    /// Writes them into `out` (`n_knot` values, `= 0` when met) for the
+    /// attachment point at `p` (world, m).
     fn knot<T: Scalar>(&self, p: [T; 2], out: &mut [T]) {
         let _ = (p, out);
     }

@@ -15,8 +15,10 @@ pub const INPUTS: [&str; 4] = ["tau_hip", "tau_shoulder", "f_x", "f_y"];
 /// Seed 002's actuation with its allocation's default bounds and weights.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Orthosis {
-    /// Bounds on `u` (N·m, N): by default the crutch only pushes, `F_y ≥ 0`.
+    /// Lower bounds on `u` = [τ_hip, τ_shoulder, F_x, F_y] (N·m, N·m, N, N): by
+    /// default the crutch only pushes, `F_y ≥ 0`, the rest unbounded.
     pub lower: [f64; 4],
+    /// Upper bounds on `u`, same units; by default none (`inf`).
     pub upper: [f64; 4],
     /// Diagonal of W in the allocation's `½‖W u‖²`: by default `diag(1, 1, 10, 1)`,
     /// a horizontal crutch force ten times dearer than the rest.

@@ -11,6 +11,7 @@ use crate::scalar::Scalar;
 /// A linear torsional spring across joint `joint` (index in the human model).
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointSpring {
+    /// Index of the spanned joint in the human model (its coordinate's index).
     pub joint: usize,
     /// Stiffness k (N·m/rad); zero is no spring.
     pub stiffness: f64,

@@ -18,6 +18,8 @@ use std::f64::consts::PI;
 pub struct VerticalLift {
     /// The guide's x (m, world frame).
     pub x: f64,
+    /// `exact` (the angle θ₄ solved from the guide at every point) or `knots`
+    /// (the guide imposed at the interior knots only).
     pub guide: LiftGuide,
 }
 

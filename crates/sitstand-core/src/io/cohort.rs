@@ -19,9 +19,13 @@ use std::path::Path;
 /// One person of a cohort.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Subject {
+    /// The row's `id`: names the subject in results and messages.
     pub id: String,
+    /// Body mass (kg), 15-300.
     pub mass: f64,
+    /// Stature (m), 0.5-2.6.
     pub height: f64,
+    /// Selects de Leva's column of segment parameters.
     pub sex: Sex,
     /// Years, when the table gives it (informational).
     pub age: Option<f64>,
@@ -36,6 +40,7 @@ pub struct Subject {
 pub struct Cohort {
     /// The file as given (for messages).
     pub file: String,
+    /// The subjects in row order.
     pub subjects: Vec<Subject>,
 }
 

@@ -71,12 +71,14 @@ fn storage_lines(text: &str) -> Vec<usize> {
 /// A numeric table read from or written to CSV.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
+    /// Column names, as the header line writes them.
     pub columns: Vec<String>,
     /// Row-major values.
     pub rows: Vec<Vec<f64>>,
 }
 
 impl Table {
+    /// An empty table with these columns.
     pub fn new(columns: Vec<String>) -> Self {
         Table {
             columns,
@@ -84,10 +86,12 @@ impl Table {
         }
     }
 
+    /// Index of the column called `name`, if there is one.
     pub fn column_index(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c == name)
     }
 
+    /// The values of the column called `name`, top to bottom.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         self.column_index(name)
             .map(|i| self.rows.iter().map(|r| r[i]).collect())

@@ -15,9 +15,12 @@ pub struct Check {
     pub name: String,
     /// What is checked, in words, for the report's verdict card.
     pub what: String,
-    /// The value found and the limit it is held to, in `unit`.
+    /// The value found, in `unit`.
     pub value: f64,
+    /// The limit the value is held to, in `unit`.
     pub limit: f64,
+    /// The unit of `value` and `limit` as written in the summary (`m`, `N`,
+    /// `rad`, `knots`).
     pub unit: String,
     /// Whether `limit` is an upper (`at_most`) or a lower (`at_least`) limit.
     pub bound: Bound,
@@ -30,7 +33,9 @@ pub struct Check {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Bound {
+    /// An upper limit: the check holds when `value ≤ limit`.
     AtMost,
+    /// A lower limit: the check holds when `value ≥ limit`.
     AtLeast,
 }
 
@@ -103,11 +108,11 @@ pub fn apply(summary: &mut Summary, checks: Vec<Check>) {
 /// fails: the foot's outline comes from de Leva's length ratios and a heel placed
 /// at a round 25 % of the foot behind the ankle, so a centimetre is within what
 /// the model knows of the foot.
-pub const SUPPORT_TOLERANCE: f64 = 0.01;
+pub(crate) const SUPPORT_TOLERANCE: f64 = 0.01;
 
 /// How far (rad) a joint may pass its range before the check fails: half a
 /// degree, below what a goniometer resolves.
-pub const RANGE_TOLERANCE: f64 = 0.5 * std::f64::consts::PI / 180.0;
+pub(crate) const RANGE_TOLERANCE: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 /// The distance (m, ≥ 0) by which the interval `[lo, hi]` a point swept leaves
 /// the support `[front, back]`; 0 when it stays inside, infinite for an empty or
@@ -121,7 +126,14 @@ pub fn excursion(lo: f64, hi: f64, front: f64, back: f64) -> f64 {
 
 /// `name` for a point that must stay inside the base of support, with the
 /// tolerance [`SUPPORT_TOLERANCE`].
-pub fn inside_support(name: &str, what: &str, lo: f64, hi: f64, front: f64, back: f64) -> Check {
+pub(crate) fn inside_support(
+    name: &str,
+    what: &str,
+    lo: f64,
+    hi: f64,
+    front: f64,
+    back: f64,
+) -> Check {
     Check::at_most(
         name,
         what,
@@ -134,7 +146,7 @@ pub fn inside_support(name: &str, what: &str, lo: f64, hi: f64, front: f64, back
 /// One check per joint with a finite limit: the peak |τ| against it (N·m).
 /// `peaks` and `limits` are in joint order; a joint without a limit (infinite)
 /// has no check.
-pub fn torques_within(names: &[&str], peaks: &[f64], limits: &[f64]) -> Vec<Check> {
+pub(crate) fn torques_within(names: &[&str], peaks: &[f64], limits: &[f64]) -> Vec<Check> {
     names
         .iter()
         .zip(peaks.iter().zip(limits))
@@ -153,7 +165,7 @@ pub fn torques_within(names: &[&str], peaks: &[f64], limits: &[f64]) -> Vec<Chec
 
 /// One check per joint with a range: by how much (rad, ≥ 0) the swept interval
 /// `[lo, hi]` leaves `[q_min, q_max]`, held to [`RANGE_TOLERANCE`].
-pub fn ranges_within(
+pub(crate) fn ranges_within(
     names: &[&str],
     swept: &[[f64; 2]],
     ranges: &[Option<(f64, f64)>],
@@ -200,7 +212,7 @@ pub fn failed_lines(checks: &[Check]) -> Vec<String> {
 
 /// A number as the verdict prints it: four significant decimals, scientific
 /// outside [1e-3, 1e5).
-pub fn fmt_number(x: f64) -> String {
+pub(crate) fn fmt_number(x: f64) -> String {
     if x.is_finite() && x.fract() == 0.0 && x.abs() < 1e9 {
         format!("{x:.0}")
     } else if x != 0.0 && x.is_finite() && (x.abs() < 1e-3 || x.abs() >= 1e5) {

@@ -9,19 +9,20 @@ use serde_json::{Map, Value, json};
 
 /// The seat phase read off the trajectory.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SeatPhase {
+pub(crate) struct SeatPhase {
     /// The first time after which the seat carries nothing to the end (s);
     /// `None` when the seat still carries the person at the end.
     pub seat_off: Option<f64>,
     /// The seat touched again after it had let go.
     pub recontact: bool,
-    /// Largest vertical seat force (N) and the force at the end.
+    /// Largest vertical seat force (N).
     pub peak: f64,
+    /// Vertical seat force at the end (N).
     pub last: f64,
 }
 
 /// Seat phase of a trajectory with `time` and `seat_fy` columns.
-pub fn seat_phase(table: &Table) -> Option<SeatPhase> {
+pub(crate) fn seat_phase(table: &Table) -> Option<SeatPhase> {
     let t = table.column("time")?;
     let f = table.column("seat_fy")?;
     let carried = |v: f64| v > 0.0;
@@ -44,7 +45,7 @@ pub fn seat_phase(table: &Table) -> Option<SeatPhase> {
 /// The zero-moment point's worst excursion (m) beyond the window over the
 /// knots where the floor carries at least `min_load` (N): elsewhere the feet
 /// are (nearly) unloaded, on the seat, and their ZMP is not defined.
-pub fn zmp_excursion(table: &Table, window: [f64; 2], min_load: f64) -> Option<f64> {
+pub(crate) fn zmp_excursion(table: &Table, window: [f64; 2], min_load: f64) -> Option<f64> {
     let z = table.column("zmp_x")?;
     let fy = table.column("grf_y")?;
     Some(
@@ -56,12 +57,18 @@ pub fn zmp_excursion(table: &Table, window: [f64; 2], min_load: f64) -> Option<f
     )
 }
 
-/// Checks of a DDP trajectory.
-pub struct DdpCheckInputs<'a> {
+/// What the physics checks of a DDP run read.
+pub(crate) struct DdpCheckInputs<'a> {
+    /// The trajectory (`zmp_x`, `grf_y`, `seat_fy`, … columns).
     pub table: &'a Table,
+    /// The run's metrics (`final_com_error_m`, torque peaks, …).
     pub metrics: &'a Map<String, Value>,
+    /// The ZMP window `[p_min, p_max]` (m, world x): the base of support.
     pub zmp_window: [f64; 2],
+    /// The subject's weight m g (N): the ZMP is checked where the floor
+    /// carries at least 5 % of it.
     pub body_weight: f64,
+    /// The seat phase, with a chair.
     pub seat: Option<SeatPhase>,
     /// Whether the feet are welded to the floor: without a foot the root
     /// reaction is an ankle pin's, and balance is not checked.
@@ -71,9 +78,13 @@ pub struct DdpCheckInputs<'a> {
 /// ZMP tolerance beyond the foot (m): the window is a penalty (a hinge), which
 /// an optimum overshoots by millimetres; a centimetre is what a clinician would
 /// read as "at the edge of the foot", not beyond it.
-pub const ZMP_TOLERANCE: f64 = 0.01;
+pub(crate) const ZMP_TOLERANCE: f64 = 0.01;
 
-pub fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
+/// The physics checks of a DDP trajectory (docs/checks.md): the final CoM at
+/// its target; with a welded foot the ZMP over the feet and the floor pushing;
+/// the joint ranges and torque limits; with a chair seat-off and no
+/// re-contact; with robot handles their reach.
+pub(crate) fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
     let m = c.metrics;
     let num = |k: &str| m.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
     let mut checks = vec![Check::at_most(
@@ -159,8 +170,9 @@ pub fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
     checks
 }
 
-/// The seat and time metrics of a run.
-pub fn seat_and_time_metrics(
+/// The seat and time metrics of a run: `duration_s`, `seat_off_s`, `seat`
+/// (peak and final force, re-contact) and `free_time` when T was free.
+pub(crate) fn seat_and_time_metrics(
     m: &mut Map<String, Value>,
     seat: Option<SeatPhase>,
     duration: f64,

@@ -49,27 +49,36 @@ choice! {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CodesignSubject {
+    /// Names the subject in `metrics.codesign.subjects`.
     pub id: String,
+    /// Body mass (kg), 15-300, replacing `[subject] mass`.
     pub mass: f64,
+    /// Stature (m), 0.5-2.5, replacing `[subject] height`.
     pub height: f64,
+    /// `"male"` or `"female"`, replacing `[subject] sex`.
     pub sex: String,
     /// Per-joint torque limits (N·m) replacing `ddp.torque_limits` for this subject.
     pub torque_limits: Option<Vec<f64>>,
 }
 
+/// `[codesign]`: a device's parameters designed with the motion, and compared
+/// with a fixed design (docs/codesign.md).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CodesignSpec {
+    /// The part designed: a knee or hip spring, the handle robot, device D.
     pub part: DesignPart,
     /// Bounds of the part's parameters, in its order (a parameter whose bounds
     /// are equal is held).
     pub lower: Vec<f64>,
+    /// Upper bounds of the part's parameters, each at or above its `lower`.
     pub upper: Vec<f64>,
     /// The fixed design it is compared with, and the search's start: a spring
     /// of zero stiffness at rest angle 0; the robot of `[ddp.handles]`.
     pub start: Option<Vec<f64>>,
     /// `one_problem` (default for one subject) or `bilevel` (needed for several).
     pub formulation: Option<Formulation>,
+    /// Several subjects: the `mean` or the `worst` of their optimal costs.
     #[serde(default = "default_objective")]
     pub objective: CohortObjective,
     /// The robot's joint ranges are imposed this far inside (rad).
@@ -78,6 +87,8 @@ pub struct CodesignSpec {
     /// Outer iterations of the bilevel search.
     #[serde(default = "default_outer")]
     pub max_iterations: usize,
+    /// `[[codesign.subject]]`: the people designed for, each replacing the
+    /// scenario's `[subject]` mass, height and sex.
     #[serde(default)]
     pub subject: Vec<CodesignSubject>,
     /// A CSV of subjects, `id,mass,height,sex` (path relative to the scenario).
@@ -119,6 +130,8 @@ impl CodesignSpec {
             DesignPart::HandleRobot | DesignPart::DeviceD => 4,
         }
     }
+    /// Whether the design is for several people (`[[codesign.subject]]` or
+    /// `subjects_csv`), not the scenario's subject alone.
     pub fn several_subjects(&self) -> bool {
         !self.subject.is_empty() || self.subjects_csv.is_some()
     }

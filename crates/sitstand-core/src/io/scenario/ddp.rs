@@ -9,8 +9,11 @@ use serde::Deserialize;
 choice! {
     /// Weight preset of seed 003, Table 2 (a column).
     pub enum WeightPreset ("preset") {
+        /// Table 2's healthy subject, rising unassisted.
         Healthy = "healthy",
+        /// Table 2's elderly subject, rising unassisted.
         UnassistedElderly = "unassisted_elderly",
+        /// Table 2's elderly subject, rising with the assistive wrench of `[ddp.assist]`.
         AssistedElderly = "assisted_elderly",
         /// Fitted by `sitstand fit` on STS_SB's natural rises (data/ioc_presets.toml).
         StsSbNatural = "sts_sb_natural",
@@ -55,7 +58,9 @@ choice! {
 /// between the bounds of `[ddp.free_time]` against its time term.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Horizon {
+    /// A fixed movement time T (s).
     Fixed(f64),
+    /// T chosen by the optimiser within `[ddp.free_time] bounds`.
     Free,
 }
 
@@ -137,6 +142,7 @@ pub enum Refine {
     Auto,
     /// After every solve.
     Always,
+    /// Never: the DDP's solution is the result.
     Never,
 }
 
@@ -148,10 +154,14 @@ pub struct DdpSpec {
     /// Movement time T (s), or `"free"` with `[ddp.free_time]`.
     #[serde(default = "default_horizon")]
     pub horizon: Horizon,
+    /// `[ddp.free_time]`, with `horizon = "free"` only: the bounds, time term
+    /// and knots of the free movement time.
     pub free_time: Option<FreeTimeSpec>,
     /// Knot spacing Δt (s).
     #[serde(default = "default_ddp_dt")]
     pub dt: f64,
+    /// How the dynamics are discretised over one knot: `euler` (the paper's),
+    /// `semi_implicit_euler` or `rk4`.
     #[serde(default = "default_integrator")]
     pub integrator: IntegratorName,
     /// Start pose (rad), one angle per joint; solved from `[chair]` if absent.
@@ -167,12 +177,14 @@ pub struct DdpSpec {
     /// in quiet standing the CoM lies a few cm in front of the ankle.
     #[serde(default)]
     pub stand_com_forward: f64,
-    /// Weight preset of Table 2: `healthy`, `unassisted_elderly`, `assisted_elderly`.
+    /// Weight preset: a Table 2 column (`healthy`, `unassisted_elderly`,
+    /// `assisted_elderly`) or a set fitted by `sitstand fit` (`sts_sb_*`).
     #[serde(default = "default_weight_preset")]
     pub weights: WeightPreset,
     /// Overrides of single weights.
     #[serde(default)]
     pub weight: WeightOverrides,
+    /// The C2 term: `acceleration` (|q̈|², as printed) or `jerk` (the true jerk).
     #[serde(default = "default_smoothness")]
     pub smoothness: SmoothnessName,
     /// Penalise the torque change at the first knot against gravity compensation
@@ -184,7 +196,9 @@ pub struct DdpSpec {
     /// `anatomical` or `restricted_ankle` (maximal assist), or explicit limits below.
     #[serde(default = "default_limits")]
     pub joint_limits: JointLimits,
+    /// Lower joint limits (rad), one per joint, overriding `joint_limits`.
     pub q_min: Option<Vec<f64>>,
+    /// Upper joint limits (rad), one per joint, each above its `q_min`.
     pub q_max: Option<Vec<f64>>,
     /// Symmetric joint-speed limit (rad/s).
     #[serde(default = "default_speed_limit")]
@@ -194,14 +208,16 @@ pub struct DdpSpec {
     pub hard_limits: Option<bool>,
     /// `|τ_j| ≤ torque_limits[j]` (N·m), per lumped joint (both legs together).
     pub torque_limits: Option<Vec<f64>>,
-    /// Quadratic regularisation toward `stand`: running and terminal weights on `q`,
-    /// and a running weight on `τ`.
+    /// Running weight of the quadratic regularisation of `q` toward `stand`.
     #[serde(default)]
     pub regularise_q: f64,
+    /// Terminal weight of the quadratic regularisation of `q` toward `stand`.
     #[serde(default)]
     pub regularise_q_final: f64,
+    /// Running weight of the quadratic regularisation of `τ` toward zero.
     #[serde(default)]
     pub regularise_tau: f64,
+    /// DDP iterations over all outer (augmented Lagrangian) loops.
     #[serde(default = "default_ddp_iterations")]
     pub max_iterations: usize,
     /// `single` (every iterate a rollout) or `multiple` (feasibility-driven
@@ -215,7 +231,10 @@ pub struct DdpSpec {
     /// (`solvers::al_newton`).
     #[serde(default)]
     pub refine: Refine,
+    /// `[ddp.assist]`: the assistive wrench on the person and its weights.
     pub assist: Option<AssistSpec>,
+    /// `[ddp.handles]`: the mobility-assistance robot's handle the hands hold
+    /// (with `[ddp.assist] at = "hands"`).
     pub handles: Option<HandleSpec>,
     /// Two legs with their own torque limits (`problems::two_legs`).
     pub legs: Option<LegsSpec>,
@@ -230,8 +249,11 @@ choice! {
     /// `Integrator`): explicit Euler as seed 003 does, its symplectic variant, or
     /// classical Runge-Kutta.
     pub enum IntegratorName ("integrator") {
+        /// `q⁺ = q + Δt q̇`, `q̇⁺ = q̇ + Δt q̈` (seed 003's, Appendix A).
         Euler = "euler",
+        /// `q̇⁺ = q̇ + Δt q̈`, `q⁺ = q + Δt q̇⁺` (symplectic).
         SemiImplicitEuler = "semi_implicit_euler",
+        /// Classical Runge-Kutta, four forward dynamics per knot.
         Rk4 = "rk4",
     }
 }
@@ -240,7 +262,9 @@ choice! {
     /// What `ddp.smoothness` penalises as C2: `|q̈|²` as seed 003 prints it, or the
     /// true jerk.
     pub enum SmoothnessName ("smoothness term") {
+        /// `|q̈|²`, as seed 003 prints C2 (it calls it jerk).
         Acceleration = "acceleration",
+        /// The true jerk `|(q̈ − q̈₋)/Δt|²`.
         Jerk = "jerk",
     }
 }
@@ -250,8 +274,11 @@ choice! {
     /// feasibility-driven multiple shooting (`multiple`, Crocoddyl's FDDP).
     #[derive(Default)]
     pub enum ShootingName ("shooting") {
+        /// Classical DDP: every iterate the rollout of its controls.
         #[default]
         Single = "single",
+        /// Feasibility-driven multiple shooting (FDDP): gaps between knots
+        /// allowed while iterating, closed by a full step.
         Multiple = "multiple",
     }
 }
@@ -288,14 +315,19 @@ fn default_ddp_iterations() -> usize {
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WeightOverrides {
+    /// W1, the ZMP window term.
     pub zmp: Option<f64>,
+    /// W2, the smoothness term C2.
     pub smoothness: Option<f64>,
+    /// W3, the torque-change term.
     pub torque_change: Option<f64>,
     /// W4 for ankle, knee, hip (arm joints take the hip's).
     pub effort: Option<Vec<f64>>,
+    /// W5, the joint-limit hinges.
     pub limits: Option<f64>,
-    /// W_f1 / w and W_f2 / w, w the body weight (N).
+    /// W_f1 / w, the final CoM position term per newton of body weight w.
     pub final_com_per_newton: Option<f64>,
+    /// W_f2 / w, the final CoM velocity term per newton of body weight w.
     pub final_velocity_per_newton: Option<f64>,
 }
 
@@ -305,7 +337,10 @@ pub struct WeightOverrides {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct LegsSpec {
+    /// |τ| ≤ value (N·m) of the left leg alone, one per leg joint from the
+    /// ankle up (1 to 3 values).
     pub left_torque_limits: Vec<f64>,
+    /// The right leg's, as many as the left's.
     pub right_torque_limits: Vec<f64>,
 }
 
@@ -320,8 +355,10 @@ pub struct AssistSpec {
     /// W6 (default diag(8, 8, 8)).
     #[serde(default = "default_w6")]
     pub weights: Vec<f64>,
-    /// Bounds on `(F_x, F_y, M_z)` (N, N, N·m); unbounded if absent.
+    /// Lower bounds on `(F_x, F_y, M_z)` (N, N, N·m), `-inf` for none;
+    /// unbounded if absent.
     pub lower: Option<Vec<f64>>,
+    /// Upper bounds on `(F_x, F_y, M_z)`, each at or above its `lower`.
     pub upper: Option<Vec<f64>>,
 }
 

@@ -33,19 +33,27 @@ choice! {
 pub struct DeviceSpec {
     /// `d` (rotary base and telescopic shaft) or `vertical_lift`.
     pub kind: DeviceKind,
-    /// Device D's base (m).
+    /// Device D's base `[x, y]` (m), in the frame of the ankle joint (the
+    /// chain's pin at the origin; the person faces −x).
     #[serde(default = "default_device_base")]
     pub base: Vec<f64>,
     /// The lift's guide: `exact` (θ₄ solved from it at every point) or `knots`
     /// (imposed at the interior knots only; the hand drifts between them).
     #[serde(default = "default_lift_guide")]
     pub lift_guide: LiftGuide,
+    /// Length of device D's link I (m): the hollow cylinder that turns about
+    /// the base.
     #[serde(default = "default_l_i")]
     pub l_i: f64,
+    /// Length of device D's link II (m): the solid cylinder that slides along
+    /// link I, the grab bar at its end; the device reaches `l_ii` to
+    /// `l_i + l_ii` from its base.
     #[serde(default = "default_l_ii")]
     pub l_ii: f64,
+    /// Mass of device D's link I (kg).
     #[serde(default = "default_m_i")]
     pub m_i: f64,
+    /// Mass of device D's link II (kg).
     #[serde(default = "default_m_ii")]
     pub m_ii: f64,
     /// Movement time T (s).
@@ -57,14 +65,19 @@ pub struct DeviceSpec {
     /// Evaluation points of the objective and the path constraints.
     #[serde(default = "default_grid_points")]
     pub grid_points: usize,
-    /// Absolute angles θ₁…θ₄ (rad) sitting and standing; θ₅ = π (forearm horizontal).
+    /// Sitting pose: absolute angles θ₁…θ₄ (rad, from +x) of shank, thigh,
+    /// trunk and upper arm; θ₅ = π (forearm horizontal).
     pub sit: Vec<f64>,
+    /// Standing pose, as `sit`.
     pub stand: Vec<f64>,
-    /// Seat height (m): the hip stays at or above it; the sitting hip less 1 cm if absent.
+    /// Seat height (m): the lowest height of the hip joint centre (the thigh's
+    /// upper end) above the ankle joint; the sitting hip less 1 cm if absent.
     pub seat_height: Option<f64>,
+    /// Weight of Σ|F|² over the wrench control points in the objective.
     #[serde(default = "default_wrench_regularisation")]
     pub wrench_regularisation: f64,
-    /// Injured knee: |F_x|, |F_y| of the knee reaction bounded (N) at every grid point.
+    /// Injured knee: |F_x|, |F_y| of the knee reaction (RNEA with the hand
+    /// wrench) bounded by this (N) at every grid point.
     pub knee_bound: Option<f64>,
     /// The human's torque limits |τ_j| ≤ value (N·m), ankle, knee, hip, shoulder,
     /// elbow, at every grid point; `inf` for a joint without one.
@@ -83,6 +96,7 @@ pub struct DeviceSpec {
     /// widened by this much on both sides (rad).
     #[serde(default = "default_search_margin")]
     pub search_margin: f64,
+    /// SQP iterations per start.
     #[serde(default = "default_sqp_iterations")]
     pub max_iterations: usize,
     /// Largest change of an angle control point in one SQP step (rad): a start

@@ -21,10 +21,12 @@ pub struct FitSpec {
     /// is 10⁻² to 10² times the template's value.
     #[serde(default)]
     pub bounds: BTreeMap<String, Vec<f64>>,
-    /// Weights of the recorded-minus-predicted residuals: per m² of CoM and per
-    /// rad² of joint angle (0 leaves a kind of data out).
+    /// Weight of the recorded-minus-predicted CoM residuals, per m² (0 leaves
+    /// the CoM data out).
     #[serde(default = "one")]
     pub com_weight: f64,
+    /// Weight of the recorded-minus-predicted joint-angle residuals, per rad²
+    /// (0, the default, leaves the angles out).
     #[serde(default)]
     pub angle_weight: f64,
     /// Samples per trial on normalised time.
@@ -47,11 +49,13 @@ pub struct FitSpec {
 pub struct SyntheticSpec {
     /// One weight set per trial: the identified weights' true values.
     pub truth: Vec<BTreeMap<String, f64>>,
-    /// Standard deviation of the noise on the CoM (m) and on the angles (rad).
+    /// Standard deviation of the noise added to the CoM (m), 0-0.1.
     #[serde(default)]
     pub noise_com: f64,
+    /// Standard deviation of the noise added to the joint angles (rad), 0-0.5.
     #[serde(default)]
     pub noise_angle: f64,
+    /// Seed of the noise: the same seed gives the same recordings.
     #[serde(default = "default_seed")]
     pub seed: u64,
     /// Where the fit starts: this factor times each true value (the template's

@@ -107,10 +107,15 @@ use std::path::{Path, PathBuf};
 choice! {
     /// The methods `sitstand run` knows, by name (the `method` key).
     pub enum MethodName ("method") {
+        /// Forward dynamics under a torque law (`[simulate]`).
         Simulate = "simulate",
+        /// Seed 002's powered orthosis (`[orthosis]`).
         Orthosis = "orthosis",
+        /// Seed 003's optimal feedback control by DDP (`[ddp]`).
         Ddp = "ddp",
+        /// Seed 000's human holding an assistive device (`[device]`).
         Device = "device",
+        /// Seed 001's 3D standing-up (`[standing3d]`).
         Standing3d = "standing3d",
     }
 }
@@ -155,10 +160,15 @@ struct RawScenario {
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Method {
+    /// `method = "simulate"` with its `[simulate]` table.
     Simulate(SimulateSpec),
+    /// `method = "orthosis"` with its `[orthosis]` table.
     Orthosis(OrthosisSpec),
+    /// `method = "ddp"` with its `[ddp]` table.
     Ddp(DdpSpec),
+    /// `method = "device"` with its `[device]` table.
     Device(DeviceSpec),
+    /// `method = "standing3d"` with its `[standing3d]` table.
     Standing3d(Standing3dSpec),
 }
 
@@ -168,6 +178,7 @@ impl Method {
         self.kind().name()
     }
 
+    /// The method without its settings.
     pub fn kind(&self) -> MethodName {
         match self {
             Method::Simulate(_) => MethodName::Simulate,
@@ -183,6 +194,7 @@ impl Method {
 /// which reports its errors as `file:line: cost[i].field: …` with this line.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CostEntry {
+    /// The entry's keys and values as written (`term`, `weight`, …).
     pub table: toml::Table,
     /// Line (1-based) of the entry's `[[cost]]` header (or of the inline table).
     pub line: usize,
@@ -191,11 +203,19 @@ pub struct CostEntry {
 /// A parsed and validated scenario.
 #[derive(Clone, Debug)]
 pub struct Scenario {
+    /// The file it was read from: errors and relative paths (`subjects_csv`)
+    /// start from it.
     pub path: PathBuf,
+    /// The run's name (`name`, else the file name without `.toml`): results go
+    /// to `results/<name>/`.
     pub name: String,
+    /// Free text (`description`).
     pub description: Option<String>,
+    /// The method and its settings.
     pub method: Method,
+    /// The human model `[subject]` describes.
     pub human: Human,
+    /// `[output]`: how the trajectory is sampled.
     pub output: OutputSpec,
     /// User-listed cost terms (`[[cost]]`, `ddp` only), not yet interpreted.
     pub cost: Vec<CostEntry>,
@@ -248,6 +268,7 @@ impl Scenario {
         }
     }
 
+    /// The `[simulate]` settings, if the method is `simulate`.
     pub fn simulate(&self) -> Option<&SimulateSpec> {
         match &self.method {
             Method::Simulate(s) => Some(s),
@@ -255,6 +276,7 @@ impl Scenario {
         }
     }
 
+    /// The `[orthosis]` settings, if the method is `orthosis`.
     pub fn orthosis(&self) -> Option<&OrthosisSpec> {
         match &self.method {
             Method::Orthosis(s) => Some(s),
@@ -262,6 +284,7 @@ impl Scenario {
         }
     }
 
+    /// The `[ddp]` settings, if the method is `ddp`.
     pub fn ddp(&self) -> Option<&DdpSpec> {
         match &self.method {
             Method::Ddp(s) => Some(s),
@@ -269,6 +292,7 @@ impl Scenario {
         }
     }
 
+    /// The `[device]` settings, if the method is `device`.
     pub fn device(&self) -> Option<&DeviceSpec> {
         match &self.method {
             Method::Device(s) => Some(s),
@@ -276,6 +300,7 @@ impl Scenario {
         }
     }
 
+    /// The `[standing3d]` settings, if the method is `standing3d`.
     pub fn standing3d(&self) -> Option<&Standing3dSpec> {
         match &self.method {
             Method::Standing3d(s) => Some(s),
@@ -296,11 +321,14 @@ pub const MAX_WEIGHT: f64 = 1e12;
 pub const MAX_DISTANCE: f64 = 10.0;
 
 impl Scenario {
+    /// Reads and checks the scenario file at `path`.
     pub fn load(path: &Path) -> Result<Scenario> {
         let src = crate::io::read_text(path)?;
         Self::parse(&src, path)
     }
 
+    /// Parses and checks the scenario text `src`; `path` names it in errors
+    /// and is where relative paths start.
     pub fn parse(src: &str, path: &Path) -> Result<Scenario> {
         let file = path.display().to_string();
         let cx = Ctx { file: &file, src };

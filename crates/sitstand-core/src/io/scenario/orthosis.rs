@@ -32,8 +32,11 @@ pub struct OrthosisSpec {
     /// A run "ends near the final pose" when every |θ_i(end) − θ̄_i(t_f)| is below this (rad).
     #[serde(default = "default_final_tolerance")]
     pub final_tolerance: f64,
+    /// `[orthosis.lqr]`: the LQR weights of the tracking gains.
     #[serde(default)]
     pub lqr: LqrSpec,
+    /// `[orthosis.allocation]`: the QP sharing the control law's generalised
+    /// forces among hip torque, shoulder torque and the orthosis's force.
     #[serde(default)]
     pub allocation: AllocationSpec,
     /// Monte Carlo over the model parameters; absent: the nominal run only.
@@ -48,7 +51,9 @@ fn default_final_tolerance() -> f64 {
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct LqrSpec {
+    /// State weight q of `Q = q I₆` (default 1), in [1e-12, 1e12].
     pub q: f64,
+    /// Input weight r of `R = r I₃` (default 0.01), in [1e-12, 1e12].
     pub r: f64,
 }
 
@@ -62,11 +67,11 @@ impl Default for LqrSpec {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct AllocationSpec {
-    /// Diagonal of W.
+    /// Diagonal of W (4 values, all > 0).
     pub weights: Vec<f64>,
-    /// Lower bounds; `-inf` for none.
+    /// Lower bounds lb (N·m, N·m, N, N); `-inf` for none.
     pub lower: Vec<f64>,
-    /// Upper bounds; `inf` for none.
+    /// Upper bounds ub (N·m, N·m, N, N); `inf` for none.
     pub upper: Vec<f64>,
 }
 
@@ -95,8 +100,11 @@ pub enum LcCenter {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MonteCarloSpec {
+    /// Number of Latin hypercube samples (1 to 100000).
     #[serde(default = "default_runs")]
     pub runs: usize,
+    /// Seed of the sampler (ChaCha8): the same seed gives the same samples on
+    /// any thread count.
     pub seed: u64,
     /// Where l_ci is centred; absent: `sampled_half_length` for seed 002's
     /// presets (Table 1's rule), `nominal` (the subject's own CoM) for any other
@@ -117,9 +125,13 @@ fn default_runs() -> usize {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct HalfWidths {
+    /// Of the link masses m_i (kg), shank, thigh, trunk.
     pub m: Vec<f64>,
+    /// Of the link inertias I_i about their centres of mass (kg·m²).
     pub i: Vec<f64>,
+    /// Of the link lengths l_i (m).
     pub l: Vec<f64>,
+    /// Of the centre-of-mass distances l_ci from each link's lower joint (m).
     pub lc: Vec<f64>,
 }
 

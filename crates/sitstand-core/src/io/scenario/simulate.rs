@@ -12,7 +12,7 @@ pub struct SimulateSpec {
     pub duration: f64,
     /// Integrator step (s); RK4.
     pub dt: f64,
-    /// Initial joint angles (rad).
+    /// Initial joint angles (rad), one per joint in the model's joint order.
     pub q0: Vec<f64>,
     /// Initial joint velocities (rad/s); zero if absent.
     pub v0: Option<Vec<f64>>,
@@ -24,6 +24,7 @@ pub struct SimulateSpec {
     /// this (rad); a physics check. Default 0.05 rad (about 3°).
     #[serde(default = "default_final_tolerance")]
     pub final_tolerance: f64,
+    /// `[simulate.controller]`: the torque law.
     pub controller: ControllerSpec,
 }
 
@@ -38,8 +39,11 @@ pub enum ControllerSpec {
     Passive,
     /// `τ = g(q) + Kp (q* − q) − Kd q̇`: gravity compensation plus PD to a target pose.
     GravityPd {
+        /// Target pose q* (rad), one angle per joint.
         target: Vec<f64>,
+        /// Proportional gains Kp (N·m/rad), one per joint, ≥ 0.
         kp: Vec<f64>,
+        /// Derivative gains Kd (N·m·s/rad), one per joint, ≥ 0.
         kd: Vec<f64>,
     },
 }
@@ -47,7 +51,9 @@ pub enum ControllerSpec {
 choice! {
     /// The torque law's name (the `kind` key).
     pub enum ControllerKind ("controller") {
+        /// τ = 0.
         Passive = "passive",
+        /// Gravity compensation plus PD to a target pose.
         GravityPd = "gravity_pd",
     }
 }

@@ -22,11 +22,17 @@ choice! {
 choice! {
     /// Table 2's weights by name.
     pub enum Standing3dWeights ("preset") {
+        /// Intact subjects (eqs. 4-7).
         Intact = "intact",
+        /// Trans-femoral amputee A1 (eqs. 8-11).
         AmputeeA1 = "amputee_a1",
+        /// Amputee A2.
         AmputeeA2 = "amputee_a2",
+        /// Amputee A3.
         AmputeeA3 = "amputee_a3",
+        /// Amputee A4.
         AmputeeA4 = "amputee_a4",
+        /// Amputee A5.
         AmputeeA5 = "amputee_a5",
     }
 }
@@ -44,7 +50,9 @@ impl Standing3dWeights {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Standing3dSpec {
+    /// Body mass (kg) of the 3D chain; must equal `[subject] mass`.
     pub mass: f64,
+    /// Stature (m) of the 3D chain; must equal `[subject] height`.
     pub height: f64,
     /// `male` or `female`; absent: `[subject]`'s (filled in at load, so it is
     /// always given after [`Scenario::parse`](super::Scenario::parse)).
@@ -52,10 +60,15 @@ pub struct Standing3dSpec {
     /// `|τ| ≤ limit` (N·m) per coordinate, by name (`r_knee = 40.0`): bounds of
     /// the optimisation, on its grid; coordinates not named are free.
     pub torque_limits: Option<BTreeMap<String, f64>>,
+    /// Movement time T (s).
     #[serde(default = "default_3d_duration")]
     pub duration: f64,
+    /// Quintic B-spline control points per spline coordinate and per λ_L
+    /// component.
     #[serde(default = "default_3d_ctrl")]
     pub control_points: usize,
+    /// Points of the cost's quadrature (and of the closure, with
+    /// `collocation`); at least `control_points`.
     #[serde(default = "default_3d_grid")]
     pub grid_points: usize,
     /// Points where the closure c(q) = 0 is imposed; `grid_points` if absent.
@@ -64,9 +77,12 @@ pub struct Standing3dSpec {
     /// solved from the closure at every instant).
     #[serde(default = "default_3d_closure")]
     pub closure: ClosureKind,
-    /// Sitting and standing poses (rad, the eleven coordinates); plausible defaults if absent.
+    /// Sitting pose (rad, the eleven coordinates of docs/models.md); shanks 10°
+    /// forward, knees at 100°, hips at 90° of flexion if absent.
     pub q0: Option<Vec<f64>>,
+    /// Standing pose (rad, the eleven coordinates); upright if absent.
     pub qf: Option<Vec<f64>>,
+    /// SQP iterations.
     #[serde(default = "default_3d_iterations")]
     pub max_iterations: usize,
     /// Table 2's weights by name: `intact` (the default) or `amputee_a1` …

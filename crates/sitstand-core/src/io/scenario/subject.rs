@@ -55,8 +55,9 @@ impl RawSubject {
         (self.preset.as_deref(), self.mass, self.height, self.sex)
     }
 }
-/// Range of a subject's mass (kg).
+/// Lightest subject (kg): about a 4-year-old child.
 pub const MIN_MASS: f64 = 15.0;
+/// Heaviest subject (kg).
 pub const MAX_MASS: f64 = 300.0;
 
 /// The human model the `[subject]` table describes.
