@@ -49,27 +49,36 @@ choice! {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CodesignSubject {
+    /// Names the subject in `metrics.codesign.subjects`.
     pub id: String,
+    /// Body mass (kg), 15-300, replacing `[subject] mass`.
     pub mass: f64,
+    /// Stature (m), 0.5-2.5, replacing `[subject] height`.
     pub height: f64,
+    /// `"male"` or `"female"`, replacing `[subject] sex`.
     pub sex: String,
     /// Per-joint torque limits (N·m) replacing `ddp.torque_limits` for this subject.
     pub torque_limits: Option<Vec<f64>>,
 }
 
+/// `[codesign]`: a device's parameters designed with the motion, and compared
+/// with a fixed design (docs/codesign.md).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CodesignSpec {
+    /// The part designed: a knee or hip spring, the handle robot, device D.
     pub part: DesignPart,
     /// Bounds of the part's parameters, in its order (a parameter whose bounds
     /// are equal is held).
     pub lower: Vec<f64>,
+    /// Upper bounds of the part's parameters, each at or above its `lower`.
     pub upper: Vec<f64>,
     /// The fixed design it is compared with, and the search's start: a spring
     /// of zero stiffness at rest angle 0; the robot of `[ddp.handles]`.
     pub start: Option<Vec<f64>>,
     /// `one_problem` (default for one subject) or `bilevel` (needed for several).
     pub formulation: Option<Formulation>,
+    /// Several subjects: the `mean` or the `worst` of their optimal costs.
     #[serde(default = "default_objective")]
     pub objective: CohortObjective,
     /// The robot's joint ranges are imposed this far inside (rad).
@@ -78,6 +87,8 @@ pub struct CodesignSpec {
     /// Outer iterations of the bilevel search.
     #[serde(default = "default_outer")]
     pub max_iterations: usize,
+    /// `[[codesign.subject]]`: the people designed for, each replacing the
+    /// scenario's `[subject]` mass, height and sex.
     #[serde(default)]
     pub subject: Vec<CodesignSubject>,
     /// A CSV of subjects, `id,mass,height,sex` (path relative to the scenario).
@@ -119,6 +130,8 @@ impl CodesignSpec {
             DesignPart::HandleRobot | DesignPart::DeviceD => 4,
         }
     }
+    /// Whether the design is for several people (`[[codesign.subject]]` or
+    /// `subjects_csv`), not the scenario's subject alone.
     pub fn several_subjects(&self) -> bool {
         !self.subject.is_empty() || self.subjects_csv.is_some()
     }
@@ -255,6 +268,20 @@ fn check_device_d(
             ));
         }
     };
+    check_device_d_bounds(cx, s)?;
+    let fixed = [d.l_i, d.l_ii, d.base[0], d.base[1]];
+    check_fixed_design(cx, s, &fixed)?;
+    for (pose, angles) in [("sitting", &d.sit), ("standing", &d.stand)] {
+        check_loop_closes(cx, s, &fixed, pose, end_hand(human, angles))?;
+    }
+    Ok(())
+}
+
+/// Device D's `lower`/`upper` bounds of `[l_i, l_ii, base_x, base_y]` (m) in
+/// order and the link lengths positive; the keys of a bilevel co-design refused
+/// (device D's is one problem); `regularisation` and `max_step`.
+fn check_device_d_bounds(cx: &Ctx, s: &CodesignSpec) -> Result<()> {
+    let sec = "codesign";
     let what = "one value per parameter: [l_i, l_ii, base_x, base_y] (m)";
     check_n(cx, sec, "lower", &s.lower, 4, what)?;
     check_n(cx, sec, "upper", &s.upper, 4, what)?;
@@ -287,7 +314,13 @@ fn check_device_d(
     if !(s.max_step > 0.0) {
         return Err(cx.err(sec, "max_step", "must be > 0 m (inf for no limit)"));
     }
-    let fixed = [d.l_i, d.l_ii, d.base[0], d.base[1]];
+    Ok(())
+}
+
+/// The fixed design of `[device]` (`fixed` = `[l_i, l_ii, base_x, base_y]`, m)
+/// inside `[lower, upper]`: the co-design starts from it.
+fn check_fixed_design(cx: &Ctx, s: &CodesignSpec, fixed: &[f64; 4]) -> Result<()> {
+    let sec = "codesign";
     if let Some(i) = (0..4).find(|&i| !(fixed[i] >= s.lower[i] && fixed[i] <= s.upper[i])) {
         let names = ["l_i", "l_ii", "base[0]", "base[1]"];
         return Err(cx.err_at(
@@ -300,46 +333,58 @@ fn check_device_d(
             ),
         ));
     }
-    for (pose, angles) in [("sitting", &d.sit), ("standing", &d.stand)] {
-        let hand = end_hand(human, angles);
-        // the nearest and farthest base of the box from the hand
-        let (mut near, mut far) = (0.0f64, 0.0f64);
-        for k in 0..2 {
-            let (lo, hi) = (hand[k] - s.upper[k + 2], hand[k] - s.lower[k + 2]);
-            let n = if lo > 0.0 {
-                lo
-            } else if hi < 0.0 {
-                -hi
-            } else {
-                0.0
-            };
-            near += n * n;
-            far += lo.abs().max(hi.abs()).powi(2);
-        }
-        let (near, far) = (near.sqrt(), far.sqrt());
-        let longest = s.upper[0] + s.upper[1];
-        if near > longest || far < s.lower[1] {
-            return Err(cx.err(
-                sec,
-                "upper",
-                format!(
-                    "no design in the bounds closes the loop at the {pose} pose: the hand is {near:.3}-{far:.3} m from the bases, the device reaches {:.3}-{longest:.3} m",
-                    s.lower[1]
-                ),
-            ));
-        }
-        let r = ((hand[0] - fixed[2]).powi(2) + (hand[1] - fixed[3]).powi(2)).sqrt();
-        if r > fixed[0] + fixed[1] || r < fixed[1] {
-            return Err(cx.err(
-                "device",
-                "l_i",
-                format!(
-                    "the fixed design cannot close the loop at the {pose} pose: the hand is {r:.3} m from the base, the device reaches {:.3}-{:.3} m",
-                    fixed[1],
-                    fixed[0] + fixed[1]
-                ),
-            ));
-        }
+    Ok(())
+}
+
+/// The loop closable at the end pose `pose`, whose hand is at `hand` (m): some
+/// design in the bounds reaches it (the hand between the shaft's shortest and
+/// the device's longest reach from some base in the box), and so does the fixed
+/// design `fixed`.
+fn check_loop_closes(
+    cx: &Ctx,
+    s: &CodesignSpec,
+    fixed: &[f64; 4],
+    pose: &str,
+    hand: [f64; 2],
+) -> Result<()> {
+    let sec = "codesign";
+    // the nearest and farthest base of the box from the hand
+    let (mut near, mut far) = (0.0f64, 0.0f64);
+    for k in 0..2 {
+        let (lo, hi) = (hand[k] - s.upper[k + 2], hand[k] - s.lower[k + 2]);
+        let n = if lo > 0.0 {
+            lo
+        } else if hi < 0.0 {
+            -hi
+        } else {
+            0.0
+        };
+        near += n * n;
+        far += lo.abs().max(hi.abs()).powi(2);
+    }
+    let (near, far) = (near.sqrt(), far.sqrt());
+    let longest = s.upper[0] + s.upper[1];
+    if near > longest || far < s.lower[1] {
+        return Err(cx.err(
+            sec,
+            "upper",
+            format!(
+                "no design in the bounds closes the loop at the {pose} pose: the hand is {near:.3}-{far:.3} m from the bases, the device reaches {:.3}-{longest:.3} m",
+                s.lower[1]
+            ),
+        ));
+    }
+    let r = ((hand[0] - fixed[2]).powi(2) + (hand[1] - fixed[3]).powi(2)).sqrt();
+    if r > fixed[0] + fixed[1] || r < fixed[1] {
+        return Err(cx.err(
+            "device",
+            "l_i",
+            format!(
+                "the fixed design cannot close the loop at the {pose} pose: the hand is {r:.3} m from the base, the device reaches {:.3}-{:.3} m",
+                fixed[1],
+                fixed[0] + fixed[1]
+            ),
+        ));
     }
     Ok(())
 }

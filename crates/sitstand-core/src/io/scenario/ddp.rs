@@ -1,16 +1,19 @@
 //! `[ddp]`: seed 003's sit-to-stand as optimal feedback control, solved by
 //! control-limited DDP.
 
-use super::{Ctx, MAX_DISTANCE, MAX_WEIGHT, check_n};
-use crate::error::Result;
-use crate::model::human::Human;
+mod check;
+pub(super) use check::check;
+
 use serde::Deserialize;
 
 choice! {
     /// Weight preset of seed 003, Table 2 (a column).
     pub enum WeightPreset ("preset") {
+        /// Table 2's healthy subject, rising unassisted.
         Healthy = "healthy",
+        /// Table 2's elderly subject, rising unassisted.
         UnassistedElderly = "unassisted_elderly",
+        /// Table 2's elderly subject, rising with the assistive wrench of `[ddp.assist]`.
         AssistedElderly = "assisted_elderly",
         /// Fitted by `sitstand fit` on STS_SB's natural rises (data/ioc_presets.toml).
         StsSbNatural = "sts_sb_natural",
@@ -55,7 +58,9 @@ choice! {
 /// between the bounds of `[ddp.free_time]` against its time term.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Horizon {
+    /// A fixed movement time T (s).
     Fixed(f64),
+    /// T chosen by the optimiser within `[ddp.free_time] bounds`.
     Free,
 }
 
@@ -137,6 +142,7 @@ pub enum Refine {
     Auto,
     /// After every solve.
     Always,
+    /// Never: the DDP's solution is the result.
     Never,
 }
 
@@ -148,10 +154,14 @@ pub struct DdpSpec {
     /// Movement time T (s), or `"free"` with `[ddp.free_time]`.
     #[serde(default = "default_horizon")]
     pub horizon: Horizon,
+    /// `[ddp.free_time]`, with `horizon = "free"` only: the bounds, time term
+    /// and knots of the free movement time.
     pub free_time: Option<FreeTimeSpec>,
     /// Knot spacing Δt (s).
     #[serde(default = "default_ddp_dt")]
     pub dt: f64,
+    /// How the dynamics are discretised over one knot: `euler` (the paper's),
+    /// `semi_implicit_euler` or `rk4`.
     #[serde(default = "default_integrator")]
     pub integrator: IntegratorName,
     /// Start pose (rad), one angle per joint; solved from `[chair]` if absent.
@@ -167,12 +177,14 @@ pub struct DdpSpec {
     /// in quiet standing the CoM lies a few cm in front of the ankle.
     #[serde(default)]
     pub stand_com_forward: f64,
-    /// Weight preset of Table 2: `healthy`, `unassisted_elderly`, `assisted_elderly`.
+    /// Weight preset: a Table 2 column (`healthy`, `unassisted_elderly`,
+    /// `assisted_elderly`) or a set fitted by `sitstand fit` (`sts_sb_*`).
     #[serde(default = "default_weight_preset")]
     pub weights: WeightPreset,
     /// Overrides of single weights.
     #[serde(default)]
     pub weight: WeightOverrides,
+    /// The C2 term: `acceleration` (|q̈|², as printed) or `jerk` (the true jerk).
     #[serde(default = "default_smoothness")]
     pub smoothness: SmoothnessName,
     /// Penalise the torque change at the first knot against gravity compensation
@@ -184,7 +196,9 @@ pub struct DdpSpec {
     /// `anatomical` or `restricted_ankle` (maximal assist), or explicit limits below.
     #[serde(default = "default_limits")]
     pub joint_limits: JointLimits,
+    /// Lower joint limits (rad), one per joint, overriding `joint_limits`.
     pub q_min: Option<Vec<f64>>,
+    /// Upper joint limits (rad), one per joint, each above its `q_min`.
     pub q_max: Option<Vec<f64>>,
     /// Symmetric joint-speed limit (rad/s).
     #[serde(default = "default_speed_limit")]
@@ -194,14 +208,16 @@ pub struct DdpSpec {
     pub hard_limits: Option<bool>,
     /// `|τ_j| ≤ torque_limits[j]` (N·m), per lumped joint (both legs together).
     pub torque_limits: Option<Vec<f64>>,
-    /// Quadratic regularisation toward `stand`: running and terminal weights on `q`,
-    /// and a running weight on `τ`.
+    /// Running weight of the quadratic regularisation of `q` toward `stand`.
     #[serde(default)]
     pub regularise_q: f64,
+    /// Terminal weight of the quadratic regularisation of `q` toward `stand`.
     #[serde(default)]
     pub regularise_q_final: f64,
+    /// Running weight of the quadratic regularisation of `τ` toward zero.
     #[serde(default)]
     pub regularise_tau: f64,
+    /// DDP iterations over all outer (augmented Lagrangian) loops.
     #[serde(default = "default_ddp_iterations")]
     pub max_iterations: usize,
     /// `single` (every iterate a rollout) or `multiple` (feasibility-driven
@@ -215,7 +231,10 @@ pub struct DdpSpec {
     /// (`solvers::al_newton`).
     #[serde(default)]
     pub refine: Refine,
+    /// `[ddp.assist]`: the assistive wrench on the person and its weights.
     pub assist: Option<AssistSpec>,
+    /// `[ddp.handles]`: the mobility-assistance robot's handle the hands hold
+    /// (with `[ddp.assist] at = "hands"`).
     pub handles: Option<HandleSpec>,
     /// Two legs with their own torque limits (`problems::two_legs`).
     pub legs: Option<LegsSpec>,
@@ -230,8 +249,11 @@ choice! {
     /// `Integrator`): explicit Euler as seed 003 does, its symplectic variant, or
     /// classical Runge-Kutta.
     pub enum IntegratorName ("integrator") {
+        /// `q⁺ = q + Δt q̇`, `q̇⁺ = q̇ + Δt q̈` (seed 003's, Appendix A).
         Euler = "euler",
+        /// `q̇⁺ = q̇ + Δt q̈`, `q⁺ = q + Δt q̇⁺` (symplectic).
         SemiImplicitEuler = "semi_implicit_euler",
+        /// Classical Runge-Kutta, four forward dynamics per knot.
         Rk4 = "rk4",
     }
 }
@@ -240,7 +262,9 @@ choice! {
     /// What `ddp.smoothness` penalises as C2: `|q̈|²` as seed 003 prints it, or the
     /// true jerk.
     pub enum SmoothnessName ("smoothness term") {
+        /// `|q̈|²`, as seed 003 prints C2 (it calls it jerk).
         Acceleration = "acceleration",
+        /// The true jerk `|(q̈ − q̈₋)/Δt|²`.
         Jerk = "jerk",
     }
 }
@@ -250,8 +274,11 @@ choice! {
     /// feasibility-driven multiple shooting (`multiple`, Crocoddyl's FDDP).
     #[derive(Default)]
     pub enum ShootingName ("shooting") {
+        /// Classical DDP: every iterate the rollout of its controls.
         #[default]
         Single = "single",
+        /// Feasibility-driven multiple shooting (FDDP): gaps between knots
+        /// allowed while iterating, closed by a full step.
         Multiple = "multiple",
     }
 }
@@ -288,14 +315,19 @@ fn default_ddp_iterations() -> usize {
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WeightOverrides {
+    /// W1, the ZMP window term.
     pub zmp: Option<f64>,
+    /// W2, the smoothness term C2.
     pub smoothness: Option<f64>,
+    /// W3, the torque-change term.
     pub torque_change: Option<f64>,
     /// W4 for ankle, knee, hip (arm joints take the hip's).
     pub effort: Option<Vec<f64>>,
+    /// W5, the joint-limit hinges.
     pub limits: Option<f64>,
-    /// W_f1 / w and W_f2 / w, w the body weight (N).
+    /// W_f1 / w, the final CoM position term per newton of body weight w.
     pub final_com_per_newton: Option<f64>,
+    /// W_f2 / w, the final CoM velocity term per newton of body weight w.
     pub final_velocity_per_newton: Option<f64>,
 }
 
@@ -305,7 +337,10 @@ pub struct WeightOverrides {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct LegsSpec {
+    /// |τ| ≤ value (N·m) of the left leg alone, one per leg joint from the
+    /// ankle up (1 to 3 values).
     pub left_torque_limits: Vec<f64>,
+    /// The right leg's, as many as the left's.
     pub right_torque_limits: Vec<f64>,
 }
 
@@ -320,8 +355,10 @@ pub struct AssistSpec {
     /// W6 (default diag(8, 8, 8)).
     #[serde(default = "default_w6")]
     pub weights: Vec<f64>,
-    /// Bounds on `(F_x, F_y, M_z)` (N, N, N·m); unbounded if absent.
+    /// Lower bounds on `(F_x, F_y, M_z)` (N, N, N·m), `-inf` for none;
+    /// unbounded if absent.
     pub lower: Option<Vec<f64>>,
+    /// Upper bounds on `(F_x, F_y, M_z)`, each at or above its `lower`.
     pub upper: Option<Vec<f64>>,
 }
 
@@ -339,342 +376,4 @@ pub struct HandleSpec {
     pub link_lengths: Option<Vec<f64>>,
     /// Keep the hands inside the robot's reachable handle box (a hard constraint); default true.
     pub keep_in_workspace: Option<bool>,
-}
-
-pub(super) fn check(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result<()> {
-    let sec = "ddp";
-    let n = human.model.nq;
-    let pos = |v: f64| v.is_finite() && v > 0.0;
-    let welded = human.model.welded_root();
-    // seed 003's cost needs the welded foot for its ZMP; a cost of the user's own
-    // (`replace_default_cost`) may do without one
-    if !welded && !s.replace_default_cost {
-        return Err(cx.err(
-            "subject",
-            "preset",
-            "the ddp method's default cost (its ZMP window) needs a foot welded to the floor: \
-             `geravand2016_s1`, or segments `three_link_foot` or `six_body`; a model without a \
-             foot needs `replace_default_cost = true` and [[cost]] terms",
-        ));
-    }
-    if !welded && chair {
-        return Err(cx.err(
-            "subject",
-            "preset",
-            "a [chair] needs a foot welded to the floor (the seated balance limits use its ZMP)",
-        ));
-    }
-    match (s.horizon, &s.free_time) {
-        (Horizon::Fixed(t), None) => check_fixed_horizon(cx, t, s.dt)?,
-        (Horizon::Fixed(_), Some(_)) => {
-            return Err(cx.err(
-                "ddp.free_time",
-                "weight",
-                "[ddp.free_time] needs `horizon = \"free\"`",
-            ));
-        }
-        (Horizon::Free, None) => {
-            return Err(cx.err(
-                sec,
-                "horizon",
-                "`horizon = \"free\"` needs a [ddp.free_time] table with the time term's `weight`",
-            ));
-        }
-        (Horizon::Free, Some(f)) => check_free_time(cx, f)?,
-    }
-    match &s.q0 {
-        Some(q0) => check_n(cx, sec, "q0", q0, n, "one angle per joint")?,
-        None if !chair => {
-            return Err(cx.err(
-                sec,
-                "q0",
-                "a start pose is needed: give `q0`, or a [chair] to start seated on",
-            ));
-        }
-        None => {}
-    }
-    if let Some(v0) = &s.v0 {
-        check_n(cx, sec, "v0", v0, n, "one rate per joint (rad/s)")?;
-        if v0.iter().any(|v| v.abs() > s.speed_limit) {
-            return Err(cx.err(sec, "v0", "a start rate is beyond ddp.speed_limit"));
-        }
-    }
-    if let Some(q0) = &s.q0 {
-        cx.angles(sec, "q0", q0)?;
-    }
-    if let Some(v) = s.kkt_tolerance {
-        // a relative model decrease: beyond 1e-2 it would stop far from an optimum
-        cx.range(sec, "kkt_tolerance", v, 0.0, 1e-2, "")?;
-    }
-    if let Some(v) = &s.stand {
-        check_n(cx, sec, "stand", v, n, "one angle per joint")?;
-        cx.angles(sec, "stand", v)?;
-    }
-    if let Some(v) = &s.com_target {
-        check_n(cx, sec, "com_target", v, 2, "[x, y] in m")?;
-        cx.range_all(sec, "com_target", v, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
-    }
-    if !(s.stand_com_forward.is_finite() && s.stand_com_forward.abs() <= 0.2) {
-        return Err(cx.err(sec, "stand_com_forward", "must be between -0.2 and 0.2 m"));
-    }
-    for (key, v) in [("q_min", &s.q_min), ("q_max", &s.q_max)] {
-        if let Some(v) = v {
-            check_n(cx, sec, key, v, n, "one angle per joint")?;
-            cx.angles(sec, key, v)?;
-        }
-    }
-    if let (Some(lo), Some(hi)) = (&s.q_min, &s.q_max)
-        && let Some(j) = (0..n).find(|&j| !(lo[j] < hi[j]))
-    {
-        return Err(cx.err(
-            sec,
-            "q_min",
-            format!("joint {j}: q_min {} is not below q_max {}", lo[j], hi[j]),
-        ));
-    }
-    if let Some(v) = &s.zmp_window {
-        check_n(cx, sec, "zmp_window", v, 2, "[p_min, p_max] in m")?;
-        cx.range_all(sec, "zmp_window", v, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
-        if !(v[0] < v[1]) {
-            return Err(cx.err(sec, "zmp_window", "p_min must be below p_max"));
-        }
-    }
-    if !pos(s.speed_limit) {
-        return Err(cx.err(sec, "speed_limit", "must be a positive speed (rad/s)"));
-    }
-    cx.range(sec, "speed_limit", s.speed_limit, 0.0, 100.0, " rad/s")?;
-    if let Some(legs) = &s.legs {
-        check_legs(cx, s, legs, n)?;
-    }
-    if let Some(t) = &s.torque_limits {
-        check_n(cx, sec, "torque_limits", t, n, "one limit per joint (N m)")?;
-        if t.iter().any(|v| !(*v >= 0.0)) {
-            return Err(cx.err(sec, "torque_limits", "limits must be >= 0 N m"));
-        }
-        // 1e9 is the shipped examples' "no limit" for the arm joints
-        cx.range_all(sec, "torque_limits", t, 0.0, 1e10, " N m")?;
-    }
-    for (key, v) in [
-        ("regularise_q", s.regularise_q),
-        ("regularise_q_final", s.regularise_q_final),
-        ("regularise_tau", s.regularise_tau),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(cx.err(sec, key, "must be >= 0"));
-        }
-        cx.range(sec, key, v, 0.0, MAX_WEIGHT, "")?;
-    }
-    if s.max_iterations == 0 || s.max_iterations > 100_000 {
-        return Err(cx.err(sec, "max_iterations", "must be between 1 and 100000"));
-    }
-    check_weights(cx, &s.weight)?;
-    if let Some(a) = &s.assist {
-        check_assist(cx, a, human)?;
-    }
-    if let Some(h) = &s.handles {
-        check_handles(cx, h, s.assist.as_ref())?;
-    }
-    Ok(())
-}
-
-fn check_fixed_horizon(cx: &Ctx, horizon: f64, dt: f64) -> Result<()> {
-    let sec = "ddp";
-    if !(horizon.is_finite() && horizon > 0.0 && horizon <= 60.0) {
-        return Err(cx.err(sec, "horizon", "must be between 0 and 60 s"));
-    }
-    if !(dt.is_finite() && dt > 0.0 && dt <= horizon) {
-        return Err(cx.err(
-            sec,
-            "dt",
-            "must be a positive step no longer than the horizon",
-        ));
-    }
-    let knots = horizon / dt;
-    if (knots - knots.round()).abs() > 1e-6 * knots || knots.round() > 20000.0 {
-        return Err(cx.err(
-            sec,
-            "dt",
-            format!("must divide the horizon {horizon} s into at most 20000 whole knots"),
-        ));
-    }
-    Ok(())
-}
-
-fn check_free_time(cx: &Ctx, f: &FreeTimeSpec) -> Result<()> {
-    let sec = "ddp.free_time";
-    check_n(cx, sec, "bounds", &f.bounds, 2, "[T_min, T_max] in s")?;
-    let [lo, hi] = [f.bounds[0], f.bounds[1]];
-    if !(lo > 0.0 && lo < hi && hi <= 60.0) {
-        return Err(cx.err(sec, "bounds", "needs 0 < T_min < T_max <= 60 s"));
-    }
-    if !(f.weight.is_finite() && f.weight >= 0.0 && f.weight <= 1e6) {
-        return Err(cx.err(sec, "weight", "must be between 0 and 1e6"));
-    }
-    if !(10..=20000).contains(&f.knots) {
-        return Err(cx.err(sec, "knots", "must be between 10 and 20000"));
-    }
-    if let Some(g) = f.guess
-        && !(g >= lo && g <= hi)
-    {
-        return Err(cx.err(sec, "guess", "must lie within the bounds"));
-    }
-    if !(f.tolerance.is_finite() && f.tolerance > 0.0 && f.tolerance < hi - lo) {
-        return Err(cx.err(
-            sec,
-            "tolerance",
-            "must be a positive time below T_max - T_min",
-        ));
-    }
-    Ok(())
-}
-
-fn check_weights(cx: &Ctx, w: &WeightOverrides) -> Result<()> {
-    for (key, v) in [
-        ("zmp", w.zmp),
-        ("smoothness", w.smoothness),
-        ("torque_change", w.torque_change),
-        ("limits", w.limits),
-        ("final_com_per_newton", w.final_com_per_newton),
-        ("final_velocity_per_newton", w.final_velocity_per_newton),
-    ] {
-        if let Some(v) = v
-            && !(v.is_finite() && v >= 0.0)
-        {
-            return Err(cx.err("ddp.weight", key, "weights must be >= 0"));
-        }
-        if let Some(v) = v {
-            cx.range("ddp.weight", key, v, 0.0, MAX_WEIGHT, "")?;
-        }
-    }
-    if let Some(e) = &w.effort {
-        check_n(cx, "ddp.weight", "effort", e, 3, "W4 for ankle, knee, hip")?;
-        // a negative effort weight rewards torque: the optimum is unbounded (issue 19)
-        cx.range_all("ddp.weight", "effort", e, 0.0, MAX_WEIGHT, "")?;
-    }
-    Ok(())
-}
-
-fn check_assist(cx: &Ctx, a: &AssistSpec, human: &Human) -> Result<()> {
-    let pos = |v: f64| v.is_finite() && v > 0.0;
-    let asec = "ddp.assist";
-    if a.at == AssistPoint::Hands && human.model.body("forearm").is_none() {
-        return Err(cx.err(
-            asec,
-            "at",
-            "`hands` needs a model with arms (segments `six_body`)",
-        ));
-    }
-    if let Some(d) = a.trunk_distance
-        && !pos(d)
-    {
-        return Err(cx.err(asec, "trunk_distance", "must be a positive distance (m)"));
-    }
-    if let Some(d) = a.trunk_distance {
-        cx.range(asec, "trunk_distance", d, 0.0, 2.0, " m")?;
-    }
-    check_n(cx, asec, "weights", &a.weights, 3, "W6 for Fx, Fy, Mz")?;
-    if a.weights.iter().any(|v| *v < 0.0) {
-        return Err(cx.err(asec, "weights", "must be >= 0"));
-    }
-    cx.range_all(asec, "weights", &a.weights, 0.0, MAX_WEIGHT, "")?;
-    for (key, v) in [("lower", &a.lower), ("upper", &a.upper)] {
-        if let Some(v) = v
-            && (v.len() != 3 || v.iter().any(|x| x.is_nan()))
-        {
-            return Err(cx.err(
-                asec,
-                key,
-                "needs three numbers (inf allowed) for Fx, Fy, Mz",
-            ));
-        }
-    }
-    // the bounds meet in a clamp, which needs lower <= upper
-    let inf = [f64::INFINITY; 3];
-    let lo = a.lower.as_deref().unwrap_or(&[f64::NEG_INFINITY; 3]);
-    let hi = a.upper.as_deref().unwrap_or(&inf);
-    if let Some(i) = (0..3).find(|&i| !(lo[i] <= hi[i])) {
-        return Err(cx.err_at(
-            asec,
-            "lower",
-            &format!("lower[{i}]"),
-            format!("{} is above {asec}.upper[{i}] = {}", lo[i], hi[i]),
-        ));
-    }
-    Ok(())
-}
-
-fn check_handles(cx: &Ctx, h: &HandleSpec, assist: Option<&AssistSpec>) -> Result<()> {
-    let pos = |v: f64| v.is_finite() && v > 0.0;
-    if assist.map(|a| a.at) != Some(AssistPoint::Hands) {
-        return Err(cx.err(
-            "ddp.handles",
-            "origin",
-            "robot handles need `[ddp.assist] at = \"hands\"`",
-        ));
-    }
-    check_n(cx, "ddp.handles", "origin", &h.origin, 2, "[x, y] in m")?;
-    cx.range_all(
-        "ddp.handles",
-        "origin",
-        &h.origin,
-        -MAX_DISTANCE,
-        MAX_DISTANCE,
-        " m",
-    )?;
-    if let Some(l) = &h.link_lengths {
-        check_n(cx, "ddp.handles", "link_lengths", l, 2, "two lengths (m)")?;
-        if l.iter().any(|v| !pos(*v)) {
-            return Err(cx.err("ddp.handles", "link_lengths", "must be positive"));
-        }
-        cx.range_all("ddp.handles", "link_lengths", l, 0.0, 5.0, " m")?;
-    }
-    Ok(())
-}
-
-fn check_legs(cx: &Ctx, s: &DdpSpec, legs: &LegsSpec, n: usize) -> Result<()> {
-    let sec = "ddp.legs";
-    let l = legs.left_torque_limits.len();
-    if l == 0 || l > n.min(3) {
-        return Err(cx.err(
-            sec,
-            "left_torque_limits",
-            format!(
-                "one limit per leg joint (ankle, knee, hip): 1 to {}, got {l}",
-                n.min(3)
-            ),
-        ));
-    }
-    if legs.right_torque_limits.len() != l {
-        return Err(cx.err(
-            sec,
-            "right_torque_limits",
-            format!(
-                "as many limits as left_torque_limits ({l}), got {}",
-                legs.right_torque_limits.len()
-            ),
-        ));
-    }
-    for key in ["left_torque_limits", "right_torque_limits"] {
-        let v = if key == "left_torque_limits" {
-            &legs.left_torque_limits
-        } else {
-            &legs.right_torque_limits
-        };
-        cx.range_all(sec, key, v, 0.0, 1e10, " N m")?;
-    }
-    if s.torque_limits.is_some() {
-        return Err(cx.err(
-            sec,
-            "left_torque_limits",
-            "give the leg joints' limits per leg here, or the lumped `ddp.torque_limits`, not both",
-        ));
-    }
-    if s.horizon == Horizon::Free {
-        return Err(cx.err(
-            sec,
-            "left_torque_limits",
-            "two legs need a fixed horizon (not yet with `horizon = \"free\"`)",
-        ));
-    }
-    Ok(())
 }

@@ -33,19 +33,27 @@ choice! {
 pub struct DeviceSpec {
     /// `d` (rotary base and telescopic shaft) or `vertical_lift`.
     pub kind: DeviceKind,
-    /// Device D's base (m).
+    /// Device D's base `[x, y]` (m), in the frame of the ankle joint (the
+    /// chain's pin at the origin; the person faces −x).
     #[serde(default = "default_device_base")]
     pub base: Vec<f64>,
     /// The lift's guide: `exact` (θ₄ solved from it at every point) or `knots`
     /// (imposed at the interior knots only; the hand drifts between them).
     #[serde(default = "default_lift_guide")]
     pub lift_guide: LiftGuide,
+    /// Length of device D's link I (m): the hollow cylinder that turns about
+    /// the base.
     #[serde(default = "default_l_i")]
     pub l_i: f64,
+    /// Length of device D's link II (m): the solid cylinder that slides along
+    /// link I, the grab bar at its end; the device reaches `l_ii` to
+    /// `l_i + l_ii` from its base.
     #[serde(default = "default_l_ii")]
     pub l_ii: f64,
+    /// Mass of device D's link I (kg).
     #[serde(default = "default_m_i")]
     pub m_i: f64,
+    /// Mass of device D's link II (kg).
     #[serde(default = "default_m_ii")]
     pub m_ii: f64,
     /// Movement time T (s).
@@ -57,14 +65,19 @@ pub struct DeviceSpec {
     /// Evaluation points of the objective and the path constraints.
     #[serde(default = "default_grid_points")]
     pub grid_points: usize,
-    /// Absolute angles θ₁…θ₄ (rad) sitting and standing; θ₅ = π (forearm horizontal).
+    /// Sitting pose: absolute angles θ₁…θ₄ (rad, from +x) of shank, thigh,
+    /// trunk and upper arm; θ₅ = π (forearm horizontal).
     pub sit: Vec<f64>,
+    /// Standing pose, as `sit`.
     pub stand: Vec<f64>,
-    /// Seat height (m): the hip stays at or above it; the sitting hip less 1 cm if absent.
+    /// Seat height (m): the lowest height of the hip joint centre (the thigh's
+    /// upper end) above the ankle joint; the sitting hip less 1 cm if absent.
     pub seat_height: Option<f64>,
+    /// Weight of Σ|F|² over the wrench control points in the objective.
     #[serde(default = "default_wrench_regularisation")]
     pub wrench_regularisation: f64,
-    /// Injured knee: |F_x|, |F_y| of the knee reaction bounded (N) at every grid point.
+    /// Injured knee: |F_x|, |F_y| of the knee reaction (RNEA with the hand
+    /// wrench) bounded by this (N) at every grid point.
     pub knee_bound: Option<f64>,
     /// The human's torque limits |τ_j| ≤ value (N·m), ankle, knee, hip, shoulder,
     /// elbow, at every grid point; `inf` for a joint without one.
@@ -83,6 +96,7 @@ pub struct DeviceSpec {
     /// widened by this much on both sides (rad).
     #[serde(default = "default_search_margin")]
     pub search_margin: f64,
+    /// SQP iterations per start.
     #[serde(default = "default_sqp_iterations")]
     pub max_iterations: usize,
     /// Largest change of an angle control point in one SQP step (rad): a start
@@ -138,7 +152,6 @@ fn default_sqp_iterations() -> usize {
 }
 
 pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
-    let sec = "device";
     let b = &human.model.bodies;
     let chain = b.len() == 5
         && b.iter().enumerate().all(|(i, x)| {
@@ -147,6 +160,16 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     if !chain {
         return Err(cx.err("subject", "preset", "the device method needs the five-link chain hinged at the ankle: `rakshit2017` or segments `five_link`"));
     }
+    check_dimensions(cx, s)?;
+    check_grid(cx, s)?;
+    check_poses(cx, s)?;
+    check_loads(cx, s)?;
+    check_search(cx, s)
+}
+
+/// The device's base, links and masses, and the movement time.
+fn check_dimensions(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
     let pos = |v: f64| v.is_finite() && v > 0.0;
     check_n(cx, sec, "base", &s.base, 2, "[x, y] in m")?;
     cx.range_all(sec, "base", &s.base, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
@@ -162,6 +185,12 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
         }
         cx.range(sec, k, v, 0.0, hi, unit)?;
     }
+    Ok(())
+}
+
+/// The spline's control points and the evaluation grid.
+fn check_grid(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
     if s.control_points < 7 || s.control_points > 60 {
         return Err(cx.err(
             sec,
@@ -172,6 +201,12 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     if s.grid_points < 2 || s.grid_points > 2000 {
         return Err(cx.err(sec, "grid_points", "between 2 and 2000"));
     }
+    Ok(())
+}
+
+/// The end poses `sit` and `stand` and the seat height.
+fn check_poses(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
     for (k, v) in [("sit", &s.sit), ("stand", &s.stand)] {
         if v.len() == 4 {
             cx.angles(sec, k, v)?;
@@ -196,6 +231,14 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
     if let Some(h) = s.seat_height {
         cx.range(sec, "seat_height", h, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
     }
+    Ok(())
+}
+
+/// The wrench regularisation and the bounds on the human's loads: the knee
+/// reaction and the joint torques.
+fn check_loads(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
+    let pos = |v: f64| v.is_finite() && v > 0.0;
     if !(s.wrench_regularisation.is_finite() && s.wrench_regularisation >= 0.0) {
         return Err(cx.err(sec, "wrench_regularisation", "must be >= 0"));
     }
@@ -235,6 +278,12 @@ pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// The SQP's starts, the global search's box and the iteration limits.
+fn check_search(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
+    let sec = "device";
     if s.global_starts > 1000 {
         return Err(cx.err(sec, "global_starts", "between 0 and 1000"));
     }

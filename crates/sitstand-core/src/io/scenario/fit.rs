@@ -21,10 +21,12 @@ pub struct FitSpec {
     /// is 10⁻² to 10² times the template's value.
     #[serde(default)]
     pub bounds: BTreeMap<String, Vec<f64>>,
-    /// Weights of the recorded-minus-predicted residuals: per m² of CoM and per
-    /// rad² of joint angle (0 leaves a kind of data out).
+    /// Weight of the recorded-minus-predicted CoM residuals, per m² (0 leaves
+    /// the CoM data out).
     #[serde(default = "one")]
     pub com_weight: f64,
+    /// Weight of the recorded-minus-predicted joint-angle residuals, per rad²
+    /// (0, the default, leaves the angles out).
     #[serde(default)]
     pub angle_weight: f64,
     /// Samples per trial on normalised time.
@@ -47,11 +49,13 @@ pub struct FitSpec {
 pub struct SyntheticSpec {
     /// One weight set per trial: the identified weights' true values.
     pub truth: Vec<BTreeMap<String, f64>>,
-    /// Standard deviation of the noise on the CoM (m) and on the angles (rad).
+    /// Standard deviation of the noise added to the CoM (m), 0-0.1.
     #[serde(default)]
     pub noise_com: f64,
+    /// Standard deviation of the noise added to the joint angles (rad), 0-0.5.
     #[serde(default)]
     pub noise_angle: f64,
+    /// Seed of the noise: the same seed gives the same recordings.
     #[serde(default = "default_seed")]
     pub seed: u64,
     /// Where the fit starts: this factor times each true value (the template's
@@ -90,6 +94,17 @@ fn known(name: &str) -> bool {
 /// Checks a `[fit]` table: known names, the reference not identified, boxes
 /// with `0 < lower ≤ upper`, non-negative data weights.
 pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
+    check_names(cx, f)?;
+    check_bounds(cx, f)?;
+    check_data(cx, f)?;
+    if let Some(s) = &f.synthetic {
+        check_synthetic(cx, f, s)?;
+    }
+    Ok(())
+}
+
+/// `identify`: known weights, none twice; `reference`: known and not identified.
+fn check_names(cx: &Ctx, f: &FitSpec) -> Result<()> {
     if f.identify.is_empty() {
         return Err(cx.err("fit", "identify", "lists no weight to identify"));
     }
@@ -123,6 +138,11 @@ pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// `[fit.bounds]`: a box `0 < lower ≤ upper` for identified weights only.
+fn check_bounds(cx: &Ctx, f: &FitSpec) -> Result<()> {
     for (name, b) in &f.bounds {
         if !f.identify.contains(name) {
             return Err(cx.err(
@@ -146,6 +166,11 @@ pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// The data weights (not both 0) and the samples per trial.
+fn check_data(cx: &Ctx, f: &FitSpec) -> Result<()> {
     cx.range("fit", "com_weight", f.com_weight, 0.0, 1e12, "")?;
     cx.range("fit", "angle_weight", f.angle_weight, 0.0, 1e12, "")?;
     if f.com_weight == 0.0 && f.angle_weight == 0.0 {
@@ -158,36 +183,40 @@ pub(super) fn check(cx: &Ctx, f: &FitSpec) -> Result<()> {
     if !(3..=2000).contains(&f.samples) {
         return Err(cx.err("fit", "samples", "must be between 3 and 2000"));
     }
-    if let Some(s) = &f.synthetic {
-        for (i, t) in s.truth.iter().enumerate() {
-            for (name, v) in t {
-                if !f.identify.contains(name) {
-                    return Err(cx.err_at(
-                        "fit.synthetic",
-                        "truth",
-                        &format!("truth[{i}].{name}"),
-                        "not an identified weight",
-                    ));
-                }
-                if !(*v > 0.0 && v.is_finite()) {
-                    return Err(cx.err_at(
-                        "fit.synthetic",
-                        "truth",
-                        &format!("truth[{i}].{name}"),
-                        "must be a positive number",
-                    ));
-                }
+    Ok(())
+}
+
+/// `[fit.synthetic]`: true values, positive, of identified weights only, and
+/// the noise levels.
+fn check_synthetic(cx: &Ctx, f: &FitSpec, s: &SyntheticSpec) -> Result<()> {
+    for (i, t) in s.truth.iter().enumerate() {
+        for (name, v) in t {
+            if !f.identify.contains(name) {
+                return Err(cx.err_at(
+                    "fit.synthetic",
+                    "truth",
+                    &format!("truth[{i}].{name}"),
+                    "not an identified weight",
+                ));
+            }
+            if !(*v > 0.0 && v.is_finite()) {
+                return Err(cx.err_at(
+                    "fit.synthetic",
+                    "truth",
+                    &format!("truth[{i}].{name}"),
+                    "must be a positive number",
+                ));
             }
         }
-        cx.range("fit.synthetic", "noise_com", s.noise_com, 0.0, 0.1, " m")?;
-        cx.range(
-            "fit.synthetic",
-            "noise_angle",
-            s.noise_angle,
-            0.0,
-            0.5,
-            " rad",
-        )?;
     }
+    cx.range("fit.synthetic", "noise_com", s.noise_com, 0.0, 0.1, " m")?;
+    cx.range(
+        "fit.synthetic",
+        "noise_angle",
+        s.noise_angle,
+        0.0,
+        0.5,
+        " rad",
+    )?;
     Ok(())
 }

@@ -75,6 +75,7 @@ mod codesign;
 mod ddp;
 mod device;
 mod fit;
+mod locate;
 mod orthosis;
 mod output;
 mod simulate;
@@ -90,6 +91,8 @@ pub use ddp::{
 };
 pub use device::{DeviceKind, DeviceSpec, LiftGuide};
 pub use fit::{FitSpec, SyntheticSpec};
+pub use locate::locate;
+use locate::{Ctx, OwnedCtx, check_n};
 pub use orthosis::{AllocationSpec, HalfWidths, LcCenter, LqrSpec, MonteCarloSpec, OrthosisSpec};
 pub use output::OutputSpec;
 pub use simulate::{ControllerSpec, SimulateSpec};
@@ -104,10 +107,15 @@ use std::path::{Path, PathBuf};
 choice! {
     /// The methods `sitstand run` knows, by name (the `method` key).
     pub enum MethodName ("method") {
+        /// Forward dynamics under a torque law (`[simulate]`).
         Simulate = "simulate",
+        /// Seed 002's powered orthosis (`[orthosis]`).
         Orthosis = "orthosis",
+        /// Seed 003's optimal feedback control by DDP (`[ddp]`).
         Ddp = "ddp",
+        /// Seed 000's human holding an assistive device (`[device]`).
         Device = "device",
+        /// Seed 001's 3D standing-up (`[standing3d]`).
         Standing3d = "standing3d",
     }
 }
@@ -152,10 +160,15 @@ struct RawScenario {
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Method {
+    /// `method = "simulate"` with its `[simulate]` table.
     Simulate(SimulateSpec),
+    /// `method = "orthosis"` with its `[orthosis]` table.
     Orthosis(OrthosisSpec),
+    /// `method = "ddp"` with its `[ddp]` table.
     Ddp(DdpSpec),
+    /// `method = "device"` with its `[device]` table.
     Device(DeviceSpec),
+    /// `method = "standing3d"` with its `[standing3d]` table.
     Standing3d(Standing3dSpec),
 }
 
@@ -165,6 +178,7 @@ impl Method {
         self.kind().name()
     }
 
+    /// The method without its settings.
     pub fn kind(&self) -> MethodName {
         match self {
             Method::Simulate(_) => MethodName::Simulate,
@@ -180,6 +194,7 @@ impl Method {
 /// which reports its errors as `file:line: cost[i].field: …` with this line.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CostEntry {
+    /// The entry's keys and values as written (`term`, `weight`, …).
     pub table: toml::Table,
     /// Line (1-based) of the entry's `[[cost]]` header (or of the inline table).
     pub line: usize,
@@ -188,11 +203,19 @@ pub struct CostEntry {
 /// A parsed and validated scenario.
 #[derive(Clone, Debug)]
 pub struct Scenario {
+    /// The file it was read from: errors and relative paths (`subjects_csv`)
+    /// start from it.
     pub path: PathBuf,
+    /// The run's name (`name`, else the file name without `.toml`): results go
+    /// to `results/<name>/`.
     pub name: String,
+    /// Free text (`description`).
     pub description: Option<String>,
+    /// The method and its settings.
     pub method: Method,
+    /// The human model `[subject]` describes.
     pub human: Human,
+    /// `[output]`: how the trajectory is sampled.
     pub output: OutputSpec,
     /// User-listed cost terms (`[[cost]]`, `ddp` only), not yet interpreted.
     pub cost: Vec<CostEntry>,
@@ -245,6 +268,7 @@ impl Scenario {
         }
     }
 
+    /// The `[simulate]` settings, if the method is `simulate`.
     pub fn simulate(&self) -> Option<&SimulateSpec> {
         match &self.method {
             Method::Simulate(s) => Some(s),
@@ -252,6 +276,7 @@ impl Scenario {
         }
     }
 
+    /// The `[orthosis]` settings, if the method is `orthosis`.
     pub fn orthosis(&self) -> Option<&OrthosisSpec> {
         match &self.method {
             Method::Orthosis(s) => Some(s),
@@ -259,6 +284,7 @@ impl Scenario {
         }
     }
 
+    /// The `[ddp]` settings, if the method is `ddp`.
     pub fn ddp(&self) -> Option<&DdpSpec> {
         match &self.method {
             Method::Ddp(s) => Some(s),
@@ -266,6 +292,7 @@ impl Scenario {
         }
     }
 
+    /// The `[device]` settings, if the method is `device`.
     pub fn device(&self) -> Option<&DeviceSpec> {
         match &self.method {
             Method::Device(s) => Some(s),
@@ -273,187 +300,13 @@ impl Scenario {
         }
     }
 
+    /// The `[standing3d]` settings, if the method is `standing3d`.
     pub fn standing3d(&self) -> Option<&Standing3dSpec> {
         match &self.method {
             Method::Standing3d(s) => Some(s),
             _ => None,
         }
     }
-}
-
-/// Line (1-based) of `key = ...` inside `[section]` ("" for the top level).
-pub fn locate(src: &str, section: &str, key: &str) -> Option<usize> {
-    let mut current = String::new();
-    for (i, line) in src.lines().enumerate() {
-        let t = line.trim();
-        if let Some(h) = t.strip_prefix('[') {
-            current = h.trim_end_matches(']').trim().to_string();
-            if current == section && key.is_empty() {
-                return Some(i + 1);
-            }
-            continue;
-        }
-        if current == section
-            && let Some(rest) = t.strip_prefix(key)
-            && rest.trim_start().starts_with('=')
-        {
-            return Some(i + 1);
-        }
-    }
-    None
-}
-
-struct Ctx<'a> {
-    file: &'a str,
-    src: &'a str,
-}
-
-/// A [`Ctx`] that owns its file name and shares the scenario's text.
-struct OwnedCtx {
-    file: String,
-    src: std::sync::Arc<str>,
-}
-
-impl OwnedCtx {
-    fn err(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
-        Ctx {
-            file: &self.file,
-            src: &self.src,
-        }
-        .err(section, key, msg)
-    }
-
-    fn err_field(&self, section: &str, key: &str, field: &str, msg: impl Into<String>) -> Error {
-        Ctx {
-            file: &self.file,
-            src: &self.src,
-        }
-        .err_field(section, key, field, msg)
-    }
-}
-
-impl Ctx<'_> {
-    fn err(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
-        let field = if section.is_empty() {
-            key.to_string()
-        } else {
-            format!("{section}.{key}")
-        };
-        self.err_field(section, key, &field, msg)
-    }
-
-    /// As [`Ctx::err`], on the line of `key` but naming `field` (e.g. `lower[0]`).
-    fn err_at(&self, section: &str, key: &str, field: &str, msg: impl Into<String>) -> Error {
-        self.err_field(section, key, &format!("{section}.{field}"), msg)
-    }
-
-    /// `file:line: field: msg`, the line that of `key` in `section`, else of the
-    /// nearest table that holds it (a default value has no line of its own), else
-    /// of the `method` key: every error has a line (issue 19).
-    fn err_field(&self, section: &str, key: &str, field: &str, msg: impl Into<String>) -> Error {
-        let line = self.line_of(section, key);
-        Error::input(format!("{}:{line}: {field}", self.file), msg)
-    }
-
-    fn line_of(&self, section: &str, key: &str) -> usize {
-        if let Some(l) = locate(self.src, section, key).or_else(|| locate(self.src, section, "")) {
-            return l;
-        }
-        // `[a.b]` may be written as `b = { … }` inside `[a]`, or be absent
-        let mut sec = section;
-        while !sec.is_empty() {
-            let (parent, last) = sec.rsplit_once('.').unwrap_or(("", sec));
-            if let Some(l) = locate(self.src, parent, last) {
-                return l;
-            }
-            if !parent.is_empty()
-                && let Some(l) = locate(self.src, parent, "")
-            {
-                return l;
-            }
-            sec = parent;
-        }
-        locate(self.src, "", "method").unwrap_or(1)
-    }
-
-    fn finite(&self, section: &str, key: &str, v: &[f64]) -> Result<()> {
-        match v.iter().position(|x| !x.is_finite()) {
-            Some(i) => Err(self.err(section, key, format!("element {i} is not a finite number"))),
-            None => Ok(()),
-        }
-    }
-
-    /// A TOML or serde error as `file:line: field: message`.
-    fn toml_err(&self, e: &toml::de::Error) -> Error {
-        let line = e.span().map(|s| line_at(self.src, s.start));
-        let msg = e.message().trim().replace('\n', " ");
-        // toml keeps the path of the failing key private, but writes it as the last
-        // line `in `a.b`` when it has no input to quote
-        let mut bare = e.clone();
-        bare.set_input(None);
-        let text = bare.to_string();
-        let field = text
-            .trim_end()
-            .lines()
-            .last()
-            .and_then(|l| l.strip_prefix("in `"))
-            .and_then(|l| l.strip_suffix('`'))
-            .filter(|_| text.trim_end().lines().count() > 1);
-        let field = match (field, missing_field(&msg)) {
-            // `missing field `q0`` is an error of the table: the field is the key
-            (Some(f), Some(k)) => Some(format!("{f}.{k}")),
-            (None, Some(k)) => Some(k.to_string()),
-            (Some(f), None) => Some(f.to_string()),
-            // a syntax error (or a type error toml does not place) names no key:
-            // the key or table written at the error's position stands for it
-            (None, None) => e.span().map(|s| field_at(self.src, s.start)),
-        };
-        let line = line.unwrap_or_else(|| locate(self.src, "", "method").unwrap_or(1));
-        let field = field.unwrap_or_else(|| "(top level)".into());
-        Error::input(format!("{}:{line}: {field}", self.file), msg)
-    }
-}
-
-/// The key of `missing field `key`` in a serde message.
-fn missing_field(msg: &str) -> Option<&str> {
-    msg.strip_prefix("missing field `")?.split('`').next()
-}
-
-/// The field written at byte `offset`: `section.key` for a `key = …` line inside
-/// `[section]`, the section for its header line, `(top level)` otherwise.
-fn field_at(src: &str, offset: usize) -> String {
-    let line = line_at(src, offset);
-    let mut section = String::new();
-    let mut field = None;
-    for (i, l) in src.lines().enumerate().take(line) {
-        let t = l.trim();
-        if let Some(h) = t.strip_prefix('[') {
-            section = h
-                .trim_start_matches('[')
-                .split(']')
-                .next()
-                .unwrap_or("")
-                .trim()
-                .to_string();
-            field = (i + 1 == line).then(|| section.clone());
-        } else if i + 1 == line {
-            let key = t.split('=').next().unwrap_or("").trim().trim_matches('"');
-            let key_ok = !key.is_empty()
-                && t.contains('=')
-                && key
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
-            field = Some(match (key_ok, section.is_empty()) {
-                (true, true) => key.to_string(),
-                (true, false) => format!("{section}.{key}"),
-                (false, false) => section.clone(),
-                (false, true) => "(top level)".to_string(),
-            });
-        }
-    }
-    field
-        .filter(|f| !f.is_empty())
-        .unwrap_or_else(|| "(top level)".into())
 }
 
 /// Largest joint or segment angle a scenario may give (rad): a full turn. Beyond it
@@ -467,73 +320,15 @@ pub const MAX_WEIGHT: f64 = 1e12;
 /// Largest distance of a point a scenario places from the origin (m).
 pub const MAX_DISTANCE: f64 = 10.0;
 
-impl Ctx<'_> {
-    /// `v` in `[lo, hi]` (a NaN is outside).
-    fn range(&self, section: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
-        if v >= lo && v <= hi {
-            return Ok(());
-        }
-        Err(self.err(
-            section,
-            key,
-            format!(
-                "{} is not between {} and {}{unit}",
-                crate::io::show(v),
-                crate::io::show(lo),
-                crate::io::show(hi)
-            ),
-        ))
-    }
-
-    /// Every element of `v` in `[lo, hi]`.
-    fn range_all(
-        &self,
-        section: &str,
-        key: &str,
-        v: &[f64],
-        lo: f64,
-        hi: f64,
-        unit: &str,
-    ) -> Result<()> {
-        match v.iter().position(|x| !(*x >= lo && *x <= hi)) {
-            Some(i) => Err(self.err_at(
-                section,
-                key,
-                &format!("{key}[{i}]"),
-                format!(
-                    "{} is not between {} and {}{unit}",
-                    crate::io::show(v[i]),
-                    crate::io::show(lo),
-                    crate::io::show(hi)
-                ),
-            )),
-            None => Ok(()),
-        }
-    }
-
-    /// Angles within a full turn.
-    fn angles(&self, section: &str, key: &str, v: &[f64]) -> Result<()> {
-        self.range_all(section, key, v, -MAX_ANGLE, MAX_ANGLE, " rad (a full turn)")
-    }
-}
-
-fn check_n(cx: &Ctx, section: &str, key: &str, v: &[f64], n: usize, what: &str) -> Result<()> {
-    if v.len() != n {
-        return Err(cx.err(
-            section,
-            key,
-            format!("has {} values, needs {n} ({what})", v.len()),
-        ));
-    }
-    cx.finite(section, key, v)
-}
-
 impl Scenario {
+    /// Reads and checks the scenario file at `path`.
     pub fn load(path: &Path) -> Result<Scenario> {
         let src = crate::io::read_text(path)?;
         Self::parse(&src, path)
     }
 
+    /// Parses and checks the scenario text `src`; `path` names it in errors
+    /// and is where relative paths start.
     pub fn parse(src: &str, path: &Path) -> Result<Scenario> {
         let file = path.display().to_string();
         let cx = Ctx { file: &file, src };
