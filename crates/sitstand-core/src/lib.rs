@@ -32,6 +32,8 @@
 //! assert!((com[0] - 0.3120).abs() < 1e-4 && (com[1] - 0.6650).abs() < 1e-4);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod analysis;
 pub mod control;
 pub mod devices;

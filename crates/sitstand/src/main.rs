@@ -247,7 +247,11 @@ impl pipelines::Progress for Bar {
 fn load_human(spec: &str) -> Result<Human, sitstand_core::Error> {
     let p = Path::new(spec);
     if spec.ends_with(".toml") || p.is_file() {
-        Ok(Scenario::load(p)?.human)
+        // the whole scenario is checked, its problem built (not solved): a file
+        // that would not run is reported here too, at its line
+        let sc = Scenario::load(p)?;
+        pipelines::check(&sc)?;
+        Ok(sc.human)
     } else {
         presets::by_name(spec)
     }
