@@ -161,6 +161,15 @@ impl<R: TermLibrary> CostSum<R> {
     pub fn set_weight(&mut self, name: &str, weight: f64) -> bool {
         self.get_mut(name).map(|t| t.weight = weight).is_some()
     }
+    /// Sets element `i` of a term's per-element weights (the weight of residual
+    /// element `i`, before the term's overall weight and the stage's Δt); false if
+    /// there is no term by that name or it has no element `i`.
+    pub fn set_element_weight(&mut self, name: &str, i: usize, weight: f64) -> bool {
+        self.get_mut(name)
+            .and_then(|t| t.element_weights.get_mut(i))
+            .map(|w| *w = weight)
+            .is_some()
+    }
     /// Removes every term.
     pub fn clear(&mut self) {
         self.terms.clear();

@@ -30,47 +30,21 @@ use std::sync::Mutex;
 /// ([`crate::papers::geravand2016::WEIGHT_NAMES`]).
 pub use crate::papers::geravand2016::WEIGHT_NAMES;
 
-/// The value of a named weight in `p` (Table 2 units), `w_body` the body weight (N).
+/// The value of a named weight in `p` (Table 2 units), read from the cost's
+/// terms ([`StsProblem::weight`]); `w_body` the body weight (N), which must be
+/// the problem's own ([`StsProblem::body_weight`]).
 pub fn get_weight(p: &StsProblem, name: &str, w_body: f64) -> Option<f64> {
-    let effort = |j: usize| p.w_effort.get(j).copied();
-    Some(match name {
-        "zmp" => p.w_zmp,
-        "smoothness" => *p.w_smooth.first()?,
-        "torque_change" => *p.w_torque_rate.first()?,
-        "effort_ankle" => effort(0)?,
-        "effort_knee" => effort(1)?,
-        "effort_hip" => effort(2)?,
-        "limits" => p.w_limits,
-        "final_com" => p.w_final_com / w_body,
-        "final_velocity" => p.w_final_velocity / w_body,
-        _ => return None,
-    })
+    debug_assert_eq!(w_body, p.body_weight(), "the problem's body weight");
+    p.weight(name)
 }
 
-/// Sets a named weight in `p` (the cost is not rebuilt); false for an unknown
-/// name. The arm joints take the hip's effort weight, as in the `ddp` pipeline.
+/// Sets a named weight in `p` on the cost's terms, in place
+/// ([`StsProblem::set_weight`]: nothing to rebuild); false for an unknown name.
+/// The arm joints take the hip's effort weight, as in the `ddp` pipeline.
+/// `w_body` as in [`get_weight`].
 pub fn set_weight(p: &mut StsProblem, name: &str, value: f64, w_body: f64) -> bool {
-    let n = p.w_effort.len();
-    let mut effort = |idx: usize| {
-        for j in 0..n {
-            if j.min(2) == idx {
-                p.w_effort[j] = value;
-            }
-        }
-    };
-    match name {
-        "zmp" => p.w_zmp = value,
-        "smoothness" => p.w_smooth.iter_mut().for_each(|w| *w = value),
-        "torque_change" => p.w_torque_rate.iter_mut().for_each(|w| *w = value),
-        "effort_ankle" => effort(0),
-        "effort_knee" => effort(1),
-        "effort_hip" => effort(2),
-        "limits" => p.w_limits = value,
-        "final_com" => p.w_final_com = value * w_body,
-        "final_velocity" => p.w_final_velocity = value * w_body,
-        _ => return false,
-    }
-    true
+    debug_assert_eq!(w_body, p.body_weight(), "the problem's body weight");
+    p.set_weight(name, value)
 }
 
 /// Every residual weight of a problem: running `N × nr`, then terminal.
@@ -94,7 +68,6 @@ pub fn weight_direction(p: &StsProblem, name: &str, w_body: f64) -> Result<Weigh
     let at = |v: f64| -> Result<(Vec<f64>, Vec<f64>)> {
         let mut q = p.clone();
         set_weight(&mut q, name, v, w_body);
-        q.build_cost().map_err(Error::Numerical)?;
         Ok(all_weights(&q))
     };
     let (r1, t1) = at(1.0)?;
@@ -569,7 +542,6 @@ pub fn solve_by_continuation(
         for (n, lw) in names.iter().zip(&at) {
             set_weight(p, n, lw.exp(), w_body);
         }
-        p.build_cost()?;
         (sol, pol) = lower_solve_near(p, x0, &near, &at, settings)?;
     }
     Ok((sol, pol, steps))
@@ -662,7 +634,6 @@ fn solve_trial(
     for (name, lw) in lower.names.iter().zip(logw) {
         set_weight(&mut trial.setup.problem, name, lw.exp(), trial.w_body);
     }
-    trial.setup.problem.build_cost()?;
     let p = &trial.setup.problem;
     let x0 = &trial.setup.x0;
     let accepted = state.lock().map_err(|e| e.to_string())?.accepted.clone();

@@ -295,7 +295,6 @@ pub(crate) fn synthetic_trials(
     for (n, v) in truth {
         set_weight(&mut t.setup.problem, n, *v, t.w_body);
     }
-    t.setup.problem.build_cost().map_err(Error::Numerical)?;
     let settings = super::ioc::lower_settings(&super::ddp::settings(sc.ddp().expect("ddp")));
     // the recording is the optimum the fit's lower level reaches (solve, then
     // polish), so that the true weights give a zero residual without noise
@@ -326,7 +325,6 @@ pub(crate) fn synthetic_trials(
     for (n, v) in &template {
         set_weight(&mut t.setup.problem, n, *v, t.w_body);
     }
-    t.setup.problem.build_cost().map_err(Error::Numerical)?;
     let trials = noises
         .iter()
         .map(|noise| {

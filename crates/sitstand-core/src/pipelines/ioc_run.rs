@@ -140,7 +140,6 @@ fn synthetic_fit(
         for (n, v) in truth {
             super::ioc::set_weight(&mut t.setup.problem, n, v * f, t.w_body);
         }
-        t.setup.problem.build_cost().map_err(Error::Numerical)?;
     }
     let mut trials = vec![t];
     let o = fit(sc, &mut trials, spec, progress)?;

@@ -13,7 +13,9 @@ use crate::model::Model;
 use crate::ocp::{CostTerm, Stage, parse_cost_term};
 use crate::papers::geravand2016::Table2;
 use crate::pipelines::free_time::FreeTime;
-use crate::problems::sts::{Assist, Integrator, SmoothnessTerm, StsProblem, StsScratch, Workspace};
+use crate::problems::sts::{
+    Assist, Integrator, SmoothnessTerm, StsProblem, StsScratch, StsWeights, Workspace,
+};
 use crate::solvers::ddp::{DdpSettings, OptimalControlProblem, Shooting};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -341,17 +343,20 @@ fn sts_problem(
         ground_y: -foot.ankle_height,
         zmp_window,
         com_target: [0.0, 0.0],
-        w_zmp: t2.zmp,
-        w_smooth: vec![t2.smoothness; n],
-        w_torque_rate: vec![t2.torque_change; n],
-        w_effort: per_joint(t2.effort),
-        w_limits: t2.limits,
-        w_final_com: t2.final_com_per_newton * w_body,
-        w_final_velocity: t2.final_velocity_per_newton * w_body,
+        weights: StsWeights {
+            zmp: t2.zmp,
+            smoothness: vec![t2.smoothness; n],
+            torque_change: vec![t2.torque_change; n],
+            effort: per_joint(t2.effort),
+            limits: t2.limits,
+            final_com: t2.final_com_per_newton * w_body,
+            final_velocity: t2.final_velocity_per_newton * w_body,
+            posture: spec.regularise_q,
+            posture_final: spec.regularise_q_final,
+            torque_regularisation: spec.regularise_tau,
+            body_weight: w_body,
+        },
         q_ref: stand.to_vec(),
-        w_q_ref: spec.regularise_q,
-        w_q_ref_final: spec.regularise_q_final,
-        w_tau_reg: spec.regularise_tau,
         q_min: ranges.q_min,
         q_max: ranges.q_max,
         v_min: vec![-spec.speed_limit; n],

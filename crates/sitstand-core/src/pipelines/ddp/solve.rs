@@ -227,7 +227,6 @@ pub fn fitted_preset_start(
         return None;
     }
     Some((|| {
-        p.build_cost()?;
         let lower = crate::pipelines::ioc::lower_settings(settings);
         let (x0, u0) = (&setup.x0, &setup.u0);
         let (sol, _, steps) =

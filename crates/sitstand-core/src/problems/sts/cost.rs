@@ -74,7 +74,7 @@ impl StsProblem {
             lower: vec![self.zmp_window[0]],
             upper: vec![self.zmp_window[1]],
         };
-        c.add(CostTerm::new("zmp", zmp, self.w_zmp).with_activation(window))?;
+        c.add(CostTerm::new("zmp", zmp, self.weights.zmp).with_activation(window))?;
         let smooth = if self.jerk() {
             Term::Jerk(Jerk { nq: n })
         } else {
@@ -83,7 +83,7 @@ impl StsProblem {
         let first = usize::from(self.jerk());
         c.add(
             CostTerm::new("smoothness", smooth, 1.0)
-                .with_element_weights(self.w_smooth.clone())
+                .with_element_weights(self.weights.smoothness.clone())
                 .from_knot(first),
         )?;
         let first = usize::from(!self.penalise_first_torque_change);
@@ -93,15 +93,15 @@ impl StsProblem {
                 Term::TorqueChange(TorqueChange { nq: n }),
                 1.0,
             )
-            .with_element_weights(self.w_torque_rate.clone())
+            .with_element_weights(self.weights.torque_change.clone())
             .from_knot(first),
         )?;
         c.add(
             CostTerm::new("effort", Term::Effort(Effort { nq: n }), 1.0)
-                .with_element_weights(self.w_effort.clone()),
+                .with_element_weights(self.weights.effort.clone()),
         )?;
         for (name, term, bound) in self.limit_terms() {
-            c.add(CostTerm::new(name, term, self.w_limits).with_activation(bound))?;
+            c.add(CostTerm::new(name, term, self.weights.limits).with_activation(bound))?;
         }
         if let Some(a) = &self.assist {
             c.add(
@@ -112,9 +112,13 @@ impl StsProblem {
         let posture = Term::JointAngles(JointAngles {
             reference: self.q_ref.clone(),
         });
-        c.add(CostTerm::new("posture", posture, self.w_q_ref))?;
+        c.add(CostTerm::new("posture", posture, self.weights.posture))?;
         let reg = Term::Effort(Effort { nq: n });
-        c.add(CostTerm::new("torque_regularisation", reg, self.w_tau_reg))?;
+        c.add(CostTerm::new(
+            "torque_regularisation",
+            reg,
+            self.weights.torque_regularisation,
+        ))?;
         if self.seat.is_some() {
             self.seated_balance(c)?;
         }
@@ -135,14 +139,16 @@ impl StsProblem {
             lower: vec![self.zmp_window[0]],
             upper: vec![self.zmp_window[1]],
         };
-        c.add(CostTerm::new("support_zmp", zmp, self.w_limits * 100.0).with_activation(window))?;
+        c.add(
+            CostTerm::new("support_zmp", zmp, self.weights.limits * 100.0).with_activation(window),
+        )?;
         let body_weight = self.model.total_mass() * self.model.gravity;
         let push = Term::GroundForce(GroundForce {
             share: 0.0,
             body_weight,
         });
         c.add(
-            CostTerm::new("support_push", push, self.w_limits * 100.0)
+            CostTerm::new("support_push", push, self.weights.limits * 100.0)
                 .with_activation(Activation::HingeBelow(vec![0.0])),
         )
     }
@@ -152,16 +158,24 @@ impl StsProblem {
         let com = Term::Com(Com {
             target: self.com_target,
         });
-        c.add(CostTerm::new("final_com", com, self.w_final_com))?;
+        c.add(CostTerm::new("final_com", com, self.weights.final_com))?;
         let rest = Term::JointSpeeds(JointSpeeds { nq: n });
-        c.add(CostTerm::new("final_velocity", rest, self.w_final_velocity))?;
+        c.add(CostTerm::new(
+            "final_velocity",
+            rest,
+            self.weights.final_velocity,
+        ))?;
         for (name, term, bound) in self.limit_terms() {
-            c.add(CostTerm::new(name, term, self.w_limits).with_activation(bound))?;
+            c.add(CostTerm::new(name, term, self.weights.limits).with_activation(bound))?;
         }
         let posture = Term::JointAngles(JointAngles {
             reference: self.q_ref.clone(),
         });
-        c.add(CostTerm::new("posture", posture, self.w_q_ref_final))
+        c.add(CostTerm::new(
+            "posture",
+            posture,
+            self.weights.posture_final,
+        ))
     }
 
     pub(super) fn constraints(&self, c: &mut ConstraintManager) -> Result<(), String> {

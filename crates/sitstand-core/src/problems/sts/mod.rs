@@ -34,6 +34,9 @@ mod forward;
 mod jacobians;
 mod layout;
 mod ocp;
+mod weights;
+
+pub(crate) use weights::StsWeights;
 
 use jacobians::FdJacobians;
 
@@ -202,28 +205,12 @@ pub struct StsProblem {
     pub zmp_window: [f64; 2],
     /// CoM target `p_com^tar` (m).
     pub com_target: [f64; 2],
-    /// W1 (ZMP), W2, W3, W4 (per joint), W5 (limits), W_f1, W_f2.
-    pub w_zmp: f64,
-    /// W2, per joint: C2's weights.
-    pub w_smooth: Vec<f64>,
-    /// W3, per joint: C3's torque-change weights.
-    pub w_torque_rate: Vec<f64>,
-    /// W4, per joint: C4's effort weights.
-    pub w_effort: Vec<f64>,
-    /// W5: the joint-angle and joint-speed limit hinges.
-    pub w_limits: f64,
-    /// W_f1: the final centre of mass at `com_target`.
-    pub w_final_com: f64,
-    /// W_f2: the final joint rates at zero (at rest standing).
-    pub w_final_velocity: f64,
+    /// The weights seed 003's cost is composed with (W1…W5, W_f1, W_f2, the
+    /// posture and torque regularisations), set up once; read and change them by
+    /// Table 2's names with [`StsProblem::weight`] and [`StsProblem::set_weight`].
+    pub(crate) weights: StsWeights,
     /// Quadratic regularisation of `q` toward `q_ref` (running and terminal) and of `τ`.
     pub q_ref: Vec<f64>,
-    /// Running weight of the posture term (`q − q_ref`).
-    pub w_q_ref: f64,
-    /// Terminal weight of the posture term.
-    pub w_q_ref_final: f64,
-    /// Weight of the torque regularisation `|τ|²`, on top of W4.
-    pub w_tau_reg: f64,
     /// Joint limits (rad, rad/s).
     pub q_min: Vec<f64>,
     /// Upper joint-angle limits (rad); `q_min` the lower.
@@ -258,7 +245,8 @@ pub struct StsProblem {
     /// Drop the seed's eq. 6 and keep only `extra_terms`.
     pub replace_default_cost: bool,
     /// The cost and constraints the settings above describe, composed by
-    /// [`StsProblem::build_cost`]: call it again after changing a setting.
+    /// [`StsProblem::build_cost`]: call it again after changing a setting other
+    /// than a weight (a weight changes in place, [`StsProblem::set_weight`]).
     pub cost: StsCost,
     /// Device parts (springs, the robot's workspace) and their parameters for
     /// co-design; none by default.
