@@ -126,7 +126,10 @@ mod tests {
             "{head}subjects_csv = {:?}\n\n[output]\nsample_dt = 0.01\n",
             file.display().to_string()
         );
-        (Scenario::parse(&src, &ex), file)
+        // a cohort table is read when the method builds its subjects (the check
+        // before a run), not when the scenario is parsed
+        let sc = Scenario::parse(&src, &ex).and_then(|sc| crate::pipelines::check(&sc).map(|_| sc));
+        (sc, file)
     }
 
     /// A cohort table (comments, `M`/`F`, a `<joint>_torque_limit` column) gives
