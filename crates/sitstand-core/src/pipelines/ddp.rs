@@ -134,18 +134,12 @@ fn summary_of(
     metrics: Map<String, Value>,
     timing: Map<String, Value>,
 ) -> Summary {
-    Summary {
-        scenario: scenario.name.clone(),
-        method: "ddp".into(),
-        status,
-        objective: None,
-        iterations: sol.iterations,
-        solve_seconds: sol.seconds,
-        message,
-        metrics,
-        timing,
-        checks: vec![],
-    }
+    Summary::new(&scenario.name, "ddp", status)
+        .with_iterations(sol.iterations)
+        .with_seconds(sol.seconds)
+        .with_message(message)
+        .with_metrics(metrics)
+        .with_timing(timing)
 }
 
 /// The status once the task is judged: every penalty is soft, so a converged

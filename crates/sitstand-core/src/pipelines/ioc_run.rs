@@ -36,18 +36,13 @@ fn summary(sc: &Scenario, o: &FitOutcome) -> Summary {
     let (status, message) = run_status(&o.status, &o.lower);
     let mut timing = serde_json::Map::new();
     timing.insert("fit_seconds".into(), json!(o.seconds));
-    Summary {
-        scenario: sc.name.clone(),
-        method: "fit".into(),
-        status,
-        objective: Some(o.cost),
-        iterations: o.iterations,
-        solve_seconds: o.seconds,
-        message,
-        metrics: metrics(o),
-        timing,
-        checks: vec![],
-    }
+    Summary::new(&sc.name, "fit", status)
+        .with_objective(Some(o.cost))
+        .with_iterations(o.iterations)
+        .with_seconds(o.seconds)
+        .with_message(message)
+        .with_metrics(metrics(o))
+        .with_timing(timing)
 }
 
 /// Fits the scenario's `[fit]` weights to the recordings: one directory in the

@@ -10,7 +10,7 @@ use crate::io::scenario::{CodesignSpec, DdpSpec, DesignPart, HandleSpec, Scenari
 use crate::pipelines::checks::{self, Check};
 use crate::pipelines::ddp_outcome::{DdpCheckInputs, ddp_checks, seat_phase};
 use crate::pipelines::{RunResult, Status, Summary};
-use crate::solvers::ddp::{DdpSolution, DdpStatus, OptimalControlProblem};
+use crate::solvers::ddp::{DdpSolution, OptimalControlProblem};
 use serde_json::{Map, Value, json};
 
 /// The hands' path (`[x, y, vx, vy]`, world) of a solution.
@@ -43,24 +43,9 @@ fn handle_json(h: &HandleReport) -> Value {
     json!({"knots": h.rows.len(), "unreachable_knots": h.unreachable, "robot_joint_limit_knots": h.joint_limit, "outside_box_knots": h.outside_box})
 }
 
-/// The run's status from the DDP's.
+/// The run's status from the DDP's, by the one map every method uses.
 fn status(sol: &DdpSolution) -> (Status, Option<String>) {
-    match &sol.status {
-        DdpStatus::Converged => (Status::Converged, None),
-        DdpStatus::IterationLimit => (
-            Status::IterationLimit,
-            Some("DDP reached its iteration limit".into()),
-        ),
-        DdpStatus::ConstraintsUnmet { violation } => (
-            Status::Infeasible,
-            Some(format!(
-                "the constraints cannot be met: largest violation {violation:.3e}"
-            )),
-        ),
-        DdpStatus::NumericalFailure(w) | DdpStatus::InvalidInput(w) => {
-            (Status::NumericalFailure, Some(w.clone()))
-        }
-    }
+    crate::outcome::ddp_outcome(&sol.status)
 }
 
 /// The seed's W4 effort term `Σ W4 τ² Δt` of a report's cost terms.
@@ -162,18 +147,13 @@ pub(super) fn report(
     let mut timing = Map::new();
     let secs = start.elapsed().as_secs_f64();
     timing.insert("codesign_seconds".into(), json!(secs));
-    let mut summary = Summary {
-        scenario: scenario.name.clone(),
-        method: "codesign".into(),
-        status: st,
-        objective: Some(jd),
-        iterations: designed.iter().map(|s| s.solution.iterations).sum(),
-        solve_seconds: secs,
-        message,
-        metrics,
-        timing,
-        checks: vec![],
-    };
+    let mut summary = Summary::new(&scenario.name, "codesign", st)
+        .with_objective(Some(jd))
+        .with_iterations(designed.iter().map(|s| s.solution.iterations).sum())
+        .with_seconds(secs)
+        .with_message(message)
+        .with_metrics(metrics)
+        .with_timing(timing);
     if st.is_success() {
         checks::apply(&mut summary, checks_list);
     } else {

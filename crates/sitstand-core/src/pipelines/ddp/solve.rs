@@ -5,8 +5,8 @@
 use super::setup::{Setup, free_time};
 use crate::error::{Error, Result};
 use crate::io::scenario::{DdpSpec, Refine, Scenario};
+use crate::pipelines::Progress;
 use crate::pipelines::free_time::solve_free_time;
-use crate::pipelines::{Progress, Status};
 use crate::solvers::al_newton::{self, AlNewtonSettings};
 use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, IterationLog};
 use serde_json::{Map, Value, json};
@@ -98,26 +98,9 @@ pub(super) fn solve(
     })
 }
 
-/// The run's status and message from the DDP's status.
-pub(super) fn status_of(s: &DdpStatus) -> (Status, Option<String>) {
-    match s {
-        DdpStatus::Converged => (Status::Converged, None),
-        DdpStatus::IterationLimit => (
-            Status::IterationLimit,
-            Some("DDP reached its iteration limit before converging".into()),
-        ),
-        DdpStatus::ConstraintsUnmet { violation } => (
-            Status::Infeasible,
-            Some(format!(
-                "infeasible: no motion was found that keeps the hard limits (the joint ranges, and the robot's workspace where one is imposed) within the torque limits, if any: \
-                 largest violation {violation:.3e} (in the constraint's own unit: rad for a joint range) when the augmented-Lagrangian loop stopped (a local verdict)"
-            )),
-        ),
-        DdpStatus::NumericalFailure(why) | DdpStatus::InvalidInput(why) => {
-            (Status::NumericalFailure, Some(why.clone()))
-        }
-    }
-}
+/// The run's status and message from the DDP's status: the one map
+/// ([`crate::outcome::ddp_outcome`]).
+pub(super) use crate::outcome::ddp_outcome as status_of;
 
 /// The Newton refinement of a DDP solution (`solvers::al_newton`), when the
 /// scenario's `refine` asks for it: the refined solution replaces the DDP's
