@@ -41,26 +41,12 @@ pub(super) struct OwnedCtx {
 }
 
 impl OwnedCtx {
-    pub(super) fn err(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
+    /// The borrowed context every error helper takes.
+    pub(super) fn ctx(&self) -> Ctx<'_> {
         Ctx {
             file: &self.file,
             src: &self.src,
         }
-        .err(section, key, msg)
-    }
-
-    pub(super) fn err_field(
-        &self,
-        section: &str,
-        key: &str,
-        field: &str,
-        msg: impl Into<String>,
-    ) -> Error {
-        Ctx {
-            file: &self.file,
-            src: &self.src,
-        }
-        .err_field(section, key, field, msg)
     }
 }
 

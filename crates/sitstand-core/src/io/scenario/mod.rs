@@ -237,7 +237,7 @@ impl Scenario {
     /// builds its problem from the scenario (a joint without an anatomical range,
     /// LQR weights whose Riccati equation has no solution).
     pub fn error_at(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
-        self.ctx().err(section, key, msg)
+        self.locator().ctx().err(section, key, msg)
     }
 
     /// A bad-input error in the `[[cost]]` terms as a whole (two terms of one
@@ -249,7 +249,7 @@ impl Scenario {
             }
             None => {
                 let m = self.method.name();
-                self.ctx().err_field(m, "", m, msg)
+                self.locator().ctx().err_field(m, "", m, msg)
             }
         }
     }
@@ -258,10 +258,11 @@ impl Scenario {
     /// whole: on the table's line.
     pub fn method_error(&self, msg: impl Into<String>) -> Error {
         let m = self.method.name();
-        self.ctx().err_field(m, "", m, msg)
+        self.locator().ctx().err_field(m, "", m, msg)
     }
 
-    fn ctx(&self) -> OwnedCtx {
+    /// The scenario's file name and text, for the error helpers.
+    fn locator(&self) -> OwnedCtx {
         OwnedCtx {
             file: self.path.display().to_string(),
             src: self.source.clone(),
