@@ -24,7 +24,6 @@ use crate::error::{Error, Result};
 use crate::io::scenario::{Scenario, WeightPreset};
 use crate::solvers::ddp::DdpSolution;
 use serde_json::{Map, Value, json};
-use std::f64::consts::PI;
 
 pub use crate::papers::geravand2016::Table2;
 use crate::papers::geravand2016::{self, Column};
@@ -50,25 +49,10 @@ pub fn table2_column(preset: WeightPreset) -> Table2 {
     })
 }
 
-/// Anatomical joint ranges (rad) in sitstand's coordinates (the person faces −x):
-/// ankle = shank angle from +x, 30° dorsiflexion (shank forward, 120°) to 20°
-/// plantarflexion (70°); knee 140° flexion (−140°) to straight (0); hip 20°
-/// extension (−20°) to 120° flexion; shoulder from 180° flexion (0) to 50°
-/// extension (230°); elbow 150° flexion (−150°) to straight (0).
-/// `restricted_ankle` (maximal assist: knees and feet held) narrows the ankle to
-/// 85°-125°.
-pub fn joint_range(joint: &str, restricted_ankle: bool) -> Option<(f64, f64)> {
-    let d = PI / 180.0;
-    Some(match joint {
-        "ankle" if restricted_ankle => (85.0 * d, 125.0 * d),
-        "ankle" => (70.0 * d, 120.0 * d),
-        "knee" => (-140.0 * d, 0.0),
-        "hip" => (-20.0 * d, 120.0 * d),
-        "shoulder" => (0.0, 230.0 * d),
-        "elbow" => (-150.0 * d, 0.0),
-        _ => return None,
-    })
-}
+/// Anatomical joint ranges (rad) in sitstand's coordinates: the model's
+/// ([`crate::model::ranges::anatomical_range`], with the clinical angles they
+/// stand for).
+pub use crate::model::ranges::anatomical_range as joint_range;
 
 /// Runs a `[ddp]` scenario end to end: the problem set up, solved (from the
 /// fitted preset's continuation start where the preset is fitted), reported,

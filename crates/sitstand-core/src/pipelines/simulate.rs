@@ -262,7 +262,7 @@ fn physics_checks(
     }
     let ranges: Vec<Option<(f64, f64)>> = names
         .iter()
-        .map(|j| super::ddp::joint_range(j, false))
+        .map(|j| crate::model::ranges::anatomical_range(j, false))
         .collect();
     out.extend(checks::ranges_within(&names, &tally.q_range, &ranges));
     if let ControllerSpec::GravityPd { target, .. } = &spec.controller {
