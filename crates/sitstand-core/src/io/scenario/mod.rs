@@ -247,10 +247,7 @@ impl Scenario {
             Some(first) => {
                 Error::input(format!("{}:{}: cost", self.path.display(), first.line), msg)
             }
-            None => {
-                let m = self.method.name();
-                self.locator().ctx().err_field(m, "", m, msg)
-            }
+            None => self.method_error(msg),
         }
     }
 
