@@ -95,8 +95,14 @@ fn cheap(mut sc: Scenario) -> Option<Scenario> {
                 (_, Some(f)) => f.knots as f64,
                 _ => f64::INFINITY,
             };
-            // a free time is several solves: not cheap
-            (knots <= 200.0 && s.assist.is_none() && s.free_time.is_none()).then_some(sc)
+            // a free time is several solves, and so is a fitted preset (a
+            // continuation of ten from its Table 2 column): not cheap
+            use crate::io::scenario::WeightPreset as W;
+            let table2 = matches!(
+                s.weights,
+                W::Healthy | W::UnassistedElderly | W::AssistedElderly
+            );
+            (knots <= 200.0 && s.assist.is_none() && s.free_time.is_none() && table2).then_some(sc)
         }
         Method::Orthosis(s) => {
             if let Some(mc) = &mut s.monte_carlo {
