@@ -32,8 +32,8 @@ HIGH = [
     "studies", "outcome", "output", "report", "control", "analysis", "fuzz",
 ]
 # further imports a foundation must not make: io reads and validates, it builds
-# no problem and runs no solver (issue 27)
-ALSO_FORBIDDEN = {"io": ["ocp", "solvers"]}
+# no problem, plans nothing and runs no solver (issue 27)
+ALSO_FORBIDDEN = {"io": ["ocp", "solvers", "planning"]}
 
 
 def modules(src):

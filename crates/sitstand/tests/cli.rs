@@ -609,6 +609,15 @@ fn unknown_choices_name_file_line_and_field() {
         &o,
         "ddp_healthy.toml:14: ddp.integrator: unknown integrator `leapfrog` (known: euler, semi_implicit_euler, rk4)",
     );
+    let o = variant(
+        "orthosis_sts1",
+        "profile = \"cubic\"",
+        "profile = \"linear\"",
+    );
+    assert_clean_error(
+        &o,
+        "orthosis_sts1.toml:20: orthosis.profile: unknown profile `linear` (known: cubic, quintic)",
+    );
     let o = variant("ddp_moderate_assist_a", "at = \"hands\"", "at = \"feet\"");
     assert_clean_error(
         &o,

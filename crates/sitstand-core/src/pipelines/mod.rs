@@ -34,17 +34,14 @@ pub use crate::outcome::{Progress, RunResult, Silent, Status, Summary, checks, s
 /// (`file:line: field: what`), reported before a long run starts. The scenario's
 /// parser does not do this: `io` reads and validates, it builds no problem.
 pub fn check(scenario: &Scenario) -> Result<()> {
-    let located = |e: crate::error::Error| match e {
-        e @ crate::error::Error::Input { .. } => e,
-        e => scenario.method_error(e.to_string()),
-    };
     match &scenario.method {
         Method::Ddp(_) => {
             if let Some(cs) = &scenario.codesign {
                 codesign::subjects(scenario, cs)
                     .map_err(|e| scenario.error_at("codesign", "subject", e.to_string()))?;
             }
-            ddp::setup(scenario).map(|_| ()).map_err(located)
+            // the build is the check: its errors are located
+            ddp::setup(scenario).map(|_| ())
         }
         Method::Orthosis(s) => {
             // a pair whose Riccati equation cannot be solved is bad input at its
@@ -66,14 +63,18 @@ pub fn check(scenario: &Scenario) -> Result<()> {
     }
 }
 
-/// Run a scenario with the pipeline its `method` names, after [`check`].
+/// Run a scenario with the pipeline its `method` names, after [`check`] (a
+/// plain DDP's check is its own first step, the problem's build, so it is not
+/// built twice).
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     run_with_progress(scenario, &Silent)
 }
 
 /// [`run`], reporting progress.
 pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
-    check(scenario)?;
+    if scenario.ddp().is_none() || scenario.codesign.is_some() {
+        check(scenario)?;
+    }
     match scenario.method {
         Method::Simulate(_) => simulate::run(scenario),
         Method::Orthosis(_) => orthosis::run(scenario, progress),

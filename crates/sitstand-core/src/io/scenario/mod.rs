@@ -93,7 +93,9 @@ pub use device::{DeviceKind, DeviceSpec, LiftGuide};
 pub use fit::{FitSpec, SyntheticSpec};
 pub use locate::locate;
 use locate::{Ctx, OwnedCtx, check_n};
-pub use orthosis::{AllocationSpec, HalfWidths, LcCenter, LqrSpec, MonteCarloSpec, OrthosisSpec};
+pub use orthosis::{
+    AllocationSpec, HalfWidths, LcCenter, LqrSpec, MonteCarloSpec, OrthosisSpec, ProfileName,
+};
 pub use output::OutputSpec;
 pub use simulate::{ControllerSpec, SimulateSpec};
 pub use standing3d::{ClosureKind, Standing3dSpec, Standing3dWeights};

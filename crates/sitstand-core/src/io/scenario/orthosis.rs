@@ -7,6 +7,20 @@ use crate::model::human::Human;
 use crate::model::presets::ThreeLinkParams;
 use serde::Deserialize;
 
+choice! {
+    /// `orthosis.profile`, the time law of the rest-to-rest reference (the
+    /// planner's `Profile`): `3 s² − 2 s³` as the report has it, or the quintic
+    /// `10 s³ − 15 s⁴ + 6 s⁵` with zero acceleration at both ends too.
+    #[derive(Default)]
+    pub enum ProfileName ("profile") {
+        /// `3 s² − 2 s³`: zero velocity at both ends (the report's).
+        #[default]
+        Cubic = "cubic",
+        /// `10 s³ − 15 s⁴ + 6 s⁵`: zero velocity and acceleration at both ends.
+        Quintic = "quintic",
+    }
+}
+
 /// Settings of the `orthosis` method (seed 002): a rest-to-rest reference planned in
 /// centre-of-mass space, tracked by feedback linearisation with LQR gains and
 /// QP control allocation, on a plant that may differ from the controller's model.
@@ -25,7 +39,7 @@ pub struct OrthosisSpec {
     pub z_final: Vec<f64>,
     /// Time law of the reference: `cubic` (the report's) or `quintic`.
     #[serde(default)]
-    pub profile: crate::planning::com_space::Profile,
+    pub profile: ProfileName,
     /// Controller sample period (s), a multiple of `dt`, input held in between
     /// (zero-order hold). Absent: the controller runs at every integrator stage.
     pub control_dt: Option<f64>,

@@ -224,7 +224,17 @@ fn seated_start(scenario: &Scenario, problem: &StsProblem) -> Result<Vec<f64>> {
 /// scenario's overrides) scaled per joint, the joint and torque ranges, the
 /// seat and the assist, the centre-of-mass target in front of the standing
 /// pose, and the seated start at rest with its gravity-compensating first guess.
+/// Every error is bad input at its line (`file:line: field: what`): what the
+/// model cannot give (a `thigh` for the chair, a `forearm` for the hands) is
+/// placed on `[ddp]`, so that this build is the method's check before a run.
 pub fn setup(scenario: &Scenario) -> Result<Setup> {
+    build(scenario).map_err(|e| match e {
+        e @ Error::Input { .. } => e,
+        e => scenario.method_error(e.to_string()),
+    })
+}
+
+fn build(scenario: &Scenario) -> Result<Setup> {
     let spec = scenario
         .ddp()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;

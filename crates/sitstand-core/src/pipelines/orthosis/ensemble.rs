@@ -6,18 +6,15 @@ use crate::control::feedback_linearization::TrackingController;
 use crate::dynamics::three_link::ThreeLink;
 use crate::io::csv::Table;
 use crate::io::scenario::{LcCenter, MonteCarloSpec};
-use crate::model::human::Human;
 use crate::model::presets::{NARVAEZ_2017, NARVAEZ_2017_UNCERTAINTY, ThreeLinkParams};
 use crate::pipelines::Progress;
 use crate::sampling::latin_hypercube;
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-/// Whether the subject is one of seed 002's presets, unchanged: Table 1's
-/// absolute half-widths and its l_i/2 centring were written for that body.
-pub fn is_seed002_preset(human: &Human) -> bool {
-    crate::model::presets::is_seed002(human)
-}
+/// Whether the subject is one of seed 002's presets exactly
+/// ([`crate::model::presets::is_seed002`]).
+pub use crate::model::presets::is_seed002 as is_seed002_preset;
 
 /// The half-widths and the l_c centring a Monte Carlo study uses: the given
 /// ones; else, for seed 002's presets, Table 1's absolute ± values about l_i/2;

@@ -2,9 +2,9 @@
 //! joint space at every half step.
 
 use crate::error::{Error, Result};
-use crate::io::scenario::OrthosisSpec;
+use crate::io::scenario::{OrthosisSpec, ProfileName};
 use crate::model::presets::ThreeLinkParams;
-use crate::planning::com_space::{ComReference, ComSpaceMap, JointState};
+use crate::planning::com_space::{ComReference, ComSpaceMap, JointState, Profile};
 
 /// The joint-space reference at every half step, `t = j dt / 2`, so that every RK4
 /// stage has its exact reference point; and `z̄` at every step.
@@ -37,7 +37,10 @@ pub fn plan(nominal: &ThreeLinkParams, spec: &OrthosisSpec) -> Result<Plan> {
         z0,
         zf: [spec.z_final[0], spec.z_final[1], spec.z_final[2]],
         tf: spec.tf,
-        profile: spec.profile,
+        profile: match spec.profile {
+            ProfileName::Cubic => Profile::Cubic,
+            ProfileName::Quintic => Profile::Quintic,
+        },
     };
     let duration = spec.duration.unwrap_or(spec.tf);
     let steps = (duration / spec.dt).round() as usize;
