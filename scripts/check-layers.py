@@ -6,12 +6,15 @@ A module is the first path segment under src/ (`src/io/scenario/ddp.rs` is in
 `crate::B` path in A's code (in `use` items, `use crate::{B::..}` groups and
 paths written inline; comments are ignored, doc links too).
 
-Two rules, and the script exits 1 when either is broken:
+Four rules, and the script exits 1 when any is broken:
 1. No cycle between modules: the import graph is a DAG, so every layer can be
    read alone, bottom up.
 2. The low layers import nothing from the layers that describe scenes, methods,
    studies or reports: `io`, `model`, `dynamics`, `ocp`, `solvers` (and the
    other foundations listed in LOW) import none of HIGH.
+3. The upper layers are ordered (UPPER): devices < problems < strategies <
+   methods < studies < pipelines; none imports one above it.
+4. No method imports another: the submodules of `methods` are peers.
 
 Usage: scripts/check-layers.py [--graph] [src-dir]
 (--graph prints every edge with the files that make it).
@@ -34,6 +37,13 @@ HIGH = [
 # further imports a foundation must not make: io reads and validates, it builds
 # no problem, plans nothing and runs no solver (issue 27)
 ALSO_FORBIDDEN = {"io": ["ocp", "solvers", "planning"]}
+# the upper layers in order: a scene's parts, the problems built from them, the
+# strategies the methods share, the methods, the studies over methods, the entry
+# point; each imports only what lies below it
+UPPER = ["devices", "problems", "strategies", "methods", "studies", "pipelines"]
+# modules whose submodules are peers that must not import each other: no method
+# imports another (issue 27)
+PEERS = ["methods"]
 
 
 def modules(src):
@@ -93,6 +103,30 @@ def edges(src):
     return tops, out
 
 
+def peer_edges(src, parent):
+    """Imports between the submodules of `parent` (`crate::parent::b`, or
+    `super::b` from a file directly in `parent/`)."""
+    root = os.path.join(src, parent)
+    peers = {f.removesuffix(".rs") for f in os.listdir(root)
+             if f != "mod.rs" and (f.endswith(".rs") or os.path.isdir(os.path.join(root, f)))}
+    found = {}
+    for dirpath, _, files in os.walk(root):
+        for f in files:
+            if not f.endswith(".rs") or (dirpath == root and f == "mod.rs"):
+                continue
+            path = os.path.join(dirpath, f)
+            rel = os.path.relpath(path, root)
+            me = rel.split(os.sep)[0].removesuffix(".rs")
+            text = strip_comments(open(path, encoding="utf-8").read())
+            names = set(re.findall(rf"crate::{parent}::(\w+)", text))
+            if dirpath == root:
+                names.update(re.findall(r"super::(\w+)", text))
+            for b in names:
+                if b in peers and b != me:
+                    found.setdefault((me, b), []).append(os.path.join(parent, rel))
+    return [(a, b, sorted(v)) for (a, b), v in sorted(found.items())]
+
+
 def cycles(tops, out):
     """Strongly connected components of more than one module (Tarjan)."""
     index, low, stack, on, comps, counter = {}, {}, [], set(), [], [0]
@@ -149,12 +183,24 @@ def main():
                 bad = True
                 print(f"layer broken: {a} (a foundation) imports {b}: "
                       + ", ".join(sorted(out[a][b])))
+    for i, a in enumerate(UPPER):
+        for b in UPPER[i + 1:]:
+            if b in out.get(a, {}):
+                bad = True
+                print(f"layer broken: {a} imports {b}, which lies above it: "
+                      + ", ".join(sorted(out[a][b])))
+    for parent in PEERS:
+        for a, b, files in peer_edges(src, parent):
+            bad = True
+            print(f"{parent}::{a} imports its peer {parent}::{b}: " + ", ".join(files))
     unknown = sorted(t for t in tops if t not in LOW and t not in HIGH)
     if unknown:
         bad = True
         print("modules in no layer (add them to LOW or HIGH): " + ", ".join(unknown))
     if not bad:
-        print(f"layers ok: {len(tops)} modules, no cycle, foundations import nothing above them")
+        print(f"layers ok: {len(tops)} modules, no cycle, foundations import nothing above "
+              "them, devices < problems < strategies < methods < studies < pipelines, "
+              "no method imports another")
     sys.exit(1 if bad else 0)
 
 

@@ -2,7 +2,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ddp::{settings, setup};
+use sitstand_core::methods::ddp::{settings, setup};
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, DualPath, OptimalControlProblem};
 use std::hint::black_box;
 use std::path::Path;

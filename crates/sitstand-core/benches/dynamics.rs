@@ -98,7 +98,10 @@ fn bench_pipelines(c: &mut Criterion) {
     c.bench_function("pipeline/inverse_dynamics/301 rows", |b| {
         b.iter(|| {
             black_box(
-                pipelines::inverse_dynamics::inverse_dynamics(&sc.human, &traj, "bench").unwrap(),
+                sitstand_core::studies::inverse_dynamics::inverse_dynamics(
+                    &sc.human, &traj, "bench",
+                )
+                .unwrap(),
             )
         })
     });

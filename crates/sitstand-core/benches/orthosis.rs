@@ -5,9 +5,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use sitstand_core::control::feedback_linearization::{TrackingController, TrackingSettings};
 use sitstand_core::dynamics::three_link::ThreeLink;
 use sitstand_core::io::scenario::Scenario;
+use sitstand_core::methods::controller::{self, LoopConfig};
 use sitstand_core::model::presets::NARVAEZ_2017_PRECISE;
-use sitstand_core::pipelines::Silent;
-use sitstand_core::pipelines::orthosis::{self, LoopConfig};
+use sitstand_core::outcome::Silent;
 use sitstand_core::planning::com_space::JointState;
 use sitstand_core::solvers::riccati::double_integrator_lqr;
 use std::hint::black_box;
@@ -43,7 +43,7 @@ fn benches(c: &mut Criterion) {
     for name in ["orthosis_sts1.toml", "orthosis_sts2.toml"] {
         let sc = scenario(name);
         let spec = sc.orthosis().cloned().unwrap();
-        let plan = orthosis::plan(&NARVAEZ_2017_PRECISE, &spec).unwrap();
+        let plan = controller::plan(&NARVAEZ_2017_PRECISE, &spec).unwrap();
         let cfg = LoopConfig {
             hold_steps: None,
             record_every: Some(10),
@@ -53,17 +53,17 @@ fn benches(c: &mut Criterion) {
         };
         let stem = name.trim_end_matches(".toml");
         c.bench_function(&format!("orthosis/{stem}/plan_reference"), |b| {
-            b.iter(|| orthosis::plan(&NARVAEZ_2017_PRECISE, black_box(&spec)).unwrap())
+            b.iter(|| controller::plan(&NARVAEZ_2017_PRECISE, black_box(&spec)).unwrap())
         });
         c.bench_function(&format!("orthosis/{stem}/closed_loop_run"), |b| {
-            b.iter(|| orthosis::closed_loop(&model, &ctrl, black_box(&plan), &cfg))
+            b.iter(|| controller::closed_loop(&model, &ctrl, black_box(&plan), &cfg))
         });
         let mc = spec.monte_carlo.clone().unwrap();
         let mut g = c.benchmark_group(format!("orthosis/{stem}"));
         g.sample_size(10);
         g.bench_function("ensemble_200_runs", |b| {
             b.iter(|| {
-                orthosis::monte_carlo(
+                controller::monte_carlo(
                     &NARVAEZ_2017_PRECISE,
                     &mc,
                     true,

@@ -154,21 +154,21 @@ pub fn motion(text: &str, origin: &str, ext: Option<&str>) -> Result<Outcome, St
         ));
     }
     let human = crate::model::presets::by_name("narvaez2017").map_err(|e| e.to_string())?;
-    let out = match crate::pipelines::inverse_dynamics::inverse_dynamics_at(
-        &human, &table, &lines, origin,
-    ) {
-        Ok(out) => out,
-        Err(e @ (Error::Input { .. } | Error::Numerical(_)))
-            if starts(&e) || e.to_string().contains(origin) =>
+    let out =
+        match crate::studies::inverse_dynamics::inverse_dynamics_at(&human, &table, &lines, origin)
         {
-            return Ok(Outcome::Refused);
-        }
-        Err(e) => {
-            return Err(format!(
-                "inverse dynamics: an error that does not name the file: {e}"
-            ));
-        }
-    };
+            Ok(out) => out,
+            Err(e @ (Error::Input { .. } | Error::Numerical(_)))
+                if starts(&e) || e.to_string().contains(origin) =>
+            {
+                return Ok(Outcome::Refused);
+            }
+            Err(e) => {
+                return Err(format!(
+                    "inverse dynamics: an error that does not name the file: {e}"
+                ));
+            }
+        };
     finite_motion_columns(&out).map_err(|e| format!("inverse dynamics gave {e}"))?;
     if let Ok(ev) = crate::analysis::compare_tables(&table, origin, &table, origin, None)
         && let Some((c, e)) = ev.iter().find(|(_, e)| !e.is_finite())

@@ -11,8 +11,10 @@
 //! [`dynamics`] (rnea, crba, forward dynamics, constraints, zmp; [`spatial3d`] in
 //! 3D) → [`problems`] (the seeds' costs, constraints, transcriptions, with
 //! [`splines`]) → [`solvers`] (QP, Riccati, DDP, SQP: they know nothing of people)
-//! → [`control`] and [`pipelines`] (one per method) → [`io`] (scenario, CSV, JSON)
-//! and [`report`] (HTML, figures, OpenSim).
+//! → [`devices`] and [`problems`] → [`strategies`] (free time, continuation, two
+//! legs) → [`methods`] (one per way of solving) → [`studies`] (a run, co-design,
+//! fit, validation, sweeps) → [`pipelines`] (the entry point); [`io`] (scenario,
+//! CSV, OpenSim) sits low and [`report`] (HTML, figures, OpenSim) on top.
 //!
 //! ```
 //! use sitstand_core::dynamics::{self, Data};
@@ -42,6 +44,7 @@ pub mod error;
 pub mod fuzz;
 pub mod integrators;
 pub mod io;
+pub mod methods;
 pub mod model;
 pub mod ocp;
 pub mod outcome;
@@ -57,6 +60,8 @@ pub mod solvers;
 pub mod spatial;
 pub mod spatial3d;
 pub mod splines;
+pub mod strategies;
+pub mod studies;
 
 pub use error::{Error, Result};
 pub use scalar::Scalar;

@@ -4,10 +4,11 @@
 
 use sitstand_core::dynamics::{self, Data, SeatContact};
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ddp::{Setup, settings, setup, weight_moment};
-use sitstand_core::pipelines::free_time::{cost_derivative, solve_at};
-use sitstand_core::pipelines::{self, Status};
+use sitstand_core::methods::ddp::{Setup, settings, setup, weight_moment};
+use sitstand_core::outcome::Status;
+use sitstand_core::pipelines;
 use sitstand_core::solvers::ddp::OptimalControlProblem;
+use sitstand_core::strategies::free_time::{cost_derivative, solve_at};
 use std::path::PathBuf;
 
 fn example_path() -> PathBuf {
@@ -35,7 +36,7 @@ fn calibrate_time_weight() {
     let mut st: Setup = setup(&sc).unwrap();
     let set = settings(sc.ddp().unwrap());
     let spec = sc.ddp().unwrap();
-    if let Some(start) = sitstand_core::pipelines::ddp::fitted_preset_start(spec, &st, &set) {
+    if let Some(start) = sitstand_core::methods::ddp::fitted_preset_start(spec, &st, &set) {
         st.u0 = start.unwrap().0;
     }
     let (x0, u0) = (st.x0.clone(), st.u0.clone());

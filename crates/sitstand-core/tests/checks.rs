@@ -6,8 +6,9 @@ use sitstand_core::io::scenario::Scenario;
 use sitstand_core::model::anthropometry::Sex;
 use sitstand_core::model::human3d::{feet, five_segment};
 use sitstand_core::model::presets::{NARVAEZ_2017, NARVAEZ_2017_UNCERTAINTY, ThreeLinkParams};
-use sitstand_core::pipelines::checks::{self, Check};
-use sitstand_core::pipelines::{self, Status, Summary};
+use sitstand_core::outcome::checks::{self, Check};
+use sitstand_core::outcome::{Status, Summary};
+use sitstand_core::pipelines;
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -290,7 +291,7 @@ fn standing3d_uses_the_subjects_sex_and_refuses_a_contradicting_subject() {
 
 #[test]
 fn centre_of_pressure_recovers_the_point_a_force_acts_at() {
-    use sitstand_core::pipelines::standing3d::centre_of_pressure;
+    use sitstand_core::methods::standing3d::centre_of_pressure;
     // a force at (x, −h, z) with a free moment about the vertical: m = p × f + (0, m_y, 0)
     let (h, p) = (0.067, [-0.07, -0.067, 0.013]);
     let f = [12.0, 350.0, -4.0];
@@ -353,7 +354,7 @@ fn subject_params(src: &str) -> (Scenario, ThreeLinkParams) {
 
 #[test]
 fn monte_carlo_half_widths_are_relative_for_her_and_absolute_for_the_preset() {
-    use sitstand_core::pipelines::orthosis::{is_seed002_preset, sample_parameters, sampling_rule};
+    use sitstand_core::methods::controller::{is_seed002_preset, sample_parameters, sampling_rule};
     let (her, p) = subject_params(&example("elderly_weak_knee_orthosis"));
     assert!(!is_seed002_preset(&her.human));
     let mc = her.orthosis().unwrap().monte_carlo.clone().unwrap();

@@ -5,8 +5,9 @@
 
 use sitstand_core::dynamics::{self, Data};
 use sitstand_core::io::scenario::{CodesignSpec, Formulation, Scenario};
-use sitstand_core::pipelines::codesign::{self, Lower};
-use sitstand_core::pipelines::{self, Status};
+use sitstand_core::outcome::Status;
+use sitstand_core::pipelines;
+use sitstand_core::studies::codesign::{self, Lower};
 use std::path::Path;
 
 fn example(name: &str) -> Scenario {

@@ -5,9 +5,10 @@
 //! located errors of bad bounds.
 
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::codesign_device_d as cd;
-use sitstand_core::pipelines::{self, Status};
+use sitstand_core::outcome::Status;
+use sitstand_core::pipelines;
 use sitstand_core::solvers::sqp::NlpProblem;
+use sitstand_core::studies::codesign_device_d as cd;
 use std::path::{Path, PathBuf};
 
 fn path(name: &str) -> PathBuf {

@@ -4,7 +4,7 @@
 //! converges with either, with both and with neither.
 
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ddp::{Setup, setup};
+use sitstand_core::methods::ddp::{Setup, setup};
 use sitstand_core::solvers::ddp::{
     Ddp, DdpSettings, DdpSolution, DdpStatus, OptimalControlProblem,
 };

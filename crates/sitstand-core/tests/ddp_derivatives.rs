@@ -11,7 +11,7 @@ mod common;
 use proptest::prelude::*;
 use sitstand_core::devices::JointSpring;
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ddp::{Setup, setup};
+use sitstand_core::methods::ddp::{Setup, setup};
 use sitstand_core::problems::sts::StsProblem;
 use sitstand_core::problems::two_legs::TwoLegs;
 use sitstand_core::solvers::autodiff::{self, D};
@@ -490,8 +490,8 @@ fn the_closed_form_rnea_derivatives_equal_dual_rnea() {
 /// path there, and the analytic path still equals it.
 #[test]
 fn a_free_design_keeps_the_dual_path_and_the_analytic_one_equals_it() {
-    use sitstand_core::pipelines::codesign;
     use sitstand_core::problems::sts::FreeDesign;
+    use sitstand_core::studies::codesign;
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/codesign_handle_robot.toml");
     let sc = Scenario::load(&path).unwrap();

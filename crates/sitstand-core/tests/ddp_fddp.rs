@@ -7,7 +7,8 @@
 
 use sitstand_core::Scalar;
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::{self, ddp};
+use sitstand_core::methods::ddp;
+use sitstand_core::pipelines;
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, DdpStatus, OptimalControlProblem, Shooting};
 use std::path::PathBuf;
 

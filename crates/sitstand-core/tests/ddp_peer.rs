@@ -3,7 +3,8 @@
 //! 3.2.1's Box-FDDP reports 68.914 (issue 15: 68.9142) on the identical problem.
 
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::{self, Status};
+use sitstand_core::outcome::Status;
+use sitstand_core::pipelines;
 use std::path::PathBuf;
 
 #[test]

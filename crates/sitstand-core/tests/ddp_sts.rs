@@ -9,8 +9,9 @@ use clarabel::solver::{
 };
 use sitstand_core::io::csv::Table;
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ddp::{setup, table2};
-use sitstand_core::pipelines::{self, RunResult, Status};
+use sitstand_core::methods::ddp::{setup, table2};
+use sitstand_core::outcome::{RunResult, Status};
+use sitstand_core::pipelines;
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, OptimalControlProblem};
 use sitstand_core::solvers::sqp::csc;
 use std::path::{Path, PathBuf};
@@ -604,7 +605,7 @@ fn integrators_have_their_order_and_every_variant_solves() {
 
 #[test]
 fn robot_arm_inverse_kinematics_round_trips() {
-    use sitstand_core::pipelines::ddp::robot_arm_ik;
+    use sitstand_core::methods::ddp::robot_arm_ik;
     let (l1, l2) = (0.285, 0.285);
     for t1 in [0.05, 0.3, 0.8] {
         for t2 in [0.1, 0.9, 1.5] {

@@ -8,7 +8,8 @@ use sitstand_core::devices::device_d::{device_d_configuration, device_d_model};
 use sitstand_core::dynamics::{self, Data, ExternalForce};
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::model::GRAVITY;
-use sitstand_core::pipelines::{self, RunResult, Status};
+use sitstand_core::outcome::{RunResult, Status};
+use sitstand_core::pipelines;
 use std::path::Path;
 
 fn run(name: &str) -> RunResult {

@@ -3,7 +3,7 @@
 use sitstand_core::dynamics::{self, Data};
 use sitstand_core::io::csv::Table;
 use sitstand_core::model::presets;
-use sitstand_core::pipelines::inverse_dynamics::{differentiate, inverse_dynamics};
+use sitstand_core::studies::inverse_dynamics::{differentiate, inverse_dynamics};
 
 fn motion(t: f64) -> ([f64; 3], [f64; 3], [f64; 3]) {
     // q = a + b sin(w t + p): exact derivatives

@@ -1,4 +1,4 @@
-//! `sitstand fit` (pipelines::ioc*): bad input gives one line naming the place;
+//! `sitstand fit` (sitstand_core::studies::ioc*): bad input gives one line naming the place;
 //! the synthetic check of examples/ioc_synthetic.toml meets the bar.
 
 use sitstand_core::io::scenario::Scenario;
@@ -87,10 +87,10 @@ fn a_recording_shorter_than_the_horizon_is_an_error_naming_its_last_line() {
     let dir = std::env::temp_dir().join("sitstand_ioc_short");
     // 1.0 s of recording against the 1.4 s horizon
     let f = write(&dir, "short.csv", &recording(11, 0.1, None));
-    let e = match sitstand_core::pipelines::ioc_run::run_fit(
+    let e = match sitstand_core::studies::ioc_run::run_fit(
         &sc,
         std::slice::from_ref(&f),
-        &sitstand_core::pipelines::Silent,
+        &sitstand_core::outcome::Silent,
     ) {
         Ok(_) => panic!("accepted"),
         Err(e) => e.to_string(),
@@ -108,10 +108,10 @@ fn a_nan_in_a_recording_is_an_error_naming_its_line_and_column() {
     let sc = Scenario::parse(&src, &path).unwrap();
     let dir = std::env::temp_dir().join("sitstand_ioc_nan");
     let f = write(&dir, "nan.csv", &recording(20, 0.1, Some(4)));
-    let e = match sitstand_core::pipelines::ioc_run::run_fit(
+    let e = match sitstand_core::studies::ioc_run::run_fit(
         &sc,
         std::slice::from_ref(&f),
-        &sitstand_core::pipelines::Silent,
+        &sitstand_core::outcome::Silent,
     ) {
         Ok(_) => panic!("accepted"),
         Err(e) => e.to_string(),
@@ -131,13 +131,13 @@ fn a_nan_in_a_recording_is_an_error_naming_its_line_and_column() {
 /// would hold vacuously.
 #[test]
 fn the_synthetic_check_recovers_the_identifiable_weights_of_every_set() {
-    use sitstand_core::pipelines::ioc_run::{
+    use sitstand_core::studies::ioc_run::{
         BAR_NOISE_FREE, BAR_NOISY, IDENTIFIABLE_SE, run_synthetic,
     };
     let (_, path) = example_src();
     let sc = Scenario::load(&path).unwrap();
     let t = std::time::Instant::now();
-    let run = run_synthetic(&sc, &sitstand_core::pipelines::Silent).unwrap();
+    let run = run_synthetic(&sc, &sitstand_core::outcome::Silent).unwrap();
     println!("synthetic check: {:.1} s", t.elapsed().as_secs_f64());
     let m = &run.summary.metrics;
     let sets = m["synthetic_sets"].as_array().unwrap();

@@ -6,11 +6,11 @@
 //! `SITSTAND_STS_SB`); without them only the loading is checked.
 
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ioc::{get_weight, lower_settings, solve_by_continuation};
-use sitstand_core::pipelines::ioc_data::subject_trial;
-use sitstand_core::pipelines::validate::{read_path, read_subjects};
 use sitstand_core::problems::sts::StsProblem;
 use sitstand_core::solvers::ddp::OptimalControlProblem;
+use sitstand_core::strategies::continuation::{get_weight, lower_settings, solve_by_continuation};
+use sitstand_core::studies::ioc_data::subject_trial;
+use sitstand_core::studies::validate::{read_path, read_subjects};
 use std::path::{Path, PathBuf};
 
 const PRESETS: &str = include_str!("../data/ioc_presets.toml");
@@ -97,7 +97,7 @@ fn check(preset: &str, example: &str, subject: &str) {
             "{preset} {name}: {got} against {want}"
         );
     }
-    let settings = lower_settings(&sitstand_core::pipelines::ddp::settings(sc.ddp().unwrap()));
+    let settings = lower_settings(&sitstand_core::methods::ddp::settings(sc.ddp().unwrap()));
     // reached as the fit reaches its weights: from the template's (Table 2's
     // healthy column) by short steps; a cold solve at a box corner can fail
     // (docs/ioc.md)

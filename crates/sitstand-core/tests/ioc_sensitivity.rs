@@ -236,12 +236,12 @@ fn chair_scenario() -> sitstand_core::io::scenario::Scenario {
 
 #[test]
 fn the_implicit_gradient_equals_finite_differences_on_the_chair_rise() {
-    use sitstand_core::pipelines::ioc::{
+    use sitstand_core::solvers::sensitivity::polish;
+    use sitstand_core::strategies::continuation::{
         POLISH_TOLERANCE, get_weight, lower_settings, lower_solve, set_weight, weight_direction,
     };
-    use sitstand_core::solvers::sensitivity::polish;
     let sc = chair_scenario();
-    let st = sitstand_core::pipelines::ddp::setup(&sc).unwrap();
+    let st = sitstand_core::methods::ddp::setup(&sc).unwrap();
     let wb = st.body_weight;
     // the fit's lower level: the DDP stopped early (relative cost change 1e-8),
     // then Newton steps applied as a feedback policy
@@ -331,12 +331,12 @@ fn the_implicit_gradient_equals_finite_differences_on_the_chair_rise() {
 
 #[test]
 fn the_predicted_warm_start_is_second_order_and_the_near_solve_finds_the_same_optimum() {
-    use sitstand_core::pipelines::ioc::{
+    use sitstand_core::strategies::continuation::{
         POLISH_TOLERANCE, Predictor, get_weight, lower_settings, lower_solve, lower_solve_near,
         predicted_warm_start, set_weight, weight_direction,
     };
     let sc = chair_scenario();
-    let st = sitstand_core::pipelines::ddp::setup(&sc).unwrap();
+    let st = sitstand_core::methods::ddp::setup(&sc).unwrap();
     let wb = st.body_weight;
     let settings = lower_settings(&DdpSettings::default());
     let p = &st.problem;

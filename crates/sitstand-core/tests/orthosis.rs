@@ -7,9 +7,10 @@ use sitstand_core::control::feedback_linearization::{TrackingController, Trackin
 use sitstand_core::dynamics::three_link::{ThreeLink, solve_spd3};
 use sitstand_core::io::csv::Table;
 use sitstand_core::io::scenario::Scenario;
+use sitstand_core::methods::controller::{self, LoopConfig, Outcome};
 use sitstand_core::model::presets::NARVAEZ_2017_PRECISE;
-use sitstand_core::pipelines::orthosis::{self, LoopConfig, Outcome};
-use sitstand_core::pipelines::{self, RunResult, Status};
+use sitstand_core::outcome::{RunResult, Status};
+use sitstand_core::pipelines;
 use sitstand_core::sampling::latin_hypercube;
 use std::path::{Path, PathBuf};
 
@@ -105,7 +106,7 @@ fn parameter_error_leaves_the_predicted_steady_state_error() {
     p.lc = [0.27, 0.195, 0.27];
     let sc = nominal_only("orthosis_sts1.toml", "duration = 18.5");
     let spec = sc.orthosis().unwrap();
-    let plan = orthosis::plan(&nominal, spec).unwrap();
+    let plan = controller::plan(&nominal, spec).unwrap();
     let model = ThreeLink::new(nominal).unwrap();
     let ctrl = TrackingController::new(model, TrackingSettings::default()).unwrap();
     let plant = ThreeLink::new(p).unwrap();
@@ -116,7 +117,7 @@ fn parameter_error_leaves_the_predicted_steady_state_error() {
         heel_x: 0.05,
         toe_x: -0.2,
     };
-    let rec = orthosis::closed_loop(&plant, &ctrl, &plan, &cfg);
+    let rec = controller::closed_loop(&plant, &ctrl, &plan, &cfg);
     assert_eq!(rec.outcome, Outcome::Completed);
     let last = rec.samples.last().unwrap();
     let q = [last[0], last[1], last[2]];
@@ -226,7 +227,7 @@ fn shipped_ensembles_against_the_reports_claims() {
         let (file, e) = &r.extra[0];
         assert_eq!(file, "ensemble.csv");
         assert!(column(e, "runs").all(|n| n == 200.0));
-        for s in orthosis::SIGNALS {
+        for s in controller::SIGNALS {
             let lo: Vec<f64> = column(e, &format!("{s}_min")).collect();
             let md: Vec<f64> = column(e, &format!("{s}_median")).collect();
             let hi: Vec<f64> = column(e, &format!("{s}_max")).collect();

@@ -1076,7 +1076,8 @@ fn the_exact_closure_gives_consistent_rates_and_accelerations() {
 #[test]
 fn every_table_2_amputee_stands_up() {
     use sitstand_core::io::scenario::Scenario;
-    use sitstand_core::pipelines::{Status, run};
+    use sitstand_core::outcome::Status;
+    use sitstand_core::pipelines::run;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let path = root.join("examples/standing3d_amputee.toml");
     let src = std::fs::read_to_string(&path).unwrap();

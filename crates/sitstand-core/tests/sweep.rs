@@ -5,8 +5,9 @@
 
 use sitstand_core::io::cohort;
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::sweep::{self, Plan, Variants};
-use sitstand_core::pipelines::{self, Silent};
+use sitstand_core::outcome::Silent;
+use sitstand_core::pipelines;
+use sitstand_core::studies::sweep::{self, Plan, Variants};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {

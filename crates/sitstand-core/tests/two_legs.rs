@@ -4,7 +4,8 @@
 
 use sitstand_core::io::csv::Table;
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::{self, RunResult};
+use sitstand_core::outcome::RunResult;
+use sitstand_core::pipelines;
 use std::path::{Path, PathBuf};
 
 fn example(name: &str) -> (String, PathBuf) {

@@ -4,10 +4,10 @@
 use sitstand_core::analysis::{Alignment, align, validation_error};
 use sitstand_core::io::csv::Table;
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::validate::{
+use sitstand_core::outcome::{Silent, Status};
+use sitstand_core::studies::validate::{
     CITATION, read_path, read_subjects, rows_csv, rows_svg, validate,
 };
-use sitstand_core::pipelines::{Silent, Status};
 use std::path::PathBuf;
 
 fn data() -> Option<PathBuf> {

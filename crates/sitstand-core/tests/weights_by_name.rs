@@ -5,8 +5,8 @@
 //! fixed trajectory — and an unknown name is refused.
 
 use sitstand_core::io::scenario::Scenario;
+use sitstand_core::methods::ddp::{Setup, setup};
 use sitstand_core::papers::geravand2016::WEIGHT_NAMES;
-use sitstand_core::pipelines::ddp::{Setup, setup};
 use sitstand_core::problems::sts::StsProblem;
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings, OptimalControlProblem};
 use std::path::Path;

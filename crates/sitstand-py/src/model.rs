@@ -10,7 +10,6 @@ use sitstand_core::io::scenario::Scenario;
 use sitstand_core::model::anthropometry::Sex;
 use sitstand_core::model::human::{self, Human, SegmentSet};
 use sitstand_core::model::presets;
-use sitstand_core::pipelines;
 
 /// A human model: ``Model(preset="narvaez2017")``, ``Model(mass=60, height=1.6,
 /// sex="female", segments="three_link_foot")`` or ``Model(scenario="x.toml")``.
@@ -326,7 +325,13 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyDict>> {
         let (table, origin) = table_arg(motion, "motion")?;
         let out = py
-            .detach(|| pipelines::inverse_dynamics::inverse_dynamics(&self.human, &table, &origin))
+            .detach(|| {
+                sitstand_core::studies::inverse_dynamics::inverse_dynamics(
+                    &self.human,
+                    &table,
+                    &origin,
+                )
+            })
             .map_err(py_err)?;
         table_to_py(py, &out)
     }

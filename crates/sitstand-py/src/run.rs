@@ -8,7 +8,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sitstand_core::io::scenario::Scenario;
 use sitstand_core::model::presets;
-use sitstand_core::pipelines::{self, Progress};
+use sitstand_core::outcome::Progress;
+use sitstand_core::pipelines;
 use std::path::Path;
 use std::sync::Mutex;
 
@@ -66,7 +67,7 @@ impl Progress for PyProgress {
 #[pyclass(name = "RunResult", module = "sitstand", frozen)]
 pub(crate) struct PyRunResult {
     scenario: Scenario,
-    result: pipelines::RunResult,
+    result: sitstand_core::outcome::RunResult,
 }
 
 #[pymethods]
@@ -105,7 +106,7 @@ impl PyRunResult {
     /// The failed checks, one line each, as the command line prints them.
     #[getter]
     fn failed_checks(&self) -> Vec<String> {
-        pipelines::checks::failed_lines(&self.result.summary.checks)
+        sitstand_core::outcome::checks::failed_lines(&self.result.summary.checks)
     }
     /// The summary, equal to the command line's ``summary.json``.
     #[getter]

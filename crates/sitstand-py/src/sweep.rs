@@ -19,7 +19,7 @@ pub(crate) fn sweep_plan(
     variants: Option<&Bound<'_, PyAny>>,
     out: &Bound<'_, PyAny>,
 ) -> PyResult<(String, Vec<String>, Vec<String>)> {
-    use sitstand_core::pipelines::sweep::{self, Variants};
+    use sitstand_core::studies::sweep::{self, Variants};
     let (template, cohort, out) = (
         path_arg(template, "template")?,
         path_arg(cohort, "cohort")?,
@@ -65,11 +65,11 @@ pub(crate) fn sweep_run_case(
     case: &str,
     out: &Bound<'_, PyAny>,
 ) -> PyResult<String> {
-    let case: sitstand_core::pipelines::sweep::Case =
+    let case: sitstand_core::studies::sweep::Case =
         serde_json::from_str(case).map_err(|e| json_err("case", e))?;
     let out = path_arg(out, "out")?;
     let o = py
-        .detach(|| sitstand_core::pipelines::sweep::run_case(&case, &out))
+        .detach(|| sitstand_core::studies::sweep::run_case(&case, &out))
         .map_err(py_err)?;
     Ok(serde_json::to_string(&o).expect("outcome JSON"))
 }
@@ -86,7 +86,7 @@ pub(crate) fn sweep_finish<'py>(
     seconds: f64,
     engine: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use sitstand_core::pipelines::sweep::{self, CaseOutcome, Plan};
+    use sitstand_core::studies::sweep::{self, CaseOutcome, Plan};
     let plan: Plan = serde_json::from_str(plan).map_err(|e| json_err("plan", e))?;
     let outcomes = outcomes
         .iter()

@@ -206,7 +206,7 @@ struct Bar {
     spinning: std::sync::atomic::AtomicBool,
 }
 
-impl pipelines::Progress for Bar {
+impl sitstand_core::outcome::Progress for Bar {
     fn start(&self, total: u64, what: &str) {
         self.bar.set_style(
             ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed})")
@@ -259,7 +259,7 @@ fn load_human(spec: &str) -> Result<Human, sitstand_core::Error> {
 
 /// The exit code of a run: 0 an answer, 3 an answer with failed physics checks
 /// (1 with `--strict`), 1 no answer.
-fn exit_code(status: pipelines::Status, strict: bool) -> ExitCode {
+fn exit_code(status: sitstand_core::outcome::Status, strict: bool) -> ExitCode {
     if status.has_warnings() {
         ExitCode::from(if strict { 1 } else { 3 })
     } else if status.is_success() {
@@ -337,7 +337,7 @@ fn run_command(
     }
     // the failed checks are printed even with --quiet: they are why the
     // exit code is not 0
-    let failed = pipelines::checks::failed_lines(&s.checks);
+    let failed = sitstand_core::outcome::checks::failed_lines(&s.checks);
     if !failed.is_empty() {
         eprintln!(
             "{} of {} physics checks failed:",
@@ -494,7 +494,8 @@ fn id(model: &str, motion: &Path, out: &Path) -> Result<ExitCode, sitstand_core:
     let h = load_human(model)?;
     let origin = motion.display().to_string();
     let (table, lines) = read_motion_lines(motion)?;
-    let result = pipelines::inverse_dynamics::inverse_dynamics_at(&h, &table, &lines, &origin)?;
+    let result =
+        sitstand_core::studies::inverse_dynamics::inverse_dynamics_at(&h, &table, &lines, &origin)?;
     write_atomic(out, result.to_csv().as_bytes())?;
     eprintln!("wrote {} ({} rows)", out.display(), result.rows.len());
     Ok(ExitCode::SUCCESS)
@@ -515,8 +516,8 @@ fn validate(
         quiet,
         spinning: false.into(),
     };
-    let rows = pipelines::validate::validate(&sc, data, strategies, &bar)?;
-    use pipelines::validate::{CITATION, rows_csv, rows_markdown, rows_svg};
+    let rows = sitstand_core::studies::validate::validate(&sc, data, strategies, &bar)?;
+    use sitstand_core::studies::validate::{CITATION, rows_csv, rows_markdown, rows_svg};
     let md = format!("{}\n{CITATION}\n", rows_markdown(&rows));
     write_atomic(&out.join("validation.csv"), rows_csv(&rows).as_bytes())?;
     write_atomic(&out.join("validation.md"), md.as_bytes())?;
@@ -581,7 +582,7 @@ fn fit_command(
     out: &Path,
     quiet: bool,
 ) -> Result<ExitCode, sitstand_core::Error> {
-    use pipelines::ioc_run;
+    use sitstand_core::studies::ioc_run;
     let sc = Scenario::load(scenario)?;
     sitstand_core::io::ensure_writable_dir(out)?;
     let bar = Bar {
@@ -596,12 +597,12 @@ fn fit_command(
                 "needs --recorded with one folder in the STS_SB layout",
             ));
         };
-        let rows = pipelines::ioc_loso::leave_one_out(&sc, dir, &bar)?;
-        let md = pipelines::ioc_loso::rows_markdown(&rows);
+        let rows = sitstand_core::studies::ioc_loso::leave_one_out(&sc, dir, &bar)?;
+        let md = sitstand_core::studies::ioc_loso::rows_markdown(&rows);
         write_atomic(&out.join("leave_one_out.md"), md.as_bytes())?;
         write_atomic(
             &out.join("leave_one_out.csv"),
-            pipelines::ioc_loso::rows_csv(&rows).as_bytes(),
+            sitstand_core::studies::ioc_loso::rows_csv(&rows).as_bytes(),
         )?;
         if !quiet {
             out!("{md}");
@@ -647,7 +648,7 @@ fn sweep(
     out: &Path,
     quiet: bool,
 ) -> Result<ExitCode, sitstand_core::Error> {
-    use pipelines::sweep;
+    use sitstand_core::studies::sweep;
     let cohort = sitstand_core::io::cohort::read(cohort)?;
     let variants = match variants {
         Some(v) => sweep::Variants::load(v)?,

@@ -8,7 +8,7 @@
 //! (where the numbers come from). Every error names `file:line: column`.
 //!
 //! The joint names of the torque-limit columns are checked against the
-//! template's model when the sweep is planned ([`crate::pipelines::sweep`]),
+//! template's model when the sweep is planned ([`crate::studies::sweep`]),
 //! where the model is known; here only their form.
 
 use crate::error::{Error, Result};

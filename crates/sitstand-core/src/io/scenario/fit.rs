@@ -1,5 +1,5 @@
 //! The `[fit]` table: which cost weights `sitstand fit` identifies from
-//! recorded motion (pipelines::ioc), their boxes, the weight held fixed for the
+//! recorded motion (studies::ioc), their boxes, the weight held fixed for the
 //! scale, and the weights of the data.
 
 use super::Ctx;
