@@ -86,11 +86,12 @@ pub fn scenario(src: &str, solve: bool) -> Result<Outcome, String> {
 
 /// The scenario with its work bounded for a fuzz case, if it is cheap to solve.
 fn cheap(mut sc: Scenario) -> Option<Scenario> {
+    let task = sc.task.clone();
     match &mut sc.method {
         Method::Simulate(s) => (s.duration / s.dt <= 5000.0).then_some(sc),
         Method::Ddp(s) => {
             s.max_iterations = s.max_iterations.min(20);
-            let knots = match (s.horizon, &s.free_time) {
+            let knots = match (task.horizon, &task.free_time) {
                 (crate::io::scenario::Horizon::Fixed(t), _) => t / s.dt,
                 (_, Some(f)) => f.knots as f64,
                 _ => f64::INFINITY,
@@ -99,18 +100,18 @@ fn cheap(mut sc: Scenario) -> Option<Scenario> {
             // continuation of ten from its Table 2 column): not cheap
             use crate::io::scenario::WeightPreset as W;
             let table2 = matches!(
-                s.weights,
+                task.weights,
                 W::Healthy | W::UnassistedElderly | W::AssistedElderly
             );
-            (knots <= 200.0 && s.assist.is_none() && s.free_time.is_none() && table2).then_some(sc)
+            (knots <= 200.0 && s.assist.is_none() && task.free_time.is_none() && table2).then_some(sc)
         }
-        Method::Orthosis(s) => {
+        Method::Controller(s) => {
             if let Some(mc) = &mut s.monte_carlo {
                 mc.runs = mc.runs.min(2);
             }
             (s.duration.unwrap_or(s.tf) / s.dt <= 20_000.0).then_some(sc)
         }
-        Method::Device(s) => {
+        Method::Direct(s) => {
             s.starts = 1;
             s.max_iterations = s.max_iterations.min(5);
             (s.grid_points <= 100 && s.control_points <= 12).then_some(sc)

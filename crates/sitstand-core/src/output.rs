@@ -92,7 +92,7 @@ pub fn write_outputs(dir: &Path, scenario: &Scenario, result: &RunResult) -> Res
 /// device scenario that gives its seat height.
 pub fn model_osim(scenario: &Scenario) -> String {
     let chair = scenario
-        .device()
+        .direct()
         .and_then(|d| d.seat_height)
         .map(|height| crate::report::Chair {
             // the seat under the thigh, behind the knee

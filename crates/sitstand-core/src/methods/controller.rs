@@ -52,7 +52,7 @@ pub const SIGNALS: [&str; 14] = [
 /// then (when it completed) the Monte Carlo ensemble over parameter errors.
 pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let spec = scenario
-        .orthosis()
+        .controller()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [orthosis] table"))?;
     let start = Instant::now();
     let nominal = ThreeLinkParams::from_model(&scenario.human.model)?;
@@ -156,7 +156,7 @@ fn summary(
     iterations: usize,
     secs: f64,
 ) -> Summary {
-    Summary::new(&scenario.name, "orthosis", status)
+    Summary::new(&scenario.name, "controller", status)
         .with_iterations(iterations)
         .with_seconds(secs)
         .with_message(message)

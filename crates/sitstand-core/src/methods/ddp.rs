@@ -64,7 +64,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
     let mut setup = setup(scenario)?;
     let settings = settings(spec);
-    let continuation = solve::start_fitted_preset(spec, &mut setup, &settings);
+    let continuation = solve::start_fitted_preset(&scenario.task, &mut setup, &settings);
     let solved = solve::solve(scenario, spec, &mut setup, settings, progress)?;
     progress.finish();
     let sol = &solved.solution;
@@ -85,7 +85,7 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     }
     let seat = p.seat.and_then(|_| seat_phase(&rep.table));
     let duration = p.knots as f64 * p.dt;
-    let time_term = free_time(spec, &setup).map_or(0.0, |f| f.weight * duration);
+    let time_term = free_time(&scenario.task, &setup).map_or(0.0, |f| f.weight * duration);
     seat_and_time_metrics(&mut rep.metrics, seat, duration, solved.free);
     if let Some(c) = continuation {
         rep.metrics.insert("preset_continuation".into(), c);

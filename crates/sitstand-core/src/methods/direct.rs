@@ -7,7 +7,7 @@ use crate::devices::{self, AnyDevice, Device, DeviceD, Parametric, PointMotion, 
 use crate::dynamics::{self, Data};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
-use crate::io::scenario::{DeviceSpec, LiftGuide, Scenario};
+use crate::io::scenario::{DirectSpec, LiftGuide, Scenario};
 use crate::model::JointType;
 use crate::outcome::checks::Check;
 use crate::outcome::{RunResult, Summary};
@@ -18,7 +18,7 @@ use serde_json::{Map, Value, json};
 
 fn build(
     scenario: &Scenario,
-    spec: &DeviceSpec,
+    spec: &DirectSpec,
     device: AnyDevice,
     knee: Option<f64>,
 ) -> Result<DeviceStsProblem> {
@@ -196,8 +196,8 @@ fn local_optima(p: &DeviceStsProblem, all: &[SqpSolution]) -> Vec<Value> {
 /// the study `studies::codesign_device_d`).
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = scenario
-        .device()
-        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [device] table"))?;
+        .direct()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [direct] table"))?;
     let solved = solve_scenario(scenario, spec)?;
     Ok(result(scenario, spec, &solved, Extra::default()))
 }
@@ -215,7 +215,7 @@ pub(crate) struct Extra {
 /// and the physics checks.
 pub(crate) fn result(
     scenario: &Scenario,
-    spec: &DeviceSpec,
+    spec: &DirectSpec,
     solved: &Solved,
     extra: Extra,
 ) -> RunResult {
@@ -278,7 +278,7 @@ impl Solved {
 }
 
 /// Builds the problem a scenario describes and solves it from every start.
-fn solve_scenario(scenario: &Scenario, spec: &DeviceSpec) -> Result<Solved> {
+fn solve_scenario(scenario: &Scenario, spec: &DirectSpec) -> Result<Solved> {
     let clock = std::time::Instant::now();
     let prep = prepare(scenario, spec, None)?;
     let (sol, starts) = solve(&prep.problem, &prep.guesses, spec.max_iterations);
@@ -298,19 +298,19 @@ pub(crate) struct Prepared {
 /// vertical lift's optimum among them where the device can start from it.
 pub(crate) fn prepare(
     scenario: &Scenario,
-    spec: &DeviceSpec,
+    spec: &DirectSpec,
     design: Option<&[f64]>,
 ) -> Result<Prepared> {
     // where the hand grips while seated: the sitting pose alone decides it (a
     // device-D layout, every angle a spline, reads it off the pose)
     let grip = {
-        let probe_d = DeviceD::new([0.0, 0.0], spec.m_i, spec.l_i, spec.m_ii, spec.l_ii)?;
+        let probe_d = DeviceD::new([0.0, 0.0], 12.0, 0.85, 6.0, 0.8)?;
         let probe = build(scenario, spec, probe_d.into(), None)?;
         let mut data = probe.scratch::<f64>();
         probe.dynamics_at(&mut data, &probe.initial_guess(), 0.0).2
     };
     // the lift holds the sitting grip's x (exactly, or at the knots)
-    let mut device = devices::from_spec(spec, grip)?;
+    let mut device = scene_device(scenario, grip)?;
     if let Some(d) = design {
         device.set_parameters(d);
     }
@@ -401,7 +401,7 @@ fn sample(
     p: &DeviceStsProblem,
     device: &AnyDevice,
     x: &[f64],
-    spec: &DeviceSpec,
+    spec: &DirectSpec,
     dt: f64,
 ) -> (Table, Tally) {
     let rows = (spec.duration / dt).round() as usize + 1;
@@ -479,7 +479,7 @@ fn actuators(device: &AnyDevice, path: &PointMotion, w: [f64; 3], tally: &mut Ta
 }
 
 /// The summary's metrics of a solved device scenario.
-fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Value> {
+fn metrics(solved: &Solved, spec: &DirectSpec, tally: &Tally) -> Map<String, Value> {
     let mut m = Map::new();
     objective_metrics(solved, spec, tally, &mut m);
     peak_metrics(solved, spec, tally, &mut m);
@@ -492,7 +492,7 @@ fn metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally) -> Map<String, Val
 /// residuals, and the device's own entries.
 fn objective_metrics(
     solved: &Solved,
-    spec: &DeviceSpec,
+    spec: &DirectSpec,
     tally: &Tally,
     m: &mut Map<String, Value>,
 ) {
@@ -511,7 +511,7 @@ fn objective_metrics(
             .iter()
             .map(|v| v * v)
             .sum::<f64>();
-    m.insert("device".into(), json!(spec.kind));
+    m.insert("device".into(), json!(solved.device.name()));
     m.insert("objective_on_grid_N2m2".into(), json!(sol.objective - reg));
     m.insert("grid_points".into(), json!(p.grid.len()));
     m.insert("objective_at_knots_N2m2".into(), json!(at_knots));
@@ -532,7 +532,7 @@ fn objective_metrics(
 
 /// The peak torques and device efforts, the printed equations' differences,
 /// and the knee bound and torque limits against their peaks on both grids.
-fn peak_metrics(solved: &Solved, spec: &DeviceSpec, tally: &Tally, m: &mut Map<String, Value>) {
+fn peak_metrics(solved: &Solved, spec: &DirectSpec, tally: &Tally, m: &mut Map<String, Value>) {
     let p = &solved.problem;
     let names = p.model.joint_names();
     m.insert(
@@ -767,4 +767,22 @@ fn lift_to_d(lift: &DeviceStsProblem, xl: &[f64], d: &DeviceStsProblem) -> Vec<f
         x[3 * f..4 * f].copy_from_slice(&g[3 * f..4 * f]);
     }
     x
+}
+
+/// The scene's device, held at `grip` (the hand in the sitting pose) where its
+/// table does not place it: built from `[device]` by the device's own keys
+/// (`devices::from_table`), its errors on the table's line. The direct method
+/// needs a device: without one the person has nothing to hold.
+pub(crate) fn scene_device(scenario: &Scenario, grip: [f64; 2]) -> Result<AnyDevice> {
+    let entry = scenario.device.as_ref().ok_or_else(|| {
+        scenario.method_error("the direct method holds a device: give a [device] table (kind = \"d\", \"vertical_lift\", …)")
+    })?;
+    let place = devices::Placement {
+        human: &scenario.human.model,
+        grip,
+        seat: None,
+    };
+    devices::from_table(&entry.kind, entry.table.clone(), &place).map_err(|e| {
+        Error::input(format!("{}:{}: device", scenario.path.display(), entry.line), e)
+    })
 }

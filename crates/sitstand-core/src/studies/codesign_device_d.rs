@@ -12,7 +12,7 @@
 
 use crate::devices::{AnyDevice, Parametric};
 use crate::error::{Error, Result};
-use crate::io::scenario::{CodesignSpec, DeviceSpec, Scenario};
+use crate::io::scenario::{CodesignSpec, DirectSpec, Scenario};
 use crate::methods::direct::{self, Extra, Solved};
 use crate::outcome::RunResult;
 use crate::outcome::checks::Check;
@@ -20,9 +20,18 @@ use crate::problems::device_sts::{DesignedDeviceSts, DeviceDesign, DeviceStsProb
 use crate::solvers::sqp::SqpSolution;
 use serde_json::{Map, Value, json};
 
-/// The fixed design: `[device]`'s `[l_i, l_ii, base_x, base_y]`.
-pub(crate) fn fixed_design(spec: &DeviceSpec) -> Vec<f64> {
-    vec![spec.l_i, spec.l_ii, spec.base[0], spec.base[1]]
+/// The fixed design: `[device]`'s `[l_i, l_ii, base_x, base_y]` (m), as
+/// device D reads them from its table (its place does not depend on the grip).
+pub(crate) fn fixed_design(scenario: &Scenario) -> Result<Vec<f64>> {
+    let d = direct::scene_device(scenario, [0.0, 0.0])?;
+    Ok(d.parameters().iter().map(|p| p.value).collect())
+}
+
+/// What only the built device can refuse: its fixed design inside the
+/// `[codesign]` bounds and the loop closable at both end poses.
+pub fn check(scenario: &Scenario) -> Result<()> {
+    let p = fixed_design(scenario)?;
+    scenario.check_device_d_design([p[0], p[1], p[2], p[3]])
 }
 
 /// The one problem built on the fixed design's motion problem `motion`.
@@ -58,10 +67,10 @@ pub fn held_solve(
     Ok((prep.problem, prep.device, sol, starts))
 }
 
-fn device_spec(scenario: &Scenario) -> Result<&DeviceSpec> {
+fn device_spec(scenario: &Scenario) -> Result<&DirectSpec> {
     scenario
-        .device()
-        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [device] table"))
+        .direct()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [direct] table"))
 }
 
 /// The co-design's outcome: the fixed design's solve, the one problem's
@@ -95,7 +104,7 @@ pub struct Problems {
 /// [`Problems`] of a scenario (no solve but the vertical lift's, a start).
 pub fn problems(scenario: &Scenario, cs: &CodesignSpec) -> Result<Problems> {
     let spec = device_spec(scenario)?;
-    let p0 = fixed_design(spec);
+    let p0 = fixed_design(scenario)?;
     let prep = direct::prepare(scenario, spec, None)?;
     let designed = designed_problem(&prep.problem, cs, &p0);
     let designed_starts = prep.guesses.iter().map(|g| designed.join(g, &p0)).collect();
@@ -148,7 +157,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let solved = Solved::new(held.problem, held.device, sol, starts, seconds);
     let extra = Extra {
         method: Some("codesign"),
-        metrics: codesign_metrics(cs, spec, &c, &solved),
+        metrics: codesign_metrics(cs, &fixed_design(scenario)?, &c, &solved),
         checks: codesign_checks(cs, &c, &solved),
     };
     Ok(direct::result(scenario, spec, &solved, extra))
@@ -158,7 +167,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
 /// (the SQP objective: Σ τ² on the grid plus the wrench's regularisation) of each.
 fn codesign_metrics(
     cs: &CodesignSpec,
-    spec: &DeviceSpec,
+    fixed: &[f64],
     c: &Codesigned,
     solved: &Solved,
 ) -> Map<String, Value> {
@@ -177,7 +186,7 @@ fn codesign_metrics(
     );
     m.insert("lower".into(), json!(cs.lower));
     m.insert("upper".into(), json!(cs.upper));
-    m.insert("fixed_design".into(), json!(fixed_design(spec)));
+    m.insert("fixed_design".into(), json!(fixed));
     m.insert("design".into(), json!(c.design));
     m.insert("objective_fixed".into(), json!(jf));
     m.insert("objective_designed".into(), json!(jd));

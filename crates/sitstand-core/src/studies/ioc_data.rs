@@ -117,9 +117,9 @@ pub(crate) fn read_recording(path: &Path, joints: &[&str], spec: &FitSpec) -> Re
 /// The scenario with a fixed horizon of `duration` (rounded to its knot spacing).
 fn with_horizon(sc: &Scenario, duration: f64) -> Scenario {
     let mut sc = sc.clone();
-    if let Method::Ddp(d) = &mut sc.method {
-        d.horizon = Horizon::Fixed((duration / d.dt).round().max(1.0) * d.dt);
-        d.free_time = None;
+    if let Method::Ddp(d) = &sc.method {
+        sc.task.horizon = Horizon::Fixed((duration / d.dt).round().max(1.0) * d.dt);
+        sc.task.free_time = None;
     }
     sc
 }
@@ -148,7 +148,7 @@ pub(crate) fn file_trials(sc: &Scenario, files: &[PathBuf], spec: &FitSpec) -> R
     for f in files {
         let rec = read_recording(f, &joints, spec)?;
         let span = rec.time.last().copied().unwrap_or(0.0) - rec.time[0];
-        let duration = match d.horizon {
+        let duration = match sc.task.horizon {
             Horizon::Fixed(h) => {
                 if span < h - 0.5 * d.dt {
                     let text = crate::io::read_text(f)?;
@@ -161,7 +161,7 @@ pub(crate) fn file_trials(sc: &Scenario, files: &[PathBuf], spec: &FitSpec) -> R
                     return Err(Error::input(
                         format!("{}:{last}: time", rec.source),
                         format!(
-                            "the recording lasts {span:.3} s, shorter than the horizon {h} s (ddp.horizon)"
+                            "the recording lasts {span:.3} s, shorter than the horizon {h} s (task.horizon)"
                         ),
                     ));
                 }
@@ -208,7 +208,7 @@ pub fn subject_trial(
         ),
         angles: None,
     };
-    let duration = match sc1.ddp().map(|d| d.horizon) {
+    let duration = match sc1.ddp().map(|_| sc1.task.horizon) {
         Some(Horizon::Fixed(h)) => h,
         _ => path.duration,
     };

@@ -25,14 +25,14 @@ pub fn check(scenario: &Scenario) -> Result<()> {
             // the build is the check: its errors are located
             ddp::setup(scenario).map(|_| ())
         }
-        Method::Orthosis(s) => {
+        Method::Controller(s) => {
             // a pair whose Riccati equation cannot be solved is bad input at its
             // line, not a failure after the plan (issue 19)
             crate::solvers::riccati::double_integrator_lqr(3, s.lqr.q, s.lqr.r)
                 .map(|_| ())
                 .map_err(|e| {
                     scenario.error_at(
-                        "orthosis.lqr",
+                        "controller.lqr",
                         "q",
                         format!(
                             "the LQR gains of q = {}, r = {} cannot be computed ({e}): bring q / r nearer 1",
@@ -41,6 +41,10 @@ pub fn check(scenario: &Scenario) -> Result<()> {
                     )
                 })
         }
+        Method::Direct(_) if scenario.codesign.is_some() => codesign_device_d::check(scenario),
+        // the device is built from its own keys: a misspelt key, an unknown
+        // kind, is refused before the solve, on the table's line
+        Method::Direct(_) => direct::scene_device(scenario, [0.0, 0.0]).map(|_| ()),
         _ => Ok(()),
     }
 }
@@ -59,11 +63,11 @@ pub fn run_with_progress(scenario: &Scenario, progress: &dyn Progress) -> Result
     }
     match scenario.method {
         Method::Simulate(_) => simulate::run(scenario),
-        Method::Orthosis(_) => controller::run(scenario, progress),
+        Method::Controller(_) => controller::run(scenario, progress),
         Method::Ddp(_) if scenario.codesign.is_some() => codesign::run(scenario, progress),
         Method::Ddp(_) => ddp::run(scenario, progress),
-        Method::Device(_) if scenario.codesign.is_some() => codesign_device_d::run(scenario),
-        Method::Device(_) => direct::run(scenario),
+        Method::Direct(_) if scenario.codesign.is_some() => codesign_device_d::run(scenario),
+        Method::Direct(_) => direct::run(scenario),
         Method::Standing3d(_) => standing3d::run(scenario),
     }
 }

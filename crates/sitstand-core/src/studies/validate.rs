@@ -225,10 +225,10 @@ pub(crate) fn subject_scenario(
     let mut sc = template.clone();
     sc.name = format!("{}_{}", template.name, sub.id);
     sc.human = human::build(sub.mass, sub.height, sub.sex, SegmentSet::ThreeLinkFoot)?;
-    if let Method::Ddp(d) = &mut sc.method
-        && let Horizon::Fixed(_) = d.horizon
+    if let Method::Ddp(d) = &sc.method
+        && let Horizon::Fixed(_) = sc.task.horizon
     {
-        d.horizon = Horizon::Fixed((duration / d.dt).round() * d.dt);
+        sc.task.horizon = Horizon::Fixed((duration / d.dt).round() * d.dt);
     }
     let base = sc.chair.clone().ok_or_else(|| {
         Error::input(

@@ -5,7 +5,7 @@
 //! a `device` scenario, device D's geometry beside seed 000's SQP motion.
 
 use super::{Ctx, check_n};
-use super::{DdpSpec, DeviceKind, DeviceSpec};
+use super::{DdpSpec, DeviceEntry, DirectSpec, Scenario};
 use crate::error::Result;
 use crate::model::human::Human;
 use serde::Deserialize;
@@ -151,11 +151,12 @@ pub(super) fn check(
     s: &CodesignSpec,
     human: &Human,
     ddp: Option<&DdpSpec>,
-    device: Option<&DeviceSpec>,
+    direct: Option<&DirectSpec>,
+    device: Option<&DeviceEntry>,
 ) -> Result<()> {
     let sec = "codesign";
-    if s.part == DesignPart::DeviceD || device.is_some() {
-        return check_device_d(cx, s, human, device);
+    if s.part == DesignPart::DeviceD || direct.is_some() {
+        return check_device_d(cx, s, direct, device);
     }
     let Some(ddp) = ddp else {
         return Err(cx.err(
@@ -241,40 +242,55 @@ pub(super) fn check(
     Ok(())
 }
 
-/// `[codesign] part = "device_d"` in a `device` scenario: bounds in order, positive
-/// lengths, the fixed design (`[device]`) inside them, and the loop closable: some
-/// design in the bounds, and the fixed one, reach the hand at both end poses.
+/// `[codesign] part = "device_d"` in a `direct` scenario holding device D:
+/// the bounds in order, positive lengths. The fixed design (`[device]`'s, read
+/// by the device) is checked against them when the study builds it
+/// ([`Scenario::check_device_d_design`]).
 fn check_device_d(
     cx: &Ctx,
     s: &CodesignSpec,
-    human: &Human,
-    device: Option<&DeviceSpec>,
+    direct: Option<&DirectSpec>,
+    device: Option<&DeviceEntry>,
 ) -> Result<()> {
     let sec = "codesign";
-    let d = match device {
-        Some(d) if s.part == DesignPart::DeviceD && d.kind == DeviceKind::D => d,
-        Some(_) => {
+    match (direct, device) {
+        (Some(_), Some(d)) if s.part == DesignPart::DeviceD && d.kind == "d" => {}
+        (Some(_), _) => {
             return Err(cx.err(
                 sec,
                 "part",
-                "a `device` scenario designs device D: part = \"device_d\" with [device] kind = \"d\"",
+                "a `direct` scenario designs device D: part = \"device_d\" with [device] kind = \"d\"",
             ));
         }
-        None => {
+        (None, _) => {
             return Err(cx.err(
                 sec,
                 "part",
-                "device_d needs `method = \"device\"` with [device] kind = \"d\" (its SQP)",
+                "device_d needs `method = \"direct\"` with [device] kind = \"d\" (its SQP)",
             ));
         }
-    };
-    check_device_d_bounds(cx, s)?;
-    let fixed = [d.l_i, d.l_ii, d.base[0], d.base[1]];
-    check_fixed_design(cx, s, &fixed)?;
-    for (pose, angles) in [("sitting", &d.sit), ("standing", &d.stand)] {
-        check_loop_closes(cx, s, &fixed, pose, end_hand(human, angles))?;
     }
-    Ok(())
+    check_device_d_bounds(cx, s)
+}
+
+impl Scenario {
+    /// Device D's fixed design `[l_i, l_ii, base_x, base_y]` (m), as its
+    /// `[device]` table builds it, against `[codesign]`: inside the bounds, and
+    /// the loop closable at both end poses of `[direct]` by some design in the
+    /// bounds and by the fixed one. Errors at `codesign.lower`/`upper` or
+    /// `device.l_i`.
+    pub fn check_device_d_design(&self, fixed: [f64; 4]) -> Result<()> {
+        let (Some(s), Some(d)) = (&self.codesign, self.direct()) else {
+            return Ok(());
+        };
+        let owned = self.locator();
+        let cx = owned.ctx();
+        check_fixed_design(&cx, s, &fixed)?;
+        for (pose, angles) in [("sitting", &d.sit), ("standing", &d.stand)] {
+            check_loop_closes(&cx, s, &fixed, pose, end_hand(&self.human, angles))?;
+        }
+        Ok(())
+    }
 }
 
 /// Device D's `lower`/`upper` bounds of `[l_i, l_ii, base_x, base_y]` (m) in

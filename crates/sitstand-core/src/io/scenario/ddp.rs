@@ -7,24 +7,6 @@ pub(super) use check::check;
 use serde::Deserialize;
 
 choice! {
-    /// Weight preset of seed 003, Table 2 (a column).
-    pub enum WeightPreset ("preset") {
-        /// Table 2's healthy subject, rising unassisted.
-        Healthy = "healthy",
-        /// Table 2's elderly subject, rising unassisted.
-        UnassistedElderly = "unassisted_elderly",
-        /// Table 2's elderly subject, rising with the assistive wrench of `[ddp.assist]`.
-        AssistedElderly = "assisted_elderly",
-        /// Fitted by `sitstand fit` on STS_SB's natural rises (data/ioc_presets.toml).
-        StsSbNatural = "sts_sb_natural",
-        /// Fitted on STS_SB's momentum-transfer rises.
-        StsSbMomentumTransfer = "sts_sb_momentum_transfer",
-        /// Four weights fitted on STS_SB's natural rises, from `sts_sb_natural`.
-        StsSbNaturalFour = "sts_sb_natural_four",
-    }
-}
-
-choice! {
     /// Whether the torque change at the first knot is penalised.
     pub enum FirstTorque ("rule") {
         /// Not penalised.
@@ -54,84 +36,6 @@ choice! {
     }
 }
 
-/// The movement time: fixed seconds, or `"free"`, found by the optimiser
-/// between the bounds of `[ddp.free_time]` against its time term.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Horizon {
-    /// A fixed movement time T (s).
-    Fixed(f64),
-    /// T chosen by the optimiser within `[ddp.free_time] bounds`.
-    Free,
-}
-
-impl Horizon {
-    /// The fixed time, or the free time's first guess.
-    pub fn seconds_or(self, guess: f64) -> f64 {
-        match self {
-            Horizon::Fixed(t) => t,
-            Horizon::Free => guess,
-        }
-    }
-}
-
-impl<'de> Deserialize<'de> for Horizon {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        struct V;
-        impl serde::de::Visitor<'_> for V {
-            type Value = Horizon;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a movement time in s or \"free\"")
-            }
-            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Horizon, E> {
-                Ok(Horizon::Fixed(v))
-            }
-            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Horizon, E> {
-                Ok(Horizon::Fixed(v as f64))
-            }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<Horizon, E> {
-                match v {
-                    "free" => Ok(Horizon::Free),
-                    _ => Err(E::custom(format!(
-                        "unknown horizon `{v}`: a movement time in s or \"free\""
-                    ))),
-                }
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-/// `[ddp.free_time]`: the bounds, the time term and the grid of a free movement time.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct FreeTimeSpec {
-    /// `[T_min, T_max]` (s).
-    #[serde(default = "default_time_bounds")]
-    pub bounds: Vec<f64>,
-    /// The time term `weight · (m g H)² · T`: a cost per second of movement in
-    /// units of the squared weight moment `m g H` (N·m) of the subject (mass m,
-    /// height H), so that it scales with the effort terms across subjects.
-    pub weight: f64,
-    /// Number of knots; `dt = T / knots`.
-    #[serde(default = "default_free_knots")]
-    pub knots: usize,
-    /// First guess of T (s); the middle of the bounds if absent.
-    pub guess: Option<f64>,
-    /// Stop when the bracket of the optimal T is this narrow (s).
-    #[serde(default = "default_time_tolerance")]
-    pub tolerance: f64,
-}
-
-fn default_time_bounds() -> Vec<f64> {
-    vec![0.6, 4.0]
-}
-fn default_free_knots() -> usize {
-    150
-}
-fn default_time_tolerance() -> f64 {
-    2e-3
-}
-
 /// When a DDP solve is refined by Newton steps on its KKT conditions.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -151,12 +55,6 @@ pub enum Refine {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DdpSpec {
-    /// Movement time T (s), or `"free"` with `[ddp.free_time]`.
-    #[serde(default = "default_horizon")]
-    pub horizon: Horizon,
-    /// `[ddp.free_time]`, with `horizon = "free"` only: the bounds, time term
-    /// and knots of the free movement time.
-    pub free_time: Option<FreeTimeSpec>,
     /// Knot spacing Δt (s).
     #[serde(default = "default_ddp_dt")]
     pub dt: f64,
@@ -168,22 +66,6 @@ pub struct DdpSpec {
     pub q0: Option<Vec<f64>>,
     /// Start joint rates (rad/s); at rest if absent.
     pub v0: Option<Vec<f64>>,
-    /// The standing pose whose CoM is the target; upright (shank vertical, the rest
-    /// straight) if absent.
-    pub stand: Option<Vec<f64>>,
-    /// The CoM target (m), instead of `stand`.
-    pub com_target: Option<Vec<f64>>,
-    /// The standing target's CoM this far in front of where `stand` puts it (m):
-    /// in quiet standing the CoM lies a few cm in front of the ankle.
-    #[serde(default)]
-    pub stand_com_forward: f64,
-    /// Weight preset: a Table 2 column (`healthy`, `unassisted_elderly`,
-    /// `assisted_elderly`) or a set fitted by `sitstand fit` (`sts_sb_*`).
-    #[serde(default = "default_weight_preset")]
-    pub weights: WeightPreset,
-    /// Overrides of single weights.
-    #[serde(default)]
-    pub weight: WeightOverrides,
     /// The C2 term: `acceleration` (|q̈|², as printed) or `jerk` (the true jerk).
     #[serde(default = "default_smoothness")]
     pub smoothness: SmoothnessName,
@@ -238,10 +120,6 @@ pub struct DdpSpec {
     pub handles: Option<HandleSpec>,
     /// Two legs with their own torque limits (`problems::two_legs`).
     pub legs: Option<LegsSpec>,
-    /// The user-listed `[[cost]]` terms replace the default cost of Table 2 instead
-    /// of adding to it.
-    #[serde(default)]
-    pub replace_default_cost: bool,
 }
 
 choice! {
@@ -283,17 +161,11 @@ choice! {
     }
 }
 
-fn default_horizon() -> Horizon {
-    Horizon::Fixed(1.5)
-}
 fn default_ddp_dt() -> f64 {
     0.01
 }
 fn default_integrator() -> IntegratorName {
     IntegratorName::Euler
-}
-fn default_weight_preset() -> WeightPreset {
-    WeightPreset::Healthy
 }
 fn default_smoothness() -> SmoothnessName {
     SmoothnessName::Acceleration
@@ -309,26 +181,6 @@ fn default_speed_limit() -> f64 {
 }
 fn default_ddp_iterations() -> usize {
     500
-}
-
-/// Single-weight overrides of the Table 2 preset.
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct WeightOverrides {
-    /// W1, the ZMP window term.
-    pub zmp: Option<f64>,
-    /// W2, the smoothness term C2.
-    pub smoothness: Option<f64>,
-    /// W3, the torque-change term.
-    pub torque_change: Option<f64>,
-    /// W4 for ankle, knee, hip (arm joints take the hip's).
-    pub effort: Option<Vec<f64>>,
-    /// W5, the joint-limit hinges.
-    pub limits: Option<f64>,
-    /// W_f1 / w, the final CoM position term per newton of body weight w.
-    pub final_com_per_newton: Option<f64>,
-    /// W_f2 / w, the final CoM velocity term per newton of body weight w.
-    pub final_velocity_per_newton: Option<f64>,
 }
 
 /// `[ddp.legs]`: the left and the right leg's own torque limits (N·m) at the

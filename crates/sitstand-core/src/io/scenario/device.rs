@@ -1,20 +1,10 @@
-//! `[device]`: seed 000's human holding an assistive device, B-spline
-//! transcription, SQP.
+//! `[device]`: the assistive device of the scene, for every method. `io` reads
+//! only its `kind` and keeps the rest of the table as written: each device reads
+//! its own keys when the method builds it (`devices::from_table`), so that a new
+//! device needs no edit here, and a key no device reads is an error naming it.
 
-use super::{Ctx, MAX_DISTANCE, MAX_WEIGHT, check_n};
+use super::Ctx;
 use crate::error::Result;
-use crate::model::human::Human;
-use serde::Deserialize;
-
-choice! {
-    /// The assistive device.
-    pub enum DeviceKind ("device") {
-        /// Device D: a rotary base and a telescopic shaft.
-        D = "d",
-        /// A handle on a vertical guide.
-        VerticalLift = "vertical_lift",
-    }
-}
 
 choice! {
     /// How the vertical lift's guide holds the hand.
@@ -26,278 +16,26 @@ choice! {
     }
 }
 
-/// Settings of the `device` method (seed 000): the human holding an assistive
-/// device, B-spline transcription, SQP.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct DeviceSpec {
-    /// `d` (rotary base and telescopic shaft) or `vertical_lift`.
-    pub kind: DeviceKind,
-    /// Device D's base `[x, y]` (m), in the frame of the ankle joint (the
-    /// chain's pin at the origin; the person faces −x).
-    #[serde(default = "default_device_base")]
-    pub base: Vec<f64>,
-    /// The lift's guide: `exact` (θ₄ solved from it at every point) or `knots`
-    /// (imposed at the interior knots only; the hand drifts between them).
-    #[serde(default = "default_lift_guide")]
-    pub lift_guide: LiftGuide,
-    /// Length of device D's link I (m): the hollow cylinder that turns about
-    /// the base.
-    #[serde(default = "default_l_i")]
-    pub l_i: f64,
-    /// Length of device D's link II (m): the solid cylinder that slides along
-    /// link I, the grab bar at its end; the device reaches `l_ii` to
-    /// `l_i + l_ii` from its base.
-    #[serde(default = "default_l_ii")]
-    pub l_ii: f64,
-    /// Mass of device D's link I (kg).
-    #[serde(default = "default_m_i")]
-    pub m_i: f64,
-    /// Mass of device D's link II (kg).
-    #[serde(default = "default_m_ii")]
-    pub m_ii: f64,
-    /// Movement time T (s).
-    #[serde(default = "default_device_duration")]
-    pub duration: f64,
-    /// Control points per angle and per wrench component (cubic).
-    #[serde(default = "default_control_points")]
-    pub control_points: usize,
-    /// Evaluation points of the objective and the path constraints.
-    #[serde(default = "default_grid_points")]
-    pub grid_points: usize,
-    /// Sitting pose: absolute angles θ₁…θ₄ (rad, from +x) of shank, thigh,
-    /// trunk and upper arm; θ₅ = π (forearm horizontal).
-    pub sit: Vec<f64>,
-    /// Standing pose, as `sit`.
-    pub stand: Vec<f64>,
-    /// Seat height (m): the lowest height of the hip joint centre (the thigh's
-    /// upper end) above the ankle joint; the sitting hip less 1 cm if absent.
-    pub seat_height: Option<f64>,
-    /// Weight of Σ|F|² over the wrench control points in the objective.
-    #[serde(default = "default_wrench_regularisation")]
-    pub wrench_regularisation: f64,
-    /// Injured knee: |F_x|, |F_y| of the knee reaction (RNEA with the hand
-    /// wrench) bounded by this (N) at every grid point.
-    pub knee_bound: Option<f64>,
-    /// The human's torque limits |τ_j| ≤ value (N·m), ankle, knee, hip, shoulder,
-    /// elbow, at every grid point; `inf` for a joint without one.
-    pub torque_limits: Option<Vec<f64>>,
-    /// Starts of the SQP (the plain guess and perturbed ones); the best is kept.
-    #[serde(default = "default_starts")]
-    pub starts: usize,
-    /// Further starts, a Latin hypercube over the box of the free angle control
-    /// points (global search).
-    #[serde(default = "default_global_starts")]
-    pub global_starts: usize,
-    /// Seed of the Latin hypercube.
-    #[serde(default)]
-    pub seed: u64,
-    /// The box: each free angle's control points within the end poses' range
-    /// widened by this much on both sides (rad).
-    #[serde(default = "default_search_margin")]
-    pub search_margin: f64,
-    /// SQP iterations per start.
-    #[serde(default = "default_sqp_iterations")]
-    pub max_iterations: usize,
-    /// Largest change of an angle control point in one SQP step (rad): a start
-    /// stays in its own basin (the global search explores, not a first leap).
-    #[serde(default = "default_max_step")]
-    pub max_step: f64,
+/// The `[device]` table as written: its kind and its own keys, with the line of
+/// its header so that the device's errors name `file:line: device.key`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeviceEntry {
+    /// The device's scenario name (`d`, `vertical_lift`, `handle_robot`, …).
+    pub kind: String,
+    /// Every key but `kind`, as written.
+    pub table: toml::Table,
+    /// Line (1-based) of the `[device]` header.
+    pub line: usize,
 }
 
-fn default_device_base() -> Vec<f64> {
-    vec![-1.2, 0.0]
-}
-fn default_lift_guide() -> LiftGuide {
-    LiftGuide::Exact
-}
-fn default_l_i() -> f64 {
-    0.85
-}
-fn default_l_ii() -> f64 {
-    0.8
-}
-fn default_m_i() -> f64 {
-    12.0
-}
-fn default_m_ii() -> f64 {
-    6.0
-}
-fn default_device_duration() -> f64 {
-    4.0
-}
-fn default_control_points() -> usize {
-    8
-}
-fn default_grid_points() -> usize {
-    41
-}
-fn default_wrench_regularisation() -> f64 {
-    1e-5
-}
-fn default_starts() -> usize {
-    4
-}
-fn default_global_starts() -> usize {
-    12
-}
-fn default_search_margin() -> f64 {
-    1.0
-}
-fn default_max_step() -> f64 {
-    0.2
-}
-fn default_sqp_iterations() -> usize {
-    300
-}
-
-pub(super) fn check(cx: &Ctx, s: &DeviceSpec, human: &Human) -> Result<()> {
-    let b = &human.model.bodies;
-    let chain = b.len() == 5
-        && b.iter().enumerate().all(|(i, x)| {
-            x.joint == crate::model::JointType::Revolute && x.parent == i.checked_sub(1)
-        });
-    if !chain {
-        return Err(cx.err("subject", "preset", "the device method needs the five-link chain hinged at the ankle: `rakshit2017` or segments `five_link`"));
-    }
-    check_dimensions(cx, s)?;
-    check_grid(cx, s)?;
-    check_poses(cx, s)?;
-    check_loads(cx, s)?;
-    check_search(cx, s)
-}
-
-/// The device's base, links and masses, and the movement time.
-fn check_dimensions(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
-    let sec = "device";
-    let pos = |v: f64| v.is_finite() && v > 0.0;
-    check_n(cx, sec, "base", &s.base, 2, "[x, y] in m")?;
-    cx.range_all(sec, "base", &s.base, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
-    for (k, v, hi, unit) in [
-        ("l_i", s.l_i, 5.0, " m"),
-        ("l_ii", s.l_ii, 5.0, " m"),
-        ("m_i", s.m_i, 500.0, " kg"),
-        ("m_ii", s.m_ii, 500.0, " kg"),
-        ("duration", s.duration, 60.0, " s"),
-    ] {
-        if !pos(v) {
-            return Err(cx.err(sec, k, "must be > 0"));
-        }
-        cx.range(sec, k, v, 0.0, hi, unit)?;
-    }
-    Ok(())
-}
-
-/// The spline's control points and the evaluation grid.
-fn check_grid(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
-    let sec = "device";
-    if s.control_points < 7 || s.control_points > 60 {
-        return Err(cx.err(
-            sec,
-            "control_points",
-            "between 7 and 60 (six hold the end poses at rest)",
-        ));
-    }
-    if s.grid_points < 2 || s.grid_points > 2000 {
-        return Err(cx.err(sec, "grid_points", "between 2 and 2000"));
-    }
-    Ok(())
-}
-
-/// The end poses `sit` and `stand` and the seat height.
-fn check_poses(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
-    let sec = "device";
-    for (k, v) in [("sit", &s.sit), ("stand", &s.stand)] {
-        if v.len() == 4 {
-            cx.angles(sec, k, v)?;
-        }
-    }
-    check_n(
-        cx,
-        sec,
-        "sit",
-        &s.sit,
-        4,
-        "absolute angles of shank, thigh, trunk, upper arm (rad)",
-    )?;
-    check_n(
-        cx,
-        sec,
-        "stand",
-        &s.stand,
-        4,
-        "absolute angles of shank, thigh, trunk, upper arm (rad)",
-    )?;
-    if let Some(h) = s.seat_height {
-        cx.range(sec, "seat_height", h, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
-    }
-    Ok(())
-}
-
-/// The wrench regularisation and the bounds on the human's loads: the knee
-/// reaction and the joint torques.
-fn check_loads(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
-    let sec = "device";
-    let pos = |v: f64| v.is_finite() && v > 0.0;
-    if !(s.wrench_regularisation.is_finite() && s.wrench_regularisation >= 0.0) {
-        return Err(cx.err(sec, "wrench_regularisation", "must be >= 0"));
-    }
-    cx.range(
-        sec,
-        "wrench_regularisation",
-        s.wrench_regularisation,
-        0.0,
-        MAX_WEIGHT,
-        "",
-    )?;
-    if let Some(k) = s.knee_bound
-        && !pos(k)
-    {
-        return Err(cx.err(sec, "knee_bound", "must be a positive force (N)"));
-    }
-    if let Some(k) = s.knee_bound {
-        cx.range(sec, "knee_bound", k, 0.0, 1e5, " N")?;
-    }
-    if let Some(t) = &s.torque_limits {
-        // not `check_n`: `inf` is how a joint without a limit is written
-        if t.len() != 5 {
-            return Err(cx.err(
-                sec,
-                "torque_limits",
-                format!(
-                    "has {} values, needs 5 (N·m: ankle, knee, hip, shoulder, elbow; inf for none)",
-                    t.len()
-                ),
-            ));
-        }
-        if t.iter().any(|v| v.is_nan() || *v <= 0.0) {
-            return Err(cx.err(
-                sec,
-                "torque_limits",
-                "every limit must be > 0 N·m (inf for none)",
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// The SQP's starts, the global search's box and the iteration limits.
-fn check_search(cx: &Ctx, s: &DeviceSpec) -> Result<()> {
-    let sec = "device";
-    if s.global_starts > 1000 {
-        return Err(cx.err(sec, "global_starts", "between 0 and 1000"));
-    }
-    if !(s.search_margin.is_finite() && (0.0..=std::f64::consts::PI).contains(&s.search_margin)) {
-        return Err(cx.err(sec, "search_margin", "between 0 and π rad"));
-    }
-    if !(s.max_step > 0.0) {
-        return Err(cx.err(sec, "max_step", "must be > 0 rad (inf for no limit)"));
-    }
-    if s.starts == 0 || s.starts > 50 {
-        return Err(cx.err(sec, "starts", "between 1 and 50"));
-    }
-    if s.max_iterations == 0 || s.max_iterations > 100_000 {
-        return Err(cx.err(sec, "max_iterations", "between 1 and 100000"));
-    }
-    Ok(())
+/// The `[device]` table's kind and keys; `kind` must be a string.
+pub(super) fn entry(cx: &Ctx, table: &toml::Table) -> Result<DeviceEntry> {
+    let mut table = table.clone();
+    let kind = match table.remove("kind") {
+        Some(toml::Value::String(s)) => s,
+        Some(_) => return Err(cx.err("device", "kind", "must be a device's name (a string)")),
+        None => return Err(cx.err("device", "", "missing field `kind` (the device's name)")),
+    };
+    let line = super::locate(cx.src, "device", "").unwrap_or(1);
+    Ok(DeviceEntry { kind, table, line })
 }

@@ -74,22 +74,25 @@ mod chair;
 mod codesign;
 mod ddp;
 mod device;
+mod direct;
 mod fit;
 mod locate;
+mod moved;
 mod orthosis;
 mod output;
 mod simulate;
 mod standing3d;
 mod subject;
+mod task;
 
 pub use chair::ChairSpec;
 pub use codesign::{CodesignSpec, CodesignSubject, CohortObjective, DesignPart, Formulation};
 pub use ddp::{
-    AssistPoint, AssistSpec, DdpSpec, FirstTorque, FreeTimeSpec, HandleSpec, Horizon,
-    IntegratorName, JointLimits, LegsSpec, Refine, ShootingName, SmoothnessName, WeightOverrides,
-    WeightPreset,
+    AssistPoint, AssistSpec, DdpSpec, FirstTorque, HandleSpec, IntegratorName, JointLimits,
+    LegsSpec, Refine, ShootingName, SmoothnessName,
 };
-pub use device::{DeviceKind, DeviceSpec, LiftGuide};
+pub use device::{DeviceEntry, LiftGuide};
+pub use direct::DirectSpec;
 pub use fit::{FitSpec, SyntheticSpec};
 pub use locate::locate;
 use locate::{Ctx, OwnedCtx, check_n};
@@ -99,6 +102,7 @@ pub use orthosis::{
 pub use output::OutputSpec;
 pub use simulate::{ControllerSpec, SimulateSpec};
 pub use standing3d::{ClosureKind, Standing3dSpec, Standing3dWeights};
+pub use task::{FreeTimeSpec, Horizon, TaskSpec, WeightOverrides, WeightPreset};
 
 use crate::error::{Error, Result};
 use crate::io::line_at;
@@ -111,19 +115,19 @@ choice! {
     pub enum MethodName ("method") {
         /// Forward dynamics under a torque law (`[simulate]`).
         Simulate = "simulate",
-        /// Seed 002's powered orthosis (`[orthosis]`).
-        Orthosis = "orthosis",
-        /// Seed 003's optimal feedback control by DDP (`[ddp]`).
+        /// Seed 002's CoM-space tracking controller of a powered orthosis (`[controller]`).
+        Controller = "controller",
+        /// Seed 003's shooting problem solved by box-DDP (`[ddp]`).
         Ddp = "ddp",
-        /// Seed 000's human holding an assistive device (`[device]`).
-        Device = "device",
-        /// Seed 001's 3D standing-up (`[standing3d]`).
-        Standing3d = "standing3d",
+        /// Seed 000's direct transcription (B-splines) solved by SQP (`[direct]`).
+        Direct = "direct",
+        /// Seed 001's 3D five-segment chain, quintic B-splines and SQP (`[3d]`).
+        Standing3d = "3d",
     }
 }
 
 /// The methods `sitstand run` knows.
-pub const METHODS: [&str; 5] = ["simulate", "orthosis", "ddp", "device", "standing3d"];
+pub const METHODS: [&str; 5] = ["simulate", "controller", "ddp", "direct", "3d"];
 
 /// Weight presets of seed 003, Table 2.
 pub const DDP_WEIGHT_PRESETS: [&str; 6] = [
@@ -143,10 +147,14 @@ struct RawScenario {
     method: MethodName,
     subject: subject::RawSubject,
     simulate: Option<SimulateSpec>,
-    orthosis: Option<OrthosisSpec>,
+    controller: Option<OrthosisSpec>,
     ddp: Option<DdpSpec>,
-    device: Option<DeviceSpec>,
-    standing3d: Option<Standing3dSpec>,
+    direct: Option<DirectSpec>,
+    #[serde(rename = "3d")]
+    three_d: Option<Standing3dSpec>,
+    device: Option<toml::Table>,
+    #[serde(default)]
+    task: task::RawTask,
     chair: Option<chair::ChairSpec>,
     codesign: Option<CodesignSpec>,
     fit: Option<fit::FitSpec>,
@@ -164,13 +172,13 @@ struct RawScenario {
 pub enum Method {
     /// `method = "simulate"` with its `[simulate]` table.
     Simulate(SimulateSpec),
-    /// `method = "orthosis"` with its `[orthosis]` table.
-    Orthosis(OrthosisSpec),
+    /// `method = "controller"` with its `[controller]` table.
+    Controller(OrthosisSpec),
     /// `method = "ddp"` with its `[ddp]` table.
     Ddp(DdpSpec),
-    /// `method = "device"` with its `[device]` table.
-    Device(DeviceSpec),
-    /// `method = "standing3d"` with its `[standing3d]` table.
+    /// `method = "direct"` with its `[direct]` table.
+    Direct(DirectSpec),
+    /// `method = "3d"` with its `[3d]` table.
     Standing3d(Standing3dSpec),
 }
 
@@ -184,9 +192,9 @@ impl Method {
     pub fn kind(&self) -> MethodName {
         match self {
             Method::Simulate(_) => MethodName::Simulate,
-            Method::Orthosis(_) => MethodName::Orthosis,
+            Method::Controller(_) => MethodName::Controller,
             Method::Ddp(_) => MethodName::Ddp,
-            Method::Device(_) => MethodName::Device,
+            Method::Direct(_) => MethodName::Direct,
             Method::Standing3d(_) => MethodName::Standing3d,
         }
     }
@@ -219,6 +227,12 @@ pub struct Scenario {
     pub human: Human,
     /// `[output]`: how the trajectory is sampled.
     pub output: OutputSpec,
+    /// The task (`[task]`): movement time, target, cost preset, with the
+    /// method's defaults where the file is silent.
+    pub task: TaskSpec,
+    /// The assistive device (`[device]`), as written: the method builds it
+    /// (`devices::from_table`), which reads and checks its keys.
+    pub device: Option<DeviceEntry>,
     /// User-listed cost terms (`[[cost]]`, `ddp` only), not yet interpreted.
     pub cost: Vec<CostEntry>,
     /// The chair the person starts on (`[chair]`, `ddp` only).
@@ -261,7 +275,7 @@ impl Scenario {
     }
 
     /// The scenario's file name and text, for the error helpers.
-    fn locator(&self) -> OwnedCtx {
+    pub(super) fn locator(&self) -> OwnedCtx {
         OwnedCtx {
             file: self.path.display().to_string(),
             src: self.source.clone(),
@@ -276,10 +290,10 @@ impl Scenario {
         }
     }
 
-    /// The `[orthosis]` settings, if the method is `orthosis`.
-    pub fn orthosis(&self) -> Option<&OrthosisSpec> {
+    /// The `[controller]` settings, if the method is `controller`.
+    pub fn controller(&self) -> Option<&OrthosisSpec> {
         match &self.method {
-            Method::Orthosis(s) => Some(s),
+            Method::Controller(s) => Some(s),
             _ => None,
         }
     }
@@ -292,15 +306,15 @@ impl Scenario {
         }
     }
 
-    /// The `[device]` settings, if the method is `device`.
-    pub fn device(&self) -> Option<&DeviceSpec> {
+    /// The `[direct]` settings, if the method is `direct`.
+    pub fn direct(&self) -> Option<&DirectSpec> {
         match &self.method {
-            Method::Device(s) => Some(s),
+            Method::Direct(s) => Some(s),
             _ => None,
         }
     }
 
-    /// The `[standing3d]` settings, if the method is `standing3d`.
+    /// The `[3d]` settings, if the method is `3d`.
     pub fn standing3d(&self) -> Option<&Standing3dSpec> {
         match &self.method {
             Method::Standing3d(s) => Some(s),
@@ -332,14 +346,21 @@ impl Scenario {
     pub fn parse(src: &str, path: &Path) -> Result<Scenario> {
         let file = path.display().to_string();
         let cx = Ctx { file: &file, src };
+        let doc: toml::Table = toml::from_str(src).map_err(|e| cx.toml_err(&e))?;
+        moved::check(&cx, &doc)?;
         let raw: RawScenario = toml::from_str(src).map_err(|e| cx.toml_err(&e))?;
         let human = subject::build(&cx, &raw.subject)?;
-        let method = method(&cx, &raw, &human)?;
+        let task = task(&cx, &raw, doc.get("task").and_then(|t| t.as_table()))?;
+        let method = method(&cx, &raw, &task, &human)?;
         let sampled = match &method {
-            Method::Device(s) => Some(s.duration),
-            Method::Standing3d(s) => Some(s.duration),
+            Method::Direct(_) | Method::Standing3d(_) => Some(task.fixed(&cx, method.name())?),
             _ => None,
         };
+        let device = raw
+            .device
+            .as_ref()
+            .map(|t| device::entry(&cx, t))
+            .transpose()?;
         output::check(&cx, &raw.output, sampled)?;
         let cost = cost_entries(&cx, &raw.cost, &method)?;
         if let Some(c) = &raw.chair {
@@ -361,11 +382,11 @@ impl Scenario {
                 Method::Ddp(d) => Some(d),
                 _ => None,
             };
-            let device = match &method {
-                Method::Device(d) => Some(d),
+            let direct = match &method {
+                Method::Direct(d) => Some(d),
                 _ => None,
             };
-            codesign::check(&cx, c, &human, ddp, device)?;
+            codesign::check(&cx, c, &human, ddp, direct, device.as_ref())?;
             c.source = src.to_string();
         }
         let name = raw.name.clone().unwrap_or_else(|| {
@@ -385,6 +406,8 @@ impl Scenario {
             method,
             human,
             output: raw.output,
+            task,
+            device,
             cost,
             chair: raw.chair,
             codesign,
@@ -401,8 +424,39 @@ impl Scenario {
     }
 }
 
+/// The task, with the method's default movement time (`controller` has none:
+/// it needs one), and only the keys the method reads.
+fn task(cx: &Ctx, raw: &RawScenario, table: Option<&toml::Table>) -> Result<TaskSpec> {
+    let default = match raw.method {
+        MethodName::Ddp => Some(1.5),
+        MethodName::Direct => Some(4.0),
+        MethodName::Standing3d => Some(1.6),
+        MethodName::Controller | MethodName::Simulate => None,
+    };
+    let default = if raw.method == MethodName::Simulate {
+        // simulate has its own `duration` and reads no task: any horizon will do
+        Some(1.0)
+    } else {
+        default
+    };
+    let task = TaskSpec::build(cx, raw.task.clone(), table, default)?;
+    let name = raw.method.name();
+    match raw.method {
+        MethodName::Ddp => Ok(task),
+        MethodName::Direct | MethodName::Standing3d | MethodName::Controller => {
+            task.only(cx, name, &["horizon"])?;
+            task.fixed(cx, name)?;
+            Ok(task)
+        }
+        MethodName::Simulate => {
+            task.only(cx, name, &[])?;
+            Ok(task)
+        }
+    }
+}
+
 /// The method's table, checked against the subject's model.
-fn method(cx: &Ctx, raw: &RawScenario, human: &Human) -> Result<Method> {
+fn method(cx: &Ctx, raw: &RawScenario, task: &TaskSpec, human: &Human) -> Result<Method> {
     fn needs<T: Clone>(cx: &Ctx, table: &Option<T>, name: &str, article: &str) -> Result<T> {
         table.clone().ok_or_else(|| {
             cx.err(
@@ -418,23 +472,26 @@ fn method(cx: &Ctx, raw: &RawScenario, human: &Human) -> Result<Method> {
             simulate::check(cx, &s, human.model.nq)?;
             Method::Simulate(s)
         }
-        MethodName::Orthosis => {
-            let s = needs(cx, &raw.orthosis, "orthosis", "an")?;
+        MethodName::Controller => {
+            let mut s = needs(cx, &raw.controller, "controller", "a")?;
+            s.tf = task.fixed(cx, "controller")?;
             orthosis::check(cx, &s, human)?;
-            Method::Orthosis(s)
+            Method::Controller(s)
         }
         MethodName::Ddp => {
             let s = needs(cx, &raw.ddp, "ddp", "a")?;
-            ddp::check(cx, &s, human, raw.chair.is_some())?;
+            ddp::check(cx, &s, task, human, raw.chair.is_some())?;
             Method::Ddp(s)
         }
-        MethodName::Device => {
-            let s = needs(cx, &raw.device, "device", "a")?;
-            device::check(cx, &s, human)?;
-            Method::Device(s)
+        MethodName::Direct => {
+            let mut s = needs(cx, &raw.direct, "direct", "a")?;
+            s.duration = task.fixed(cx, "direct")?;
+            direct::check(cx, &s, human)?;
+            Method::Direct(s)
         }
         MethodName::Standing3d => {
-            let mut s = needs(cx, &raw.standing3d, "standing3d", "a")?;
+            let mut s = needs(cx, &raw.three_d, "3d", "a")?;
+            s.duration = task.fixed(cx, "3d")?;
             standing3d::check(cx, &s)?;
             standing3d::agree_with_subject(cx, &mut s, &raw.subject)?;
             Method::Standing3d(s)

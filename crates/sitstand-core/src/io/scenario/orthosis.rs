@@ -27,7 +27,9 @@ choice! {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct OrthosisSpec {
-    /// Movement time t_f of the reference (s).
+    /// Movement time t_f of the reference (s): the task's `horizon`, copied
+    /// here at load (a file writes it in `[task]`).
+    #[serde(skip)]
     pub tf: f64,
     /// Simulated time (s), at least t_f; after t_f the reference rests at its end. Default t_f.
     pub duration: Option<f64>,
@@ -166,21 +168,21 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
             ));
         }
     };
-    let sec = "orthosis";
+    let sec = "controller";
     let pos = |v: f64| v.is_finite() && v > 0.0;
     if !(pos(s.tf) && s.tf <= 600.0) {
-        return Err(cx.err(sec, "tf", "must be between 0 and 600 s"));
+        return Err(cx.err("task", "horizon", "must be between 0 and 600 s"));
     }
     let duration = s.duration.unwrap_or(s.tf);
     if !(duration.is_finite() && duration >= s.tf && duration <= 600.0) {
         return Err(cx.err(
             sec,
             "duration",
-            format!("must be at least tf = {} s (and at most 600 s)", s.tf),
+            format!("must be at least the task's horizon {} s (and at most 600 s)", s.tf),
         ));
     }
     if !(pos(s.dt) && s.dt <= s.tf) {
-        return Err(cx.err(sec, "dt", "must be a positive step no longer than tf"));
+        return Err(cx.err(sec, "dt", "must be a positive step no longer than the task's horizon"));
     }
     let runs = s.monte_carlo.as_ref().map_or(0, |m| m.runs) as f64;
     if (runs + 1.0) * duration / s.dt > MAX_STEPS {
@@ -249,7 +251,7 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
 }
 
 fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
-    let l = "orthosis.lqr";
+    let l = "controller.lqr";
     // The gains grow like sqrt(q / r): beyond 1e12 (or below 1e-12) either weight
     // gives gains of 1e6 and more, far past any actuator, and the Hamiltonian's
     // entries approach the overflow limit where the CARE solver cannot converge.
@@ -265,7 +267,7 @@ fn check_lqr_and_allocation(cx: &Ctx, s: &OrthosisSpec) -> Result<()> {
     }
     // whether the Riccati equation has a solution is the method's to say, when
     // it computes the gains (`pipelines::check`): io solves nothing
-    let a = "orthosis.allocation";
+    let a = "controller.allocation";
     let al = &s.allocation;
     check_n(
         cx,
@@ -316,7 +318,7 @@ fn check_monte_carlo(
     nominal: &ThreeLinkParams,
     centre: LcCenter,
 ) -> Result<()> {
-    let m = "orthosis.monte_carlo";
+    let m = "controller.monte_carlo";
     if mc.runs == 0 || mc.runs > 100_000 {
         return Err(cx.err(
             m,
@@ -325,7 +327,7 @@ fn check_monte_carlo(
         ));
     }
     if let Some(h) = &mc.half_widths {
-        let h_sec = "orthosis.monte_carlo.half_widths";
+        let h_sec = "controller.monte_carlo.half_widths";
         for (key, v) in [("m", &h.m), ("i", &h.i), ("l", &h.l), ("lc", &h.lc)] {
             check_n(cx, h_sec, key, v, 3, "one half-width per link")?;
             if v.iter().any(|x| *x < 0.0) {
@@ -346,7 +348,7 @@ fn check_half_widths(
     nominal: &ThreeLinkParams,
     lc_center: LcCenter,
 ) -> Result<()> {
-    let h_sec = "orthosis.monte_carlo.half_widths";
+    let h_sec = "controller.monte_carlo.half_widths";
     // the smallest sampled length bounds the CoM distance when it is centred on l/2
     let lc_centre = |k: usize| match lc_center {
         LcCenter::SampledHalfLength => (nominal.l[k] - h.l[k]) / 2.0,

@@ -60,8 +60,9 @@ pub struct Standing3dSpec {
     /// `|τ| ≤ limit` (N·m) per coordinate, by name (`r_knee = 40.0`): bounds of
     /// the optimisation, on its grid; coordinates not named are free.
     pub torque_limits: Option<BTreeMap<String, f64>>,
-    /// Movement time T (s).
-    #[serde(default = "default_3d_duration")]
+    /// Movement time T (s): the task's `horizon`, copied here at load (a file
+    /// writes it in `[task]`; default 1.6 s).
+    #[serde(skip)]
     pub duration: f64,
     /// Quintic B-spline control points per spline coordinate and per λ_L
     /// component.
@@ -107,9 +108,6 @@ fn default_3d_weights() -> Standing3dWeights {
     Standing3dWeights::Intact
 }
 
-fn default_3d_duration() -> f64 {
-    1.6
-}
 fn default_3d_ctrl() -> usize {
     8
 }
@@ -137,7 +135,7 @@ pub(super) fn agree_with_subject(
     s: &mut Standing3dSpec,
     subject: &RawSubject,
 ) -> Result<()> {
-    let sec = "standing3d";
+    let sec = "3d";
     let (preset, mass, height, sex) = subject.written();
     if preset.is_some() {
         return Err(cx.err(
@@ -175,7 +173,7 @@ pub(super) fn agree_with_subject(
 }
 
 pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
-    let sec = "standing3d";
+    let sec = "3d";
     if let Some(t) = &s.torque_limits {
         // written as a [standing3d.torque_limits] table or inline on one line
         let sub = "standing3d.torque_limits";
@@ -219,7 +217,7 @@ pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
         return Err(cx.err(sec, "height", "must be between 0.5 and 2.6 m"));
     }
     if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= 20.0) {
-        return Err(cx.err(sec, "duration", "must be between 0 and 20 s"));
+        return Err(cx.err("task", "horizon", "must be between 0 and 20 s"));
     }
     if s.control_points < 7 || s.control_points > 30 {
         return Err(cx.err(
@@ -262,7 +260,7 @@ pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
 
 /// The prosthesis's loads: amputees only, a share or forces, not both.
 fn check_prosthesis(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
-    let sec = "standing3d";
+    let sec = "3d";
     let amputee = s.weights.is_amputee();
     for (k, given) in [
         ("prosthesis_share", s.prosthesis_share.is_some()),

@@ -7,7 +7,7 @@ use crate::dynamics::SeatContact;
 use crate::error::{Error, Result};
 use crate::io::scenario::{
     AssistPoint, DdpSpec, FirstTorque, Horizon, IntegratorName, JointLimits, Scenario,
-    ShootingName, SmoothnessName,
+    ShootingName, SmoothnessName, TaskSpec,
 };
 use crate::model::Model;
 use crate::ocp::{CostTerm, Stage, parse_cost_term};
@@ -42,11 +42,11 @@ fn user_terms(scenario: &Scenario) -> Result<Vec<(Stage, CostTerm)>> {
         .collect()
 }
 
-/// Table 2's column of the preset with the scenario's `[ddp.weight]` overrides:
+/// Table 2's column of the preset with the scenario's `[task.weight]` overrides:
 /// a preset is the paper's, and each weight can still be tuned alone.
-fn weights(spec: &DdpSpec) -> Table2 {
-    let mut t2 = table2_column(spec.weights);
-    let o = &spec.weight;
+fn weights(task: &TaskSpec) -> Table2 {
+    let mut t2 = table2_column(task.weights);
+    let o = &task.weight;
     if let Some(v) = o.zmp {
         t2.zmp = v;
     }
@@ -137,9 +137,9 @@ fn assist(spec: &DdpSpec, model: &Model) -> Result<Option<Assist>> {
 }
 
 /// The knot spacing and count: the scenario's for a fixed horizon; for a free
-/// one, `[ddp.free_time] knots` over the first guess of T.
-pub(crate) fn grid(spec: &DdpSpec) -> (f64, usize) {
-    match (spec.horizon, &spec.free_time) {
+/// one, `[task.free_time] knots` over the first guess of T.
+pub(crate) fn grid(spec: &DdpSpec, task: &TaskSpec) -> (f64, usize) {
+    match (task.horizon, &task.free_time) {
         (Horizon::Free, Some(f)) => {
             let t = f.guess.unwrap_or(0.5 * (f.bounds[0] + f.bounds[1]));
             (t / f.knots as f64, f.knots)
@@ -225,13 +225,13 @@ fn build(scenario: &Scenario) -> Result<Setup> {
     let names: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
     let w_body = model.total_mass() * model.gravity;
     let (q_min, q_max) = joint_ranges(scenario, spec, &names, n)?;
-    let stand = standing_pose(spec, &names);
+    let stand = standing_pose(&scenario.task, &names);
     let assist = assist(spec, &model)?;
     let ranges = Ranges { q_min, q_max };
     let mut problem = sts_problem(scenario, spec, model, &stand, ranges, assist, w_body)?;
     problem.workspace = hands_workspace(spec, &problem);
     let mut s = problem.scratch::<f64>();
-    problem.com_target = com_target(spec, &problem, &mut s, &stand);
+    problem.com_target = com_target(&scenario.task, &problem, &mut s, &stand);
     problem
         .build_cost()
         .map_err(|e| scenario.cost_error(e.to_string()))?;
@@ -254,10 +254,10 @@ fn build(scenario: &Scenario) -> Result<Setup> {
     })
 }
 
-/// The standing pose (rad): the scenario's `ddp.stand`, else upright (shank
+/// The standing pose (rad): the scenario's `task.stand`, else upright (shank
 /// vertical, every other joint straight, the arms hanging).
-fn standing_pose(spec: &DdpSpec, names: &[String]) -> Vec<f64> {
-    spec.stand.clone().unwrap_or_else(|| {
+fn standing_pose(task: &TaskSpec, names: &[String]) -> Vec<f64> {
+    task.stand.clone().unwrap_or_else(|| {
         names
             .iter()
             .map(|name| match name.as_str() {
@@ -314,7 +314,7 @@ fn sts_problem(
 ) -> Result<StsProblem> {
     let foot = scenario.human.foot;
     let n = model.nq;
-    let t2 = weights(spec);
+    let t2 = weights(&scenario.task);
     // per joint: ankle, knee, hip; the arm joints take the hip's weights
     let per_joint = |leg: [f64; 3]| -> Vec<f64> { (0..n).map(|j| leg[j.min(2)]).collect() };
     let (tau_min, tau_max) = torque_bounds(spec, n);
@@ -325,7 +325,7 @@ fn sts_problem(
         .zmp_window
         .as_ref()
         .map_or([front, back], |v| [v[0], v[1]]);
-    let (dt, knots) = grid(spec);
+    let (dt, knots) = grid(spec, &scenario.task);
     Ok(StsProblem {
         model,
         dt,
@@ -362,7 +362,7 @@ fn sts_problem(
         assist,
         min_vertical_force: 0.05 * w_body,
         extra_terms: user_terms(scenario)?,
-        replace_default_cost: spec.replace_default_cost,
+        replace_default_cost: scenario.task.replace_default_cost,
         cost: Default::default(),
         design: Default::default(),
     })
@@ -390,17 +390,17 @@ fn hands_workspace(spec: &DdpSpec, problem: &StsProblem) -> Option<Workspace> {
 /// standing pose's centre of mass moved `stand_com_forward` forward (−x: the
 /// person faces −x).
 fn com_target(
-    spec: &DdpSpec,
+    task: &TaskSpec,
     problem: &StsProblem,
     s: &mut StsScratch<f64>,
     stand: &[f64],
 ) -> [f64; 2] {
-    match &spec.com_target {
+    match &task.com_target {
         Some(c) => [c[0], c[1]],
         None => {
             // the person faces −x: forward is −x
             let c = problem.com(s, stand);
-            [c[0] - spec.stand_com_forward, c[1]]
+            [c[0] - task.stand_com_forward, c[1]]
         }
     }
 }
@@ -431,8 +431,8 @@ pub fn weight_moment(setup: &Setup) -> f64 {
 
 /// The free-time search of a `horizon = "free"` scenario, its weight scaled to
 /// the subject (`weight · (m g h)²` per second).
-pub(crate) fn free_time(spec: &DdpSpec, setup: &Setup) -> Option<FreeTime> {
-    match (spec.horizon, &spec.free_time) {
+pub(crate) fn free_time(task: &TaskSpec, setup: &Setup) -> Option<FreeTime> {
+    match (task.horizon, &task.free_time) {
         (Horizon::Free, Some(f)) => Some(FreeTime {
             bounds: [f.bounds[0], f.bounds[1]],
             guess: f.guess.unwrap_or(0.5 * (f.bounds[0] + f.bounds[1])),

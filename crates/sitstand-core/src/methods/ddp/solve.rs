@@ -4,7 +4,7 @@
 
 use super::setup::free_time;
 use crate::error::{Error, Result};
-use crate::io::scenario::{DdpSpec, Refine, Scenario};
+use crate::io::scenario::{DdpSpec, Refine, Scenario, TaskSpec};
 use crate::outcome::Progress;
 use crate::solvers::al_newton::{self, AlNewtonSettings};
 use crate::solvers::ddp::{Ddp, DdpSettings, DdpSolution, DdpStatus, IterationLog};
@@ -40,7 +40,7 @@ pub(super) fn solve(
         per_leg: None,
         refinement: None,
     };
-    if let Some(ft) = free_time(spec, setup) {
+    if let Some(ft) = free_time(&scenario.task, setup) {
         let line = |m: &str| progress.message(m);
         let r = solve_free_time(
             &mut setup.problem,
@@ -182,15 +182,15 @@ pub(super) fn timing_of(sol: &DdpSolution) -> Map<String, Value> {
 /// (docs/validation.md), while the fit had reached the same weights by short
 /// steps. None for a Table 2 column; the continuation's steps, or why it failed.
 pub fn fitted_preset_start(
-    spec: &DdpSpec,
+    task: &TaskSpec,
     setup: &Setup,
     settings: &DdpSettings,
 ) -> Option<std::result::Result<(Vec<f64>, usize), String>> {
     use crate::papers::geravand2016::WEIGHT_NAMES;
     use crate::strategies::continuation::{get_weight, set_weight};
-    let base = crate::strategies::presets::base(spec.weights.name())?;
+    let base = crate::strategies::presets::base(task.weights.name())?;
     let mut p = setup.problem.clone();
-    if let Some(ft) = free_time(spec, setup) {
+    if let Some(ft) = free_time(task, setup) {
         p.dt = ft.guess / p.knots as f64;
     }
     let wb = setup.body_weight;
@@ -227,11 +227,11 @@ pub fn fitted_preset_start(
 /// [`fitted_preset_start`] as the run's start: `setup.u0` replaced, and what
 /// `metrics.preset_continuation` says.
 pub(super) fn start_fitted_preset(
-    spec: &DdpSpec,
+    task: &TaskSpec,
     setup: &mut Setup,
     settings: &DdpSettings,
 ) -> Option<serde_json::Value> {
-    match fitted_preset_start(spec, setup, settings)? {
+    match fitted_preset_start(task, setup, settings)? {
         Ok((u, steps)) => {
             setup.u0 = u;
             Some(json!({ "from": "table2", "steps": steps }))

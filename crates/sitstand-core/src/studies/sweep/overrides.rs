@@ -58,12 +58,12 @@ pub(super) fn set_torque_limits(
     let none = match method {
         // the ddp ranges stop at 1e10: 1e9 stands for no limit, as in the examples
         MethodName::Ddp => 1e9,
-        MethodName::Simulate | MethodName::Device => f64::INFINITY,
+        MethodName::Simulate | MethodName::Direct => f64::INFINITY,
         MethodName::Standing3d => 0.0,
-        MethodName::Orthosis => {
+        MethodName::Controller => {
             return Err(Error::input(
                 limits[0].2.clone(),
-                "the orthosis method has no torque limits",
+                "the controller method has no torque limits",
             ));
         }
     };

@@ -2,9 +2,8 @@
 //! group of keys, in the order the errors are reported.
 
 use super::super::{Ctx, MAX_DISTANCE, MAX_WEIGHT, check_n};
-use super::{
-    AssistPoint, AssistSpec, DdpSpec, FreeTimeSpec, HandleSpec, Horizon, LegsSpec, WeightOverrides,
-};
+use super::super::task::{Horizon, TaskSpec};
+use super::{AssistPoint, AssistSpec, DdpSpec, HandleSpec, LegsSpec};
 use crate::error::Result;
 use crate::model::human::Human;
 
@@ -13,29 +12,29 @@ use crate::model::human::Human;
 pub(in crate::io::scenario) fn check(
     cx: &Ctx,
     s: &DdpSpec,
+    task: &TaskSpec,
     human: &Human,
     chair: bool,
 ) -> Result<()> {
     let sec = "ddp";
     let n = human.model.nq;
-    check_foot(cx, s, human, chair)?;
-    check_horizon(cx, s)?;
+    check_foot(cx, task, human, chair)?;
+    check_horizon(cx, s, task)?;
     check_start(cx, s, n, chair)?;
     if let Some(v) = s.kkt_tolerance {
         // a relative model decrease: beyond 1e-2 it would stop far from an optimum
         cx.range(sec, "kkt_tolerance", v, 0.0, 1e-2, "")?;
     }
-    check_target(cx, s, n)?;
+    check_target(cx, task, n)?;
     check_limits(cx, s, n)?;
     if let Some(legs) = &s.legs {
-        check_legs(cx, s, legs, n)?;
+        check_legs(cx, s, task, legs, n)?;
     }
     check_torque_limits(cx, s, n)?;
     check_regularisation(cx, s)?;
     if s.max_iterations == 0 || s.max_iterations > 100_000 {
         return Err(cx.err(sec, "max_iterations", "must be between 1 and 100000"));
     }
-    check_weights(cx, &s.weight)?;
     if let Some(a) = &s.assist {
         check_assist(cx, a, human)?;
     }
@@ -47,11 +46,11 @@ pub(in crate::io::scenario) fn check(
 
 /// The welded foot that seed 003's default cost (its ZMP window) and a
 /// `[chair]` (its seated balance limits) need.
-fn check_foot(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result<()> {
+fn check_foot(cx: &Ctx, task: &TaskSpec, human: &Human, chair: bool) -> Result<()> {
     let welded = human.model.welded_root();
     // seed 003's cost needs the welded foot for its ZMP; a cost of the user's own
     // (`replace_default_cost`) may do without one
-    if !welded && !s.replace_default_cost {
+    if !welded && !task.replace_default_cost {
         return Err(cx.err(
             "subject",
             "preset",
@@ -70,21 +69,11 @@ fn check_foot(cx: &Ctx, s: &DdpSpec, human: &Human, chair: bool) -> Result<()> {
     Ok(())
 }
 
-/// `horizon` and `dt`, or `horizon = "free"` with its `[ddp.free_time]`.
-fn check_horizon(cx: &Ctx, s: &DdpSpec) -> Result<()> {
-    match (s.horizon, &s.free_time) {
-        (Horizon::Fixed(t), None) => check_fixed_horizon(cx, t, s.dt),
-        (Horizon::Fixed(_), Some(_)) => Err(cx.err(
-            "ddp.free_time",
-            "weight",
-            "[ddp.free_time] needs `horizon = \"free\"`",
-        )),
-        (Horizon::Free, None) => Err(cx.err(
-            "ddp",
-            "horizon",
-            "`horizon = \"free\"` needs a [ddp.free_time] table with the time term's `weight`",
-        )),
-        (Horizon::Free, Some(f)) => check_free_time(cx, f),
+/// `dt` divides a fixed horizon; a free one is checked with the task.
+fn check_horizon(cx: &Ctx, s: &DdpSpec, task: &TaskSpec) -> Result<()> {
+    match task.horizon {
+        Horizon::Fixed(t) => check_fixed_horizon(cx, t, s.dt),
+        Horizon::Free => Ok(()),
     }
 }
 
@@ -114,19 +103,11 @@ fn check_start(cx: &Ctx, s: &DdpSpec, n: usize, chair: bool) -> Result<()> {
     Ok(())
 }
 
-/// The standing target: `stand`, `com_target` and `stand_com_forward`.
-fn check_target(cx: &Ctx, s: &DdpSpec, n: usize) -> Result<()> {
-    let sec = "ddp";
-    if let Some(v) = &s.stand {
-        check_n(cx, sec, "stand", v, n, "one angle per joint")?;
-        cx.angles(sec, "stand", v)?;
-    }
-    if let Some(v) = &s.com_target {
-        check_n(cx, sec, "com_target", v, 2, "[x, y] in m")?;
-        cx.range_all(sec, "com_target", v, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
-    }
-    if !(s.stand_com_forward.is_finite() && s.stand_com_forward.abs() <= 0.2) {
-        return Err(cx.err(sec, "stand_com_forward", "must be between -0.2 and 0.2 m"));
+/// The standing pose has one angle per joint (the rest of the target is the
+/// task's own check).
+fn check_target(cx: &Ctx, task: &TaskSpec, n: usize) -> Result<()> {
+    if let Some(v) = &task.stand {
+        check_n(cx, "task", "stand", v, n, "one angle per joint")?;
     }
     Ok(())
 }
@@ -194,7 +175,7 @@ fn check_regularisation(cx: &Ctx, s: &DdpSpec) -> Result<()> {
 fn check_fixed_horizon(cx: &Ctx, horizon: f64, dt: f64) -> Result<()> {
     let sec = "ddp";
     if !(horizon.is_finite() && horizon > 0.0 && horizon <= 60.0) {
-        return Err(cx.err(sec, "horizon", "must be between 0 and 60 s"));
+        return Err(cx.err("task", "horizon", "must be between 0 and 60 s"));
     }
     if !(dt.is_finite() && dt > 0.0 && dt <= horizon) {
         return Err(cx.err(
@@ -214,59 +195,7 @@ fn check_fixed_horizon(cx: &Ctx, horizon: f64, dt: f64) -> Result<()> {
     Ok(())
 }
 
-fn check_free_time(cx: &Ctx, f: &FreeTimeSpec) -> Result<()> {
-    let sec = "ddp.free_time";
-    check_n(cx, sec, "bounds", &f.bounds, 2, "[T_min, T_max] in s")?;
-    let [lo, hi] = [f.bounds[0], f.bounds[1]];
-    if !(lo > 0.0 && lo < hi && hi <= 60.0) {
-        return Err(cx.err(sec, "bounds", "needs 0 < T_min < T_max <= 60 s"));
-    }
-    if !(f.weight.is_finite() && f.weight >= 0.0 && f.weight <= 1e6) {
-        return Err(cx.err(sec, "weight", "must be between 0 and 1e6"));
-    }
-    if !(10..=20000).contains(&f.knots) {
-        return Err(cx.err(sec, "knots", "must be between 10 and 20000"));
-    }
-    if let Some(g) = f.guess
-        && !(g >= lo && g <= hi)
-    {
-        return Err(cx.err(sec, "guess", "must lie within the bounds"));
-    }
-    if !(f.tolerance.is_finite() && f.tolerance > 0.0 && f.tolerance < hi - lo) {
-        return Err(cx.err(
-            sec,
-            "tolerance",
-            "must be a positive time below T_max - T_min",
-        ));
-    }
-    Ok(())
-}
 
-fn check_weights(cx: &Ctx, w: &WeightOverrides) -> Result<()> {
-    for (key, v) in [
-        ("zmp", w.zmp),
-        ("smoothness", w.smoothness),
-        ("torque_change", w.torque_change),
-        ("limits", w.limits),
-        ("final_com_per_newton", w.final_com_per_newton),
-        ("final_velocity_per_newton", w.final_velocity_per_newton),
-    ] {
-        if let Some(v) = v
-            && !(v.is_finite() && v >= 0.0)
-        {
-            return Err(cx.err("ddp.weight", key, "weights must be >= 0"));
-        }
-        if let Some(v) = v {
-            cx.range("ddp.weight", key, v, 0.0, MAX_WEIGHT, "")?;
-        }
-    }
-    if let Some(e) = &w.effort {
-        check_n(cx, "ddp.weight", "effort", e, 3, "W4 for ankle, knee, hip")?;
-        // a negative effort weight rewards torque: the optimum is unbounded (issue 19)
-        cx.range_all("ddp.weight", "effort", e, 0.0, MAX_WEIGHT, "")?;
-    }
-    Ok(())
-}
 
 fn check_assist(cx: &Ctx, a: &AssistSpec, human: &Human) -> Result<()> {
     let pos = |v: f64| v.is_finite() && v > 0.0;
@@ -345,7 +274,7 @@ fn check_handles(cx: &Ctx, h: &HandleSpec, assist: Option<&AssistSpec>) -> Resul
     Ok(())
 }
 
-fn check_legs(cx: &Ctx, s: &DdpSpec, legs: &LegsSpec, n: usize) -> Result<()> {
+fn check_legs(cx: &Ctx, s: &DdpSpec, task: &TaskSpec, legs: &LegsSpec, n: usize) -> Result<()> {
     let sec = "ddp.legs";
     let l = legs.left_torque_limits.len();
     if l == 0 || l > n.min(3) {
@@ -383,7 +312,7 @@ fn check_legs(cx: &Ctx, s: &DdpSpec, legs: &LegsSpec, n: usize) -> Result<()> {
             "give the leg joints' limits per leg here, or the lumped `ddp.torque_limits`, not both",
         ));
     }
-    if s.horizon == Horizon::Free {
+    if task.horizon == Horizon::Free {
         return Err(cx.err(
             sec,
             "left_torque_limits",
