@@ -15,6 +15,7 @@ pub mod anthropometry;
 pub mod chair;
 pub mod human;
 pub mod human3d;
+pub mod limits;
 pub mod model3;
 pub mod presets;
 pub mod ranges;

@@ -75,6 +75,7 @@ mod codesign;
 mod ddp;
 mod device;
 mod fit;
+mod limits;
 mod locate;
 mod orthosis;
 mod output;
@@ -217,6 +218,10 @@ pub struct Scenario {
     pub method: Method,
     /// The human model `[subject]` describes.
     pub human: Human,
+    /// `[subject.limits]`: the joint limits stated in clinical words, per joint
+    /// and side (empty if none); each method maps them to its coordinates
+    /// (`model::limits::Limits::bounds`, `bounds_3d`).
+    pub limits: crate::model::limits::Limits,
     /// `[output]`: how the trajectory is sampled.
     pub output: OutputSpec,
     /// User-listed cost terms (`[[cost]]`, `ddp` only), not yet interpreted.
@@ -334,7 +339,12 @@ impl Scenario {
         let cx = Ctx { file: &file, src };
         let raw: RawScenario = toml::from_str(src).map_err(|e| cx.toml_err(&e))?;
         let human = subject::build(&cx, &raw.subject)?;
+        let limits = subject::limits(&cx, &raw.subject)?;
         let method = method(&cx, &raw, &human)?;
+        // every method but standing3d moves the planar (lumped) model
+        if !matches!(method, Method::Standing3d(_)) {
+            limits::check_planar(&cx, &limits, &human.model)?;
+        }
         let sampled = match &method {
             Method::Device(s) => Some(s.duration),
             Method::Standing3d(s) => Some(s.duration),
@@ -384,6 +394,7 @@ impl Scenario {
             description: raw.description,
             method,
             human,
+            limits,
             output: raw.output,
             cost,
             chair: raw.chair,

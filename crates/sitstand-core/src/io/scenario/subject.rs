@@ -1,10 +1,12 @@
 //! `[subject]`: who rises, a named preset, a body built from mass, height and
-//! sex, or one given segment by segment (`[[subject.segment]]`).
+//! sex, or one given segment by segment (`[[subject.segment]]`), and the joint
+//! limits stated for them in clinical words (`[subject.limits]`).
 
 use super::Ctx;
 use crate::error::Result;
 use crate::model::anthropometry::Sex;
 use crate::model::human::{self, FootGeometry, Human, SegmentSet};
+use crate::model::limits::Limits;
 use crate::model::{ChainLink, Placement, presets, serial_chain};
 use serde::Deserialize;
 
@@ -19,6 +21,8 @@ pub(super) struct RawSubject {
     /// Body parameters given directly, from the ankle up (issue 15).
     segment: Option<Vec<RawSegment>>,
     foot: Option<RawFoot>,
+    /// `[subject.limits]`: joint limits in clinical words (`super::limits`).
+    limits: Option<toml::Table>,
 }
 
 /// One link of a given body: a revolute joint at its lower end, the next link's
@@ -55,6 +59,13 @@ impl RawSubject {
         (self.preset.as_deref(), self.mass, self.height, self.sex)
     }
 }
+
+/// The `[subject.limits]` the subject states (none if absent), each entry
+/// checked on its own; against a model by [`super::limits::check_planar`].
+pub(super) fn limits(cx: &Ctx, s: &RawSubject) -> Result<Limits> {
+    super::limits::read(cx, s.limits.as_ref())
+}
+
 /// Lightest subject (kg): about a 4-year-old child.
 pub const MIN_MASS: f64 = 15.0;
 /// Heaviest subject (kg).
