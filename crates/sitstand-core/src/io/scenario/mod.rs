@@ -76,6 +76,7 @@ mod ddp;
 mod device;
 mod direct;
 mod fit;
+mod limits;
 mod locate;
 mod moved;
 mod orthosis;
@@ -225,6 +226,10 @@ pub struct Scenario {
     pub method: Method,
     /// The human model `[subject]` describes.
     pub human: Human,
+    /// `[subject.limits]`: the joint limits stated in clinical words, per joint
+    /// and side (empty if none); each method maps them to its coordinates
+    /// (`model::limits::Limits::bounds`, `bounds_3d`).
+    pub limits: crate::model::limits::Limits,
     /// `[output]`: how the trajectory is sampled.
     pub output: OutputSpec,
     /// The task (`[task]`): movement time, target, cost preset, with the
@@ -351,7 +356,12 @@ impl Scenario {
         let raw: RawScenario = toml::from_str(src).map_err(|e| cx.toml_err(&e))?;
         let human = subject::build(&cx, &raw.subject)?;
         let task = task(&cx, &raw, doc.get("task").and_then(|t| t.as_table()))?;
+        let limits = subject::limits(&cx, &raw.subject)?;
         let method = method(&cx, &raw, &task, &human)?;
+        // every method but 3d moves the planar (lumped) model
+        if !matches!(method, Method::Standing3d(_)) {
+            limits::check_planar(&cx, &limits, &human.model)?;
+        }
         let sampled = match &method {
             Method::Direct(_) | Method::Standing3d(_) => Some(task.fixed(&cx, method.name())?),
             _ => None,
@@ -405,6 +415,7 @@ impl Scenario {
             description: raw.description,
             method,
             human,
+            limits,
             output: raw.output,
             task,
             device,
