@@ -7,7 +7,7 @@
 mod common;
 use common::*;
 use sitstand_core::devices::{
-    AnyDevice, DEVICES, Device, DeviceD, HandleRobot, Orthosis, PointMotion, VerticalLift,
+    AnyDevice, DEVICES, Device, DeviceD, HandleRobot, Orthosis, PointMotion, VerticalLift, WallBar,
 };
 use sitstand_core::io::scenario::LiftGuide;
 use sitstand_core::model::presets;
@@ -42,6 +42,13 @@ fn case(name: &str) -> Option<AnyDevice> {
         }
         .into(),
         "orthosis" => Orthosis::default().into(),
+        // at the sitting grip's height, running 1 m forward of it
+        "wall_bar" => WallBar {
+            y: 0.81,
+            x_min: -1.2,
+            x_max: 0.2,
+        }
+        .into(),
         _ => return None,
     })
 }

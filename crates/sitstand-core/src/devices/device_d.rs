@@ -5,10 +5,13 @@
 //! from the general inverse dynamics of this two-body model with the human's wrench
 //! on the grab bar (the paper's eqs. 13-15).
 
-use super::{ActuatedJoint, Actuation, Device, Parameter, Parametric, PointMotion};
+use super::{
+    ActuatedJoint, Actuation, Device, FromTable, Parameter, Parametric, PointMotion, pair, positive,
+};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::error::Result;
 use crate::model::{Body, GRAVITY, JointType, Model, Placement};
+use crate::ocp::terms::Args;
 use crate::scalar::Scalar;
 
 /// Device D: where its base stands, its links' masses and lengths, and its model.
@@ -129,7 +132,8 @@ impl Device for DeviceD {
         Some(&self.model)
     }
     /// The reach: `l_II ≤ |p − base| ≤ l_I + l_II` (the shaft fully retracted,
-    /// fully extended).
+    /// fully extended). It is also what holding the device freely imposes (the
+    /// default [`Device::hold`]: these rows, no closure solved).
     fn n_path(&self) -> usize {
         2
     }
@@ -187,6 +191,30 @@ impl Device for DeviceD {
             closure: ((end[0] - hand[0]).powi(2) + (end[1] - hand[1]).powi(2)).sqrt(),
             printed: Some([pt, pf]),
         }
+    }
+}
+
+/// Today's `[device]` defaults (seed 000's device): the base 1.2 m behind the
+/// ankle on its level, link I 0.85 m and 12 kg, link II 0.8 m and 6 kg.
+const DEFAULT_BASE: [f64; 2] = [-1.2, 0.0];
+
+impl FromTable for DeviceD {
+    /// `base` (`[x, y]`, m), `l_i`, `l_ii` (m), `m_i`, `m_ii` (kg), with
+    /// [`DEFAULT_BASE`]'s defaults; the scene's place is not used (the base is
+    /// the device's own).
+    fn from_args(args: &mut Args, _place: &super::Placement) -> std::result::Result<Self, String> {
+        let base = pair(args, "base")?.unwrap_or(DEFAULT_BASE);
+        for (i, b) in base.iter().enumerate() {
+            if !b.is_finite() {
+                return Err(format!("base[{i}]: must be finite, found {b}"));
+            }
+        }
+        // the keys read in a fixed order, so the first bad one is the one named
+        let l_i = positive(args, "l_i", 0.85)?;
+        let l_ii = positive(args, "l_ii", 0.8)?;
+        let m_i = positive(args, "m_i", 12.0)?;
+        let m_ii = positive(args, "m_ii", 6.0)?;
+        DeviceD::new(base, m_i, l_i, m_ii, l_ii).map_err(|e| e.to_string())
     }
 }
 

@@ -6,8 +6,12 @@
 //! `0 < θ₂ < 91°`; it gives the links' lengths, not their masses, so the arm is
 //! massless here and its inverse dynamics is statics: τ = Jᵀ F.
 
-use super::{ActuatedJoint, Actuation, Device, Parameter, Parametric, PointMotion};
+use super::{
+    ActuatedJoint, Actuation, Device, FromTable, Parameter, Parametric, Placement, PointMotion,
+    pair,
+};
 use crate::model::JointType;
+use crate::ocp::terms::Args;
 use crate::scalar::Scalar;
 use std::f64::consts::PI;
 
@@ -17,6 +21,9 @@ pub const ROBOT_THETA_MAX: [f64; 2] = [49.0 * PI / 180.0, 91.0 * PI / 180.0];
 pub const ROBOT_BOX: [f64; 2] = [0.5, 0.6];
 /// The arm's link lengths (m) where the scenario gives none.
 pub const ROBOT_LINKS: [f64; 2] = [0.285, 0.285];
+/// How far inside each joint range (rad) the hands hold the robot's handles when
+/// it is held freely ([`Device::hold`]): the co-design's default margin, 1°.
+pub const HOLD_MARGIN: f64 = PI / 180.0;
 
 /// The robot: where its frame's origin is (the handles at the stretched upright
 /// position, world frame, m) and its two links' lengths (m).
@@ -121,6 +128,17 @@ impl Device for HandleRobot {
         out[2] = -y;
         out[3] = y - ROBOT_BOX[1];
     }
+    /// Held freely: the arm's reach and joint ranges, [`HOLD_MARGIN`] inside
+    /// each ([`workspace_constraints`], what the DDP's handle-robot co-design
+    /// imposes), not the paper's box of [`Device::path`].
+    fn n_hold(&self) -> usize {
+        4
+    }
+    fn hold<T: Scalar>(&self, p: [T; 2], out: &mut [T]) {
+        let b = self.base();
+        let l = [T::c(self.links[0]), T::c(self.links[1])];
+        workspace_constraints(p, l, [T::c(b[0]), T::c(b[1])], HOLD_MARGIN, out);
+    }
     /// The massless arm holding the handle still against `w`: with the handle at
     /// `(a, b)` from the arm's base (horizontal, vertical up), a = l₁ sin θ₁ +
     /// l₂ sin(θ₁+θ₂), b = l₁ cos θ₁ + l₂ cos(θ₁+θ₂), and the angles turning
@@ -164,6 +182,26 @@ impl Device for HandleRobot {
             closure,
             printed: None,
         }
+    }
+}
+
+impl FromTable for HandleRobot {
+    /// `origin` (`[x, y]`, m, the handle with the arm stretched upright; needed)
+    /// and `link_lengths` (`[l₁, l₂]`, m, default [`ROBOT_LINKS`]), the keys of
+    /// today's `[ddp.handles]`.
+    fn from_args(args: &mut Args, _place: &Placement) -> Result<Self, String> {
+        let origin = pair(args, "origin")?.ok_or("origin: missing")?;
+        if let Some(i) = origin.iter().position(|v| !v.is_finite()) {
+            return Err(format!("origin[{i}]: must be finite"));
+        }
+        let links = pair(args, "link_lengths")?.unwrap_or(ROBOT_LINKS);
+        if let Some(i) = links.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(format!(
+                "link_lengths[{i}]: must be a finite length > 0 m, found {}",
+                links[i]
+            ));
+        }
+        Ok(HandleRobot { origin, links })
     }
 }
 

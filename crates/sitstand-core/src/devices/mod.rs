@@ -17,22 +17,35 @@
 //! | vertical lift: a grab bar on a vertical guide | 000 | `vertical_lift.rs` |
 //! | handle robot: 2-DOF arm whose handles the hands hold | 003 (Geravand et al.) | `handle_robot.rs` |
 //! | orthosis: hip torque, with a crutch force at the shoulder | 002 (Narváez-Aroche et al.) | `orthosis.rs` |
+//! | wall bar: a fixed horizontal rail the hand slides along | docs/extending.md | `wall_bar.rs` |
+//!
+//! A device serves two kinds of method. Seed 000's direct transcription holds the
+//! closure (its [`Device::close`] solves angles, [`Device::path`] and
+//! [`Device::knot`] bound the attachment on the grid and at the knots). A shooting
+//! method (seed 003's DDP) leaves the person free and couples them to the device
+//! only through the interaction wrench in the control: there the device gives
+//! [`Device::hold`] (inequalities on the attachment point alone) and
+//! [`Device::wrench_bounds`]. Each device reads its own scenario keys
+//! ([`FromTable`]), so [`from_table`] builds any device with no parser of its own.
 
 pub mod device_d;
 pub mod handle_robot;
 pub mod orthosis;
 pub mod spring;
 pub mod vertical_lift;
+pub mod wall_bar;
 
 pub use device_d::DeviceD;
 pub use handle_robot::HandleRobot;
 pub use orthosis::Orthosis;
 pub use spring::JointSpring;
 pub use vertical_lift::VerticalLift;
+pub use wall_bar::WallBar;
 
 use crate::error::Result;
 use crate::io::scenario::{DeviceKind, DeviceSpec};
 use crate::model::{JointType, Model};
+use crate::ocp::terms::Args;
 use crate::scalar::Scalar;
 use serde_json::{Map, Value};
 
@@ -58,11 +71,72 @@ impl Parameter {
 /// A part whose geometry or stiffness co-design may change: it lists its
 /// parameters (names, values, units, in a fixed order) and takes new values in
 /// the same order, so that the co-design pipeline needs no device-specific code.
+/// A part with nothing to design keeps the defaults (no parameters).
 pub trait Parametric {
     /// The design parameters with their current values, in a fixed order.
-    fn parameters(&self) -> Vec<Parameter>;
+    fn parameters(&self) -> Vec<Parameter> {
+        vec![]
+    }
     /// Sets the parameters, `p` in the order of [`Parametric::parameters`].
-    fn set_parameters(&mut self, p: &[f64]);
+    fn set_parameters(&mut self, p: &[f64]) {
+        let _ = p;
+    }
+}
+
+/// What the scene knows where a device is placed: the device's own keys give its
+/// place, and a key left out takes its default from here (a grab bar at the
+/// sitting grip).
+#[derive(Clone, Copy, Debug)]
+pub struct Placement<'a> {
+    /// The human model that holds the device.
+    pub human: &'a Model,
+    /// Where the hand (the attachment point) is in the sitting pose (world, m).
+    pub grip: [f64; 2],
+    /// The seat's front edge on its surface (world, m), where the scene has a seat.
+    pub seat: Option<[f64; 2]>,
+}
+
+/// A device built from its own scenario keys: each read removes its key, so that
+/// [`from_table`] refuses a key no device read (a misspelt key is an error, not a
+/// silent default). The errors name the key.
+pub trait FromTable: Sized {
+    /// The device from its keys, the missing ones defaulted from `place`.
+    fn from_args(args: &mut Args, place: &Placement) -> std::result::Result<Self, String>;
+}
+
+/// Half-width (m) of the band a knot equality becomes under [`Device::hold`]: an
+/// exact equality as two opposite inequalities leaves an augmented Lagrangian no
+/// interior to work in (both rows always active, their multipliers fighting), and
+/// a millimetre is below what a hand on a bar can be said to hold to.
+pub const HOLD_BAND: f64 = 1e-3;
+
+/// A number array `key` of two values, `None` where absent.
+pub(crate) fn pair(args: &mut Args, key: &str) -> std::result::Result<Option<[f64; 2]>, String> {
+    Ok(args.vec_of(key, 2)?.map(|v| [v[0], v[1]]))
+}
+
+/// A positive, finite number `key`, `default` where absent.
+pub(crate) fn positive(
+    args: &mut Args,
+    key: &str,
+    default: f64,
+) -> std::result::Result<f64, String> {
+    let v = args.f64(key)?.unwrap_or(default);
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{key}: must be a finite number > 0, found {v}"))
+    }
+}
+
+/// A finite number `key` (a position, m), `default` where absent.
+pub(crate) fn finite(args: &mut Args, key: &str, default: f64) -> std::result::Result<f64, String> {
+    let v = args.f64(key)?.unwrap_or(default);
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{key}: must be finite, found {v}"))
+    }
 }
 
 /// Which wrench components the attachment transmits between device and person.
@@ -158,9 +232,17 @@ pub trait Device {
     fn model(&self) -> Option<&Model> {
         None
     }
-    /// Where it holds the person.
+    /// Which wrench components its attachment transmits: a rigid grip by default.
+    fn closure(&self) -> Closure {
+        Closure::Weld
+    }
+    /// Where it holds the person: by default the chain's distal end (the hand),
+    /// with [`Device::closure`].
     fn attachment(&self, human: &Model) -> Attachment {
-        Attachment::hand(human)
+        Attachment {
+            closure: self.closure(),
+            ..Attachment::hand(human)
+        }
     }
     /// Inequalities it imposes on the attachment point at every grid point.
     fn n_path(&self) -> usize {
@@ -187,6 +269,42 @@ pub trait Device {
     /// attachment point at `p` (world, m).
     fn knot<T: Scalar>(&self, p: [T; 2], out: &mut [T]) {
         let _ = (p, out);
+    }
+    /// Inequalities on the attachment point alone (`≤ 0` when met, m), for a
+    /// method in which the person moves freely and holds the device only through
+    /// the interaction wrench (a shooting DDP: no angle is solved from the
+    /// closure, every knot is a grid point). By default the [`Device::path`] rows
+    /// with a zero closure residual (no closure is solved, so there is none to
+    /// bound) and every [`Device::knot`] equality as a two-sided band of
+    /// [`HOLD_BAND`], imposed wherever the method imposes the rows (a DDP: at
+    /// every knot, not only the spline's knots). A device whose path row *is*
+    /// its closure (the exact lift) overrides both.
+    fn n_hold(&self) -> usize {
+        self.n_path() + 2 * self.n_knot()
+    }
+    /// Writes them into `out` (`n_hold` values) for the attachment point at `p`
+    /// (world, m).
+    fn hold<T: Scalar>(&self, p: [T; 2], out: &mut [T]) {
+        let (np, nk) = (self.n_path(), self.n_knot());
+        self.path(p, T::c(0.0), &mut out[..np]);
+        // the equalities first into the band's place, then spread in place from
+        // the last (row i moves to np + 2i, never over a row not yet read)
+        self.knot(p, &mut out[np..np + nk]);
+        for i in (0..nk).rev() {
+            let e = out[np + i];
+            out[np + 2 * i] = e - HOLD_BAND;
+            out[np + 2 * i + 1] = -e - HOLD_BAND;
+        }
+    }
+    /// Lower and upper bounds of the interaction wrench `(F_x, F_y, M_z)` it can
+    /// apply (N, N, N·m): by default from the closure, a weld free, a pin with no
+    /// moment.
+    fn wrench_bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let inf = f64::INFINITY;
+        match self.closure() {
+            Closure::Weld => ([-inf; 3], [inf; 3]),
+            Closure::Pin => ([-inf, -inf, 0.0], [inf, inf, 0.0]),
+        }
     }
     /// How many of the human's last independent absolute angles the closure fixes
     /// (solved by [`Device::close`] instead of being variables).
@@ -253,8 +371,20 @@ macro_rules! devices {
             fn model(&self) -> Option<&Model> {
                 match self { $(AnyDevice::$variant(d) => d.model(),)* }
             }
+            fn closure(&self) -> Closure {
+                match self { $(AnyDevice::$variant(d) => d.closure(),)* }
+            }
             fn attachment(&self, human: &Model) -> Attachment {
                 match self { $(AnyDevice::$variant(d) => d.attachment(human),)* }
+            }
+            fn n_hold(&self) -> usize {
+                match self { $(AnyDevice::$variant(d) => d.n_hold(),)* }
+            }
+            fn hold<T: Scalar>(&self, p: [T; 2], out: &mut [T]) {
+                match self { $(AnyDevice::$variant(d) => d.hold(p, out),)* }
+            }
+            fn wrench_bounds(&self) -> ([f64; 3], [f64; 3]) {
+                match self { $(AnyDevice::$variant(d) => d.wrench_bounds(),)* }
             }
             fn n_path(&self) -> usize {
                 match self { $(AnyDevice::$variant(d) => d.n_path(),)* }
@@ -296,6 +426,38 @@ macro_rules! devices {
                 match self { $(AnyDevice::$variant(d) => d.actuator_wrenches(path, wrench),)* }
             }
         }
+
+        impl Parametric for AnyDevice {
+            fn parameters(&self) -> Vec<Parameter> {
+                match self { $(AnyDevice::$variant(d) => d.parameters(),)* }
+            }
+            fn set_parameters(&mut self, p: &[f64]) {
+                match self { $(AnyDevice::$variant(d) => d.set_parameters(p),)* }
+            }
+        }
+
+        /// The device of scenario name `kind` from its own keys (`table`, without
+        /// `kind` and the method's keys), the keys it leaves out defaulted from
+        /// `place`: an error for an unknown kind (listing the known ones), a bad
+        /// value (naming its key) and a key no device read.
+        pub fn from_table(
+            kind: &str,
+            table: toml::Table,
+            place: &Placement,
+        ) -> std::result::Result<AnyDevice, String> {
+            let mut args = Args::new(table);
+            let device = match kind {
+                $($name => AnyDevice::$variant(<$ty as FromTable>::from_args(&mut args, place)?),)*
+                _ => {
+                    return Err(format!(
+                        "unknown device `{kind}`; the devices are {}",
+                        DEVICES.iter().map(|d| d.0).collect::<Vec<_>>().join(", ")
+                    ))
+                }
+            };
+            args.finish_for(&format!("device `{kind}`"))?;
+            Ok(device)
+        }
     };
 }
 
@@ -304,30 +466,13 @@ devices! {
     VerticalLift(VerticalLift) = "vertical_lift", "a grab bar on a vertical guide, seed 000";
     HandleRobot(HandleRobot) = "handle_robot", "a 2-DOF arm whose handles the hands hold, seed 003";
     Orthosis(Orthosis) = "orthosis", "a hip torque with a crutch force at the shoulder, seed 002";
-}
-
-impl Parametric for AnyDevice {
-    /// Device D's and the handle robot's geometry; the lift and the orthosis
-    /// have no design parameters yet.
-    fn parameters(&self) -> Vec<Parameter> {
-        match self {
-            AnyDevice::D(d) => d.parameters(),
-            AnyDevice::HandleRobot(r) => r.parameters(),
-            AnyDevice::VerticalLift(_) | AnyDevice::Orthosis(_) => vec![],
-        }
-    }
-    fn set_parameters(&mut self, p: &[f64]) {
-        match self {
-            AnyDevice::D(d) => d.set_parameters(p),
-            AnyDevice::HandleRobot(r) => r.set_parameters(p),
-            AnyDevice::VerticalLift(_) | AnyDevice::Orthosis(_) => {}
-        }
-    }
+    WallBar(WallBar) = "wall_bar", "a fixed horizontal rail the hand slides along";
 }
 
 /// The device a `[device]` table describes, held at `grip` (the hand's position
-/// in the sitting pose, m), where the device's place is not given. The scenario's
-/// `kind` names the variant; a new device adds its arm here.
+/// in the sitting pose, m), where the device's place is not given: today's
+/// parsed spec, for the pipelines that read it ([`from_table`] is the same from
+/// the device's own keys, and needs no arm per device).
 pub fn from_spec(spec: &DeviceSpec, grip: [f64; 2]) -> Result<AnyDevice> {
     Ok(match spec.kind {
         DeviceKind::D => DeviceD::new(

@@ -6,8 +6,11 @@
 //! `A_τ(θ) u` (`dynamics::three_link`); the controller allocates them
 //! (`control::feedback_linearization`).
 
-use super::{ActuatedJoint, Actuation, Attachment, Closure, Device, PointMotion};
-use crate::model::{JointType, Model};
+use super::{
+    ActuatedJoint, Actuation, Closure, Device, FromTable, Parametric, Placement, PointMotion,
+};
+use crate::model::JointType;
+use crate::ocp::terms::Args;
 
 /// The inputs' names, in the order of `u`.
 pub const INPUTS: [&str; 4] = ["tau_hip", "tau_shoulder", "f_x", "f_y"];
@@ -46,16 +49,25 @@ impl Orthosis {
     }
 }
 
+impl Parametric for Orthosis {}
+
 impl Device for Orthosis {
     fn name(&self) -> &'static str {
         "orthosis"
     }
-    /// The shoulder, the end of the chain's last body (the trunk), pinned.
-    fn attachment(&self, human: &Model) -> Attachment {
-        Attachment {
-            closure: Closure::Pin,
-            ..Attachment::hand(human)
-        }
+    /// A pin at the shoulder, the end of the chain's last body (the trunk: the
+    /// default attachment).
+    fn closure(&self) -> Closure {
+        Closure::Pin
+    }
+    /// The crutch's force within the allocation's bounds on `(F_x, F_y)` (by
+    /// default pushing only, `F_y ≥ 0`); a pin bears no moment. Held freely it
+    /// imposes nothing on the shoulder (the default [`Device::hold`], no rows).
+    fn wrench_bounds(&self) -> ([f64; 3], [f64; 3]) {
+        (
+            [self.lower[2], self.lower[3], 0.0],
+            [self.upper[2], self.upper[3], 0.0],
+        )
     }
     /// The crutch: its two force components are what the arms push (the
     /// interaction force itself); a pin bears no moment. The hip and shoulder
@@ -76,5 +88,41 @@ impl Device for Orthosis {
             closure: 0.0,
             printed: None,
         }
+    }
+}
+
+impl FromTable for Orthosis {
+    /// `lower`, `upper` (bounds of `u` = [τ_hip, τ_shoulder, F_x, F_y], N·m and
+    /// N; `inf` for none) and `weights` (the allocation's W diagonal), four
+    /// values each, defaulting to [`Orthosis::default`]'s.
+    fn from_args(args: &mut Args, _place: &Placement) -> Result<Self, String> {
+        let d = Orthosis::default();
+        let four = |args: &mut Args, key: &str, dflt: [f64; 4]| -> Result<[f64; 4], String> {
+            Ok(args
+                .vec_of(key, 4)?
+                .map_or(dflt, |v| [v[0], v[1], v[2], v[3]]))
+        };
+        let lower = four(args, "lower", d.lower)?;
+        let upper = four(args, "upper", d.upper)?;
+        let weights = four(args, "weights", d.weights)?;
+        for i in 0..4 {
+            if lower[i] > upper[i] {
+                return Err(format!(
+                    "upper[{i}]: must be at or above lower[{i}] ({}), found {}",
+                    lower[i], upper[i]
+                ));
+            }
+            if !(weights[i].is_finite() && weights[i] > 0.0) {
+                return Err(format!(
+                    "weights[{i}]: must be a finite weight > 0, found {}",
+                    weights[i]
+                ));
+            }
+        }
+        Ok(Orthosis {
+            lower,
+            upper,
+            weights,
+        })
     }
 }

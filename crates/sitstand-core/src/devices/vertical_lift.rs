@@ -6,9 +6,13 @@
 //! hand drifts between the knots). The lift has no rotary joint: its slide carries
 //! the hand's vertical force, its structure the grip's moment.
 
-use super::{ActuatedJoint, Actuation, Device, PointMotion};
+use super::{
+    ActuatedJoint, Actuation, Device, FromTable, HOLD_BAND, Parametric, Placement, PointMotion,
+    finite,
+};
 use crate::io::scenario::LiftGuide;
 use crate::model::{JointType, Model};
+use crate::ocp::terms::Args;
 use crate::scalar::Scalar;
 use serde_json::{Map, Value, json};
 use std::f64::consts::PI;
@@ -22,6 +26,8 @@ pub struct VerticalLift {
     /// (the guide imposed at the interior knots only).
     pub guide: LiftGuide,
 }
+
+impl Parametric for VerticalLift {}
 
 impl Device for VerticalLift {
     fn name(&self) -> &'static str {
@@ -50,6 +56,16 @@ impl Device for VerticalLift {
         if self.guide == LiftGuide::Knots {
             out[0] = p[0] - self.x;
         }
+    }
+    /// Held freely, whatever the guide's mode: the hand on the guide,
+    /// `|p_x − x| ≤` [`HOLD_BAND`] (two rows). Not the default: the exact guide's
+    /// path row is its closure, which a free person does not solve.
+    fn n_hold(&self) -> usize {
+        2
+    }
+    fn hold<T: Scalar>(&self, p: [T; 2], out: &mut [T]) {
+        out[0] = p[0] - self.x - HOLD_BAND;
+        out[1] = -p[0] + self.x - HOLD_BAND;
     }
     fn dependent_angles(&self) -> usize {
         match self.guide {
@@ -137,5 +153,32 @@ impl Device for VerticalLift {
             closure: (path.p[0] - self.x).abs(),
             printed: None,
         }
+    }
+}
+
+impl FromTable for VerticalLift {
+    /// `guide` (`exact` or `knots`, default `exact`; today's `[device]` spells it
+    /// `lift_guide`, also read) and `x`, the guide's position (default the
+    /// sitting grip's x, m).
+    fn from_args(args: &mut Args, place: &Placement) -> Result<Self, String> {
+        let guide = match (args.string("guide")?, args.string("lift_guide")?) {
+            (Some(_), Some(_)) => {
+                return Err("lift_guide: the same as guide; give one of them".into());
+            }
+            (Some(g), None) => Some(("guide", g)),
+            (None, Some(g)) => Some(("lift_guide", g)),
+            (None, None) => None,
+        };
+        let guide = match guide {
+            None => LiftGuide::Exact,
+            Some((key, g)) => LiftGuide::from_name(&g).ok_or_else(|| {
+                format!(
+                    "{key}: unknown guide `{g}` (known: {})",
+                    LiftGuide::NAMES.join(", ")
+                )
+            })?,
+        };
+        let x = finite(args, "x", place.grip[0])?;
+        Ok(VerticalLift { x, guide })
     }
 }

@@ -147,9 +147,15 @@ impl Args {
 
     /// Errors on any key left unread.
     pub fn finish(self) -> Result<(), String> {
+        self.finish_for("this term")
+    }
+
+    /// Errors on any key left unread, saying whose keys these are (`what`: "this
+    /// term", "device `wall_bar`").
+    pub fn finish_for(self, what: &str) -> Result<(), String> {
         match self.table.keys().next() {
             None => Ok(()),
-            Some(k) => Err(format!("{k}: unknown key for this term")),
+            Some(k) => Err(format!("{k}: unknown key for {what}")),
         }
     }
 }

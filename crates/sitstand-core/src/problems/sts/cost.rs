@@ -21,6 +21,7 @@ impl StsProblem {
     /// fixed order, so the residual vector, and with it every sum the solver
     /// forms, is the same on every run.
     pub fn build_cost(&mut self) -> Result<(), String> {
+        self.check_held()?;
         let mut cost = StsCost::default();
         if !self.replace_default_cost {
             self.default_running(&mut cost.running)?;

@@ -16,7 +16,7 @@
 //! constraints for the augmented-Lagrangian loop.
 
 use crate::devices::handle_robot::workspace_constraints;
-use crate::devices::{HandleRobot, JointSpring};
+use crate::devices::{Actuation, AnyDevice, Device, HandleRobot, JointSpring, PointMotion};
 use crate::dynamics::{self, Data, ExternalForce, SeatContact};
 use crate::integrators::{Rk4Stages, rk4_second_order};
 use crate::model::Model;
@@ -31,6 +31,7 @@ use crate::solvers::ddp::OptimalControlProblem;
 
 mod cost;
 mod forward;
+mod held;
 mod jacobians;
 mod layout;
 mod ocp;
@@ -105,16 +106,32 @@ pub struct RobotWorkspace {
     pub margin: f64,
 }
 
+/// A device the person holds (any [`AnyDevice`]): the interaction wrench at its
+/// attachment is in the control (the problem's [`Assist`], set by
+/// [`StsProblem::hold_device`]), and its [`Device::hold`] rows on the attachment
+/// point are hard constraints at every knot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeldDevice {
+    /// The device.
+    pub device: AnyDevice,
+    /// The human body holding it (index in the model).
+    pub body: usize,
+    /// The attachment point in that body's frame (m).
+    pub point: [f64; 2],
+}
+
 /// Device parts in the problem and, for co-design, their parameters as decision
 /// variables. The parameter vector is every spring's `[k, q_rest]`, then the
-/// robot's `[l₁, l₂, base_x, base_y]`; the default (no parts) is seed 003's
-/// problem unchanged.
+/// robot's `[l₁, l₂, base_x, base_y]` (a held device's are not in it: it is
+/// held as given); the default (no parts) is seed 003's problem unchanged.
 #[derive(Clone, Debug, Default)]
 pub struct StsDesign {
     /// Passive springs in the torque balance: `M q̈ + h = τ_human + τ_spring`.
     pub springs: Vec<JointSpring>,
     /// The handle robot whose workspace constrains the hands, if any.
     pub robot: Option<RobotWorkspace>,
+    /// The device the person holds, if any ([`StsProblem::hold_device`]).
+    pub held: Option<HeldDevice>,
     /// When given, the parameters are decision variables of the same DDP as the
     /// motion (see [`FreeDesign`]).
     pub free: Option<FreeDesign>,
@@ -261,7 +278,8 @@ pub struct StsCost {
     pub running: CostSum,
     /// Terminal terms, at the final state only.
     pub terminal: CostSum,
-    /// Hard inequalities on the states (hard limits, workspace), for the augmented Lagrangian.
+    /// Hard inequalities on the states (hard limits, workspace), for the
+    /// augmented Lagrangian; the robot's and a held device's rows follow them.
     pub constraints: ConstraintManager,
 }
 

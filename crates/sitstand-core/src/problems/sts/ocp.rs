@@ -33,7 +33,7 @@ impl OptimalControlProblem for StsProblem {
         self.cost.terminal.dim()
     }
     fn constraint_dim(&self) -> usize {
-        self.cost.constraints.dim() + if self.design.robot.is_some() { 4 } else { 0 }
+        self.cost.constraints.dim() + self.robot_rows() + self.held_rows()
     }
 
     fn dynamics<T: Scalar>(
@@ -142,7 +142,9 @@ impl OptimalControlProblem for StsProblem {
         knot.dt = self.dt;
         let d = self.cost.constraints.dim();
         self.cost.constraints.values(&mut knot, &mut g[..d]);
-        self.robot_constraints(&mut knot, x, &mut g[d..]);
+        let r = d + self.robot_rows();
+        self.robot_constraints(&mut knot, x, &mut g[d..r]);
+        self.held_constraints(&mut knot, &mut g[r..]);
     }
 
     /// The dual pass with the forward dynamics from their exact Jacobians
