@@ -13,7 +13,7 @@ use sitstand_core::devices::{
     Orthosis, Placement, PointMotion, VerticalLift, WallBar,
 };
 use sitstand_core::dynamics::{self, Data, ExternalForce};
-use sitstand_core::io::scenario::{DeviceSpec, LiftGuide, Scenario};
+use sitstand_core::io::scenario::{DirectSpec, LiftGuide, Scenario};
 use sitstand_core::model::Model;
 use sitstand_core::pipelines::ddp::{self, Setup};
 use sitstand_core::problems::device_sts::DeviceStsProblem;
@@ -529,7 +529,7 @@ fn ddp_rises_holding_the_wall_bar() {
 
 /// Seed 000's problem for examples/device_d.toml as `pipelines/device.rs`
 /// builds it (grid, spline, joint ranges, seat), holding `device`.
-fn direct_problem(spec: &DeviceSpec, model: &Model, device: AnyDevice) -> DeviceStsProblem {
+fn direct_problem(spec: &DirectSpec, model: &Model, device: AnyDevice) -> DeviceStsProblem {
     let d = std::f64::consts::PI / 180.0;
     let arr4 = |v: &[f64]| [v[0], v[1], v[2], v[3]];
     let mut p = DeviceStsProblem {
@@ -558,7 +558,7 @@ fn direct_problem(spec: &DeviceSpec, model: &Model, device: AnyDevice) -> Device
 }
 
 /// The sitting grip of the problem's poses (m), as the pipeline reads it.
-fn direct_grip(spec: &DeviceSpec, model: &Model) -> [f64; 2] {
+fn direct_grip(spec: &DirectSpec, model: &Model) -> [f64; 2] {
     let probe = direct_problem(
         spec,
         model,
@@ -573,7 +573,7 @@ fn direct_grip(spec: &DeviceSpec, model: &Model) -> [f64; 2] {
 #[test]
 fn the_direct_method_rises_along_the_wall_bar() {
     let sc = scenario("device_d");
-    let (spec, model) = (sc.device().unwrap(), &sc.human.model);
+    let (spec, model) = (sc.direct().unwrap(), &sc.human.model);
     let grip = direct_grip(spec, model);
     let l: Vec<f64> = model.bodies.iter().map(|b| b.length).collect();
     // the forearm stays horizontal here, so a rail at the sitting grip is out of
@@ -651,16 +651,6 @@ fn the_direct_method_rises_along_the_wall_bar() {
     assert!(worst <= 1e-6);
 }
 
-/// Today's `[device]` keys in a table, parsed as the scenario parses them.
-fn todays(keys: &str) -> (DeviceSpec, toml::Table) {
-    let poses = "sit = [1.5707963267948966, 0.0, 1.5707963267948966, 3.7350045992678623]\n\
-                 stand = [1.5707963267948966, 1.5707963267948966, 1.5707963267948966, 4.537856055185257]\n";
-    let spec: DeviceSpec = toml::from_str(&format!("{keys}\n{poses}")).unwrap();
-    let mut table: toml::Table = toml::from_str(keys).unwrap();
-    table.remove("kind");
-    (spec, table)
-}
-
 #[test]
 fn devices_read_their_own_keys() {
     let model = sitstand_core::model::presets::by_name("rakshit2017")
@@ -671,19 +661,27 @@ fn devices_read_their_own_keys() {
         grip: [-0.15, 0.81],
         seat: None,
     };
-    for keys in [
-        "kind = \"d\"",
-        "kind = \"d\"\nbase = [-1.0, 0.2]\nl_i = 0.9\nm_i = 10.0\nl_ii = 0.7\nm_ii = 5",
-        "kind = \"vertical_lift\"",
-        "kind = \"vertical_lift\"\nlift_guide = \"knots\"",
-    ] {
-        let (spec, table) = todays(keys);
-        let kind = spec.kind.name();
-        let a = devices::from_spec(&spec, place.grip).unwrap();
-        let b = devices::from_table(kind, table, &place).unwrap();
-        assert_eq!(a, b, "{keys}");
-    }
+    // device D's keys and defaults (the seed's geometry and masses)
     let t = |s: &str| -> toml::Table { toml::from_str(s).unwrap() };
+    let d = devices::from_table("d", t(""), &place).unwrap();
+    assert_eq!(d, DeviceD::new([-1.2, 0.0], 12.0, 0.85, 6.0, 0.8).unwrap().into());
+    let d = devices::from_table(
+        "d",
+        t("base = [-1.0, 0.2]\nl_i = 0.9\nm_i = 10.0\nl_ii = 0.7\nm_ii = 5"),
+        &place,
+    )
+    .unwrap();
+    assert_eq!(d, DeviceD::new([-1.0, 0.2], 10.0, 0.9, 5.0, 0.7).unwrap().into());
+    // the lift at the sitting grip's x unless placed
+    let lift = devices::from_table("vertical_lift", t(""), &place).unwrap();
+    assert_eq!(
+        lift,
+        VerticalLift {
+            x: place.grip[0],
+            guide: LiftGuide::Exact
+        }
+        .into()
+    );
     let lift =
         devices::from_table("vertical_lift", t("guide = \"knots\"\nx = -0.2"), &place).unwrap();
     assert_eq!(

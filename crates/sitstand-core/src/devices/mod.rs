@@ -42,8 +42,6 @@ pub use spring::JointSpring;
 pub use vertical_lift::VerticalLift;
 pub use wall_bar::WallBar;
 
-use crate::error::Result;
-use crate::io::scenario::{DeviceKind, DeviceSpec};
 use crate::model::{JointType, Model};
 use crate::ocp::terms::Args;
 use crate::scalar::Scalar;
@@ -467,26 +465,4 @@ devices! {
     HandleRobot(HandleRobot) = "handle_robot", "a 2-DOF arm whose handles the hands hold, seed 003";
     Orthosis(Orthosis) = "orthosis", "a hip torque with a crutch force at the shoulder, seed 002";
     WallBar(WallBar) = "wall_bar", "a fixed horizontal rail the hand slides along";
-}
-
-/// The device a `[device]` table describes, held at `grip` (the hand's position
-/// in the sitting pose, m), where the device's place is not given: today's
-/// parsed spec, for the pipelines that read it ([`from_table`] is the same from
-/// the device's own keys, and needs no arm per device).
-pub fn from_spec(spec: &DeviceSpec, grip: [f64; 2]) -> Result<AnyDevice> {
-    Ok(match spec.kind {
-        DeviceKind::D => DeviceD::new(
-            [spec.base[0], spec.base[1]],
-            spec.m_i,
-            spec.l_i,
-            spec.m_ii,
-            spec.l_ii,
-        )?
-        .into(),
-        DeviceKind::VerticalLift => VerticalLift {
-            x: grip[0],
-            guide: spec.lift_guide,
-        }
-        .into(),
-    })
 }

@@ -481,7 +481,7 @@ fn actuators(device: &AnyDevice, path: &PointMotion, w: [f64; 3], tally: &mut Ta
 /// The summary's metrics of a solved device scenario.
 fn metrics(solved: &Solved, spec: &DirectSpec, tally: &Tally) -> Map<String, Value> {
     let mut m = Map::new();
-    objective_metrics(solved, spec, tally, &mut m);
+    objective_metrics(solved, tally, &mut m);
     peak_metrics(solved, spec, tally, &mut m);
     starts_metrics(solved, &mut m);
     m
@@ -492,7 +492,6 @@ fn metrics(solved: &Solved, spec: &DirectSpec, tally: &Tally) -> Map<String, Val
 /// residuals, and the device's own entries.
 fn objective_metrics(
     solved: &Solved,
-    spec: &DirectSpec,
     tally: &Tally,
     m: &mut Map<String, Value>,
 ) {

@@ -280,7 +280,7 @@ impl Scenario {
     }
 
     /// The scenario's file name and text, for the error helpers.
-    pub(super) fn locator(&self) -> OwnedCtx {
+    pub(in crate::io::scenario) fn locator(&self) -> OwnedCtx {
         OwnedCtx {
             file: self.path.display().to_string(),
             src: self.source.clone(),
