@@ -2,22 +2,22 @@
 //! device's `hold` rows (what a freely moving person holding it must keep)
 //! against central finite differences and closed forms; a held device in seed
 //! 003's DDP problem (its constraint Jacobian through the problem, a solve
-//! holding the wall bar and its force balance); the same wall bar in seed 000's
-//! direct B-spline problem; and devices built from their own scenario keys.
+//! holding the wall bar and its force balance); and the same wall bar in seed
+//! 000's direct B-spline problem (devices from their own keys: device_keys.rs).
 
 mod common;
 use common::*;
 use sitstand_core::devices::handle_robot::{HOLD_MARGIN, ROBOT_THETA_MAX, robot_arm_ik};
 use sitstand_core::devices::{
     self, Actuation, AnyDevice, Closure, DEVICES, Device, DeviceD, HOLD_BAND, HandleRobot,
-    Orthosis, Placement, PointMotion, VerticalLift, WallBar,
+    Orthosis, PointMotion, VerticalLift, WallBar,
 };
 use sitstand_core::dynamics::{self, Data, ExternalForce};
 use sitstand_core::io::scenario::{DeviceSpec, LiftGuide, Scenario};
 use sitstand_core::model::Model;
 use sitstand_core::pipelines::ddp::{self, Setup};
 use sitstand_core::problems::device_sts::DeviceStsProblem;
-use sitstand_core::problems::sts::{HeldDevice, StsProblem};
+use sitstand_core::problems::sts::{HeldDevice, RobotWorkspace, StsProblem};
 use sitstand_core::solvers::autodiff::{self, D};
 use sitstand_core::solvers::ddp::{Ddp, DdpStatus, OptimalControlProblem};
 use sitstand_core::solvers::sqp::{NlpProblem, Sqp, SqpSettings};
@@ -399,6 +399,39 @@ fn ddp_constraint_jacobian_with_a_held_device_matches_finite_differences() {
     }
 }
 
+#[test]
+fn a_held_handle_robot_imposes_the_codesign_rows_to_the_bit() {
+    let (_, st, grip) = moderate_assist();
+    let robot = HandleRobot::from_base([grip[0] - 0.25, grip[1]], [0.285, 0.285]);
+    let held = holding(&st, robot.clone().into());
+    // today's path: the robot's workspace as a (held) design part
+    let mut designed = st.problem.clone();
+    designed.workspace = None;
+    let a = designed.assist.clone().unwrap();
+    designed.design.robot = Some(RobotWorkspace {
+        body: a.body,
+        point: a.point,
+        robot,
+        margin: HOLD_MARGIN,
+    });
+    designed.build_cost().unwrap();
+    assert_eq!(designed.constraint_dim(), held.constraint_dim());
+    let mut r = rng(5);
+    for k in [1, 75, 150] {
+        let x: Vec<f64> = st
+            .x0
+            .iter()
+            .map(|v| v + uniform(&mut r, -0.1, 0.1))
+            .collect();
+        let (gd, gh) = (
+            constraints_at(&designed, k, &x),
+            constraints_at(&held, k, &x),
+        );
+        let bits = |g: &[f64]| g.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&gd), bits(&gh), "knot {k}");
+    }
+}
+
 /// The ground's vertical force on the person (N) and the centre of mass's
 /// vertical acceleration (m/s²) at state `x` under control `u`: the forward
 /// dynamics with the device's wrench, then the inverse dynamics' root force.
@@ -615,12 +648,26 @@ fn the_direct_method_rises_along_the_wall_bar() {
         sol.objective
     );
     assert!(sol.status.is_solution(), "{:?}", sol.status);
-    // the hand on the rail at every grid point (the closure solved exactly
-    // where the arm reaches), and between them (the reach is imposed on the grid)
+    hand_stays_on_the_rail(&p, &sol.x, &bar);
+    closure_rates_match_time_differences(&p, &sol.x);
+    let mut data = p.scratch::<f64>();
+    let mut ci = vec![0.0; p.n_ineq()];
+    let mut ce = vec![0.0; p.n_eq()];
+    p.constraints(&mut data, &sol.x, &mut ce, &mut ci);
+    let worst = ci.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
+    println!("largest inequality {worst:.2e}");
+    assert!(worst <= 1e-6);
+}
+
+/// The direct solution `x` keeps the hand on `bar` at every grid point (the
+/// closure solved exactly where the arm reaches) and between them (the reach
+/// is imposed on the grid only), within the rail's ends.
+fn hand_stays_on_the_rail(p: &DeviceStsProblem, x: &[f64], bar: &WallBar) {
+    let (y, t_end) = (bar.y, *p.grid.last().unwrap());
     let mut data = p.scratch::<f64>();
     let (mut off, mut between, mut xs) = (0.0f64, 0.0f64, [f64::INFINITY, f64::NEG_INFINITY]);
     for &t in &p.grid {
-        let (_, _, hand, _, reach) = p.dynamics_at(&mut data, &sol.x, t);
+        let (_, _, hand, _, reach) = p.dynamics_at(&mut data, x, t);
         assert!(
             reach <= 1e-6,
             "t {t}: the arm cannot reach the rail ({reach})"
@@ -629,8 +676,8 @@ fn the_direct_method_rises_along_the_wall_bar() {
         xs = [xs[0].min(hand[0]), xs[1].max(hand[0])];
     }
     for i in 0..=400 {
-        let t = spec.duration * i as f64 / 400.0;
-        let hand = p.dynamics_at(&mut data, &sol.x, t).2;
+        let t = t_end * i as f64 / 400.0;
+        let hand = p.dynamics_at(&mut data, x, t).2;
         between = between.max((hand[1] - y).abs());
     }
     println!(
@@ -643,130 +690,27 @@ fn the_direct_method_rises_along_the_wall_bar() {
         "the hand left the rail between the grid points by {between} m"
     );
     assert!(xs[0] >= bar.x_min - 1e-6 && xs[1] <= bar.x_max + 1e-6);
-    let mut ci = vec![0.0; p.n_ineq()];
-    let mut ce = vec![0.0; p.n_eq()];
-    p.constraints(&mut data, &sol.x, &mut ce, &mut ci);
-    let worst = ci.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
-    println!("largest inequality {worst:.2e}");
-    assert!(worst <= 1e-6);
 }
 
-/// Today's `[device]` keys in a table, parsed as the scenario parses them.
-fn todays(keys: &str) -> (DeviceSpec, toml::Table) {
-    let poses = "sit = [1.5707963267948966, 0.0, 1.5707963267948966, 3.7350045992678623]\n\
-                 stand = [1.5707963267948966, 1.5707963267948966, 1.5707963267948966, 4.537856055185257]\n";
-    let spec: DeviceSpec = toml::from_str(&format!("{keys}\n{poses}")).unwrap();
-    let mut table: toml::Table = toml::from_str(keys).unwrap();
-    table.remove("kind");
-    (spec, table)
-}
-
-#[test]
-fn devices_read_their_own_keys() {
-    let model = sitstand_core::model::presets::by_name("rakshit2017")
-        .unwrap()
-        .model;
-    let place = Placement {
-        human: &model,
-        grip: [-0.15, 0.81],
-        seat: None,
-    };
-    for keys in [
-        "kind = \"d\"",
-        "kind = \"d\"\nbase = [-1.0, 0.2]\nl_i = 0.9\nm_i = 10.0\nl_ii = 0.7\nm_ii = 5",
-        "kind = \"vertical_lift\"",
-        "kind = \"vertical_lift\"\nlift_guide = \"knots\"",
-    ] {
-        let (spec, table) = todays(keys);
-        let kind = spec.kind.name();
-        let a = devices::from_spec(&spec, place.grip).unwrap();
-        let b = devices::from_table(kind, table, &place).unwrap();
-        assert_eq!(a, b, "{keys}");
-    }
-    let t = |s: &str| -> toml::Table { toml::from_str(s).unwrap() };
-    let lift =
-        devices::from_table("vertical_lift", t("guide = \"knots\"\nx = -0.2"), &place).unwrap();
-    assert_eq!(
-        lift,
-        VerticalLift {
-            x: -0.2,
-            guide: LiftGuide::Knots
-        }
-        .into()
-    );
-    let bar = devices::from_table("wall_bar", t(""), &place).unwrap();
-    assert_eq!(
-        bar,
-        WallBar {
-            y: 0.81,
-            x_min: -0.15 - 0.3,
-            x_max: -0.15 + 0.3
-        }
-        .into()
-    );
-    // today's [ddp.handles] keys
-    let robot = devices::from_table(
-        "handle_robot",
-        t("origin = [-0.75, 1.05]\nlink_lengths = [0.3, 0.25]"),
-        &place,
-    )
-    .unwrap();
-    assert_eq!(
-        robot,
-        HandleRobot {
-            origin: [-0.75, 1.05],
-            links: [0.3, 0.25]
-        }
-        .into()
-    );
-    let orth = devices::from_table("orthosis", t(""), &place).unwrap();
-    assert_eq!(orth, Orthosis::default().into());
-    for (kind, keys, want) in [
-        (
-            "lamp",
-            "",
-            "unknown device `lamp`; the devices are d, vertical_lift, handle_robot, orthosis, wall_bar",
-        ),
-        (
-            "wall_bar",
-            "x_mni = 0.1",
-            "x_mni: unknown key for device `wall_bar`",
-        ),
-        (
-            "wall_bar",
-            "x_min = 0.2\nx_max = 0.1",
-            "x_max: must be above x_min",
-        ),
-        (
-            "wall_bar",
-            "y = \"high\"",
-            "y: expected a number, found string",
-        ),
-        ("d", "l_ii = -0.8", "l_ii: must be a finite number > 0"),
-        ("d", "base = [1.0]", "base: 1 values, expected 2"),
-        (
-            "vertical_lift",
-            "guide = \"rails\"",
-            "guide: unknown guide `rails` (known: exact, knots)",
-        ),
-        (
-            "vertical_lift",
-            "guide = \"exact\"\nlift_guide = \"exact\"",
-            "lift_guide: the same as guide",
-        ),
-        ("handle_robot", "", "origin: missing"),
-        (
-            "handle_robot",
-            "origin = [0, 1]\nlink_lengths = [0.3, 0]",
-            "link_lengths[1]: must be a finite length > 0",
-        ),
-        (
-            "orthosis",
-            "lower = [0, 0, 0, 5]\nupper = [1, 1, 1, 1]",
-            "upper[3]: must be at or above lower[3]",
-        ),
-    ] {
-        let e = devices::from_table(kind, t(keys), &place).unwrap_err();
-        assert!(e.starts_with(want), "{kind} {keys:?}: {e}");
+/// The closure's θ₄ along the direct solution `x` and its rates: θ̇₄, θ̈₄
+/// against central differences in time.
+fn closure_rates_match_time_differences(p: &DeviceStsProblem, x: &[f64]) {
+    let h = 1e-5;
+    for t in [0.4, 1.3, 2.0, 2.9, 3.6] {
+        let th = |t: f64| p.absolute(x, t);
+        let ((a, ad, add, _), (m, md, _, _), (q, qd, _, _)) = (th(t), th(t - h), th(t + h));
+        let (rate, accel) = ((q[3] - m[3]) / (2.0 * h), (qd[3] - md[3]) / (2.0 * h));
+        println!(
+            "t {t}: θ₄ {:.4} rad, θ̇₄ {:.5} vs {rate:.5}, θ̈₄ {:.4} vs {accel:.4}",
+            a[3], ad[3], add[3]
+        );
+        assert!(
+            (ad[3] - rate).abs() < 1e-6 * (1.0 + rate.abs()),
+            "t {t}: θ̇₄"
+        );
+        assert!(
+            (add[3] - accel).abs() < 1e-4 * (1.0 + accel.abs()),
+            "t {t}: θ̈₄"
+        );
     }
 }

@@ -199,9 +199,9 @@ impl Device for DeviceD {
 const DEFAULT_BASE: [f64; 2] = [-1.2, 0.0];
 
 impl FromTable for DeviceD {
-    /// `base` (`[x, y]`, m), `l_i`, `l_ii` (m), `m_i`, `m_ii` (kg), with
-    /// [`DEFAULT_BASE`]'s defaults; the scene's place is not used (the base is
-    /// the device's own).
+    /// `base` (`[x, y]`, m, default `[-1.2, 0]`), `l_i`, `l_ii` (m, default
+    /// 0.85, 0.8), `m_i`, `m_ii` (kg, default 12, 6): today's `[device]` keys
+    /// and defaults. The scene's place is not used (the base is the device's own).
     fn from_args(args: &mut Args, _place: &super::Placement) -> std::result::Result<Self, String> {
         let base = pair(args, "base")?.unwrap_or(DEFAULT_BASE);
         for (i, b) in base.iter().enumerate() {

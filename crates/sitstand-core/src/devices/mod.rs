@@ -27,6 +27,11 @@
 //! [`Device::hold`] (inequalities on the attachment point alone) and
 //! [`Device::wrench_bounds`]. Each device reads its own scenario keys
 //! ([`FromTable`]), so [`from_table`] builds any device with no parser of its own.
+//!
+//! A device's file implements [`Device`], [`FromTable`] and [`Parametric`] (an
+//! empty `impl` where nothing is designed); its one line in `devices!` makes it
+//! a variant of [`AnyDevice`], gives it its scenario name in [`DEVICES`] and its
+//! arm in [`from_table`].
 
 pub mod device_d;
 pub mod handle_robot;
