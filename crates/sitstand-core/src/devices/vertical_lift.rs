@@ -157,23 +157,14 @@ impl Device for VerticalLift {
 }
 
 impl FromTable for VerticalLift {
-    /// `guide` (`exact` or `knots`, default `exact`; today's `[device]` spells it
-    /// `lift_guide`, also read) and `x`, the guide's position (default the
-    /// sitting grip's x, m).
+    /// `guide` (`exact` or `knots`, default `exact`) and `x`, the guide's
+    /// position (default the sitting grip's x, m).
     fn from_args(args: &mut Args, place: &Placement) -> Result<Self, String> {
-        let guide = match (args.string("guide")?, args.string("lift_guide")?) {
-            (Some(_), Some(_)) => {
-                return Err("lift_guide: the same as guide; give one of them".into());
-            }
-            (Some(g), None) => Some(("guide", g)),
-            (None, Some(g)) => Some(("lift_guide", g)),
-            (None, None) => None,
-        };
-        let guide = match guide {
+        let guide = match args.string("guide")? {
             None => LiftGuide::Exact,
-            Some((key, g)) => LiftGuide::from_name(&g).ok_or_else(|| {
+            Some(g) => LiftGuide::from_name(&g).ok_or_else(|| {
                 format!(
-                    "{key}: unknown guide `{g}` (known: {})",
+                    "guide: unknown guide `{g}` (known: {})",
                     LiftGuide::NAMES.join(", ")
                 )
             })?,
