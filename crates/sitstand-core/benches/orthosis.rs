@@ -42,7 +42,7 @@ fn benches(c: &mut Criterion) {
     });
     for name in ["orthosis_sts1.toml", "orthosis_sts2.toml"] {
         let sc = scenario(name);
-        let spec = sc.orthosis().cloned().unwrap();
+        let spec = sc.controller().cloned().unwrap();
         let plan = controller::plan(&NARVAEZ_2017_PRECISE, &spec).unwrap();
         let cfg = LoopConfig {
             hold_steps: None,

@@ -5,12 +5,12 @@
 //!     cargo run --profile fast -p sitstand-core --example ioc_diagnose [measured]
 
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::strategies::continuation::{lower_settings, weight_direction};
-use sitstand_core::studies::ioc::{DataWeights, FitProblem};
-use sitstand_core::studies::ioc_data::synthetic_trial;
 use sitstand_core::solvers::bounded_lm::Residuals;
 use sitstand_core::solvers::ddp::Ddp;
 use sitstand_core::solvers::sensitivity::{newton_polish, weight_sensitivity};
+use sitstand_core::strategies::continuation::{lower_settings, weight_direction};
+use sitstand_core::studies::ioc::{DataWeights, FitProblem};
+use sitstand_core::studies::ioc_data::synthetic_trial;
 use std::path::Path;
 
 fn half(r: &[f64]) -> f64 {
@@ -64,7 +64,12 @@ fn diagnose() {
     let stats = |trials: &mut Vec<sitstand_core::studies::ioc::Trial>, lw: &[f64]| {
         let tr = &mut trials[0];
         for (n, v) in names.iter().zip(lw) {
-            sitstand_core::strategies::continuation::set_weight(&mut tr.setup.problem, n, v.exp(), tr.w_body);
+            sitstand_core::strategies::continuation::set_weight(
+                &mut tr.setup.problem,
+                n,
+                v.exp(),
+                tr.w_body,
+            );
         }
         tr.setup.problem.build_cost().unwrap();
         let p = &tr.setup.problem;

@@ -103,7 +103,8 @@ fn cheap(mut sc: Scenario) -> Option<Scenario> {
                 task.weights,
                 W::Healthy | W::UnassistedElderly | W::AssistedElderly
             );
-            (knots <= 200.0 && s.assist.is_none() && task.free_time.is_none() && table2).then_some(sc)
+            (knots <= 200.0 && s.assist.is_none() && task.free_time.is_none() && table2)
+                .then_some(sc)
         }
         Method::Controller(s) => {
             if let Some(mc) = &mut s.monte_carlo {

@@ -35,8 +35,7 @@ fn calibrate_time_weight() {
     let sc = Scenario::load(&example_path().with_file_name(name)).unwrap();
     let mut st: Setup = setup(&sc).unwrap();
     let set = settings(sc.ddp().unwrap());
-    let spec = sc.ddp().unwrap();
-    if let Some(start) = sitstand_core::methods::ddp::fitted_preset_start(spec, &st, &set) {
+    if let Some(start) = sitstand_core::methods::ddp::fitted_preset_start(&sc.task, &st, &set) {
         st.u0 = start.unwrap().0;
     }
     let (x0, u0) = (st.x0.clone(), st.u0.clone());
@@ -61,10 +60,11 @@ fn calibrate_time_weight() {
 /// The example with a fixed horizon (the free-time search takes several solves).
 fn fixed(t: &str) -> Scenario {
     scenario(|s| {
-        let i = s.find("[ddp.free_time]").unwrap();
+        let i = s.find("[task.free_time]").unwrap();
         let j = s[i..].find("\n\n").map_or(s.len(), |j| i + j);
         let s = format!("{}{}", &s[..i], &s[j..]);
-        s.replace("horizon = \"free\"", &format!("horizon = {t}\ndt = 0.02"))
+        s.replace("horizon = \"free\"", &format!("horizon = {t}"))
+            .replace("[ddp]\n", "[ddp]\ndt = 0.02\n")
     })
 }
 
@@ -217,13 +217,17 @@ fn the_free_time_is_a_minimum_of_the_total_cost() {
 
 #[test]
 fn a_subject_too_weak_to_rise_is_told_so() {
-    let src = std::fs::read_to_string(example_path()).unwrap().replace(
-        "horizon = \"free\"",
-        "horizon = 1.4\ndt = 0.02\ntorque_limits = [40.0, 30.0, 40.0]",
-    );
-    // the fixed horizon without the free-time table (the rest of the file)
-    let head = src.split("[ddp.free_time]").next().unwrap();
-    let sc = Scenario::parse(head, &example_path()).unwrap();
+    let src = std::fs::read_to_string(example_path())
+        .unwrap()
+        .replace("horizon = \"free\"", "horizon = 1.4")
+        .replace(
+            "[ddp]\n",
+            "[ddp]\ndt = 0.02\ntorque_limits = [40.0, 30.0, 40.0]\n",
+        );
+    // the fixed horizon without the free-time table
+    let i = src.find("[task.free_time]").unwrap();
+    let j = src.find("[ddp]").unwrap();
+    let sc = Scenario::parse(&format!("{}{}", &src[..i], &src[j..]), &example_path()).unwrap();
     let r = pipelines::run(&sc).unwrap();
     assert!(!r.summary.status.is_success(), "{:?}", r.summary.status);
     let msg = r.summary.message.unwrap_or_default();

@@ -195,7 +195,7 @@ fn torque_saturation_holds_in_the_trajectory_and_she_does_not_rise() {
 fn a_run_that_meets_every_check_keeps_its_status() {
     // the nominal orthosis run of STS 1 (no ensemble) meets its three checks
     let src = example("orthosis_sts1");
-    let cut = src.find("[orthosis.monte_carlo]").unwrap();
+    let cut = src.find("[controller.monte_carlo]").unwrap();
     let end = src.find("[output]").unwrap();
     let sc = parse(&format!("{}{}", &src[..cut], &src[end..]));
     let r = pipelines::run(&sc).unwrap();
@@ -248,7 +248,9 @@ fn female_3d_model_has_de_levas_female_masses_and_lengths() {
 fn standing3d_uses_the_subjects_sex_and_refuses_a_contradicting_subject() {
     let src = example("elderly_weak_knee_standing3d");
     let sc = parse(&src);
-    assert_eq!(sc.standing3d().unwrap().sex, Some(Sex::Female));
+    let spec = sc.standing3d().unwrap();
+    assert_eq!(spec.sex, Some(Sex::Female));
+    assert_eq!((spec.mass, spec.height), (60.0, 1.60));
     let male = parse(&example("standing3d_intact"));
     assert_eq!(male.standing3d().unwrap().sex, Some(Sex::Male));
     let err = |s: &str| {
@@ -256,37 +258,24 @@ fn standing3d_uses_the_subjects_sex_and_refuses_a_contradicting_subject() {
             .unwrap_err()
             .to_string()
     };
-    let e = err(&src.replace(
-        "height = 1.60\nduration",
-        "height = 1.60\nsex = \"male\"\nduration",
-    ));
-    assert!(
-        e.contains("t.toml:18: standing3d.sex") && e.contains("subject.sex"),
-        "{e}"
-    );
-    let e = err(&src.replace(
-        "mass = 60.0\nheight = 1.60\nduration",
-        "mass = 61.0\nheight = 1.60\nduration",
-    ));
-    assert!(
-        e.contains("t.toml:16: standing3d.mass") && e.contains("subject.mass = 60"),
-        "{e}"
-    );
-    let e = err(&src.replace(
-        "height = 1.60\nsex = \"female\"",
-        "height = 1.65\nsex = \"female\"",
-    ));
-    assert!(
-        e.contains("standing3d.height") && e.contains("subject.height = 1.65"),
-        "{e}"
-    );
+    // the body is stated once, in [subject]: a second statement in [3d] is refused
+    for key in ["mass = 61.0", "height = 1.65", "sex = \"male\""] {
+        let e = err(&src.replace("[3d]\n", &format!("[3d]\n{key}\n")));
+        let name = key.split(' ').next().unwrap();
+        assert!(
+            e.contains(&format!("t.toml:19: 3d.{name}")) && e.contains("read from [subject]"),
+            "{e}"
+        );
+    }
+    let e = err(&src.replace("mass = 60.0\n", ""));
+    assert!(e.contains("subject.mass"), "{e}");
     let e = err(&src.replace("l_knee = 40.0", "l_knees = 40.0"));
     assert!(
-        e.contains("standing3d.torque_limits.l_knees") && e.contains("unknown coordinate"),
+        e.contains("3d.torque_limits.l_knees") && e.contains("unknown coordinate"),
         "{e}"
     );
     let e = err(&src.replace("l_knee = 40.0", "l_knee = -40.0"));
-    assert!(e.contains("standing3d.torque_limits.l_knee"), "{e}");
+    assert!(e.contains("3d.torque_limits.l_knee"), "{e}");
 }
 
 #[test]
@@ -357,7 +346,7 @@ fn monte_carlo_half_widths_are_relative_for_her_and_absolute_for_the_preset() {
     use sitstand_core::methods::controller::{is_seed002_preset, sample_parameters, sampling_rule};
     let (her, p) = subject_params(&example("elderly_weak_knee_orthosis"));
     assert!(!is_seed002_preset(&her.human));
-    let mc = her.orthosis().unwrap().monte_carlo.clone().unwrap();
+    let mc = her.controller().unwrap().monte_carlo.clone().unwrap();
     let (w, centre) = sampling_rule(&p, &mc, false);
     assert_eq!(centre, sitstand_core::io::scenario::LcCenter::Nominal);
     let (u, s) = (NARVAEZ_2017_UNCERTAINTY, NARVAEZ_2017);
@@ -391,7 +380,7 @@ fn monte_carlo_half_widths_are_relative_for_her_and_absolute_for_the_preset() {
     // seed 002's preset keeps Table 1 as printed, about l_i/2
     let (sts1, p) = subject_params(&example("orthosis_sts1"));
     assert!(is_seed002_preset(&sts1.human));
-    let mc = sts1.orthosis().unwrap().monte_carlo.clone().unwrap();
+    let mc = sts1.controller().unwrap().monte_carlo.clone().unwrap();
     let (w, _) = sampling_rule(&p, &mc, true);
     assert_eq!(w, NARVAEZ_2017_UNCERTAINTY);
     for q in sample_parameters(&p, &mc, true) {
@@ -402,13 +391,13 @@ fn monte_carlo_half_widths_are_relative_for_her_and_absolute_for_the_preset() {
     // a given half-width that reaches the subject's inertia is refused
     let bad = example("elderly_weak_knee_orthosis").replace(
         "seed = 2017",
-        "seed = 2017\n[orthosis.monte_carlo.half_widths]\nm = [0.1, 0.1, 0.1]\ni = [0.1, 0.1, 0.1]\nl = [0.01, 0.01, 0.01]\nlc = [0.01, 0.01, 0.01]",
+        "seed = 2017\n[controller.monte_carlo.half_widths]\nm = [0.1, 0.1, 0.1]\ni = [0.1, 0.1, 0.1]\nl = [0.01, 0.01, 0.01]\nlc = [0.01, 0.01, 0.01]",
     );
     let e = Scenario::parse(&bad, Path::new("t.toml"))
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("orthosis.monte_carlo.half_widths.i") && e.contains("would not be positive"),
+        e.contains("controller.monte_carlo.half_widths.i") && e.contains("would not be positive"),
         "{e}"
     );
 }

@@ -173,6 +173,15 @@ fn parameter_jacobian_columns_equal_central_differences() {
     }
 }
 
+/// The error of loading and checking `t` (as `sitstand check` does: the
+/// fixed design is built by the device, after the file is read).
+fn checked(t: &str, p: &Path) -> String {
+    Scenario::parse(t, p)
+        .and_then(|sc| pipelines::check(&sc))
+        .unwrap_err()
+        .to_string()
+}
+
 /// Bad bounds are one-line errors naming the file, the line and the field.
 #[test]
 fn bad_bounds_are_located_one_line_errors() {
@@ -198,7 +207,7 @@ fn bad_bounds_are_located_one_line_errors() {
         ),
     ] {
         let t = text.replace(good, &format!("lower = {lower}"));
-        let e = Scenario::parse(&t, &p).unwrap_err().to_string();
+        let e = checked(&t, &p);
         eprintln!("{e}");
         assert!(!e.contains('\n'), "{e}");
         let at = format!("codesign_device_d.toml:{line}: {field}");
@@ -212,7 +221,7 @@ fn bad_bounds_are_located_one_line_errors() {
             "upper = [1.1, 1.0, -5.0, 0.3]",
         )
         .replace("base = [-1.2, 0.0]", "base = [-5.5, 0.0]");
-    let e = Scenario::parse(&t, &p).unwrap_err().to_string();
+    let e = checked(&t, &p);
     eprintln!("{e}");
     assert!(!e.contains('\n'), "{e}");
     assert!(
@@ -224,7 +233,7 @@ fn bad_bounds_are_located_one_line_errors() {
     let t = text
         .replace("l_ii = 0.8", "l_ii = 0.95")
         .replace("base = [-1.2, 0.0]", "base = [-0.9, 0.3]");
-    let e = Scenario::parse(&t, &p).unwrap_err().to_string();
+    let e = checked(&t, &p);
     eprintln!("{e}");
     assert!(
         e.contains("device.l_i") && e.contains("cannot close the loop at the sitting pose"),

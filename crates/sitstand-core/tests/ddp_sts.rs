@@ -187,8 +187,8 @@ fn impossible_problems_end_with_a_clear_status() {
     let (src, path) = example("ddp_healthy");
     // a CoM target 1.3 m up: the solver converges, the person does not stand there
     let high = src.replace(
-        "joint_limits = \"anatomical\"",
-        "joint_limits = \"anatomical\"\ncom_target = [0.0, 1.3]",
+        "weights = \"healthy\"",
+        "weights = \"healthy\"\ncom_target = [0.0, 1.3]",
     );
     let r = run_src(&high, &path);
     assert!(!r.summary.status.is_success(), "{:?}", r.summary.status);

@@ -131,7 +131,7 @@ fn the_lift_guide_at_the_knots_drifts_between_them() {
         .unwrap()
         .replace(
             "kind = \"vertical_lift\"",
-            "kind = \"vertical_lift\"\nlift_guide = \"knots\"",
+            "kind = \"vertical_lift\"\nguide = \"knots\"",
         )
         .replace("starts = 4", "starts = 1\nglobal_starts = 0");
     let r = pipelines::run(&Scenario::parse(&src, &p).unwrap()).unwrap();

@@ -20,10 +20,20 @@ fn devices_read_their_own_keys() {
     let t = |s: &str| -> toml::Table { toml::from_str(s).unwrap() };
     // device D's keys and defaults (the seed's geometry and masses)
     let d = devices::from_table("d", t(""), &place).unwrap();
-    assert_eq!(d, DeviceD::new([-1.2, 0.0], 12.0, 0.85, 6.0, 0.8).unwrap().into());
+    assert_eq!(
+        d,
+        DeviceD::new([-1.2, 0.0], 12.0, 0.85, 6.0, 0.8)
+            .unwrap()
+            .into()
+    );
     let keys = "base = [-1.0, 0.2]\nl_i = 0.9\nm_i = 10.0\nl_ii = 0.7\nm_ii = 5";
     let d = devices::from_table("d", t(keys), &place).unwrap();
-    assert_eq!(d, DeviceD::new([-1.0, 0.2], 10.0, 0.9, 5.0, 0.7).unwrap().into());
+    assert_eq!(
+        d,
+        DeviceD::new([-1.0, 0.2], 10.0, 0.9, 5.0, 0.7)
+            .unwrap()
+            .into()
+    );
     // the lift at the sitting grip's x unless placed
     let lift = devices::from_table("vertical_lift", t(""), &place).unwrap();
     let at_grip = VerticalLift {

@@ -76,10 +76,15 @@ fn a_given_body_with_its_own_joint_names_needs_its_ranges_only() {
         e.to_string().contains("give ddp.q_min and ddp.q_max"),
         "{e}"
     );
-    let ranged = text.replace(
-        "hard_limits = false",
-        "hard_limits = false\nq_min = [0.5, -2.5, -0.5]\nq_max = [2.5, 0.0, 2.5]\nstand = [1.5707963267948966, 0.0, 0.0]",
-    );
+    let ranged = text
+        .replace(
+            "hard_limits = false",
+            "hard_limits = false\nq_min = [0.5, -2.5, -0.5]\nq_max = [2.5, 0.0, 2.5]",
+        )
+        .replace(
+            "[task]\n",
+            "[task]\nstand = [1.5707963267948966, 0.0, 0.0]\n",
+        );
     let r = pipelines::run(&Scenario::parse(&ranged, &path).unwrap()).unwrap();
     let (a, _) = example();
     let base = pipelines::run(&Scenario::parse(&a, &path).unwrap()).unwrap();

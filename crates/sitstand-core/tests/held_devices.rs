@@ -14,8 +14,8 @@ use sitstand_core::devices::{
 };
 use sitstand_core::dynamics::{self, Data, ExternalForce};
 use sitstand_core::io::scenario::{DirectSpec, LiftGuide, Scenario};
+use sitstand_core::methods::ddp::{self, Setup};
 use sitstand_core::model::Model;
-use sitstand_core::pipelines::ddp::{self, Setup};
 use sitstand_core::problems::device_sts::DeviceStsProblem;
 use sitstand_core::problems::sts::{HeldDevice, RobotWorkspace, StsProblem};
 use sitstand_core::solvers::autodiff::{self, D};
@@ -29,7 +29,7 @@ fn scenario(name: &str) -> Scenario {
     Scenario::load(&p).unwrap()
 }
 
-/// examples/ddp_moderate_assist_a.toml as `pipelines::ddp::setup` builds it
+/// examples/ddp_moderate_assist_a.toml as `methods::ddp::setup` builds it
 /// (six-body person with arms, the assist at the hands), and the sitting hand.
 fn moderate_assist() -> (Scenario, Setup, [f64; 2]) {
     let sc = scenario("ddp_moderate_assist_a");

@@ -227,10 +227,11 @@ fn chair_scenario() -> sitstand_core::io::scenario::Scenario {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/chair_rise.toml");
     let src = std::fs::read_to_string(&path).unwrap();
-    let start = src.find("[ddp.free_time]").unwrap();
-    let end = src.find("[output]").unwrap();
+    let start = src.find("[task.free_time]").unwrap();
+    let end = src.find("[ddp]").unwrap();
     let src = format!("{}{}", &src[..start], &src[end..])
-        .replace("horizon = \"free\"", "horizon = 1.4\ndt = 0.028");
+        .replace("horizon = \"free\"", "horizon = 1.4")
+        .replace("[ddp]\n", "[ddp]\ndt = 0.028\n");
     sitstand_core::io::scenario::Scenario::parse(&src, &path).unwrap()
 }
 

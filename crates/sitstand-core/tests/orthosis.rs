@@ -21,10 +21,10 @@ fn example(name: &str) -> (String, PathBuf) {
     (std::fs::read_to_string(&p).unwrap(), p)
 }
 
-/// An example without its Monte Carlo table, with `extra` added to `[orthosis]`.
+/// An example without its Monte Carlo table, with `extra` added to `[controller]`.
 fn nominal_only(name: &str, extra: &str) -> Scenario {
     let (src, path) = example(name);
-    let cut = src.find("[orthosis.monte_carlo]").unwrap();
+    let cut = src.find("[controller.monte_carlo]").unwrap();
     let rest = &src[cut..];
     let next = rest[1..].find("\n[").map(|i| i + 2).unwrap_or(rest.len());
     let src = format!("{}{}", &src[..cut], &rest[next..]);
@@ -105,7 +105,7 @@ fn parameter_error_leaves_the_predicted_steady_state_error() {
     p.i = [1.2, 0.45, 2.6];
     p.lc = [0.27, 0.195, 0.27];
     let sc = nominal_only("orthosis_sts1.toml", "duration = 18.5");
-    let spec = sc.orthosis().unwrap();
+    let spec = sc.controller().unwrap();
     let plan = controller::plan(&nominal, spec).unwrap();
     let model = ThreeLink::new(nominal).unwrap();
     let ctrl = TrackingController::new(model, TrackingSettings::default()).unwrap();

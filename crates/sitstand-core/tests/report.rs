@@ -460,7 +460,7 @@ fn a_run_without_an_ensemble_has_no_verdict() {
     assert!(!html.contains("class=\"verdict"));
     // a summary without a subject or with garbage is no 3D run, and no panic
     let mut bad = v.clone();
-    bad.summary["method"] = "standing3d".into();
+    bad.summary["method"] = "3d".into();
     assert!(sitstand_core::report::frames3d(&bad).is_empty());
     bad.summary["metrics"]["ensemble"] = serde_json::json!({"runs": 3, "failures": {"step": "x"}});
     assert!(

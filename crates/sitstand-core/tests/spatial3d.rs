@@ -1088,24 +1088,16 @@ fn every_table_2_amputee_stands_up() {
         ("a4", 94.0, 1.70, 1.12, 0.52),
         ("a5", 77.0, 1.77, 1.76, 0.4),
     ] {
-        let table = src.split("[standing3d]").nth(1).unwrap();
-        let edited = table
+        // the scene describes the body once, in [subject]
+        let text = src
             .replace("mass = 77.0", &format!("mass = {mass}"))
             .replace("height = 1.77", &format!("height = {height}"))
             .replace("amputee_a5", &format!("amputee_{name}"))
-            .replace("duration = 1.76", &format!("duration = {duration}"))
+            .replace("horizon = 1.76", &format!("horizon = {duration}"))
             .replace(
                 "prosthesis_share = 0.4",
                 &format!("prosthesis_share = {share}"),
             );
-        // [subject] describes the same body (a contradiction is an error, issue 19)
-        let subject = src
-            .split("[standing3d]")
-            .next()
-            .unwrap()
-            .replace("mass = 77.0", &format!("mass = {mass}"))
-            .replace("height = 1.77", &format!("height = {height}"));
-        let text = format!("{subject}[standing3d]{edited}");
         let sc = Scenario::parse(&text, &path).unwrap();
         let r = run(&sc).unwrap();
         // converged; the seatless start's centre of pressure behind the heel is a

@@ -15,11 +15,11 @@ fn root() -> PathBuf {
 }
 
 /// A cheap template: seed 003's unassisted rise, three joints, 150 knots.
-const TEMPLATE: &str = "method = \"ddp\"\n\n[subject]\nmass = 74.0\nheight = 1.72\nsex = \"male\"\nsegments = \"three_link_foot\"\n\n[ddp]\nhorizon = 1.5\ndt = 0.01\nq0 = [2.0071286397934789, -2.0071286397934789, 2.0943951023931953]\nweights = \"unassisted_elderly\"\n";
+const TEMPLATE: &str = "method = \"ddp\"\n\n[subject]\nmass = 74.0\nheight = 1.72\nsex = \"male\"\nsegments = \"three_link_foot\"\n\n[task]\nhorizon = 1.5\nweights = \"unassisted_elderly\"\n\n[ddp]\ndt = 0.01\nq0 = [2.0071286397934789, -2.0071286397934789, 2.0943951023931953]\n";
 
 const COHORT: &str = "# test cohort\nid,mass,height,sex,knee_torque_limit\nA,60,1.60,female,\nB,75,1.75,male,\nD,55,1.55,female,100\n";
 
-const VARIANTS: &str = "[[variant]]\nid = \"elderly\"\n\n[[variant]]\nid = \"healthy\"\n[variant.set.ddp]\nweights = \"healthy\"\n";
+const VARIANTS: &str = "[[variant]]\nid = \"elderly\"\n\n[[variant]]\nid = \"healthy\"\n[variant.set.task]\nweights = \"healthy\"\n";
 
 /// The three files in `dir`, and the plan of a sweep into `dir/out`.
 fn setup(dir: &Path, template: &str, cohort_text: &str, variants: &str) -> (Plan, PathBuf) {
@@ -80,7 +80,7 @@ fn a_case_is_the_scenario_written_by_hand() {
             "{name}: {got} vs {want}"
         );
     }
-    assert_eq!(o.row.design, "ddp.weights=\"healthy\"");
+    assert_eq!(o.row.design, "task.weights=\"healthy\"");
     // the case folder holds what `sitstand report` needs, and no report of its own
     for f in [
         "scenario.toml",
@@ -230,7 +230,7 @@ fn a_resumed_sweep_skips_finished_cases_and_reruns_changed_ones() {
     // an edited template is a new case: only the cases it changes run again
     let edited = VARIANTS.replace(
         "weights = \"healthy\"",
-        "weights = \"healthy\"\nspeed_limit = 5.0",
+        "weights = \"healthy\"\n[variant.set.ddp]\nspeed_limit = 5.0",
     );
     let (plan2, _) = setup(dir.path(), TEMPLATE, COHORT, &edited);
     let third = sweep::sweep(&plan2, &out, &Silent).unwrap();
@@ -264,7 +264,10 @@ fn bad_sweeps_name_file_line_and_field() {
         e.starts_with("out/cases/A.none.healthy/scenario.toml:"),
         "{e}"
     );
-    assert!(e.contains(": ddp.weights: unknown preset `athlete`"), "{e}");
+    assert!(
+        e.contains(": task.weights: unknown preset `athlete`"),
+        "{e}"
+    );
     let line: usize = e.split(':').nth(1).unwrap().parse().unwrap();
     let text = read(&d.join("out/cases/A.none.healthy/scenario.toml"));
     assert!(

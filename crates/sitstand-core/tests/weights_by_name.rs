@@ -24,7 +24,7 @@ fn setup_with(example: &str, extra: &str) -> Setup {
     setup(&Scenario::parse(&format!("{src}\n{extra}"), &path).unwrap()).unwrap()
 }
 
-/// The `[ddp.weight]` override that sets Table 2's `name` to `value` on `p`.
+/// The `[task.weight]` override that sets Table 2's `name` to `value` on `p`.
 fn override_table(p: &StsProblem, name: &str, value: f64) -> String {
     let key = match name {
         "final_com" => "final_com_per_newton".to_string(),
@@ -37,13 +37,13 @@ fn override_table(p: &StsProblem, name: &str, value: f64) -> String {
                 .unwrap();
             e[i] = value;
             return format!(
-                "[ddp.weight]\neffort = [{:?}, {:?}, {:?}]\n",
+                "[task.weight]\neffort = [{:?}, {:?}, {:?}]\n",
                 e[0], e[1], e[2]
             );
         }
         n => n.to_string(),
     };
-    format!("[ddp.weight]\n{key} = {value:?}\n")
+    format!("[task.weight]\n{key} = {value:?}\n")
 }
 
 /// Every residual weight: running `N × nr`, then terminal.

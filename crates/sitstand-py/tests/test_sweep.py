@@ -16,11 +16,12 @@ mass = 74.0
 height = 1.72
 sex = "male"
 segments = "three_link_foot"
-[ddp]
+[task]
 horizon = 1.5
+weights = "unassisted_elderly"
+[ddp]
 dt = 0.01
 q0 = [2.0071286397934789, -2.0071286397934789, 2.0943951023931953]
-weights = "unassisted_elderly"
 """
 
 # ten subjects of de Leva bodies, two with a knee weakness of their own
@@ -40,7 +41,7 @@ J,72,1.69,male,
 VARIANTS = {
     "variant": [
         {"id": "elderly"},
-        {"id": "healthy", "set": {"ddp": {"weights": "healthy"}}},
+        {"id": "healthy", "set": {"task": {"weights": "healthy"}}},
     ]
 }
 
@@ -86,7 +87,7 @@ def test_dask_local_cluster_gives_the_local_sweeps_bytes(inputs, tmp_path, cli):
     assert t["engine"] == "dask.distributed, 2 workers" and t["cases_run"] == 20
     # and the command line's sweep of the same inputs writes the same files
     v = tmp_path / "v.toml"
-    v.write_text('[[variant]]\nid = "elderly"\n[[variant]]\nid = "healthy"\n[variant.set.ddp]\nweights = "healthy"\n')
+    v.write_text('[[variant]]\nid = "elderly"\n[[variant]]\nid = "healthy"\n[variant.set.task]\nweights = "healthy"\n')
     cli("sweep", template, "--cohort", cohort, "--variants", v, "--out", tmp_path / "cli", "--quiet")
     c = files(tmp_path / "cli")
     assert sorted(c) == sorted(a)
@@ -134,6 +135,6 @@ def test_bad_sweeps_raise_with_file_and_line(inputs, tmp_path):
     with pytest.raises(ValueError, match=r"c\.csv:4: mass: 900 is not between 15 and 300 kg"):
         sitstand.sweep(template, cohort, VARIANTS, out=tmp_path / "x")
     cohort.write_text(COHORT)
-    bad = {"variant": [{"id": "x", "set": {"ddp": {"weights": "athlete"}}}]}
-    with pytest.raises(ValueError, match=r"scenario\.toml:\d+: ddp\.weights: unknown preset `athlete`"):
+    bad = {"variant": [{"id": "x", "set": {"task": {"weights": "athlete"}}}]}
+    with pytest.raises(ValueError, match=r"scenario\.toml:\d+: task\.weights: unknown preset `athlete`"):
         sitstand.sweep(template, cohort, bad, out=tmp_path / "x")

@@ -288,7 +288,7 @@ fn bad_input_gives_one_clear_line() {
     assert!(!d.join("o.csv").exists(), "no output file after an error");
 }
 
-const ORTHOSIS: &str = "method = \"orthosis\"\n[subject]\npreset = \"narvaez2017_precise\"\n[orthosis]\ntf = 3.5\ndt = 0.001\nq0 = [1.5707963267948966, -1.5707963267948966, 1.5707963267948966]\nz_final = [-0.08726646259971647, 0.0, 0.974]\n";
+const ORTHOSIS: &str = "method = \"controller\"\n[subject]\npreset = \"narvaez2017_precise\"\n[task]\nhorizon = 3.5\n[controller]\ndt = 0.001\nq0 = [1.5707963267948966, -1.5707963267948966, 1.5707963267948966]\nz_final = [-0.08726646259971647, 0.0, 0.974]\n";
 
 /// The orthosis scenario with `from` replaced by `to` (`from` empty: `to` appended).
 fn run_orthosis(dir: &Path, from: &str, to: &str) -> Output {
@@ -324,31 +324,31 @@ fn orthosis_bad_input_and_failed_runs() {
     let o = run_orthosis(d, "dt = 0.001", "dt = 0.001\ncontrol_dt = 0.0015");
     assert_clean_error(
         &o,
-        "orthosis.toml:7: orthosis.control_dt: must be a whole multiple of dt",
+        "orthosis.toml:8: controller.control_dt: must be a whole multiple of dt",
     );
     let o = run_orthosis(
         d,
         "z_final = [-0.08726646259971647, 0.0, 0.974]",
         "z_final = [0.0, nan, 0.9]",
     );
-    assert_clean_error(&o, "orthosis.z_final: element 1 is not a finite number");
+    assert_clean_error(&o, "controller.z_final: element 1 is not a finite number");
     let o = run_orthosis(
         d,
         "",
-        "[orthosis.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [5.0, -inf, -inf, 0.0]\nupper = [1.0, inf, inf, inf]\n",
+        "[controller.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [5.0, -inf, -inf, 0.0]\nupper = [1.0, inf, inf, inf]\n",
     );
     assert_clean_error(
         &o,
-        "orthosis.allocation.lower: element 0: lower bound 5 exceeds upper bound 1",
+        "controller.allocation.lower: element 0: lower bound 5 exceeds upper bound 1",
     );
     let o = run_orthosis(
         d,
         "",
-        "[orthosis.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [nan, -inf, -inf, 0.0]\nupper = [inf, inf, inf, inf]\n",
+        "[controller.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [nan, -inf, -inf, 0.0]\nupper = [inf, inf, inf, inf]\n",
     );
     assert_clean_error(&o, "element 0 is NaN");
     let o = run_orthosis(d, "dt = 0.001", "dt = -0.001");
-    assert_clean_error(&o, "orthosis.dt: must be a positive step");
+    assert_clean_error(&o, "controller.dt: must be a positive step");
 
     // a reference that ends on the straightened pose: a status, not a crash
     let o = run_orthosis(d, "0.974]", "0.99]");
@@ -368,7 +368,7 @@ fn orthosis_bad_input_and_failed_runs() {
     let o = run_orthosis(
         d,
         "",
-        "[orthosis.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [-60.0, -inf, -inf, 0.0]\nupper = [60.0, inf, inf, 50.0]\n",
+        "[controller.allocation]\nweights = [1.0, 1.0, 10.0, 1.0]\nlower = [-60.0, -inf, -inf, 0.0]\nupper = [60.0, inf, inf, 50.0]\n",
     );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let s: serde_json::Value =
@@ -476,7 +476,7 @@ fn ddp_and_device_bad_input_gives_one_clear_line() {
         "weights = \"healthy\"",
         "weights = \"athlete\"",
     );
-    assert_clean_error(&o, "ddp.weights: unknown preset `athlete`");
+    assert_clean_error(&o, "task.weights: unknown preset `athlete`");
     let o = variant(
         "ddp_healthy",
         "preset = \"geravand2016_s1\"",
@@ -506,46 +506,43 @@ fn ddp_and_device_bad_input_gives_one_clear_line() {
     );
     assert_clean_error(&o, "needs the five-link chain");
     let o = variant("device_d", "control_points = 8", "control_points = 5");
-    assert_clean_error(&o, "device.control_points: between 7 and 60");
+    assert_clean_error(&o, "direct.control_points: between 7 and 60");
     let o = variant(
         "standing3d_intact",
-        "mass = 77.0\nheight = 1.72\nduration",
-        "mass = -77.0\nheight = 1.72\nduration",
+        "mass = 77.0\nheight = 1.72",
+        "mass = -77.0\nheight = 1.72",
     );
-    assert_clean_error(&o, "standing3d.mass: must be a positive number of kg");
+    assert_clean_error(&o, "subject.mass: must be a positive number of kg");
     let o = variant(
         "standing3d_intact",
         "grid_points = 21",
         "grid_points = 21\nq0 = [0.1, 0.2]",
     );
-    assert_clean_error(&o, "standing3d.q0: has 2 values, needs 11");
+    assert_clean_error(&o, "3d.q0: has 2 values, needs 11");
     let o = variant(
         "standing3d_amputee",
         "weights = \"amputee_a5\"",
         "weights = \"amputee_a9\"",
     );
-    assert_clean_error(&o, "standing3d.weights: unknown preset `amputee_a9`");
+    assert_clean_error(&o, "3d.weights: unknown preset `amputee_a9`");
     let o = variant(
         "standing3d_intact",
         "grid_points = 21",
         "grid_points = 21\nprosthesis_share = 0.3",
     );
-    assert_clean_error(&o, "standing3d.prosthesis_share: only for amputee weights");
+    assert_clean_error(&o, "3d.prosthesis_share: only for amputee weights");
     let o = variant(
         "standing3d_amputee",
         "prosthesis_share = 0.4",
         "prosthesis_share = 1.4",
     );
-    assert_clean_error(&o, "standing3d.prosthesis_share: must be between 0 and 1");
+    assert_clean_error(&o, "3d.prosthesis_share: must be between 0 and 1");
     let o = variant(
         "standing3d_amputee",
         "prosthesis_share = 0.4",
         "prosthesis_axial_force = [300.0, -10.0]",
     );
-    assert_clean_error(
-        &o,
-        "standing3d.prosthesis_axial_force: must not be negative",
-    );
+    assert_clean_error(&o, "3d.prosthesis_axial_force: must not be negative");
     let o = variant(
         "standing3d_amputee",
         "closure = \"exact\"",
@@ -553,7 +550,7 @@ fn ddp_and_device_bad_input_gives_one_clear_line() {
     );
     assert_clean_error(
         &o,
-        "standing3d.closure: unknown closure `approximate` (known: collocation, exact)",
+        "3d.closure: unknown closure `approximate` (known: collocation, exact)",
     );
     assert!(
         !d.join("o").join("summary.json").exists(),
@@ -588,7 +585,7 @@ fn unknown_choices_name_file_line_and_field() {
     );
     assert_clean_error(
         &o,
-        "ddp_healthy.toml:20: ddp.first_torque: unknown rule `sometimes` (known: free, gravity_compensation)",
+        "ddp_healthy.toml:22: ddp.first_torque: unknown rule `sometimes` (known: free, gravity_compensation)",
     );
     let o = variant(
         "ddp_healthy",
@@ -597,7 +594,7 @@ fn unknown_choices_name_file_line_and_field() {
     );
     assert_clean_error(
         &o,
-        "ddp_healthy.toml:21: ddp.joint_limits: unknown limits `loose`",
+        "ddp_healthy.toml:23: ddp.joint_limits: unknown limits `loose`",
     );
     // the enums that were serde's own gain the field and the known names too
     let o = variant(
@@ -607,7 +604,7 @@ fn unknown_choices_name_file_line_and_field() {
     );
     assert_clean_error(
         &o,
-        "ddp_healthy.toml:14: ddp.integrator: unknown integrator `leapfrog` (known: euler, semi_implicit_euler, rk4)",
+        "ddp_healthy.toml:17: ddp.integrator: unknown integrator `leapfrog` (known: euler, semi_implicit_euler, rk4)",
     );
     let o = variant(
         "orthosis_sts1",
@@ -616,21 +613,21 @@ fn unknown_choices_name_file_line_and_field() {
     );
     assert_clean_error(
         &o,
-        "orthosis_sts1.toml:20: orthosis.profile: unknown profile `linear` (known: cubic, quintic)",
+        "orthosis_sts1.toml:22: controller.profile: unknown profile `linear` (known: cubic, quintic)",
     );
     let o = variant("ddp_moderate_assist_a", "at = \"hands\"", "at = \"feet\"");
     assert_clean_error(
         &o,
-        "ddp_moderate_assist_a.toml:30: ddp.assist.at: unknown point `feet` (known: upper_trunk, hands)",
+        "ddp_moderate_assist_a.toml:32: ddp.assist.at: unknown point `feet` (known: upper_trunk, hands)",
     );
     let o = variant(
         "vertical_lift",
         "kind = \"vertical_lift\"",
-        "kind = \"vertical_lift\"\nlift_guide = \"rails\"",
+        "kind = \"vertical_lift\"\nguide = \"rails\"",
     );
     assert_clean_error(
         &o,
-        "vertical_lift.toml:15: device.lift_guide: unknown guide `rails` (known: exact, knots)",
+        "vertical_lift.toml:18: device.guide: unknown guide `rails` (known: exact, knots)",
     );
     let o = variant(
         "vertical_lift",
@@ -678,7 +675,7 @@ fn an_unreachable_3d_pose_ends_with_a_clear_status() {
     // would have to be 0.13 m from where it is held
     let msg = run("qf = [0.0, 0.0, 0.0, -1.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]");
     assert!(
-        msg.contains("standing3d.qf") && msg.contains("not a pose of this subject"),
+        msg.contains("3d.qf") && msg.contains("not a pose of this subject"),
         "{msg}"
     );
     // the whole body turned 172° about the line through both ankles: the pose
@@ -830,15 +827,15 @@ fn crossed_ddp_assist_bounds_are_an_input_error() {
         &o,
         "ddp.assist.lower[0]: 1 is above ddp.assist.upper[0] = 0",
     );
-    assert!(stderr(&o).contains("edited.toml:25:"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("edited.toml:27:"), "{}", stderr(&o));
 }
 
 /// Issue 19: `[orthosis.lqr] q = 1e300` hung for minutes in the CARE solver.
 #[test]
 fn huge_lqr_weights_are_an_input_error_not_a_hang() {
     for (from, to, field) in [
-        ("q = 1.0\n", "q = 1e300\n", "orthosis.lqr.q"),
-        ("r = 0.01\n", "r = 1e-300\n", "orthosis.lqr.r"),
+        ("q = 1.0\n", "q = 1e300\n", "controller.lqr.q"),
+        ("r = 0.01\n", "r = 1e-300\n", "controller.lqr.r"),
     ] {
         let o = run_example_edited("orthosis_sts1.toml", &[(from, to)], 20)
             .unwrap_or_else(|| panic!("{to}: still running after 20 s"));
@@ -861,7 +858,7 @@ fn standing3d_grid_below_the_control_points_is_an_input_error() {
         60,
     )
     .expect("still running after 60 s");
-    assert_clean_error(&o, "standing3d.grid_points: 3 is below control_points = 10");
+    assert_clean_error(&o, "3d.grid_points: 3 is below control_points = 10");
 }
 
 /// Issue 19: `sample_dt = 1e-300` gave `converged` with an empty trajectory
@@ -1005,7 +1002,7 @@ fn a_failed_physics_check_exits_3_and_1_under_strict() {
     // a run that meets its checks exits 0 under --strict too
     let src = std::fs::read_to_string(root().join("examples/orthosis_sts1.toml")).unwrap();
     let (cut, end) = (
-        src.find("[orthosis.monte_carlo]").unwrap(),
+        src.find("[controller.monte_carlo]").unwrap(),
         src.find("[output]").unwrap(),
     );
     let p = dir.path().join("nominal.toml");
@@ -1102,7 +1099,7 @@ fn codesign_input_errors_name_the_field() {
     );
     assert_clean_error(
         &o,
-        "codesign_knee_spring.toml:25: codesign.lower: has 1 values, needs 2",
+        "codesign_knee_spring.toml:27: codesign.lower: has 1 values, needs 2",
     );
     let o = variant(
         "codesign_knee_spring",
@@ -1111,7 +1108,7 @@ fn codesign_input_errors_name_the_field() {
     );
     assert_clean_error(
         &o,
-        "codesign_knee_spring.toml:25: codesign.lower[0]: is above upper",
+        "codesign_knee_spring.toml:27: codesign.lower[0]: is above upper",
     );
     let o = variant(
         "codesign_knee_spring",
@@ -1120,7 +1117,7 @@ fn codesign_input_errors_name_the_field() {
     );
     assert_clean_error(
         &o,
-        "codesign_knee_spring.toml:23: codesign.part: unknown part `ankle_spring`",
+        "codesign_knee_spring.toml:25: codesign.part: unknown part `ankle_spring`",
     );
     let o = variant(
         "codesign_handle_robot",
@@ -1179,7 +1176,7 @@ fn sweep_inputs(dir: &Path) -> [PathBuf; 3] {
     let t = dir.join("t.toml");
     std::fs::write(
         &t,
-        "method = \"ddp\"\n[subject]\nmass = 74.0\nheight = 1.72\nsex = \"male\"\nsegments = \"three_link_foot\"\n[ddp]\nhorizon = 1.5\ndt = 0.01\nq0 = [2.0071286397934789, -2.0071286397934789, 2.0943951023931953]\nweights = \"unassisted_elderly\"\n",
+        "method = \"ddp\"\n[subject]\nmass = 74.0\nheight = 1.72\nsex = \"male\"\nsegments = \"three_link_foot\"\n[task]\nhorizon = 1.5\nweights = \"unassisted_elderly\"\n[ddp]\ndt = 0.01\nq0 = [2.0071286397934789, -2.0071286397934789, 2.0943951023931953]\n",
     )
     .unwrap();
     let c = dir.join("c.csv");
@@ -1191,7 +1188,7 @@ fn sweep_inputs(dir: &Path) -> [PathBuf; 3] {
     let v = dir.join("v.toml");
     std::fs::write(
         &v,
-        "[[variant]]\nid = \"elderly\"\n[[variant]]\nid = \"healthy\"\n[variant.set.ddp]\nweights = \"healthy\"\n",
+        "[[variant]]\nid = \"elderly\"\n[[variant]]\nid = \"healthy\"\n[variant.set.task]\nweights = \"healthy\"\n",
     )
     .unwrap();
     [t, c, v]
@@ -1310,7 +1307,7 @@ fn sweep_bad_input_gives_one_clear_line() {
     let inputs = sweep_inputs(dir.path());
     std::fs::write(
         &inputs[2],
-        "[[variant]]\nid = \"x\"\n[variant.set.ddp]\nhorizon = -1.0\n",
+        "[[variant]]\nid = \"x\"\n[variant.set.task]\nhorizon = -1.0\n",
     )
     .unwrap();
     let o = sweep_cmd(&inputs, &dir.path().join("o"), "1")
@@ -1347,6 +1344,6 @@ fn device_d_codesign_bounds_errors_name_the_field() {
         .unwrap();
     assert_clean_error(
         &o,
-        "codesign_device_d.toml:31: codesign.upper: no design in the bounds closes the loop at the sitting pose",
+        "codesign_device_d.toml:35: codesign.upper: no design in the bounds closes the loop at the sitting pose",
     );
 }

@@ -250,7 +250,7 @@ fn type_errors_and_gains_name_their_own_field() {
     refused(
         "device_d.toml",
         &[("control_points = 8", "control_points = 4.0")],
-        "device.control_points: invalid type: floating point `4.0`, expected usize",
+        "direct.control_points: invalid type: floating point `4.0`, expected usize",
     );
     // a syntax error: the key on the line stands for the field
     refused(
@@ -271,7 +271,7 @@ fn orthosis_weights_the_controller_cannot_use_are_refused_at_load() {
             "weights = [1.0, 1.0, 10.0, 1.0]",
             "weights = [1e-300, 1.0, 10.0, 1.0]",
         )],
-        "orthosis.allocation.weights[0]: 1e-300 is not between 1e-6 and 1e6",
+        "controller.allocation.weights[0]: 1e-300 is not between 1e-6 and 1e6",
     );
     // the Riccati equation is solved at load now: every corner of the range the
     // load accepts is one the solver takes
@@ -295,7 +295,7 @@ fn orthosis_weights_the_controller_cannot_use_are_refused_at_load() {
     refused(
         "orthosis_sts1.toml",
         &[("q = 1.0\n", "q = 1e13\n")],
-        "orthosis.lqr.q: 1e13 is not between 1e-12 and 1e12",
+        "controller.lqr.q: 1e13 is not between 1e-12 and 1e12",
     );
 }
 
@@ -305,13 +305,16 @@ fn orthosis_weights_the_controller_cannot_use_are_refused_at_load() {
 fn nonsense_values_are_refused_at_load() {
     refused(
         "ddp_elderly.toml",
-        &[("[ddp]\n", "[ddp]\nweight = { effort = [-1.0, 1.0, 1.0] }\n")],
-        "ddp.weight.effort[0]: -1 is not between 0 and 1e12",
+        &[(
+            "[task]\n",
+            "[task]\nweight = { effort = [-1.0, 1.0, 1.0] }\n",
+        )],
+        "task.weight.effort[0]: -1 is not between 0 and 1e12",
     );
     refused(
         "orthosis_sts1.toml",
         &[("runs = 200", "runs = 0")],
-        "orthosis.monte_carlo.runs: between 1 and 100000 runs",
+        "controller.monte_carlo.runs: between 1 and 100000 runs",
     );
     refused(
         "orthosis_sts1.toml",
@@ -319,7 +322,7 @@ fn nonsense_values_are_refused_at_load() {
             "lc_center = \"sampled_half_length\"\n",
             "lc_center = \"sampled_half_length\"\nhalf_widths = { m = [1.0, 1.0, 1.0], i = [0.1, 5.0, 0.1], l = [0.01, 0.01, 0.01], lc = [0.01, 0.01, 0.01] }\n",
         )],
-        "orthosis.monte_carlo.half_widths.i[1]: 5 is not below the smallest centre value",
+        "controller.monte_carlo.half_widths.i[1]: 5 is not below the smallest centre value",
     );
     refused(
         "pd_rise_female.toml",

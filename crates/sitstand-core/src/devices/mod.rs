@@ -464,6 +464,40 @@ macro_rules! devices {
     };
 }
 
+/// The scene's `[device]` (`entry`) built at `place`: an unknown kind is an
+/// error at `device.kind` naming the known ones, a bad or unread key one at the
+/// table (`path`: the scenario file, for the message).
+pub fn from_entry(
+    entry: &crate::io::scenario::DeviceEntry,
+    place: &Placement,
+    path: &std::path::Path,
+) -> crate::error::Result<AnyDevice> {
+    let at = |line: usize, field: &str, msg: String| {
+        crate::error::Error::input(format!("{}:{line}: {field}", path.display()), msg)
+    };
+    if !DEVICES.iter().any(|d| d.0 == entry.kind) {
+        let known: Vec<&str> = DEVICES.iter().map(|d| d.0).collect();
+        return Err(at(
+            entry.kind_line,
+            "device.kind",
+            format!(
+                "unknown device `{}` (known: {})",
+                entry.kind,
+                known.join(", ")
+            ),
+        ));
+    }
+    from_table(&entry.kind, entry.table.clone(), place).map_err(|e| {
+        // a device's message names its key first (`guide: unknown guide …`):
+        // the error is put on that key's line, else on the table's
+        let keyed = e.split_once(": ").and_then(|(k, msg)| {
+            let line = entry.key_lines.get(k)?;
+            Some(at(*line, &format!("device.{k}"), msg.to_string()))
+        });
+        keyed.unwrap_or_else(|| at(entry.line, "device", e))
+    })
+}
+
 devices! {
     D(DeviceD) = "d", "device D: rotary base and telescopic shaft, seed 000";
     VerticalLift(VerticalLift) = "vertical_lift", "a grab bar on a vertical guide, seed 000";

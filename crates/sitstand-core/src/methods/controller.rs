@@ -47,13 +47,13 @@ pub const SIGNALS: [&str; 14] = [
     "f_y",
 ];
 
-/// Runs an `[orthosis]` scenario: the controller designed on the nominal
+/// Runs a `controller` scenario: the controller designed on the nominal
 /// parameters, the reference planned, the nominal run tracked and checked,
 /// then (when it completed) the Monte Carlo ensemble over parameter errors.
 pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
-    let spec = scenario
-        .controller()
-        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [orthosis] table"))?;
+    let spec = scenario.controller().ok_or_else(|| {
+        Error::input(scenario.path.display().to_string(), "no [controller] table")
+    })?;
     let start = Instant::now();
     let nominal = ThreeLinkParams::from_model(&scenario.human.model)?;
     let (nominal_model, ctrl) = controller(spec, nominal)?;

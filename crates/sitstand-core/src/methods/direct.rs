@@ -3,7 +3,7 @@
 //! SQP; then the device's actuator wrenches from the hand path and the interaction
 //! wrench, by the device's own inverse dynamics (`crate::devices`).
 
-use crate::devices::{self, AnyDevice, Device, DeviceD, Parametric, PointMotion, VerticalLift};
+use crate::devices::{AnyDevice, Device, DeviceD, Parametric, PointMotion, VerticalLift};
 use crate::dynamics::{self, Data};
 use crate::error::{Error, Result};
 use crate::io::csv::Table;
@@ -14,6 +14,9 @@ use crate::outcome::{RunResult, Summary};
 use crate::problems::device_sts::DeviceStsProblem;
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution, SqpStatus};
 use crate::splines::BSpline;
+
+mod scene;
+pub(crate) use scene::scene_device;
 use serde_json::{Map, Value, json};
 
 fn build(
@@ -26,10 +29,17 @@ fn build(
     let grid: Vec<f64> = (0..spec.grid_points)
         .map(|i| spec.duration * i as f64 / (spec.grid_points - 1) as f64)
         .collect();
-    let d = std::f64::consts::PI / 180.0;
     let arr4 = |v: &[f64]| [v[0], v[1], v[2], v[3]];
     let sit = arr4(&spec.sit);
-    // the seat: the sitting hip height, less a centimetre
+    let d = std::f64::consts::PI / 180.0;
+    // the anatomical ranges of docs/models.md, and the method's torque_limits,
+    // under the subject's stated limits
+    let defaults = (
+        [70.0 * d, -140.0 * d, -20.0 * d, 0.0, -150.0 * d],
+        [120.0 * d, 0.0, 120.0 * d, 230.0 * d, 0.0],
+    );
+    let (q_min, q_max, tau_max) =
+        scene::limits(scenario, &model, defaults, spec.torque_limits.as_deref())?;
     let mut p = DeviceStsProblem {
         model,
         spline: BSpline::new(3, spec.control_points, 0.0, spec.duration)?,
@@ -38,14 +48,11 @@ fn build(
         stand: arr4(&spec.stand),
         device,
         seat_y: 0.0,
-        q_min: [70.0 * d, -140.0 * d, -20.0 * d, 0.0, -150.0 * d],
-        q_max: [120.0 * d, 0.0, 120.0 * d, 230.0 * d, 0.0],
+        q_min,
+        q_max,
         wrench_regularisation: spec.wrench_regularisation,
         knee_bound: knee,
-        tau_max: match &spec.torque_limits {
-            Some(t) => [t[0], t[1], t[2], t[3], t[4]],
-            None => [f64::INFINITY; 5],
-        },
+        tau_max,
         max_angle_step: spec.max_step,
         cost: DeviceStsProblem::default_cost(scenario.human.model.nq)?,
     };
@@ -53,6 +60,7 @@ fn build(
     let mut data = p.scratch::<f64>();
     p.dynamics_at(&mut data, &x0, 0.0);
     let hip = dynamics::point_position(&data, 1, [p.model.bodies[1].length, 0.0]);
+    // the seat: the sitting hip height, less a centimetre
     p.seat_y = spec.seat_height.unwrap_or(hip[1] - 0.01);
     Ok(p)
 }
@@ -191,7 +199,7 @@ fn local_optima(p: &DeviceStsProblem, all: &[SqpSolution]) -> Vec<Value> {
         .collect()
 }
 
-/// Runs a `[device]` scenario: the motion and the device's wrench solved by SQP
+/// Runs a `direct` scenario: the motion and the device's wrench solved by SQP
 /// from every start, then sampled and checked (a `[codesign]` of device D is
 /// the study `studies::codesign_device_d`).
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
@@ -227,7 +235,7 @@ pub(crate) fn result(
     let seconds = solved.seconds;
     let mut checks = physics_checks(solved, tally.closure);
     checks.extend(extra.checks);
-    let summary = Summary::new(&scenario.name, extra.method.unwrap_or("device"), status)
+    let summary = Summary::new(&scenario.name, extra.method.unwrap_or("direct"), status)
         .with_objective(Some(sol.objective))
         .with_iterations(sol.iterations)
         .with_seconds(seconds)
@@ -490,11 +498,7 @@ fn metrics(solved: &Solved, spec: &DirectSpec, tally: &Tally) -> Map<String, Val
 /// The objective as solved (less the wrench's regularisation), at the spline's
 /// knots (as the paper reports it) and as a time integral; the solver's
 /// residuals, and the device's own entries.
-fn objective_metrics(
-    solved: &Solved,
-    tally: &Tally,
-    m: &mut Map<String, Value>,
-) {
+fn objective_metrics(solved: &Solved, tally: &Tally, m: &mut Map<String, Value>) {
     let (p, device, sol) = (&solved.problem, &solved.device, &solved.solution);
     let x = &sol.x;
     let mut data = Data::new(&p.model);
@@ -766,22 +770,4 @@ fn lift_to_d(lift: &DeviceStsProblem, xl: &[f64], d: &DeviceStsProblem) -> Vec<f
         x[3 * f..4 * f].copy_from_slice(&g[3 * f..4 * f]);
     }
     x
-}
-
-/// The scene's device, held at `grip` (the hand in the sitting pose) where its
-/// table does not place it: built from `[device]` by the device's own keys
-/// (`devices::from_table`), its errors on the table's line. The direct method
-/// needs a device: without one the person has nothing to hold.
-pub(crate) fn scene_device(scenario: &Scenario, grip: [f64; 2]) -> Result<AnyDevice> {
-    let entry = scenario.device.as_ref().ok_or_else(|| {
-        scenario.method_error("the direct method holds a device: give a [device] table (kind = \"d\", \"vertical_lift\", …)")
-    })?;
-    let place = devices::Placement {
-        human: &scenario.human.model,
-        grip,
-        seat: None,
-    };
-    devices::from_table(&entry.kind, entry.table.clone(), &place).map_err(|e| {
-        Error::input(format!("{}:{}: device", scenario.path.display(), entry.line), e)
-    })
 }

@@ -6,10 +6,10 @@
 //! | `method =` | module | seed | problem and solver |
 //! |---|---|---|---|
 //! | `ddp` | [`ddp`] | 003 | shooting problem of stages, box-DDP with augmented Lagrangian |
-//! | `device` (direct) | [`direct`] | 000 | B-spline transcription held by a device, SQP |
-//! | `orthosis` (controller) | [`controller`] | 002 | CoM-space plan, feedback linearisation, LQR, QP allocation, Monte Carlo |
+//! | `direct` | [`direct`] | 000 | B-spline transcription held by a device, SQP |
+//! | `controller` | [`controller`] | 002 | CoM-space plan, feedback linearisation, LQR, QP allocation, Monte Carlo |
 //! | `simulate` | [`simulate`] | — | forward dynamics under a torque law |
-//! | `standing3d` (3d) | [`standing3d`] | 001 | the 11-DOF 3D chain, quintic B-splines, SQP |
+//! | `3d` | [`standing3d`] | 001 | the 11-DOF 3D chain, quintic B-splines, SQP |
 
 pub mod controller;
 pub mod ddp;

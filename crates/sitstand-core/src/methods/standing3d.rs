@@ -22,8 +22,7 @@ use serde_json::{Map, Value, json};
 
 fn ended_before_solving(scenario: &Scenario, message: String) -> RunResult {
     RunResult {
-        summary: Summary::new(&scenario.name, "standing3d", Status::Infeasible)
-            .with_message(Some(message)),
+        summary: Summary::new(&scenario.name, "3d", Status::Infeasible).with_message(Some(message)),
         trajectory: None,
         extra: vec![],
     }
@@ -161,6 +160,37 @@ fn problem(
         q_max: hi,
         tau_max: spec.torque_limit_array(),
     })
+}
+
+/// The subject's stated limits (`[subject.limits]`, each leg's from its side)
+/// over the chain's default ranges and `3d.torque_limits`; a torque stated in
+/// both places is an error.
+fn subject_limits(scenario: &Scenario, p: &mut Standing3dProblem) -> Result<()> {
+    if scenario.limits.is_empty() {
+        return Ok(());
+    }
+    let bounds = scenario.limits.bounds_3d();
+    for j in 0..11 {
+        if let Some((lo, hi)) = bounds.stated_range(j) {
+            (p.q_min[j], p.q_max[j]) = (lo, hi);
+        }
+        let Some(t) = bounds
+            .symmetric_torque(j, "3d")
+            .map_err(|e| scenario.method_error(e))?
+        else {
+            continue;
+        };
+        let mut lim = p.tau_max.unwrap_or([f64::INFINITY; 11]);
+        if lim[j].is_finite() {
+            return Err(scenario.method_error(format!(
+                "the torque limit of `{}` is stated twice, in [subject.limits] and in 3d.torque_limits: keep the [subject.limits] one",
+                bounds.coordinates[j]
+            )));
+        }
+        lim[j] = t;
+        p.tau_max = Some(lim);
+    }
+    Ok(())
 }
 
 /// The trajectory table's columns: time, `q` and `tau` per coordinate, the HAT's
@@ -370,9 +400,9 @@ fn metrics(
 /// problem, the SQP solve, the sampled trajectory and the metrics. A scenario
 /// whose poses or bounds cannot be met ends before solving, as infeasible.
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
-    let spec: &Standing3dSpec = scenario.standing3d().ok_or_else(|| {
-        Error::input(scenario.path.display().to_string(), "no [standing3d] table")
-    })?;
+    let spec: &Standing3dSpec = scenario
+        .standing3d()
+        .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [3d] table"))?;
     // the sex is filled in from [subject] at load; male (seed 001's) otherwise
     let sex = spec.sex.unwrap_or(Sex::Male);
     let chain = five_segment(spec.mass, spec.height, sex)?;
@@ -404,7 +434,8 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
         Err(message) => return Ok(ended_before_solving(scenario, message)),
     };
     let [q0, qf] = poses;
-    let p = problem(spec, chain, poses, weights, left_ankle)?;
+    let mut p = problem(spec, chain, poses, weights, left_ankle)?;
+    subject_limits(scenario, &mut p)?;
     let (lo, hi) = (&p.q_min, &p.q_max);
     // the bounds must admit the end poses
     if let Some(j) =
@@ -435,7 +466,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let foot = feet(spec.mass, spec.height, sex);
     let (found, cop) = physics_checks(&p, &table, &foot);
     m.insert("centre_of_pressure".into(), cop);
-    let summary = Summary::new(&scenario.name, "standing3d", status)
+    let summary = Summary::new(&scenario.name, "3d", status)
         .with_objective(Some(s.objective))
         .with_iterations(s.iterations)
         .with_seconds(s.seconds)

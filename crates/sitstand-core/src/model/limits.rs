@@ -243,6 +243,25 @@ impl Bounds {
         Some((self.q_min[j]?, self.q_max[j]?))
     }
 
+    /// The range of coordinate `j` the subject states (`None` for the default).
+    pub fn stated_range(&self, j: usize) -> Option<(f64, f64)> {
+        self.range(j).filter(|_| self.range_stated[j])
+    }
+
+    /// The stated torque bound of coordinate `j` as one `|τ| ≤ value`, for a
+    /// method whose problem bounds the magnitude: `None` when none is stated, an
+    /// error naming the coordinate when the two signs have different bounds.
+    pub fn symmetric_torque(&self, j: usize, method: &str) -> Result<Option<f64>, String> {
+        match (self.tau_min[j], self.tau_max[j]) {
+            (Some(lo), Some(hi)) if lo == -hi => Ok(Some(hi)),
+            (Some(_), Some(_)) => Err(format!(
+                "the {method} method bounds |τ|, and [subject.limits] gives `{}` a torque = [min, max] of a bound for each sign: give one value (|τ| ≤ it), or solve with the ddp method, which bounds each sign",
+                self.coordinates[j]
+            )),
+            _ => Ok(None),
+        }
+    }
+
     /// Coordinate `j` takes the limit `lim` through the clinical angle `c`
     /// (`default_q`: its range when none is stated).
     fn set(&mut self, j: usize, c: &ClinicalAngle, lim: JointLimit, default_q: Option<(f64, f64)>) {

@@ -126,6 +126,10 @@ pub(crate) fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
         let worst = tau
             .values()
             .filter_map(|j| {
+                // the share of its limit on the side it pushes; else |τ| / limit
+                if let Some(u) = j.get("limit_use").and_then(Value::as_f64) {
+                    return Some(u);
+                }
                 let peak = j.get("peak_abs_Nm")?.as_f64()?;
                 let lim = j.get("limit_Nm")?.as_f64()?;
                 Some(peak / lim)

@@ -390,10 +390,11 @@ pub(crate) fn chain3d(view: &RunView) -> Option<FiveSegment3d> {
     five_segment(mass, height, crate::model::anthropometry::Sex::Male).ok()
 }
 
-/// The 3D stick figure of every row of a `standing3d` trajectory (none for another run).
+/// The 3D stick figure of every row of a `3d` trajectory (none for another run;
+/// `standing3d` is the method's name in results written before the scene).
 pub fn frames3d(view: &RunView) -> Vec<Frame3> {
     use crate::spatial3d::{Data3, forward_kinematics, point_position};
-    if view.summary["method"].as_str() != Some("standing3d") {
+    if !matches!(view.summary["method"].as_str(), Some("3d" | "standing3d")) {
         return vec![];
     }
     let Some(chain) = chain3d(view) else {

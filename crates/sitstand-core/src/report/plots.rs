@@ -475,6 +475,24 @@ fn reference_lines(v: &RunView, id: &str) -> Vec<(f64, String)> {
             {
                 hlines.push((l, format!("±limit {j}")));
                 hlines.push((-l, String::new()));
+            } else if let Some([lo, hi]) = h["limit_Nm"].as_array().map(|a| {
+                let f = |i: usize| a.get(i).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
+                [f(0), f(1)]
+            }) {
+                // a bound of each sign of its own (`[subject.limits]` torque = [min, max])
+                if lo.abs() < 1e6 {
+                    hlines.push((lo, format!("limit {j}")));
+                }
+                if hi.abs() < 1e6 {
+                    hlines.push((
+                        hi,
+                        if lo.abs() < 1e6 {
+                            String::new()
+                        } else {
+                            format!("limit {j}")
+                        },
+                    ));
+                }
             }
         }
     }

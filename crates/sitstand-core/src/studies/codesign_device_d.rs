@@ -134,7 +134,7 @@ pub fn codesign(scenario: &Scenario, cs: &CodesignSpec) -> Result<Codesigned> {
     })
 }
 
-/// Runs a `[device]` scenario with `[codesign] part = "device_d"`: the fixed
+/// Runs a `direct` scenario with `[codesign] part = "device_d"`: the fixed
 /// design solved, the design chosen in one SQP with the motion, and both reported.
 pub fn run(scenario: &Scenario) -> Result<RunResult> {
     let spec = device_spec(scenario)?;

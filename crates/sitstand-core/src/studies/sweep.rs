@@ -141,18 +141,13 @@ fn case(
         Sex::Female => "female",
     };
     let body = [("mass", s.mass), ("height", s.height)];
-    let mut tables = vec!["subject"];
-    if method == MethodName::Standing3d {
-        tables.push("standing3d");
+    // the scene states the body once, in [subject]; every method reads it there
+    let t = table_at(&mut doc, &["subject"])
+        .ok_or_else(|| Error::input(cohort.file.clone(), "[subject] is not a table"))?;
+    for (k, v) in &body {
+        t.insert(k.to_string(), toml::Value::Float(*v));
     }
-    for t in tables {
-        let t = table_at(&mut doc, &[t])
-            .ok_or_else(|| Error::input(cohort.file.clone(), format!("[{t}] is not a table")))?;
-        for (k, v) in &body {
-            t.insert(k.to_string(), toml::Value::Float(*v));
-        }
-        t.insert("sex".into(), toml::Value::String(sex.into()));
-    }
+    t.insert("sex".into(), toml::Value::String(sex.into()));
     // the model's joints: the subject's body with the template's segment set
     let path = out.join("cases").join(&id).join("scenario.toml");
     let first = to_text(&doc, &id, &[]);

@@ -2,7 +2,7 @@
 //! `ddp` scenario (docs/codesign.md). The part is a passive spring at the knee or
 //! hip, or the handle robot of `[ddp.handles]`; its parameters are bounded; one
 //! subject (the scenario's) or several (`[[codesign.subject]]` or a CSV). Or, in
-//! a `device` scenario, device D's geometry beside seed 000's SQP motion.
+//! a `direct` scenario, device D's geometry beside seed 000's SQP motion.
 
 use super::{Ctx, check_n};
 use super::{DdpSpec, DeviceEntry, DirectSpec, Scenario};
@@ -19,7 +19,7 @@ choice! {
         HipSpring = "hip_spring",
         /// The handle robot of `[ddp.handles]`: `[link_1, link_2, base_x, base_y]` (m).
         HandleRobot = "handle_robot",
-        /// Device D of a `device` scenario: `[l_i, l_ii, base_x, base_y]` (m).
+        /// Device D of a `direct` scenario: `[l_i, l_ii, base_x, base_y]` (m).
         DeviceD = "device_d",
     }
 }

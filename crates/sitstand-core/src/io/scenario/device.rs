@@ -26,6 +26,10 @@ pub struct DeviceEntry {
     pub table: toml::Table,
     /// Line (1-based) of the `[device]` header.
     pub line: usize,
+    /// Line (1-based) of its `kind` key.
+    pub kind_line: usize,
+    /// Line (1-based) of each other key as written, for an error on it.
+    pub key_lines: std::collections::BTreeMap<String, usize>,
 }
 
 /// The `[device]` table's kind and keys; `kind` must be a string.
@@ -37,5 +41,21 @@ pub(super) fn entry(cx: &Ctx, table: &toml::Table) -> Result<DeviceEntry> {
         None => return Err(cx.err("device", "", "missing field `kind` (the device's name)")),
     };
     let line = super::locate(cx.src, "device", "").unwrap_or(1);
-    Ok(DeviceEntry { kind, table, line })
+    let kind_line = super::locate(cx.src, "device", "kind").unwrap_or(line);
+    let key_lines = table
+        .keys()
+        .map(|k| {
+            (
+                k.clone(),
+                super::locate(cx.src, "device", k).unwrap_or(line),
+            )
+        })
+        .collect();
+    Ok(DeviceEntry {
+        kind,
+        table,
+        line,
+        kind_line,
+        key_lines,
+    })
 }

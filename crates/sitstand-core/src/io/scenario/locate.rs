@@ -52,10 +52,11 @@ impl OwnedCtx {
 
 impl Ctx<'_> {
     pub(super) fn err(&self, section: &str, key: &str, msg: impl Into<String>) -> Error {
-        let field = if section.is_empty() {
-            key.to_string()
-        } else {
-            format!("{section}.{key}")
+        // a whole table is named by itself (`device`, not `device.`)
+        let field = match (section.is_empty(), key.is_empty()) {
+            (true, _) => key.to_string(),
+            (false, true) => section.to_string(),
+            (false, false) => format!("{section}.{key}"),
         };
         self.err_field(section, key, &field, msg)
     }

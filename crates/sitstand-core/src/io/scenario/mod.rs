@@ -272,7 +272,7 @@ impl Scenario {
         }
     }
 
-    /// An error of the method's own table (`[ddp]`, `[orthosis]`, …) as a
+    /// An error of the method's own table (`[ddp]`, `[controller]`, …) as a
     /// whole: on the table's line.
     pub fn method_error(&self, msg: impl Into<String>) -> Error {
         let m = self.method.name();
@@ -371,6 +371,7 @@ impl Scenario {
             .as_ref()
             .map(|t| device::entry(&cx, t))
             .transpose()?;
+        scene_tables_read(&cx, &method, device.as_ref(), &limits, &task)?;
         output::check(&cx, &raw.output, sampled)?;
         let cost = cost_entries(&cx, &raw.cost, &method)?;
         if let Some(c) = &raw.chair {
@@ -503,11 +504,56 @@ fn method(cx: &Ctx, raw: &RawScenario, task: &TaskSpec, human: &Human) -> Result
         MethodName::Standing3d => {
             let mut s = needs(cx, &raw.three_d, "3d", "a")?;
             s.duration = task.fixed(cx, "3d")?;
+            standing3d::from_subject(cx, &mut s, &raw.subject)?;
             standing3d::check(cx, &s)?;
-            standing3d::agree_with_subject(cx, &mut s, &raw.subject)?;
             Method::Standing3d(s)
         }
     })
+}
+
+/// The scene's tables a method does not read are errors, not silent no-ops: a
+/// `[device]` outside ddp and direct, `[subject.limits]` outside ddp, direct
+/// and 3d, a held device's weight with no device.
+fn scene_tables_read(
+    cx: &Ctx,
+    method: &Method,
+    device: Option<&DeviceEntry>,
+    limits: &crate::model::limits::Limits,
+    task: &TaskSpec,
+) -> Result<()> {
+    let holds = matches!(method, Method::Ddp(_) | Method::Direct(_));
+    if device.is_some() && !holds {
+        return Err(cx.err(
+            "device",
+            "",
+            format!(
+                "the {} method holds no device: [device] is read by the ddp and direct methods",
+                method.name()
+            ),
+        ));
+    }
+    if task.weight.assist.is_some() && device.is_none() {
+        return Err(cx.err(
+            "task.weight",
+            "assist",
+            "weighs the wrench of a held [device], and the scene has none (seed 003's [ddp.assist] has its own `weights`)",
+        ));
+    }
+    let bounded = matches!(
+        method,
+        Method::Ddp(_) | Method::Direct(_) | Method::Standing3d(_)
+    );
+    if !limits.is_empty() && !bounded {
+        return Err(cx.err(
+            "subject.limits",
+            "",
+            format!(
+                "the {} method reads no limits: [subject.limits] bounds the ddp, direct and 3d methods",
+                method.name()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Why `name` cannot be a results folder's name, if it cannot.
@@ -601,13 +647,13 @@ mod tests {
 
     #[test]
     fn cost_entries_keep_their_lines() {
-        let src = "method = \"ddp\"\n[subject]\npreset = \"geravand2016_s1\"\n[ddp]\nq0 = [1.6, -1.6, 1.5]\nreplace_default_cost = true\n\n[[cost]]\nterm = \"effort\"\nweight = 2.0\n\n# the second\n[[cost]]\nterm = \"zmp\"\n";
+        let src = "method = \"ddp\"\n[subject]\npreset = \"geravand2016_s1\"\n[task]\nreplace_default_cost = true\n[ddp]\nq0 = [1.6, -1.6, 1.5]\n\n[[cost]]\nterm = \"effort\"\nweight = 2.0\n\n# the second\n[[cost]]\nterm = \"zmp\"\n";
         let sc = Scenario::parse(src, Path::new("c.toml")).unwrap();
         assert_eq!(sc.cost.len(), 2);
-        assert_eq!(sc.cost[0].line, 8);
-        assert_eq!(sc.cost[1].line, 13);
+        assert_eq!(sc.cost[0].line, 9);
+        assert_eq!(sc.cost[1].line, 14);
         assert_eq!(sc.cost[1].table["term"].as_str(), Some("zmp"));
-        assert!(sc.ddp().unwrap().replace_default_cost);
+        assert!(sc.task.replace_default_cost);
         let sim = "method = \"simulate\"\n[subject]\nmass = 70.0\nheight = 1.75\nsex = \"male\"\n[simulate]\nduration = 0.1\ndt = 0.001\nq0 = [1.6, -1.5, 1.4]\n[simulate.controller]\nkind = \"passive\"\n[[cost]]\nterm = \"effort\"\n";
         let e = Scenario::parse(sim, Path::new("s.toml"))
             .unwrap_err()

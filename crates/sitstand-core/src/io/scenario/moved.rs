@@ -74,7 +74,9 @@ pub(super) fn check(cx: &Ctx, doc: &toml::Table) -> Result<()> {
                 return Err(cx.err(
                     "ddp",
                     k,
-                    format!("is now `{k}` in [task] (the task is the scene's, any method reads it)"),
+                    format!(
+                        "is now `{k}` in [task] (the task is the scene's, any method reads it)"
+                    ),
                 ));
             }
         }
@@ -85,7 +87,7 @@ pub(super) fn check(cx: &Ctx, doc: &toml::Table) -> Result<()> {
                 return Err(cx.err(
                     "device",
                     k,
-                    format!("is a setting of the direct method: write it in [direct] (the [device] table describes the device only)"),
+                    "is a setting of the direct method: write it in [direct] (the [device] table describes the device only)",
                 ));
             }
         }
@@ -94,6 +96,15 @@ pub(super) fn check(cx: &Ctx, doc: &toml::Table) -> Result<()> {
         }
         if dev.contains_key("lift_guide") {
             return Err(cx.err("device", "lift_guide", "is now `guide`"));
+        }
+    }
+    for key in ["mass", "height", "sex"] {
+        if table("3d").is_some_and(|t| t.contains_key(key)) {
+            return Err(cx.err(
+                "3d",
+                key,
+                format!("is read from [subject] now: write `{key}` there only (the scene describes the person once)"),
+            ));
         }
     }
     for (sec, key) in [("3d", "duration"), ("controller", "tf")] {

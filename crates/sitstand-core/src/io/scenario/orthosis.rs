@@ -1,4 +1,4 @@
-//! `[orthosis]`: seed 002's powered orthosis, a reference planned in centre-of-mass
+//! `[controller]`: seed 002's powered orthosis, a reference planned in centre-of-mass
 //! space tracked by feedback linearisation.
 
 use super::{Ctx, MAX_DISTANCE, check_n};
@@ -178,11 +178,18 @@ pub(super) fn check(cx: &Ctx, s: &OrthosisSpec, human: &Human) -> Result<()> {
         return Err(cx.err(
             sec,
             "duration",
-            format!("must be at least the task's horizon {} s (and at most 600 s)", s.tf),
+            format!(
+                "must be at least the task's horizon {} s (and at most 600 s)",
+                s.tf
+            ),
         ));
     }
     if !(pos(s.dt) && s.dt <= s.tf) {
-        return Err(cx.err(sec, "dt", "must be a positive step no longer than the task's horizon"));
+        return Err(cx.err(
+            sec,
+            "dt",
+            "must be a positive step no longer than the task's horizon",
+        ));
     }
     let runs = s.monte_carlo.as_ref().map_or(0, |m| m.runs) as f64;
     if (runs + 1.0) * duration / s.dt > MAX_STEPS {

@@ -1,4 +1,4 @@
-//! `[standing3d]`: seed 001's 3D standing-up of intact subjects and trans-femoral
+//! `[3d]`: seed 001's 3D standing-up of intact subjects and trans-femoral
 //! amputees.
 
 use super::subject::RawSubject;
@@ -50,12 +50,15 @@ impl Standing3dWeights {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Standing3dSpec {
-    /// Body mass (kg) of the 3D chain; must equal `[subject] mass`.
+    /// Body mass (kg) of the 3D chain: `[subject] mass`, copied here at load.
+    #[serde(skip)]
     pub mass: f64,
-    /// Stature (m) of the 3D chain; must equal `[subject] height`.
+    /// Stature (m) of the 3D chain: `[subject] height`, copied here at load.
+    #[serde(skip)]
     pub height: f64,
-    /// `male` or `female`; absent: `[subject]`'s (filled in at load, so it is
-    /// always given after [`Scenario::parse`](super::Scenario::parse)).
+    /// `male` or `female`: `[subject] sex` (male if not given), copied here
+    /// at load, so it is always given after [`Scenario::parse`](super::Scenario::parse).
+    #[serde(skip)]
     pub sex: Option<Sex>,
     /// `|τ| ≤ limit` (N·m) per coordinate, by name (`r_knee = 40.0`): bounds of
     /// the optimisation, on its grid; coordinates not named are free.
@@ -128,55 +131,37 @@ impl Standing3dSpec {
     }
 }
 
-/// `[standing3d]` against `[subject]`: the same body or an error naming the
-/// field that disagrees; the sex taken from `[subject]` when not given here.
-pub(super) fn agree_with_subject(
-    cx: &Ctx,
-    s: &mut Standing3dSpec,
-    subject: &RawSubject,
-) -> Result<()> {
-    let sec = "3d";
+/// The 3D chain's body from `[subject]`: the scene describes the person once,
+/// and the 3D method builds de Leva's chain from the stated mass, height and sex.
+pub(super) fn from_subject(cx: &Ctx, s: &mut Standing3dSpec, subject: &RawSubject) -> Result<()> {
     let (preset, mass, height, sex) = subject.written();
     if preset.is_some() {
         return Err(cx.err(
             "subject",
             "preset",
-            "standing3d builds its 3D body from mass, height and sex: give those in [subject] instead of a preset",
+            "the 3d method builds its 3D body from mass, height and sex: give those in [subject] instead of a preset",
         ));
     }
-    let differs = |a: f64, b: f64| (a - b).abs() > 1e-9 * a.abs().max(b.abs());
-    for (key, mine, theirs) in [("mass", s.mass, mass), ("height", s.height, height)] {
-        if let Some(t) = theirs
-            && differs(mine, t)
-        {
-            return Err(cx.err(
-                sec,
+    let need = |v: Option<f64>, key: &str| {
+        v.ok_or_else(|| {
+            cx.err(
+                "subject",
                 key,
-                format!(
-                    "{mine} contradicts subject.{key} = {t}: model.json would describe another body"
-                ),
-            ));
-        }
-    }
-    match (s.sex, sex) {
-        (Some(a), Some(b)) if a != b => {
-            return Err(cx.err(
-                sec,
-                "sex",
-                format!("{a:?} contradicts subject.sex = {b:?}").to_lowercase(),
-            ));
-        }
-        (None, b) => s.sex = Some(b.unwrap_or(Sex::Male)),
-        _ => {}
-    }
+                format!("the 3d method builds its body from [subject] mass, height and sex: give `{key}`"),
+            )
+        })
+    };
+    s.mass = need(mass, "mass")?;
+    s.height = need(height, "height")?;
+    s.sex = Some(sex.unwrap_or(Sex::Male));
     Ok(())
 }
 
 pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
     let sec = "3d";
     if let Some(t) = &s.torque_limits {
-        // written as a [standing3d.torque_limits] table or inline on one line
-        let sub = "standing3d.torque_limits";
+        // written as a [3d.torque_limits] table or inline on one line
+        let sub = "3d.torque_limits";
         let err = |name: &str, msg: String| {
             if super::locate(cx.src, sub, name).is_some() {
                 cx.err(sub, name, msg)
@@ -198,23 +183,6 @@ pub(super) fn check(cx: &Ctx, s: &Standing3dSpec) -> Result<()> {
                 ));
             }
         }
-    }
-    if !(s.mass.is_finite() && s.mass > 0.0) {
-        return Err(cx.err(sec, "mass", "must be a positive number of kg"));
-    }
-    let (lo, hi) = (super::subject::MIN_MASS, super::subject::MAX_MASS);
-    if !(lo..=hi).contains(&s.mass) {
-        return Err(cx.err(
-            sec,
-            "mass",
-            format!(
-                "must be between {lo} and {hi} kg, got {}",
-                crate::io::show(s.mass)
-            ),
-        ));
-    }
-    if !(s.height.is_finite() && (0.5..=2.6).contains(&s.height)) {
-        return Err(cx.err(sec, "height", "must be between 0.5 and 2.6 m"));
     }
     if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= 20.0) {
         return Err(cx.err("task", "horizon", "must be between 0 and 20 s"));

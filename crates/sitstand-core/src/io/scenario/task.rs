@@ -36,7 +36,7 @@ choice! {
 pub enum Horizon {
     /// A fixed movement time T (s).
     Fixed(f64),
-    /// T chosen by the optimiser within `[ddp.free_time] bounds`.
+    /// T chosen by the optimiser within `[task.free_time] bounds`.
     Free,
 }
 
@@ -126,8 +126,11 @@ pub struct WeightOverrides {
     pub final_com_per_newton: Option<f64>,
     /// W_f2 / w, the final CoM velocity term per newton of body weight w.
     pub final_velocity_per_newton: Option<f64>,
+    /// W6 for `(F_x, F_y, M_z)` of a held device's wrench on the person (the
+    /// cost of the help it gives); seed 003's moderate assist, `[8, 8, 8]`, if
+    /// absent.
+    pub assist: Option<Vec<f64>>,
 }
-
 
 /// `[task]` as written, every key optional.
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
@@ -200,7 +203,11 @@ impl TaskSpec {
             (Some(h), _) => h,
             (None, Some(t)) => Horizon::Fixed(t),
             (None, None) => {
-                return Err(cx.err("task", "horizon", "this method needs the movement time: `horizon = <s>`"));
+                return Err(cx.err(
+                    "task",
+                    "horizon",
+                    "this method needs the movement time: `horizon = <s>`",
+                ));
             }
         };
         let task = TaskSpec {
@@ -235,7 +242,11 @@ impl TaskSpec {
                     &key,
                     format!(
                         "the {method} method does not read it (it reads {} from [task])",
-                        if reads.is_empty() { "nothing".to_string() } else { reads.join(", ") }
+                        if reads.is_empty() {
+                            "nothing".to_string()
+                        } else {
+                            reads.join(", ")
+                        }
                     ),
                 ));
             }
@@ -262,7 +273,11 @@ impl TaskSpec {
     fn check(&self, cx: &Ctx) -> Result<()> {
         match (self.horizon, &self.free_time) {
             (Horizon::Fixed(_), Some(_)) => {
-                return Err(cx.err("task.free_time", "weight", "[task.free_time] needs `horizon = \"free\"`"));
+                return Err(cx.err(
+                    "task.free_time",
+                    "weight",
+                    "[task.free_time] needs `horizon = \"free\"`",
+                ));
             }
             (Horizon::Free, None) => {
                 return Err(cx.err(
@@ -283,7 +298,11 @@ impl TaskSpec {
             cx.range_all("task", "com_target", v, -MAX_DISTANCE, MAX_DISTANCE, " m")?;
         }
         if !(self.stand_com_forward.is_finite() && self.stand_com_forward.abs() <= 0.2) {
-            return Err(cx.err("task", "stand_com_forward", "must be between -0.2 and 0.2 m"));
+            return Err(cx.err(
+                "task",
+                "stand_com_forward",
+                "must be between -0.2 and 0.2 m",
+            ));
         }
         Ok(())
     }
@@ -339,6 +358,10 @@ fn check_weights(cx: &Ctx, w: &WeightOverrides) -> Result<()> {
         check_n(cx, "task.weight", "effort", e, 3, "W4 for ankle, knee, hip")?;
         // a negative effort weight rewards torque: the optimum is unbounded (issue 19)
         cx.range_all("task.weight", "effort", e, 0.0, MAX_WEIGHT, "")?;
+    }
+    if let Some(a) = &w.assist {
+        check_n(cx, "task.weight", "assist", a, 3, "W6 for F_x, F_y, M_z")?;
+        cx.range_all("task.weight", "assist", a, 0.0, MAX_WEIGHT, "")?;
     }
     Ok(())
 }

@@ -85,6 +85,10 @@ struct Extremes {
     zmp_hi: f64,
     /// Per joint, the largest |τ| over the controlled knots.
     peak_tau: Vec<f64>,
+    /// Per joint, the largest share of its limit used, each sign of τ against
+    /// its own bound (a hip that may extend with 60 N·m and flex with 200 is
+    /// judged by the bound on the side it pushes); 0 for an unbounded joint.
+    limit_use: Vec<f64>,
     peak_force: f64,
     impulse: f64,
     /// The largest excursion past a joint range (negative when within).
@@ -103,6 +107,7 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
     let mut zmp_lo = f64::INFINITY;
     let mut zmp_hi = f64::NEG_INFINITY;
     let mut peak_tau = vec![0.0f64; n];
+    let mut limit_use = vec![0.0f64; n];
     let (mut peak_force, mut impulse) = (0.0f64, 0.0);
     let mut limit_excess = 0.0f64;
     let mut hand_path = vec![];
@@ -138,6 +143,14 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
         for j in 0..n {
             if k < p.knots {
                 peak_tau[j] = peak_tau[j].max(u[j].abs());
+                let bound = if u[j] >= 0.0 {
+                    p.tau_max[j]
+                } else {
+                    p.tau_min[j]
+                };
+                if bound.is_finite() && bound != 0.0 {
+                    limit_use[j] = limit_use[j].max(u[j] / bound);
+                }
             }
             limit_excess = limit_excess.max(q[j] - p.q_max[j]).max(p.q_min[j] - q[j]);
         }
@@ -169,6 +182,7 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
             zmp_lo,
             zmp_hi,
             peak_tau,
+            limit_use,
             peak_force,
             impulse,
             limit_excess,
@@ -201,8 +215,7 @@ fn final_state(
         ((cn[0] - p.com_target[0]).powi(2) + (cn[1] - p.com_target[1]).powi(2)).sqrt();
     let final_speed = xn[n..2 * n].iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let limit_excess_deg = ex.limit_excess.max(0.0).to_degrees();
-    let peak_tau = &ex.peak_tau;
-    let tau_within = (0..n).all(|j| peak_tau[j] <= p.tau_max[j].max(-p.tau_min[j]) * (1.0 + 1e-12));
+    let tau_within = ex.limit_use.iter().all(|&r| r <= 1.0 + 1e-12);
     // joint ranges are part of the task where the problem imposes them (seed
     // 003's W5 hinges, or hard limits); a cost of the user's own without them
     // leaves the ranges to the physics checks
@@ -304,10 +317,24 @@ fn metrics(
         .iter()
         .enumerate()
         .map(|(j, name)| {
-            let lim = p.tau_max[j];
+            let (lo, hi) = (p.tau_min[j], p.tau_max[j]);
+            let bounded = lo.is_finite() || hi.is_finite();
+            // a symmetric bound is one number, as before; an asymmetric one both
+            let limit = if !bounded {
+                Value::Null
+            } else if lo == -hi {
+                json!(hi)
+            } else {
+                json!([lo, hi])
+            };
+            let use_ = if bounded {
+                json!(ex.limit_use[j])
+            } else {
+                Value::Null
+            };
             (
                 name.to_string(),
-                json!({"peak_abs_Nm": ex.peak_tau[j], "limit_Nm": if lim.is_finite() { json!(lim) } else { Value::Null }}),
+                json!({"peak_abs_Nm": ex.peak_tau[j], "limit_Nm": limit, "limit_use": use_}),
             )
         })
         .collect();
@@ -323,6 +350,9 @@ fn metrics(
     if p.assist.is_some() {
         m.insert("peak_assist_force_N".into(), json!(ex.peak_force));
         m.insert("assist_impulse_Ns".into(), json!(ex.impulse));
+    }
+    if let Some(held) = held_metrics(p, sol) {
+        m.insert("device".into(), held);
     }
     if let Some(h) = handle {
         m.insert(
@@ -347,6 +377,31 @@ fn metrics(
 
 /// The feedback gains, one row per knot, `k_i_j` the gain of control `i` on
 /// state `j`: the policy a controller tracking the motion would apply.
+/// `metrics.device` of a held device: its name, its actuators' peak force or
+/// torque (by its own inverse dynamics along the solution), the peak moment it
+/// bears and how far the hand strayed from where the device holds it.
+fn held_metrics(p: &StsProblem, sol: &DdpSolution) -> Option<Value> {
+    use crate::devices::Device;
+    let held = p.design.held.as_ref()?;
+    let acts = p.held_actuation(&sol.x, &sol.u)?;
+    let mut peaks = Map::new();
+    for a in &acts {
+        for j in &a.joints {
+            let e = peaks.entry(j.name.to_string()).or_insert(json!(0.0));
+            let v = e.as_f64().unwrap_or(0.0).max(j.force.abs());
+            *e = json!(v);
+        }
+    }
+    let moment = acts.iter().fold(0.0f64, |m, a| m.max(a.moment.abs()));
+    let closure = acts.iter().fold(0.0f64, |m, a| m.max(a.closure));
+    Some(json!({
+        "kind": held.device.name(),
+        "peak_actuator": peaks,
+        "peak_moment_Nm": moment,
+        "hold_residual_m": closure,
+    }))
+}
+
 fn gains_table(p: &StsProblem, sol: &DdpSolution) -> Table {
     let (nx, nu) = (p.state_dim(), p.control_dim());
     let mut gcols = vec!["knot".to_string()];

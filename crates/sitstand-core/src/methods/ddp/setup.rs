@@ -3,6 +3,7 @@
 
 use super::{joint_range, table2_column};
 use crate::devices::handle_robot::ROBOT_BOX;
+use crate::devices::{self, Placement};
 use crate::dynamics::SeatContact;
 use crate::error::{Error, Result};
 use crate::io::scenario::{
@@ -10,21 +11,21 @@ use crate::io::scenario::{
     ShootingName, SmoothnessName, TaskSpec,
 };
 use crate::model::Model;
+use crate::model::limits::{Bounds, Side};
 use crate::ocp::{CostTerm, Stage, parse_cost_term};
 use crate::papers::geravand2016::Table2;
 use crate::problems::sts::{
-    Assist, Integrator, SmoothnessTerm, StsProblem, StsScratch, StsWeights, Workspace,
+    Assist, HeldDevice, Integrator, SmoothnessTerm, StsProblem, StsScratch, StsWeights, Workspace,
 };
 use crate::solvers::ddp::{DdpSettings, OptimalControlProblem, Shooting};
 use crate::strategies::Setup;
 use crate::strategies::free_time::FreeTime;
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// The trunk body a trunk-side assist pulls on, under any of its model names.
+/// The trunk body a trunk-side assist pulls on: `trunk` in every model
+/// (docs/models.md; a body given by its segments names its own).
 fn trunk_body(model: &Model) -> Option<usize> {
-    ["trunk", "head_trunk", "hat"]
-        .iter()
-        .find_map(|n| model.body(n))
+    model.body("trunk")
 }
 
 /// The scenario's `[[cost]]` terms, built from the library on its model; errors
@@ -71,19 +72,33 @@ fn weights(task: &TaskSpec) -> Table2 {
     t2
 }
 
-/// The joint ranges, `(q_min, q_max)`: the scenario's when given, else each joint's
-/// anatomical range (the ankle's restricted one if asked), so that a model with a
-/// joint of unknown range is refused rather than left unbounded.
+/// The joint ranges, `(q_min, q_max)`: the subject's stated range
+/// (`[subject.limits]`, clinical degrees mapped to the joint) where there is one,
+/// else `ddp.q_min`/`q_max` when given, else each joint's anatomical range (the
+/// ankle's restricted one if asked), so that a model with a joint of unknown
+/// range is refused rather than left unbounded. A range stated both ways is an
+/// error: the scene says it once.
 fn joint_ranges(
     scenario: &Scenario,
     spec: &DdpSpec,
     names: &[String],
     n: usize,
+    bounds: &Bounds,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let restricted = spec.joint_limits == JointLimits::RestrictedAnkle;
     let mut q_min = vec![0.0; n];
     let mut q_max = vec![0.0; n];
     for (j, name) in names.iter().enumerate() {
+        if let Some((lo, hi)) = bounds.range(j).filter(|_| bounds.range_stated[j]) {
+            if spec.q_min.is_some() || spec.q_max.is_some() {
+                return Err(scenario.method_error(format!(
+                    "the range of `{name}` is stated twice, in [subject.limits] and in ddp.q_min/q_max: keep the [subject.limits] one (clinical degrees, docs/scenario.md)"
+                )));
+            }
+            q_min[j] = lo;
+            q_max[j] = hi;
+            continue;
+        }
         if let (Some(lo), Some(hi)) = (&spec.q_min, &spec.q_max) {
             // given ranges need no anatomical default (a body given by its segments)
             q_min[j] = lo[j];
@@ -116,7 +131,7 @@ fn assist(spec: &DdpSpec, model: &Model) -> Result<Option<Assist>> {
             } else {
                 let b = trunk_body(model).ok_or_else(|| {
                     Error::Model(
-                        "no trunk body (`trunk`, `head_trunk` or `hat`) for the assist".into(),
+                        "no body named `trunk` for the assist (name the trunk segment `trunk`)".into(),
                     )
                 })?;
                 let d = a.trunk_distance.unwrap_or(0.7 * model.bodies[b].length);
@@ -224,21 +239,43 @@ fn build(scenario: &Scenario) -> Result<Setup> {
     let n = model.nq;
     let names: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
     let w_body = model.total_mass() * model.gravity;
-    let (q_min, q_max) = joint_ranges(scenario, spec, &names, n)?;
+    // the subject's limits, lumped over both legs as the planar model is
+    let bounds = scenario
+        .limits
+        .bounds(&model, Side::Both)
+        .map_err(|e| scenario.method_error(format!("subject.limits: {e}")))?;
+    let (q_min, q_max) = joint_ranges(scenario, spec, &names, n, &bounds)?;
     let stand = standing_pose(&scenario.task, &names);
     let assist = assist(spec, &model)?;
-    let ranges = Ranges { q_min, q_max };
+    let (tau_min, tau_max) = torque_bounds(scenario, spec, n, &bounds)?;
+    let ranges = Ranges {
+        q_min,
+        q_max,
+        tau_min,
+        tau_max,
+        stated: bounds.range_stated.iter().any(|&s| s)
+            || bounds.tau_max.iter().any(Option::is_some),
+    };
     let mut problem = sts_problem(scenario, spec, model, &stand, ranges, assist, w_body)?;
     problem.workspace = hands_workspace(spec, &problem);
     let mut s = problem.scratch::<f64>();
     problem.com_target = com_target(&scenario.task, &problem, &mut s, &stand);
-    problem
-        .build_cost()
-        .map_err(|e| scenario.cost_error(e.to_string()))?;
     let q0 = match &spec.q0 {
         Some(q0) => q0.clone(),
         None => seated_start(scenario, &problem)?,
     };
+    if let Some(held) = held_device(scenario, spec, &problem, &q0)? {
+        let w6 = scenario
+            .task
+            .weight
+            .assist
+            .as_ref()
+            .map_or([8.0; 3], |w| [w[0], w[1], w[2]]);
+        problem.hold_device(held, w6);
+    }
+    problem
+        .build_cost()
+        .map_err(|e| scenario.cost_error(e.to_string()))?;
     let x0 = match &spec.v0 {
         Some(v0) => problem.initial_state_moving(&q0, v0),
         None => problem.initial_state(&q0),
@@ -252,6 +289,52 @@ fn build(scenario: &Scenario) -> Result<Setup> {
         stand,
         body_weight: w_body,
     })
+}
+
+/// The scene's `[device]`, held by the hands (the forearm's tip) where they are
+/// in the start pose `q0`: any device, built from its own keys; its wrench on
+/// the person is the control's assist and its hold rows are hard constraints.
+/// Seed 003's `[ddp.assist]` is the other way to help the person (a wrench
+/// with no device), so the two are not given together.
+fn held_device(
+    scenario: &Scenario,
+    spec: &DdpSpec,
+    problem: &StsProblem,
+    q0: &[f64],
+) -> Result<Option<HeldDevice>> {
+    let Some(entry) = &scenario.device else {
+        return Ok(None);
+    };
+    if spec.assist.is_some() {
+        return Err(scenario.error_at(
+            "ddp.assist",
+            "at",
+            "the scene's [device] is held, its wrench is the assist: give [device] or [ddp.assist], not both",
+        ));
+    }
+    let model = &problem.model;
+    let hand = model.body("forearm").ok_or_else(|| {
+        scenario.error_at(
+            "device",
+            "kind",
+            "the person holds the device by the hands: the ddp method needs a model with arms (segments = \"six_body\")",
+        )
+    })?;
+    let point = [model.bodies[hand].length, 0.0];
+    let mut data = crate::dynamics::Data::new(model);
+    crate::dynamics::forward_kinematics(model, &mut data, q0);
+    let grip = crate::dynamics::point_position(&data, hand, point);
+    let place = Placement {
+        human: model,
+        grip,
+        seat: None,
+    };
+    let device = devices::from_entry(entry, &place, &scenario.path)?;
+    Ok(Some(HeldDevice {
+        device,
+        body: hand,
+        point,
+    }))
 }
 
 /// The standing pose (rad): the scenario's `task.stand`, else upright (shank
@@ -269,11 +352,17 @@ fn standing_pose(task: &TaskSpec, names: &[String]) -> Vec<f64> {
     })
 }
 
-/// The human's torque bounds `(τ_min, τ_max)` (N·m): the scenario's symmetric
-/// `torque_limits`; for two legs, what both legs give together at each lumped
-/// joint; else unbounded.
-fn torque_bounds(spec: &DdpSpec, n: usize) -> (Vec<f64>, Vec<f64>) {
-    match (&spec.torque_limits, &spec.legs) {
+/// The human's torque bounds `(τ_min, τ_max)` (N·m): the subject's stated ones
+/// (`[subject.limits]`, both legs' together at each lumped joint, in the joint's
+/// sign) where there are some; else the scenario's symmetric `torque_limits`; for
+/// two legs, what both legs give together at each lumped joint; else unbounded.
+fn torque_bounds(
+    scenario: &Scenario,
+    spec: &DdpSpec,
+    n: usize,
+    bounds: &Bounds,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let (mut lo, mut hi) = match (&spec.torque_limits, &spec.legs) {
         (Some(t), _) => (t.iter().map(|v| -v).collect(), t.clone()),
         // two legs: the lumped joint gives at most what both legs give together
         (None, Some(legs)) => {
@@ -291,15 +380,37 @@ fn torque_bounds(spec: &DdpSpec, n: usize) -> (Vec<f64>, Vec<f64>) {
             (hi.iter().map(|v| -v).collect(), hi)
         }
         (None, None) => (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]),
+    };
+    for j in 0..n {
+        let (Some(a), Some(b)) = (bounds.tau_min[j], bounds.tau_max[j]) else {
+            continue;
+        };
+        let name = &bounds.coordinates[j];
+        if spec.legs.is_some() {
+            return Err(scenario.method_error(format!(
+                "[subject.limits] states a torque of `{name}`, and [ddp.legs] splits the torques by its own left_/right_torque_limits: give the legs' limits there (per-side limits under two legs are not read yet)"
+            )));
+        }
+        if spec.torque_limits.as_ref().is_some_and(|t| t[j] < 1e9) {
+            return Err(scenario.method_error(format!(
+                "the torque limit of `{name}` is stated twice, in [subject.limits] and in ddp.torque_limits: keep the [subject.limits] one"
+            )));
+        }
+        lo[j] = a;
+        hi[j] = b;
     }
+    Ok((lo, hi))
 }
 
-/// The joint ranges `(q_min, q_max)` (rad) the problem is built with.
+/// The joint ranges `(q_min, q_max)` (rad) and torque bounds `(τ_min, τ_max)`
+/// (N·m) the problem is built with, and whether the subject stated any of them.
 struct Ranges {
     q_min: Vec<f64>,
     q_max: Vec<f64>,
+    tau_min: Vec<f64>,
+    tau_max: Vec<f64>,
+    stated: bool,
 }
-
 /// The problem with its weights, ranges, seat, assist and the scenario's own
 /// cost terms, before the hands' workspace and the centre-of-mass target are
 /// set and the cost is built.
@@ -317,8 +428,8 @@ fn sts_problem(
     let t2 = weights(&scenario.task);
     // per joint: ankle, knee, hip; the arm joints take the hip's weights
     let per_joint = |leg: [f64; 3]| -> Vec<f64> { (0..n).map(|j| leg[j.min(2)]).collect() };
-    let (tau_min, tau_max) = torque_bounds(spec, n);
-    let limited = spec.torque_limits.is_some() || spec.legs.is_some();
+    // a limit the subject states is a precaution: hard, never a penalty
+    let limited = spec.torque_limits.is_some() || spec.legs.is_some() || ranges.stated;
     let hard = spec.hard_limits.unwrap_or(limited || spec.assist.is_some());
     let (front, back) = foot.support();
     let zmp_window = spec
@@ -354,8 +465,8 @@ fn sts_problem(
         v_min: vec![-spec.speed_limit; n],
         v_max: vec![spec.speed_limit; n],
         hard_limits: hard,
-        tau_min,
-        tau_max,
+        tau_min: ranges.tau_min,
+        tau_max: ranges.tau_max,
         penalise_first_torque_change: spec.first_torque == FirstTorque::GravityCompensation,
         workspace: None,
         seat: seat(scenario)?,

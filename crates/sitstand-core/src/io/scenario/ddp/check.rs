@@ -1,8 +1,8 @@
 //! The checks of a `[ddp]` table against the subject's model: one helper per
 //! group of keys, in the order the errors are reported.
 
-use super::super::{Ctx, MAX_DISTANCE, MAX_WEIGHT, check_n};
 use super::super::task::{Horizon, TaskSpec};
+use super::super::{Ctx, MAX_DISTANCE, MAX_WEIGHT, check_n};
 use super::{AssistPoint, AssistSpec, DdpSpec, HandleSpec, LegsSpec};
 use crate::error::Result;
 use crate::model::human::Human;
@@ -194,8 +194,6 @@ fn check_fixed_horizon(cx: &Ctx, horizon: f64, dt: f64) -> Result<()> {
     }
     Ok(())
 }
-
-
 
 fn check_assist(cx: &Ctx, a: &AssistSpec, human: &Human) -> Result<()> {
     let pos = |v: f64| v.is_finite() && v > 0.0;
