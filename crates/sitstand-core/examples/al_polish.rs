@@ -5,7 +5,7 @@
 //!
 //!     cargo run --profile fast -p sitstand-core --example al_polish
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ddp::{settings, setup};
+use sitstand_core::methods::ddp::{settings, setup};
 use sitstand_core::solvers::ddp::{Ddp, DdpSettings};
 use std::path::Path;
 

@@ -5,11 +5,12 @@
 //!     cargo run --profile fast -p sitstand-core --example ioc_diagnose [measured]
 
 use sitstand_core::io::scenario::Scenario;
-use sitstand_core::pipelines::ioc::{DataWeights, FitProblem, lower_settings, weight_direction};
-use sitstand_core::pipelines::ioc_data::synthetic_trial;
 use sitstand_core::solvers::bounded_lm::Residuals;
 use sitstand_core::solvers::ddp::Ddp;
 use sitstand_core::solvers::sensitivity::{newton_polish, weight_sensitivity};
+use sitstand_core::strategies::continuation::{lower_settings, weight_direction};
+use sitstand_core::studies::ioc::{DataWeights, FitProblem};
+use sitstand_core::studies::ioc_data::synthetic_trial;
 use std::path::Path;
 
 fn half(r: &[f64]) -> f64 {
@@ -30,7 +31,7 @@ fn diagnose() {
         .collect();
     let t = synthetic_trial(&sc, &spec, &truth, [0.0, 0.0], 7).unwrap();
     let names: Vec<String> = spec.identify.clone();
-    let mut settings = lower_settings(&sitstand_core::pipelines::ddp::settings(sc.ddp().unwrap()));
+    let mut settings = lower_settings(&sitstand_core::methods::ddp::settings(sc.ddp().unwrap()));
     let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().unwrap());
     if let Some(v) = env("COST_TOL") {
         settings.cost_tolerance = v;
@@ -49,7 +50,7 @@ fn diagnose() {
     let start: Vec<f64> = names
         .iter()
         .map(|n| {
-            sitstand_core::pipelines::ioc::get_weight(&t.setup.problem, n, t.w_body)
+            sitstand_core::strategies::continuation::get_weight(&t.setup.problem, n, t.w_body)
                 .unwrap()
                 .ln()
         })
@@ -60,10 +61,10 @@ fn diagnose() {
         .collect();
     let mut trials = vec![t];
     // lower-level stats at a point: status, stationarity, regularised knots
-    let stats = |trials: &mut Vec<sitstand_core::pipelines::ioc::Trial>, lw: &[f64]| {
+    let stats = |trials: &mut Vec<sitstand_core::studies::ioc::Trial>, lw: &[f64]| {
         let tr = &mut trials[0];
         for (n, v) in names.iter().zip(lw) {
-            sitstand_core::pipelines::ioc::set_weight(&mut tr.setup.problem, n, v.exp(), tr.w_body);
+            sitstand_core::studies::ioc::set_weight(&mut tr.setup.problem, n, v.exp(), tr.w_body);
         }
         tr.setup.problem.build_cost().unwrap();
         let p = &tr.setup.problem;
@@ -79,7 +80,7 @@ fn diagnose() {
             &tr.setup.x0,
             &mut sol,
             6,
-            sitstand_core::pipelines::ioc::POLISH_TOLERANCE,
+            sitstand_core::studies::ioc::POLISH_TOLERANCE,
         )
         .unwrap();
         let dirs: Vec<_> = names
@@ -116,7 +117,7 @@ fn diagnose() {
         )
     };
     let np = names.len();
-    let eval = |trials: &mut Vec<sitstand_core::pipelines::ioc::Trial>, lw: &[f64]| {
+    let eval = |trials: &mut Vec<sitstand_core::studies::ioc::Trial>, lw: &[f64]| {
         let mut fp = FitProblem::new(trials, names.clone(), data, settings.clone(), &tick);
         fp.evaluate(lw).unwrap()
     };
@@ -186,9 +187,9 @@ fn diagnose() {
 /// warm-started solves are not reproducible alone), and the sensitivity's
 /// regularised knots. Needs ../shared/data/sts_sb.
 fn diagnose_measured() {
-    use sitstand_core::pipelines::ioc::{Trial, get_weight, set_weight};
-    use sitstand_core::pipelines::ioc_data::subject_trial;
     use sitstand_core::pipelines::validate::{read_path, read_subjects};
+    use sitstand_core::studies::ioc::{Trial, get_weight, set_weight};
+    use sitstand_core::studies::ioc_data::subject_trial;
     // EXAMPLE: ioc_sts_sb.toml (natural), ioc_sts_sb_mt.toml, ioc_sts_sb_qs.toml
     let example = std::env::var("EXAMPLE").unwrap_or("ioc_sts_sb.toml".into());
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -212,7 +213,7 @@ fn diagnose_measured() {
     let env = |k: &str, d: f64| std::env::var(k).map_or(d, |v| v.parse().unwrap());
     let at = [env("SMOOTH", 13.4207).ln(), env("ANKLE", 1.5).ln()];
     let names = spec.identify.clone();
-    let settings = lower_settings(&sitstand_core::pipelines::ddp::settings(sc.ddp().unwrap()));
+    let settings = lower_settings(&sitstand_core::methods::ddp::settings(sc.ddp().unwrap()));
     let data = DataWeights {
         com: spec.com_weight,
         angles: spec.angle_weight,
@@ -220,7 +221,7 @@ fn diagnose_measured() {
     let tick = || {};
     let eval = |lw: &[f64]| {
         // a fresh FitProblem: cold from the template's controls every time
-        let mut one = [sitstand_core::pipelines::ioc_data::copy_trial(&t)];
+        let mut one = [sitstand_core::studies::ioc_data::copy_trial(&t)];
         let mut fp = FitProblem::new(&mut one, names.clone(), data, settings.clone(), &tick);
         fp.evaluate(lw).unwrap()
     };
@@ -256,7 +257,7 @@ fn diagnose_measured() {
         &t.setup.x0,
         &mut sol,
         8,
-        sitstand_core::pipelines::ioc::POLISH_TOLERANCE,
+        sitstand_core::studies::ioc::POLISH_TOLERANCE,
     )
     .unwrap();
     let dirs: Vec<_> = names
