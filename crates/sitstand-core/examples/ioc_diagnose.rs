@@ -64,7 +64,12 @@ fn diagnose() {
     let stats = |trials: &mut Vec<sitstand_core::studies::ioc::Trial>, lw: &[f64]| {
         let tr = &mut trials[0];
         for (n, v) in names.iter().zip(lw) {
-            sitstand_core::studies::ioc::set_weight(&mut tr.setup.problem, n, v.exp(), tr.w_body);
+            sitstand_core::strategies::continuation::set_weight(
+                &mut tr.setup.problem,
+                n,
+                v.exp(),
+                tr.w_body,
+            );
         }
         tr.setup.problem.build_cost().unwrap();
         let p = &tr.setup.problem;
@@ -80,7 +85,7 @@ fn diagnose() {
             &tr.setup.x0,
             &mut sol,
             6,
-            sitstand_core::studies::ioc::POLISH_TOLERANCE,
+            sitstand_core::strategies::continuation::POLISH_TOLERANCE,
         )
         .unwrap();
         let dirs: Vec<_> = names
@@ -187,9 +192,10 @@ fn diagnose() {
 /// warm-started solves are not reproducible alone), and the sensitivity's
 /// regularised knots. Needs ../shared/data/sts_sb.
 fn diagnose_measured() {
-    use sitstand_core::pipelines::validate::{read_path, read_subjects};
-    use sitstand_core::studies::ioc::{Trial, get_weight, set_weight};
+    use sitstand_core::strategies::continuation::{get_weight, set_weight};
+    use sitstand_core::studies::ioc::Trial;
     use sitstand_core::studies::ioc_data::subject_trial;
+    use sitstand_core::studies::validate::{read_path, read_subjects};
     // EXAMPLE: ioc_sts_sb.toml (natural), ioc_sts_sb_mt.toml, ioc_sts_sb_qs.toml
     let example = std::env::var("EXAMPLE").unwrap_or("ioc_sts_sb.toml".into());
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -257,7 +263,7 @@ fn diagnose_measured() {
         &t.setup.x0,
         &mut sol,
         8,
-        sitstand_core::studies::ioc::POLISH_TOLERANCE,
+        sitstand_core::strategies::continuation::POLISH_TOLERANCE,
     )
     .unwrap();
     let dirs: Vec<_> = names
