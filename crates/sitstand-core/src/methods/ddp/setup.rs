@@ -131,7 +131,8 @@ fn assist(spec: &DdpSpec, model: &Model) -> Result<Option<Assist>> {
             } else {
                 let b = trunk_body(model).ok_or_else(|| {
                     Error::Model(
-                        "no body named `trunk` for the assist (name the trunk segment `trunk`)".into(),
+                        "no body named `trunk` for the assist (name the trunk segment `trunk`)"
+                            .into(),
                     )
                 })?;
                 let d = a.trunk_distance.unwrap_or(0.7 * model.bodies[b].length);
