@@ -194,7 +194,8 @@ fn impossible_problems_end_with_a_clear_status() {
     assert!(!r.summary.status.is_success(), "{:?}", r.summary.status);
     assert!(r.summary.message.is_some() && r.trajectory.is_some());
     assert_eq!(r.summary.metrics["task_achieved"], false);
-    // a knee range that excludes the seat-off pose, as hard limits: unmet, said so
+    // a knee range that excludes the seated start, as hard limits: said before
+    // any solve, in the clinic's words (issue 28)
     let tight = src.replace(
         "joint_limits = \"anatomical\"",
         "joint_limits = \"anatomical\"\nq_min = [1.2, -0.5, -0.3]\nq_max = [2.1, 0.0, 2.1]\nhard_limits = true",
@@ -211,7 +212,9 @@ fn impossible_problems_end_with_a_clear_status() {
             .message
             .as_deref()
             .unwrap()
-            .contains("keeps the hard limits (the joint ranges")
+            .contains("already needs 115.0° of knee flexion, past its limit of 28.6°"),
+        "{:?}",
+        r.summary.message
     );
 }
 

@@ -63,6 +63,16 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         .ddp()
         .ok_or_else(|| Error::input(scenario.path.display().to_string(), "no [ddp] table"))?;
     let mut setup = setup(scenario)?;
+    if let Some(why) = start_outside_limits(scenario, &setup) {
+        // the verdict is the pose, not the solver's violation at knot 0
+        let summary =
+            Summary::new(&scenario.name, "ddp", Status::Infeasible).with_message(Some(why));
+        return Ok(RunResult {
+            summary,
+            trajectory: None,
+            extra: vec![],
+        });
+    }
     let settings = settings(spec);
     let continuation = solve::start_fitted_preset(&scenario.task, &mut setup, &settings);
     let solved = solve::solve(scenario, spec, &mut setup, settings, progress)?;
@@ -108,6 +118,50 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
     let mut summary = summary_of(scenario, sol, status, message, metrics, timing);
     summary.objective = Some(sol.cost + time_term);
     Ok(answer(summary, checks, rep))
+}
+
+/// Why no motion within the hard joint limits can start where the person
+/// starts, if none can: the start pose (the seated pose the chair builds, or
+/// `ddp.q0`) already passes a limit. Said in the clinic's words, with what to
+/// change (issue 28: "hip flexion ≤ 90°" on a chair that seats him at 96.5°).
+fn start_outside_limits(scenario: &Scenario, setup: &crate::strategies::Setup) -> Option<String> {
+    let p = &setup.problem;
+    if !p.hard_limits {
+        return None;
+    }
+    let names = p.model.joint_names();
+    // the AL's tolerance on a range: a start on the bound is within it
+    let tol = 1e-6;
+    let j =
+        (0..p.nq()).find(|&j| setup.q0[j] > p.q_max[j] + tol || setup.q0[j] < p.q_min[j] - tol)?;
+    let (q, name) = (setup.q0[j], names[j]);
+    let bound = if q > p.q_max[j] {
+        p.q_max[j]
+    } else {
+        p.q_min[j]
+    };
+    let (angle, value, limit) = match crate::model::ranges::ClinicalAngle::of(name) {
+        Some(c) => (c.name.to_string(), c.degrees(q), c.degrees(bound)),
+        None => (
+            format!("joint `{name}`"),
+            q.to_degrees(),
+            bound.to_degrees(),
+        ),
+    };
+    let (start, change) = match &scenario.chair {
+        Some(c) => (
+            format!("the seated pose on this chair ({:.2} m seat)", c.height),
+            "a seat height (chair.height) or foot placement (chair.front) that seats the person within it, or a limit the clinician can allow",
+        ),
+        None => (
+            "the start pose (ddp.q0)".to_string(),
+            "a start pose within the limit, or a limit the clinician can allow",
+        ),
+    };
+    Some(format!(
+        "{start} already needs {value:.1}° of {angle}, past its limit of {limit:.1}° by {:.1}°: no motion within the limits starts there; try {change}",
+        (value - limit).abs()
+    ))
 }
 
 /// The run's `summary.json` for solution `sol`, without an objective or checks.

@@ -117,7 +117,7 @@ pub(crate) fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
     }
     checks.push(Check::at_most(
         "joint_ranges",
-        "no joint beyond its anatomical range (by more than 1°)",
+        &joint_ranges_what(m.get("joint_limit_worst")),
         num("joint_limit_excess_deg"),
         1.0,
         "deg",
@@ -172,6 +172,30 @@ pub(crate) fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
         ));
     }
     checks
+}
+
+/// What the joint-range check says, with where a joint went furthest past its
+/// range when one did: `hip flexion reached 121.5° against its 120° at
+/// t = 0.00 s` (a verdict names the limit, where and by how much), and whether
+/// the range was a hard limit or the cost's soft one.
+fn joint_ranges_what(worst: Option<&Value>) -> String {
+    let what = "no joint beyond its range (by more than 1°)";
+    let Some(w) = worst else {
+        return what.to_string();
+    };
+    let f = |k: &str| w.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+    let kind = if w.get("hard").and_then(Value::as_bool) == Some(true) {
+        "a hard limit"
+    } else {
+        "a soft range of the cost, which the optimum may overshoot: a warning, not a verdict on the rise"
+    };
+    format!(
+        "{what}; furthest: {} reached {:.1}° against {:.1}° at t = {:.2} s ({kind})",
+        w.get("angle").and_then(Value::as_str).unwrap_or("a joint"),
+        f("value_deg"),
+        f("limit_deg"),
+        f("time_s"),
+    )
 }
 
 /// The seat and time metrics of a run: `duration_s`, `seat_off_s`, `seat`

@@ -6,6 +6,7 @@ use crate::devices::handle_robot::{HandleReport, handle_report};
 use crate::dynamics::{self, Data, ExternalForce};
 use crate::io::csv::Table;
 use crate::io::scenario::DdpSpec;
+use crate::model::ranges::ClinicalAngle;
 use crate::outcome::ddp::SeatPhase;
 use crate::problems::sts::{StsProblem, StsScratch};
 use crate::solvers::ddp::{DdpSolution, DdpStatus, OptimalControlProblem};
@@ -93,6 +94,8 @@ struct Extremes {
     impulse: f64,
     /// The largest excursion past a joint range (negative when within).
     limit_excess: f64,
+    /// Where it is: joint, knot, angle (rad).
+    limit_worst: (usize, usize, f64),
 }
 
 /// Replays the solution: forward dynamics for `q̈`, inverse dynamics for the
@@ -110,6 +113,7 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
     let mut limit_use = vec![0.0f64; n];
     let (mut peak_force, mut impulse) = (0.0f64, 0.0);
     let mut limit_excess = 0.0f64;
+    let mut limit_worst = (0, 0, f64::NAN);
     let mut hand_path = vec![];
     let mut rows = vec![];
     for k in 0..=p.knots {
@@ -152,7 +156,11 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
                     limit_use[j] = limit_use[j].max(u[j] / bound);
                 }
             }
-            limit_excess = limit_excess.max(q[j] - p.q_max[j]).max(p.q_min[j] - q[j]);
+            let e = (q[j] - p.q_max[j]).max(p.q_min[j] - q[j]);
+            if e > limit_excess {
+                limit_excess = e;
+                limit_worst = (j, k, q[j]);
+            }
         }
         let mut row = vec![k as f64 * p.dt];
         row.extend_from_slice(q);
@@ -186,6 +194,7 @@ fn replay(p: &StsProblem, sol: &DdpSolution) -> Replay {
             peak_force,
             impulse,
             limit_excess,
+            limit_worst,
         },
     }
 }
@@ -216,13 +225,13 @@ fn final_state(
     let final_speed = xn[n..2 * n].iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let limit_excess_deg = ex.limit_excess.max(0.0).to_degrees();
     let tau_within = ex.limit_use.iter().all(|&r| r <= 1.0 + 1e-12);
-    // joint ranges are part of the task where the problem imposes them (seed
-    // 003's W5 hinges, or hard limits); a cost of the user's own without them
-    // leaves the ranges to the physics checks
-    let ranges_posed = !p.replace_default_cost || p.hard_limits;
+    // a range is part of the task only where the problem imposes it (hard
+    // limits: the subject's precautions, or asked for); seed 003's W5 hinges
+    // are a soft preference the optimum may overshoot, which the physics check
+    // reports as a warning, never as "cannot rise" (issue 28)
     let task_achieved = sol.status == DdpStatus::Converged
         && final_com_error < 0.01
-        && (limit_excess_deg <= 1.0 || !ranges_posed)
+        && (limit_excess_deg <= 1.0 || !p.hard_limits)
         && tau_within;
     FinalState {
         com: cn,
@@ -231,6 +240,21 @@ fn final_state(
         limit_excess_deg,
         task_achieved,
     }
+}
+
+/// Where a joint went furthest past its range, in the clinic's words: the
+/// angle's name (`hip flexion`), its value and the limit it passed (degrees),
+/// the time (s).
+fn worst_excursion(p: &StsProblem, ex: &Extremes) -> Value {
+    let (j, k, q) = ex.limit_worst;
+    let name = p.model.joint_names()[j].to_string();
+    let over = q > p.q_max[j];
+    let bound = if over { p.q_max[j] } else { p.q_min[j] };
+    let (angle, value, limit) = match ClinicalAngle::of(&name) {
+        Some(c) => (c.name.to_string(), c.degrees(q), c.degrees(bound)),
+        None => (name.clone(), q.to_degrees(), bound.to_degrees()),
+    };
+    json!({"joint": name, "angle": angle, "value_deg": value, "limit_deg": limit, "time_s": k as f64 * p.dt, "hard": p.hard_limits})
 }
 
 /// Each cost term's weighted sum of squares over the horizon and its share of the
@@ -313,6 +337,9 @@ fn metrics(
     );
     m.insert("max_final_joint_speed_rad_s".into(), json!(fin.speed));
     m.insert("joint_limit_excess_deg".into(), json!(fin.limit_excess_deg));
+    if fin.limit_excess_deg > 0.0 {
+        m.insert("joint_limit_worst".into(), worst_excursion(p, ex));
+    }
     let peaks: Map<String, Value> = names
         .iter()
         .enumerate()
