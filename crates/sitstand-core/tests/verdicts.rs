@@ -95,6 +95,7 @@ fn a_hip_precaution_the_chair_breaks_names_the_chair() {
     let r = pipelines::run(&sc).unwrap();
     assert_eq!(r.summary.status, Status::Infeasible);
     let m = r.summary.message.unwrap();
+    eprintln!("{m}");
     assert!(
         m.contains("the seated pose on this chair")
             && m.contains("of hip flexion, past its limit of 90.0°")
