@@ -464,38 +464,76 @@ macro_rules! devices {
     };
 }
 
-/// The scene's `[device]` (`entry`) built at `place`: an unknown kind is an
-/// error at `device.kind` naming the known ones, a bad or unread key one at the
-/// table (`path`: the scenario file, for the message).
+/// A device's error `e` on its `[device]` table, placed: a device's message
+/// names its key first (`guide: unknown guide …`), and the error is put on that
+/// key's line (`kind` on the kind's), else on the table's.
+fn located(
+    entry: &crate::io::scenario::DeviceEntry,
+    path: &std::path::Path,
+    e: String,
+) -> crate::error::Error {
+    let at = |line: usize, field: &str, msg: String| {
+        crate::error::Error::input(format!("{}:{line}: {field}", path.display()), msg)
+    };
+    let keyed = e.split_once(": ").and_then(|(k, msg)| {
+        let line = if k == "kind" {
+            entry.kind_line
+        } else {
+            *entry.key_lines.get(k)?
+        };
+        Some(at(line, &format!("device.{k}"), msg.to_string()))
+    });
+    keyed.unwrap_or_else(|| at(entry.line, "device", e))
+}
+
+/// The scene's `[device]` (`entry`) built at `place`, for a method that holds
+/// it: an unknown kind is an error at `device.kind` naming the known ones, as
+/// is a joint device (a spring is not held); a bad or unread key one at its
+/// line (`path`: the scenario file, for the message).
 pub fn from_entry(
     entry: &crate::io::scenario::DeviceEntry,
     place: &Placement,
     path: &std::path::Path,
 ) -> crate::error::Result<AnyDevice> {
-    let at = |line: usize, field: &str, msg: String| {
-        crate::error::Error::input(format!("{}:{line}: {field}", path.display()), msg)
-    };
-    if !DEVICES.iter().any(|d| d.0 == entry.kind) {
-        let known: Vec<&str> = DEVICES.iter().map(|d| d.0).collect();
-        return Err(at(
-            entry.kind_line,
-            "device.kind",
+    if let Some((_, joint, _)) = spring::JOINT_DEVICES.iter().find(|d| d.0 == entry.kind) {
+        return Err(located(
+            entry,
+            path,
             format!(
-                "unknown device `{}` (known: {})",
+                "kind: the {} acts across the {joint} and is not held: the ddp method adds it to the torque balance, this method cannot",
+                entry.kind
+            ),
+        ));
+    }
+    if !DEVICES.iter().any(|d| d.0 == entry.kind) {
+        let known: Vec<&str> = DEVICES
+            .iter()
+            .map(|d| d.0)
+            .chain(spring::JOINT_DEVICES.iter().map(|d| d.0))
+            .collect();
+        return Err(located(
+            entry,
+            path,
+            format!(
+                "kind: unknown device `{}` (known: {})",
                 entry.kind,
                 known.join(", ")
             ),
         ));
     }
-    from_table(&entry.kind, entry.table.clone(), place).map_err(|e| {
-        // a device's message names its key first (`guide: unknown guide …`):
-        // the error is put on that key's line, else on the table's
-        let keyed = e.split_once(": ").and_then(|(k, msg)| {
-            let line = entry.key_lines.get(k)?;
-            Some(at(*line, &format!("device.{k}"), msg.to_string()))
-        });
-        keyed.unwrap_or_else(|| at(entry.line, "device", e))
-    })
+    from_table(&entry.kind, entry.table.clone(), place).map_err(|e| located(entry, path, e))
+}
+
+/// The scene's `[device]` as a joint device on `model` (a spring across a
+/// joint), `None` when its kind is not one ([`spring::JOINT_DEVICES`]); its
+/// errors placed as [`from_entry`]'s.
+pub fn joint_device(
+    entry: &crate::io::scenario::DeviceEntry,
+    model: &crate::model::Model,
+    path: &std::path::Path,
+) -> Option<crate::error::Result<JointSpring>> {
+    JointSpring::from_table(&entry.kind, entry.table.clone(), model)
+        .map(|r| r.map_err(|e| located(entry, path, e)))
 }
 
 devices! {

@@ -122,11 +122,14 @@ pub fn install(setup: &mut Setup, cs: &CodesignSpec, spec: &DdpSpec, p: &[f64]) 
                 .iter()
                 .position(|j| *j == name)
                 .ok_or_else(|| Error::Model(format!("no `{name}` joint for the spring")))?;
-            pr.design.springs = vec![JointSpring {
+            // the designed spring beside any scene spring on another joint (the
+            // same joint is refused at load: one spring there, the designed one)
+            pr.design.springs.retain(|s| s.joint != joint);
+            pr.design.springs.push(JointSpring {
                 joint,
                 stiffness: p[0],
                 rest: p[1],
-            }];
+            });
         }
         DesignPart::HandleRobot => {
             let a = pr.assist.as_ref().ok_or_else(|| {

@@ -193,6 +193,15 @@ pub(super) fn check(
             if !human.model.joint_names().contains(&joint) {
                 return Err(cx.err(sec, "part", format!("the model has no `{joint}` joint")));
             }
+            // the part's name is the scene's spring kind: one spring per joint
+            let part = format!("{joint}_spring");
+            if device.is_some_and(|d| d.kind == part) {
+                return Err(cx.err(
+                    sec,
+                    "part",
+                    format!("designs the {joint}'s spring, and the scene's [device] is already a {part}: give one of them"),
+                ));
+            }
             if s.lower[0] < 0.0 {
                 return Err(cx.err_at(sec, "lower", "lower[0]", "a stiffness is not negative"));
             }

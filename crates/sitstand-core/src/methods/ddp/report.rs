@@ -378,6 +378,9 @@ fn metrics(
         m.insert("peak_assist_force_N".into(), json!(ex.peak_force));
         m.insert("assist_impulse_Ns".into(), json!(ex.impulse));
     }
+    if let Some(springs) = spring_metrics(p, sol) {
+        m.insert("springs".into(), springs);
+    }
     if let Some(held) = held_metrics(p, sol) {
         m.insert("device".into(), held);
     }
@@ -404,6 +407,42 @@ fn metrics(
 
 /// The feedback gains, one row per knot, `k_i_j` the gain of control `i` on
 /// state `j`: the policy a controller tracking the motion would apply.
+/// `metrics.springs`: each passive spring's joint, stiffness and rest angle
+/// (when held, not designed) and its peak torque on the joint over the
+/// knots, the torque the dynamics saw less the person's.
+fn spring_metrics(p: &StsProblem, sol: &DdpSolution) -> Option<Value> {
+    if p.design.springs.is_empty() {
+        return None;
+    }
+    let (nx, nu) = (p.state_dim(), p.control_dim());
+    let names = p.model.joint_names();
+    let mut peak = vec![0.0f64; p.nq()];
+    for k in 0..p.knots {
+        let (x, u) = (sol.state(k, nx), sol.control(k, nu));
+        let tau = p.joint_torques(x, u);
+        for (j, t) in tau.iter().enumerate() {
+            peak[j] = peak[j].max((t - u[j]).abs());
+        }
+    }
+    let values = p.design.values();
+    let list: Vec<Value> = p
+        .design
+        .springs
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let mut e = json!({"joint": names[s.joint], "peak_torque_Nm": peak[s.joint]});
+            // a designed spring's parameters are the co-design's to report
+            if p.design.free.is_none() {
+                e["stiffness_Nm_per_rad"] = json!(values[2 * i]);
+                e["rest_rad"] = json!(values[2 * i + 1]);
+            }
+            e
+        })
+        .collect();
+    Some(Value::Array(list))
+}
+
 /// `metrics.device` of a held device: its name, its actuators' peak force or
 /// torque (by its own inverse dynamics along the solution), the peak moment it
 /// bears and how far the hand strayed from where the device holds it.

@@ -265,7 +265,16 @@ fn build(scenario: &Scenario) -> Result<Setup> {
         Some(q0) => q0.clone(),
         None => seated_start(scenario, &problem)?,
     };
-    if let Some(held) = held_device(scenario, spec, &problem, &q0)? {
+    // a joint device (a spring across a joint) joins the torque balance; any
+    // other device is held at the hands
+    let spring = scenario
+        .device
+        .as_ref()
+        .and_then(|e| devices::joint_device(e, &problem.model, &scenario.path))
+        .transpose()?;
+    if let Some(spring) = spring {
+        problem.design.springs.push(spring);
+    } else if let Some(held) = held_device(scenario, spec, &problem, &q0)? {
         let w6 = scenario
             .task
             .weight
