@@ -184,28 +184,7 @@ pub(super) fn check(
         }
     }
     match s.part {
-        DesignPart::KneeSpring | DesignPart::HipSpring => {
-            let joint = if s.part == DesignPart::KneeSpring {
-                "knee"
-            } else {
-                "hip"
-            };
-            if !human.model.joint_names().contains(&joint) {
-                return Err(cx.err(sec, "part", format!("the model has no `{joint}` joint")));
-            }
-            // the part's name is the scene's spring kind: one spring per joint
-            let part = format!("{joint}_spring");
-            if device.is_some_and(|d| d.kind == part) {
-                return Err(cx.err(
-                    sec,
-                    "part",
-                    format!("designs the {joint}'s spring, and the scene's [device] is already a {part}: give one of them"),
-                ));
-            }
-            if s.lower[0] < 0.0 {
-                return Err(cx.err_at(sec, "lower", "lower[0]", "a stiffness is not negative"));
-            }
-        }
+        DesignPart::KneeSpring | DesignPart::HipSpring => check_spring(cx, s, human, device)?,
         DesignPart::DeviceD => unreachable!("checked by check_device_d"),
         DesignPart::HandleRobot => {
             if ddp.assist.as_ref().map(|a| a.at) != Some(super::AssistPoint::Hands) {
@@ -247,6 +226,38 @@ pub(super) fn check(
                 "needs mass 15-300 kg, height 0.5-2.5 m, sex \"male\" or \"female\"",
             ));
         }
+    }
+    Ok(())
+}
+
+/// A spring part: its joint in the model, no second spring on it from the
+/// scene's `[device]`, a stiffness that is not negative.
+fn check_spring(
+    cx: &Ctx,
+    s: &CodesignSpec,
+    human: &Human,
+    device: Option<&DeviceEntry>,
+) -> Result<()> {
+    let sec = "codesign";
+    let joint = if s.part == DesignPart::KneeSpring {
+        "knee"
+    } else {
+        "hip"
+    };
+    if !human.model.joint_names().contains(&joint) {
+        return Err(cx.err(sec, "part", format!("the model has no `{joint}` joint")));
+    }
+    // the part's name is the scene's spring kind: one spring per joint
+    let part = format!("{joint}_spring");
+    if device.is_some_and(|d| d.kind == part) {
+        return Err(cx.err(
+            sec,
+            "part",
+            format!("designs the {joint}'s spring, and the scene's [device] is already a {part}: give one of them"),
+        ));
+    }
+    if s.lower[0] < 0.0 {
+        return Err(cx.err_at(sec, "lower", "lower[0]", "a stiffness is not negative"));
     }
     Ok(())
 }
