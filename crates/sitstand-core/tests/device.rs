@@ -154,6 +154,15 @@ fn the_lift_guide_at_the_knots_drifts_between_them() {
     assert!(drift > 1e-5 && drift < 0.05, "drift {drift} m");
     // and it is zero at the knots
     let t = r.trajectory.as_ref().unwrap();
+    // the lift's actuator is its slide: no rotary or printed-equation column
+    // of NaN in its table (issue 28), its slide's force there
+    for (i, c) in t.columns.iter().enumerate() {
+        assert!(
+            t.rows.iter().any(|r| r[i].is_finite()),
+            "column {c} undefined"
+        );
+    }
+    assert!(t.column_index("device_theta").is_none() && t.column_index("device_force").is_some());
     let (tc, xc) = (
         0,
         t.columns

@@ -97,6 +97,23 @@ impl Table {
             .map(|i| self.rows.iter().map(|r| r[i]).collect())
     }
 
+    /// Removes the column called `name` if every value in it is NaN (a quantity
+    /// this run does not have), so that no output holds a column of `nan`;
+    /// whether it was removed.
+    pub fn drop_if_undefined(&mut self, name: &str) -> bool {
+        let Some(i) = self.column_index(name) else {
+            return false;
+        };
+        if !self.rows.iter().all(|r| r[i].is_nan()) {
+            return false;
+        }
+        self.columns.remove(i);
+        for r in &mut self.rows {
+            r.remove(i);
+        }
+        true
+    }
+
     /// Parse CSV text; `origin` names the file in errors. Every value must be a finite number.
     ///
     /// Read with the `csv` crate: a UTF-8 byte-order mark is skipped, fields may be

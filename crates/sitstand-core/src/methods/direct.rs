@@ -229,7 +229,12 @@ pub(crate) fn result(
 ) -> RunResult {
     let (p, device, sol) = (&solved.problem, &solved.device, &solved.solution);
     let (status, message) = crate::outcome::sqp_outcome(&sol.status);
-    let (table, tally) = sample(p, device, &sol.x, spec, scenario.output.sample_dt);
+    let (mut table, tally) = sample(p, device, &sol.x, spec, scenario.output.sample_dt);
+    // the actuators a device has: a lift has no rotary one, only device D the
+    // printed equations
+    for c in DEVICE_COLUMNS {
+        table.drop_if_undefined(c);
+    }
     let mut m = metrics(solved, spec, &tally);
     m.extend(extra.metrics);
     let seconds = solved.seconds;
@@ -390,17 +395,24 @@ fn sample_columns(names: &[&str]) -> Vec<String> {
             "assist_point_y",
             "knee_fx",
             "knee_fy",
-            "device_theta",
-            "device_x",
-            "device_torque",
-            "device_force",
-            "device_torque_printed",
-            "device_force_printed",
         ]
         .map(String::from),
     );
+    cols.extend(DEVICE_COLUMNS.map(String::from));
     cols
 }
+
+/// The device's actuator columns: its first revolute and first prismatic
+/// joint's position and effort, and seed 000's printed equations' efforts; those
+/// a device does not have are dropped from the written table.
+const DEVICE_COLUMNS: [&str; 6] = [
+    "device_theta",
+    "device_x",
+    "device_torque",
+    "device_force",
+    "device_torque_printed",
+    "device_force_printed",
+];
 
 /// The trajectory on the output grid (every `dt` s): the human's angles, rates,
 /// torques, CoM and knee reaction, the wrench, and the device's actuators by its
