@@ -220,3 +220,41 @@ fn a_method_refuses_task_keys_it_does_not_read() {
     let e = error(&src);
     assert!(e.contains("task.horizon"), "{e}");
 }
+
+/// A scene table the method does not read is an error at load, not a silent
+/// no-op: the answer would look like one for the scene as written.
+#[test]
+fn a_scene_table_no_method_reads_is_an_error() {
+    let read = |name: &str| std::fs::read_to_string(example(name)).unwrap();
+    let cases = [
+        (
+            format!("{}\n[device]\nkind = \"wall_bar\"\n", read("orthosis_sts1")),
+            "device: the controller method holds no device",
+        ),
+        (
+            format!(
+                "{}\n[device]\nkind = \"knee_spring\"\nstiffness = 10.0\n",
+                read("standing3d_intact")
+            ),
+            "device: the 3d method holds no device",
+        ),
+        (
+            format!(
+                "{}\n[subject.limits]\nknee = {{ torque = 50.0 }}\n",
+                read("pd_rise")
+            ),
+            "subject.limits: the simulate method reads no limits",
+        ),
+        (
+            format!(
+                "{}\n[task.weight]\nassist = [1.0, 1.0, 1.0]\n",
+                read("ddp_healthy")
+            ),
+            "task.weight.assist: weighs the wrench of a held [device]",
+        ),
+    ];
+    for (src, want) in cases {
+        let e = error(&src);
+        assert!(e.contains(want), "{e}\nwanted: {want}");
+    }
+}
