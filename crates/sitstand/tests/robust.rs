@@ -72,19 +72,16 @@ fn refused(example: &str, edits: &[(&str, &str)], needle: &str) {
     assert!(!dir.path().join("out/summary.json").exists());
 }
 
-/// `run` wrote `nan` for undefined values (the device angle where no device
-/// acts, a robot angle where the handle is out of reach) and `report` refused to
-/// read them back: 3 of the shipped examples could not be re-reported or overlaid.
+/// `run` wrote `nan` for undefined values (a robot angle where the handle is
+/// out of reach; the lift's rotary actuator, which it has not, until issue 28
+/// left such columns out) and `report` refused to read them back: 3 of the
+/// shipped examples could not be re-reported or overlaid.
 #[test]
 fn every_run_that_writes_nan_can_be_reported_again_and_overlaid() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let mut with_nan = Vec::new();
-    for ex in [
-        "vertical_lift",
-        "ddp_moderate_assist_a",
-        "ddp_moderate_assist_b",
-    ] {
+    for ex in ["ddp_moderate_assist_a", "ddp_moderate_assist_b"] {
         let o = run(&root().join(format!("examples/{ex}.toml")), &d.join(ex));
         // an answer: 0, or 3 where a physics check fails (docs/checks.md)
         assert!(
@@ -112,10 +109,10 @@ fn every_run_that_writes_nan_can_be_reported_again_and_overlaid() {
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let html = std::fs::read_to_string(d.join("overlay/report.html")).unwrap();
-    assert!(html.contains("data-runs=\"3\""));
+    assert!(html.contains("data-runs=\"2\""));
     // compare takes a run's trajectory as the simulated side: its defined columns
     // compare, a column with nan is refused by name
-    let vl = d.join("vertical_lift/trajectory.csv");
+    let vl = d.join("ddp_moderate_assist_a/trajectory.csv");
     let o = bin()
         .args(["compare", "--recorded"])
         .arg(&vl)
@@ -129,7 +126,7 @@ fn every_run_that_writes_nan_can_be_reported_again_and_overlaid() {
     let rec = d.join("rec.csv");
     std::fs::write(
         &rec,
-        "time,com_x,device_theta\n0,0.3,1\n1,0.35,1.2\n2,0.4,1.1\n",
+        "time,com_x,robot_theta1\n0,0.3,1\n0.75,0.35,1.2\n1.5,0.4,1.1\n",
     )
     .unwrap();
     let cmp = |cols: &str| {
@@ -144,10 +141,10 @@ fn every_run_that_writes_nan_can_be_reported_again_and_overlaid() {
     };
     let o = cmp("com_x");
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = cmp("device_theta");
+    let o = cmp("robot_theta1");
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("column `device_theta` has undefined (nan) values"),
+        stderr(&o).contains("column `robot_theta1` has undefined (nan) values"),
         "{}",
         stderr(&o)
     );
