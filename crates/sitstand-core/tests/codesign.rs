@@ -47,12 +47,27 @@ fn scan(cs: &CodesignSpec, l: &mut [Lower], ks: &[f64]) -> Vec<f64> {
 fn knee_spring_optimum_matches_a_scan_of_whole_solves() {
     let sc = example("codesign_knee_spring.toml");
     let r = pipelines::run(&sc).unwrap();
+    // the spring unloads the knee (190 → 13 N·m at its peak) but the hip's
+    // peak rises 1.8 %: the one check that says so fails, and only it
     assert_eq!(
         r.summary.status,
-        Status::Converged,
+        Status::ConvergedWithWarnings,
         "{:?}",
         r.summary.message
     );
+    let failed: Vec<_> = r.summary.checks.iter().filter(|c| !c.passed).collect();
+    assert_eq!(failed.len(), 1, "{failed:?}");
+    assert_eq!(failed[0].name, "person_peak_torque_not_raised");
+    assert!(failed[0].what.contains("the hip"), "{}", failed[0].what);
+    assert!(
+        failed[0].value > 1.01 && failed[0].value < 1.03,
+        "{}",
+        failed[0].value
+    );
+    let c = &r.summary.metrics["codesign"];
+    let peak = |k: &str, j: &str| c[k][j].as_f64().unwrap();
+    assert!(peak("peak_torques_designed_Nm", "knee") < 0.1 * peak("peak_torques_fixed_Nm", "knee"));
+    assert!(c["reduction"].as_f64().unwrap() > 0.5);
     let c = &r.summary.metrics["codesign"];
     let k_star = c["design"][0].as_f64().unwrap();
     let j_star = c["cohort_objective_designed"].as_f64().unwrap();
@@ -208,6 +223,18 @@ fn handle_robot_design_holds_the_path_inside_its_workspace() {
     assert_eq!(h["unreachable_knots"].as_u64(), Some(0));
     assert_eq!(h["robot_joint_limit_knots"].as_u64(), Some(0));
     assert!(r.summary.status.is_success());
+    // the fixed arm has no motion within its constraints: no "reduction" of it
+    assert!(
+        c["subjects"][0]["status_fixed"]
+            .as_str()
+            .unwrap()
+            .contains("ConstraintsUnmet")
+    );
+    assert!(c["reduction"].is_null(), "{}", c["reduction"]);
+    assert_eq!(
+        c["reduction_withheld"].as_str(),
+        Some("the fixed design's solve gave no answer")
+    );
     // independently of the pipeline's inverse kinematics and counts: the arm's
     // forward kinematics, with the designed links, at the reported joint angles
     // puts the handle where the trajectory says (robot frame: x toward the

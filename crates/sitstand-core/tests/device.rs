@@ -33,12 +33,26 @@ fn the_three_cases_converge_and_device_d_needs_less_effort() {
         run("device_d_injured_knee"),
     );
     for (name, r) in [("device D", &d), ("lift", &lift), ("injured knee", &knee)] {
+        // the SQP converges; the balance check then finds seed 000's optimum
+        // puts the ZMP 3-5 cm behind the heel while the device and the feet
+        // carry the seated body (the seed's problem has no seat and no
+        // balance term): a warning, and the only check that fails
         assert_eq!(
             r.summary.status,
-            Status::Converged,
+            Status::ConvergedWithWarnings,
             "{name}: {:?}",
             r.summary.message
         );
+        let failed: Vec<&str> = r
+            .summary
+            .checks
+            .iter()
+            .filter(|c| !c.passed)
+            .map(|c| c.name.as_str())
+            .collect();
+        assert_eq!(failed, ["zmp_inside_support"], "{name}");
+        let behind = -m(r, "balance_margin_m");
+        assert!(behind > 0.02 && behind < 0.06, "{name}: {behind}");
         assert!(m(r, "closure_residual_m") < 1e-8, "{name}");
         assert!(m(r, "constraint_violation") < 1e-6, "{name}");
         // the wrench regularisation is a negligible part of the objective

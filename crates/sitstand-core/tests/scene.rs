@@ -211,7 +211,7 @@ fn a_method_refuses_task_keys_it_does_not_read() {
     let e = error(&src);
     assert!(
         e.contains(
-            "task.weights: the direct method does not read it (it reads horizon from [task])"
+            "task.weights: the direct method does not read it (it reads horizon, balance_margin from [task])"
         ),
         "{e}"
     );

@@ -13,6 +13,7 @@ pub(crate) use setup::free_time;
 pub use setup::{settings, setup, weight_moment};
 pub use solve::fitted_preset_start;
 
+use crate::outcome::balance::balance_metrics;
 use crate::outcome::ddp::{
     DdpCheckInputs, SeatPhase, ddp_checks, seat_and_time_metrics, seat_phase,
 };
@@ -105,13 +106,17 @@ pub fn run(scenario: &Scenario, progress: &dyn Progress) -> Result<RunResult> {
         timing.insert("refinement_seconds".into(), json!(seconds));
         rep.metrics.insert("refinement".into(), r);
     }
+    if p.model.welded_root() {
+        balance_metrics(&mut rep.metrics, &rep.table, p.support, setup.body_weight);
+    }
     let checks = ddp_checks(&DdpCheckInputs {
         table: &rep.table,
         metrics: &rep.metrics,
-        zmp_window: p.zmp_window,
+        zmp_window: p.support,
         body_weight: setup.body_weight,
         seat,
         welded_foot: p.model.welded_root(),
+        balance_margin: scenario.task.balance_margin,
     });
     let (status, message) = verdict(status, message, &rep, seat);
     let metrics = std::mem::take(&mut rep.metrics);

@@ -9,7 +9,8 @@ use crate::error::{Error, Result};
 use crate::io::csv::Table;
 use crate::io::scenario::{DirectSpec, LiftGuide, Scenario};
 use crate::model::JointType;
-use crate::outcome::checks::Check;
+use crate::outcome::balance::{balance, balance_check, balance_metrics};
+use crate::outcome::checks::{Check, SUPPORT_TOLERANCE};
 use crate::outcome::{RunResult, Summary};
 use crate::problems::device_sts::DeviceStsProblem;
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution, SqpStatus};
@@ -229,16 +230,28 @@ pub(crate) fn result(
 ) -> RunResult {
     let (p, device, sol) = (&solved.problem, &solved.device, &solved.solution);
     let (status, message) = crate::outcome::sqp_outcome(&sol.status);
-    let (mut table, tally) = sample(p, device, &sol.x, spec, scenario.output.sample_dt);
+    let ground_y = -scenario.human.foot.ankle_height;
+    let (mut table, tally) = sample(
+        p,
+        device,
+        &sol.x,
+        (spec, ground_y),
+        scenario.output.sample_dt,
+    );
     // the actuators a device has: a lift has no rotary one, only device D the
     // printed equations
     for c in DEVICE_COLUMNS {
         table.drop_if_undefined(c);
     }
     let mut m = metrics(solved, spec, &tally);
+    let (front, back) = scenario.human.foot.support();
+    let w_body = p.model.total_mass() * p.model.gravity;
+    balance_metrics(&mut m, &table, [front, back], w_body);
+    m.insert("zmp_window_m".into(), json!([front, back]));
     m.extend(extra.metrics);
     let seconds = solved.seconds;
     let mut checks = physics_checks(solved, tally.closure);
+    checks.extend(balance_checks(&table, &m, [front, back], w_body, scenario));
     checks.extend(extra.checks);
     let summary = Summary::new(&scenario.name, extra.method.unwrap_or("direct"), status)
         .with_objective(Some(sol.objective))
@@ -395,6 +408,9 @@ fn sample_columns(names: &[&str]) -> Vec<String> {
             "assist_point_y",
             "knee_fx",
             "knee_fy",
+            "grf_x",
+            "grf_y",
+            "zmp_x",
         ]
         .map(String::from),
     );
@@ -415,13 +431,14 @@ const DEVICE_COLUMNS: [&str; 6] = [
 ];
 
 /// The trajectory on the output grid (every `dt` s): the human's angles, rates,
-/// torques, CoM and knee reaction, the wrench, and the device's actuators by its
-/// own inverse dynamics along the hand's path.
+/// torques, CoM and knee reaction, the floor's reaction and its zero-moment
+/// point on the floor `ground_y` (a massless foot at the ankle), the wrench,
+/// and the device's actuators by its own inverse dynamics along the hand's path.
 fn sample(
     p: &DeviceStsProblem,
     device: &AnyDevice,
     x: &[f64],
-    spec: &DirectSpec,
+    (spec, ground_y): (&DirectSpec, f64),
     dt: f64,
 ) -> (Table, Tally) {
     let rows = (spec.duration / dt).round() as usize + 1;
@@ -439,6 +456,9 @@ fn sample(
     for k in 0..rows {
         let t = (k as f64 * dt).min(spec.duration);
         let (tau, knee, hand, q, _) = p.dynamics_at(&mut data, x, t);
+        // the floor's reaction is the ankle's, through the root joint
+        let floor = dynamics::ground_reaction(&p.model, &data);
+        let zmp = dynamics::zmp(&p.model, &data, ground_y).unwrap_or(f64::NAN);
         let (_, thd, thdd, _) = p.absolute(x, t);
         let mut v = [0.0; 5];
         let mut acc = [0.0; 5];
@@ -463,7 +483,8 @@ fn sample(
         row.extend_from_slice(&v);
         row.extend_from_slice(&tau);
         row.extend_from_slice(&[
-            com[0], com[1], w[0], w[1], w[2], hand[0], hand[1], knee[0], knee[1],
+            com[0], com[1], w[0], w[1], w[2], hand[0], hand[1], knee[0], knee[1], floor.fx,
+            floor.fy, zmp,
         ]);
         // the device's actuators by its inverse dynamics along the hand's path
         let path = PointMotion {
@@ -741,6 +762,34 @@ fn physics_checks(solved: &Solved, closure: f64) -> Vec<Check> {
         1e-6,
         "m",
     ));
+    c
+}
+
+/// The balance checks of a device run: the ZMP over the feet wherever they
+/// carry ≥ 5 % of the weight (the device and the feet share the load; seed
+/// 000's problem has no seat, so the seated start is carried by them too), and
+/// a stated least margin (`task.balance_margin`).
+fn balance_checks(
+    table: &Table,
+    m: &Map<String, Value>,
+    support: [f64; 2],
+    w_body: f64,
+    scenario: &Scenario,
+) -> Vec<Check> {
+    let mut c = vec![];
+    if let Some((margin, _)) = balance(table, support, 0.05 * w_body) {
+        c.push(Check::at_most(
+            "zmp_inside_support",
+            "the ZMP stays over the feet wherever they carry ≥ 5 % of the weight (distance outside)",
+            (-margin).max(0.0),
+            SUPPORT_TOLERANCE,
+            "m",
+        ));
+    }
+    if let Some(least) = scenario.task.balance_margin {
+        let margin = m.get("balance_margin_m").and_then(Value::as_f64);
+        c.push(balance_check(margin.unwrap_or(f64::NAN), least));
+    }
     c
 }
 

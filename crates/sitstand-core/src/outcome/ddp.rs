@@ -3,6 +3,7 @@
 //! clinician would ask for (balance, the floor only pushing, torques and joint
 //! ranges, the robot's reach).
 
+use super::balance::balance_check;
 use super::checks::Check;
 use crate::io::csv::Table;
 use serde_json::{Map, Value, json};
@@ -73,6 +74,9 @@ pub(crate) struct DdpCheckInputs<'a> {
     /// Whether the feet are welded to the floor: without a foot the root
     /// reaction is an ankle pin's, and balance is not checked.
     pub welded_foot: bool,
+    /// The stated least balance margin (m, `task.balance_margin`), checked
+    /// against `metrics.balance_margin_m` when given.
+    pub balance_margin: Option<f64>,
 }
 
 /// ZMP tolerance beyond the foot (m): the window is a penalty (a hinge), which
@@ -104,6 +108,9 @@ pub(crate) fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
             ZMP_TOLERANCE,
             "m",
         ));
+    }
+    if let Some(least) = c.balance_margin.filter(|_| c.welded_foot) {
+        checks.push(balance_check(num("balance_margin_m"), least));
     }
     if let Some(fy) = c.table.column("grf_y").filter(|_| c.welded_foot) {
         let least = fy.iter().cloned().fold(f64::INFINITY, f64::min);

@@ -3,6 +3,7 @@
 //! [`checks`] a clinician reads, and the DDP trajectory's seat phase and checks
 //! ([`ddp`]). Methods and studies build these; reports read them.
 
+pub mod balance;
 pub mod checks;
 pub mod ddp;
 

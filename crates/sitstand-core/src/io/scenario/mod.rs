@@ -455,7 +455,12 @@ fn task(cx: &Ctx, raw: &RawScenario, table: Option<&toml::Table>) -> Result<Task
     let name = raw.method.name();
     match raw.method {
         MethodName::Ddp => Ok(task),
-        MethodName::Direct | MethodName::Standing3d | MethodName::Controller => {
+        MethodName::Direct => {
+            task.only(cx, name, &["horizon", "balance_margin"])?;
+            task.fixed(cx, name)?;
+            Ok(task)
+        }
+        MethodName::Standing3d | MethodName::Controller => {
             task.only(cx, name, &["horizon"])?;
             task.fixed(cx, name)?;
             Ok(task)

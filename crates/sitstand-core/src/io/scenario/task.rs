@@ -146,6 +146,7 @@ pub(super) struct RawTask {
     stand_com_forward: Option<f64>,
     #[serde(default)]
     replace_default_cost: bool,
+    balance_margin: Option<f64>,
 }
 
 /// The task: what the rise must do and what it costs, with the method's
@@ -173,6 +174,12 @@ pub struct TaskSpec {
     pub stand_com_forward: f64,
     /// The `[[cost]]` terms replace the preset's cost instead of adding to it (`ddp`).
     pub replace_default_cost: bool,
+    /// The least distance (m) the zero-moment point must keep inside the foot
+    /// wherever the floor carries the person (`ddp`, `direct`): a stated
+    /// minimum is checked (`balance_margin`), and under `ddp` the cost's
+    /// support window is the foot less it. `None`: the foot's edge, with the
+    /// margin reported but not held to a minimum.
+    pub balance_margin: Option<f64>,
     /// The keys `[task]` wrote (with `weight.` and `free_time.` for the
     /// sub-tables), so that a method can refuse the ones it does not read.
     pub written: Vec<String>,
@@ -219,6 +226,7 @@ impl TaskSpec {
             com_target: raw.com_target,
             stand_com_forward: raw.stand_com_forward.unwrap_or(0.0),
             replace_default_cost: raw.replace_default_cost,
+            balance_margin: raw.balance_margin,
             written,
         };
         task.check(cx)?;
@@ -302,6 +310,15 @@ impl TaskSpec {
                 "task",
                 "stand_com_forward",
                 "must be between -0.2 and 0.2 m",
+            ));
+        }
+        if let Some(b) = self.balance_margin
+            && !(b.is_finite() && (0.0..=0.1).contains(&b))
+        {
+            return Err(cx.err(
+                "task",
+                "balance_margin",
+                "must be between 0 and 0.1 m (a foot is about 0.25 m long)",
             ));
         }
         Ok(())

@@ -367,7 +367,7 @@ fn metrics(
         .collect();
     m.insert("human_torques".into(), Value::Object(peaks));
     m.insert("cost_terms".into(), Value::Object(terms));
-    let (front, back) = (p.zmp_window[0], p.zmp_window[1]);
+    let (front, back) = (p.support[0], p.support[1]);
     m.insert("zmp_range_m".into(), json!([zmp_lo, zmp_hi]));
     m.insert(
         "zmp_excursion_m".into(),

@@ -442,10 +442,23 @@ fn sts_problem(
     let limited = spec.torque_limits.is_some() || spec.legs.is_some() || ranges.stated;
     let hard = spec.hard_limits.unwrap_or(limited || spec.assist.is_some());
     let (front, back) = foot.support();
-    let zmp_window = spec
+    let support = spec
         .zmp_window
         .as_ref()
         .map_or([front, back], |v| [v[0], v[1]]);
+    // a stated margin is kept by the cost: its window is the foot less it
+    let margin = scenario.task.balance_margin.unwrap_or(0.0);
+    if support[1] - support[0] <= 2.0 * margin {
+        return Err(scenario.error_at(
+            "task",
+            "balance_margin",
+            format!(
+                "{margin} m on each side leaves nothing of the {:.3} m base of support",
+                support[1] - support[0]
+            ),
+        ));
+    }
+    let zmp_window = [support[0] + margin, support[1] - margin];
     let (dt, knots) = grid(spec, &scenario.task);
     Ok(StsProblem {
         model,
@@ -455,6 +468,7 @@ fn sts_problem(
         smoothness: smoothness(spec.smoothness),
         ground_y: -foot.ankle_height,
         zmp_window,
+        support,
         com_target: [0.0, 0.0],
         weights: StsWeights {
             zmp: t2.zmp,

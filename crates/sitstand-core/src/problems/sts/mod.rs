@@ -218,8 +218,12 @@ pub struct StsProblem {
     pub smoothness: SmoothnessTerm,
     /// Floor height `y` (m) and the ZMP window `[p_min, p_max]` along x (m).
     pub ground_y: f64,
-    /// See `ground_y`.
+    /// See `ground_y`: the window the cost keeps the ZMP in, the base of
+    /// support less any stated balance margin.
     pub zmp_window: [f64; 2],
+    /// The base of support `[p_min, p_max]` along x (m): the foot (or
+    /// `ddp.zmp_window`), against which the balance margin is measured.
+    pub support: [f64; 2],
     /// CoM target `p_com^tar` (m).
     pub com_target: [f64; 2],
     /// The weights seed 003's cost is composed with (W1…W5, W_f1, W_f2, the

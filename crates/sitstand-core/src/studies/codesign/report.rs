@@ -7,6 +7,7 @@ use crate::devices::handle_robot::{HandleReport, handle_report};
 use crate::dynamics::{self, Data};
 use crate::error::Result;
 use crate::io::scenario::{CodesignSpec, DdpSpec, DesignPart, HandleSpec, Scenario};
+use crate::outcome::balance::balance_metrics;
 use crate::outcome::checks::{self, Check};
 use crate::outcome::ddp::{DdpCheckInputs, ddp_checks, seat_phase};
 use crate::outcome::{RunResult, Status, Summary};
@@ -55,6 +56,69 @@ fn effort_term(m: &Map<String, Value>) -> f64 {
         .and_then(|e| e.get("value"))
         .and_then(Value::as_f64)
         .unwrap_or(f64::NAN)
+}
+
+/// Each joint's peak |τ| of the person (N·m) in a report's metrics.
+fn peak_torques(m: &Map<String, Value>) -> Map<String, Value> {
+    let Some(Value::Object(t)) = m.get("human_torques") else {
+        return Map::new();
+    };
+    t.iter()
+        .filter_map(|(j, v)| Some((j.clone(), json!(v.get("peak_abs_Nm")?.as_f64()?))))
+        .collect()
+}
+
+/// What the design does to the person, beside its objective: every joint's
+/// peak torque and the effort term with the fixed and with the designed
+/// device (into `c`), and the checks that the design raises neither (a
+/// device that lowers the objective by making the person fight it, e.g. a
+/// spring held against while seated, is not a help; issue 28).
+fn person_checks(
+    fixed: &Map<String, Value>,
+    designed: &Map<String, Value>,
+    c: &mut Map<String, Value>,
+) -> Vec<Check> {
+    let (p0, p1) = (peak_torques(fixed), peak_torques(designed));
+    let mut worst = (f64::NEG_INFINITY, String::new(), 0.0, 0.0);
+    for (j, v1) in &p1 {
+        let (t1, t0) = (v1.as_f64().unwrap_or(f64::NAN), num(p0.get(j)));
+        let r = if t0 > 0.0 { t1 / t0 } else { f64::NAN };
+        if r > worst.0 || r.is_nan() {
+            worst = (r, j.clone(), t1, t0);
+        }
+    }
+    c.insert("peak_torques_fixed_Nm".into(), Value::Object(p0));
+    c.insert("peak_torques_designed_Nm".into(), Value::Object(p1));
+    let (e0, e1) = (effort_term(fixed), effort_term(designed));
+    let (r, joint, t1, t0) = worst;
+    vec![
+        Check::at_most(
+            "person_peak_torque_not_raised",
+            &format!(
+                "no joint of the person needs a higher peak torque with the designed device than with the fixed one (largest ratio designed / fixed: the {joint}, {t1:.1} against {t0:.1} N·m)"
+            ),
+            r,
+            1.0 + PERSON_TOLERANCE,
+            "ratio",
+        ),
+        Check::at_most(
+            "person_effort_not_raised",
+            &format!(
+                "the person's effort term (Σ W4 τ² Δt) is no higher with the designed device (designed / fixed: {e1:.1} against {e0:.1})"
+            ),
+            e1 / e0,
+            1.0 + PERSON_TOLERANCE,
+            "ratio",
+        ),
+    ]
+}
+
+/// How much (a share) a designed device may raise a peak torque or the effort
+/// of the person before the check fails: the solver's tolerance, not a margin.
+const PERSON_TOLERANCE: f64 = 1e-3;
+
+fn num(v: Option<&Value>) -> f64 {
+    v.and_then(Value::as_f64).unwrap_or(f64::NAN)
 }
 
 /// The DDP spec with the designed robot's handles, so that the report's handle
@@ -120,7 +184,6 @@ pub(super) fn report(
     let (jf, jd) = (cohort_value(cs, fixed), cohort_value(cs, designed));
     c.insert("cohort_objective_fixed".into(), json!(jf));
     c.insert("cohort_objective_designed".into(), json!(jd));
-    c.insert("reduction".into(), json!(1.0 - jd / jf));
     let mut checks_list = vec![Check::at_most(
         "design_no_worse",
         "the designed device's objective is no worse than the fixed design's (ratio)",
@@ -133,7 +196,14 @@ pub(super) fn report(
     let mut extra = vec![];
     if !sol.x.is_empty() {
         let fixed_sol = &fixed[0].solution;
-        let (rep, found) = designed_run(cs, spec, l, (p0, fixed_sol), (design, sol), &mut c);
+        let (rep, found) = designed_run(
+            cs,
+            (spec, scenario.task.balance_margin),
+            l,
+            (p0, fixed_sol),
+            (design, sol),
+            &mut c,
+        );
         checks_list.extend(found);
         metrics = rep.metrics;
         table = Some(rep.table);
@@ -141,6 +211,21 @@ pub(super) fn report(
             st = Status::Infeasible;
         }
         extra.push(("gains.csv".to_string(), rep.gains));
+    }
+    // a reduction is a comparison of two answers: none when either solve failed
+    let fixed_ok = fixed.iter().all(|f| status(&f.solution).0.is_success());
+    if st.is_success() && fixed_ok {
+        c.insert("reduction".into(), json!(1.0 - jd / jf));
+    } else {
+        c.insert("reduction".into(), Value::Null);
+        c.insert(
+            "reduction_withheld".into(),
+            json!(if fixed_ok {
+                "the designed solve gave no answer"
+            } else {
+                "the fixed design's solve gave no answer"
+            }),
+        );
     }
     c.insert("subjects".into(), json!(rows));
     metrics.insert("codesign".into(), Value::Object(c));
@@ -229,7 +314,7 @@ fn subject_rows(
 /// ranges for the robot, then the DDP's physics checks.
 fn designed_run(
     cs: &CodesignSpec,
-    spec: &DdpSpec,
+    (spec, balance_margin): (&DdpSpec, Option<f64>),
     l: &Lower,
     (p0, fixed_sol): (&[f64], &DdpSolution),
     (design, sol): (&[f64], &DdpSolution),
@@ -237,7 +322,15 @@ fn designed_run(
 ) -> (ddp::Report, Vec<Check>) {
     let setup_star = report_setup(l, design);
     let spec_star = spec_with_robot(spec, cs, design);
-    let rep = ddp::report(&setup_star, &spec_star, sol);
+    let mut rep = ddp::report(&setup_star, &spec_star, sol);
+    if setup_star.problem.model.welded_root() {
+        balance_metrics(
+            &mut rep.metrics,
+            &rep.table,
+            setup_star.problem.support,
+            setup_star.body_weight,
+        );
+    }
     let fixed_rep = (!fixed_sol.x.is_empty()).then(|| {
         let s0 = report_setup(l, p0);
         ddp::report(&s0, &spec_with_robot(spec, cs, p0), fixed_sol)
@@ -249,6 +342,9 @@ fn designed_run(
     c.insert("effort_term_fixed".into(), json!(e0));
     c.insert("effort_term_designed".into(), json!(e1));
     let mut found = vec![];
+    if let Some(f) = &fixed_rep {
+        found.extend(person_checks(&f.metrics, &rep.metrics, c));
+    }
     if cs.part == DesignPart::HandleRobot {
         let h = robot_report(&l.setup, sol, design);
         found.push(Check::at_most(
@@ -264,10 +360,11 @@ fn designed_run(
     found.extend(ddp_checks(&DdpCheckInputs {
         table: &rep.table,
         metrics: &rep.metrics,
-        zmp_window: setup_star.problem.zmp_window,
+        zmp_window: setup_star.problem.support,
         body_weight: setup_star.body_weight,
         seat,
         welded_foot: setup_star.problem.model.welded_root(),
+        balance_margin,
     }));
     (rep, found)
 }
