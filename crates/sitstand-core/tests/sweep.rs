@@ -182,7 +182,7 @@ fn same_bytes_on_one_and_two_threads() {
     assert_eq!(t["cases_run"], 6);
     // the cohort table: a header and a row per case, in the plan's order
     let csv = read(&out.join("cohort.csv"));
-    assert!(csv.starts_with("id,subject,impairment,variant,mass,height,sex,status,objective,iterations,duration_s,peak_abs_tau_ankle_Nm,peak_abs_tau_knee_Nm,peak_abs_tau_hip_Nm,peak_assist_force_N,failed_checks,design\n"), "{csv}");
+    assert!(csv.starts_with("id,subject,impairment,variant,mass,height,sex,status,objective,iterations,duration_s,peak_abs_tau_ankle_Nm,peak_abs_tau_knee_Nm,peak_abs_tau_hip_Nm,peak_assist_force_N,peak_ankle_dorsiflexion_deg,peak_knee_flexion_deg,peak_hip_flexion_deg,seat_off_s,balance_margin_m,failed_checks,design\n"), "{csv}");
     assert_eq!(csv.lines().count(), 7);
     assert!(
         csv.lines()

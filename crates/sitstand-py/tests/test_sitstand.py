@@ -23,7 +23,7 @@ def read_csv(path):
 # ------------------------------------------------------------------ run
 
 
-@pytest.mark.parametrize("example", ["pd_rise", "ddp_healthy"])
+@pytest.mark.parametrize("example", ["pd_rise", "ddp_healthy", "patient_hip_unassisted"])
 def test_run_summary_and_files_equal_the_cli(root, cli, tmp_path, example):
     path = root / "examples" / f"{example}.toml"
     r = sitstand.run(str(path))

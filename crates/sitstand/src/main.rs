@@ -334,6 +334,12 @@ fn run_command(
             eprintln!("note: {m}");
         }
         eprintln!("wrote {}", dir.display());
+        // the answer in words and units, from what summary.json holds
+        if let Ok(json) = serde_json::to_value(s) {
+            for line in sitstand_core::report::answer(&json) {
+                eprintln!("  {line}");
+            }
+        }
     }
     // the failed checks are printed even with --quiet: they are why the
     // exit code is not 0

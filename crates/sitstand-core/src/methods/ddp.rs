@@ -145,17 +145,22 @@ fn start_outside_limits(scenario: &Scenario, setup: &crate::strategies::Setup) -
     } else {
         p.q_min[j]
     };
-    let (angle, value, limit) = match crate::model::ranges::ClinicalAngle::of(name) {
-        Some(c) => (c.name.to_string(), c.degrees(q), c.degrees(bound)),
-        None => (
-            format!("joint `{name}`"),
-            q.to_degrees(),
-            bound.to_degrees(),
-        ),
-    };
+    let (angle, value, limit) = crate::model::ranges::ClinicalAngle::describe(name, q, bound);
+    // the seated hip flexes less on a higher seat or with the trunk reclined
+    let hip_flexed = name == "hip" && q > p.q_max[j];
     let (start, change) = match &scenario.chair {
+        Some(c) if hip_flexed => (
+            format!(
+                "the seated pose on this chair ({} m seat)",
+                seat_height(c.height)
+            ),
+            "a higher seat (chair.height), the trunk reclined when seated (a negative chair.trunk_lean, rad) or the feet further forward (chair.front), or a limit the clinician can allow",
+        ),
         Some(c) => (
-            format!("the seated pose on this chair ({:.2} m seat)", c.height),
+            format!(
+                "the seated pose on this chair ({} m seat)",
+                seat_height(c.height)
+            ),
             "a seat height (chair.height) or foot placement (chair.front) that seats the person within it, or a limit the clinician can allow",
         ),
         None => (
@@ -163,10 +168,22 @@ fn start_outside_limits(scenario: &Scenario, setup: &crate::strategies::Setup) -
             "a start pose within the limit, or a limit the clinician can allow",
         ),
     };
+    // a hundredth of a degree where a tenth would read "by 0.0°"
+    let excess = (value - limit).abs();
+    let d = if excess < 0.1 { 2 } else { 1 };
     Some(format!(
-        "{start} already needs {value:.1}° of {angle}, past its limit of {limit:.1}° by {:.1}°: no motion within the limits starts there; try {change}",
-        (value - limit).abs()
+        "{start} already needs {value:.d$}° of {angle}, past its limit of {limit:.1}° by {excess:.d$}°: no motion within the limits starts there; try {change}"
     ))
+}
+
+/// A seat height as a clinician writes it: centimetres, `0.40`, `0.425`.
+fn seat_height(h: f64) -> String {
+    let s = format!("{h:.3}");
+    if s.ends_with('0') {
+        format!("{h:.2}")
+    } else {
+        s
+    }
 }
 
 /// The run's `summary.json` for solution `sol`, without an objective or checks.

@@ -62,6 +62,20 @@ impl ClinicalAngle {
         self.sign * (q - self.offset) / DEG
     }
 
+    /// How a verdict names joint `joint` at coordinate `q` against its bound
+    /// `bound` (rad): the clinical angle's name and both in its degrees, or the
+    /// joint's own name and degrees of the coordinate where it has none.
+    pub fn describe(joint: &str, q: f64, bound: f64) -> (String, f64, f64) {
+        match ClinicalAngle::of(joint) {
+            Some(c) => (c.name.to_string(), c.degrees(q), c.degrees(bound)),
+            None => (
+                format!("joint `{joint}`"),
+                q.to_degrees(),
+                bound.to_degrees(),
+            ),
+        }
+    }
+
     /// The coordinate interval (rad, lower ≤ upper) of a clinical range
     /// `[low, high]` in degrees: a sign of −1 swaps the ends.
     pub fn coordinate_range(&self, low: f64, high: f64) -> (f64, f64) {

@@ -318,6 +318,7 @@ h1 { font-size: 1.4em; } h2 { font-size: 1.15em; margin-top: 1.6em; }
 .banner.fail { background: #fde2e1; border: 2px solid #d62728; color: #8b0000; }
 .banner.ok { background: #e3f5e1; border: 1px solid #2ca02c; }
 .summary { display: grid; grid-template-columns: repeat(3, max-content minmax(8em, max-content)); gap: 2px 14px; font-size: 0.82em; margin: 0.4em 0 1em; }
+.answer { font-size: 1.0em; margin: 0.4em 0 0.6em; } .answer p { margin: 0.2em 0; }
 .summary .k { color: #555; } .summary .v { font-family: monospace; }
 .runs { display: flex; flex-wrap: wrap; gap: 2em; }
 canvas { border: 1px solid #ccc; background: #fcfcfc; }
@@ -536,7 +537,17 @@ pub fn html(views: &[RunView]) -> Result<String> {
         + "<span>● CoM</span><span style=\"color:#d62728\">▲ ZMP</span><span style=\"color:#e377c2\">→ interaction force</span><span style=\"color:#17becf\">→ ground reaction</span>";
     let summaries: String = views
         .iter()
-        .map(|v| format!("<div><h2>{}</h2>{}</div>", esc(&v.label), summary_table(v)))
+        .map(|v| {
+            let answer: String = super::answer::answer(&v.summary)
+                .iter()
+                .map(|l| format!("<p>{}</p>", esc(l)))
+                .collect();
+            format!(
+                "<div><h2>{}</h2><div class=\"answer\">{answer}</div><details><summary>every metric</summary>{}</details></div>",
+                esc(&v.label),
+                summary_table(v)
+            )
+        })
         .collect();
     let snaps: String = runs
         .iter()

@@ -6,11 +6,13 @@
 //! and (for Monte Carlo) ensemble, either in memory after a run or read back from a
 //! results folder, so `sitstand report DIR...` can overlay several runs.
 
+mod answer;
 mod html;
 mod osim;
 mod plots;
 
 pub use crate::io::opensim::{forces_sto, motion_mot, read_storage};
+pub use answer::answer;
 pub use html::{Criterion, ensemble_verdict, html};
 pub use osim::{Chair, model_osim};
 pub use plots::{Plot, plots};

@@ -250,10 +250,7 @@ fn worst_excursion(p: &StsProblem, ex: &Extremes) -> Value {
     let name = p.model.joint_names()[j].to_string();
     let over = q > p.q_max[j];
     let bound = if over { p.q_max[j] } else { p.q_min[j] };
-    let (angle, value, limit) = match ClinicalAngle::of(&name) {
-        Some(c) => (c.name.to_string(), c.degrees(q), c.degrees(bound)),
-        None => (name.clone(), q.to_degrees(), bound.to_degrees()),
-    };
+    let (angle, value, limit) = ClinicalAngle::describe(&name, q, bound);
     json!({"joint": name, "angle": angle, "value_deg": value, "limit_deg": limit, "time_s": k as f64 * p.dt, "hard": p.hard_limits})
 }
 

@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::io::scenario::Scenario;
 use crate::io::write_atomic;
 use crate::model::anthropometry::Sex;
+use crate::model::ranges::ClinicalAngle;
 use crate::outcome::RunResult;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -41,6 +42,17 @@ pub struct CaseRow {
     pub peak_abs_tau_nm: Vec<Option<f64>>,
     /// Peak |F| of the assistance at the person (N), where the run has one.
     pub peak_assist_force_n: Option<f64>,
+    /// Per joint of `joints`, the largest clinical angle reached (degrees:
+    /// hip and knee flexion, ankle dorsiflexion, …; `None` for a joint with no
+    /// clinical angle): a precaution's angle against the design.
+    #[serde(default)]
+    pub peak_angle_deg: Vec<Option<f64>>,
+    /// Seat-off (s), with a chair.
+    #[serde(default)]
+    pub seat_off_s: Option<f64>,
+    /// The least distance of the ZMP inside the foot (m), where the run has a floor.
+    #[serde(default)]
+    pub balance_margin_m: Option<f64>,
     /// Names of the physics checks that failed.
     pub failed_checks: Vec<String>,
     /// The case's overrides in one line ([`Case::design`]).
@@ -80,6 +92,9 @@ impl CaseRow {
             joints: case.joints.clone(),
             peak_abs_tau_nm: vec![None; case.joints.len()],
             peak_assist_force_n: None,
+            peak_angle_deg: vec![None; case.joints.len()],
+            seat_off_s: None,
+            balance_margin_m: None,
             failed_checks: vec![],
             design: case.design.clone(),
             message,
@@ -104,6 +119,8 @@ impl CaseRow {
             .map(|c| c.name.clone())
             .collect();
         row.duration_s = s.metrics.get("duration_s").and_then(|v| v.as_f64());
+        row.seat_off_s = s.metrics.get("seat_off_s").and_then(|v| v.as_f64());
+        row.balance_margin_m = s.metrics.get("balance_margin_m").and_then(|v| v.as_f64());
         if let Some(t) = &r.trajectory {
             if row.duration_s.is_none()
                 && let Some(time) = t.column("time")
@@ -114,6 +131,12 @@ impl CaseRow {
             for (j, name) in case.joints.iter().enumerate() {
                 if let Some(c) = t.column_index(&format!("tau_{name}")) {
                     row.peak_abs_tau_nm[j] = peak(t, |r| r[c].abs());
+                }
+                if let (Some(c), Some(a)) = (
+                    t.column_index(&format!("q_{name}")),
+                    ClinicalAngle::of(name),
+                ) {
+                    row.peak_angle_deg[j] = peak(t, |r| a.degrees(r[c]));
                 }
             }
             if let (Some(fx), Some(fy)) = (t.column_index("assist_fx"), t.column_index("assist_fy"))

@@ -4,6 +4,7 @@
 use super::{CaseOutcome, CaseRow, Plan, remove_partial_cases, run_case};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
+use crate::model::ranges::ClinicalAngle;
 use crate::outcome::{Progress, Status};
 use rayon::prelude::*;
 use std::path::Path;
@@ -119,7 +120,19 @@ pub fn cohort_csv(rows: &[CaseRow]) -> String {
     .map(String::from)
     .to_vec();
     head.extend(joints.iter().map(|j| format!("peak_abs_tau_{j}_Nm")));
-    head.extend(["peak_assist_force_N", "failed_checks", "design"].map(String::from));
+    head.push("peak_assist_force_N".into());
+    // the clinical angles the joints have (a precaution's angle in the table)
+    let angles: Vec<(usize, ClinicalAngle)> = joints
+        .iter()
+        .enumerate()
+        .filter_map(|(j, n)| Some((j, ClinicalAngle::of(n)?)))
+        .collect();
+    head.extend(
+        angles
+            .iter()
+            .map(|(_, a)| format!("peak_{}_deg", a.name.replace(' ', "_"))),
+    );
+    head.extend(["seat_off_s", "balance_margin_m", "failed_checks", "design"].map(String::from));
     let mut w = csv::Writer::from_writer(vec![]);
     w.write_record(&head).expect("CSV to memory");
     let num = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
@@ -142,6 +155,14 @@ pub fn cohort_csv(rows: &[CaseRow]) -> String {
             rec.push(num(k.and_then(|k| r.peak_abs_tau_nm[k])));
         }
         rec.push(num(r.peak_assist_force_n));
+        for (j, _) in &angles {
+            let k = r.joints.iter().position(|n| *n == joints[*j]);
+            rec.push(num(
+                k.and_then(|k| r.peak_angle_deg.get(k).copied().flatten())
+            ));
+        }
+        rec.push(num(r.seat_off_s));
+        rec.push(num(r.balance_margin_m));
         rec.push(r.failed_checks.join(" "));
         rec.push(r.design.clone());
         w.write_record(&rec).expect("CSV to memory");
