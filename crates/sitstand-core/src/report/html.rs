@@ -509,6 +509,24 @@ fn embedded_data(views: &[RunView], runs: &[PlanarRun], plots: &[super::Plot]) -
 /// A run's planar stick figure: geometry, frames, segment colours, largest interaction force.
 type PlanarRun = (FigureGeometry, Vec<Frame>, Vec<&'static str>, f64);
 
+/// Each run's answer in words (`answer`), then its every metric, collapsed.
+fn run_summaries(views: &[RunView]) -> String {
+    views
+        .iter()
+        .map(|v| {
+            let answer: String = super::answer::answer(&v.summary)
+                .iter()
+                .map(|l| format!("<p>{}</p>", esc(l)))
+                .collect();
+            format!(
+                "<div><h2>{}</h2><div class=\"answer\">{answer}</div><details><summary>every metric</summary>{}</details></div>",
+                esc(&v.label),
+                summary_table(v)
+            )
+        })
+        .collect()
+}
+
 /// The report of one or several runs.
 pub fn html(views: &[RunView]) -> Result<String> {
     let mut runs: Vec<PlanarRun> = vec![];
@@ -535,20 +553,7 @@ pub fn html(views: &[RunView]) -> Result<String> {
         .map(|b| format!("<span style=\"color:{}\">■ {}</span>", colour(b), esc(b)))
         .collect::<String>()
         + "<span>● CoM</span><span style=\"color:#d62728\">▲ ZMP</span><span style=\"color:#e377c2\">→ interaction force</span><span style=\"color:#17becf\">→ ground reaction</span>";
-    let summaries: String = views
-        .iter()
-        .map(|v| {
-            let answer: String = super::answer::answer(&v.summary)
-                .iter()
-                .map(|l| format!("<p>{}</p>", esc(l)))
-                .collect();
-            format!(
-                "<div><h2>{}</h2><div class=\"answer\">{answer}</div><details><summary>every metric</summary>{}</details></div>",
-                esc(&v.label),
-                summary_table(v)
-            )
-        })
-        .collect();
+    let summaries = run_summaries(views);
     let snaps: String = runs
         .iter()
         .zip(views)
