@@ -137,6 +137,13 @@ fn a_stated_margin_is_checked_under_direct_and_refused_where_unread() {
         e.contains("task.balance_margin") && e.contains("does not read"),
         "{e}"
     );
+    // ddp_crocoddyl_three_link has no foot: the ankle is pinned to the world
+    let sc = with_task("ddp_crocoddyl_three_link", "balance_margin = 0.02").unwrap();
+    let e = pipelines::run(&sc).unwrap_err().to_string();
+    assert!(
+        e.contains("task.balance_margin: needs a foot on the floor"),
+        "{e}"
+    );
     let e = with_task("chair_rise", "balance_margin = 0.5").unwrap_err();
     assert!(
         e.contains("task.balance_margin: must be between 0 and 0.1 m"),

@@ -31,6 +31,8 @@ fn problem(device: AnyDevice) -> DeviceStsProblem {
         stand: [FRAC_PI_2, FRAC_PI_2, FRAC_PI_2, 4.537856055185257],
         device,
         seat_y: 0.4,
+        seat: None,
+        support: None,
         q_min: [70.0 * d, -140.0 * d, -20.0 * d, 0.0, -150.0 * d],
         q_max: [120.0 * d, 0.0, 120.0 * d, 230.0 * d, 0.0],
         wrench_regularisation: 1e-3,

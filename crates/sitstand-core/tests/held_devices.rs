@@ -571,10 +571,12 @@ fn direct_problem(spec: &DirectSpec, model: &Model, device: AnyDevice) -> Device
         grid: (0..spec.grid_points)
             .map(|i| spec.duration * i as f64 / (spec.grid_points - 1) as f64)
             .collect(),
-        sit: arr4(&spec.sit),
+        sit: arr4(spec.sit.as_ref().unwrap()),
         stand: arr4(&spec.stand),
         device,
         seat_y: 0.0,
+        seat: None,
+        support: None,
         q_min: [70.0 * d, -140.0 * d, -20.0 * d, 0.0, -150.0 * d],
         q_max: [120.0 * d, 0.0, 120.0 * d, 230.0 * d, 0.0],
         wrench_regularisation: spec.wrench_regularisation,

@@ -40,6 +40,16 @@ fn limits_of(limits: &str) -> Limits {
     parse(&ddp_scenario(FOOT, limits)).unwrap().limits
 }
 
+/// The limits of a `3d` scenario (each leg its own: one side's torque alone is
+/// fine there).
+fn limits_of_3d(limits: &str) -> Limits {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/standing3d_intact.toml");
+    let src = std::fs::read_to_string(root).unwrap();
+    parse(&format!("{src}\n[subject.limits]\n{limits}\n"))
+        .unwrap()
+        .limits
+}
+
 fn model(set: SegmentSet) -> Model {
     human::build(70.0, 1.75, Sex::Male, set).unwrap().model
 }
@@ -253,18 +263,30 @@ fn a_side_overrides_the_plain_entry_for_that_side_only() {
 
 /// The lumped joint of two sides moves with both: its range is their overlap
 /// (a side with none stated keeps the anatomical one), and a torque bound only
-/// where both sides are bounded.
+/// where both sides are bounded (one side alone is an error).
 #[test]
 fn the_lumped_joint_takes_the_overlap_and_the_sum() {
+    let one = "right_knee = { flexion = [0.0, 60.0], torque = [-150.0, 120.0] }\nleft_knee = { flexion = [10.0, 130.0] }";
+    // one knee bounded, the other not: the lumped knee cannot hold the
+    // precaution, and the load says so at its key instead of dropping it
+    let e = parse(&ddp_scenario(FOOT, one)).unwrap_err();
+    assert!(
+        e.contains("subject.limits.right_knee.torque: this model's knee is both sides together")
+            && e.contains("state the left knee's too"),
+        "{e}"
+    );
     let l = limits_of(
-        "right_knee = { flexion = [0.0, 60.0], torque = [-150.0, 120.0] }\nleft_knee = { flexion = [10.0, 130.0] }",
+        "right_knee = { flexion = [0.0, 60.0], torque = [-150.0, 120.0] }\nleft_knee = { flexion = [10.0, 130.0], torque = 100.0 }",
     );
     let m = model(SegmentSet::ThreeLink);
     let knee = m.joint("knee").unwrap();
     let b = l.bounds(&m, Side::Both).unwrap();
     let (lo, hi) = b.range(knee).unwrap();
     assert!(close(lo, -60.0 * DEG) && close(hi, -10.0 * DEG));
-    assert_eq!((b.tau_min[knee], b.tau_max[knee]), (None, None));
+    assert_eq!(
+        (b.tau_min[knee], b.tau_max[knee]),
+        (Some(-250.0), Some(220.0))
+    );
     let r = l.bounds(&m, Side::Right).unwrap();
     assert_eq!(
         (r.tau_min[knee], r.tau_max[knee]),
@@ -318,7 +340,7 @@ fn clinical_degrees_and_coordinates_round_trip() {
 /// no coordinate (the left ankle, the arms) is listed as unused.
 #[test]
 fn the_3d_chain_reads_each_legs_limits() {
-    let l = limits_of(
+    let l = limits_of_3d(
         "hip = { flexion = [-10.0, 100.0], torque = 200.0 }\nright_knee = { flexion = [0.0, 60.0] }\n\
          left_knee = { torque = [-40.0, 30.0] }\nankle = { dorsiflexion = [-15.0, 25.0] }\nshoulder = { torque = 30.0 }",
     );
@@ -523,7 +545,7 @@ fn every_bad_entry_names_its_field_and_line() {
 /// inline in `[subject]`: the errors still find their lines.
 #[test]
 fn other_table_forms_find_their_lines() {
-    let src = "method = \"ddp\"\n[subject]\npreset = \"geravand2016_s1\"\n\n[subject.limits.right_hip]\ntorque = 60.0\nflexion = [90.0, 0.0]\n[ddp]\nq0 = [1.6, -1.6, 1.5]\n";
+    let src = "method = \"ddp\"\n[subject]\npreset = \"geravand2016_s1\"\n\n[subject.limits.right_hip]\ntorque = 60.0\nflexion = [90.0, 0.0]\n[subject.limits.left_hip]\ntorque = 100.0\n[ddp]\nq0 = [1.6, -1.6, 1.5]\n";
     let e = parse(src).unwrap_err();
     assert!(
         e.starts_with("e.toml:7: subject.limits.right_hip.flexion: [90, 0]"),
@@ -626,7 +648,14 @@ proptest! {
         let l = match parse(&src) {
             Ok(sc) => sc.limits,
             Err(e) => {
-                prop_assert!(e.starts_with("e.toml:") && e.contains("have no angle in common"), "{e}");
+                // disjoint sides, or one side's torque alone (the lumped joint
+                // could not hold it), each at its line
+                prop_assert!(
+                    e.starts_with("e.toml:")
+                        && (e.contains("have no angle in common")
+                            || e.contains("is both sides together")),
+                    "{e}"
+                );
                 return Ok(());
             }
         };
@@ -638,7 +667,12 @@ proptest! {
                 let b = match l.bounds(&m, side) {
                     Ok(b) => b,
                     Err(e) => {
-                        prop_assert!(side == Side::Both && e.contains("have no angle in common"), "{e}");
+                        prop_assert!(
+                            side == Side::Both
+                                && (e.contains("have no angle in common")
+                                    || e.contains("is both sides together")),
+                            "{e}"
+                        );
                         continue;
                     }
                 };
@@ -679,4 +713,29 @@ proptest! {
             prop_assert!(e.starts_with("e.toml:5: subject.limits"), "{line}: {e}");
         }
     }
+}
+
+/// Issue 28: a torque bound on one side only cannot bound the planar models'
+/// lumped joint; it is refused at its key instead of being dropped.
+#[test]
+fn one_sides_torque_alone_is_refused_at_its_key_under_a_planar_model() {
+    let src = "method = \"ddp\"\n[subject]\npreset = \"geravand2016_s1\"\n\n[subject.limits]\nright_hip = { torque = 60.0 }\n[ddp]\nq0 = [1.6, -1.6, 1.5]\n";
+    let e = parse(src).unwrap_err();
+    assert!(
+        e.starts_with(
+            "e.toml:6: subject.limits.right_hip.torque: this model's hip is both sides together"
+        ) && e.contains("state the left hip's too"),
+        "{e}"
+    );
+    let both = src.replace(
+        "right_hip = { torque = 60.0 }",
+        "hip = { torque = 150.0 }\nright_hip = { torque = 60.0 }",
+    );
+    let sc = parse(&both).unwrap();
+    let b = sc.limits.bounds(&sc.human.model, Side::Both).unwrap();
+    let hip = sc.human.model.joint("hip").unwrap();
+    assert_eq!(
+        (b.tau_min[hip], b.tau_max[hip]),
+        (Some(-210.0), Some(210.0))
+    );
 }

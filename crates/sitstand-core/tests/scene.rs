@@ -69,7 +69,7 @@ fn direct_scene(rail: &str) -> String {
     let sc = parse(&std::fs::read_to_string(example("device_d")).unwrap());
     let m = &sc.human.model;
     let l: Vec<f64> = m.bodies.iter().map(|b| b.length).collect();
-    let sit = &sc.direct().unwrap().sit;
+    let sit = sc.direct().unwrap().sit.as_ref().unwrap();
     // the sitting hand: absolute angles θ₁…θ₄, the forearm horizontal (θ₅ = π)
     let abs = [sit[0], sit[1], sit[2], sit[3], PI];
     let q: Vec<f64> = (0..5)

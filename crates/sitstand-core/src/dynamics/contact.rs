@@ -36,6 +36,29 @@ pub struct SeatContact {
 }
 
 impl SeatContact {
+    /// The seat of `chair` under `model`'s hip joint centre (the thigh's distal
+    /// end), touching at the chair's `hip_above_seat` above the seat surface,
+    /// the floor `ankle_height` below the ankle; `None` for a model without a
+    /// `thigh`. The contact's law: `stiffness` k, `damping` c, `friction` μ and
+    /// `slip_speed` v_s. Every method that seats a person builds its seat here.
+    pub fn of_chair(
+        model: &Model,
+        chair: &crate::model::chair::Chair,
+        ankle_height: f64,
+        [stiffness, damping, friction, slip_speed]: [f64; 4],
+    ) -> Option<SeatContact> {
+        let thigh = model.body("thigh")?;
+        Some(SeatContact {
+            body: thigh,
+            point: [model.bodies[thigh].length, 0.0],
+            surface_y: chair.seat_y(ankle_height) + chair.hip_above_seat,
+            stiffness,
+            damping,
+            friction,
+            slip_speed,
+        })
+    }
+
     /// The seat's force `(F_x, F_y)` on the point at `pos` moving at `vel`.
     pub fn force<T: Scalar>(&self, pos: [T; 2], vel: [T; 2]) -> [T; 2] {
         let p = T::c(self.surface_y) - pos[1];

@@ -114,6 +114,19 @@ impl Table {
         true
     }
 
+    /// Removes the column called `name` (a quantity this run does not have),
+    /// whatever it holds; false if there is none.
+    pub fn drop_column(&mut self, name: &str) -> bool {
+        let Some(i) = self.column_index(name) else {
+            return false;
+        };
+        self.columns.remove(i);
+        for r in &mut self.rows {
+            r.remove(i);
+        }
+        true
+    }
+
     /// Parse CSV text; `origin` names the file in errors. Every value must be a finite number.
     ///
     /// Read with the `csv` crate: a UTF-8 byte-order mark is skipped, fields may be

@@ -11,6 +11,7 @@ use crate::io::scenario::{DirectSpec, LiftGuide, Scenario};
 use crate::model::JointType;
 use crate::outcome::balance::balance_metrics;
 use crate::outcome::checks::Check;
+use crate::outcome::ddp::seat_phase;
 use crate::outcome::{RunResult, Summary};
 use crate::problems::device_sts::DeviceStsProblem;
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution, SqpStatus};
@@ -18,8 +19,9 @@ use crate::splines::BSpline;
 
 mod checks;
 mod scene;
-use checks::{balance_checks, physics_checks};
+use checks::{balance_checks, physics_checks, seat_checks};
 pub(crate) use scene::scene_device;
+use scene::{MAX_SEAT_PRESS, chair_sit, support};
 use serde_json::{Map, Value, json};
 
 fn build(
@@ -33,7 +35,10 @@ fn build(
         .map(|i| spec.duration * i as f64 / (spec.grid_points - 1) as f64)
         .collect();
     let arr4 = |v: &[f64]| [v[0], v[1], v[2], v[3]];
-    let sit = arr4(&spec.sit);
+    let (sit, seat) = match &spec.sit {
+        Some(sit) => (arr4(sit), None),
+        None => chair_sit(scenario, &model)?,
+    };
     let d = std::f64::consts::PI / 180.0;
     // the anatomical ranges of docs/models.md, and the method's torque_limits,
     // under the subject's stated limits
@@ -51,6 +56,8 @@ fn build(
         stand: arr4(&spec.stand),
         device,
         seat_y: 0.0,
+        seat,
+        support: support(scenario),
         q_min,
         q_max,
         wrench_regularisation: spec.wrench_regularisation,
@@ -63,8 +70,12 @@ fn build(
     let mut data = p.scratch::<f64>();
     p.dynamics_at(&mut data, &x0, 0.0);
     let hip = dynamics::point_position(&data, 1, [p.model.bodies[1].length, 0.0]);
-    // the seat: the sitting hip height, less a centimetre
-    p.seat_y = spec.seat_height.unwrap_or(hip[1] - 0.01);
+    // the seat: the sitting hip height, less a centimetre; on a chair's
+    // compliant seat, as deep as the seat may be pressed in
+    p.seat_y = match &p.seat {
+        Some(s) => s.surface_y - MAX_SEAT_PRESS,
+        None => spec.seat_height.unwrap_or(hip[1] - 0.01),
+    };
     Ok(p)
 }
 
@@ -153,15 +164,30 @@ pub(crate) fn solve<P: NlpProblem + Sync>(
         .par_iter()
         .map(|x0| Sqp::new(p, settings.clone()).solve(x0))
         .collect();
+    // the lowest optimum any start found, converged or at the acceptable
+    // level: a fully converged start at a worse optimum is not the answer
+    // (a chair's seated start gave 2.04e5 converged beside 3.27e4 acceptable);
+    // within 1e-6 of each other (one optimum) the fully converged start is preferred
     let rank = |s: &SqpSolution| match s.status {
         SqpStatus::Converged => 0,
         SqpStatus::Acceptable { .. } => 1,
         _ => 2,
     };
+    let better = |s: &SqpSolution, b: &SqpSolution| {
+        let (sol_s, sol_b) = (rank(s) < 2, rank(b) < 2);
+        if sol_s != sol_b {
+            return sol_s;
+        }
+        let tie = (s.objective - b.objective).abs() <= 1e-6 * b.objective.abs().max(1.0);
+        if tie {
+            rank(s) < rank(b) || (rank(s) == rank(b) && s.objective < b.objective)
+        } else {
+            s.objective < b.objective
+        }
+    };
     let mut best = 0;
     for (i, s) in all.iter().enumerate() {
-        let b = &all[best];
-        if rank(s) < rank(b) || (rank(s) == rank(b) && s.objective < b.objective) {
+        if better(s, &all[best]) {
             best = i;
         }
     }
@@ -245,15 +271,26 @@ pub(crate) fn result(
     for c in DEVICE_COLUMNS {
         table.drop_if_undefined(c);
     }
+    if p.seat.is_none() {
+        // seed 000's problem has no seat: no seat columns
+        table.drop_column("seat_fx");
+        table.drop_column("seat_fy");
+    }
     let mut m = metrics(solved, spec, &tally);
     let (front, back) = scenario.human.foot.support();
     let w_body = p.model.total_mass() * p.model.gravity;
     balance_metrics(&mut m, &table, [front, back], w_body);
     m.insert("zmp_window_m".into(), json!([front, back]));
+    let seat = p.seat.and_then(|_| seat_phase(&table));
+    if let Some(s) = seat {
+        m.insert("seat_off_s".into(), json!(s.seat_off));
+        m.insert("peak_seat_force_N".into(), json!(s.peak));
+    }
     m.extend(extra.metrics);
     let seconds = solved.seconds;
     let mut checks = physics_checks(solved, tally.closure);
     checks.extend(balance_checks(&table, &m, [front, back], w_body, scenario));
+    checks.extend(seat.map(seat_checks).into_iter().flatten());
     checks.extend(extra.checks);
     let summary = Summary::new(&scenario.name, extra.method.unwrap_or("direct"), status)
         .with_objective(Some(sol.objective))
@@ -413,6 +450,8 @@ fn sample_columns(names: &[&str]) -> Vec<String> {
             "grf_x",
             "grf_y",
             "zmp_x",
+            "seat_fx",
+            "seat_fy",
         ]
         .map(String::from),
     );
@@ -457,7 +496,8 @@ fn sample(
     };
     for k in 0..rows {
         let t = (k as f64 * dt).min(spec.duration);
-        let (tau, knee, hand, q, _) = p.dynamics_at(&mut data, x, t);
+        let st = p.state(&mut data, x, t);
+        let (tau, knee, hand, q, seat) = (st.tau, st.knee, st.hand, st.q, st.seat);
         // the floor's reaction is the ankle's, through the root joint
         let floor = dynamics::ground_reaction(&p.model, &data);
         let zmp = dynamics::zmp(&p.model, &data, ground_y).unwrap_or(f64::NAN);
@@ -486,7 +526,7 @@ fn sample(
         row.extend_from_slice(&tau);
         row.extend_from_slice(&[
             com[0], com[1], w[0], w[1], w[2], hand[0], hand[1], knee[0], knee[1], floor.fx,
-            floor.fy, zmp,
+            floor.fy, zmp, seat[0], seat[1],
         ]);
         // the device's actuators by its inverse dynamics along the hand's path
         let path = PointMotion {

@@ -344,7 +344,8 @@ impl Limits {
     /// the two sides, which move together: the range where both sides' ranges
     /// overlap (a side with none stated takes the anatomical one), stated if
     /// either side states one, and the sum of both sides' torque bounds (none
-    /// unless both are bounded). Errors when the two ranges do not overlap.
+    /// when neither is bounded). Errors when the two ranges do not overlap, and
+    /// when only one side has a torque bound (it would be dropped).
     pub fn resolved(&self, joint: &str, side: Side) -> Result<JointLimit, String> {
         if side != Side::Both {
             return Ok(self.side(joint, side));
@@ -352,7 +353,20 @@ impl Limits {
         let (l, r) = (self.side(joint, Side::Left), self.side(joint, Side::Right));
         let torque = match (l.torque, r.torque) {
             (Some(a), Some(b)) => Some([a[0] + b[0], a[1] + b[1]]),
-            _ => None,
+            (None, None) => None,
+            (one, _) => {
+                // one side bounded, the other not: the lumped joint would have
+                // no bound, and a precaution would be dropped without a word
+                let (stated, other) = if one.is_some() {
+                    ("left", "right")
+                } else {
+                    ("right", "left")
+                };
+                return Err(format!(
+                    "this model's {joint} is both sides together, and its bound is the sum of both sides' bounds: \
+                     state the {other} {joint}'s too (`{joint} = {{ torque = … }}` for both sides, or `{other}_{joint}`), or the {stated} side's bound would be dropped"
+                ));
+            }
         };
         let range_deg = match (l.range_deg, r.range_deg) {
             (None, None) => None,

@@ -20,6 +20,8 @@ pub fn answer(summary: &Value) -> Vec<String> {
             .map(|s| format!(", leaving the seat at {s:.2} s"))
             .unwrap_or_default();
         lines.push(format!("Rise time {t:.2} s{seat}."));
+    } else if let Some(s) = num(&m["seat_off_s"]) {
+        lines.push(format!("Leaves the seat at {s:.2} s."));
     }
     if let Some(Value::Object(tau)) = m.get("human_torques") {
         let parts: Vec<String> = tau
@@ -41,8 +43,20 @@ pub fn answer(summary: &Value) -> Vec<String> {
             lines.push(format!("Peak joint torques: {}.", parts.join("; ")));
         }
     }
+    if let Some(Value::Object(tau)) = m.get("peak_abs_tau_Nm")
+        && m.get("human_torques").is_none()
+    {
+        let parts: Vec<String> = tau
+            .iter()
+            .filter_map(|(j, v)| Some(format!("{j} {:.0} N·m", num(v)?)))
+            .collect();
+        lines.push(format!("Peak joint torques: {}.", parts.join("; ")));
+    }
     if let Some(f) = num(&m["peak_assist_force_N"]) {
         lines.push(format!("The device's peak force on the person: {f:.0} N."));
+    }
+    if let Some(f) = num(&m["peak_device_force_N"]) {
+        lines.push(format!("The device's actuator peak force: {f:.0} N."));
     }
     if let Some(b) = num(&m["balance_margin_m"]) {
         let edge = num(&m["balance_at_edge_s"]).unwrap_or(0.0);

@@ -306,7 +306,14 @@ impl Scenario {
         let owned = self.locator();
         let cx = owned.ctx();
         check_fixed_design(&cx, s, &fixed)?;
-        for (pose, angles) in [("sitting", &d.sit), ("standing", &d.stand)] {
+        let sit = d.sit.as_ref().ok_or_else(|| {
+            cx.err(
+                "codesign",
+                "part",
+                "device D's co-design needs `[direct] sit` (no [chair])",
+            )
+        })?;
+        for (pose, angles) in [("sitting", sit), ("standing", &d.stand)] {
             check_loop_closes(&cx, s, &fixed, pose, end_hand(&self.human, angles))?;
         }
         Ok(())

@@ -23,8 +23,9 @@ pub struct DirectSpec {
     #[serde(default = "default_grid_points")]
     pub grid_points: usize,
     /// Sitting pose: absolute angles θ₁…θ₄ (rad, from +x) of shank, thigh,
-    /// trunk and upper arm; θ₅ = π (forearm horizontal).
-    pub sit: Vec<f64>,
+    /// trunk and upper arm; θ₅ = π (forearm horizontal). Required without a
+    /// `[chair]`; with one the chair builds it (and `sit` is an error).
+    pub sit: Option<Vec<f64>>,
     /// Standing pose, as `sit`.
     pub stand: Vec<f64>,
     /// Seat height (m): the lowest height of the hip joint centre (the thigh's
@@ -121,19 +122,22 @@ fn check_grid(cx: &Ctx, s: &DirectSpec) -> Result<()> {
 /// The end poses `sit` and `stand` and the seat height.
 fn check_poses(cx: &Ctx, s: &DirectSpec) -> Result<()> {
     let sec = "direct";
-    for (k, v) in [("sit", &s.sit), ("stand", &s.stand)] {
+    let sit = s.sit.as_deref().unwrap_or(&[]);
+    for (k, v) in [("sit", sit), ("stand", &s.stand[..])] {
         if v.len() == 4 {
             cx.angles(sec, k, v)?;
         }
     }
-    check_n(
-        cx,
-        sec,
-        "sit",
-        &s.sit,
-        4,
-        "absolute angles of shank, thigh, trunk, upper arm (rad)",
-    )?;
+    if s.sit.is_some() {
+        check_n(
+            cx,
+            sec,
+            "sit",
+            sit,
+            4,
+            "absolute angles of shank, thigh, trunk, upper arm (rad)",
+        )?;
+    }
     check_n(
         cx,
         sec,

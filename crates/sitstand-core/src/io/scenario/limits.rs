@@ -136,6 +136,17 @@ pub(super) fn check_planar(cx: &Ctx, limits: &Limits, model: &Model) -> Result<(
         if !JOINTS.contains(&name) {
             continue;
         }
+        let (l, r) = (
+            limits.side(name, Side::Left).torque,
+            limits.side(name, Side::Right).torque,
+        );
+        if l.is_some() != r.is_some()
+            && let Err(msg) = limits.resolved(name, Side::Both)
+        {
+            // one side's torque bound alone: on that side's `torque`
+            let side = if l.is_some() { Side::Left } else { Side::Right };
+            return Err(cx.err(&format!("{SEC}.{}", side.key(name)), "torque", msg));
+        }
         if let Err(msg) = limits.resolved(name, Side::Both) {
             // on the side that narrows the other's range (the right's if both do)
             let side = [Side::Right, Side::Left]

@@ -375,17 +375,20 @@ impl Scenario {
         output::check(&cx, &raw.output, sampled)?;
         let cost = cost_entries(&cx, &raw.cost, &method)?;
         if let Some(c) = &raw.chair {
-            if !matches!(method, Method::Ddp(_)) {
+            if !matches!(method, Method::Ddp(_) | Method::Direct(_)) {
                 return Err(cx.err(
                     "chair",
                     "height",
                     format!(
-                        "[chair] is for the ddp method (this scenario's method is `{}`)",
+                        "[chair] is for the ddp and direct methods (this scenario's method is `{}`)",
                         method.name()
                     ),
                 ));
             }
             chair::check(&cx, c, &human)?;
+        }
+        if let Method::Direct(d) = &method {
+            direct_seat(&cx, d, raw.chair.is_some())?;
         }
         let mut codesign = raw.codesign.clone();
         if let Some(c) = &mut codesign {
@@ -433,6 +436,29 @@ impl Scenario {
             fit::check(&cx, f)?;
         }
         Ok(sc)
+    }
+}
+
+/// The direct method's sitting pose and seat: `[direct] sit` and
+/// `seat_height` without a `[chair]`, the chair's own with one (never both).
+fn direct_seat(cx: &Ctx, d: &DirectSpec, chair: bool) -> Result<()> {
+    match (chair, &d.sit) {
+        (false, None) => Err(cx.err(
+            "direct",
+            "sit",
+            "the sitting pose is needed without a [chair]: `sit = [shank, thigh, trunk, upper arm]` (absolute angles, rad)",
+        )),
+        (true, Some(_)) => Err(cx.err(
+            "direct",
+            "sit",
+            "the [chair] builds the sitting pose (the upper arm 34° below the horizontal, forward, as seed 000's): leave `sit` out",
+        )),
+        (true, None) if d.seat_height.is_some() => Err(cx.err(
+            "direct",
+            "seat_height",
+            "the [chair] is the seat (its `height`, above the floor): leave `seat_height` (the hip's lower bound of seed 000's seatless problem) out",
+        )),
+        _ => Ok(()),
     }
 }
 

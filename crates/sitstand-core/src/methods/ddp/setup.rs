@@ -176,19 +176,10 @@ fn seat(scenario: &Scenario) -> Result<Option<SeatContact>> {
     };
     let human = &scenario.human;
     let chair = c.chair(human)?;
-    let thigh = human
-        .model
-        .body("thigh")
-        .ok_or_else(|| Error::Model("a chair needs a model with a `thigh` body".into()))?;
-    Ok(Some(SeatContact {
-        body: thigh,
-        point: [human.model.bodies[thigh].length, 0.0],
-        surface_y: chair.seat_y(human.foot.ankle_height) + chair.hip_above_seat,
-        stiffness: c.stiffness,
-        damping: c.damping,
-        friction: c.friction,
-        slip_speed: c.slip_speed,
-    }))
+    let law = [c.stiffness, c.damping, c.friction, c.slip_speed];
+    SeatContact::of_chair(&human.model, &chair, human.foot.ankle_height, law)
+        .map(Some)
+        .ok_or_else(|| Error::Model("a chair needs a model with a `thigh` body".into()))
 }
 
 /// The seated start of the scenario's `[chair]`, at rest, the seat compressed by
@@ -448,6 +439,14 @@ fn sts_problem(
         .map_or([front, back], |v| [v[0], v[1]]);
     // a stated margin is kept by the cost: its window is the foot less it
     let margin = scenario.task.balance_margin.unwrap_or(0.0);
+    if scenario.task.balance_margin.is_some() && !model.welded_root() {
+        // without a foot the ankle is pinned to the world: no balance to keep
+        return Err(scenario.error_at(
+            "task",
+            "balance_margin",
+            "needs a foot on the floor: a model with a foot (segments = \"three_link_foot\" or \"six_body\")",
+        ));
+    }
     if support[1] - support[0] <= 2.0 * margin {
         return Err(scenario.error_at(
             "task",

@@ -1,11 +1,14 @@
 //! What the direct method reads of the scene beyond its own `[direct]` table:
-//! the device the person holds and the subject's stated limits.
+//! the device the person holds, the subject's stated limits, and the chair
+//! (the sitting pose, its seat, and the balance a seated start needs).
 
 use crate::devices::{self, AnyDevice, Device};
+use crate::dynamics::SeatContact;
 use crate::error::Result;
 use crate::io::scenario::Scenario;
 use crate::model::Model;
 use crate::model::limits::Side;
+use crate::problems::device_sts::Support;
 
 /// The scene's device, held at `grip` (the hand in the sitting pose) where its
 /// table does not place it: built from `[device]` by the device's own keys
@@ -71,4 +74,56 @@ pub(super) fn limits(
         }
     }
     Ok((q_min, q_max, tau_max))
+}
+
+/// The balance the problem imposes: with a `[chair]` or a stated
+/// `task.balance_margin`, the ZMP inside the foot less the margin at every grid
+/// point (a seated start lets the feet carry little, and seed 000's problem,
+/// which has neither, lets its optimum lean on the device behind the heel);
+/// none otherwise, as the seed solves it.
+pub(super) fn support(scenario: &Scenario) -> Option<Support> {
+    let margin = scenario.task.balance_margin;
+    if scenario.chair.is_none() && margin.is_none() {
+        return None;
+    }
+    let m = margin.unwrap_or(0.0);
+    let (front, back) = scenario.human.foot.support();
+    Some(Support {
+        window: [front + m, back - m],
+        ground_y: -scenario.human.foot.ankle_height,
+    })
+}
+
+/// How deep (m) the hip may press into a chair's compliant seat: 3 cm carry
+/// 2,600 N at the default stiffness, about three times a heavy person's weight.
+pub(super) const MAX_SEAT_PRESS: f64 = 0.03;
+
+/// The upper arm's absolute angle (rad) when seated on a chair: seed 000's,
+/// 34° below the horizontal, forward (the person faces −x).
+const SEATED_UPPER_ARM: f64 = 3.7350045992678623;
+
+/// The sitting pose on the scene's `[chair]` (absolute angles of shank, thigh,
+/// trunk, upper arm) and its seat: the chair's seated pose, the seat pressed in
+/// by the weight above the knees (the shanks stand on the feet).
+pub(super) fn chair_sit(
+    scenario: &Scenario,
+    model: &Model,
+) -> Result<([f64; 4], Option<SeatContact>)> {
+    let c = scenario
+        .chair
+        .as_ref()
+        .ok_or_else(|| scenario.error_at("direct", "sit", "no `sit` and no [chair]"))?;
+    let human = &scenario.human;
+    let chair = c.chair(human)?;
+    let law = [c.stiffness, c.damping, c.friction, c.slip_speed];
+    let seat = SeatContact::of_chair(model, &chair, human.foot.ankle_height, law)
+        .ok_or_else(|| scenario.error_at("chair", "height", "a chair needs a `thigh` body"))?;
+    let shank = model.body("shank").map_or(0.0, |b| model.bodies[b].mass);
+    let load = (model.total_mass() - shank) * model.gravity;
+    let pose = chair
+        .seated_pose(model, human.foot.ankle_height, seat.penetration_for(load))
+        .map_err(|(key, msg)| scenario.error_at("chair", key, msg))?;
+    let q = &pose.q;
+    let sit = [q[0], q[0] + q[1], q[0] + q[1] + q[2], SEATED_UPPER_ARM];
+    Ok((sit, Some(seat)))
 }

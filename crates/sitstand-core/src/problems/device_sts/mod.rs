@@ -33,7 +33,7 @@
 //! point with the hand held. With no design the arithmetic is unchanged.
 
 use crate::devices::{AnyDevice, Device};
-use crate::dynamics::{self, Data, ExternalForce};
+use crate::dynamics::{self, Data, ExternalForce, SeatContact};
 use crate::model::Model;
 use crate::ocp::terms::Effort;
 use crate::ocp::{CostSum, CostTerm, Knot, Term};
@@ -73,6 +73,19 @@ pub struct PointState<T> {
     pub reach: T,
     /// The wrench the device applies to the hand, `(F_x, F_y, T_c)` (N, N, N·m).
     pub wrench: [T; 3],
+    /// The seat's force on the hip (world x, y; N): zero without a seat and
+    /// once the hip has left it.
+    pub seat: [T; 2],
+}
+
+/// Where the zero-moment point must stay: `window` `[p_min, p_max]` (m, world
+/// x) on the floor `y = ground_y` (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Support {
+    /// `[p_min, p_max]` (m).
+    pub window: [f64; 2],
+    /// The floor's height (m, world y; below the ankle).
+    pub ground_y: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -94,6 +107,15 @@ pub struct DeviceStsProblem {
     pub device: AnyDevice,
     /// The hip (end of the thigh) stays at or above this height (m).
     pub seat_y: f64,
+    /// A compliant seat under the hip (a scene's `[chair]`): its force joins
+    /// the inverse dynamics, so the seat, the floor and the device share the
+    /// seated load as the motion asks; `None`: seed 000's problem, no seat.
+    pub seat: Option<SeatContact>,
+    /// The zero-moment point held inside `window` (m, world x) on the floor
+    /// `y = ground_y` at every grid point: the base of support less a stated
+    /// margin (a scene with a chair or a `balance_margin`); `None`: seed 000's
+    /// problem, which has no balance constraint.
+    pub support: Option<Support>,
     /// Relative joint ranges (rad) for the five coordinates.
     pub q_min: [f64; 5],
     /// See `q_min`.
@@ -233,7 +255,17 @@ impl DeviceStsProblem {
             force: [w[0], w[1]],
             moment: w[2],
         };
-        let tau = dynamics::rnea_with_fext(&self.model, data, &q, &v, &a, &[f]);
+        let seat = self.seat.map(|s| s.external(&self.model, data, &q, &v));
+        let seat_force = seat.map_or([T::zero(), T::zero()], |s| s.force);
+        let fext = [f, seat.unwrap_or(ExternalForce::none())];
+        let tau = dynamics::rnea_with_fext(
+            &self.model,
+            data,
+            &q,
+            &v,
+            &a,
+            &fext[..1 + usize::from(seat.is_some())],
+        );
         let mut tt = [T::c(0.0); 5];
         tt.copy_from_slice(tau);
         let kn = dynamics::joint_wrench(&self.model, data, 1);
@@ -247,6 +279,7 @@ impl DeviceStsProblem {
             a,
             reach,
             wrench: w,
+            seat: seat_force,
         }
     }
 
@@ -365,6 +398,14 @@ impl DeviceStsProblem {
             ci[r + 1] = -st.tau[j] - self.tau_max[j];
             r += 2;
         }
+        if let Some(s) = &self.support {
+            // p_min ≤ (n + f_x y_g) / f_y ≤ p_max, multiplied out by f_y (which
+            // both rows then keep ≥ 0): the floor's moment about the window's ends
+            let g = dynamics::ground_reaction(&self.model, data);
+            let m = g.n + g.fx * s.ground_y;
+            ci[r] = m - g.fy * s.window[1];
+            ci[r + 1] = g.fy * s.window[0] - m;
+        }
     }
 
     /// Whether the seat, joint ranges and device inequalities hold at every grid
@@ -390,6 +431,7 @@ impl DeviceStsProblem {
             + self.device.n_path()
             + if self.knee_bound.is_some() { 4 } else { 0 }
             + 2 * self.limited().count()
+            + if self.support.is_some() { 2 } else { 0 }
     }
 
     /// The interior knots, where the device's equalities (the lift's guide at the
