@@ -53,6 +53,10 @@ declare -A ref=(
 )
 # the status each run ends with (issue 27: status and objective unchanged)
 declare -A want=(
+  # issue 28 added checks, not objectives: the direct method's balance (seed
+  # 000's optimum rests the ZMP behind the heel: device_d, vertical_lift,
+  # device_d_injured_knee) and co-design's person checks (the knee spring
+  # raises the hip's peak torque): those five warn now
   [ddp_healthy]=converged
   [ddp_elderly]=converged
   [ddp_maximal_assist_a]=converged_with_warnings
@@ -60,9 +64,9 @@ declare -A want=(
   [ddp_moderate_assist_a]=converged_with_warnings
   [ddp_moderate_assist_b]=converged_with_warnings
   [ddp_healthy_paper_start]=converged_with_warnings
-  [device_d]=converged
-  [vertical_lift]=converged
-  [device_d_injured_knee]=converged
+  [device_d]=converged_with_warnings
+  [vertical_lift]=converged_with_warnings
+  [device_d_injured_knee]=converged_with_warnings
   [standing3d_intact]=converged_with_warnings
   [standing3d_amputee]=converged_with_warnings
   [chair_rise]=converged
@@ -73,8 +77,8 @@ declare -A want=(
   [elderly_weak_knee_standing3d]=converged_with_warnings
   [ddp_custom_cost]=converged
   [ddp_crocoddyl_three_link]=converged_with_warnings
-  [codesign_knee_spring]=converged
-  [codesign_knee_spring_cohort]=converged
+  [codesign_knee_spring]=converged_with_warnings
+  [codesign_knee_spring_cohort]=converged_with_warnings
   [codesign_handle_robot]=converged_with_warnings
   [codesign_device_d]=converged
   [sweep_elderly]=converged_with_warnings

@@ -42,7 +42,7 @@ fn no_rise_says_why_and_warnings_name_the_checks() {
     let s = json!({
         "status": "infeasible",
         "message": "the seated pose on this chair (0.40 m seat) already needs 96.5° of hip flexion",
-        "metrics": {}
+        "metrics": {"seat_off_s": 2.5, "peak_device_force_N": 633.0}
     });
     assert_eq!(
         answer(&s),

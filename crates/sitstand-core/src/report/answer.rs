@@ -15,6 +15,14 @@ pub fn answer(summary: &Value) -> Vec<String> {
     let m = &summary["metrics"];
     let num = |v: &Value| v.as_f64().filter(|x| x.is_finite());
     let mut lines = vec![verdict(summary)];
+    let answered = matches!(
+        summary["status"].as_str(),
+        Some("converged" | "completed" | "converged_with_warnings" | "completed_with_warnings")
+    );
+    if !answered {
+        // a failed solve's numbers are not an answer: the verdict alone
+        return lines;
+    }
     if let Some(t) = num(&m["duration_s"]) {
         let seat = num(&m["seat_off_s"])
             .map(|s| format!(", leaving the seat at {s:.2} s"))
