@@ -11,7 +11,7 @@ use crate::io::scenario::{DirectSpec, LiftGuide, Scenario};
 use crate::model::JointType;
 use crate::outcome::balance::balance_metrics;
 use crate::outcome::checks::Check;
-use crate::outcome::ddp::seat_phase;
+use crate::outcome::ddp::{seat_checks, seat_phase};
 use crate::outcome::{RunResult, Summary};
 use crate::problems::device_sts::DeviceStsProblem;
 use crate::solvers::sqp::{NlpProblem, Sqp, SqpSettings, SqpSolution, SqpStatus};
@@ -19,7 +19,7 @@ use crate::splines::BSpline;
 
 mod checks;
 mod scene;
-use checks::{balance_checks, physics_checks, seat_checks};
+use checks::{balance_checks, physics_checks};
 pub(crate) use scene::scene_device;
 use scene::{MAX_SEAT_PRESS, chair_sit, support};
 use serde_json::{Map, Value, json};

@@ -31,7 +31,7 @@ pub(crate) fn balance(table: &Table, window: [f64; 2], min_load: f64) -> Option<
 /// Within this distance (m) of the foot's edge a ZMP is "at the edge": the
 /// centimetre the model's foot outline is uncertain by
 /// ([`super::checks::SUPPORT_TOLERANCE`]).
-pub(crate) const EDGE: f64 = 0.01;
+pub const EDGE: f64 = 0.01;
 
 /// How far (m) a balance margin may fall short of the stated minimum: the
 /// window is a hinge penalty of the cost, which its optimum overshoots by

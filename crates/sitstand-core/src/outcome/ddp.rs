@@ -84,6 +84,28 @@ pub(crate) struct DdpCheckInputs<'a> {
 /// read as "at the edge of the foot", not beyond it.
 pub(crate) const ZMP_TOLERANCE: f64 = 0.01;
 
+/// The seat's checks, with a chair (every method that seats a person): the
+/// person leaves it by the end, and it does not carry them again once it has
+/// let go.
+pub(crate) fn seat_checks(s: SeatPhase) -> Vec<Check> {
+    vec![
+        Check::at_least(
+            "seat_off",
+            "the person leaves the seat (seat force at the end)",
+            -s.last,
+            0.0,
+            "N",
+        ),
+        Check::at_most(
+            "no_recontact",
+            "the seat does not carry the person again after seat-off",
+            f64::from(u8::from(s.recontact)),
+            0.0,
+            "",
+        ),
+    ]
+}
+
 /// The physics checks of a DDP trajectory (docs/checks.md): the final CoM at
 /// its target; with a welded foot the ZMP over the feet and the floor pushing;
 /// the joint ranges and torque limits; with a chair seat-off and no
@@ -153,20 +175,7 @@ pub(crate) fn ddp_checks(c: &DdpCheckInputs) -> Vec<Check> {
         }
     }
     if let Some(s) = c.seat {
-        checks.push(Check::at_least(
-            "seat_off",
-            "the person leaves the seat (seat force at the end)",
-            -s.last,
-            0.0,
-            "N",
-        ));
-        checks.push(Check::at_most(
-            "no_recontact",
-            "the seat does not carry the person again after seat-off",
-            f64::from(u8::from(s.recontact)),
-            0.0,
-            "",
-        ));
+        checks.extend(seat_checks(s));
     }
     if let Some(Value::Object(h)) = m.get("handle_violations") {
         let n = |k: &str| h.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);

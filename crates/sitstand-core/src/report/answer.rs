@@ -4,11 +4,8 @@
 //! force and the balance margin. Read from `summary.json` alone, so that a
 //! report of any earlier run says the same; the raw metrics follow, collapsed.
 
+use crate::outcome::balance::EDGE;
 use serde_json::Value;
-
-/// Within this distance (m) of the foot's edge the ZMP is at the edge: the
-/// centimetre the model's foot outline is uncertain by.
-const EDGE: f64 = 0.01;
 
 /// The answer's lines, most important first, from a run's `summary.json`.
 pub fn answer(summary: &Value) -> Vec<String> {

@@ -8,7 +8,6 @@ use crate::io::csv::Table;
 use crate::io::scenario::Scenario;
 use crate::outcome::balance::{balance, balance_check};
 use crate::outcome::checks::{Check, SUPPORT_TOLERANCE};
-use crate::outcome::ddp::SeatPhase;
 use serde_json::{Map, Value};
 
 /// Physics checks of a device run, on the dense grid: the knee reaction within its
@@ -102,25 +101,4 @@ pub(super) fn balance_checks(
         c.push(balance_check(margin.unwrap_or(f64::NAN), least));
     }
     c
-}
-
-/// The seat's checks on a chair: the person leaves it by the end, and it does
-/// not carry them again once it has let go (the seat phase of the written table).
-pub(super) fn seat_checks(s: SeatPhase) -> Vec<Check> {
-    vec![
-        Check::at_least(
-            "seat_off",
-            "the person leaves the seat (seat force at the end)",
-            -s.last,
-            0.0,
-            "N",
-        ),
-        Check::at_most(
-            "no_recontact",
-            "the seat does not carry the person again after seat-off",
-            f64::from(u8::from(s.recontact)),
-            0.0,
-            "",
-        ),
-    ]
 }
